@@ -58,8 +58,8 @@ DEFAULTS = {
     "cornell-box": (4096, 256),
     "cornell-lights": (4096, 256),
     "bunny": (16384, 512),
-    "veach-mis": (16384, 512),
-    "teapot-museum": (16384, 512),
+    "veach-mis": (8192, 512),
+    "teapot-museum": (8192, 512),
     "furnace": (65536, 4096),
     "white-sphere": (16384, 2048),
 }
@@ -151,6 +151,8 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
     bm_sum = bm_sq = None  # batch-mean moments, for the cross-check
     render_times = []
     jit = []
+    load_before = os.getloadavg()[0]
+    cpu0 = time.process_time()
     for k in range(K):
         arr, dt, info = mr.render_loaded(scn, batch_spp, seed * 65536 + k)
         render_times.append(dt)
@@ -184,6 +186,8 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
     checks["nonfinite_pixels"] = int((~np.isfinite(mean)).sum() + (~np.isfinite(var)).sum())
     checks.update(analytic_checks(stem, mean, var, spp, params))
     render_s = float(sum(render_times))
+    render_cpu_s = time.process_time() - cpu0
+    load_after = os.getloadavg()[0]
     h, w = mean.shape[:2]
     meta = {
         "name": name,
@@ -207,6 +211,8 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
             "first_batch_jit_s": jit[0]["jit_s"],
             "first_batch_kernels_compiled": jit[0]["kernels_compiled"],
             "later_batch_mean_s": float(np.mean(render_times[1:])) if K > 1 else None,
+            "render_cpu_s": render_cpu_s,
+            "loadavg_1min_before_after": [load_before, load_after],
         },
         "var_meaning": "per-pixel unbiased sample variance of one sample (divide by spp for the variance of the mean)",
         "checks": checks,
@@ -232,14 +238,21 @@ def table():
         if f.endswith(".json"):
             with open(os.path.join(HERE, f)) as fh:
                 rows.append(json.load(fh))
-    print("| file | scene | Mitsuba | variant | spp (batches) | seed | resolution | mi.render time | whole | size (mean + var) | command |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| file | scene | Mitsuba | variant | spp (batches) | seed | resolution "
+          "| mi.render wall (CPU) | first batch (JIT) | whole run | load avg | size mean + var | command |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for m in rows:
         t = m["timings"]
         size = sum(m["files"].values()) / 1e6
-        print(f"| `{m['name']}.exr` | {m['scene']} | {m['mitsuba']} | {m['variant']} | {m['spp']} ({m['batches']}×{m['batch_spp']}) "
-              f"| {m['seed']} | {m['resolution'][0]}×{m['resolution'][1]} | {t['render_s']:.1f} s (first batch {t['first_batch_s']:.2f} s) "
-              f"| {t['total_s']:.1f} s | {size:.2f} MB | `{m['command']}` |")
+        cpu = t.get("render_cpu_s")
+        cpu = f" ({cpu:.0f} s)" if cpu is not None else ""
+        la = t.get("loadavg_1min_before_after")
+        la = f"{la[0]:.1f}–{la[1]:.1f}" if la else "n/a"
+        print(f"| `{m['name']}.exr` | {m['scene']} | {m['mitsuba']} | {m['variant']} "
+              f"| {m['spp']} ({m['batches']}×{m['batch_spp']}) | {m['seed']} "
+              f"| {m['resolution'][0]}×{m['resolution'][1]} | {t['render_s']:.1f} s{cpu} "
+              f"| {t['first_batch_s']:.2f} s ({t['first_batch_jit_s']:.2f} s) | {t['total_s']:.1f} s "
+              f"| {la} | {size:.2f} MB | `{m['command']}` |")
 
 
 def main():
