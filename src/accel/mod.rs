@@ -1,0 +1,230 @@
+//! Ray queries over the whole scene: one `obvhs` BVH over every triangle of
+//! every mesh, and one over the analytic shapes (spheres, disks). Each is built
+//! only when the scene has such primitives.
+//!
+//! Primitives are stored in BVH order, so the traversal closure indexes them
+//! directly with the id obvhs passes in.
+
+use std::time::Duration;
+
+use glam::{Vec3, Vec3A};
+use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
+
+use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
+use crate::math::Ray;
+
+/// A triangle's owner: shape index and triangle index within its mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TriangleId {
+    /// Shape index.
+    pub shape: u32,
+    /// Triangle index inside the shape's mesh.
+    pub triangle: u32,
+}
+
+/// What a closest-hit query found.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Shape index.
+    pub shape: u32,
+    /// Triangle index within the mesh (0 for analytic shapes).
+    pub triangle: u32,
+    /// Barycentrics of vertices 1 and 2 (triangles only).
+    pub b1: f32,
+    /// See `b1`.
+    pub b2: f32,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Analytic {
+    Sphere(Sphere),
+    Disk(Disk),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct AnalyticPrimitive {
+    shape: u32,
+    geometry: Analytic,
+}
+
+impl Boundable for AnalyticPrimitive {
+    fn aabb(&self) -> Aabb {
+        let (lo, hi) = match &self.geometry {
+            Analytic::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
+            Analytic::Disk(d) => d.bounds(),
+        };
+        // Pad by a few ulps so flat or rounded boxes still contain the surface.
+        let pad = (hi - lo).abs().max(lo.abs().max(hi.abs())) * 1e-6;
+        Aabb::new(Vec3A::from(lo - pad), Vec3A::from(hi + pad))
+    }
+}
+
+impl AnalyticPrimitive {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Option<f32> {
+        match &self.geometry {
+            Analytic::Sphere(s) => s.intersect(ray),
+            Analytic::Disk(d) => d.intersect(ray),
+        }
+    }
+}
+
+struct TriangleAccel {
+    bvh: Bvh2,
+    vertices: Vec<[Vec3; 3]>,
+    ids: Vec<TriangleId>,
+}
+
+struct AnalyticAccel {
+    bvh: Bvh2,
+    primitives: Vec<AnalyticPrimitive>,
+}
+
+/// Statistics of what was built.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AccelStats {
+    /// Triangles in the triangle BVH (0 = none built).
+    pub triangles: usize,
+    /// Analytic shapes in their BVH (0 = none built).
+    pub analytic: usize,
+    /// Wall time of the builds.
+    pub build_time: Duration,
+}
+
+/// The scene's ray-query structure.
+#[derive(Default)]
+pub struct Accel {
+    triangles: Option<TriangleAccel>,
+    analytic: Option<AnalyticAccel>,
+    /// What was built and how long it took.
+    pub stats: AccelStats,
+}
+
+impl Accel {
+    /// Builds the BVHs the shapes need.
+    pub fn build(shapes: &[Shape]) -> Self {
+        let start = std::time::Instant::now();
+        let mut tris = Vec::new();
+        let mut ids = Vec::new();
+        let mut analytic = Vec::new();
+        for (shape_index, shape) in shapes.iter().enumerate() {
+            let shape_index = shape_index as u32;
+            match &shape.geometry {
+                ShapeGeometry::Mesh(mesh) => {
+                    for i in 0..mesh.triangles.len() {
+                        let [a, b, c] = mesh.vertices(i);
+                        tris.push(Triangle { v0: a.into(), v1: b.into(), v2: c.into() });
+                        ids.push(TriangleId { shape: shape_index, triangle: i as u32 });
+                    }
+                }
+                ShapeGeometry::Sphere(s) => {
+                    analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Sphere(*s) })
+                }
+                ShapeGeometry::Disk(d) => {
+                    analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Disk(*d) })
+                }
+            }
+        }
+        let mut stats = AccelStats { triangles: tris.len(), analytic: analytic.len(), ..Default::default() };
+        let triangles = (!tris.is_empty()).then(|| {
+            let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(
+                &tris,
+                BvhBuildParams::medium_build(),
+                &mut Duration::default(),
+            );
+            let order = &bvh.primitive_indices;
+            let vertices = order
+                .iter()
+                .map(|&i| {
+                    let t = &tris[i as usize];
+                    [Vec3::from(t.v0), Vec3::from(t.v1), Vec3::from(t.v2)]
+                })
+                .collect();
+            let ids = order.iter().map(|&i| ids[i as usize]).collect();
+            TriangleAccel { bvh, vertices, ids }
+        });
+        let analytic = (!analytic.is_empty()).then(|| {
+            let bvh =
+                obvhs::bvh2::builder::build_bvh2(&analytic, BvhBuildParams::medium_build(), &mut Duration::default());
+            let primitives = bvh.primitive_indices.iter().map(|&i| analytic[i as usize]).collect();
+            AnalyticAccel { bvh, primitives }
+        });
+        stats.build_time = start.elapsed();
+        Self { triangles, analytic, stats }
+    }
+
+    /// The closest hit along the ray within (tmin, tmax).
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut tmax = ray.tmax;
+        if let Some(acc) = &self.triangles {
+            let tri_ray = TriangleRay::new(ray.o, ray.d);
+            let mut bary = (0.0f32, 0.0f32);
+            let mut hit = obvhs::ray::RayHit::none();
+            let tmin = ray.tmin;
+            if acc.bvh.ray_traverse(to_bvh_ray(ray, tmax), &mut hit, |r, id| {
+                let [p0, p1, p2] = acc.vertices[id];
+                match tri_ray.intersect(p0, p1, p2, r.tmax) {
+                    Some(h) if h.t > tmin => {
+                        bary = (h.b1, h.b2);
+                        h.t
+                    }
+                    _ => f32::INFINITY,
+                }
+            }) {
+                let id = acc.ids[hit.primitive_id as usize];
+                tmax = hit.t;
+                best = Some(Hit { t: hit.t, shape: id.shape, triangle: id.triangle, b1: bary.0, b2: bary.1 });
+            }
+        }
+        if let Some(acc) = &self.analytic {
+            let mut hit = obvhs::ray::RayHit::none();
+            let mut query = *ray;
+            query.tmax = tmax;
+            if acc.bvh.ray_traverse(to_bvh_ray(ray, tmax), &mut hit, |r, id| {
+                query.tmax = r.tmax;
+                acc.primitives[id].intersect(&query).unwrap_or(f32::INFINITY)
+            }) {
+                let prim = &acc.primitives[hit.primitive_id as usize];
+                best = Some(Hit { t: hit.t, shape: prim.shape, triangle: 0, b1: 0.0, b2: 0.0 });
+            }
+        }
+        best
+    }
+
+    /// True when something blocks the ray within (tmin, tmax).
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        if let Some(acc) = &self.triangles {
+            let tri_ray = TriangleRay::new(ray.o, ray.d);
+            let tmin = ray.tmin;
+            let missed = acc.bvh.ray_traverse_miss(to_bvh_ray(ray, ray.tmax), |r, id| {
+                let [p0, p1, p2] = acc.vertices[id];
+                match tri_ray.intersect(p0, p1, p2, r.tmax) {
+                    Some(h) if h.t > tmin => h.t,
+                    _ => f32::INFINITY,
+                }
+            });
+            if !missed {
+                return true;
+            }
+        }
+        if let Some(acc) = &self.analytic {
+            let missed = acc.bvh.ray_traverse_miss(to_bvh_ray(ray, ray.tmax), |_, id| {
+                acc.primitives[id].intersect(ray).unwrap_or(f32::INFINITY)
+            });
+            if !missed {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+#[inline]
+fn to_bvh_ray(ray: &Ray, tmax: f32) -> BvhRay {
+    BvhRay::new(Vec3A::from(ray.o), Vec3A::from(ray.d), ray.tmin, tmax)
+}

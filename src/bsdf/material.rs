@@ -1,0 +1,111 @@
+//! A shape's material: the closed set of BSDFs, optionally two-sided.
+
+use glam::{Vec2, Vec3};
+
+use crate::math::Rgb;
+
+use super::{BsdfModel, BsdfSample, Diffuse};
+
+/// The closed set of BSDF models (dispatch by `match`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bsdf {
+    /// Lambertian.
+    Diffuse(Diffuse),
+}
+
+macro_rules! dispatch {
+    ($self:expr, $b:ident => $e:expr) => {
+        match $self {
+            Bsdf::Diffuse($b) => $e,
+        }
+    };
+}
+
+impl BsdfModel for Bsdf {
+    #[inline]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
+        dispatch!(self, b => b.eval(wi, wo))
+    }
+    #[inline]
+    fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
+        dispatch!(self, b => b.pdf(wi, wo))
+    }
+    #[inline]
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+        dispatch!(self, b => b.eval_pdf(wi, wo))
+    }
+    #[inline]
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        dispatch!(self, b => b.sample(wi, u_lobe, u))
+    }
+    #[inline]
+    fn albedo(&self, wi: Vec3) -> Rgb {
+        dispatch!(self, b => b.albedo(wi))
+    }
+}
+
+/// A BSDF as a shape wears it. With `two_sided` (Mitsuba's `twosided`), a
+/// query from below the surface is mirrored to the upper hemisphere
+/// (wi.z, wo.z → −wi.z, −wo.z), so both sides reflect alike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// The model.
+    pub bsdf: Bsdf,
+    /// Both sides reflect.
+    pub two_sided: bool,
+}
+
+#[inline]
+fn flip_z(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.y, -v.z)
+}
+
+impl Material {
+    #[inline]
+    fn mirrored(&self, wi: Vec3) -> bool {
+        self.two_sided && wi.z < 0.0
+    }
+}
+
+impl BsdfModel for Material {
+    #[inline]
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
+        if self.mirrored(wi) {
+            self.bsdf.eval(flip_z(wi), flip_z(wo))
+        } else {
+            self.bsdf.eval(wi, wo)
+        }
+    }
+    #[inline]
+    fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
+        if self.mirrored(wi) {
+            self.bsdf.pdf(flip_z(wi), flip_z(wo))
+        } else {
+            self.bsdf.pdf(wi, wo)
+        }
+    }
+    #[inline]
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+        if self.mirrored(wi) {
+            self.bsdf.eval_pdf(flip_z(wi), flip_z(wo))
+        } else {
+            self.bsdf.eval_pdf(wi, wo)
+        }
+    }
+    #[inline]
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        if self.mirrored(wi) {
+            self.bsdf.sample(flip_z(wi), u_lobe, u).map(|s| BsdfSample { wo: flip_z(s.wo), ..s })
+        } else {
+            self.bsdf.sample(wi, u_lobe, u)
+        }
+    }
+    #[inline]
+    fn albedo(&self, wi: Vec3) -> Rgb {
+        if self.mirrored(wi) {
+            self.bsdf.albedo(flip_z(wi))
+        } else {
+            self.bsdf.albedo(wi)
+        }
+    }
+}

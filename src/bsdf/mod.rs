@@ -1,0 +1,47 @@
+//! BSDFs: a trait for the contract, a closed enum for dispatch in the inner
+//! loop (no virtual calls per hit).
+//!
+//! # Conventions (all BSDFs)
+//! Directions are unit vectors in the local shading frame: z is the shading
+//! normal, cos θ of a direction is its z. `wi` points toward the previous path
+//! vertex (the camera side), `wo` toward the next one (the light side).
+//! [`BsdfModel::eval`] returns f(wi, wo)·cos θo — **the cosine is included**,
+//! as in Mitsuba 3. [`BsdfModel::pdf`] is per steradian of `wo`.
+//! [`BsdfModel::sample`] takes its random numbers from the caller and returns
+//! `weight = eval(wi, wo) / pdf(wi, wo)` for the direction it chose.
+
+mod diffuse;
+mod material;
+
+pub use diffuse::Diffuse;
+pub use material::{Bsdf, Material};
+
+use glam::{Vec2, Vec3};
+
+use crate::math::Rgb;
+
+/// A direction chosen by a BSDF.
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    /// The sampled direction (local frame).
+    pub wo: Vec3,
+    /// Its density per steradian.
+    pub pdf: f32,
+    /// eval(wi, wo) / pdf.
+    pub weight: Rgb,
+}
+
+/// The contract every BSDF fulfils; see the module docs for conventions.
+/// No method has a default: `sample` and `pdf` must be written as a pair.
+pub trait BsdfModel {
+    /// f(wi, wo)·cos θo.
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb;
+    /// Density per steradian with which `sample(wi, ..)` returns `wo`.
+    fn pdf(&self, wi: Vec3, wo: Vec3) -> f32;
+    /// `(eval, pdf)` in one call (shares work; same values as the two calls).
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32);
+    /// Samples `wo` from one number for the lobe choice and two for the direction.
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample>;
+    /// Directional albedo ∫ f(wi, wo) cos θo dωo, exact where known.
+    fn albedo(&self, wi: Vec3) -> Rgb;
+}

@@ -1,0 +1,123 @@
+//! Image files: linear float EXR (ZIP compressed) via `exr`, sRGB PNG previews
+//! via `image`. Files are written to a temporary name and renamed, so a file
+//! with the final name is always complete.
+
+use std::path::{Path, PathBuf};
+
+use exr::prelude::{
+    AttributeValue, Encoding, Image as ExrImage, Layer, LayerAttributes, SpecificChannels, Text, WritableImage,
+};
+
+use crate::diagnostic::{Diagnostic, Result};
+use crate::math::Rgb;
+
+use super::RgbImage;
+
+fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(format!(".partial-{}", std::process::id()));
+    path.with_file_name(name)
+}
+
+fn commit(temporary: &Path, path: &Path) -> Result<()> {
+    std::fs::rename(temporary, path).map_err(|e| {
+        let _ = std::fs::remove_file(temporary);
+        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
+    })
+}
+
+/// Writes a linear RGB float32 EXR with ZIP compression and string header
+/// attributes (e.g. sample count, scene).
+pub fn write_exr(path: &Path, image: &RgbImage, attributes: &[(&str, String)]) -> Result<()> {
+    let width = image.width as usize;
+    let mut layer_attributes = LayerAttributes::named("");
+    for (key, value) in attributes {
+        layer_attributes.other.insert(Text::from(*key), AttributeValue::Text(Text::from(value.as_str())));
+    }
+    let pixels = &image.pixels;
+    let channels = SpecificChannels::rgb(|pos: exr::math::Vec2<usize>| {
+        let p = pixels[pos.1 * width + pos.0];
+        (p.x, p.y, p.z)
+    });
+    let layer = Layer::new((width, image.height as usize), layer_attributes, Encoding::SMALL_LOSSLESS, channels);
+    let temporary = temporary_path(path);
+    ExrImage::from_layer(layer).write().to_file(&temporary).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
+    })?;
+    commit(&temporary, path)
+}
+
+/// Reads the first RGB(A) layer of an EXR file as linear RGB.
+pub fn read_exr(path: &Path) -> Result<RgbImage> {
+    let result = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| RgbImage::new(resolution.width() as u32, resolution.height() as u32),
+        |image: &mut RgbImage, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+            let i = pos.y() * image.width as usize + pos.x();
+            image.pixels[i] = Rgb::new(r, g, b);
+        },
+    )
+    .map_err(|e| Diagnostic::new(format!("{}: cannot read EXR: {e}", path.display())))?;
+    Ok(result.layer_data.channel_data.pixels)
+}
+
+/// sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1].
+#[inline]
+pub fn srgb_encode(linear: f32) -> f32 {
+    let v = linear.clamp(0.0, 1.0);
+    if v <= 0.0031308 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Writes an 8-bit sRGB PNG preview (values clamped to [0, 1]).
+pub fn write_png(path: &Path, image: &RgbImage) -> Result<()> {
+    let bytes: Vec<u8> = image
+        .pixels
+        .iter()
+        .flat_map(|p| [p.x, p.y, p.z])
+        .map(|v| (srgb_encode(if v.is_finite() { v } else { 0.0 }) * 255.0 + 0.5) as u8)
+        .collect();
+    let temporary = temporary_path(path);
+    ::image::save_buffer_with_format(
+        &temporary,
+        &bytes,
+        image.width,
+        image.height,
+        ::image::ExtendedColorType::Rgb8,
+        ::image::ImageFormat::Png,
+    )
+    .map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
+    })?;
+    commit(&temporary, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trips_exactly() {
+        let mut image = RgbImage::new(5, 3);
+        for (i, p) in image.pixels.iter_mut().enumerate() {
+            *p = Rgb::new(i as f32 * 0.1, 1e-20 * i as f32, 1e20);
+        }
+        let path = std::env::temp_dir().join(format!("penumbra-roundtrip-{}.exr", std::process::id()));
+        write_exr(&path, &image, &[("spp", "4".into())]).unwrap();
+        let back = read_exr(&path).unwrap();
+        std::fs::remove_file(&path).ok();
+        assert_eq!(back, image);
+    }
+
+    #[test]
+    fn srgb_endpoints() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_encode(0.5) - 0.7353569).abs() < 1e-5);
+    }
+}

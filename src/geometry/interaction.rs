@@ -1,0 +1,60 @@
+//! What an integrator knows about a ray's hit point.
+
+use glam::{Vec2, Vec3};
+
+use crate::math::{offset_ray_origin, Frame, Ray};
+
+/// Relative shortening of shadow rays so they stop just before their target
+/// (scale invariant: a fraction of the segment, not a distance).
+pub const SHADOW_EPSILON: f32 = 1e-4;
+
+/// A surface point hit by a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceInteraction {
+    /// Ray parameter of the hit.
+    pub t: f32,
+    /// The point.
+    pub p: Vec3,
+    /// Absolute error bound of `p` per axis.
+    pub p_error: Vec3,
+    /// Unit geometric normal (the shape's orientation, not flipped toward the ray).
+    pub n: Vec3,
+    /// Shading frame (z = shading normal).
+    pub shading: Frame,
+    /// Texture coordinates.
+    pub uv: Vec2,
+    /// Direction toward the ray's origin, world space, unit.
+    pub wi: Vec3,
+    /// Index of the shape hit.
+    pub shape: u32,
+}
+
+impl SurfaceInteraction {
+    /// A ray leaving the surface in direction `d`, starting outside the
+    /// point's error box.
+    #[inline]
+    pub fn spawn_ray(&self, d: Vec3) -> Ray {
+        Ray::new(offset_ray_origin(self.p, self.p_error, self.n, d), d)
+    }
+
+    /// A shadow ray toward `target` (with its own error bound and normal), unit
+    /// direction, stopping short of the target by [`SHADOW_EPSILON`].
+    #[inline]
+    pub fn spawn_ray_to(&self, target: Vec3, target_error: Vec3, target_n: Vec3) -> Ray {
+        let d0 = target - self.p;
+        let from = offset_ray_origin(self.p, self.p_error, self.n, d0);
+        let to = offset_ray_origin(target, target_error, target_n, from - target);
+        let d = to - from;
+        let dist = d.length();
+        let mut ray = Ray::new(from, d / dist);
+        ray.tmax = dist * (1.0 - SHADOW_EPSILON);
+        ray
+    }
+
+    /// A shadow ray toward infinity in direction `d` (directional and
+    /// environment emitters).
+    #[inline]
+    pub fn spawn_ray_infinite(&self, d: Vec3) -> Ray {
+        self.spawn_ray(d)
+    }
+}

@@ -1,0 +1,114 @@
+//! Shapes and their intersection, surface points and area sampling.
+
+mod disk;
+mod interaction;
+mod mesh;
+mod sphere;
+mod triangle;
+
+pub use disk::Disk;
+pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
+pub use mesh::TriangleMesh;
+pub use sphere::{PositionSample, Sphere};
+pub use triangle::{barycentric_point_error, TriangleHit, TriangleRay};
+
+use glam::{Vec2, Vec3};
+
+/// The geometry of one scene shape.
+#[derive(Clone, Debug)]
+pub enum ShapeGeometry {
+    /// Triangles (obj, ply, rectangle, cube).
+    Mesh(TriangleMesh),
+    /// Analytic sphere.
+    Sphere(Sphere),
+    /// Analytic disk.
+    Disk(Disk),
+}
+
+/// A shape of the scene: geometry, material, and the area emitter on it.
+#[derive(Clone, Debug)]
+pub struct Shape {
+    /// Geometry.
+    pub geometry: ShapeGeometry,
+    /// Index into the scene's materials.
+    pub material: u32,
+    /// Index into the scene's emitters when the shape emits.
+    pub emitter: Option<u32>,
+}
+
+impl Shape {
+    /// Surface area.
+    pub fn area(&self) -> f32 {
+        match &self.geometry {
+            ShapeGeometry::Mesh(m) => m.area(),
+            ShapeGeometry::Sphere(s) => s.area(),
+            ShapeGeometry::Disk(d) => d.area,
+        }
+    }
+
+    /// Samples a point on the shape as seen from `reference`, density per
+    /// steradian.
+    #[inline]
+    pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
+        match &self.geometry {
+            ShapeGeometry::Mesh(m) => m.sample_direction(reference, u),
+            ShapeGeometry::Sphere(s) => s.sample_direction(reference, u),
+            ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
+        }
+    }
+
+    /// Density per steradian at `reference` of [`Self::sample_direction`]
+    /// choosing `point`.
+    #[inline]
+    pub fn pdf_direction(&self, reference: Vec3, point: &EmitterPoint) -> f32 {
+        match &self.geometry {
+            ShapeGeometry::Mesh(m) => m.pdf_direction(point),
+            ShapeGeometry::Sphere(s) => s.pdf_direction(reference, point),
+            ShapeGeometry::Disk(d) => d.pdf_direction(point),
+        }
+    }
+}
+
+/// A point on an emitter as seen from a reference point.
+#[derive(Clone, Copy, Debug)]
+pub struct EmitterPoint {
+    /// The point.
+    pub p: Vec3,
+    /// Geometric normal there.
+    pub n: Vec3,
+    /// Distance from the reference point.
+    pub distance: f32,
+    /// Unit direction from the reference point to `p`.
+    pub direction: Vec3,
+}
+
+impl EmitterPoint {
+    /// The point `p` (normal `n`) seen from `reference`.
+    #[inline]
+    pub fn between(reference: Vec3, p: Vec3, n: Vec3) -> Self {
+        let d = p - reference;
+        let distance = d.length();
+        Self { p, n, distance, direction: d / distance }
+    }
+
+    /// The point a unit-direction ray found at distance `t`, normal `n`:
+    /// distance and direction come from the ray itself, not from differences
+    /// of rounded positions, which lose precision for nearby points.
+    #[inline]
+    pub fn hit(p: Vec3, n: Vec3, t: f32, direction: Vec3) -> Self {
+        Self { p, n, distance: t, direction }
+    }
+}
+
+/// Converts a density per unit area at `point` to a density per steradian
+/// at the reference point: pdf_A · d² / |cos θ|, with θ between the
+/// emitter's normal and the direction. This is the one place where area
+/// densities become solid-angle densities.
+#[inline]
+pub fn area_to_solid_angle(pdf_area: f32, point: &EmitterPoint) -> f32 {
+    let cos = point.n.dot(point.direction).abs();
+    if !(cos > 0.0 && point.distance > 0.0) {
+        return 0.0;
+    }
+    pdf_area * point.distance * point.distance / cos
+}

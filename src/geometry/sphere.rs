@@ -1,0 +1,219 @@
+//! Analytic sphere (Mitsuba's `sphere`): exact intersection, exact area, and
+//! solid-angle sampling of the visible cap from outside.
+
+use glam::{DVec3, Vec2, Vec3};
+
+use crate::math::{gamma, Frame, Ray, INV_TWO_PI, PI};
+use crate::sampling::warp;
+
+use super::{area_to_solid_angle, EmitterPoint};
+
+/// A sphere. The geometric normal points outward, or inward with
+/// `flip_normals`.
+#[derive(Clone, Copy, Debug)]
+pub struct Sphere {
+    /// Center (world).
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: f32,
+    /// Normals point inward.
+    pub flip_normals: bool,
+}
+
+/// A point on a shape with its normal and density.
+#[derive(Clone, Copy, Debug)]
+pub struct PositionSample {
+    /// The point.
+    pub p: Vec3,
+    /// Absolute error bound of `p`.
+    pub p_error: Vec3,
+    /// Geometric normal at `p` (oriented like the shape's normals).
+    pub n: Vec3,
+    /// Density with respect to solid angle at the reference point.
+    pub pdf_solid_angle: f32,
+}
+
+impl Sphere {
+    /// Surface area 4πr².
+    pub fn area(&self) -> f32 {
+        4.0 * PI * self.radius * self.radius
+    }
+
+    /// The two roots t0 ≤ t1 of |o + t·d − c| = r in f64, with the
+    /// discriminant from the perpendicular distance (Haines et al., Ray
+    /// Tracing Gems ch. 7), so tiny and distant spheres keep their precision.
+    #[inline]
+    fn roots(&self, ray: &Ray) -> Option<(f64, f64)> {
+        let o = ray.o.as_dvec3();
+        let d = ray.d.as_dvec3();
+        let f = o - self.center.as_dvec3();
+        let r = self.radius as f64;
+        let a = d.length_squared();
+        let b = -f.dot(d);
+        let perp = f + d * (b / a);
+        let disc = r * r - perp.length_squared();
+        if disc < 0.0 {
+            return None;
+        }
+        let c_term = f.length_squared() - r * r;
+        let q = b + b.signum() * (a * disc).sqrt();
+        if q == 0.0 {
+            return Some((0.0, 0.0));
+        }
+        let (x, y) = (c_term / q, q / a);
+        Some(if x < y { (x, y) } else { (y, x) })
+    }
+
+    /// Nearest t in (tmin, tmax) where the ray meets the sphere.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<f32> {
+        let (t0, t1) = self.roots(ray)?;
+        let (tmin, tmax) = (ray.tmin as f64, ray.tmax as f64);
+        // Accept t only beyond its own rounding error (relative to |o − c|/|d|).
+        let eps = (ray.o - self.center).length() as f64 / ray.d.length() as f64 * 1e-9;
+        for t in [t0, t1] {
+            if t > tmin.max(eps) && t < tmax {
+                return Some(t as f32);
+            }
+        }
+        None
+    }
+
+    /// The surface point of a hit at ray parameter t: the root is solved
+    /// again in f64 (t itself is only f32) and the point re-projected onto the
+    /// sphere: (p, error bound, geometric normal).
+    #[inline]
+    pub fn surface_point(&self, ray: &Ray, t: f32) -> (Vec3, Vec3, Vec3) {
+        let t = match self.roots(ray) {
+            Some((t0, t1)) => {
+                if (t0 - t as f64).abs() <= (t1 - t as f64).abs() {
+                    t0
+                } else {
+                    t1
+                }
+            }
+            None => t as f64,
+        };
+        let local = ray.o.as_dvec3() - self.center.as_dvec3() + ray.d.as_dvec3() * t;
+        self.point_from_direction(normalize_or_z(local))
+    }
+
+    /// Point at unit direction `dir` from the center, with error bound and
+    /// oriented normal.
+    #[inline]
+    fn point_from_direction(&self, dir: DVec3) -> (Vec3, Vec3, Vec3) {
+        let local = dir * self.radius as f64;
+        let p = (self.center.as_dvec3() + local).as_vec3();
+        let p_error = local.abs().as_vec3() * gamma(5) + p.abs() * gamma(2);
+        let n = dir.as_vec3();
+        (p, p_error, if self.flip_normals { -n } else { n })
+    }
+
+    /// Samples a point as seen from `reference`: uniformly inside the cone of
+    /// the visible cap when outside (pbrt-v4 `Sphere::Sample`), uniformly by
+    /// area when inside. The density is per steradian at `reference`.
+    pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
+        let to_center = self.center.as_dvec3() - reference.as_dvec3();
+        let dist2 = to_center.length_squared();
+        let r = self.radius as f64;
+        if dist2 <= r * r * (1.0 + 1e-6) {
+            return self.sample_area_as_solid_angle(reference, u);
+        }
+        let dist = dist2.sqrt();
+        let sin_max = r / dist;
+        let sin2_max = sin_max * sin_max;
+        let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+        let mut one_minus_cos_max = 1.0 - cos_max;
+        let mut cos_theta = (cos_max - 1.0) * u.x as f64 + 1.0;
+        let mut sin2_theta = 1.0 - cos_theta * cos_theta;
+        if sin2_max < 0.00068523 {
+            // sin²(1.5°): Taylor expansion keeps tiny cones accurate.
+            sin2_theta = sin2_max * u.x as f64;
+            cos_theta = (1.0 - sin2_theta).sqrt();
+            one_minus_cos_max = sin2_max / 2.0;
+        }
+        // Angle α from the center to the sampled point, seen from the center.
+        let cos_alpha = sin2_theta / sin_max + cos_theta * (1.0 - sin2_theta / sin2_max).max(0.0).sqrt();
+        let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
+        let phi = u.y as f64 * 2.0 * std::f64::consts::PI;
+        let w = DVec3::new(sin_alpha * phi.cos(), sin_alpha * phi.sin(), cos_alpha);
+        let frame = Frame::from_normal((to_center / dist).as_vec3());
+        let n = -(frame.s.as_dvec3() * w.x + frame.t.as_dvec3() * w.y + frame.n.as_dvec3() * w.z);
+        let (p, p_error, n) = self.point_from_direction(normalize_or_z(n));
+        Some(PositionSample { p, p_error, n, pdf_solid_angle: (INV_TWO_PI as f64 / one_minus_cos_max) as f32 })
+    }
+
+    /// Density per steradian at `reference` of [`Self::sample_direction`]
+    /// choosing `point`.
+    pub fn pdf_direction(&self, reference: Vec3, point: &EmitterPoint) -> f32 {
+        let to_center = self.center.as_dvec3() - reference.as_dvec3();
+        let dist2 = to_center.length_squared();
+        let r = self.radius as f64;
+        if dist2 <= r * r * (1.0 + 1e-6) {
+            return area_to_solid_angle(1.0 / self.area(), point);
+        }
+        let sin2_max = r * r / dist2;
+        let one_minus_cos_max =
+            if sin2_max < 0.00068523 { sin2_max / 2.0 } else { 1.0 - (1.0 - sin2_max).max(0.0).sqrt() };
+        (INV_TWO_PI as f64 / one_minus_cos_max) as f32
+    }
+
+    fn sample_area_as_solid_angle(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
+        let dir = warp::sample_uniform_sphere(u).as_dvec3();
+        let (p, p_error, n) = self.point_from_direction(dir);
+        let pdf = area_to_solid_angle(1.0 / self.area(), &EmitterPoint::between(reference, p, n));
+        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf })
+    }
+}
+
+fn normalize_or_z(v: DVec3) -> DVec3 {
+    let l = v.length();
+    if l > 0.0 && l.is_finite() {
+        v / l
+    } else {
+        DVec3::Z
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intersects_from_outside_and_inside() {
+        let s = Sphere { center: Vec3::new(0.0, 0.0, -5.0), radius: 1.0, flip_normals: false };
+        let t = s.intersect(&Ray::new(Vec3::ZERO, -Vec3::Z)).unwrap();
+        assert!((t - 4.0).abs() < 1e-6);
+        let inside = Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::X);
+        assert!((s.intersect(&inside).unwrap() - 1.0).abs() < 1e-6);
+        assert!(s.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).is_none());
+        let (p, _, n) = s.surface_point(&Ray::new(Vec3::ZERO, -Vec3::Z), t);
+        assert!((p - Vec3::new(0.0, 0.0, -4.0)).length() < 1e-6 && (n - Vec3::Z).length() < 1e-6);
+    }
+
+    #[test]
+    fn tiny_distant_sphere_is_hit_precisely() {
+        let s = Sphere { center: Vec3::new(0.0, 0.0, -1000.0), radius: 1e-4, flip_normals: false };
+        let ray = Ray::new(Vec3::new(3e-5, 0.0, 0.0), -Vec3::Z);
+        let t = s.intersect(&ray).unwrap();
+        let exact = 1000.0 - (1e-8f64 - 9e-10).sqrt();
+        assert!((t as f64 - exact).abs() <= 1000.0 * f32::EPSILON as f64, "t within an ulp");
+        let (p, p_error, n) = s.surface_point(&ray, t);
+        let exact_p = glam::DVec3::new(3e-5, 0.0, -exact);
+        assert!(((p.as_dvec3() - exact_p).abs().cmple(p_error.as_dvec3())).all(), "within its error bound");
+        assert!((n - Vec3::new(0.3, 0.0, 0.91f32.sqrt())).length() < 1e-4, "{n:?}");
+    }
+
+    #[test]
+    fn cone_samples_land_on_the_visible_cap_with_consistent_pdf() {
+        let s = Sphere { center: Vec3::new(0.0, 0.0, 3.0), radius: 0.5, flip_normals: false };
+        for i in 0..64 {
+            let u = Vec2::new((i % 8) as f32 / 8.0 + 0.05, (i / 8) as f32 / 8.0 + 0.05);
+            let ps = s.sample_direction(Vec3::ZERO, u).unwrap();
+            assert!(((ps.p - s.center).length() - 0.5).abs() < 1e-5);
+            assert!(ps.n.dot(-ps.p) >= -1e-4, "sampled point faces the reference");
+            let pdf = s.pdf_direction(Vec3::ZERO, &EmitterPoint::between(Vec3::ZERO, ps.p, ps.n));
+            assert!((pdf - ps.pdf_solid_angle).abs() <= 1e-4 * pdf);
+        }
+    }
+}

@@ -1,0 +1,25 @@
+//! # penumbra
+//!
+//! A physically based Monte Carlo path tracer that reads Mitsuba 3 scenes.
+//! It estimates the rendering equation
+//!
+//! L_o(x, ω_o) = L_e(x, ω_o) + ∫_Ω f(x, ω_i, ω_o) L_i(x, ω_i) cos θ_i dω_i
+//!
+//! by path tracing with next-event estimation and multiple importance
+//! sampling. Layers point down: `math` → `sampling`, `geometry` → `bsdf`,
+//! `light`, `accel` → `scene`, `integrator` → `loader`, `render`, `film` →
+//! the CLI in `main.rs`.
+
+pub mod accel;
+pub mod bsdf;
+pub mod diagnostic;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
+pub mod light;
+pub mod loader;
+pub mod math;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+pub mod stats;

@@ -1,0 +1,725 @@
+//! Scene assembly: Mitsuba plugins → penumbra's scene, with Mitsuba's
+//! parameter names, defaults and conventions. Unsupported plugins and unknown
+//! parameters are errors naming the file, line and what is supported.
+//!
+//! All world-space data is moved into *render space*, the world translated so
+//! the camera sits at the origin (computed in f64), so a scene far from the
+//! origin keeps the precision of one at the origin.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::{DAffine3, DMat3, DMat4, DVec3, Mat3, Vec3};
+
+use crate::accel::Accel;
+use crate::bsdf::{Bsdf, Diffuse, Material};
+use crate::diagnostic::{Diagnostic, Result};
+use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
+use crate::integrator::{DirectIntegrator, Integrator, PathIntegrator};
+use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, PointLight, SpotLight};
+use crate::math::Rgb;
+use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
+
+use super::mesh_io::{self, MeshData};
+use super::props::{describe, Props};
+use super::xml::{self, SceneObject};
+
+/// Which sampler the scene asked for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SamplerKind {
+    /// `independent`.
+    Independent,
+}
+
+/// A scene ready to render, with the settings its file gave.
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Samples per pixel (`sample_count`).
+    pub spp: u32,
+    /// Sampler seed.
+    pub seed: u64,
+    /// Sampler type.
+    pub sampler: SamplerKind,
+    /// Warnings collected while loading.
+    pub warnings: Vec<Diagnostic>,
+    /// The scene file.
+    pub source: PathBuf,
+    /// Time spent parsing and loading meshes.
+    pub load_time: Duration,
+    /// Time spent building the BVHs.
+    pub bvh_time: Duration,
+}
+
+/// Loads a Mitsuba 3 XML scene; `overrides` are `-D name=value` definitions.
+pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
+    let start = Instant::now();
+    let tree = xml::parse_file(path, overrides)?;
+    build(tree, path, start)
+}
+
+/// Loads a scene from a string; relative paths resolve against
+/// `virtual_path`'s directory.
+pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
+    let start = Instant::now();
+    let tree = xml::parse_str(text, virtual_path, overrides)?;
+    build(tree, virtual_path, start)
+}
+
+/// Largest film accepted (pixels): the film keeps 56 bytes of statistics per pixel.
+const MAX_FILM_PIXELS: u64 = 1 << 28;
+
+const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf"];
+const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
+const BSDFS: &str = "diffuse, twosided";
+const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant";
+const INTEGRATORS: &str = "path, direct";
+
+struct SensorSettings {
+    to_world: DMat4,
+    tan_half_fov_x: f64,
+    near_clip: f64,
+    far_clip: f64,
+    width: u32,
+    height: u32,
+}
+
+struct Builder {
+    warnings: Vec<Diagnostic>,
+    /// World position of the render-space origin (the camera).
+    offset: DVec3,
+    materials: Vec<Material>,
+    material_cache: HashMap<*const SceneObject, u32>,
+    default_material: Option<u32>,
+    shapes: Vec<Shape>,
+    emitters: Vec<Emitter>,
+    environment: Option<u32>,
+}
+
+fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<LoadedScene> {
+    let root = tree.root.clone();
+    let mut builder = Builder {
+        warnings: tree.warnings,
+        offset: DVec3::ZERO,
+        materials: Vec::new(),
+        material_cache: HashMap::new(),
+        default_material: None,
+        shapes: Vec::new(),
+        emitters: Vec::new(),
+        environment: None,
+    };
+    for child in &root.children {
+        if !ROOT_OBJECTS.contains(&child.object.tag.as_str()) {
+            return Err(Diagnostic::at(
+                child.location.clone(),
+                format!(
+                    "unsupported object {} in <scene>; supported: {}",
+                    describe(&child.object),
+                    ROOT_OBJECTS.iter().map(|t| format!("<{t}>")).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+    }
+    let root_props = Props::new(&root);
+
+    let sensors = root_props.children("sensor");
+    if sensors.len() > 1 {
+        builder
+            .warnings
+            .push(Diagnostic::at(sensors[1].location.clone(), "more than one <sensor>: rendering with the first one"));
+    }
+    let mut sampler = (SamplerKind::Independent, 4u32, 0u64);
+    let sensor = match sensors.first() {
+        Some(s) => {
+            let (settings, sampler_settings) = builder.sensor(s)?;
+            sampler = sampler_settings;
+            builder.offset = settings.to_world.w_axis.truncate();
+            Some(settings)
+        }
+        None => None,
+    };
+
+    let integrators = root_props.children("integrator");
+    if integrators.len() > 1 {
+        return Err(Diagnostic::at(integrators[1].location.clone(), "more than one <integrator>"));
+    }
+    let integrator = match integrators.first() {
+        Some(i) => builder.integrator(i)?,
+        None => Integrator::Path(PathIntegrator::default()),
+    };
+
+    for bsdf in root_props.children("bsdf") {
+        builder.material(bsdf)?;
+    }
+    for shape in root_props.children("shape") {
+        builder.shape(shape)?;
+    }
+    for emitter in root_props.children("emitter") {
+        builder.emitter(emitter)?;
+    }
+    root_props.finish()?;
+
+    let bounds = scene_bounds(&builder.shapes);
+    let camera = match sensor {
+        Some(s) => builder.camera(&s),
+        None => {
+            builder.warnings.push(Diagnostic::at(
+                root.location.clone(),
+                "no <sensor>: using a 45° perspective camera that sees the whole scene (Mitsuba's default)",
+            ));
+            default_camera(bounds)
+        }
+    };
+    if builder.emitters.is_empty() {
+        builder
+            .warnings
+            .push(Diagnostic::at(root.location.clone(), "the scene has no emitters: the image will be black"));
+    }
+    let load_time = start.elapsed();
+    let accel = Accel::build(&builder.shapes);
+    let bvh_time = accel.stats.build_time;
+    let scene = Scene {
+        shapes: builder.shapes,
+        materials: builder.materials,
+        emitters: builder.emitters,
+        environment: builder.environment,
+        accel,
+        camera,
+        bounds,
+    };
+    Ok(LoadedScene {
+        scene,
+        integrator,
+        spp: sampler.1,
+        seed: sampler.2,
+        sampler: sampler.0,
+        warnings: builder.warnings,
+        source: path.to_path_buf(),
+        load_time,
+        bvh_time,
+    })
+}
+
+fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for shape in shapes {
+        match &shape.geometry {
+            ShapeGeometry::Mesh(m) => {
+                for p in &m.positions {
+                    if p.is_finite() {
+                        lo = lo.min(*p);
+                        hi = hi.max(*p);
+                    }
+                }
+            }
+            ShapeGeometry::Sphere(s) => {
+                lo = lo.min(s.center - Vec3::splat(s.radius));
+                hi = hi.max(s.center + Vec3::splat(s.radius));
+            }
+            ShapeGeometry::Disk(d) => {
+                let (a, b) = d.bounds();
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+    }
+    if lo.x > hi.x {
+        (Vec3::ZERO, Vec3::ZERO)
+    } else {
+        (lo, hi)
+    }
+}
+
+/// Mitsuba's camera for scenes without a sensor: 45° fov, looking along +z at
+/// the bounding box from in front of its min-z face.
+fn default_camera((lo, hi): (Vec3, Vec3)) -> PerspectiveCamera {
+    let center = (lo + hi) * 0.5;
+    let extent = (hi - lo).max_element().max(1e-3);
+    let distance = extent / (2.0 * (22.5f32).to_radians().tan());
+    PerspectiveCamera {
+        width: 768,
+        height: 576,
+        origin: Vec3::new(center.x, center.y, lo.z - distance),
+        frame: Mat3::IDENTITY,
+        tan_half_fov_x: (22.5f32).to_radians().tan(),
+        near_clip: distance / 100.0,
+        far_clip: extent * 5.0 + distance,
+    }
+}
+
+impl Builder {
+    fn warn(&mut self, props: &Props, message: impl AsRef<str>) {
+        self.warnings.push(props.error(message));
+    }
+
+    /// World → render space.
+    fn to_render(&self, m: DMat4) -> DMat4 {
+        DMat4::from_translation(-self.offset) * m
+    }
+
+    fn sensor(&mut self, obj: &SceneObject) -> Result<(SensorSettings, (SamplerKind, u32, u64))> {
+        let props = Props::new(obj);
+        if obj.plugin_type != "perspective" {
+            return Err(props.error("unsupported sensor type; supported: perspective"));
+        }
+        let to_world = props.transform("to_world")?;
+        let m3 = DMat3::from_mat4(to_world);
+        if !(m3.determinant().abs() > 0.0) {
+            return Err(props.error("'to_world' is singular"));
+        }
+        let film = props.child("film")?;
+        let (width, height) = match film {
+            Some(f) => self.film(f)?,
+            None => (768, 576),
+        };
+        let aspect = width as f64 / height as f64;
+        let fov_x = if props.has("focal_length") && props.has("fov") {
+            return Err(props.error("give either 'fov' or 'focal_length', not both"));
+        } else if props.has("fov") {
+            let fov = props.float("fov", 0.0)?;
+            if !(fov > 0.0 && fov < 180.0) {
+                return Err(props.error(format!("'fov' must be in (0, 180) degrees, got {fov}")));
+            }
+            let axis = match props.choice("fov_axis", "x", &["x", "y", "diagonal", "smaller", "larger"])?.as_str() {
+                "y" => FovAxis::Y,
+                "diagonal" => FovAxis::Diagonal,
+                "smaller" => FovAxis::Smaller,
+                "larger" => FovAxis::Larger,
+                _ => FovAxis::X,
+            };
+            horizontal_fov(fov, axis, aspect)
+        } else {
+            let text = props.string("focal_length", "50mm")?;
+            let mm: f64 = text.trim().trim_end_matches("mm").trim().parse().map_err(|_| {
+                props.error(format!("'focal_length' must be a length in mm such as \"50mm\", got '{text}'"))
+            })?;
+            if !(mm > 0.0 && mm.is_finite()) {
+                return Err(props.error(format!("'focal_length' must be positive, got {mm}")));
+            }
+            let diagonal_fov = 2.0 * ((36f64 * 36.0 + 24.0 * 24.0).sqrt() / (2.0 * mm)).atan().to_degrees();
+            horizontal_fov(diagonal_fov, FovAxis::Diagonal, aspect)
+        };
+        let near_clip = props.float("near_clip", 1e-2)?;
+        let far_clip = props.float("far_clip", 1e4)?;
+        if !(near_clip > 0.0 && far_clip > near_clip) {
+            return Err(props
+                .error(format!("need 0 < near_clip < far_clip, got near_clip = {near_clip}, far_clip = {far_clip}")));
+        }
+        let sampler = match props.child("sampler")? {
+            Some(s) => self.sampler(s)?,
+            None => (SamplerKind::Independent, 4, 0),
+        };
+        props.finish()?;
+        let settings = SensorSettings {
+            to_world,
+            tan_half_fov_x: (fov_x.to_radians() / 2.0).tan(),
+            near_clip,
+            far_clip,
+            width,
+            height,
+        };
+        Ok((settings, sampler))
+    }
+
+    fn camera(&self, s: &SensorSettings) -> PerspectiveCamera {
+        let m = self.to_render(s.to_world);
+        PerspectiveCamera {
+            width: s.width,
+            height: s.height,
+            origin: m.w_axis.truncate().as_vec3(),
+            frame: DMat3::from_mat4(m).as_mat3(),
+            tan_half_fov_x: s.tan_half_fov_x as f32,
+            near_clip: s.near_clip as f32,
+            far_clip: s.far_clip as f32,
+        }
+    }
+
+    fn film(&mut self, obj: &SceneObject) -> Result<(u32, u32)> {
+        let props = Props::new(obj);
+        if obj.plugin_type != "hdrfilm" {
+            return Err(props.error("unsupported film type; supported: hdrfilm"));
+        }
+        let width = props.integer_in("width", 768, 1, 1 << 20)? as u32;
+        let height = props.integer_in("height", 576, 1, 1 << 20)? as u32;
+        if width as u64 * height as u64 > MAX_FILM_PIXELS {
+            return Err(props.error(format!(
+                "a {width}×{height} film needs {} GiB of sample statistics; the limit is {MAX_FILM_PIXELS} pixels",
+                (width as u64 * height as u64 * 56) >> 30
+            )));
+        }
+        props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
+        props.choice("component_format", "float32", &["float16", "float32"])?;
+        props.choice("file_format", "openexr", &["openexr", "exr"])?;
+        if let Some(filter) = props.child("rfilter")? {
+            let fp = Props::new(filter);
+            match filter.plugin_type.as_str() {
+                "box" => {
+                    let radius = fp.float("radius", 0.5)?;
+                    if radius != 0.5 {
+                        self.warn(&fp, "box filters other than radius 0.5 are rendered as radius 0.5");
+                    }
+                }
+                "gaussian" | "tent" | "mitchell" | "catmullrom" | "lanczos" => {
+                    for name in ["stddev", "radius", "B", "C", "lobes"] {
+                        fp.float_opt(name)?;
+                    }
+                    self.warn(&fp, "this reconstruction filter is approximated by a box filter (pixel averages)");
+                }
+                _ => return Err(fp.error("unsupported rfilter; supported: box (gaussian, tent, mitchell, catmullrom, lanczos are approximated by box)")),
+            }
+            fp.finish()?;
+        }
+        props.finish()?;
+        Ok((width, height))
+    }
+
+    fn sampler(&mut self, obj: &SceneObject) -> Result<(SamplerKind, u32, u64)> {
+        let props = Props::new(obj);
+        let spp = props.integer_in("sample_count", 4, 1, u32::MAX as i64)? as u32;
+        let seed = props.integer_in("seed", 0, 0, i64::MAX)? as u64;
+        match obj.plugin_type.as_str() {
+            "independent" => {}
+            "stratified" | "multijitter" | "orthogonal" | "ldsampler" => {
+                props.boolean("jitter", true)?;
+                props.float_opt("strength")?;
+                self.warn(&props, "this sampler is not implemented yet: using 'independent'");
+            }
+            _ => return Err(props.error("unsupported sampler; supported: independent")),
+        }
+        props.finish()?;
+        Ok((SamplerKind::Independent, spp, seed))
+    }
+
+    fn integrator(&mut self, obj: &SceneObject) -> Result<Integrator> {
+        let props = Props::new(obj);
+        let integrator = match obj.plugin_type.as_str() {
+            "path" => {
+                let max_depth = props.integer_in("max_depth", -1, -1, u32::MAX as i64 - 1)?;
+                let rr_depth = props.integer_in("rr_depth", 5, 1, u32::MAX as i64)? as u32;
+                let hide_emitters = props.boolean("hide_emitters", false)?;
+                Integrator::Path(PathIntegrator {
+                    max_depth: if max_depth < 0 { u32::MAX } else { max_depth as u32 },
+                    rr_depth,
+                    hide_emitters,
+                })
+            }
+            "direct" => {
+                let shading = props.integer_in("shading_samples", 1, 0, 1 << 16)? as u32;
+                let emitter_samples = props.integer_in("emitter_samples", shading as i64, 0, 1 << 16)? as u32;
+                let bsdf_samples = props.integer_in("bsdf_samples", shading as i64, 0, 1 << 16)? as u32;
+                let hide_emitters = props.boolean("hide_emitters", false)?;
+                Integrator::Direct(DirectIntegrator { emitter_samples, bsdf_samples, hide_emitters })
+            }
+            _ => return Err(props.error(format!("unsupported integrator; supported: {INTEGRATORS}"))),
+        };
+        props.finish()?;
+        Ok(integrator)
+    }
+
+    /// The material index of a `<bsdf>` (built once per object).
+    fn material(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
+        let key = Arc::as_ptr(obj);
+        if let Some(&index) = self.material_cache.get(&key) {
+            return Ok(index);
+        }
+        let material = if obj.plugin_type == "twosided" {
+            let props = Props::new(obj);
+            let nested = props.children("bsdf");
+            if nested.len() != 1 {
+                return Err(props.error(format!(
+                    "expected exactly one nested <bsdf>, got {} (different front and back BSDFs are not supported)",
+                    nested.len()
+                )));
+            }
+            if nested[0].plugin_type == "twosided" {
+                return Err(Diagnostic::at(
+                    nested[0].location.clone(),
+                    "<bsdf type=\"twosided\"> cannot be nested in another twosided",
+                ));
+            }
+            let bsdf = self.bsdf_model(nested[0])?;
+            props.finish()?;
+            Material { bsdf, two_sided: true }
+        } else {
+            Material { bsdf: self.bsdf_model(obj)?, two_sided: false }
+        };
+        let index = self.materials.len() as u32;
+        self.materials.push(material);
+        self.material_cache.insert(key, index);
+        Ok(index)
+    }
+
+    fn bsdf_model(&mut self, obj: &SceneObject) -> Result<Bsdf> {
+        let props = Props::new(obj);
+        let bsdf = match obj.plugin_type.as_str() {
+            "diffuse" => Bsdf::Diffuse(Diffuse { reflectance: props.reflectance("reflectance", Rgb::splat(0.5))? }),
+            _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
+        };
+        props.finish()?;
+        Ok(bsdf)
+    }
+
+    fn default_material(&mut self) -> u32 {
+        *self.default_material.get_or_insert_with(|| {
+            self.materials
+                .push(Material { bsdf: Bsdf::Diffuse(Diffuse { reflectance: Rgb::splat(0.5) }), two_sided: false });
+            self.materials.len() as u32 - 1
+        })
+    }
+
+    fn shape(&mut self, obj: &Arc<SceneObject>) -> Result<()> {
+        let props = Props::new(obj);
+        let to_world = self.to_render(props.transform("to_world")?);
+        let flip_normals = props.boolean("flip_normals", false)?;
+        let geometry = match obj.plugin_type.as_str() {
+            "obj" | "ply" => {
+                let filename = props
+                    .string_opt("filename")?
+                    .ok_or_else(|| props.error("missing required parameter 'filename' (<string>)"))?;
+                let face_normals = props.boolean("face_normals", false)?;
+                let flip_tex_coords =
+                    if obj.plugin_type == "obj" { props.boolean("flip_tex_coords", true)? } else { false };
+                let path = obj.resolve_file(&filename).ok_or_else(|| {
+                    props.error(format!(
+                        "mesh file '{filename}' not found (searched: {})",
+                        obj.search_paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                    ))
+                })?;
+                let mut data =
+                    if obj.plugin_type == "obj" { mesh_io::load_obj(&path) } else { mesh_io::load_ply(&path) }
+                        .map_err(|e| {
+                            Diagnostic::new(format!("{}: {e}", props.describe())).with_location(obj.location.clone())
+                        })?;
+                if flip_tex_coords {
+                    if let Some(uvs) = &mut data.uvs {
+                        for uv in uvs.iter_mut() {
+                            uv.y = 1.0 - uv.y;
+                        }
+                    }
+                }
+                match self.mesh(&props, data, to_world, face_normals, true, flip_normals)? {
+                    Some(mesh) => ShapeGeometry::Mesh(mesh),
+                    None => return props.finish(),
+                }
+            }
+            "rectangle" | "cube" => {
+                let data = if obj.plugin_type == "cube" { mesh_io::cube() } else { mesh_io::rectangle() };
+                match self.mesh(&props, data, to_world, true, false, flip_normals)? {
+                    Some(mesh) => ShapeGeometry::Mesh(mesh),
+                    None => return props.finish(),
+                }
+            }
+            "sphere" => {
+                let center = props.point_opt("center")?.unwrap_or(DVec3::ZERO);
+                let radius = props.float("radius", 1.0)?;
+                if !(radius > 0.0) {
+                    return Err(props.error(format!("'radius' must be positive, got {radius}")));
+                }
+                let scales = [DVec3::X, DVec3::Y, DVec3::Z].map(|a| to_world.transform_vector3(a).length());
+                let scale = scales[0];
+                if scales.iter().any(|s| (s - scale).abs() > 1e-5 * scale) || !(scale > 0.0) {
+                    return Err(props.error("a sphere's 'to_world' must scale uniformly (use 'radius')"));
+                }
+                let c = to_world.transform_point3(center);
+                let r = (radius * scale) as f32;
+                if !(r > 0.0 && r.is_finite()) {
+                    return Err(
+                        props.error(format!("radius {} is not representable in single precision", radius * scale))
+                    );
+                }
+                ShapeGeometry::Sphere(Sphere { center: c.as_vec3(), radius: r, flip_normals })
+            }
+            "disk" => {
+                let affine = DAffine3::from_mat4(to_world);
+                let disk = Disk::new(affine, flip_normals)
+                    .ok_or_else(|| props.error("'to_world' collapses the disk to zero area"))?;
+                ShapeGeometry::Disk(disk)
+            }
+            _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
+        };
+
+        let material = match props.child("bsdf")? {
+            Some(b) => self.material(b)?,
+            None => self.default_material(),
+        };
+        let shape_index = self.shapes.len() as u32;
+        let emitter = match props.child("emitter")? {
+            Some(e) => {
+                let ep = Props::new(e);
+                if e.plugin_type != "area" {
+                    return Err(ep.error("only 'area' emitters can be attached to a shape"));
+                }
+                let radiance = ep.color_nonnegative("radiance", Rgb::ONE)?;
+                ep.finish()?;
+                self.emitters.push(Emitter::Area(AreaLight { shape: shape_index, radiance }));
+                Some(self.emitters.len() as u32 - 1)
+            }
+            None => None,
+        };
+        props.finish()?;
+        let mut shape = Shape { geometry, material, emitter };
+        if emitter.is_some() {
+            if let ShapeGeometry::Mesh(mesh) = &mut shape.geometry {
+                mesh.prepare_sampling();
+            }
+        }
+        self.shapes.push(shape);
+        Ok(())
+    }
+
+    /// Moves mesh data to render space, drops degenerate triangles (with a
+    /// warning that counts them), and sets up normals the way Mitsuba does:
+    /// file normals if present, else angle-weighted vertex normals unless
+    /// `face_normals`. None when no triangle survives.
+    fn mesh(
+        &mut self,
+        props: &Props,
+        mut data: MeshData,
+        to_world: DMat4,
+        face_normals: bool,
+        compute_normals: bool,
+        flip_normals: bool,
+    ) -> Result<Option<TriangleMesh>> {
+        for p in data.positions.iter_mut() {
+            *p = to_world.transform_point3(p.as_dvec3()).as_vec3();
+        }
+        let normal_matrix = DMat3::from_mat4(to_world).inverse().transpose();
+        let vertex_count = data.positions.len();
+        let mut non_finite = 0usize;
+        let mut zero_area = 0usize;
+        data.triangles.retain(|t| {
+            let [a, b, c] = t.map(|i| data.positions[i as usize]);
+            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+                non_finite += 1;
+                return false;
+            }
+            let area2 = (b - a).cross(c - a).length_squared();
+            if !(area2 > 0.0 && area2.is_finite()) {
+                zero_area += 1;
+                return false;
+            }
+            true
+        });
+        if non_finite + zero_area > 0 {
+            self.warn(
+                props,
+                format!(
+                    "skipped {} degenerate triangles ({zero_area} with zero area, {non_finite} with non-finite vertices)",
+                    non_finite + zero_area
+                ),
+            );
+        }
+        if data.triangles.is_empty() {
+            self.warn(props, "no valid triangles left: the shape is ignored");
+            return Ok(None);
+        }
+        if face_normals {
+            data.normals = None;
+        } else if let Some(normals) = &mut data.normals {
+            let mut invalid = 0usize;
+            for n in normals.iter_mut() {
+                let t = (normal_matrix * n.as_dvec3()).as_vec3();
+                let len = t.length();
+                *n = if len > 0.0 && len.is_finite() {
+                    t / len
+                } else {
+                    invalid += 1;
+                    Vec3::ZERO
+                };
+            }
+            if invalid > 0 {
+                self.warn(props, format!("{invalid} zero or non-finite vertex normals: the face normal is used there"));
+            }
+        } else if compute_normals {
+            let invalid = mesh_io::compute_vertex_normals(&mut data);
+            if invalid > 0 {
+                self.warn(props, format!("{invalid} vertices without a valid computed normal"));
+            }
+        }
+        if let (true, Some(normals)) = (flip_normals, &mut data.normals) {
+            for n in normals.iter_mut() {
+                *n = -*n;
+            }
+        }
+        debug_assert!(data.positions.len() == vertex_count);
+        Ok(Some(TriangleMesh::new(data.positions, data.normals, data.uvs, data.triangles, flip_normals)))
+    }
+
+    fn emitter(&mut self, obj: &SceneObject) -> Result<()> {
+        let props = Props::new(obj);
+        let emitter = match obj.plugin_type.as_str() {
+            "point" => {
+                let intensity = props.color_nonnegative("intensity", Rgb::ONE)?;
+                let position = match (props.point_opt("position")?, props.transform_opt("to_world")?) {
+                    (Some(_), Some(_)) => return Err(props.error("give either 'position' or 'to_world', not both")),
+                    (Some(p), None) => p,
+                    (None, Some(m)) => m.w_axis.truncate(),
+                    (None, None) => DVec3::ZERO,
+                };
+                Emitter::Point(PointLight { position: (position - self.offset).as_vec3(), intensity })
+            }
+            "spot" => {
+                let intensity = props.color_nonnegative("intensity", Rgb::ONE)?;
+                let cutoff = props.float("cutoff_angle", 20.0)?;
+                if !(cutoff > 0.0 && cutoff <= 180.0) {
+                    return Err(props.error(format!("'cutoff_angle' must be in (0, 180] degrees, got {cutoff}")));
+                }
+                let beam = props.float("beam_width", cutoff * 0.75)?;
+                if !(beam >= 0.0 && beam <= cutoff) {
+                    return Err(
+                        props.error(format!("'beam_width' must be in [0, cutoff_angle = {cutoff}], got {beam}"))
+                    );
+                }
+                let m = self.to_render(props.transform("to_world")?);
+                let axis = m.transform_vector3(DVec3::Z);
+                if !(axis.length() > 0.0) {
+                    return Err(props.error("'to_world' collapses the spot direction"));
+                }
+                Emitter::Spot(SpotLight {
+                    position: m.w_axis.truncate().as_vec3(),
+                    axis: axis.normalize().as_vec3(),
+                    intensity,
+                    cutoff: cutoff.to_radians() as f32,
+                    beam_width: beam.to_radians() as f32,
+                })
+            }
+            "directional" => {
+                let irradiance = props.color_nonnegative("irradiance", Rgb::ONE)?;
+                let direction = match (props.vector_opt("direction")?, props.transform_opt("to_world")?) {
+                    (Some(_), Some(_)) => return Err(props.error("give either 'direction' or 'to_world', not both")),
+                    (Some(d), None) => d,
+                    (None, Some(m)) => m.transform_vector3(DVec3::Z),
+                    (None, None) => DVec3::Z,
+                };
+                if !(direction.length() > 0.0) {
+                    return Err(props.error("the light direction is zero"));
+                }
+                Emitter::Directional(DirectionalLight { direction: direction.normalize().as_vec3(), irradiance })
+            }
+            "constant" => {
+                let radiance = props.color_nonnegative("radiance", Rgb::ONE)?;
+                Emitter::Constant(ConstantLight { radiance })
+            }
+            "area" => return Err(props.error("an 'area' emitter must be nested inside a <shape>")),
+            _ => return Err(props.error(format!("unsupported emitter type; supported: {EMITTERS}"))),
+        };
+        props.finish()?;
+        if emitter.is_environment() {
+            if self.environment.is_some() {
+                return Err(props_error(obj, "only one environment emitter (constant, envmap) is allowed"));
+            }
+            self.environment = Some(self.emitters.len() as u32);
+        }
+        self.emitters.push(emitter);
+        Ok(())
+    }
+}
+
+fn props_error(obj: &SceneObject, message: &str) -> Diagnostic {
+    Diagnostic::at(obj.location.clone(), format!("{}: {message}", describe(obj)))
+}

@@ -1,0 +1,13 @@
+//! Reading scenes: Mitsuba 3 XML ([`xml`]), meshes ([`mesh_io`]), and the
+//! assembly of a [`crate::scene::Scene`] from them ([`load_file`]).
+//!
+//! Assembly decides what a render needs: triangle and analytic BVHs are built
+//! only for the primitives present, area sampling tables only for emissive
+//! meshes, and light sampling is skipped when there is nothing to sample.
+
+mod builder;
+pub mod mesh_io;
+mod props;
+pub mod xml;
+
+pub use builder::{load_file, load_str, LoadedScene, SamplerKind};

@@ -1,0 +1,299 @@
+//! Typed, checked access to a plugin's parameters. Every parameter read is
+//! remembered, so that [`Props::finish`] can reject the ones nobody asked for:
+//! an unknown or misspelled parameter is an error, never silently ignored.
+
+use std::cell::{Cell, RefCell};
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3};
+
+use crate::diagnostic::{Diagnostic, Location, Result};
+use crate::math::Rgb;
+
+use super::xml::{Property, SceneObject, Value};
+
+/// A plugin's parameters and nested objects, with use tracking.
+pub struct Props<'a> {
+    object: &'a SceneObject,
+    used: Vec<Cell<bool>>,
+    children_used: Vec<Cell<bool>>,
+    known: RefCell<Vec<&'static str>>,
+}
+
+impl<'a> Props<'a> {
+    /// Wraps an object.
+    pub fn new(object: &'a SceneObject) -> Self {
+        Self {
+            object,
+            used: object.properties.iter().map(|_| Cell::new(false)).collect(),
+            children_used: object.children.iter().map(|_| Cell::new(false)).collect(),
+            known: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// Where the object is declared.
+    pub fn location(&self) -> &Location {
+        &self.object.location
+    }
+
+    /// `<tag type="...">` for messages.
+    pub fn describe(&self) -> String {
+        describe(self.object)
+    }
+
+    /// An error at the object's declaration.
+    pub fn error(&self, message: impl AsRef<str>) -> Diagnostic {
+        Diagnostic::at(self.object.location.clone(), format!("{}: {}", self.describe(), message.as_ref()))
+    }
+
+    fn find(&self, name: &'static str) -> Option<&'a Property> {
+        {
+            let mut known = self.known.borrow_mut();
+            if !known.contains(&name) {
+                known.push(name);
+            }
+        }
+        let i = self.object.properties.iter().position(|p| p.name == name)?;
+        self.used[i].set(true);
+        Some(&self.object.properties[i])
+    }
+
+    /// True when the parameter is given (marks it as known, not as used).
+    pub fn has(&self, name: &'static str) -> bool {
+        self.object.properties.iter().any(|p| p.name == name)
+    }
+
+    fn type_error(&self, p: &Property, expected: &str) -> Diagnostic {
+        Diagnostic::at(
+            p.location.clone(),
+            format!("{}: parameter '{}' must be {expected}, got <{}>", self.describe(), p.name, p.value.type_name()),
+        )
+    }
+
+    fn value_error(&self, p: &Property, message: impl AsRef<str>) -> Diagnostic {
+        Diagnostic::at(p.location.clone(), format!("{}: parameter '{}' {}", self.describe(), p.name, message.as_ref()))
+    }
+
+    /// A float (integers accepted); must be finite.
+    pub fn float_opt(&self, name: &'static str) -> Result<Option<f64>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        let v = match &p.value {
+            Value::Float(v) => *v,
+            Value::Integer(v) => *v as f64,
+            _ => return Err(self.type_error(p, "a <float>")),
+        };
+        if !v.is_finite() {
+            return Err(self.value_error(p, format!("must be finite, got {v}")));
+        }
+        Ok(Some(v))
+    }
+
+    /// A float with a default.
+    pub fn float(&self, name: &'static str, default: f64) -> Result<f64> {
+        Ok(self.float_opt(name)?.unwrap_or(default))
+    }
+
+    /// An integer.
+    pub fn integer(&self, name: &'static str, default: i64) -> Result<i64> {
+        let Some(p) = self.find(name) else { return Ok(default) };
+        match &p.value {
+            Value::Integer(v) => Ok(*v),
+            _ => Err(self.type_error(p, "an <integer>")),
+        }
+    }
+
+    /// An integer in [lo, hi].
+    pub fn integer_in(&self, name: &'static str, default: i64, lo: i64, hi: i64) -> Result<i64> {
+        let v = self.integer(name, default)?;
+        if !(lo..=hi).contains(&v) {
+            let loc = self.find(name).map(|p| p.location.clone()).unwrap_or_else(|| self.location().clone());
+            return Err(Diagnostic::at(
+                loc,
+                format!("{}: parameter '{name}' must be in [{lo}, {hi}], got {v}", self.describe()),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A boolean.
+    pub fn boolean(&self, name: &'static str, default: bool) -> Result<bool> {
+        let Some(p) = self.find(name) else { return Ok(default) };
+        match &p.value {
+            Value::Boolean(v) => Ok(*v),
+            _ => Err(self.type_error(p, "a <boolean>")),
+        }
+    }
+
+    /// A string.
+    pub fn string_opt(&self, name: &'static str) -> Result<Option<String>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        match &p.value {
+            Value::String(v) => Ok(Some(v.clone())),
+            _ => Err(self.type_error(p, "a <string>")),
+        }
+    }
+
+    /// A string with a default.
+    pub fn string(&self, name: &'static str, default: &str) -> Result<String> {
+        Ok(self.string_opt(name)?.unwrap_or_else(|| default.to_string()))
+    }
+
+    /// A string that must be one of `choices`.
+    pub fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String> {
+        let v = self.string(name, default)?;
+        let lower = v.to_ascii_lowercase();
+        if choices.contains(&lower.as_str()) {
+            return Ok(lower);
+        }
+        let loc = self.find(name).map(|p| p.location.clone()).unwrap_or_else(|| self.location().clone());
+        Err(Diagnostic::at(
+            loc,
+            format!("{}: parameter '{name}' must be one of {}, got '{v}'", self.describe(), choices.join(", ")),
+        ))
+    }
+
+    /// A color: `<rgb>`, `<spectrum>` (uniform) or a `<float>`/`<integer>`
+    /// gray value. Channels must be finite.
+    pub fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        let c = match &p.value {
+            Value::Rgb(c) => *c,
+            Value::Float(v) => [*v; 3],
+            Value::Integer(v) => [*v as f64; 3],
+            _ => return Err(self.type_error(p, "an <rgb> or <float>")),
+        };
+        if !c.iter().all(|v| v.is_finite()) {
+            return Err(self.value_error(p, "must be finite"));
+        }
+        Ok(Some(Rgb::new(c[0] as f32, c[1] as f32, c[2] as f32)))
+    }
+
+    /// A non-negative color with a default.
+    pub fn color_nonnegative(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
+        let c = self.color_opt(name)?.unwrap_or(default);
+        if c.min_element() < 0.0 {
+            let p = self.find(name);
+            let loc = p.map(|p| p.location.clone()).unwrap_or_else(|| self.location().clone());
+            return Err(Diagnostic::at(
+                loc,
+                format!("{}: parameter '{name}' must be non-negative, got {c}", self.describe()),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// A reflectance in [0, 1] per channel.
+    pub fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
+        let c = self.color_nonnegative(name, default)?;
+        if c.max_element() > 1.0 {
+            let loc = self.find(name).map(|p| p.location.clone()).unwrap_or_else(|| self.location().clone());
+            return Err(Diagnostic::at(
+                loc,
+                format!("{}: reflectance '{name}' must be in [0, 1], got {c}", self.describe()),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// A `<point>`.
+    pub fn point_opt(&self, name: &'static str) -> Result<Option<DVec3>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        match &p.value {
+            Value::Point(v) | Value::Vector(v) => finite_vec(self, p, *v).map(Some),
+            _ => Err(self.type_error(p, "a <point>")),
+        }
+    }
+
+    /// A `<vector>`.
+    pub fn vector_opt(&self, name: &'static str) -> Result<Option<DVec3>> {
+        self.point_opt(name)
+    }
+
+    /// A `<transform>` (identity when absent).
+    pub fn transform(&self, name: &'static str) -> Result<DMat4> {
+        Ok(self.transform_opt(name)?.unwrap_or(DMat4::IDENTITY))
+    }
+
+    /// A `<transform>` if given.
+    pub fn transform_opt(&self, name: &'static str) -> Result<Option<DMat4>> {
+        let Some(p) = self.find(name) else { return Ok(None) };
+        match &p.value {
+            Value::Transform(m) => {
+                if !m.is_finite() {
+                    return Err(self.value_error(p, "has non-finite entries"));
+                }
+                Ok(Some(*m))
+            }
+            _ => Err(self.type_error(p, "a <transform>")),
+        }
+    }
+
+    /// Nested objects with tag `tag`, marked as used.
+    pub fn children(&self, tag: &str) -> Vec<&'a Arc<SceneObject>> {
+        let mut out = Vec::new();
+        for (i, c) in self.object.children.iter().enumerate() {
+            if c.object.tag == tag {
+                self.children_used[i].set(true);
+                out.push(&c.object);
+            }
+        }
+        out
+    }
+
+    /// At most one nested object with tag `tag`.
+    pub fn child(&self, tag: &str) -> Result<Option<&'a Arc<SceneObject>>> {
+        let all = self.children(tag);
+        if all.len() > 1 {
+            return Err(Diagnostic::at(
+                all[1].location.clone(),
+                format!("{}: more than one nested <{tag}>; expected at most one", self.describe()),
+            ));
+        }
+        Ok(all.first().copied())
+    }
+
+    /// Fails on any parameter or nested object that was never asked for.
+    pub fn finish(self) -> Result<()> {
+        for (i, p) in self.object.properties.iter().enumerate() {
+            if !self.used[i].get() {
+                let known = self.known.borrow();
+                let supported = if known.is_empty() { "none".to_string() } else { known.join(", ") };
+                return Err(Diagnostic::at(
+                    p.location.clone(),
+                    format!(
+                        "{}: unknown parameter '{}' (<{}>); supported parameters: {supported}",
+                        self.describe(),
+                        p.name,
+                        p.value.type_name()
+                    ),
+                ));
+            }
+        }
+        for (i, c) in self.object.children.iter().enumerate() {
+            if !self.children_used[i].get() {
+                return Err(Diagnostic::at(
+                    c.location.clone(),
+                    format!("{}: unexpected nested {}", self.describe(), describe(&c.object)),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finite_vec(props: &Props, p: &Property, v: [f64; 3]) -> Result<DVec3> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(DVec3::from_array(v))
+    } else {
+        Err(props.value_error(p, "must be finite"))
+    }
+}
+
+/// `<tag type="...">` of an object, for messages.
+pub fn describe(object: &SceneObject) -> String {
+    if object.plugin_type.is_empty() {
+        format!("<{}>", object.tag)
+    } else {
+        format!("<{} type=\"{}\">", object.tag, object.plugin_type)
+    }
+}

@@ -1,0 +1,160 @@
+//! Rendering a film: tiles in parallel, deterministic seeding, progress.
+//!
+//! Each pixel sample draws its random numbers from a sampler positioned on
+//! (scene seed, pixel, sample index), and each pixel's samples are added in
+//! index order, so the image is the same bit for bit for any thread count and
+//! tiling. Passes add samples [start, end) to every pixel, so a render can be
+//! continued (progressive rendering, resume) without restarting.
+
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use glam::{UVec2, Vec2};
+use rayon::prelude::*;
+
+use crate::film::{Film, PixelStats};
+use crate::integrator::Integrator;
+use crate::math::{is_finite_rgb, Rgb};
+use crate::sampling::{IndependentSampler, Sampler};
+use crate::scene::Scene;
+
+/// Edge length of a square tile in pixels.
+pub const TILE_SIZE: u32 = 16;
+
+/// What a pass did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PassStats {
+    /// Camera paths traced.
+    pub paths: u64,
+    /// Rays traced (camera, bounce and shadow rays).
+    pub rays: u64,
+    /// Wall time.
+    pub time: Duration,
+    /// The pass was cancelled before every tile was done.
+    pub cancelled: bool,
+}
+
+impl std::ops::AddAssign for PassStats {
+    fn add_assign(&mut self, o: Self) {
+        self.paths += o.paths;
+        self.rays += o.rays;
+        self.time += o.time;
+        self.cancelled |= o.cancelled;
+    }
+}
+
+/// Called after each finished tile with the number of pixel samples it added.
+pub trait Progress: Sync {
+    /// `samples` pixel samples are done.
+    fn advance(&self, samples: u64);
+}
+
+impl Progress for () {
+    fn advance(&self, _: u64) {}
+}
+
+impl Progress for indicatif::ProgressBar {
+    fn advance(&self, samples: u64) {
+        self.inc(samples);
+    }
+}
+
+/// What one tile of a pass produced.
+struct TileResult {
+    index: usize,
+    pixels: Vec<PixelStats>,
+    rays: u64,
+    paths: u64,
+    rejected: u64,
+}
+
+/// The tiles of a film, row-major: (x0, y0, x1, y1).
+fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
+    let mut out = Vec::new();
+    for y0 in (0..height).step_by(TILE_SIZE as usize) {
+        for x0 in (0..width).step_by(TILE_SIZE as usize) {
+            out.push((x0, y0, (x0 + TILE_SIZE).min(width), (y0 + TILE_SIZE).min(height)));
+        }
+    }
+    out
+}
+
+/// Adds samples `samples` (indices) to every pixel of `film`. Tiles not yet
+/// started when `cancel` becomes true are skipped; their pixels keep fewer
+/// samples, and the film's per-pixel counts say so.
+pub fn render_pass(
+    scene: &Scene,
+    integrator: &Integrator,
+    seed: u64,
+    film: &mut Film,
+    samples: Range<u64>,
+    progress: &dyn Progress,
+    cancel: &AtomicBool,
+) -> PassStats {
+    let start = Instant::now();
+    let width = film.width;
+    let tile_list = tiles(film.width, film.height);
+    let pixels = &film.pixels;
+    let results: Vec<Option<TileResult>> = tile_list
+        .par_iter()
+        .enumerate()
+        .map(|(tile_index, &(x0, y0, x1, y1))| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let mut sampler = IndependentSampler::new(seed);
+            let mut stats = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+            let (mut rays, mut paths, mut rejected) = (0u64, 0u64, 0u64);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let mut pixel = pixels[(y * width + x) as usize];
+                    for index in samples.clone() {
+                        sampler.start_sample(UVec2::new(x, y), index);
+                        let offset = sampler.next_2d();
+                        let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
+                        let mut value = integrator.li(scene, ray, &mut sampler, &mut rays);
+                        if !is_finite_rgb(value) {
+                            value = Rgb::ZERO;
+                            rejected += 1;
+                        }
+                        pixel.add(value);
+                        paths += 1;
+                    }
+                    stats.push(pixel);
+                }
+            }
+            progress.advance(stats.len() as u64 * (samples.end - samples.start));
+            Some(TileResult { index: tile_index, pixels: stats, rays, paths, rejected })
+        })
+        .collect();
+
+    let mut pass = PassStats::default();
+    for result in results {
+        let Some(TileResult { index, pixels, rays, paths, rejected }) = result else {
+            pass.cancelled = true;
+            continue;
+        };
+        let (x0, y0, x1, y1) = tile_list[index];
+        let mut it = pixels.into_iter();
+        for y in y0..y1 {
+            for x in x0..x1 {
+                if let Some(s) = it.next() {
+                    film.pixels[(y * width + x) as usize] = s;
+                }
+            }
+        }
+        pass.rays += rays;
+        pass.paths += paths;
+        film.rejected_samples += rejected;
+    }
+    pass.time = start.elapsed();
+    pass
+}
+
+/// Renders `spp` samples per pixel into a new film.
+pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (Film, PassStats) {
+    let mut film = Film::new(scene.camera.width, scene.camera.height);
+    let stats = render_pass(scene, integrator, seed, &mut film, 0..spp as u64, &(), &AtomicBool::new(false));
+    (film, stats)
+}

@@ -1,0 +1,211 @@
+//! The assembled scene that integrators query: shapes, materials, emitters,
+//! the acceleration structure and the camera. Built by [`crate::loader`].
+
+mod camera;
+
+pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera};
+
+use glam::{Vec2, Vec3};
+
+use crate::accel::{Accel, Hit};
+use crate::bsdf::Material;
+use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
+use crate::light::{Emitter, EmitterSample};
+use crate::math::{Frame, Ray, Rgb};
+
+/// Everything a render needs.
+pub struct Scene {
+    /// Shapes (geometry + material + optional area emitter).
+    pub shapes: Vec<Shape>,
+    /// Materials, indexed by `Shape::material`.
+    pub materials: Vec<Material>,
+    /// All emitters.
+    pub emitters: Vec<Emitter>,
+    /// Index of the environment emitter, if any (at most one).
+    pub environment: Option<u32>,
+    /// Ray queries.
+    pub accel: Accel,
+    /// The sensor.
+    pub camera: PerspectiveCamera,
+    /// Bounding box of all shapes (min, max); empty scenes give (0, 0).
+    pub bounds: (Vec3, Vec3),
+}
+
+/// A light sample together with which emitter produced it.
+#[derive(Clone, Copy, Debug)]
+pub struct SelectedEmitterSample {
+    /// The sample; its pdf includes the probability of selecting the emitter.
+    pub sample: EmitterSample,
+    /// Emitter index.
+    pub emitter: u32,
+}
+
+impl Scene {
+    /// The closest surface the ray hits.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceInteraction> {
+        let hit = self.accel.intersect(ray)?;
+        Some(self.interaction(ray, &hit))
+    }
+
+    /// True when something blocks the shadow ray.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accel.occluded(ray)
+    }
+
+    /// The surface data of a hit.
+    #[inline]
+    pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        let shape = &self.shapes[hit.shape as usize];
+        let wi = -ray.d.normalize();
+        match &shape.geometry {
+            ShapeGeometry::Mesh(mesh) => {
+                let i = hit.triangle as usize;
+                let [p0, p1, p2] = mesh.vertices(i);
+                let (b1, b2) = (hit.b1, hit.b2);
+                let b0 = 1.0 - b1 - b2;
+                let p = p0 * b0 + p1 * b1 + p2 * b2;
+                let n = mesh.face_normal(i);
+                let [i0, i1, i2] = mesh.triangles[i].map(|v| v as usize);
+                let ns = match &mesh.normals {
+                    Some(normals) => {
+                        let s = normals[i0] * b0 + normals[i1] * b1 + normals[i2] * b2;
+                        let l = s.length();
+                        if l > 0.0 && l.is_finite() {
+                            s / l
+                        } else {
+                            n
+                        }
+                    }
+                    None => n,
+                };
+                let uv = match &mesh.uvs {
+                    Some(uvs) => uvs[i0] * b0 + uvs[i1] * b1 + uvs[i2] * b2,
+                    None => Vec2::new(b1, b2),
+                };
+                SurfaceInteraction {
+                    t: hit.t,
+                    p,
+                    p_error: barycentric_point_error(b0, b1, b2, p0, p1, p2),
+                    n,
+                    shading: Frame::from_normal(ns),
+                    uv,
+                    wi,
+                    shape: hit.shape,
+                }
+            }
+            ShapeGeometry::Sphere(sphere) => {
+                let (p, p_error, n) = sphere.surface_point(ray, hit.t);
+                let local = (p - sphere.center) / sphere.radius;
+                let uv = sphere_uv(local);
+                SurfaceInteraction { t: hit.t, p, p_error, n, shading: Frame::from_normal(n), uv, wi, shape: hit.shape }
+            }
+            ShapeGeometry::Disk(disk) => {
+                let (p, p_error, n) = disk.surface_point(ray, hit.t);
+                let l = disk.local_xy(p);
+                let r = l.length();
+                let mut phi = l.y.atan2(l.x);
+                if phi < 0.0 {
+                    phi += 2.0 * crate::math::PI;
+                }
+                let uv = Vec2::new(r, phi * crate::math::INV_TWO_PI);
+                SurfaceInteraction { t: hit.t, p, p_error, n, shading: Frame::from_normal(n), uv, wi, shape: hit.shape }
+            }
+        }
+    }
+
+    /// Number of emitters.
+    #[inline]
+    pub fn emitter_count(&self) -> usize {
+        self.emitters.len()
+    }
+
+    /// Probability of selecting each emitter for light sampling (uniform,
+    /// Mitsuba's default).
+    #[inline]
+    pub fn emitter_selection_pdf(&self, _emitter: u32) -> f32 {
+        1.0 / self.emitters.len() as f32
+    }
+
+    /// Picks an emitter (reusing `u.x`) and samples it from `si`. The returned
+    /// pdf includes the selection probability.
+    #[inline]
+    pub fn sample_emitter(&self, si: &SurfaceInteraction, u: Vec2) -> Option<SelectedEmitterSample> {
+        let count = self.emitters.len();
+        if count == 0 {
+            return None;
+        }
+        let scaled = u.x * count as f32;
+        let index = (scaled as usize).min(count - 1);
+        let ux = (scaled - index as f32).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
+        let mut sample = self.emitters[index].sample(&self.shapes, si, Vec2::new(ux, u.y))?;
+        let selection = self.emitter_selection_pdf(index as u32);
+        if sample.delta {
+            sample.radiance /= selection;
+        } else {
+            sample.pdf *= selection;
+        }
+        Some(SelectedEmitterSample { sample, emitter: index as u32 })
+    }
+
+    /// Density per steradian (selection included) with which
+    /// [`Self::sample_emitter`] from `reference` picks the direction toward the
+    /// hit point `light` on emitter `emitter`, found by a unit-direction ray
+    /// leaving `reference` (its distance and direction are the ray's).
+    #[inline]
+    pub fn emitter_pdf(&self, emitter: u32, reference: Vec3, light: &SurfaceInteraction) -> f32 {
+        let point = EmitterPoint::hit(light.p, light.n, light.t, -light.wi);
+        self.emitters[emitter as usize].pdf_direction(&self.shapes, reference, &point)
+            * self.emitter_selection_pdf(emitter)
+    }
+
+    /// Density per steradian (selection included) of sampling direction `d`
+    /// toward the environment emitter.
+    #[inline]
+    pub fn environment_pdf(&self, reference: Vec3, d: Vec3) -> f32 {
+        match self.environment {
+            Some(e) => {
+                let point = EmitterPoint { p: Vec3::ZERO, n: Vec3::ZERO, distance: f32::INFINITY, direction: d };
+                self.emitters[e as usize].pdf_direction(&self.shapes, reference, &point) * self.emitter_selection_pdf(e)
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Radiance arriving along a ray that leaves the scene in direction `d`.
+    #[inline]
+    pub fn environment_radiance(&self, d: Vec3) -> Rgb {
+        match self.environment {
+            Some(e) => self.emitters[e as usize].eval_environment(d),
+            None => Rgb::ZERO,
+        }
+    }
+
+    /// Emitted radiance at a surface hit toward `si.wi`, and which emitter.
+    #[inline]
+    pub fn surface_emission(&self, si: &SurfaceInteraction) -> Option<(Rgb, u32)> {
+        let e = self.shapes[si.shape as usize].emitter?;
+        match &self.emitters[e as usize] {
+            Emitter::Area(area) => Some((area.eval(si), e)),
+            _ => None,
+        }
+    }
+
+    /// The material at a hit.
+    #[inline]
+    pub fn material(&self, si: &SurfaceInteraction) -> &Material {
+        &self.materials[self.shapes[si.shape as usize].material as usize]
+    }
+}
+
+/// Mitsuba's sphere uv for a unit local direction: u = φ/(2π) (φ from +x
+/// toward +y, in [0, 2π)), v = θ/π (θ from +z).
+fn sphere_uv(local: Vec3) -> Vec2 {
+    let mut phi = local.y.atan2(local.x);
+    if phi < 0.0 {
+        phi += 2.0 * crate::math::PI;
+    }
+    let theta = crate::math::safe_acos(local.z);
+    Vec2::new(phi * crate::math::INV_TWO_PI, theta * crate::math::INV_PI)
+}

@@ -1,0 +1,153 @@
+//! Scenes whose every pixel is known in closed form: the white furnace and the
+//! white sphere (../shared/TESTING.md). These need ../shared/scenes.
+
+mod common;
+
+use common::{render_scene, shared_scene};
+use penumbra::film::Film;
+use penumbra::math::Vec2;
+
+/// Pixels whose four corner rays all hit the sphere (`true`) or all miss it.
+fn coverage(loaded: &penumbra::loader::LoadedScene) -> Vec<Option<bool>> {
+    let cam = &loaded.scene.camera;
+    let mut out = Vec::new();
+    for y in 0..cam.height {
+        for x in 0..cam.width {
+            let hits: Vec<bool> = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+                .iter()
+                .map(|&(dx, dy)| {
+                    let r = cam.generate_ray(Vec2::new(x as f32 + dx, y as f32 + dy));
+                    loaded.scene.intersect(&r).is_some()
+                })
+                .collect();
+            out.push(if hits.iter().all(|&h| h) {
+                Some(true)
+            } else if hits.iter().all(|&h| !h) {
+                Some(false)
+            } else {
+                None
+            });
+        }
+    }
+    out
+}
+
+/// Checks the furnace at one albedo: background pixels are exactly 1; the
+/// mean over fully covered sphere pixels equals the albedo within 5 standard
+/// errors (false-failure rate 6e-7 under the CLT), and the test is sensitive:
+/// 5 standard errors are below 0.5% of the albedo, so a 0.5% bias fails. Each
+/// fully covered 8×8 block passes |z| < 5.5 (≈100 blocks: false-failure rate
+/// below 4e-6).
+fn furnace(albedo: f64) {
+    let Some(path) = shared_scene("furnace.xml") else { return };
+    let a = albedo.to_string();
+    let (loaded, film) = render_scene(&path, &[("albedo", &a), ("spp", "64")]);
+    let cover = coverage(&loaded);
+    let (mut sum, mut var, mut n) = (0.0f64, 0.0f64, 0usize);
+    for (i, px) in film.pixels.iter().enumerate() {
+        match cover[i] {
+            Some(false) => {
+                assert_eq!(px.value(), penumbra::math::Rgb::ONE, "background pixel {i}");
+            }
+            Some(true) => {
+                for c in 0..3 {
+                    sum += px.mean[c];
+                    var += px.sample_variance()[c] as f64 / px.count as f64;
+                    n += 1;
+                }
+            }
+            None => {}
+        }
+    }
+    assert!(n > 3 * 4000, "the sphere covers {n} pixel channels");
+    let mean = sum / n as f64;
+    let se = var.sqrt() / n as f64;
+    eprintln!(
+        "furnace albedo {albedo}: mean {mean:.6}, standard error {se:.2e}, relative error {:.2e}",
+        mean / albedo - 1.0
+    );
+    assert!(5.0 * se < 0.005 * albedo, "not sensitive to a 0.5% bias: se = {se}");
+    assert!((mean - albedo).abs() < 5.0 * se, "mean {mean} vs albedo {albedo}, se {se}");
+    block_z(&film, &cover, albedo);
+}
+
+fn block_z(film: &Film, cover: &[Option<bool>], expected: f64) {
+    let (w, h) = (film.width as usize, film.height as usize);
+    let mut worst = 0.0f64;
+    for by in (0..h).step_by(8) {
+        for bx in (0..w).step_by(8) {
+            let idx: Vec<usize> =
+                (by..(by + 8).min(h)).flat_map(|y| (bx..(bx + 8).min(w)).map(move |x| y * w + x)).collect();
+            if !idx.iter().all(|&i| cover[i] == Some(true)) {
+                continue;
+            }
+            let (mut s, mut v) = (0.0, 0.0);
+            for &i in &idx {
+                let p = &film.pixels[i];
+                s += (p.mean[0] + p.mean[1] + p.mean[2]) / 3.0;
+                v += p.sample_variance().to_array().iter().map(|&x| x as f64).sum::<f64>() / 3.0 / p.count as f64;
+            }
+            let k = idx.len() as f64;
+            let z = (s / k - expected) / (v.sqrt() / k);
+            worst = worst.max(z.abs());
+        }
+    }
+    assert!(worst < 5.5, "worst block |z| = {worst}");
+}
+
+#[test]
+fn furnace_albedo_0_8() {
+    furnace(0.8);
+}
+
+#[test]
+fn furnace_albedo_1_0() {
+    // A white convex object in a white furnace disappears (in expectation).
+    furnace(1.0);
+}
+
+/// Every pixel of the white sphere equals (1 − ρ^D)/(1 − ρ) to a relative
+/// 1e-4, and every sample is exact up to rounding, so the per-pixel variance
+/// is ~0: the relative standard deviation of a sample must stay below 1e-3
+/// (measured: ≤ 2e-4 after 16 bounces; one wrong MIS weight or pdf gives 0.1).
+#[test]
+fn white_sphere_is_exact_at_every_depth() {
+    let Some(path) = shared_scene("white-sphere.xml") else { return };
+    for rho in [0.5f64, 0.9, 0.99] {
+        for depth in [1u32, 2, 3, 16] {
+            let (r, d) = (rho.to_string(), depth.to_string());
+            let (_, film) = render_scene(&path, &[("rho", &r), ("max_depth", &d)]);
+            let expected = (1.0 - rho.powi(depth as i32)) / (1.0 - rho);
+            let mut worst = 0.0f64;
+            let mut worst_var = 0.0f64;
+            for p in &film.pixels {
+                for c in 0..3 {
+                    worst = worst.max((p.mean[c] / expected - 1.0).abs());
+                    worst_var = worst_var.max(p.sample_variance()[c] as f64 / (expected * expected));
+                }
+            }
+            eprintln!("white sphere rho {rho} depth {depth}: max relative error {worst:.2e}, max relative variance {worst_var:.2e}");
+            assert!(worst < 1e-4, "rho {rho}, depth {depth}: max relative error {worst}");
+            assert!(worst_var < 1e-6, "rho {rho}, depth {depth}: relative variance {worst_var}");
+        }
+    }
+}
+
+/// Unlimited depth with Russian roulette from depth 5: the image mean equals
+/// 1/(1 − ρ) within 5 standard errors (false-failure rate 6e-7).
+#[test]
+fn white_sphere_unlimited_depth_with_russian_roulette() {
+    let Some(path) = shared_scene("white-sphere.xml") else { return };
+    for rho in [0.5f64, 0.9] {
+        let r = rho.to_string();
+        let (_, film) = render_scene(&path, &[("rho", &r), ("max_depth", "-1"), ("rr_depth", "5"), ("spp", "64")]);
+        let n = film.pixels.len() as f64;
+        let mean: f64 = film.pixels.iter().map(|p| p.mean[0]).sum::<f64>() / n;
+        let var: f64 = film.pixels.iter().map(|p| p.sample_variance().x as f64 / p.count as f64).sum::<f64>();
+        let se = var.sqrt() / n;
+        let expected = 1.0 / (1.0 - rho);
+        eprintln!("white sphere rho {rho} unlimited: mean {mean:.5} (expected {expected}), se {se:.2e}");
+        assert!((mean - expected).abs() < 5.0 * se, "mean {mean}, expected {expected}, se {se}");
+        assert!(se < 0.01 * expected);
+    }
+}

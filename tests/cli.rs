@@ -1,0 +1,116 @@
+//! The command line: bad input gives a clear error naming the problem and a
+//! non-zero exit, never a panic; a good scene writes its EXR and PNG.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn penumbra() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_penumbra"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("penumbra-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes `xml` as a scene file and renders it; returns (exit ok, stderr).
+fn render_text(name: &str, xml: &str, extra: &[&str]) -> (bool, String, PathBuf) {
+    let dir = temp_dir(name);
+    let scene = dir.join(format!("{name}.xml"));
+    std::fs::write(&scene, xml).unwrap();
+    let out = dir.join("out.exr");
+    let output = penumbra()
+        .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet"])
+        .args(extra)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "{name} panicked: {stderr}");
+    (output.status.success(), stderr, out)
+}
+
+const SMALL_SCENE: &str = r#"<scene version="3.0.0">
+    <default name="spp" value="2"/>
+    <sensor type="perspective">
+        <float name="fov" value="45"/>
+        <transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="12"/></film>
+    </sensor>
+    <emitter type="constant"/>
+    <shape type="sphere"/>
+</scene>"#;
+
+fn expect_error(name: &str, xml: &str, needles: &[&str]) {
+    let (ok, stderr, out) = render_text(name, xml, &[]);
+    assert!(!ok, "{name}: expected failure");
+    for needle in needles {
+        assert!(stderr.contains(needle), "{name}: error should mention '{needle}', got: {stderr}");
+    }
+    assert!(!Path::new(&out).exists(), "{name}: no output may be written");
+}
+
+#[test]
+fn renders_a_small_scene() {
+    let (ok, stderr, out) = render_text("ok", SMALL_SCENE, &[]);
+    assert!(ok, "{stderr}");
+    assert!(out.exists() && out.with_extension("png").exists());
+}
+
+#[test]
+fn malformed_xml() {
+    expect_error("badxml", "<scene version=\"3.0.0\"><shape type=\"sphere\"></scene>", &["badxml.xml", ":1:"]);
+}
+
+#[test]
+fn unknown_plugin() {
+    let xml = SMALL_SCENE.replace("<shape type=\"sphere\"/>", "<shape type=\"teapot\"/>");
+    expect_error("plugin", &xml, &["plugin.xml:10", "teapot", "supported"]);
+}
+
+#[test]
+fn unknown_parameter() {
+    let xml = SMALL_SCENE
+        .replace("<shape type=\"sphere\"/>", "<shape type=\"sphere\"><float name=\"radiuss\" value=\"2\"/></shape>");
+    expect_error("param", &xml, &["param.xml:10", "radiuss", "radius"]);
+}
+
+#[test]
+fn missing_mesh_file() {
+    let xml = SMALL_SCENE.replace(
+        "<shape type=\"sphere\"/>",
+        "<shape type=\"ply\"><string name=\"filename\" value=\"nowhere.ply\"/></shape>",
+    );
+    expect_error("mesh", &xml, &["mesh.xml:10", "nowhere.ply", "not found"]);
+}
+
+#[test]
+fn bad_number() {
+    let xml = SMALL_SCENE.replace("value=\"45\"", "value=\"forty-five\"");
+    expect_error("number", &xml, &["number.xml:4", "forty-five"]);
+}
+
+#[test]
+fn undefined_variable() {
+    let xml = SMALL_SCENE.replace("value=\"$spp\"", "value=\"$samples\"");
+    expect_error("variable", &xml, &["variable.xml:6", "samples"]);
+}
+
+#[test]
+fn bad_define_and_missing_scene() {
+    let (ok, stderr, _) = render_text("define", SMALL_SCENE, &["-D", "spp"]);
+    assert!(!ok && stderr.contains("NAME=VALUE"), "{stderr}");
+    let output = penumbra().args(["render", "/nonexistent/scene.xml", "--quiet"]).output().unwrap();
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("/nonexistent/scene.xml"));
+}
+
+#[test]
+fn help_documents_every_flag() {
+    let output = penumbra().args(["render", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&output.stdout);
+    for flag in ["--output", "--spp", "--seed", "--threads", "-D", "--aov", "--quiet"] {
+        assert!(text.contains(flag), "--help lacks {flag}:\n{text}");
+    }
+}
