@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand};
 use penumbra::diagnostic::Diagnostic;
 use penumbra::film::{write_exr, write_png, Film};
 use penumbra::loader::{load_file, LoadedScene};
-use penumbra::render::render_pass;
+use penumbra::render::{render_progressive, ProgressiveOptions};
 
 /// penumbra: a physically based path tracer for Mitsuba 3 scenes.
 #[derive(Parser)]
@@ -25,6 +25,32 @@ struct Cli {
 enum Command {
     /// Render a Mitsuba 3 XML scene to a linear EXR plus an sRGB PNG preview.
     Render(RenderArgs),
+    /// Compare two EXR images: error metrics, and a block z-test when the
+    /// variances of both are known.
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The image under test.
+    test: PathBuf,
+    /// The reference. If NAME.var.exr and NAME.json (with "spp") lie beside
+    /// it, as reference/render.py writes them, they are used for the z-test.
+    reference: PathBuf,
+    /// Per-pixel variance of one sample of the test image (as written by
+    /// `render --aov variance`); enables the z-test together with --test-spp.
+    #[arg(long)]
+    test_variance: Option<PathBuf>,
+    /// Samples per pixel of the test image.
+    #[arg(long)]
+    test_spp: Option<f64>,
+    /// Block edge in pixels for the z-test.
+    #[arg(long, default_value_t = 16)]
+    block: u32,
+    /// Write a false-color image of the signed luminance difference (red:
+    /// test brighter, blue: darker; full color at the 99th percentile).
+    #[arg(long)]
+    diff: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -52,6 +78,18 @@ struct RenderArgs {
     /// OUT.variance.exr (variance of one sample; divide by spp for the mean's).
     #[arg(long, value_parser = ["variance"])]
     aov: Vec<String>,
+    /// A reference EXR: the summary reports the final error against it.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Render progressively (1, 2, 4, … spp, adding samples, never
+    /// restarting) and write, per step, the render time, spp, MSE, relMSE
+    /// and SMAPE against --reference to this CSV.
+    #[arg(long, requires = "reference")]
+    convergence: Option<PathBuf>,
+    /// Render until this many seconds of render time are spent (up to --spp
+    /// if given as well).
+    #[arg(long, value_name = "SECONDS")]
+    time_budget: Option<f64>,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -88,14 +126,38 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
-    let spp = args.spp.unwrap_or(loaded.spp);
-    if spp == 0 {
+    let max_spp: u64 = match (args.spp, args.time_budget) {
+        (Some(n), _) => n as u64,
+        (None, Some(_)) => u32::MAX as u64,
+        (None, None) => loaded.spp as u64,
+    };
+    if max_spp == 0 {
         return Err(Diagnostic::new("--spp must be at least 1"));
     }
+    let time_budget = match args.time_budget {
+        Some(t) if t.is_finite() && t > 0.0 => Some(std::time::Duration::from_secs_f64(t)),
+        Some(t) => return Err(Diagnostic::new(format!("--time-budget must be a positive number of seconds, got {t}"))),
+        None => None,
+    };
     let seed = args.seed.unwrap_or(loaded.seed);
     let (exr_path, png_path) = output_paths(&args);
     let scene = &loaded.scene;
     let (width, height) = (scene.camera.width, scene.camera.height);
+    let reference = match &args.reference {
+        Some(path) => {
+            let r = penumbra::film::read_exr(path)?;
+            if (r.width, r.height) != (width, height) {
+                return Err(Diagnostic::new(format!(
+                    "{}: the reference is {}×{}, the render {width}×{height}",
+                    path.display(),
+                    r.width,
+                    r.height
+                )));
+            }
+            Some(r)
+        }
+        None => None,
+    };
 
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
@@ -106,19 +168,34 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
 
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let progress = indicatif::ProgressBar::with_draw_target(
-        Some(width as u64 * height as u64 * spp as u64),
+        (time_budget.is_none()).then_some(width as u64 * height as u64 * max_spp),
         if show_progress { indicatif::ProgressDrawTarget::stderr() } else { indicatif::ProgressDrawTarget::hidden() },
     );
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] [{wide_bar}] {percent:>3}%  ETA {eta}")
-    {
+    let template = if time_budget.is_some() {
+        "{spinner} [{elapsed_precise}] {pos} pixel samples"
+    } else {
+        "{spinner} [{elapsed_precise}] [{wide_bar}] {percent:>3}%  ETA {eta}"
+    };
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
         progress.set_style(style);
     }
     let cancel = AtomicBool::new(false);
     let mut film = Film::new(width, height);
-    let stats =
-        pool.install(|| render_pass(scene, &loaded.integrator, seed, &mut film, 0..spp as u64, &progress, &cancel));
+    let options = ProgressiveOptions { max_spp, time_budget, doubling: args.convergence.is_some() };
+    let (stats, curve) = pool.install(|| {
+        render_progressive(scene, &loaded.integrator, seed, &mut film, options, reference.as_ref(), &progress, &cancel)
+    });
     progress.finish_and_clear();
+    let spp = film.min_samples();
+    if let Some(path) = &args.convergence {
+        let mut csv = String::from("spp,seconds,mse,rel_mse,smape\n");
+        for p in &curve {
+            if let Some(m) = &p.metrics {
+                csv += &format!("{},{:.6},{:.9e},{:.9e},{:.9e}\n", p.spp, p.seconds, m.mse, m.rel_mse, m.smape);
+            }
+        }
+        std::fs::write(path, csv).map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))?;
+    }
 
     let image = film.image();
     let attributes = [
@@ -153,15 +230,71 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
             stats.paths as f64 / secs / 1e6,
             stats.rays as f64 / secs / 1e6
         );
+        if let Some(m) = curve.last().and_then(|p| p.metrics.as_ref()) {
+            println!(
+                "error       relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e} against the reference",
+                m.rel_mse, m.mse, m.smape
+            );
+        }
+        if let Some(path) = &args.convergence {
+            println!("curve       {} ({} steps)", path.display(), curve.len());
+        }
         println!("wrote       {} and {}", exr_path.display(), png_path.display());
     }
     Ok(())
+}
+
+fn compare(args: CompareArgs) -> Result<(), Diagnostic> {
+    use penumbra::stats::compare::{block_z_test, image_z, metrics, sidak_z, Estimate, Reference};
+    let test = penumbra::film::read_exr(&args.test)?;
+    let reference_mean = penumbra::film::read_exr(&args.reference)?;
+    let m = metrics(&test, &reference_mean)?;
+    println!("MSE         {:.6e}", m.mse);
+    println!("relMSE      {:.6e}  (ε = 0.01)", m.rel_mse);
+    println!("SMAPE       {:.6e}", m.smape);
+    println!("max |Δ|     {:.6e}", m.max_abs);
+    println!("mean test   {:.6} {:.6} {:.6}", m.mean_a[0], m.mean_a[1], m.mean_a[2]);
+    println!("mean ref    {:.6} {:.6} {:.6}", m.mean_b[0], m.mean_b[1], m.mean_b[2]);
+    let reference = Reference::load(&args.reference).ok();
+    let verdict = match (&args.test_variance, args.test_spp, &reference) {
+        (Some(var_path), Some(spp), Some(reference)) => {
+            let variance = penumbra::film::read_exr(var_path)?;
+            let ours = Estimate { mean: &test, variance: &variance, spp };
+            let blocks = block_z_test(ours, reference.estimate(), args.block.max(1))?;
+            let critical = sidak_z(1e-3, blocks.tests);
+            let global = image_z(ours, reference.estimate())?;
+            println!(
+                "block z     max |z| = {:.2} at block ({}, {}) channel {} (critical {:.2} for α = 1e-3 over {} tests), var(z) = {:.3}",
+                blocks.max_abs_z, blocks.worst.0, blocks.worst.1, blocks.worst.2, critical, blocks.tests, blocks.z_variance
+            );
+            println!("image z     {:.2} {:.2} {:.2}", global[0], global[1], global[2]);
+            let pass = blocks.max_abs_z < critical && global.iter().all(|z| z.abs() < 4.5);
+            println!(
+                "verdict     {}",
+                if pass { "consistent with the reference" } else { "DIFFERENT from the reference" }
+            );
+            Some(pass)
+        }
+        _ => {
+            println!("block z     skipped (needs --test-variance, --test-spp and NAME.var.exr + NAME.json beside the reference)");
+            None
+        }
+    };
+    if let Some(path) = &args.diff {
+        write_png(path, &penumbra::stats::compare::false_color_difference(&test, &reference_mean)?)?;
+        println!("wrote       {}", path.display());
+    }
+    match verdict {
+        Some(false) => Err(Diagnostic::new("the images differ beyond their noise")),
+        _ => Ok(()),
+    }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render(args),
+        Command::Compare(args) => compare(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -158,3 +158,75 @@ pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (F
     let stats = render_pass(scene, integrator, seed, &mut film, 0..spp as u64, &(), &AtomicBool::new(false));
     (film, stats)
 }
+
+/// How a progressive render proceeds.
+#[derive(Clone, Copy, Debug)]
+pub struct ProgressiveOptions {
+    /// Stop at this many samples per pixel.
+    pub max_spp: u64,
+    /// Stop when this much render time is spent (the last pass is sized to fit).
+    pub time_budget: Option<Duration>,
+    /// Pass boundaries at 1, 2, 4, … spp (for convergence curves); otherwise
+    /// one pass, or budget-sized passes.
+    pub doubling: bool,
+}
+
+/// One point of a convergence curve.
+#[derive(Clone, Debug)]
+pub struct ConvergencePoint {
+    /// Samples per pixel so far.
+    pub spp: u64,
+    /// Render wall time so far (passes only, not the error computation).
+    pub seconds: f64,
+    /// Error against the reference, when one is given.
+    pub metrics: Option<crate::stats::compare::ImageMetrics>,
+}
+
+/// Renders in passes that add samples to `film` (never restarting), and
+/// after each pass measures the error of the image so far against
+/// `reference`. Returns the accumulated statistics and the curve.
+#[allow(clippy::too_many_arguments)]
+pub fn render_progressive(
+    scene: &Scene,
+    integrator: &Integrator,
+    seed: u64,
+    film: &mut Film,
+    options: ProgressiveOptions,
+    reference: Option<&crate::film::RgbImage>,
+    progress: &dyn Progress,
+    cancel: &AtomicBool,
+) -> (PassStats, Vec<ConvergencePoint>) {
+    let mut total = PassStats::default();
+    let mut curve = Vec::new();
+    let mut done = film.min_samples();
+    while done < options.max_spp && !cancel.load(Ordering::Relaxed) {
+        let mut next = if options.doubling { (2 * done).max(1) } else { options.max_spp };
+        if let Some(budget) = options.time_budget {
+            let elapsed = total.time.as_secs_f64();
+            let remaining = budget.as_secs_f64() - elapsed;
+            if remaining <= 0.0 {
+                break;
+            }
+            if done > 0 {
+                let per_spp = elapsed / done as f64;
+                let affordable = (remaining / per_spp).floor() as u64;
+                if affordable == 0 {
+                    break;
+                }
+                next = next.min(done + affordable);
+            } else {
+                next = 1;
+            }
+        }
+        let next = next.min(options.max_spp);
+        let pass = render_pass(scene, integrator, seed, film, done..next, progress, cancel);
+        total += pass;
+        if pass.cancelled {
+            break;
+        }
+        done = next;
+        let metrics = reference.and_then(|r| crate::stats::compare::metrics(&film.image(), r).ok());
+        curve.push(ConvergencePoint { spp: done, seconds: total.time.as_secs_f64(), metrics });
+    }
+    (total, curve)
+}

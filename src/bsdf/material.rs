@@ -4,19 +4,22 @@ use glam::{Vec2, Vec3};
 
 use crate::math::Rgb;
 
-use super::{BsdfModel, BsdfSample, Diffuse};
+use super::{BsdfModel, BsdfSample, Diffuse, Phong};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Bsdf {
     /// Lambertian.
     Diffuse(Diffuse),
+    /// Modified Phong.
+    Phong(Phong),
 }
 
 macro_rules! dispatch {
     ($self:expr, $b:ident => $e:expr) => {
         match $self {
             Bsdf::Diffuse($b) => $e,
+            Bsdf::Phong($b) => $e,
         }
     };
 }

@@ -12,9 +12,11 @@
 
 mod diffuse;
 mod material;
+mod phong;
 
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material};
+pub use phong::Phong;
 
 use glam::{Vec2, Vec3};
 

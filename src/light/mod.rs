@@ -64,6 +64,17 @@ impl Emitter {
         }
     }
 
+    /// Multiplies the emitted radiance (or intensity, irradiance) by `k`.
+    pub fn scale(&mut self, k: f32) {
+        match self {
+            Emitter::Area(l) => l.radiance *= k,
+            Emitter::Point(l) => l.intensity *= k,
+            Emitter::Spot(l) => l.intensity *= k,
+            Emitter::Directional(l) => l.irradiance *= k,
+            Emitter::Constant(l) => l.radiance *= k,
+        }
+    }
+
     /// True for point and directional lights (found only by light sampling).
     #[inline]
     pub fn is_delta(&self) -> bool {

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use glam::{DAffine3, DMat3, DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
-use crate::bsdf::{Bsdf, Diffuse, Material};
+use crate::bsdf::{Bsdf, Diffuse, Material, Phong};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{DirectIntegrator, Integrator, PathIntegrator};
@@ -75,7 +75,7 @@ const MAX_FILM_PIXELS: u64 = 1 << 28;
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
-const BSDFS: &str = "diffuse, twosided";
+const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant";
 const INTEGRATORS: &str = "path, direct";
 
@@ -458,6 +458,27 @@ impl Builder {
         let props = Props::new(obj);
         let bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Bsdf::Diffuse(Diffuse { reflectance: props.reflectance("reflectance", Rgb::splat(0.5))? }),
+            "phong" => {
+                let mut kd = props.reflectance("diffuse_reflectance", Rgb::splat(0.5))?;
+                let mut ks = props.reflectance("specular_reflectance", Rgb::splat(0.2))?;
+                let exponent = props.float("exponent", 30.0)?;
+                if !(exponent >= 0.0) || exponent as f32 == f32::INFINITY {
+                    return Err(props.error(format!("'exponent' must be finite and ≥ 0, got {exponent}")));
+                }
+                let sum = kd + ks;
+                if sum.max_element() > 1.0 {
+                    let scale = Rgb::ONE / sum.max(Rgb::ONE);
+                    kd *= scale;
+                    ks *= scale;
+                    self.warn(
+                        &props,
+                        format!(
+                            "diffuse + specular reflectance exceeds 1 ({sum}): both scaled to kd = {kd}, ks = {ks}"
+                        ),
+                    );
+                }
+                Bsdf::Phong(Phong::new(kd, ks, exponent as f32))
+            }
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
         props.finish()?;

@@ -42,13 +42,12 @@ pub fn next_float_down(v: f32) -> f32 {
     f32::from_bits(bits)
 }
 
-/// a·b − c·d with one rounding error (Kahan's algorithm with an FMA).
+/// a·b − c·d with a single rounding: the f32 products are exact in f64, so
+/// only the final subtraction and conversion round (as accurate as Kahan's
+/// FMA algorithm, and fast on CPUs without FMA, where `mul_add` is a libm call).
 #[inline]
 pub fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
-    let cd = c * d;
-    let difference = a.mul_add(b, -cd);
-    let error = (-c).mul_add(d, cd);
-    difference + error
+    (a as f64 * b as f64 - c as f64 * d as f64) as f32
 }
 
 /// The origin for a ray leaving a surface point `p` (absolute error bound

@@ -5,8 +5,6 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::math::PI;
-
 /// Result of a chi-square test.
 #[derive(Clone, Debug)]
 pub struct Chi2Result {
@@ -23,20 +21,137 @@ pub struct Chi2Result {
     pub pdf_integral: f64,
 }
 
-/// Runs the test: `sample(u)` draws a direction (None = no sample, counted as
-/// probability mass lost) and `pdf(w)` is its density per steradian.
-/// `resolution` = (cos θ cells, φ cells); `supersampling` = pdf evaluations
-/// per cell axis for the cell integrals.
+/// A parameterization of the sphere by the unit square, so the histogram
+/// grid can be laid where a sampler puts its mass.
+pub trait SphereMap {
+    /// Direction → [0,1]².
+    fn to_square(&self, w: Vec3) -> Vec2;
+    /// [0,1]² → direction.
+    fn from_square(&self, p: Vec2) -> Vec3;
+    /// dω / (dx dy) at `p`.
+    fn jacobian(&self, p: Vec2) -> f64;
+}
+
+/// The standard grid: x = (cos θ + 1)/2, y = φ/(2π) in the local frame.
+pub struct CosThetaPhi;
+
+fn phi_fraction(x: f64, y: f64) -> f64 {
+    let mut phi = y.atan2(x);
+    if phi < 0.0 {
+        phi += 2.0 * std::f64::consts::PI;
+    }
+    phi / (2.0 * std::f64::consts::PI)
+}
+
+impl SphereMap for CosThetaPhi {
+    fn to_square(&self, w: Vec3) -> Vec2 {
+        let x = ((w.z.clamp(-1.0, 1.0) as f64 + 1.0) * 0.5).min(1.0 - 1e-9);
+        Vec2::new(x as f32, phi_fraction(w.x as f64, w.y as f64) as f32)
+    }
+    fn from_square(&self, p: Vec2) -> Vec3 {
+        let z = 2.0 * p.x as f64 - 1.0;
+        let phi = 2.0 * std::f64::consts::PI * p.y as f64;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32)
+    }
+    fn jacobian(&self, _p: Vec2) -> f64 {
+        4.0 * std::f64::consts::PI
+    }
+}
+
+/// A grid centred on a cos^n lobe around `axis`, for sharp lobes: with
+/// c = cos α to the axis, x = ½ + ¼(c^(n+1) + c) for c ≥ 0 and ½(1 + c)
+/// below, y = φ/(2π) around the axis. The lobe fills x ∈ [¾, 1] and the
+/// rest of the sphere stays resolved, with a bounded Jacobian for any n.
+pub struct LobeMap {
+    frame: crate::math::Frame,
+    axis: glam::DVec3,
+    exponent: f64,
+}
+
+impl LobeMap {
+    /// A grid around the unit `axis` for exponent `exponent`.
+    pub fn new(axis: Vec3, exponent: f64) -> Self {
+        Self { frame: crate::math::Frame::from_normal(axis), axis: axis.as_dvec3(), exponent }
+    }
+
+    fn x_of(&self, c: f64, one_minus_c: f64) -> f64 {
+        if c >= 0.0 {
+            0.5 + 0.25 * ((self.exponent + 1.0) * (-one_minus_c).ln_1p()).exp() + 0.25 * c
+        } else {
+            0.5 * (1.0 + c)
+        }
+    }
+
+    fn c_of(&self, x: f64) -> f64 {
+        if x <= 0.5 {
+            return 2.0 * x - 1.0;
+        }
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if self.x_of(mid, 1.0 - mid) < x {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+impl SphereMap for LobeMap {
+    fn to_square(&self, w: Vec3) -> Vec2 {
+        let wd = w.as_dvec3();
+        let one_minus_c = 0.5 * (wd - self.axis).length_squared();
+        let local = self.frame.to_local(w);
+        let x = self.x_of(1.0 - one_minus_c, one_minus_c).min(1.0 - 1e-9);
+        Vec2::new(x as f32, phi_fraction(local.x as f64, local.y as f64) as f32)
+    }
+    fn from_square(&self, p: Vec2) -> Vec3 {
+        let c = self.c_of(p.x as f64);
+        let s = (1.0 - c * c).max(0.0).sqrt();
+        let phi = 2.0 * std::f64::consts::PI * p.y as f64;
+        self.frame.to_world(Vec3::new((s * phi.cos()) as f32, (s * phi.sin()) as f32, c as f32)).normalize()
+    }
+    fn jacobian(&self, p: Vec2) -> f64 {
+        let c = self.c_of(p.x as f64);
+        let dx_dc = if p.x as f64 > 0.5 {
+            0.25 * (self.exponent + 1.0) * (self.exponent * c.max(1e-300).ln()).exp() + 0.25
+        } else {
+            0.5
+        };
+        2.0 * std::f64::consts::PI / dx_dc
+    }
+}
+
+/// Runs the test on the standard (cos θ, φ) grid; see [`chi2_test_mapped`].
 pub fn chi2_test_directions(
-    mut sample: impl FnMut(Vec2) -> Option<Vec3>,
+    sample: impl FnMut(Vec2) -> Option<Vec3>,
     pdf: impl Fn(Vec3) -> f64,
     sample_count: usize,
     resolution: (usize, usize),
     supersampling: usize,
     rng_seed: u64,
 ) -> Chi2Result {
-    let (nt, np) = resolution;
-    let mut observed = vec![0.0f64; nt * np];
+    chi2_test_mapped(sample, pdf, &CosThetaPhi, sample_count, resolution, supersampling, rng_seed)
+}
+
+/// Runs the test: `sample(u)` draws a direction (None = no sample, counted as
+/// probability mass lost) and `pdf(w)` is its density per steradian. The
+/// histogram is a `resolution` grid over `map`'s square; each cell's expected
+/// probability is the midpoint rule with `supersampling`² points.
+pub fn chi2_test_mapped(
+    mut sample: impl FnMut(Vec2) -> Option<Vec3>,
+    pdf: impl Fn(Vec3) -> f64,
+    map: &impl SphereMap,
+    sample_count: usize,
+    resolution: (usize, usize),
+    supersampling: usize,
+    rng_seed: u64,
+) -> Chi2Result {
+    let (nx, ny) = resolution;
+    let mut observed = vec![0.0f64; nx * ny];
     let mut rng = crate::sampling::Pcg32::new(rng_seed, 0x2c);
     let mut invalid = 0usize;
     for _ in 0..sample_count {
@@ -46,28 +161,29 @@ pub fn chi2_test_directions(
             invalid += 1;
             continue;
         }
-        let (i, j) = cell(w, nt, np);
-        observed[i * np + j] += 1.0;
+        let p = map.to_square(w);
+        let i = ((p.x as f64 * nx as f64) as usize).min(nx - 1);
+        let j = ((p.y as f64 * ny as f64) as usize).min(ny - 1);
+        observed[i * ny + j] += 1.0;
     }
-    let mut expected = vec![0.0f64; nt * np];
+    let mut expected = vec![0.0f64; nx * ny];
     let mut integral = 0.0;
-    for i in 0..nt {
-        for j in 0..np {
+    let ss = supersampling as f64;
+    for i in 0..nx {
+        for j in 0..ny {
             let mut sum = 0.0;
             for a in 0..supersampling {
                 for b in 0..supersampling {
-                    let z = -1.0 + 2.0 * (i as f64 + (a as f64 + 0.5) / supersampling as f64) / nt as f64;
-                    let phi =
-                        2.0 * std::f64::consts::PI * (j as f64 + (b as f64 + 0.5) / supersampling as f64) / np as f64;
-                    let r = (1.0 - z * z).max(0.0).sqrt();
-                    let w = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
-                    sum += pdf(w);
+                    let p = Vec2::new(
+                        ((i as f64 + (a as f64 + 0.5) / ss) / nx as f64) as f32,
+                        ((j as f64 + (b as f64 + 0.5) / ss) / ny as f64) as f32,
+                    );
+                    sum += pdf(map.from_square(p)) * map.jacobian(p);
                 }
             }
-            let cell_area = (2.0 / nt as f64) * (2.0 * std::f64::consts::PI / np as f64);
-            let p = sum / (supersampling * supersampling) as f64 * cell_area;
-            integral += p;
-            expected[i * np + j] = p * sample_count as f64;
+            let prob = sum / (ss * ss) / (nx * ny) as f64;
+            integral += prob;
+            expected[i * ny + j] = prob * sample_count as f64;
         }
     }
     let (statistic, dof) = pooled_statistic(&observed, &expected);
@@ -78,17 +194,6 @@ pub fn chi2_test_directions(
         invalid_fraction: invalid as f64 / sample_count as f64,
         pdf_integral: integral,
     }
-}
-
-fn cell(w: Vec3, nt: usize, np: usize) -> (usize, usize) {
-    let z = w.z.clamp(-1.0, 1.0) as f64;
-    let i = (((z + 1.0) * 0.5 * nt as f64) as usize).min(nt - 1);
-    let mut phi = (w.y as f64).atan2(w.x as f64);
-    if phi < 0.0 {
-        phi += 2.0 * PI as f64;
-    }
-    let j = ((phi / (2.0 * std::f64::consts::PI) * np as f64) as usize).min(np - 1);
-    (i, j)
 }
 
 /// Pearson statistic with cells of expected count < 5 pooled together
@@ -224,6 +329,25 @@ mod tests {
         assert!((chi2_survival(124.342113, 100.0) - 0.05).abs() < 1e-5);
         assert!((chi2_survival(2.0, 2.0) - (-1.0f64).exp()).abs() < 1e-12);
         assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn lobe_map_round_trips_and_integrates_the_sphere() {
+        for n in [0.0, 30.0, 1e5] {
+            let map = LobeMap::new(Vec3::new(0.3, 0.4, 0.866).normalize(), n);
+            for &(x, y) in &[(0.1f32, 0.2f32), (0.6, 0.7), (0.9, 0.05), (0.999, 0.5)] {
+                let w = map.from_square(Vec2::new(x, y));
+                let back = map.to_square(w);
+                assert!((back.x - x).abs() < 1e-3 && (back.y - y).abs() < 1e-3, "n {n}: {x},{y} -> {back:?}");
+            }
+            // ∫ dω = 4π over the square.
+            let m = 4000;
+            let mut area = 0.0;
+            for i in 0..m {
+                area += map.jacobian(Vec2::new((i as f32 + 0.5) / m as f32, 0.5)) / m as f64;
+            }
+            assert!((area / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-2, "n {n}: {area}");
+        }
     }
 
     #[test]

@@ -2,3 +2,4 @@
 //! sampling routines, image error metrics, block z-tests.
 
 pub mod chi2;
+pub mod compare;

@@ -1,0 +1,335 @@
+//! Image error metrics and the block-mean z-test of two renders.
+//!
+//! relMSE = mean over pixels and channels of (x − r)² / (r² + ε), ε = 0.01;
+//! SMAPE = mean of 2|x − r| / (|x| + |r|) (0 where both are 0).
+//!
+//! Block z-test (../shared/TESTING.md): per-pixel z-scores at low spp are
+//! unreliable, so pixels are grouped in b×b blocks and, per block and channel,
+//! z = (mean_a − mean_b) / sqrt(Σ s²_a/(n_a·k²) + Σ s²_b/(n_b·k²)) over the k²
+//! pixels, with s² the per-pixel variance of one sample and n the spp. The
+//! test side's block variance is taken as max(Σ s²_a, Σ s²_b): at low spp a
+//! block can show zero sample variance because it missed a rare feature,
+//! and then the reference's variance is the honest prediction of its noise.
+
+use crate::diagnostic::{Diagnostic, Result};
+use crate::film::RgbImage;
+
+/// ε of relMSE.
+pub const REL_MSE_EPSILON: f64 = 0.01;
+
+/// Error of image `a` against reference `b`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageMetrics {
+    /// Mean squared error.
+    pub mse: f64,
+    /// Relative MSE with ε = 0.01.
+    pub rel_mse: f64,
+    /// Symmetric mean absolute percentage error (as a fraction).
+    pub smape: f64,
+    /// Largest absolute difference of any channel.
+    pub max_abs: f64,
+    /// Mean per channel of `a`.
+    pub mean_a: [f64; 3],
+    /// Mean per channel of `b`.
+    pub mean_b: [f64; 3],
+}
+
+fn same_size(a: &RgbImage, b: &RgbImage) -> Result<()> {
+    if a.width != b.width || a.height != b.height {
+        return Err(Diagnostic::new(format!(
+            "image sizes differ: {}×{} vs {}×{}",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    Ok(())
+}
+
+/// Metrics of `a` against the reference `b`.
+pub fn metrics(a: &RgbImage, b: &RgbImage) -> Result<ImageMetrics> {
+    same_size(a, b)?;
+    let (mut se, mut rel, mut smape, mut max_abs) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            let (x, r) = (pa[c] as f64, pb[c] as f64);
+            let d = x - r;
+            se += d * d;
+            rel += d * d / (r * r + REL_MSE_EPSILON);
+            let denom = x.abs() + r.abs();
+            if denom > 0.0 {
+                smape += 2.0 * d.abs() / denom;
+            }
+            max_abs = max_abs.max(d.abs());
+        }
+    }
+    let n = (a.pixels.len() * 3).max(1) as f64;
+    Ok(ImageMetrics { mse: se / n, rel_mse: rel / n, smape: smape / n, max_abs, mean_a: a.mean(), mean_b: b.mean() })
+}
+
+/// False-color signed luminance difference of `a` − `b`: red where `a` is
+/// brighter, blue where darker, white = no difference; the 99th percentile of
+/// |Δ| maps to full color.
+pub fn false_color_difference(a: &RgbImage, b: &RgbImage) -> Result<RgbImage> {
+    same_size(a, b)?;
+    let diffs: Vec<f32> =
+        a.pixels.iter().zip(&b.pixels).map(|(x, r)| crate::math::luminance(*x) - crate::math::luminance(*r)).collect();
+    let mut magnitudes: Vec<f32> = diffs.iter().map(|d| d.abs()).filter(|d| d.is_finite()).collect();
+    magnitudes.sort_by(|x, y| x.total_cmp(y));
+    let scale = magnitudes.get(magnitudes.len() * 99 / 100).copied().unwrap_or(0.0).max(1e-20);
+    let pixels = diffs
+        .iter()
+        .map(|&d| {
+            let t = (d / scale).clamp(-1.0, 1.0);
+            if !t.is_finite() {
+                crate::math::Rgb::new(0.0, 1.0, 0.0)
+            } else if t >= 0.0 {
+                crate::math::Rgb::new(1.0, 1.0 - t, 1.0 - t)
+            } else {
+                crate::math::Rgb::new(1.0 + t, 1.0 + t, 1.0)
+            }
+        })
+        .collect();
+    Ok(RgbImage { width: a.width, height: a.height, pixels })
+}
+
+/// One side of a statistical comparison: mean image, per-pixel variance of
+/// one sample, and the samples per pixel behind the mean.
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate<'a> {
+    /// Per-pixel mean.
+    pub mean: &'a RgbImage,
+    /// Per-pixel variance of one sample.
+    pub variance: &'a RgbImage,
+    /// Samples per pixel.
+    pub spp: f64,
+}
+
+/// Result of the block z-test.
+#[derive(Clone, Debug)]
+pub struct BlockZTest {
+    /// Number of (block, channel) z-scores.
+    pub tests: usize,
+    /// Largest |z|.
+    pub max_abs_z: f64,
+    /// Block (x, y in blocks) and channel of the largest |z|.
+    pub worst: (u32, u32, usize),
+    /// Sample variance of the z-scores (≈ 1 when both sides agree).
+    pub z_variance: f64,
+    /// Mean of the z-scores (≈ 0).
+    pub z_mean: f64,
+}
+
+/// Block-mean z-test of `a` against `b` with square blocks of `block` pixels
+/// (edge blocks are smaller). Blocks whose combined variance is 0 are
+/// compared exactly: any difference beyond 1e-6 relative counts as |z| = ∞.
+pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> {
+    same_size(a.mean, b.mean)?;
+    same_size(a.mean, a.variance)?;
+    same_size(b.mean, b.variance)?;
+    let (w, h) = (a.mean.width, a.mean.height);
+    let mut zs = Vec::new();
+    let mut worst = (0, 0, 0);
+    let mut max_abs_z = 0.0f64;
+    for by in 0..h.div_ceil(block) {
+        for bx in 0..w.div_ceil(block) {
+            for c in 0..3 {
+                let (mut ma, mut mb, mut va, mut vb, mut k) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+                for y in by * block..((by + 1) * block).min(h) {
+                    for x in bx * block..((bx + 1) * block).min(w) {
+                        ma += a.mean.get(x, y)[c] as f64;
+                        mb += b.mean.get(x, y)[c] as f64;
+                        va += a.variance.get(x, y)[c] as f64;
+                        vb += b.variance.get(x, y)[c] as f64;
+                        k += 1.0;
+                    }
+                }
+                // A block where the test render found no variance at all may
+                // simply have missed a rare feature (a thin edge lit by few
+                // paths) that the reference resolves: its true per-sample
+                // variance is then better predicted by the reference's.
+                let va = va.max(vb);
+                let sigma = (va / (a.spp * k * k) + vb / (b.spp * k * k)).sqrt();
+                let diff = ma / k - mb / k;
+                let z = if sigma > 0.0 {
+                    diff / sigma
+                } else if diff.abs() <= 1e-6 * (ma / k).abs().max(mb / k).abs().max(1e-30) {
+                    0.0
+                } else {
+                    f64::INFINITY
+                };
+                if z.abs() > max_abs_z || !z.is_finite() {
+                    max_abs_z = max_abs_z.max(z.abs());
+                    worst = (bx, by, c);
+                }
+                zs.push(z);
+            }
+        }
+    }
+    let n = zs.len() as f64;
+    let finite: Vec<f64> = zs.iter().copied().filter(|z| z.is_finite()).collect();
+    let mean = finite.iter().sum::<f64>() / finite.len().max(1) as f64;
+    let var = finite.iter().map(|z| (z - mean) * (z - mean)).sum::<f64>() / (finite.len().max(2) - 1) as f64;
+    let _ = n;
+    Ok(BlockZTest { tests: zs.len(), max_abs_z, worst, z_variance: var, z_mean: mean })
+}
+
+/// z-score per channel of the difference of the two whole-image means:
+/// sensitive to a global bias far below what any single block can detect.
+pub fn image_z(a: Estimate, b: Estimate) -> Result<[f64; 3]> {
+    same_size(a.mean, b.mean)?;
+    let n = a.mean.pixels.len() as f64;
+    let mut z = [0.0; 3];
+    for (c, zc) in z.iter_mut().enumerate() {
+        let sum = |img: &RgbImage| img.pixels.iter().map(|p| p[c] as f64).sum::<f64>();
+        let diff = (sum(a.mean) - sum(b.mean)) / n;
+        let sigma = (sum(a.variance) / a.spp + sum(b.variance) / b.spp).sqrt() / n;
+        *zc = if sigma > 0.0 {
+            diff / sigma
+        } else if diff == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+    }
+    Ok(z)
+}
+
+/// A Mitsuba reference: `NAME.exr` (mean), `NAME.var.exr` (per-pixel
+/// variance of one sample) and `NAME.json` (with its `"spp"`), as written by
+/// `reference/render.py`.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    /// Per-pixel mean.
+    pub mean: RgbImage,
+    /// Per-pixel variance of one sample.
+    pub variance: RgbImage,
+    /// Samples per pixel.
+    pub spp: f64,
+}
+
+impl Reference {
+    /// Loads the reference whose mean is `mean_exr` (NAME.exr).
+    pub fn load(mean_exr: &std::path::Path) -> Result<Self> {
+        let stem = mean_exr.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let var_path = mean_exr.with_file_name(format!("{stem}.var.exr"));
+        let json_path = mean_exr.with_file_name(format!("{stem}.json"));
+        let mean = crate::film::read_exr(mean_exr)?;
+        let variance = crate::film::read_exr(&var_path)?;
+        let json = std::fs::read_to_string(&json_path)
+            .map_err(|e| Diagnostic::new(format!("cannot read {}: {e}", json_path.display())))?;
+        let spp = json_number(&json, "spp")
+            .ok_or_else(|| Diagnostic::new(format!("{}: no \"spp\" number", json_path.display())))?;
+        Ok(Self { mean, variance, spp })
+    }
+
+    /// This reference as one side of a comparison.
+    pub fn estimate(&self) -> Estimate<'_> {
+        Estimate { mean: &self.mean, variance: &self.variance, spp: self.spp }
+    }
+}
+
+/// The number after `"key":` in a flat JSON text.
+fn json_number(json: &str, key: &str) -> Option<f64> {
+    let pattern = format!("\"{key}\"");
+    let start = json.find(&pattern)? + pattern.len();
+    let rest = json[start..].trim_start().strip_prefix(':')?.trim_start();
+    let end = rest.find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).unwrap_or(rest.len());
+    rest[..end].parse().ok()
+}
+
+/// Two-sided critical |z| for `tests` tests at overall false-failure rate
+/// `alpha` (Šidák): Φ⁻¹(1 − α'/2) with α' = 1 − (1 − α)^(1/tests).
+pub fn sidak_z(alpha: f64, tests: usize) -> f64 {
+    let per_test = 1.0 - (1.0 - alpha).powf(1.0 / tests as f64);
+    inverse_normal_upper(per_test / 2.0)
+}
+
+/// z with P(Z > z) = p for a standard normal Z (bisection on erfc; p in (0, ½]).
+pub fn inverse_normal_upper(p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if 0.5 * erfc(mid / std::f64::consts::SQRT_2) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Complementary error function (Numerical Recipes' erfcc, relative error < 1.2e-7).
+pub fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t
+        * (-z * z - 1.26551223
+            + t * (1.00002368
+                + t * (0.37409196
+                    + t * (0.09678418
+                        + t * (-0.18628806
+                            + t * (0.27886807
+                                + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+            .exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Rgb;
+
+    fn image(values: &[f32]) -> RgbImage {
+        RgbImage { width: values.len() as u32, height: 1, pixels: values.iter().map(|&v| Rgb::splat(v)).collect() }
+    }
+
+    #[test]
+    fn metrics_by_hand() {
+        let a = image(&[1.0, 0.0, 3.0]);
+        let b = image(&[0.5, 0.0, 1.0]);
+        let m = metrics(&a, &b).unwrap();
+        // Per channel: differences 0.5, 0, 2 (three channels each).
+        assert!((m.mse - (0.25 + 0.0 + 4.0) / 3.0).abs() < 1e-12);
+        let rel = (0.25 / (0.25 + 0.01) + 0.0 + 4.0 / (1.0 + 0.01)) / 3.0;
+        assert!((m.rel_mse - rel).abs() < 1e-12);
+        let smape = (2.0 * 0.5 / 1.5 + 0.0 + 2.0 * 2.0 / 4.0) / 3.0;
+        assert!((m.smape - smape).abs() < 1e-12);
+        assert_eq!(m.max_abs, 2.0);
+        assert!((m.mean_a[0] - 4.0 / 3.0).abs() < 1e-12 && (m.mean_b[1] - 0.5).abs() < 1e-12);
+        assert!(metrics(&a, &image(&[1.0])).is_err());
+    }
+
+    #[test]
+    fn z_test_by_hand() {
+        let a = image(&[1.0, 1.2]);
+        let b = image(&[1.1, 1.0]);
+        let va = image(&[0.4, 0.4]);
+        let vb = image(&[0.0, 0.0]);
+        let t = block_z_test(
+            Estimate { mean: &a, variance: &va, spp: 10.0 },
+            Estimate { mean: &b, variance: &vb, spp: 1.0 },
+            2,
+        )
+        .unwrap();
+        // One 2×1 block: diff = 0.05, σ = sqrt(0.8 / (10·4)) = 0.1414.
+        assert_eq!(t.tests, 3);
+        assert!((t.max_abs_z - 0.05 / (0.8f64 / 40.0).sqrt()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn json_numbers() {
+        assert_eq!(json_number("{\n \"spp\": 4096,\n \"x\": 1}", "spp"), Some(4096.0));
+        assert_eq!(json_number("{\"batch_spp\": 2, \"spp\" : 3.5e1}", "spp"), Some(35.0));
+        assert_eq!(json_number("{}", "spp"), None);
+    }
+
+    #[test]
+    fn sidak_critical_values() {
+        assert!((inverse_normal_upper(0.025) - 1.959964).abs() < 1e-5);
+        assert!((sidak_z(0.05, 1) - 1.959964).abs() < 1e-5);
+        assert!(sidak_z(1e-3, 768) > 4.5 && sidak_z(1e-3, 768) < 5.0);
+    }
+}
