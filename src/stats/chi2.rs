@@ -25,9 +25,9 @@ pub struct Chi2Result {
 /// grid can be laid where a sampler puts its mass.
 pub trait SphereMap {
     /// Direction → [0,1]².
-    fn to_square(&self, w: Vec3) -> Vec2;
+    fn square_at(&self, w: Vec3) -> Vec2;
     /// [0,1]² → direction.
-    fn from_square(&self, p: Vec2) -> Vec3;
+    fn direction_at(&self, p: Vec2) -> Vec3;
     /// dω / (dx dy) at `p`.
     fn jacobian(&self, p: Vec2) -> f64;
 }
@@ -44,11 +44,11 @@ fn phi_fraction(x: f64, y: f64) -> f64 {
 }
 
 impl SphereMap for CosThetaPhi {
-    fn to_square(&self, w: Vec3) -> Vec2 {
+    fn square_at(&self, w: Vec3) -> Vec2 {
         let x = ((w.z.clamp(-1.0, 1.0) as f64 + 1.0) * 0.5).min(1.0 - 1e-9);
         Vec2::new(x as f32, phi_fraction(w.x as f64, w.y as f64) as f32)
     }
-    fn from_square(&self, p: Vec2) -> Vec3 {
+    fn direction_at(&self, p: Vec2) -> Vec3 {
         let z = 2.0 * p.x as f64 - 1.0;
         let phi = 2.0 * std::f64::consts::PI * p.y as f64;
         let r = (1.0 - z * z).max(0.0).sqrt();
@@ -101,14 +101,14 @@ impl LobeMap {
 }
 
 impl SphereMap for LobeMap {
-    fn to_square(&self, w: Vec3) -> Vec2 {
+    fn square_at(&self, w: Vec3) -> Vec2 {
         let wd = w.as_dvec3();
         let one_minus_c = 0.5 * (wd - self.axis).length_squared();
         let local = self.frame.to_local(w);
         let x = self.x_of(1.0 - one_minus_c, one_minus_c).min(1.0 - 1e-9);
         Vec2::new(x as f32, phi_fraction(local.x as f64, local.y as f64) as f32)
     }
-    fn from_square(&self, p: Vec2) -> Vec3 {
+    fn direction_at(&self, p: Vec2) -> Vec3 {
         let c = self.c_of(p.x as f64);
         let s = (1.0 - c * c).max(0.0).sqrt();
         let phi = 2.0 * std::f64::consts::PI * p.y as f64;
@@ -161,7 +161,7 @@ pub fn chi2_test_mapped(
             invalid += 1;
             continue;
         }
-        let p = map.to_square(w);
+        let p = map.square_at(w);
         let i = ((p.x as f64 * nx as f64) as usize).min(nx - 1);
         let j = ((p.y as f64 * ny as f64) as usize).min(ny - 1);
         observed[i * ny + j] += 1.0;
@@ -178,7 +178,7 @@ pub fn chi2_test_mapped(
                         ((i as f64 + (a as f64 + 0.5) / ss) / nx as f64) as f32,
                         ((j as f64 + (b as f64 + 0.5) / ss) / ny as f64) as f32,
                     );
-                    sum += pdf(map.from_square(p)) * map.jacobian(p);
+                    sum += pdf(map.direction_at(p)) * map.jacobian(p);
                 }
             }
             let prob = sum / (ss * ss) / (nx * ny) as f64;
@@ -336,8 +336,8 @@ mod tests {
         for n in [0.0, 30.0, 1e5] {
             let map = LobeMap::new(Vec3::new(0.3, 0.4, 0.866).normalize(), n);
             for &(x, y) in &[(0.1f32, 0.2f32), (0.6, 0.7), (0.9, 0.05), (0.999, 0.5)] {
-                let w = map.from_square(Vec2::new(x, y));
-                let back = map.to_square(w);
+                let w = map.direction_at(Vec2::new(x, y));
+                let back = map.square_at(w);
                 assert!((back.x - x).abs() < 1e-3 && (back.y - y).abs() < 1e-3, "n {n}: {x},{y} -> {back:?}");
             }
             // ∫ dω = 4π over the square.
