@@ -9,7 +9,9 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 
 use penumbra::diagnostic::Diagnostic;
+use penumbra::film::RgbImage;
 use penumbra::film::{write_exr, write_png, Film};
+use penumbra::integrator::Integrator;
 use penumbra::loader::{load_file, LoadedScene};
 use penumbra::render::{render_progressive, ProgressiveOptions};
 
@@ -90,6 +92,15 @@ struct RenderArgs {
     /// if given as well).
     #[arg(long, value_name = "SECONDS")]
     time_budget: Option<f64>,
+    /// Use this integrator (path, direct, opengl) with its default
+    /// parameters instead of the scene's (kept if it is of the same type).
+    #[arg(long, value_parser = ["path", "direct", "opengl"])]
+    integrator: Option<String>,
+    /// Also render the scene with the OpenGL local lighting model and write
+    /// opengl | path tracer | difference (false color: red where global
+    /// illumination adds light) as one PNG.
+    #[arg(long, value_name = "OUT.png")]
+    side_by_side: Option<PathBuf>,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -122,7 +133,13 @@ fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
 fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     let process_start = Instant::now();
     let overrides = parse_defines(&args.define)?;
-    let loaded: LoadedScene = load_file(&args.scene, &overrides)?;
+    let mut loaded: LoadedScene = load_file(&args.scene, &overrides)?;
+    if let Some(name) = &args.integrator {
+        if name != loaded.integrator.name() {
+            loaded.integrator = Integrator::with_defaults(name)
+                .ok_or_else(|| Diagnostic::new(format!("unknown integrator '{name}'")))?;
+        }
+    }
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
@@ -208,6 +225,18 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     write_png(&png_path, &image)?;
     if args.aov.iter().any(|a| a == "variance") {
         write_exr(&with_suffix(&exr_path, "variance"), &film.variance_image(), &attributes)?;
+    }
+    if let Some(path) = &args.side_by_side {
+        let integrator_of = |name: &str| match loaded.integrator.name() == name {
+            true => loaded.integrator,
+            false => Integrator::with_defaults(name).unwrap_or(loaded.integrator),
+        };
+        let (gl, _) =
+            pool.install(|| penumbra::render::render(scene, &integrator_of("opengl"), seed, spp.max(1) as u32));
+        let (pt, _) = pool.install(|| penumbra::render::render(scene, &integrator_of("path"), seed, spp.max(1) as u32));
+        let (gl, pt) = (gl.image(), pt.image());
+        let difference = penumbra::stats::compare::false_color_difference(&pt, &gl)?;
+        write_png(path, &RgbImage::side_by_side(&[&gl, &pt, &difference]))?;
     }
     if film.rejected_samples > 0 {
         eprintln!("warning: {} samples were NaN or infinite and were recorded as 0", film.rejected_samples);

@@ -33,7 +33,7 @@ fn local(theta_deg: f32, phi_deg: f32) -> Vec3 {
 
 #[test]
 fn diffuse_samples_match_pdf_and_weight_is_eval_over_pdf() {
-    let material = Material { bsdf: Bsdf::Diffuse(Diffuse { reflectance: Rgb::new(0.2, 0.5, 0.9) }), two_sided: false };
+    let material = Material::new(Bsdf::Diffuse(Diffuse { reflectance: Rgb::new(0.2, 0.5, 0.9) }), false);
     for (k, theta) in [0.0f32, 60.0].iter().enumerate() {
         let wi = local(*theta, 30.0);
         let r = chi2_test_directions(
@@ -59,8 +59,8 @@ fn diffuse_samples_match_pdf_and_weight_is_eval_over_pdf() {
 #[test]
 fn diffuse_is_one_sided_and_twosided_mirrors() {
     let d = Diffuse { reflectance: Rgb::splat(0.7) };
-    let one = Material { bsdf: Bsdf::Diffuse(d), two_sided: false };
-    let two = Material { bsdf: Bsdf::Diffuse(d), two_sided: true };
+    let one = Material::new(Bsdf::Diffuse(d), false);
+    let two = Material::new(Bsdf::Diffuse(d), true);
     let below = local(150.0, 10.0);
     let below_out = local(120.0, 200.0);
     assert_eq!(one.eval(below, below_out), Rgb::ZERO);

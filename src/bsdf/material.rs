@@ -47,15 +47,40 @@ impl BsdfModel for Bsdf {
     }
 }
 
+impl Bsdf {
+    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd.
+    pub fn diffuse_reflectance(&self) -> Rgb {
+        match self {
+            Bsdf::Diffuse(d) => d.reflectance,
+            Bsdf::Phong(p) => p.diffuse,
+        }
+    }
+
+    /// The specular reflectance and exponent of a glossy lobe, if any.
+    pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
+        match self {
+            Bsdf::Diffuse(_) => None,
+            Bsdf::Phong(p) => Some((p.specular, p.exponent)),
+        }
+    }
+}
+
 /// A BSDF as a shape wears it. With `two_sided` (Mitsuba's `twosided`), a
 /// query from below the surface is mirrored to the upper hemisphere
 /// (wi.z, wo.z → −wi.z, −wo.z), so both sides reflect alike.
+///
+/// `ambient` is OpenGL's ambient reflectance ambient_m (the
+/// `ambient_reflectance` parameter, default: the diffuse reflectance): the
+/// fraction of the scene's ambient radiance that the surface returns, used
+/// by the `opengl` integrator and by the path tracer's ambient approximation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
     /// The model.
     pub bsdf: Bsdf,
     /// Both sides reflect.
     pub two_sided: bool,
+    /// Ambient reflectance ambient_m.
+    pub ambient: Rgb,
 }
 
 #[inline]
@@ -64,6 +89,11 @@ fn flip_z(v: Vec3) -> Vec3 {
 }
 
 impl Material {
+    /// A material whose ambient reflectance is the diffuse reflectance.
+    pub fn new(bsdf: Bsdf, two_sided: bool) -> Self {
+        Self { bsdf, two_sided, ambient: bsdf.diffuse_reflectance() }
+    }
+
     #[inline]
     fn mirrored(&self, wi: Vec3) -> bool {
         self.two_sided && wi.z < 0.0

@@ -37,6 +37,23 @@ impl RgbImage {
         sum.map(|s| s / n)
     }
 
+    /// Images of equal height side by side, left to right.
+    pub fn side_by_side(images: &[&RgbImage]) -> RgbImage {
+        let height = images.iter().map(|i| i.height).max().unwrap_or(0);
+        let width = images.iter().map(|i| i.width).sum();
+        let mut out = RgbImage::new(width, height);
+        let mut x0 = 0;
+        for image in images {
+            for y in 0..image.height.min(height) {
+                for x in 0..image.width {
+                    out.pixels[(y * width + x0 + x) as usize] = image.get(x, y);
+                }
+            }
+            x0 += image.width;
+        }
+        out
+    }
+
     /// True when every channel of every pixel is finite.
     pub fn all_finite(&self) -> bool {
         self.pixels.iter().all(|p| p.is_finite())

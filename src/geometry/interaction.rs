@@ -27,6 +27,10 @@ pub struct SurfaceInteraction {
     pub wi: Vec3,
     /// Index of the shape hit.
     pub shape: u32,
+    /// Triangle index within the shape's mesh (0 for analytic shapes).
+    pub triangle: u32,
+    /// Barycentrics (b1, b2) of the hit in that triangle.
+    pub barycentric: Vec2,
 }
 
 impl SurfaceInteraction {

@@ -3,11 +3,13 @@
 
 mod direct;
 mod mis;
+mod opengl;
 mod path;
 
 pub use direct::DirectIntegrator;
 pub use mis::power_heuristic;
-pub use path::PathIntegrator;
+pub use opengl::{gl_light_model, GlMaterial, OpenGlIntegrator, Shading};
+pub use path::{estimate_ambient, PathIntegrator};
 
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
@@ -20,6 +22,8 @@ pub enum Integrator {
     Path(PathIntegrator),
     /// Mitsuba's `direct`.
     Direct(DirectIntegrator),
+    /// The OpenGL local lighting model.
+    OpenGl(OpenGlIntegrator),
 }
 
 impl Integrator {
@@ -29,6 +33,17 @@ impl Integrator {
         match self {
             Integrator::Path(i) => i.li(scene, ray, sampler, rays),
             Integrator::Direct(i) => i.li(scene, ray, sampler, rays),
+            Integrator::OpenGl(i) => i.li(scene, ray, rays),
+        }
+    }
+
+    /// The integrator `name` with its default parameters (for `--integrator`).
+    pub fn with_defaults(name: &str) -> Option<Self> {
+        match name {
+            "path" => Some(Integrator::Path(PathIntegrator::default())),
+            "direct" => Some(Integrator::Direct(DirectIntegrator::default())),
+            "opengl" => Some(Integrator::OpenGl(OpenGlIntegrator::default())),
+            _ => None,
         }
     }
 
@@ -37,6 +52,7 @@ impl Integrator {
         match self {
             Integrator::Path(_) => "path",
             Integrator::Direct(_) => "direct",
+            Integrator::OpenGl(_) => "opengl",
         }
     }
 }

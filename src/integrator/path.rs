@@ -11,6 +11,16 @@
 //! | `max_depth`     | integer | −1      | longest path: 1 = emitters seen directly, 2 = direct light, −1 = unlimited |
 //! | `rr_depth`      | integer | 5       | depth from which Russian roulette may end paths |
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
+//! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
+//!
+//! **Ambient approximation** (OpenGL's ambient term used for what it stands
+//! for): when `max_depth` ends a path at a surface, the light that surface
+//! would have reflected toward the path — its direct and indirect light — is
+//! approximated by ambient_m·L_ambient instead of 0, with ambient_m the
+//! material's `ambient_reflectance` (default: its diffuse reflectance). With
+//! `ambient = "auto"`, L_ambient is the mean radiance arriving at the
+//! surfaces the camera sees, estimated by a short unbiased pre-pass
+//! ([`estimate_ambient`]). The default 0 leaves the estimator untouched.
 
 use crate::bsdf::BsdfModel;
 use crate::math::{Ray, Rgb};
@@ -28,11 +38,61 @@ pub struct PathIntegrator {
     pub rr_depth: u32,
     /// Hide directly visible emitters.
     pub hide_emitters: bool,
+    /// Ambient radiance for paths cut by `max_depth` (0 = off).
+    pub ambient: Rgb,
 }
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        Self { max_depth: u32::MAX, rr_depth: 5, hide_emitters: false }
+        Self { max_depth: u32::MAX, rr_depth: 5, hide_emitters: false, ambient: Rgb::ZERO }
+    }
+}
+
+/// Mean radiance arriving at the surfaces the camera sees: for a 32×32 grid
+/// of pixels × 4 samples, the first hit's incident radiance along a
+/// cosine-distributed direction (on the side facing the camera), estimated
+/// by unbiased path tracing (unlimited depth, Russian roulette from depth 5).
+/// Deterministic for a given seed.
+pub fn estimate_ambient(scene: &Scene, seed: u64) -> Rgb {
+    use crate::sampling::{warp, IndependentSampler};
+    use glam::{UVec2, Vec2, Vec3};
+    use rayon::prelude::*;
+    const GRID: u32 = 32;
+    const SAMPLES: u64 = 4;
+    let tracer = PathIntegrator::default();
+    let cam = &scene.camera;
+    let (sum, count) = (0..GRID * GRID)
+        .into_par_iter()
+        .map(|cell| {
+            let mut sampler = IndependentSampler::new(seed ^ 0xa3b1_e27c);
+            let (gx, gy) = (cell % GRID, cell / GRID);
+            let mut rays = 0u64;
+            let (mut sum, mut count) = (Rgb::ZERO, 0u32);
+            for index in 0..SAMPLES {
+                sampler.start_sample(UVec2::new(gx, gy), index);
+                let u = sampler.next_2d();
+                let film = Vec2::new(
+                    (gx as f32 + u.x) / GRID as f32 * cam.width as f32,
+                    (gy as f32 + u.y) / GRID as f32 * cam.height as f32,
+                );
+                let Some(si) = scene.intersect(&cam.generate_ray(film)) else { continue };
+                let mut local = warp::sample_cosine_hemisphere(sampler.next_2d());
+                if si.shading.n.dot(si.wi) < 0.0 {
+                    local = Vec3::new(local.x, local.y, -local.z);
+                }
+                let li = tracer.li(scene, si.spawn_ray(si.shading.to_world(local)), &mut sampler, &mut rays);
+                if li.is_finite() {
+                    sum += li;
+                    count += 1;
+                }
+            }
+            (sum, count)
+        })
+        .reduce(|| (Rgb::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if count == 0 {
+        Rgb::ZERO
+    } else {
+        sum / count as f32
     }
 }
 
@@ -80,11 +140,14 @@ impl PathIntegrator {
                 }
             }
 
+            let material = scene.material(&si);
             if depth + 1 >= self.max_depth {
+                if self.ambient != Rgb::ZERO {
+                    radiance += throughput * material.ambient * self.ambient;
+                }
                 break;
             }
 
-            let material = scene.material(&si);
             let wi = si.shading.to_local(si.wi);
 
             // Next-event estimation.

@@ -13,7 +13,7 @@ use crate::math::Rgb;
 use super::EmitterSample;
 
 /// A diffuse area light on shape `shape`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AreaLight {
     /// Index of the emitting shape.
     pub shape: u32,

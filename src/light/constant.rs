@@ -14,7 +14,7 @@ use crate::sampling::warp;
 use super::EmitterSample;
 
 /// A uniform environment.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConstantLight {
     /// L_e.
     pub radiance: Rgb,

@@ -14,7 +14,7 @@ use crate::math::Rgb;
 use super::EmitterSample;
 
 /// A directional light.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DirectionalLight {
     /// Unit direction in which the light travels.
     pub direction: Vec3,

@@ -5,12 +5,14 @@
 mod area;
 mod constant;
 mod directional;
+mod opengl;
 mod point;
 mod spot;
 
 pub use area::AreaLight;
 pub use constant::ConstantLight;
 pub use directional::DirectionalLight;
+pub use opengl::{GlLight, GlPosition, GlSpot};
 pub use point::PointLight;
 pub use spot::SpotLight;
 

@@ -15,7 +15,7 @@ use crate::math::Rgb;
 use super::EmitterSample;
 
 /// An isotropic point light.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointLight {
     /// Position.
     pub position: Vec3,

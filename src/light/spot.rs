@@ -19,7 +19,7 @@ use crate::math::{Rgb, PI};
 use super::EmitterSample;
 
 /// A spot light.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpotLight {
     /// Position.
     pub position: Vec3,

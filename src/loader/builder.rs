@@ -17,8 +17,10 @@ use crate::accel::Accel;
 use crate::bsdf::{Bsdf, Diffuse, Material, Phong};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
-use crate::integrator::{DirectIntegrator, Integrator, PathIntegrator};
-use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, PointLight, SpotLight};
+use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
+use crate::light::{
+    AreaLight, ConstantLight, DirectionalLight, Emitter, GlLight, GlPosition, GlSpot, PointLight, SpotLight,
+};
 use crate::math::Rgb;
 use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
 
@@ -77,7 +79,7 @@ const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsd
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
 const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant";
-const INTEGRATORS: &str = "path, direct";
+const INTEGRATORS: &str = "path, direct, opengl";
 
 struct SensorSettings {
     to_world: DMat4,
@@ -88,8 +90,16 @@ struct SensorSettings {
     height: u32,
 }
 
+/// The path integrator's `ambient` setting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Ambient {
+    Value(Rgb),
+    Auto,
+}
+
 struct Builder {
     warnings: Vec<Diagnostic>,
+    ambient: Ambient,
     /// World position of the render-space origin (the camera).
     offset: DVec3,
     materials: Vec<Material>,
@@ -98,12 +108,14 @@ struct Builder {
     shapes: Vec<Shape>,
     emitters: Vec<Emitter>,
     environment: Option<u32>,
+    gl_lights: Vec<GlLight>,
 }
 
 fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<LoadedScene> {
     let root = tree.root.clone();
     let mut builder = Builder {
         warnings: tree.warnings,
+        ambient: Ambient::Value(Rgb::ZERO),
         offset: DVec3::ZERO,
         materials: Vec::new(),
         material_cache: HashMap::new(),
@@ -111,6 +123,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<LoadedScen
         shapes: Vec::new(),
         emitters: Vec::new(),
         environment: None,
+        gl_lights: Vec::new(),
     };
     for child in &root.children {
         if !ROOT_OBJECTS.contains(&child.object.tag.as_str()) {
@@ -147,7 +160,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<LoadedScen
     if integrators.len() > 1 {
         return Err(Diagnostic::at(integrators[1].location.clone(), "more than one <integrator>"));
     }
-    let integrator = match integrators.first() {
+    let mut integrator = match integrators.first() {
         Some(i) => builder.integrator(i)?,
         None => Integrator::Path(PathIntegrator::default()),
     };
@@ -179,7 +192,6 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<LoadedScen
             .warnings
             .push(Diagnostic::at(root.location.clone(), "the scene has no emitters: the image will be black"));
     }
-    let load_time = start.elapsed();
     let accel = Accel::build(&builder.shapes);
     let bvh_time = accel.stats.build_time;
     let scene = Scene {
@@ -190,7 +202,12 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<LoadedScen
         accel,
         camera,
         bounds,
+        gl_lights: builder.gl_lights,
     };
+    if let (Ambient::Auto, Integrator::Path(path)) = (builder.ambient, &mut integrator) {
+        path.ambient = estimate_ambient(&scene, sampler.2);
+    }
+    let load_time = start.elapsed() - bvh_time;
     Ok(LoadedScene {
         scene,
         integrator,
@@ -402,10 +419,21 @@ impl Builder {
                 let max_depth = props.integer_in("max_depth", -1, -1, u32::MAX as i64 - 1)?;
                 let rr_depth = props.integer_in("rr_depth", 5, 1, u32::MAX as i64)? as u32;
                 let hide_emitters = props.boolean("hide_emitters", false)?;
+                let ambient = if props.is_string("ambient") {
+                    props.choice("ambient", "auto", &["auto"])?;
+                    Ambient::Auto
+                } else {
+                    Ambient::Value(props.color_nonnegative("ambient", Rgb::ZERO)?)
+                };
+                self.ambient = ambient;
                 Integrator::Path(PathIntegrator {
                     max_depth: if max_depth < 0 { u32::MAX } else { max_depth as u32 },
                     rr_depth,
                     hide_emitters,
+                    ambient: match ambient {
+                        Ambient::Value(v) => v,
+                        Ambient::Auto => Rgb::ZERO,
+                    },
                 })
             }
             "direct" => {
@@ -414,6 +442,20 @@ impl Builder {
                 let bsdf_samples = props.integer_in("bsdf_samples", shading as i64, 0, 1 << 16)? as u32;
                 let hide_emitters = props.boolean("hide_emitters", false)?;
                 Integrator::Direct(DirectIntegrator { emitter_samples, bsdf_samples, hide_emitters })
+            }
+            "opengl" => {
+                let shading = match props.choice("shading", "phong", &["flat", "gouraud", "phong"])?.as_str() {
+                    "flat" => Shading::Flat,
+                    "gouraud" => Shading::Gouraud,
+                    _ => Shading::Phong,
+                };
+                Integrator::OpenGl(OpenGlIntegrator {
+                    ambient: props.color_nonnegative("ambient", Rgb::ZERO)?,
+                    two_sided: props.boolean("two_sided", false)?,
+                    shadows: props.boolean("shadows", false)?,
+                    shading,
+                    hide_emitters: props.boolean("hide_emitters", false)?,
+                })
             }
             _ => return Err(props.error(format!("unsupported integrator; supported: {INTEGRATORS}"))),
         };
@@ -442,11 +484,12 @@ impl Builder {
                     "<bsdf type=\"twosided\"> cannot be nested in another twosided",
                 ));
             }
-            let bsdf = self.bsdf_model(nested[0])?;
+            let (bsdf, ambient) = self.bsdf_model(nested[0])?;
             props.finish()?;
-            Material { bsdf, two_sided: true }
+            Material { bsdf, two_sided: true, ambient }
         } else {
-            Material { bsdf: self.bsdf_model(obj)?, two_sided: false }
+            let (bsdf, ambient) = self.bsdf_model(obj)?;
+            Material { bsdf, two_sided: false, ambient }
         };
         let index = self.materials.len() as u32;
         self.materials.push(material);
@@ -454,7 +497,9 @@ impl Builder {
         Ok(index)
     }
 
-    fn bsdf_model(&mut self, obj: &SceneObject) -> Result<Bsdf> {
+    /// A BSDF and its ambient reflectance (`ambient_reflectance`, default the
+    /// diffuse reflectance: an extension for the OpenGL model).
+    fn bsdf_model(&mut self, obj: &SceneObject) -> Result<(Bsdf, Rgb)> {
         let props = Props::new(obj);
         let bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Bsdf::Diffuse(Diffuse { reflectance: props.reflectance("reflectance", Rgb::splat(0.5))? }),
@@ -481,14 +526,14 @@ impl Builder {
             }
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
+        let ambient = props.reflectance("ambient_reflectance", bsdf.diffuse_reflectance())?;
         props.finish()?;
-        Ok(bsdf)
+        Ok((bsdf, ambient))
     }
 
     fn default_material(&mut self) -> u32 {
         *self.default_material.get_or_insert_with(|| {
-            self.materials
-                .push(Material { bsdf: Bsdf::Diffuse(Diffuse { reflectance: Rgb::splat(0.5) }), two_sided: false });
+            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance: Rgb::splat(0.5) }), false));
             self.materials.len() as u32 - 1
         })
     }
@@ -569,6 +614,7 @@ impl Builder {
             None => self.default_material(),
         };
         let shape_index = self.shapes.len() as u32;
+        let mut area_gl = None;
         let emitter = match props.child("emitter")? {
             Some(e) => {
                 let ep = Props::new(e);
@@ -576,8 +622,10 @@ impl Builder {
                     return Err(ep.error("only 'area' emitters can be attached to a shape"));
                 }
                 let radiance = ep.color_nonnegative("radiance", Rgb::ONE)?;
+                let gl = GlParams::read(&ep, false)?;
                 ep.finish()?;
                 self.emitters.push(Emitter::Area(AreaLight { shape: shape_index, radiance }));
+                area_gl = Some((radiance, gl));
                 Some(self.emitters.len() as u32 - 1)
             }
             None => None,
@@ -588,6 +636,9 @@ impl Builder {
             if let ShapeGeometry::Mesh(mesh) = &mut shape.geometry {
                 mesh.prepare_sampling();
             }
+        }
+        if let Some((radiance, gl)) = area_gl {
+            self.gl_lights.push(area_far_field(&shape, radiance, gl));
         }
         self.shapes.push(shape);
         Ok(())
@@ -682,7 +733,13 @@ impl Builder {
                     (None, Some(m)) => m.w_axis.truncate(),
                     (None, None) => DVec3::ZERO,
                 };
-                Emitter::Point(PointLight { position: (position - self.offset).as_vec3(), intensity })
+                let position = (position - self.offset).as_vec3();
+                self.gl_lights.push(GlParams::read(&props, false)?.light(
+                    GlPosition::Point(position),
+                    intensity,
+                    GlSpot::None,
+                ));
+                Emitter::Point(PointLight { position, intensity })
             }
             "spot" => {
                 let intensity = props.color_nonnegative("intensity", Rgb::ONE)?;
@@ -701,13 +758,24 @@ impl Builder {
                 if !(axis.length() > 0.0) {
                     return Err(props.error("'to_world' collapses the spot direction"));
                 }
-                Emitter::Spot(SpotLight {
+                let spot = SpotLight {
                     position: m.w_axis.truncate().as_vec3(),
                     axis: axis.normalize().as_vec3(),
                     intensity,
                     cutoff: cutoff.to_radians() as f32,
                     beam_width: beam.to_radians() as f32,
-                })
+                };
+                let gl = GlParams::read(&props, true)?;
+                let cone = match gl.spot_exponent {
+                    Some(exponent) if cutoff >= 180.0 => {
+                        let _ = exponent;
+                        GlSpot::None
+                    }
+                    Some(exponent) => GlSpot::Cone { axis: spot.axis, cos_cutoff: spot.cutoff.cos(), exponent },
+                    None => GlSpot::Mitsuba(spot),
+                };
+                self.gl_lights.push(gl.light(GlPosition::Point(spot.position), intensity, cone));
+                Emitter::Spot(spot)
             }
             "directional" => {
                 let irradiance = props.color_nonnegative("irradiance", Rgb::ONE)?;
@@ -720,7 +788,13 @@ impl Builder {
                 if !(direction.length() > 0.0) {
                     return Err(props.error("the light direction is zero"));
                 }
-                Emitter::Directional(DirectionalLight { direction: direction.normalize().as_vec3(), irradiance })
+                let direction = direction.normalize().as_vec3();
+                self.gl_lights.push(GlParams::read(&props, false)?.light(
+                    GlPosition::Direction(-direction),
+                    irradiance,
+                    GlSpot::None,
+                ));
+                Emitter::Directional(DirectionalLight { direction, irradiance })
             }
             "constant" => {
                 let radiance = props.color_nonnegative("radiance", Rgb::ONE)?;
@@ -743,4 +817,84 @@ impl Builder {
 
 fn props_error(obj: &SceneObject, message: &str) -> Diagnostic {
     Diagnostic::at(obj.location.clone(), format!("{}: {message}", describe(obj)))
+}
+
+/// The OpenGL extension parameters of an emitter (see [`crate::light::GlLight`]).
+struct GlParams {
+    ambient: Rgb,
+    attenuation: [f32; 3],
+    spot_exponent: Option<f32>,
+}
+
+impl GlParams {
+    fn read(props: &Props, spot: bool) -> Result<Self> {
+        let ambient = props.color_nonnegative("ambient", Rgb::ZERO)?;
+        let mut attenuation = [0.0f32; 3];
+        for (k, (name, default)) in
+            [("constant_attenuation", 0.0), ("linear_attenuation", 0.0), ("quadratic_attenuation", 1.0)]
+                .iter()
+                .enumerate()
+        {
+            let v = props.float(name, *default)?;
+            if v < 0.0 {
+                return Err(props.error(format!("'{name}' must be non-negative, got {v}")));
+            }
+            attenuation[k] = v as f32;
+        }
+        if attenuation == [0.0; 3] {
+            return Err(props.error("the attenuation coefficients cannot all be 0"));
+        }
+        let spot_exponent = if spot {
+            match props.float_opt("spot_exponent")? {
+                Some(e) if e < 0.0 => return Err(props.error(format!("'spot_exponent' must be ≥ 0, got {e}"))),
+                e => e.map(|e| e as f32),
+            }
+        } else {
+            None
+        };
+        Ok(Self { ambient, attenuation, spot_exponent })
+    }
+
+    fn light(&self, position: GlPosition, intensity: Rgb, spot: GlSpot) -> GlLight {
+        GlLight {
+            position,
+            ambient: self.ambient,
+            diffuse: intensity,
+            specular: intensity,
+            attenuation: self.attenuation,
+            spot,
+        }
+    }
+}
+
+/// An area emitter's OpenGL stand-in, its far field: a flat emitter of area A
+/// and radiance L is a cosine spot (exponent 1, cutoff 90°) at its centroid
+/// with intensity L·A along its normal; any other shape (closed, curved) an
+/// isotropic point light with L·A/4 (exact for convex bodies, e.g. a sphere:
+/// L·πr²).
+fn area_far_field(shape: &Shape, radiance: Rgb, gl: GlParams) -> GlLight {
+    let area = shape.area();
+    let (centroid, net_normal) = match &shape.geometry {
+        ShapeGeometry::Mesh(m) => {
+            let (mut c, mut n) = (Vec3::ZERO, Vec3::ZERO);
+            for i in 0..m.triangles.len() {
+                let [p0, p1, p2] = m.vertices(i);
+                let a = m.triangle_area(i);
+                c += (p0 + p1 + p2) / 3.0 * a;
+                n += m.face_normal(i) * a;
+            }
+            (c / area.max(f32::MIN_POSITIVE), n)
+        }
+        ShapeGeometry::Sphere(s) => (s.center, Vec3::ZERO),
+        ShapeGeometry::Disk(d) => {
+            let (lo, hi) = d.bounds();
+            ((lo + hi) * 0.5, d.normal * area)
+        }
+    };
+    if net_normal.length() > 0.99 * area {
+        let axis = net_normal.normalize();
+        gl.light(GlPosition::Point(centroid), radiance * area, GlSpot::Cone { axis, cos_cutoff: 0.0, exponent: 1.0 })
+    } else {
+        gl.light(GlPosition::Point(centroid), radiance * (area / 4.0), GlSpot::None)
+    }
 }

@@ -58,6 +58,11 @@ impl<'a> Props<'a> {
         Some(&self.object.properties[i])
     }
 
+    /// True when the parameter is given as a `<string>`.
+    pub fn is_string(&self, name: &'static str) -> bool {
+        self.object.properties.iter().any(|p| p.name == name && matches!(p.value, Value::String(_)))
+    }
+
     /// True when the parameter is given (marks it as known, not as used).
     pub fn has(&self, name: &'static str) -> bool {
         self.object.properties.iter().any(|p| p.name == name)

@@ -10,7 +10,7 @@ use glam::{Vec2, Vec3};
 use crate::accel::{Accel, Hit};
 use crate::bsdf::Material;
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
-use crate::light::{Emitter, EmitterSample};
+use crate::light::{Emitter, EmitterSample, GlLight};
 use crate::math::{Frame, Ray, Rgb};
 
 /// Everything a render needs.
@@ -29,6 +29,8 @@ pub struct Scene {
     pub camera: PerspectiveCamera,
     /// Bounding box of all shapes (min, max); empty scenes give (0, 0).
     pub bounds: (Vec3, Vec3),
+    /// The emitters as OpenGL lights (for the `opengl` integrator).
+    pub gl_lights: Vec<GlLight>,
 }
 
 /// A light sample together with which emitter produced it.
@@ -93,13 +95,26 @@ impl Scene {
                     uv,
                     wi,
                     shape: hit.shape,
+                    triangle: hit.triangle,
+                    barycentric: Vec2::new(b1, b2),
                 }
             }
             ShapeGeometry::Sphere(sphere) => {
                 let (p, p_error, n) = sphere.surface_point(ray, hit.t);
                 let local = (p - sphere.center) / sphere.radius;
                 let uv = sphere_uv(local);
-                SurfaceInteraction { t: hit.t, p, p_error, n, shading: Frame::from_normal(n), uv, wi, shape: hit.shape }
+                SurfaceInteraction {
+                    t: hit.t,
+                    p,
+                    p_error,
+                    n,
+                    shading: Frame::from_normal(n),
+                    uv,
+                    wi,
+                    shape: hit.shape,
+                    triangle: 0,
+                    barycentric: Vec2::ZERO,
+                }
             }
             ShapeGeometry::Disk(disk) => {
                 let (p, p_error, n) = disk.surface_point(ray, hit.t);
@@ -110,7 +125,18 @@ impl Scene {
                     phi += 2.0 * crate::math::PI;
                 }
                 let uv = Vec2::new(r, phi * crate::math::INV_TWO_PI);
-                SurfaceInteraction { t: hit.t, p, p_error, n, shading: Frame::from_normal(n), uv, wi, shape: hit.shape }
+                SurfaceInteraction {
+                    t: hit.t,
+                    p,
+                    p_error,
+                    n,
+                    shading: Frame::from_normal(n),
+                    uv,
+                    wi,
+                    shape: hit.shape,
+                    triangle: 0,
+                    barycentric: Vec2::ZERO,
+                }
             }
         }
     }

@@ -1,0 +1,127 @@
+//! Light sources of the OpenGL local lighting model (fixed-function
+//! `glLight`), derived from the scene's emitters for the `opengl` integrator.
+//!
+//! Each light contributes, at a point with unit normal n and unit eye vector v,
+//!
+//! att·spot·[ambient_l·ambient_m + max(l·n, 0)·diffuse_l·diffuse_m
+//!           + max(h·n, 0)^shininess·specular_l·specular_m]
+//!
+//! with l the unit vector to the light, h = normalize(l + v),
+//! att = 1/(k0 + k1·d + k2·d²) for positional lights (1 for directional), and
+//! the spot factor below. The specular term is 0 where l·n ≤ 0 (as in OpenGL).
+//!
+//! Mapping from Mitsuba emitters (extension parameters on the emitter:
+//! `constant_attenuation` k0, `linear_attenuation` k1, `quadratic_attenuation`
+//! k2, default (0, 0, 1), the physical inverse-square law; `spot_exponent`;
+//! `ambient` = ambient_l, default 0):
+//! * `point` (intensity I): positional, diffuse_l = specular_l = I.
+//! * `spot`: positional with a cone: with `spot_exponent` e, OpenGL's
+//!   spot = max(−l·axis, 0)^e inside `cutoff_angle`, 0 outside (cutoff 180 =
+//!   no cone); without it, Mitsuba's own falloff, so the physical mapping holds.
+//! * `directional` (irradiance E): directional, diffuse_l = specular_l = E.
+//! * `area` on a flat shape: its far field, a cosine spot (e = 1, cutoff 90°)
+//!   at the centroid with I = L·A along the normal; on a sphere: a point light
+//!   at the centre with I = L·πr². The area emitter also gives emission_m.
+//! * `constant`: the global ambient, added to the integrator's `ambient`.
+
+use glam::Vec3;
+
+use crate::math::Rgb;
+
+use super::SpotLight;
+
+/// Where a light is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GlPosition {
+    /// A positional light (w = 1).
+    Point(Vec3),
+    /// A directional light (w = 0): the unit vector *toward* the light.
+    Direction(Vec3),
+}
+
+/// A light's cone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GlSpot {
+    /// No cone (OpenGL cutoff 180°).
+    None,
+    /// OpenGL's cone: max(−l·axis, 0)^exponent inside the cutoff, else 0.
+    Cone {
+        /// Unit axis.
+        axis: Vec3,
+        /// cos(cutoff).
+        cos_cutoff: f32,
+        /// Spot exponent.
+        exponent: f32,
+    },
+    /// Mitsuba's spot falloff (linear in angle between beam width and cutoff).
+    Mitsuba(SpotLight),
+}
+
+/// One OpenGL light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GlLight {
+    /// Position or direction.
+    pub position: GlPosition,
+    /// ambient_l.
+    pub ambient: Rgb,
+    /// diffuse_l.
+    pub diffuse: Rgb,
+    /// specular_l.
+    pub specular: Rgb,
+    /// (k0, k1, k2).
+    pub attenuation: [f32; 3],
+    /// Cone.
+    pub spot: GlSpot,
+}
+
+impl GlLight {
+    /// Unit vector from `p` to the light and the distance (∞ for directional).
+    #[inline]
+    pub fn direction_from(&self, p: Vec3) -> (Vec3, f32) {
+        match self.position {
+            GlPosition::Point(q) => {
+                let d = q - p;
+                let dist = d.length();
+                (if dist > 0.0 { d / dist } else { Vec3::Z }, dist)
+            }
+            GlPosition::Direction(d) => (d, f32::INFINITY),
+        }
+    }
+
+    /// att = 1/(k0 + k1·d + k2·d²) for positional lights, 1 for directional
+    /// ones (and 0 where the denominator is not positive).
+    #[inline]
+    pub fn attenuation_at(&self, dist: f32) -> f32 {
+        match self.position {
+            GlPosition::Direction(_) => 1.0,
+            GlPosition::Point(_) => {
+                let [k0, k1, k2] = self.attenuation;
+                let denom = k0 + k1 * dist + k2 * dist * dist;
+                if denom > 0.0 && denom.is_finite() {
+                    1.0 / denom
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// The spot factor for the unit vector `l` from the point to the light.
+    #[inline]
+    pub fn spot_at(&self, l: Vec3) -> f32 {
+        match self.spot {
+            GlSpot::None => 1.0,
+            GlSpot::Cone { axis, cos_cutoff, exponent } => {
+                let c = (-l).dot(axis);
+                if c < cos_cutoff {
+                    0.0
+                } else if exponent == 0.0 {
+                    1.0
+                } else {
+                    c.max(0.0).powf(exponent)
+                }
+            }
+            GlSpot::Mitsuba(s) => s.falloff((-l).dot(s.axis)),
+        }
+    }
+}
