@@ -3,17 +3,18 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 
 use penumbra::diagnostic::Diagnostic;
 use penumbra::film::RgbImage;
+use penumbra::film::{read_state, write_state, StateKey};
 use penumbra::film::{write_exr, write_png, Film};
 use penumbra::integrator::Integrator;
 use penumbra::loader::{load_file, LoadedScene};
-use penumbra::render::{render_progressive, ProgressiveOptions};
+use penumbra::render::{render_progressive, Checkpoint, Control, ProgressiveOptions};
 
 /// penumbra: a physically based path tracer for Mitsuba 3 scenes.
 #[derive(Parser)]
@@ -101,6 +102,15 @@ struct RenderArgs {
     /// illumination adds light) as one PNG.
     #[arg(long, value_name = "OUT.png")]
     side_by_side: Option<PathBuf>,
+    /// Every SECONDS, write the image so far (OUT.exr, OUT.png) and the exact
+    /// render state (OUT.exr.state) for --resume.
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint: Option<f64>,
+    /// Continue the render saved in this state file (written by --checkpoint
+    /// or by an interrupted render) up to --spp; the result equals an
+    /// uninterrupted render.
+    #[arg(long, value_name = "OUT.exr.state")]
+    resume: Option<PathBuf>,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -128,6 +138,41 @@ fn output_paths(args: &RenderArgs) -> (PathBuf, PathBuf) {
 fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!("{stem}.{suffix}.exr"))
+}
+
+/// Set by Ctrl-C (SIGINT): the render stops after the tiles in flight and
+/// writes what it has.
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+/// The smallest and largest per-pixel sample counts.
+fn sample_range(film: &Film) -> (u64, u64) {
+    let lo = film.pixels.iter().map(|p| p.count).min().unwrap_or(0);
+    let hi = film.pixels.iter().map(|p| p.count).max().unwrap_or(0);
+    (lo, hi)
+}
+
+/// `path` with `.suffix` appended (OUT.exr → OUT.exr.state).
+fn with_extension_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path.as_os_str().to_os_string();
+    name.push(".");
+    name.push(suffix);
+    PathBuf::from(name)
+}
+
+/// A hash of what determines a render besides the seed: the scene file's
+/// bytes, the -D overrides and the integrator.
+fn scene_key(scene: &Path, overrides: &[(String, String)], integrator: &str) -> u64 {
+    use penumbra::sampling::hash_combine;
+    let mut h = 0x5ce7e_u64;
+    for b in std::fs::read(scene).unwrap_or_default() {
+        h = hash_combine(h, b as u64);
+    }
+    for (k, v) in overrides.iter().chain(std::iter::once(&("integrator".to_string(), integrator.to_string()))) {
+        for b in k.bytes().chain([b'=']).chain(v.bytes()).chain([0]) {
+            h = hash_combine(h, b as u64);
+        }
+    }
+    h
 }
 
 fn render(args: RenderArgs) -> Result<(), Diagnostic> {
@@ -196,13 +241,57 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
         progress.set_style(style);
     }
-    let cancel = AtomicBool::new(false);
-    let mut film = Film::new(width, height);
+    let key = StateKey { seed, scene: scene_key(&args.scene, &overrides, loaded.integrator.name()) };
+    let state_path = with_extension_suffix(&exr_path, "state");
+    let mut film = match &args.resume {
+        Some(path) => {
+            let film = read_state(path, key)?;
+            if (film.width, film.height) != (width, height) {
+                return Err(Diagnostic::new(format!(
+                    "{}: the state is {}×{}",
+                    path.display(),
+                    film.width,
+                    film.height
+                )));
+            }
+            progress.inc(film.pixels.iter().map(|p| p.count.min(max_spp)).sum());
+            film
+        }
+        None => Film::new(width, height),
+    };
+    let attributes_for = |film: &Film| {
+        let (lo, hi) = sample_range(film);
+        vec![
+            ("penumbra:spp", lo.to_string()),
+            ("penumbra:spp_max", hi.to_string()),
+            ("penumbra:seed", seed.to_string()),
+            ("penumbra:scene", args.scene.display().to_string()),
+            ("penumbra:integrator", loaded.integrator.name().to_string()),
+        ]
+    };
+    let write_snapshot = |film: &Film| {
+        let image = film.image();
+        let written = write_exr(&exr_path, &image, &attributes_for(film))
+            .and_then(|_| write_png(&png_path, &image))
+            .and_then(|_| write_state(&state_path, film, key));
+        if let Err(e) = written {
+            eprintln!("warning: checkpoint failed: {e}");
+        }
+    };
+    let checkpoint = match args.checkpoint {
+        Some(t) if t.is_finite() && t > 0.0 => {
+            Some(Checkpoint::new(std::time::Duration::from_secs_f64(t), &write_snapshot))
+        }
+        Some(t) => return Err(Diagnostic::new(format!("--checkpoint must be a positive number of seconds, got {t}"))),
+        None => None,
+    };
+    let control = Control { progress: &progress, cancel: &CANCEL, checkpoint: checkpoint.as_ref() };
     let options = ProgressiveOptions { max_spp, time_budget, doubling: args.convergence.is_some() };
     let (stats, curve) = pool.install(|| {
-        render_progressive(scene, &loaded.integrator, seed, &mut film, options, reference.as_ref(), &progress, &cancel)
+        render_progressive(scene, &loaded.integrator, seed, &mut film, options, reference.as_ref(), control)
     });
     progress.finish_and_clear();
+    let interrupted = CANCEL.load(Ordering::SeqCst);
     let spp = film.min_samples();
     if let Some(path) = &args.convergence {
         let mut csv = String::from("spp,seconds,mse,rel_mse,smape\n");
@@ -215,14 +304,27 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     }
 
     let image = film.image();
-    let attributes = [
-        ("penumbra:spp", spp.to_string()),
-        ("penumbra:seed", seed.to_string()),
-        ("penumbra:scene", args.scene.display().to_string()),
-        ("penumbra:integrator", loaded.integrator.name().to_string()),
-    ];
+    let attributes = attributes_for(&film);
     write_exr(&exr_path, &image, &attributes)?;
     write_png(&png_path, &image)?;
+    if interrupted || args.checkpoint.is_some() {
+        write_state(&state_path, &film, key)?;
+    } else if args.resume.as_deref() == Some(state_path.as_path()) {
+        // The render is complete: its state file is no longer needed.
+        let _ = std::fs::remove_file(&state_path);
+    }
+    if interrupted {
+        let (lo, hi) = sample_range(&film);
+        let done: u64 = film.pixels.iter().map(|p| p.count).sum();
+        eprintln!(
+            "interrupted: {done} of {} pixel samples done ({lo}–{hi} per pixel); wrote {} and {}; continue with --resume {}",
+            width as u64 * height as u64 * max_spp,
+            exr_path.display(),
+            png_path.display(),
+            state_path.display()
+        );
+        return Err(Diagnostic::new("render interrupted"));
+    }
     if args.aov.iter().any(|a| a == "variance") {
         write_exr(&with_suffix(&exr_path, "variance"), &film.variance_image(), &attributes)?;
     }
@@ -321,12 +423,21 @@ fn compare(args: CompareArgs) -> Result<(), Diagnostic> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // First Ctrl-C: finish the tiles in flight, write the image and state.
+    // Second: leave at once.
+    let _ = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupt: finishing the tiles in flight and writing the image (Ctrl-C again to abort)");
+    });
     let result = match cli.command {
         Command::Render(args) => render(args),
         Command::Compare(args) => compare(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if CANCEL.load(Ordering::SeqCst) => ExitCode::from(130),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

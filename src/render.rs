@@ -3,10 +3,11 @@
 //! Each pixel sample draws its random numbers from a sampler positioned on
 //! (scene seed, pixel, sample index), and each pixel's samples are added in
 //! index order, so the image is the same bit for bit for any thread count and
-//! tiling. Passes add samples [start, end) to every pixel, so a render can be
-//! continued (progressive rendering, resume) without restarting.
+//! tiling. A pass brings every pixel up to a target sample count, rendering
+//! each pixel's samples [its count, target): a render can be continued
+//! (progressive rendering, after an interruption, from a checkpoint) without
+//! restarting, and the result equals the uninterrupted render bit for bit.
 
-use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -60,13 +61,50 @@ impl Progress for indicatif::ProgressBar {
     }
 }
 
-/// What one tile of a pass produced.
-struct TileResult {
-    index: usize,
-    pixels: Vec<PixelStats>,
-    rays: u64,
-    paths: u64,
-    rejected: u64,
+/// A periodic snapshot of the film during a render (`--checkpoint`).
+pub struct Checkpoint<'a> {
+    /// Time between snapshots.
+    pub interval: Duration,
+    /// Writes a snapshot (called from a worker thread between tiles).
+    pub write: &'a (dyn Fn(&Film) + Sync),
+    last: std::sync::Mutex<Instant>,
+}
+
+impl<'a> Checkpoint<'a> {
+    /// Snapshots every `interval`, starting one interval from now.
+    pub fn new(interval: Duration, write: &'a (dyn Fn(&Film) + Sync)) -> Self {
+        Self { interval, write, last: std::sync::Mutex::new(Instant::now()) }
+    }
+
+    fn due(&self) -> bool {
+        match self.last.lock() {
+            Ok(mut last) if last.elapsed() >= self.interval => {
+                *last = Instant::now();
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+/// What a caller can do to a running render: watch it, stop it, snapshot it.
+#[derive(Clone, Copy)]
+pub struct Control<'a> {
+    /// Told about finished tiles.
+    pub progress: &'a dyn Progress,
+    /// When it becomes true, tiles not yet started are skipped.
+    pub cancel: &'a AtomicBool,
+    /// Periodic snapshots.
+    pub checkpoint: Option<&'a Checkpoint<'a>>,
+}
+
+static NEVER: AtomicBool = AtomicBool::new(false);
+static QUIET: () = ();
+
+impl Default for Control<'_> {
+    fn default() -> Self {
+        Self { progress: &QUIET, cancel: &NEVER, checkpoint: None }
+    }
 }
 
 /// The tiles of a film, row-major: (x0, y0, x1, y1).
@@ -80,36 +118,41 @@ fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
     out
 }
 
-/// Adds samples `samples` (indices) to every pixel of `film`. Tiles not yet
-/// started when `cancel` becomes true are skipped; their pixels keep fewer
-/// samples, and the film's per-pixel counts say so.
+/// Renders samples until every pixel of `film` has `target` of them. Each
+/// finished tile is written into the film at once, so a cancelled pass keeps
+/// every finished tile, and checkpoints see the progress. Tiles not yet
+/// started when `control.cancel` becomes true are skipped; their pixels keep
+/// fewer samples, and the film's per-pixel counts say so.
 pub fn render_pass(
     scene: &Scene,
     integrator: &Integrator,
     seed: u64,
     film: &mut Film,
-    samples: Range<u64>,
-    progress: &dyn Progress,
-    cancel: &AtomicBool,
+    target: u64,
+    control: Control,
 ) -> PassStats {
     let start = Instant::now();
     let width = film.width;
     let tile_list = tiles(film.width, film.height);
-    let pixels = &film.pixels;
-    let results: Vec<Option<TileResult>> = tile_list
+    let shared = std::sync::Mutex::new(std::mem::replace(film, Film::new(0, 0)));
+    let counts: Vec<(u64, u64, bool)> = tile_list
         .par_iter()
-        .enumerate()
-        .map(|(tile_index, &(x0, y0, x1, y1))| {
-            if cancel.load(Ordering::Relaxed) {
-                return None;
+        .map(|&(x0, y0, x1, y1)| {
+            if control.cancel.load(Ordering::Relaxed) {
+                return (0, 0, true);
             }
+            let mut pixels: Vec<PixelStats> = {
+                let Ok(f) = shared.lock() else { return (0, 0, true) };
+                (y0..y1).flat_map(|y| (x0..x1).map(move |x| (y * width + x) as usize)).map(|i| f.pixels[i]).collect()
+            };
             let mut sampler = IndependentSampler::new(seed);
-            let mut stats = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
             let (mut rays, mut paths, mut rejected) = (0u64, 0u64, 0u64);
+            let mut k = 0;
             for y in y0..y1 {
                 for x in x0..x1 {
-                    let mut pixel = pixels[(y * width + x) as usize];
-                    for index in samples.clone() {
+                    let pixel = &mut pixels[k];
+                    k += 1;
+                    for index in pixel.count..target {
                         sampler.start_sample(UVec2::new(x, y), index);
                         let offset = sampler.next_2d();
                         let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
@@ -121,32 +164,34 @@ pub fn render_pass(
                         pixel.add(value);
                         paths += 1;
                     }
-                    stats.push(pixel);
                 }
             }
-            progress.advance(stats.len() as u64 * (samples.end - samples.start));
-            Some(TileResult { index: tile_index, pixels: stats, rays, paths, rejected })
+            if let Ok(mut f) = shared.lock() {
+                let mut it = pixels.into_iter();
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        if let Some(p) = it.next() {
+                            f.pixels[(y * width + x) as usize] = p;
+                        }
+                    }
+                }
+                f.rejected_samples += rejected;
+                if let Some(c) = control.checkpoint {
+                    if c.due() {
+                        (c.write)(&f);
+                    }
+                }
+            }
+            control.progress.advance(paths);
+            (rays, paths, false)
         })
         .collect();
-
+    *film = shared.into_inner().unwrap_or_else(|poisoned| poisoned.into_inner());
     let mut pass = PassStats::default();
-    for result in results {
-        let Some(TileResult { index, pixels, rays, paths, rejected }) = result else {
-            pass.cancelled = true;
-            continue;
-        };
-        let (x0, y0, x1, y1) = tile_list[index];
-        let mut it = pixels.into_iter();
-        for y in y0..y1 {
-            for x in x0..x1 {
-                if let Some(s) = it.next() {
-                    film.pixels[(y * width + x) as usize] = s;
-                }
-            }
-        }
+    for (rays, paths, cancelled) in counts {
         pass.rays += rays;
         pass.paths += paths;
-        film.rejected_samples += rejected;
+        pass.cancelled |= cancelled;
     }
     pass.time = start.elapsed();
     pass
@@ -155,7 +200,7 @@ pub fn render_pass(
 /// Renders `spp` samples per pixel into a new film.
 pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (Film, PassStats) {
     let mut film = Film::new(scene.camera.width, scene.camera.height);
-    let stats = render_pass(scene, integrator, seed, &mut film, 0..spp as u64, &(), &AtomicBool::new(false));
+    let stats = render_pass(scene, integrator, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }
 
@@ -185,7 +230,6 @@ pub struct ConvergencePoint {
 /// Renders in passes that add samples to `film` (never restarting), and
 /// after each pass measures the error of the image so far against
 /// `reference`. Returns the accumulated statistics and the curve.
-#[allow(clippy::too_many_arguments)]
 pub fn render_progressive(
     scene: &Scene,
     integrator: &Integrator,
@@ -193,13 +237,12 @@ pub fn render_progressive(
     film: &mut Film,
     options: ProgressiveOptions,
     reference: Option<&crate::film::RgbImage>,
-    progress: &dyn Progress,
-    cancel: &AtomicBool,
+    control: Control,
 ) -> (PassStats, Vec<ConvergencePoint>) {
     let mut total = PassStats::default();
     let mut curve = Vec::new();
     let mut done = film.min_samples();
-    while done < options.max_spp && !cancel.load(Ordering::Relaxed) {
+    while done < options.max_spp && !control.cancel.load(Ordering::Relaxed) {
         let mut next = if options.doubling { (2 * done).max(1) } else { options.max_spp };
         if let Some(budget) = options.time_budget {
             let elapsed = total.time.as_secs_f64();
@@ -219,7 +262,7 @@ pub fn render_progressive(
             }
         }
         let next = next.min(options.max_spp);
-        let pass = render_pass(scene, integrator, seed, film, done..next, progress, cancel);
+        let pass = render_pass(scene, integrator, seed, film, next, control);
         total += pass;
         if pass.cancelled {
             break;

@@ -114,3 +114,69 @@ fn help_documents_every_flag() {
         assert!(text.contains(flag), "--help lacks {flag}:\n{text}");
     }
 }
+
+/// Ctrl-C stops the render, writes the image and the exact state; --resume
+/// continues it to the same image as an uninterrupted render, bit for bit.
+#[test]
+fn interrupted_render_resumes_to_the_same_image() {
+    let dir = temp_dir("resume");
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.xml");
+    let full = dir.join("full.exr");
+    let part = dir.join("part.exr");
+    let common = ["-D", "res=32", "--spp", "2000", "--seed", "3", "--quiet"];
+    let status = penumbra()
+        .args(["render", scene.to_str().unwrap(), "-o", full.to_str().unwrap()])
+        .args(common)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let state = dir.join("part.exr.state");
+    let child = penumbra()
+        .args(["render", scene.to_str().unwrap(), "-o", part.to_str().unwrap(), "--checkpoint", "0.01"])
+        .args(common)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Interrupt once the render is under way (its first checkpoint exists).
+    let started = std::time::Instant::now();
+    while !state.exists() && started.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("pixel samples done"), "{stderr}");
+    assert!(part.exists() && state.exists(), "{stderr}");
+    let partial = penumbra::film::read_exr(&part).unwrap();
+    assert!(partial.all_finite());
+    let status = penumbra()
+        .args(["render", scene.to_str().unwrap(), "-o", part.to_str().unwrap(), "--resume", state.to_str().unwrap()])
+        .args(common)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(penumbra::film::read_exr(&part).unwrap(), penumbra::film::read_exr(&full).unwrap());
+    assert!(!state.exists(), "a finished render removes its state");
+    // A state cannot resume another scene or seed.
+    let other = penumbra()
+        .args(["render", scene.to_str().unwrap(), "-o", part.to_str().unwrap(), "--resume", full.to_str().unwrap()])
+        .args(common)
+        .output()
+        .unwrap();
+    assert!(!other.status.success());
+}
+
+#[test]
+fn checkpoints_are_written_during_the_render() {
+    let dir = temp_dir("checkpoint");
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.xml");
+    let out = dir.join("cp.exr");
+    let status = penumbra()
+        .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "-D", "res=64", "--spp", "256"])
+        .args(["--checkpoint", "0.05", "--quiet"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(dir.join("cp.exr.state").exists() && out.exists());
+}

@@ -2,9 +2,11 @@
 
 mod image;
 mod io;
+mod state;
 
 pub use image::RgbImage;
 pub use io::{read_exr, srgb_encode, write_exr, write_png};
+pub use state::{read_state, write_state, StateKey};
 
 use crate::math::Rgb;
 
