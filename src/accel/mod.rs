@@ -11,7 +11,7 @@ use glam::{Vec3, Vec3A};
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
 
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
-use crate::math::Ray;
+use crate::math::{gamma, Ray};
 
 /// A triangle's owner: shape index and triangle index within its mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -129,11 +129,21 @@ impl Accel {
         }
         let mut stats = AccelStats { triangles: tris.len(), analytic: analytic.len(), ..Default::default() };
         let triangles = (!tris.is_empty()).then(|| {
-            let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(
-                &tris,
-                BvhBuildParams::medium_build(),
-                &mut Duration::default(),
-            );
+            // obvhs's slab test is not conservative: a ray through a vertex
+            // that sits on its box's boundary can miss the box by a rounding
+            // error and leak through a closed mesh. Pad every box by more than
+            // the slab test's error, ~3ε·distance, with distances bounded by
+            // twice the largest coordinate (render space puts the camera at
+            // the origin).
+            let extent =
+                tris.iter().fold(0.0f32, |m, t| m.max(t.v0.abs().max(t.v1.abs()).max(t.v2.abs()).max_element()));
+            let pad = Vec3A::splat(extent * 2.0 * gamma(8));
+            let boxes: Vec<Aabb> = tris
+                .iter()
+                .map(|t| Aabb::new(t.v0.min(t.v1).min(t.v2) - pad, t.v0.max(t.v1).max(t.v2) + pad))
+                .collect();
+            let bvh =
+                obvhs::bvh2::builder::build_bvh2(&boxes, BvhBuildParams::medium_build(), &mut Duration::default());
             let order = &bvh.primitive_indices;
             let vertices = order
                 .iter()

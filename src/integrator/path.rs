@@ -9,7 +9,7 @@
 //! | Parameter       | Type    | Default | Meaning                                   |
 //! |-----------------|---------|---------|-------------------------------------------|
 //! | `max_depth`     | integer | −1      | longest path: 1 = emitters seen directly, 2 = direct light, −1 = unlimited |
-//! | `rr_depth`      | integer | 5       | depth from which Russian roulette may end paths |
+//! | `rr_depth`      | integer | 5       | depth from which Russian roulette may end paths (survival probability min(max throughput, 0.9999)) |
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //!
@@ -96,8 +96,13 @@ pub fn estimate_ambient(scene: &Scene, seed: u64) -> Rgb {
     }
 }
 
-/// Russian roulette never keeps a path with probability above this (Mitsuba).
-const RR_MAX_PROBABILITY: f32 = 0.95;
+/// Russian roulette keeps a path with probability q = min(max β, this), β the
+/// throughput. Unlike Mitsuba's cap of 0.95, which gives enclosures with
+/// albedo above √0.95 ≈ 0.975 an estimator of infinite variance (β grows as
+/// (ρ/0.95)^k while paths survive as 0.95^k), this keeps β ≤ 1 after every
+/// roulette, so each sample is bounded by the path length; the cap below 1
+/// still ends paths in a lossless enclosure. Same expected value as Mitsuba.
+const RR_MAX_PROBABILITY: f32 = 0.9999;
 
 impl PathIntegrator {
     /// Radiance along `ray`.

@@ -289,6 +289,10 @@ impl Builder {
         if !(m3.determinant().abs() > 0.0) {
             return Err(props.error("'to_world' is singular"));
         }
+        if [m3.x_axis, m3.y_axis, m3.z_axis].iter().any(|c| (c.length() - 1.0).abs() > 1e-3) {
+            // Mitsuba refuses them too: clip distances would silently change.
+            return Err(props.error("scale factors in the sensor's 'to_world' are not allowed (as in Mitsuba)"));
+        }
         let film = props.child("film")?;
         let (width, height) = match film {
             Some(f) => self.film(f)?,
