@@ -194,7 +194,7 @@ impl<'a> Props<'a> {
             let loc = self.find(name).map(|p| p.location.clone()).unwrap_or_else(|| self.location().clone());
             return Err(Diagnostic::at(
                 loc,
-                format!("{}: reflectance '{name}' must be in [0, 1], got {c}", self.describe()),
+                format!("{}: parameter '{name}' is a reflectance and must be in [0, 1], got {c}", self.describe()),
             ));
         }
         Ok(c)
