@@ -158,3 +158,26 @@ fn mutate(bytes: &[u8], rng: &mut penumbra::sampling::Pcg32) -> Vec<u8> {
     }
     out
 }
+
+/// A mesh too large for this machine's memory is refused before loading (a
+/// sparse 1 TiB file stands in for it), with a message, not an abort.
+#[test]
+fn meshes_too_large_for_memory_are_refused_up_front() {
+    let dir = std::env::temp_dir().join(format!("penumbra-huge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = std::fs::File::create(dir.join("huge.ply")).unwrap();
+    if file.set_len(1 << 40).is_err() {
+        eprintln!("note: no sparse files here; skipping");
+        return;
+    }
+    let xml = r#"<scene version="3.0.0"><shape type="ply"><string name="filename" value="huge.ply"/></shape></scene>"#;
+    let error = match penumbra::loader::load_str(xml, &dir.join("huge.xml"), &[]) {
+        Ok(_) => panic!("a 1 TiB mesh was accepted"),
+        Err(e) => e.to_string(),
+    };
+    std::fs::remove_file(dir.join("huge.ply")).ok();
+    assert!(
+        error.contains("huge.xml:1:") && error.contains("mesh 'huge.ply' needs about") && error.contains("GiB"),
+        "{error}"
+    );
+}

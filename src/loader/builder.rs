@@ -74,6 +74,32 @@ pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)])
 
 /// Largest film accepted (pixels): the film keeps 56 bytes of statistics per pixel.
 const MAX_FILM_PIXELS: u64 = 1 << 28;
+/// Bytes of memory per pixel while rendering (statistics, image, tile copies).
+const FILM_BYTES_PER_PIXEL: u64 = 56 + 12 + 56;
+/// Memory while loading and rendering a mesh, per byte of its file (a binary
+/// PLY spends ~25 bytes per triangle on disk and ~200 in memory: positions,
+/// normals, indices, BVH nodes and the BVH-ordered copy).
+const MESH_BYTES_PER_FILE_BYTE: u64 = 8;
+
+/// Memory the system can give us (Linux's MemAvailable), if known.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses up front what would not fit in memory, instead of aborting later.
+fn check_memory(props: &Props, what: &str, bytes: u64) -> Result<()> {
+    match available_memory() {
+        Some(available) if bytes > available => Err(props.error(format!(
+            "{what} needs about {:.1} GiB of memory, but only {:.1} GiB are available",
+            bytes as f64 / (1u64 << 30) as f64,
+            available as f64 / (1u64 << 30) as f64
+        ))),
+        _ => Ok(()),
+    }
+}
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
@@ -373,6 +399,7 @@ impl Builder {
                 (width as u64 * height as u64 * 56) >> 30
             )));
         }
+        check_memory(&props, &format!("a {width}×{height} film"), width as u64 * height as u64 * FILM_BYTES_PER_PIXEL)?;
         props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
         props.choice("component_format", "float32", &["float16", "float32"])?;
         props.choice("file_format", "openexr", &["openexr", "exr"])?;
@@ -560,6 +587,8 @@ impl Builder {
                         obj.search_paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
                     ))
                 })?;
+                let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+                check_memory(&props, &format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
                 let mut data =
                     if obj.plugin_type == "obj" { mesh_io::load_obj(&path) } else { mesh_io::load_ply(&path) }
                         .map_err(|e| {
