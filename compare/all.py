@@ -190,6 +190,7 @@ def main(argv=None):
     if not os.path.exists(et.PENUMBRA):
         raise SystemExit(f"{et.PENUMBRA} missing: run `cargo build --release` first")
     log(f"$ {cmdline}")
+    et.snapshot_penumbra()  # one binary for all scenes, even if someone rebuilds it meanwhile
     waited_ok = None
     if a.wait_load is not None:
         waited_ok = wait_for_load(a.wait_load, a.wait_max, log)
@@ -242,8 +243,8 @@ def main(argv=None):
              "`others_cpu_frac`).")
     L.append(f"- Mitsuba {mi.__version__} (Dr.Jit {dr.__version__}), variant `{variant}`, samplers "
              f"{a.mitsuba_samplers.replace(',', ', ')}; path integrator and max_depth from the scene "
-             f"(the reference's parameters). penumbra: `{pv['path']}` built {pv['mtime']}, checkout HEAD "
-             f"{pv['git_head']}; its sampler is its own (independent random numbers), not configurable.")
+             f"(the reference's parameters). penumbra: `{pv['path']}` built {pv['mtime']} ({pv['size']} bytes; "
+             f"copied at the start and that copy used throughout), checkout HEAD {pv['git_head']}; its sampler is its own (independent random numbers), not configurable.")
     L.append(f"- spp {spps}" + (f", per scene {scene_spps}" if scene_spps else "") +
              f"; repeat {repeat} (minimum time kept; repeats are the outer loop); points whose fastest "
              f"run had other processes using > {a.disturbed:.0%} of the CPUs re-run up to {a.retries} more "

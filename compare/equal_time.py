@@ -16,7 +16,9 @@ OUT_DIR/convergence.png, and prints the efficiency ratios.
 What is timed (time.perf_counter around the call, in this process):
   penumbra  seconds_total = the whole `penumbra render` process, started with
             subprocess.run: process start, XML parse, mesh load, BVH build,
-            render, EXR + PNG-preview write, exit. seconds_load, seconds_bvh,
+            render, EXR + PNG-preview write, exit (of a copy of the binary
+            made at the start, so that a rebuild by someone else during the
+            comparison does not change it half-way). seconds_load, seconds_bvh,
             seconds_render are parsed from its summary line `time load X s |
             BVH Y s | render Z s | total T s`. penumbra's sampler is its own
             (fixed; independent uniform random numbers per sample).
@@ -141,8 +143,31 @@ class LoadProbe:
 # --------------------------------------------------------------------------
 # the two renderers
 # --------------------------------------------------------------------------
+_snapshot = {}
+
+
+def snapshot_penumbra(dest_dir="/tmp/penumbra-equal-time"):
+    """Copies target/release/penumbra to dest_dir once per process and uses
+    the copy from then on: other engineers rebuild the binary while a
+    comparison runs, and every run of a comparison must use the same one."""
+    if "exe" not in _snapshot:
+        import shutil
+        info = penumbra_version()
+        os.makedirs(dest_dir, exist_ok=True)
+        exe = os.path.join(dest_dir, f"penumbra-{os.getpid()}")
+        shutil.copy2(PENUMBRA, exe)
+        _snapshot.update(exe=exe, info=info)
+        import atexit
+        atexit.register(lambda: os.path.exists(exe) and os.remove(exe))
+    return _snapshot["exe"]
+
+
+def penumbra_exe():
+    return _snapshot.get("exe", PENUMBRA)
+
+
 def penumbra_cmd(scene, spp, seed, params, out_exr, threads=None):
-    cmd = [PENUMBRA, "render", os.path.abspath(scene), "-o", out_exr, "--spp", str(int(spp)),
+    cmd = [penumbra_exe(), "render", os.path.abspath(scene), "-o", out_exr, "--spp", str(int(spp)),
            "--seed", str(int(seed))]
     for k, v in (params or {}).items():
         cmd += ["-D", f"{k}={v}"]
@@ -152,8 +177,10 @@ def penumbra_cmd(scene, spp, seed, params, out_exr, threads=None):
 
 
 def penumbra_version():
-    """mtime and git HEAD of the penumbra binary and checkout (the binary may
-    be rebuilt by others while we run)."""
+    """mtime, size and git HEAD of the penumbra binary and checkout (of the
+    snapshot in use, if snapshot_penumbra() was called)."""
+    if "info" in _snapshot:
+        return dict(_snapshot["info"], snapshot=_snapshot["exe"])
     st = os.stat(PENUMBRA)
     try:
         head = subprocess.run(["git", "-C", REPO, "rev-parse", "--short", "HEAD"], capture_output=True,
@@ -297,7 +324,7 @@ def plot(rows, fits, out_png, title, floor=None):
     axes[0].set_ylabel("relMSE (ε = 0.01)")
     axes[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out_png, dpi=110)
+    fig.savefig(out_png, dpi=90)
     plt.close(fig)
 
 
@@ -345,6 +372,7 @@ def run(scene, reference=None, spps=(4, 16, 64, 256), samplers=("independent", "
     floor = float(np.mean(var / ref_spp / (ref * ref + EPS))) if var is not None and ref_spp else None
     var_rel = float(np.mean(var / (ref * ref + EPS))) if var is not None else None
 
+    snapshot_penumbra()
     # preflight: penumbra must load the scene (also warms the page cache for both)
     pre = os.path.join(renders_dir, "preflight.exr")
     try:
