@@ -14,7 +14,8 @@ use penumbra::film::{read_state, write_state, StateKey};
 use penumbra::film::{write_exr, write_png, Film};
 use penumbra::integrator::Integrator;
 use penumbra::loader::{load_file, LoadedScene};
-use penumbra::render::{render_progressive, Checkpoint, Control, ProgressiveOptions};
+use penumbra::render::{render_progressive, render_with, Checkpoint, Control, ProgressiveOptions};
+use penumbra::sampling::SamplerKind;
 
 /// penumbra: a physically based path tracer for Mitsuba 3 scenes.
 #[derive(Parser)]
@@ -70,6 +71,10 @@ struct RenderArgs {
     /// Sampler seed (overrides the scene's sampler `seed`).
     #[arg(long)]
     seed: Option<u64>,
+    /// Sampler (overrides the scene's): `independent` or `ldsampler`
+    /// (padded Owen-scrambled (0,2)-sequences, Mitsuba's name).
+    #[arg(long, value_parser = ["independent", "ldsampler"])]
+    sampler: Option<String>,
     /// Worker threads (default: all cores). The image does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -202,6 +207,11 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
         None => None,
     };
     let seed = args.seed.unwrap_or(loaded.seed);
+    let sampler = match args.sampler.as_deref() {
+        Some("ldsampler") => SamplerKind::LowDiscrepancy,
+        Some(_) => SamplerKind::Independent,
+        None => loaded.sampler,
+    };
     let (exr_path, png_path) = output_paths(&args);
     let scene = &loaded.scene;
     let (width, height) = (scene.camera.width, scene.camera.height);
@@ -288,7 +298,7 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     let control = Control { progress: &progress, cancel: &CANCEL, checkpoint: checkpoint.as_ref() };
     let options = ProgressiveOptions { max_spp, time_budget, doubling: args.convergence.is_some() };
     let (stats, curve) = pool.install(|| {
-        render_progressive(scene, &loaded.integrator, seed, &mut film, options, reference.as_ref(), control)
+        render_progressive(scene, &loaded.integrator, sampler, seed, &mut film, options, reference.as_ref(), control)
     });
     progress.finish_and_clear();
     let interrupted = CANCEL.load(Ordering::SeqCst);
@@ -333,9 +343,8 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
             true => loaded.integrator,
             false => Integrator::with_defaults(name).unwrap_or(loaded.integrator),
         };
-        let (gl, _) =
-            pool.install(|| penumbra::render::render(scene, &integrator_of("opengl"), seed, spp.max(1) as u32));
-        let (pt, _) = pool.install(|| penumbra::render::render(scene, &integrator_of("path"), seed, spp.max(1) as u32));
+        let (gl, _) = pool.install(|| render_with(scene, &integrator_of("opengl"), sampler, seed, spp.max(1) as u32));
+        let (pt, _) = pool.install(|| render_with(scene, &integrator_of("path"), sampler, seed, spp.max(1) as u32));
         let (gl, pt) = (gl.image(), pt.image());
         let difference = penumbra::stats::compare::false_color_difference(&pt, &gl)?;
         write_png(path, &RgbImage::side_by_side(&[&gl, &pt, &difference]))?;
@@ -346,7 +355,11 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     if !args.quiet {
         let secs = stats.time.as_secs_f64();
         println!("scene       {}", args.scene.display());
-        println!("resolution  {width}×{height}, {spp} spp, integrator {}, {threads} threads", loaded.integrator.name());
+        println!(
+            "resolution  {width}×{height}, {spp} spp, integrator {}, sampler {}, {threads} threads",
+            loaded.integrator.name(),
+            sampler.name()
+        );
         println!(
             "time        load {:.3} s | BVH {:.3} s ({} triangles, {} analytic shapes) | render {:.3} s | total {:.3} s",
             loaded.load_time.as_secs_f64(),

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use crate::film::{Film, PixelStats};
 use crate::integrator::Integrator;
 use crate::math::{is_finite_rgb, Rgb};
-use crate::sampling::{IndependentSampler, Sampler};
+use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
 use crate::scene::Scene;
 
 /// Edge length of a square tile in pixels.
@@ -126,7 +126,27 @@ fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
 pub fn render_pass(
     scene: &Scene,
     integrator: &Integrator,
+    sampler: SamplerKind,
     seed: u64,
+    film: &mut Film,
+    target: u64,
+    control: Control,
+) -> PassStats {
+    match sampler {
+        SamplerKind::Independent => {
+            render_pass_with(scene, integrator, IndependentSampler::new(seed), film, target, control)
+        }
+        SamplerKind::LowDiscrepancy => {
+            render_pass_with(scene, integrator, SobolSampler::new(seed), film, target, control)
+        }
+    }
+}
+
+/// [`render_pass`] for one sampler type (monomorphized: no dispatch per sample).
+fn render_pass_with<S: Sampler + Clone + Sync>(
+    scene: &Scene,
+    integrator: &Integrator,
+    sampler: S,
     film: &mut Film,
     target: u64,
     control: Control,
@@ -145,7 +165,7 @@ pub fn render_pass(
                 let Ok(f) = shared.lock() else { return (0, 0, true) };
                 (y0..y1).flat_map(|y| (x0..x1).map(move |x| (y * width + x) as usize)).map(|i| f.pixels[i]).collect()
             };
-            let mut sampler = IndependentSampler::new(seed);
+            let mut sampler = sampler.clone();
             let (mut rays, mut paths, mut rejected) = (0u64, 0u64, 0u64);
             let mut k = 0;
             for y in y0..y1 {
@@ -197,10 +217,21 @@ pub fn render_pass(
     pass
 }
 
-/// Renders `spp` samples per pixel into a new film.
+/// Renders `spp` samples per pixel into a new film with the independent sampler.
 pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (Film, PassStats) {
+    render_with(scene, integrator, SamplerKind::Independent, seed, spp)
+}
+
+/// Renders `spp` samples per pixel into a new film with `sampler`.
+pub fn render_with(
+    scene: &Scene,
+    integrator: &Integrator,
+    sampler: SamplerKind,
+    seed: u64,
+    spp: u32,
+) -> (Film, PassStats) {
     let mut film = Film::new(scene.camera.width, scene.camera.height);
-    let stats = render_pass(scene, integrator, seed, &mut film, spp as u64, Control::default());
+    let stats = render_pass(scene, integrator, sampler, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }
 
@@ -230,9 +261,11 @@ pub struct ConvergencePoint {
 /// Renders in passes that add samples to `film` (never restarting), and
 /// after each pass measures the error of the image so far against
 /// `reference`. Returns the accumulated statistics and the curve.
+#[allow(clippy::too_many_arguments)]
 pub fn render_progressive(
     scene: &Scene,
     integrator: &Integrator,
+    sampler: SamplerKind,
     seed: u64,
     film: &mut Film,
     options: ProgressiveOptions,
@@ -262,7 +295,7 @@ pub fn render_progressive(
             }
         }
         let next = next.min(options.max_spp);
-        let pass = render_pass(scene, integrator, seed, film, next, control);
+        let pass = render_pass(scene, integrator, sampler, seed, film, next, control);
         total += pass;
         if pass.cancelled {
             break;

@@ -10,7 +10,7 @@ use penumbra::render::render_pass;
 fn renders_finite(path: &std::path::Path, pairs: &[(&str, &str)]) {
     let loaded = load(path, pairs);
     let mut film = Film::new(loaded.scene.camera.width, loaded.scene.camera.height);
-    render_pass(&loaded.scene, &loaded.integrator, 0, &mut film, 2, Default::default());
+    render_pass(&loaded.scene, &loaded.integrator, loaded.sampler, 0, &mut film, 2, Default::default());
     let image = film.image();
     assert!(image.all_finite(), "{}", path.display());
     assert_eq!(film.rejected_samples, 0, "{}: NaN/Inf samples", path.display());

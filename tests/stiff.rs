@@ -611,7 +611,7 @@ fn sample_counts_beyond_2_pow_32_and_huge_values() {
         // Pretend 2³² − 2 samples are already in (each exactly the value).
         *p = PixelStats { count: start, mean: [1.75; 3], m2: [0.0; 3] };
     }
-    render_pass(&loaded.scene, &loaded.integrator, 0, &mut film, start + 4, Control::default());
+    render_pass(&loaded.scene, &loaded.integrator, loaded.sampler, 0, &mut film, start + 4, Control::default());
     for p in &film.pixels {
         assert_eq!(p.count, start + 4);
         assert!((p.mean[0] - 1.75).abs() < 1e-9, "{p:?}");

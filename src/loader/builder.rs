@@ -22,18 +22,12 @@ use crate::light::{
     AreaLight, ConstantLight, DirectionalLight, Emitter, GlLight, GlPosition, GlSpot, PointLight, SpotLight,
 };
 use crate::math::Rgb;
+use crate::sampling::SamplerKind;
 use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
 
 use super::mesh_io::{self, MeshData};
 use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
-
-/// Which sampler the scene asked for.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum SamplerKind {
-    /// `independent`.
-    Independent,
-}
 
 /// A scene ready to render, with the settings its file gave.
 pub struct LoadedScene {
@@ -430,17 +424,19 @@ impl Builder {
         let props = Props::new(obj);
         let spp = props.integer_in("sample_count", 4, 1, u32::MAX as i64)? as u32;
         let seed = props.integer_in("seed", 0, 0, i64::MAX)? as u64;
-        match obj.plugin_type.as_str() {
-            "independent" => {}
-            "stratified" | "multijitter" | "orthogonal" | "ldsampler" => {
+        let kind = match obj.plugin_type.as_str() {
+            "independent" => SamplerKind::Independent,
+            "ldsampler" => SamplerKind::LowDiscrepancy,
+            "stratified" | "multijitter" | "orthogonal" => {
                 props.boolean("jitter", true)?;
                 props.float_opt("strength")?;
-                self.warn(&props, "this sampler is not implemented yet: using 'independent'");
+                self.warn(&props, "this sampler is not implemented: using 'ldsampler' (stratified (0,2)-sequences)");
+                SamplerKind::LowDiscrepancy
             }
-            _ => return Err(props.error("unsupported sampler; supported: independent")),
-        }
+            _ => return Err(props.error("unsupported sampler; supported: independent, ldsampler")),
+        };
         props.finish()?;
-        Ok((SamplerKind::Independent, spp, seed))
+        Ok((kind, spp, seed))
     }
 
     fn integrator(&mut self, obj: &SceneObject) -> Result<Integrator> {

@@ -10,4 +10,5 @@ pub mod mesh_io;
 mod props;
 pub mod xml;
 
-pub use builder::{load_file, load_str, LoadedScene, SamplerKind};
+pub use crate::sampling::SamplerKind;
+pub use builder::{load_file, load_str, LoadedScene};
