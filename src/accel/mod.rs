@@ -142,8 +142,12 @@ impl Accel {
                 .iter()
                 .map(|t| Aabb::new(t.v0.min(t.v1).min(t.v2) - pad, t.v0.max(t.v1).max(t.v2) + pad))
                 .collect();
-            let bvh =
-                obvhs::bvh2::builder::build_bvh2(&boxes, BvhBuildParams::medium_build(), &mut Duration::default());
+            let params = BvhBuildParams::medium_build();
+            // Bvh2, not CwBvh: obvhs 0.4's CwBvh node test clamps t to an
+            // absolute 1e-4 (cwbvh/node.rs EPSILON), which misses whole scenes
+            // at small scales (tests/stiff.rs fails with it), although it
+            // needed 30% fewer instructions on the Cornell box.
+            let bvh = obvhs::bvh2::builder::build_bvh2(&boxes, params, &mut Duration::default());
             let order = &bvh.primitive_indices;
             let vertices = order
                 .iter()

@@ -22,13 +22,15 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Geometric normals point against the winding's right-hand normal.
     pub flip_normals: bool,
+    /// Unit geometric normal per triangle (flipped with `flip_normals`).
+    face_normals: Vec<Vec3>,
     /// Triangle choice ∝ area (built only for emissive meshes).
     area_distribution: Option<Distribution1D>,
     total_area: f32,
 }
 
 impl TriangleMesh {
-    /// A mesh; `build_sampling` prepares area sampling (for emitters).
+    /// A mesh (area sampling is prepared separately, for emitters only).
     pub fn new(
         positions: Vec<Vec3>,
         normals: Option<Vec<Vec3>>,
@@ -36,8 +38,23 @@ impl TriangleMesh {
         triangles: Vec<[u32; 3]>,
         flip_normals: bool,
     ) -> Self {
-        let mut mesh =
-            Self { positions, normals, uvs, triangles, flip_normals, area_distribution: None, total_area: 0.0 };
+        let mut mesh = Self {
+            positions,
+            normals,
+            uvs,
+            triangles,
+            flip_normals,
+            face_normals: Vec::new(),
+            area_distribution: None,
+            total_area: 0.0,
+        };
+        let sign = if flip_normals { -1.0 } else { 1.0 };
+        mesh.face_normals = (0..mesh.triangles.len())
+            .map(|i| {
+                let [p0, p1, p2] = mesh.vertices(i);
+                (p1 - p0).cross(p2 - p0).normalize_or_zero() * sign
+            })
+            .collect();
         let total: f64 = (0..mesh.triangles.len()).map(|i| mesh.triangle_area(i) as f64).sum();
         mesh.total_area = total as f32;
         mesh
@@ -72,13 +89,7 @@ impl TriangleMesh {
     /// negated with `flip_normals` (Mitsuba's convention).
     #[inline]
     pub fn face_normal(&self, i: usize) -> Vec3 {
-        let [p0, p1, p2] = self.vertices(i);
-        let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
-        if self.flip_normals {
-            -n
-        } else {
-            n
-        }
+        self.face_normals[i]
     }
 
     /// Samples a point uniformly by area (triangle ∝ area, then uniform in

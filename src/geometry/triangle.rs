@@ -3,20 +3,20 @@
 //! triangle's edge functions are evaluated in 2D. Shared edges and vertices are
 //! classified consistently, so rays cannot slip between adjacent triangles.
 
-use glam::{DVec2, Vec3};
+use glam::{DVec2, Mat3A, Vec3, Vec3A};
 
-use crate::math::{difference_of_products, gamma};
+use crate::math::gamma;
 
 /// The per-ray part of the watertight test: axis permutation and shear,
-/// computed once per ray and reused for every triangle.
+/// computed once per ray and reused for every triangle. The permutation and
+/// the shear of x and y are one matrix, so every vertex is transformed by
+/// the same branch-free arithmetic: triangles sharing an edge see exactly
+/// the same transformed edge, which is what makes the test watertight.
 #[derive(Clone, Copy, Debug)]
 pub struct TriangleRay {
-    origin: Vec3,
-    kx: usize,
-    ky: usize,
-    kz: usize,
-    shear_x: f32,
-    shear_y: f32,
+    origin: Vec3A,
+    /// Rows: x' = p[kx] + Sx·p[kz], y' = p[ky] + Sy·p[kz], z' = p[kz].
+    shear: Mat3A,
     shear_z: f32,
 }
 
@@ -53,33 +53,33 @@ impl TriangleRay {
         let kx = if kz == 2 { 0 } else { kz + 1 };
         let ky = if kx == 2 { 0 } else { kx + 1 };
         let dz = d[kz];
-        Self { origin, kx, ky, kz, shear_x: -d[kx] / dz, shear_y: -d[ky] / dz, shear_z: 1.0 / dz }
+        let (sx, sy) = (-d[kx] / dz, -d[ky] / dz);
+        let unit = |k: usize| Vec3::new((k == 0) as u8 as f32, (k == 1) as u8 as f32, (k == 2) as u8 as f32);
+        // Column j of the matrix multiplies p's component j.
+        let row_x = unit(kx) + unit(kz) * sx;
+        let row_y = unit(ky) + unit(kz) * sy;
+        let row_z = unit(kz);
+        let shear = Mat3A::from_cols(row_x.into(), row_y.into(), row_z.into()).transpose();
+        Self { origin: origin.into(), shear, shear_z: 1.0 / dz }
     }
 
     /// Intersects the triangle (p0, p1, p2) for t in (0, tmax). Degenerate
     /// triangles are never hit. The returned t is conservatively positive:
     /// it exceeds its own floating point error bound.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, tmax: f32) -> Option<TriangleHit> {
-        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
-        let a = p0 - self.origin;
-        let b = p1 - self.origin;
-        let c = p2 - self.origin;
-        let (mut p0t, mut p1t, mut p2t) =
-            (Vec3::new(a[kx], a[ky], a[kz]), Vec3::new(b[kx], b[ky], b[kz]), Vec3::new(c[kx], c[ky], c[kz]));
-        p0t.x += self.shear_x * p0t.z;
-        p0t.y += self.shear_y * p0t.z;
-        p1t.x += self.shear_x * p1t.z;
-        p1t.y += self.shear_y * p1t.z;
-        p2t.x += self.shear_x * p2t.z;
-        p2t.y += self.shear_y * p2t.z;
+        let mut p0t = self.shear * (Vec3A::from(p0) - self.origin);
+        let mut p1t = self.shear * (Vec3A::from(p1) - self.origin);
+        let mut p2t = self.shear * (Vec3A::from(p2) - self.origin);
 
-        let mut e0 = difference_of_products(p1t.x, p2t.y, p1t.y, p2t.x);
-        let mut e1 = difference_of_products(p2t.x, p0t.y, p2t.y, p0t.x);
-        let mut e2 = difference_of_products(p0t.x, p1t.y, p0t.y, p1t.x);
+        // Edge functions; a·b − c·d is antisymmetric in rounding, so a shared
+        // edge gets the same value (negated) from both of its triangles.
+        let mut e0 = p1t.x * p2t.y - p1t.y * p2t.x;
+        let mut e1 = p2t.x * p0t.y - p2t.y * p0t.x;
+        let mut e2 = p0t.x * p1t.y - p0t.y * p1t.x;
         if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
             // On an edge in f32: decide in f64 so neighbours agree.
-            let d = |p: Vec3| DVec2::new(p.x as f64, p.y as f64);
+            let d = |p: Vec3A| DVec2::new(p.x as f64, p.y as f64);
             let (q0, q1, q2) = (d(p0t), d(p1t), d(p2t));
             e0 = (q1.x * q2.y - q1.y * q2.x) as f32;
             e1 = (q2.x * q0.y - q2.y * q0.x) as f32;

@@ -52,24 +52,18 @@ pub fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
 
 /// The origin for a ray leaving a surface point `p` (absolute error bound
 /// `p_error`, geometric normal `n`) in direction `w`: `p` offset along ±n by
-/// d = |n|·p_error, to the side `w` points to, then rounded away from `p`
-/// (pbrt-v4's `OffsetRayOrigin`).
+/// d = |n|·p_error, to the side `w` points to, then moved at least one more
+/// ulp away from `p` (pbrt-v4's `OffsetRayOrigin`, whose per-axis
+/// `NextFloatUp/Down` is replaced by the branch-free nudge |po|·2⁻²³, which
+/// is ≥ 1 ulp of po, or the smallest normal float at 0).
 #[inline]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_error);
-    let mut offset = n * d;
-    if w.dot(n) < 0.0 {
-        offset = -offset;
-    }
-    let mut po = p + offset;
-    for axis in 0..3 {
-        if offset[axis] > 0.0 {
-            po[axis] = next_float_up(po[axis]);
-        } else if offset[axis] < 0.0 {
-            po[axis] = next_float_down(po[axis]);
-        }
-    }
-    po
+    let offset = if w.dot(n) < 0.0 { -(n * d) } else { n * d };
+    let po = p + offset;
+    let nudge = (po.abs() * f32::EPSILON).max(Vec3::splat(f32::MIN_POSITIVE));
+    let moved = po + Vec3::select(offset.cmpgt(Vec3::ZERO), nudge, -nudge);
+    Vec3::select(offset.cmpeq(Vec3::ZERO), po, moved)
 }
 
 #[cfg(test)]
@@ -107,5 +101,10 @@ mod tests {
         assert!(up.z > p.z + 1e-6 * 0.999);
         assert!(down.z < p.z - 1e-6 * 0.999);
         assert_eq!(up.x, p.x);
+        // Always strictly past the offset point, also where the offset is tiny.
+        let tiny = offset_ray_origin(Vec3::new(1e6, 0.0, 0.0), Vec3::splat(1e-30), Vec3::X, Vec3::X);
+        assert!(tiny.x > 1e6);
+        let zero = offset_ray_origin(Vec3::ZERO, Vec3::splat(0.0), Vec3::Z, Vec3::Z);
+        assert_eq!(zero, Vec3::ZERO, "no error, no offset");
     }
 }
