@@ -91,6 +91,9 @@ pub struct AccelStats {
     pub analytic: usize,
     /// Wall time of the builds.
     pub build_time: Duration,
+    /// Bytes held by the acceleration structures (nodes, BVH-ordered
+    /// primitive copies and ids), not counting the meshes themselves.
+    pub memory_bytes: usize,
 }
 
 /// The scene's ray-query structure.
@@ -166,6 +169,15 @@ impl Accel {
             AnalyticAccel { bvh, primitives }
         });
         stats.build_time = start.elapsed();
+        stats.memory_bytes = triangles.as_ref().map_or(0, |t| {
+            t.bvh.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
+                + t.bvh.primitive_indices.len() * 4
+                + t.vertices.len() * std::mem::size_of::<[Vec3; 3]>()
+                + t.ids.len() * std::mem::size_of::<TriangleId>()
+        }) + analytic.as_ref().map_or(0, |a| {
+            a.bvh.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
+                + a.primitives.len() * std::mem::size_of::<AnalyticPrimitive>()
+        });
         Self { triangles, analytic, stats }
     }
 
