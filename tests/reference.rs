@@ -34,7 +34,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{load, project_scene, shared_scene};
-use penumbra::render::render;
+use penumbra::render::{render, render_with};
+use penumbra::sampling::SamplerKind;
 use penumbra::stats::compare::{block_z_test, image_z, sidak_z, Estimate, Reference};
 
 const BLOCK: u32 = 16;
@@ -183,6 +184,81 @@ fn biased_render_is_caught() {
     let c = check(&project_scene("cornell-box.xml"), "cornell-box", 64, 1, 1.02);
     eprintln!("biased: image z {:?}, max |z| {:.2}", c.image_z, c.max_abs_z);
     assert!(c.image_z.iter().all(|z| *z > IMAGE_Z_MAX), "a 2% bias must fail the whole-image test: {:?}", c.image_z);
+}
+
+/// Block z-scores of the low-discrepancy sampler against the reference.
+///
+/// The per-sample variance of a quasi-Monte Carlo render does not measure
+/// its error, so the variance comes from independent scrambles instead: K
+/// renders with seeds 1..=K (every seed is a new Owen scramble of every
+/// pixel, so the K pixel estimates are i.i.d. and each is unbiased if the
+/// sampler is). Per pixel, x̄ = mean over seeds and Var(x̄) = s²/K with s²
+/// the sample variance over seeds; per 16×16 block and channel,
+/// z = (Σ x̄ − Σ r)/k / sqrt(Σ Var(x̄)/k² + Σ Var(r)/k²) with the reference's
+/// variance of its mean. Returns (max |z|, number of z's, var(z), whole-image z).
+fn ldsampler_z(light_scale: f32, seeds: u64, spp_per_seed: u32) -> (f64, usize, f64, [f64; 3]) {
+    let reference = Reference::load(&reference_path("cornell-box")).unwrap_or_else(|e| panic!("{e}"));
+    let mut loaded = load(&project_scene("cornell-box.xml"), &[]);
+    for e in &mut loaded.scene.emitters {
+        e.scale(light_scale);
+    }
+    let renders: Vec<_> = (1..=seeds)
+        .map(|seed| {
+            render_with(&loaded.scene, &loaded.integrator, SamplerKind::LowDiscrepancy, seed, spp_per_seed).0.image()
+        })
+        .collect();
+    let (w, h) = (renders[0].width, renders[0].height);
+    let k = seeds as f64;
+    let pixel_stats = |x: u32, y: u32, c: usize| {
+        let values: Vec<f64> = renders.iter().map(|r| r.get(x, y)[c] as f64).collect();
+        let mean = values.iter().sum::<f64>() / k;
+        let variance = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0);
+        (mean, variance / k)
+    };
+    let reference_spp = reference.estimate().spp;
+    let (mut zs, mut image) = (Vec::new(), [(0.0f64, 0.0f64, 0.0f64); 3]);
+    for by in 0..h.div_ceil(BLOCK) {
+        for bx in 0..w.div_ceil(BLOCK) {
+            for (c, image_c) in image.iter_mut().enumerate() {
+                let (mut ours, mut theirs, mut variance) = (0.0, 0.0, 0.0);
+                for y in by * BLOCK..((by + 1) * BLOCK).min(h) {
+                    for x in bx * BLOCK..((bx + 1) * BLOCK).min(w) {
+                        let (mean, variance_of_mean) = pixel_stats(x, y, c);
+                        ours += mean;
+                        theirs += reference.mean.get(x, y)[c] as f64;
+                        variance += variance_of_mean + reference.variance.get(x, y)[c] as f64 / reference_spp;
+                    }
+                }
+                image_c.0 += ours;
+                image_c.1 += theirs;
+                image_c.2 += variance;
+                if variance > 0.0 {
+                    zs.push((ours - theirs) / variance.sqrt());
+                }
+            }
+        }
+    }
+    let mean_z = zs.iter().sum::<f64>() / zs.len() as f64;
+    let var_z = zs.iter().map(|z| (z - mean_z) * (z - mean_z)).sum::<f64>() / (zs.len() - 1) as f64;
+    let max_z = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    (max_z, zs.len(), var_z, image.map(|(a, b, v)| (a - b) / v.sqrt()))
+}
+
+/// The ldsampler is unbiased: 16 scrambles × 4 spp of the Cornell box agree
+/// with Mitsuba (block z below Šidák's critical value for a 1e-3
+/// false-failure rate, var(z) in range, whole-image |z| < 4.5), and a light
+/// 2% too bright fails the whole-image test (|z| > 4.5).
+#[test]
+fn ldsampler_matches_mitsuba() {
+    let (max_z, tests, var_z, image) = ldsampler_z(1.0, 16, 4);
+    let critical = sidak_z(ALPHA, tests);
+    eprintln!("ldsampler: max |z| {max_z:.2} (critical {critical:.2}), var(z) {var_z:.3}, image z {image:?}");
+    assert!(max_z < critical, "a block differs from the reference: |z| = {max_z}");
+    assert!((Z_VARIANCE_RANGE.0..=Z_VARIANCE_RANGE.1).contains(&var_z), "var(z) = {var_z}");
+    assert!(image.iter().all(|z| z.abs() < IMAGE_Z_MAX), "whole-image bias: {image:?}");
+    let (_, _, _, biased) = ldsampler_z(1.02, 16, 4);
+    eprintln!("ldsampler, light ×1.02: image z {biased:?}");
+    assert!(biased.iter().all(|z| *z > IMAGE_Z_MAX), "a 2% bias must fail: {biased:?}");
 }
 
 /// Offline calibration of the thresholds over 50 seeds (not run in CI).

@@ -27,7 +27,7 @@
 
 use glam::{UVec2, Vec2};
 
-use super::rng::hash_combine;
+use super::rng::{hash_combine, mix64};
 use super::sampler::Sampler;
 
 /// Columns of the generator matrix of Sobol's second dimension (the
@@ -43,32 +43,64 @@ const SOBOL_DIMENSION_1: [u32; 32] = {
     m
 };
 
-/// The i-th point of Sobol's second dimension as 32 fixed-point bits.
-#[inline]
-fn sobol_dimension_1(mut i: u32) -> u32 {
-    let mut v = 0;
-    let mut k = 0;
-    while i != 0 {
-        if i & 1 != 0 {
-            v ^= SOBOL_DIMENSION_1[k];
+/// The generator matrix applied byte by byte: `SOBOL_DIMENSION_1_BYTES[b][x]`
+/// is the XOR of the columns 8b + j over the set bits j of x. The matrix is
+/// linear over GF(2), so the point of index i is the XOR of four lookups
+/// (4 KiB, in L1) — no loop whose trip count, and branch misses, grow with
+/// the sample index.
+const SOBOL_DIMENSION_1_BYTES: [[u32; 256]; 4] = {
+    let mut table = [[0u32; 256]; 4];
+    let mut b = 0;
+    while b < 4 {
+        let mut x = 0;
+        while x < 256 {
+            let mut v = 0;
+            let mut j = 0;
+            while j < 8 {
+                if x & (1 << j) != 0 {
+                    v ^= SOBOL_DIMENSION_1[8 * b + j];
+                }
+                j += 1;
+            }
+            table[b][x] = v;
+            x += 1;
         }
-        i >>= 1;
-        k += 1;
+        b += 1;
     }
-    v
+    table
+};
+
+/// The i-th point of Sobol's second dimension as 32 fixed-point bits:
+/// v = ⊕_k i_k c_k.
+#[inline]
+fn sobol_dimension_1(i: u32) -> u32 {
+    let t = &SOBOL_DIMENSION_1_BYTES;
+    t[0][(i & 0xff) as usize]
+        ^ t[1][((i >> 8) & 0xff) as usize]
+        ^ t[2][((i >> 16) & 0xff) as usize]
+        ^ t[3][(i >> 24) as usize]
+}
+
+/// Laine & Karras' hash on bit-reversed fixed point (pbrt-v4's
+/// FastOwenScrambler without its two reversals): bit j of the result is bit
+/// j of `reversed` flipped by a function of the bits below j only, i.e. of
+/// the binary digits *above* it in the unreversed fraction. That is the
+/// nested (Owen) structure.
+#[inline]
+fn laine_karras_permutation(mut reversed: u32, seed: u32) -> u32 {
+    reversed ^= reversed.wrapping_mul(0x3d20adea);
+    reversed = reversed.wrapping_add(seed);
+    reversed = reversed.wrapping_mul((seed >> 16) | 1);
+    reversed ^= reversed.wrapping_mul(0x05526c56);
+    reversed ^= reversed.wrapping_mul(0x53a22864);
+    reversed
 }
 
 /// pbrt-v4's FastOwenScrambler: a hash-based approximation of nested
 /// uniform (Owen) scrambling of the bits of `v` (Laine & Karras 2011 style).
 #[inline]
 fn owen_scramble(v: u32, seed: u32) -> u32 {
-    let mut v = v.reverse_bits();
-    v ^= v.wrapping_mul(0x3d20adea);
-    v = v.wrapping_add(seed);
-    v = v.wrapping_mul((seed >> 16) | 1);
-    v ^= v.wrapping_mul(0x05526c56);
-    v ^= v.wrapping_mul(0x53a22864);
-    v.reverse_bits()
+    laine_karras_permutation(v.reverse_bits(), seed).reverse_bits()
 }
 
 /// The padding permutation of sample index `i` for one dimension pair:
@@ -87,10 +119,38 @@ fn permute_in_block(i: u32, seed: u32) -> u32 {
     (1 << k) + (scrambled >> (32 - k))
 }
 
+/// The Owen-scrambled van der Corput point of `index`: owen(reverse(i)) =
+/// reverse(LK(reverse(reverse(i)))) = reverse(LK(i)), one reversal.
+#[inline]
+fn scrambled_van_der_corput(index: u32, seed: u32) -> u32 {
+    laine_karras_permutation(index, seed).reverse_bits()
+}
+
 #[inline]
 fn to_unit(bits: u32) -> f32 {
     // 24 bits so the value is exactly representable and < 1.
     (bits >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// The scramble seeds of one dimension pair: the x and y scrambles and the
+/// padding permutation, three 32-bit words of one 64-bit SplitMix hash of
+/// (pixel, sample epoch, pair).
+#[derive(Clone, Copy)]
+struct PairSeeds {
+    x: u32,
+    y: u32,
+    padding: u32,
+}
+
+impl PairSeeds {
+    #[inline]
+    fn new(pixel_hash: u64, dimension: u32) -> Self {
+        let h = mix64(pixel_hash.wrapping_add((dimension as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+        // The third word: a second multiply of the same hash; its high bits
+        // are a different function of all 64 bits of h.
+        let padding = (h.wrapping_mul(0xd6e8_feb8_6659_fd93) >> 32) as u32;
+        Self { x: h as u32, y: (h >> 32) as u32, padding }
+    }
 }
 
 /// Padded Owen-scrambled (0,2)-sequence sampler (Mitsuba's `ldsampler`).
@@ -106,12 +166,6 @@ impl SobolSampler {
     /// A sampler for the scene seed `seed`.
     pub fn new(seed: u64) -> Self {
         Self { seed, pixel_hash: 0, index: 0, dimension: 0 }
-    }
-
-    #[inline]
-    fn scramble_seed(&self, dimension: u32) -> u32 {
-        let h = hash_combine(self.pixel_hash, dimension as u64);
-        (h ^ (h >> 32)) as u32
     }
 }
 
@@ -129,23 +183,23 @@ impl Sampler for SobolSampler {
         self.dimension = 0;
     }
 
+    /// One dimension: the x of a pair of its own (the next dimension
+    /// starts a new pair).
     #[inline]
     fn next_1d(&mut self) -> f32 {
-        let d = self.dimension;
+        let seeds = PairSeeds::new(self.pixel_hash, self.dimension);
         self.dimension += 1;
-        let seed = self.scramble_seed(d);
-        let index = permute_in_block(self.index, seed.rotate_left(16) ^ 0x6a09_e667);
-        to_unit(owen_scramble(index.reverse_bits(), seed))
+        let index = permute_in_block(self.index, seeds.padding);
+        to_unit(scrambled_van_der_corput(index, seeds.x))
     }
 
     #[inline]
     fn next_2d(&mut self) -> Vec2 {
-        let d = self.dimension;
+        let seeds = PairSeeds::new(self.pixel_hash, self.dimension);
         self.dimension += 2;
-        let seed_x = self.scramble_seed(d);
-        let index = permute_in_block(self.index, seed_x.rotate_left(16) ^ 0x6a09_e667);
-        let x = owen_scramble(index.reverse_bits(), seed_x);
-        let y = owen_scramble(sobol_dimension_1(index), self.scramble_seed(d + 1));
+        let index = permute_in_block(self.index, seeds.padding);
+        let x = scrambled_van_der_corput(index, seeds.x);
+        let y = owen_scramble(sobol_dimension_1(index), seeds.y);
         Vec2::new(to_unit(x), to_unit(y))
     }
 }
