@@ -10,10 +10,33 @@ use std::time::Duration;
 use glam::{Vec3, Vec3A};
 
 mod packet;
+mod wide;
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
 
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
 use crate::math::{gamma, Ray};
+
+/// Runs `$body` with `$stack` bound to a traversal stack of at least
+/// `$size` entries: inline for the usual depths, on the heap for
+/// pathological BVHs.
+macro_rules! with_traversal_stack {
+    ($size:expr, $stack:ident, $body:block) => {
+        match $size {
+            s if s <= 64 => {
+                let mut $stack = wide::InlineStack::<64>::new();
+                $body
+            }
+            s if s <= 256 => {
+                let mut $stack = wide::InlineStack::<256>::new();
+                $body
+            }
+            s => {
+                let mut $stack = obvhs::faststack::HeapStack::<u64>::new_with_capacity(s);
+                $body
+            }
+        }
+    };
+}
 
 /// A triangle's owner: shape index and triangle index within its mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,7 +97,8 @@ impl AnalyticPrimitive {
 }
 
 struct TriangleAccel {
-    bvh: Bvh2,
+    /// obvhs' binary SAH BVH collapsed to 4-wide nodes.
+    bvh: wide::Bvh4,
     /// Triangle vertices in BVH order, structure of arrays for 4-wide tests.
     soa: packet::TriangleSoa,
     ids: Vec<TriangleId>,
@@ -153,8 +177,9 @@ impl Accel {
             // absolute 1e-4 (cwbvh/node.rs EPSILON), which misses whole scenes
             // at small scales (tests/stiff.rs fails with it), although it
             // needed 30% fewer instructions on the Cornell box.
-            let bvh = obvhs::bvh2::builder::build_bvh2(&boxes, params, &mut Duration::default());
-            let order = &bvh.primitive_indices;
+            let binary = obvhs::bvh2::builder::build_bvh2(&boxes, params, &mut Duration::default());
+            let bvh = wide::Bvh4::from_binary(&binary);
+            let order = &binary.primitive_indices;
             let vertices: Vec<[Vec3; 3]> = order
                 .iter()
                 .map(|&i| {
@@ -174,10 +199,7 @@ impl Accel {
         });
         stats.build_time = start.elapsed();
         stats.memory_bytes = triangles.as_ref().map_or(0, |t| {
-            t.bvh.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
-                + t.bvh.primitive_indices.len() * 4
-                + t.soa.memory_bytes()
-                + t.ids.len() * std::mem::size_of::<TriangleId>()
+            t.bvh.memory_bytes() + t.soa.memory_bytes() + t.ids.len() * std::mem::size_of::<TriangleId>()
         }) + analytic.as_ref().map_or(0, |a| {
             a.bvh.nodes.len() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
                 + a.primitives.len() * std::mem::size_of::<AnalyticPrimitive>()
@@ -194,15 +216,12 @@ impl Accel {
             let tri_ray = TriangleRay::new(ray.o, ray.d);
             let tmin = ray.tmin;
             let mut found: Option<(usize, crate::geometry::TriangleHit)> = None;
-            let mut hit = obvhs::ray::RayHit::none();
-            obvhs::fast_stack!(u32, (96, 192), acc.bvh.max_depth, stack, {
-                acc.bvh.ray_traverse_dynamic(&mut stack, to_bvh_ray(ray, tmax), &mut hit, |node, r, _| {
-                    let (first, count) = (node.first_index as usize, node.prim_count as usize);
-                    if let Some(h) = packet::closest(&acc.soa, &tri_ray, first, count, tmin, r.tmax) {
-                        r.tmax = h.1.t;
-                        found = Some(h);
-                    }
-                    true
+            let slab_ray = wide::SlabRay::new(ray.o, ray.d);
+            with_traversal_stack!(acc.bvh.stack_size(), stack, {
+                acc.bvh.closest(&mut stack, &slab_ray, tmax, |first, count, t_max| {
+                    let h = packet::closest(&acc.soa, &tri_ray, first as usize, count as usize, tmin, t_max)?;
+                    found = Some(h);
+                    Some(h.1.t)
                 })
             });
             if let Some((i, h)) = found {
@@ -232,13 +251,10 @@ impl Accel {
         if let Some(acc) = &self.triangles {
             let tri_ray = TriangleRay::new(ray.o, ray.d);
             let tmin = ray.tmin;
-            let mut blocked = false;
-            let mut hit = obvhs::ray::RayHit::none();
-            obvhs::fast_stack!(u32, (96, 192), acc.bvh.max_depth, stack, {
-                acc.bvh.ray_traverse_dynamic(&mut stack, to_bvh_ray(ray, ray.tmax), &mut hit, |node, r, _| {
-                    let (first, count) = (node.first_index as usize, node.prim_count as usize);
-                    blocked = packet::any(&acc.soa, &tri_ray, first, count, tmin, r.tmax);
-                    !blocked
+            let slab_ray = wide::SlabRay::new(ray.o, ray.d);
+            let blocked = with_traversal_stack!(acc.bvh.stack_size(), stack, {
+                acc.bvh.any(&mut stack, &slab_ray, ray.tmax, |first, count, t_max| {
+                    packet::any(&acc.soa, &tri_ray, first as usize, count as usize, tmin, t_max)
                 })
             });
             if blocked {
