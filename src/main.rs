@@ -1,5 +1,27 @@
 //! The `penumbra` command line: parse, call the library, report.
 
+/// `println!` that ignores a closed stdout: `penumbra compare … | head`
+/// must not panic on a broken pipe, and a finished render's summary must not
+/// abort the process after its images are written.
+macro_rules! outln {
+    () => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout());
+    }};
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout (see `outln!`).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -151,11 +173,11 @@ mod merge_cli;
 /// The radiosity summary lines of `render` and `radiosity`.
 fn print_radiosity_summary(solution: &penumbra::radiosity::Solution, seconds: f64) {
     let s = &solution.stats;
-    println!(
+    outln!(
         "radiosity   {} patches, {} elements, {} vertices (patch size {:.4}); {} shots, {} sweeps, unshot fraction {:.3e}",
         s.patches, s.elements, s.vertices, s.patch_size, s.shots, s.sweeps, s.unshot_fraction
     );
-    println!(
+    outln!(
         "            meshing {:.3} s | set-up {:.3} s | solve {:.3} s | preprocess total {:.3} s",
         s.meshing.as_secs_f64(),
         s.setup.as_secs_f64(),
@@ -476,17 +498,17 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     }
     if !args.quiet {
         let secs = stats.time.as_secs_f64();
-        println!("scene       {}", args.scene.display());
-        println!(
+        outln!("scene       {}", args.scene.display());
+        outln!(
             "resolution  {width}×{height}, {spp} spp, integrator {}, sampler {}, {threads} threads",
             loaded.integrator.name(),
             sampler.name()
         );
         if part.is_some() {
             let samples = part_info(&film).samples;
-            println!("part        pixels {} of {full_width}×{full_height}, samples {samples}", film.rect().span());
+            outln!("part        pixels {} of {full_width}×{full_height}, samples {samples}", film.rect().span());
         }
-        println!(
+        outln!(
             "time        load {:.3} s | BVH {:.3} s ({} triangles, {} analytic shapes) | render {:.3} s | total {:.3} s",
             loaded.load_time.as_secs_f64(),
             loaded.bvh_time.as_secs_f64(),
@@ -500,21 +522,21 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
                 print_radiosity_summary(solution, loaded.preprocess_time.as_secs_f64());
             }
         }
-        println!(
+        outln!(
             "throughput  {:.3} Mpaths/s, {:.3} Mrays/s",
             stats.paths as f64 / secs / 1e6,
             stats.rays as f64 / secs / 1e6
         );
         if let Some(m) = curve.last().and_then(|p| p.metrics.as_ref()) {
-            println!(
+            outln!(
                 "error       relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e} against the reference",
                 m.rel_mse, m.mse, m.smape
             );
         }
         if let Some(path) = &args.convergence {
-            println!("curve       {} ({} steps)", path.display(), curve.len());
+            outln!("curve       {} ({} steps)", path.display(), curve.len());
         }
-        println!("wrote       {} and {}", exr_path.display(), png_path.display());
+        outln!("wrote       {} and {}", exr_path.display(), png_path.display());
     }
     Ok(())
 }
@@ -524,17 +546,17 @@ fn compare(args: CompareArgs) -> Result<(), Diagnostic> {
     let test = penumbra::film::read_exr(&args.test)?;
     let reference_mean = penumbra::film::read_exr(&args.reference)?;
     let m = metrics(&test, &reference_mean)?;
-    println!("MSE         {:.6e}", m.mse);
-    println!("relMSE      {:.6e}  (ε = 0.01)", m.rel_mse);
-    println!("SMAPE       {:.6e}", m.smape);
-    println!("max |Δ|     {:.6e}", m.max_abs);
-    println!("mean test   {:.6} {:.6} {:.6}", m.mean_a[0], m.mean_a[1], m.mean_a[2]);
-    println!("mean ref    {:.6} {:.6} {:.6}", m.mean_b[0], m.mean_b[1], m.mean_b[2]);
+    outln!("MSE         {:.6e}", m.mse);
+    outln!("relMSE      {:.6e}  (ε = 0.01)", m.rel_mse);
+    outln!("SMAPE       {:.6e}", m.smape);
+    outln!("max |Δ|     {:.6e}", m.max_abs);
+    outln!("mean test   {:.6} {:.6} {:.6}", m.mean_a[0], m.mean_a[1], m.mean_a[2]);
+    outln!("mean ref    {:.6} {:.6} {:.6}", m.mean_b[0], m.mean_b[1], m.mean_b[2]);
     let differing = penumbra::stats::compare::differing_values(&test, &reference_mean)?;
     let values = test.pixels.len() * 3;
     match differing {
-        0 => println!("identical   yes, bit for bit ({values} values)"),
-        n => println!("identical   no: {n} of {values} values differ in their bits"),
+        0 => outln!("identical   yes, bit for bit ({values} values)"),
+        n => outln!("identical   no: {n} of {values} values differ in their bits"),
     }
     let reference = Reference::load(&args.reference).ok();
     let verdict = match (&args.test_variance, args.test_spp, &reference) {
@@ -544,26 +566,26 @@ fn compare(args: CompareArgs) -> Result<(), Diagnostic> {
             let blocks = block_z_test(ours, reference.estimate(), args.block.max(1))?;
             let critical = sidak_z(1e-3, blocks.tests);
             let global = image_z(ours, reference.estimate())?;
-            println!(
+            outln!(
                 "block z     max |z| = {:.2} at block ({}, {}) channel {} (critical {:.2} for α = 1e-3 over {} tests), var(z) = {:.3}",
                 blocks.max_abs_z, blocks.worst.0, blocks.worst.1, blocks.worst.2, critical, blocks.tests, blocks.z_variance
             );
-            println!("image z     {:.2} {:.2} {:.2}", global[0], global[1], global[2]);
+            outln!("image z     {:.2} {:.2} {:.2}", global[0], global[1], global[2]);
             let pass = blocks.max_abs_z < critical && global.iter().all(|z| z.abs() < 4.5);
-            println!(
+            outln!(
                 "verdict     {}",
                 if pass { "consistent with the reference" } else { "DIFFERENT from the reference" }
             );
             Some(pass)
         }
         _ => {
-            println!("block z     skipped (needs --test-variance, --test-spp and NAME.var.exr + NAME.json beside the reference)");
+            outln!("block z     skipped (needs --test-variance, --test-spp and NAME.var.exr + NAME.json beside the reference)");
             None
         }
     };
     if let Some(path) = &args.diff {
         write_png(path, &penumbra::stats::compare::false_color_difference(&test, &reference_mean)?)?;
-        println!("wrote       {}", path.display());
+        outln!("wrote       {}", path.display());
     }
     if args.expect_identical && differing > 0 {
         return Err(Diagnostic::new(format!(

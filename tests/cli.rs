@@ -223,3 +223,22 @@ fn radiosity_saves_a_ply_mesh_and_renders() {
     let json = std::fs::read_to_string(&summary).unwrap();
     assert!(json.contains("\"spp\": 1,") && json.contains("\"spp\": 2,"), "{json}");
 }
+
+/// `penumbra compare a b | head -0`: stdout closed before anything is
+/// written. The command still finishes normally, with no panic.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    let (ok, stderr, out) = render_text("pipe", SMALL_SCENE, &[]);
+    assert!(ok, "{stderr}");
+    let mut child = penumbra()
+        .args(["compare", out.to_str().unwrap(), out.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(output.status.success(), "{:?}: {stderr}", output.status);
+}

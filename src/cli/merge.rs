@@ -95,8 +95,8 @@ pub fn run(args: MergeArgs) -> Result<(), Diagnostic> {
         eprintln!("warning: {} samples were NaN or infinite and were recorded as 0", film.rejected_samples);
     }
     if !args.quiet {
-        println!("parts       {} (scene {})", parts.len(), merged.info.scene);
-        println!(
+        outln!("parts       {} (scene {})", parts.len(), merged.info.scene);
+        outln!(
             "merged      pixels {} of {}×{}; samples {} ({}–{} per pixel); seed {}, sampler {}",
             film.rect().span(),
             merged.info.resolution.0,
@@ -107,8 +107,8 @@ pub fn run(args: MergeArgs) -> Result<(), Diagnostic> {
             merged.info.seed,
             merged.info.sampler
         );
-        println!("time        {:.3} s", start.elapsed().as_secs_f64());
-        println!("wrote       {} and {}", args.output.display(), png.display());
+        outln!("time        {:.3} s", start.elapsed().as_secs_f64());
+        outln!("wrote       {} and {}", args.output.display(), png.display());
     }
     Ok(())
 }

@@ -290,10 +290,10 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
         (loaded.load_time + loaded.bvh_time).as_secs_f64(),
     );
     if !args.quiet {
-        println!("scene       {}", args.scene.display());
+        outln!("scene       {}", args.scene.display());
         super::print_radiosity_summary(&solution, stats.total.as_secs_f64());
         if let Some(path) = &args.save {
-            println!("wrote       {}", path.display());
+            outln!("wrote       {}", path.display());
         }
     }
 
@@ -340,15 +340,15 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
                 error.as_ref().map_or("null".into(), |m| format!("{:e}", m.smape)),
             );
             if !args.quiet {
-                print!(
+                out!(
                     "render      {} {spp} spp: {:.3} s, wrote {}",
                     display.name(),
                     pass.time.as_secs_f64(),
                     path.display()
                 );
                 match &error {
-                    Some(m) => println!("; relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e}", m.rel_mse, m.mse, m.smape),
-                    None => println!(),
+                    Some(m) => outln!("; relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e}", m.rel_mse, m.mse, m.smape),
+                    None => outln!(),
                 }
             }
         }
@@ -359,9 +359,9 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
     }
     if !args.quiet {
         if let Some(path) = &args.convergence {
-            println!("curve       {} ({checkpoints} checkpoints)", path.display());
+            outln!("curve       {} ({checkpoints} checkpoints)", path.display());
         }
-        println!("total       {:.3} s", process_start.elapsed().as_secs_f64());
+        outln!("total       {:.3} s", process_start.elapsed().as_secs_f64());
     }
     Ok(())
 }
