@@ -387,8 +387,14 @@ def is_penumbra(k):
 # --------------------------------------------------------------------------
 # main driver
 # --------------------------------------------------------------------------
+# Scenes whose reference is not named after them (no committed file may end
+# in museum.exr, the name of the public envmap asset).
+REFERENCE_NAMES = {"teapot-museum": "teapot-envmap"}
+
+
 def default_reference(scene):
-    return os.path.join(REPO, "reference", os.path.splitext(os.path.basename(scene))[0] + ".exr")
+    stem = os.path.splitext(os.path.basename(scene))[0]
+    return os.path.join(REPO, "reference", REFERENCE_NAMES.get(stem, stem) + ".exr")
 
 
 def reference_info(ref_exr):
@@ -584,7 +590,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     ap.add_argument("scene")
-    ap.add_argument("--reference", default=None, help="default: reference/<scene stem>.exr")
+    ap.add_argument("--reference", default=None, help="default: reference/<scene stem>.exr (teapot-museum: teapot-envmap.exr)")
     ap.add_argument("--spps", default="4,16,64,256")
     ap.add_argument("--penumbra-samplers", default=",".join(PENUMBRA_SAMPLERS),
                     help="penumbra `render --sampler` values, each a series (default %(default)s)")

@@ -142,7 +142,7 @@ fn teapot_museum_matches_mitsuba() {
     // Phong glaze (compare/phong.py in Mitsuba) under the museum.exr envmap:
     // envmap lookup, orientation and importance sampling with MIS.
     let Some(scene) = shared_scene("teapot-museum.xml") else { return };
-    assert_matches("teapot-museum", &check(&scene, "teapot-museum", 64, 1, 1.0));
+    assert_matches("teapot-museum", &check(&scene, "teapot-envmap", 64, 1, 1.0));
 }
 
 #[test]
@@ -273,7 +273,7 @@ fn calibrate() {
         ("cornell-lights.xml", "cornell-lights"),
         ("bunny.xml", "bunny"),
         ("veach-mis.xml", "veach-mis"),
-        ("teapot-museum.xml", "teapot-museum"),
+        ("teapot-museum.xml", "teapot-envmap"),
     ] {
         if let Some(p) = shared_scene(file) {
             scenes.push((p, name));
