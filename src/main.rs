@@ -530,7 +530,9 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
         if let Some(m) = curve.last().and_then(|p| p.metrics.as_ref()) {
             outln!(
                 "error       relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e} against the reference",
-                m.rel_mse, m.mse, m.smape
+                m.rel_mse,
+                m.mse,
+                m.smape
             );
         }
         if let Some(path) = &args.convergence {

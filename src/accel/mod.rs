@@ -97,8 +97,8 @@ impl AnalyticPrimitive {
 }
 
 struct TriangleAccel {
-    /// obvhs' binary SAH BVH collapsed to 4-wide nodes.
-    bvh: wide::Bvh4,
+    /// obvhs' binary SAH BVH collapsed to nodes of `wide::WIDTH` children.
+    bvh: wide::WideBvh,
     /// Triangle vertices in BVH order, structure of arrays for 4-wide tests.
     soa: packet::TriangleSoa,
     ids: Vec<TriangleId>,
@@ -178,7 +178,7 @@ impl Accel {
             // at small scales (tests/stiff.rs fails with it), although it
             // needed 30% fewer instructions on the Cornell box.
             let binary = obvhs::bvh2::builder::build_bvh2(&boxes, params, &mut Duration::default());
-            let bvh = wide::Bvh4::from_binary(&binary);
+            let bvh = wide::WideBvh::from_binary(&binary);
             let order = &binary.primitive_indices;
             let vertices: Vec<[Vec3; 3]> = order
                 .iter()

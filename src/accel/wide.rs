@@ -1,8 +1,10 @@
-//! A 4-wide BVH collapsed from obvhs' binary SAH BVH, traversed with one
-//! ray against four child boxes at a time (SSE lanes).
+//! A wide BVH collapsed from obvhs' binary SAH BVH, traversed with one ray
+//! against all children of a node at once: 8 children in AVX lanes when the
+//! build targets AVX (the default x86-64-v3, see .cargo/config.toml), else 4
+//! in SSE lanes (scalar off x86-64).
 //!
-//! **Collapse** (as Embree's BVH4 and pbrt's wide BVHs do): a 4-wide node
-//! takes a binary node's two children and, while it has fewer than four,
+//! **Collapse** (as Embree's BVH4/BVH8 and pbrt's wide BVHs do): a node
+//! takes a binary node's two children and, while it has fewer than WIDTH,
 //! replaces the inner child of largest surface area by its two children.
 //! Leaves keep obvhs' primitive ranges, so the BVH-ordered triangle arrays
 //! are shared.
@@ -23,39 +25,46 @@ use glam::Vec3;
 use obvhs::bvh2::Bvh2;
 use obvhs::faststack::FastStack;
 
-/// A node: the boxes of up to four children, structure of arrays.
+/// Children per node: one per SIMD lane of the slab test.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+pub const WIDTH: usize = 8;
+/// Children per node: one per SIMD lane of the slab test.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+pub const WIDTH: usize = 4;
+
+/// A node: the boxes of up to WIDTH children, structure of arrays.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
-struct Node4 {
+struct Node {
     /// bounds[axis + 3·is_max][slot].
-    bounds: [[f32; 4]; 6],
+    bounds: [[f32; WIDTH]; 6],
     /// Inner child: its node index; leaf: its first primitive.
-    child: [u32; 4],
+    child: [u32; WIDTH],
     /// 0 for an inner child (or an empty slot), else the leaf's primitive count.
-    count: [u32; 4],
+    count: [u32; WIDTH],
 }
 
-impl Node4 {
+impl Node {
     const EMPTY: Self = Self {
         bounds: [
-            [f32::INFINITY; 4],
-            [f32::INFINITY; 4],
-            [f32::INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
+            [f32::INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
         ],
-        child: [u32::MAX; 4],
-        count: [0; 4],
+        child: [u32::MAX; WIDTH],
+        count: [0; WIDTH],
     };
 }
 
-/// The 4-wide BVH.
+/// The wide BVH.
 #[derive(Clone, Debug)]
-pub struct Bvh4 {
-    nodes: Vec<Node4>,
+pub struct WideBvh {
+    nodes: Vec<Node>,
     /// Depth of the deepest node (root = 1): bounds the traversal stack at
-    /// 3 entries per level.
+    /// WIDTH − 1 entries per level.
     depth: usize,
 }
 
@@ -64,7 +73,7 @@ pub struct Bvh4 {
 pub struct SlabRay {
     origin: Vec3,
     inverse_direction: Vec3,
-    /// Index into `Node4::bounds` of the near plane per axis.
+    /// Index into `Node::bounds` of the near plane per axis.
     near: [usize; 3],
 }
 
@@ -81,7 +90,7 @@ impl SlabRay {
 
 /// A traversal stack of N entries, inline and not initialised (zeroing a
 /// stack per ray showed up as a memset in the profile). Pushing more than N
-/// entries panics; `Bvh4::stack_size` says which N suffices.
+/// entries panics; `WideBvh::stack_size` says which N suffices.
 pub struct InlineStack<const N: usize> {
     entries: [MaybeUninit<u64>; N],
     len: usize,
@@ -153,17 +162,17 @@ fn binary_node(bvh: &Bvh2, index: u32) -> BinaryNode {
     }
 }
 
-impl Bvh4 {
+impl WideBvh {
     /// Collapses a binary BVH (non-empty).
     pub fn from_binary(bvh: &Bvh2) -> Self {
         let mut wide = Self { nodes: Vec::with_capacity(bvh.nodes.len() / 2 + 1), depth: 0 };
         if bvh.nodes.is_empty() {
-            wide.nodes.push(Node4::EMPTY);
+            wide.nodes.push(Node::EMPTY);
             return wide;
         }
         let root = binary_node(bvh, 0);
         if root.leaf {
-            let mut node = Node4::EMPTY;
+            let mut node = Node::EMPTY;
             set_slot(&mut node, 0, &root, root.first);
             wide.nodes.push(node);
             wide.depth = 1;
@@ -179,7 +188,7 @@ impl Bvh4 {
         self.depth = self.depth.max(depth);
         let first = bvh.nodes[index as usize].first_index;
         let mut children = vec![first, first + 1];
-        while children.len() < 4 {
+        while children.len() < WIDTH {
             let widest = children
                 .iter()
                 .enumerate()
@@ -191,8 +200,8 @@ impl Bvh4 {
             children.push(grandchild + 1);
         }
         let node_index = self.nodes.len() as u32;
-        self.nodes.push(Node4::EMPTY);
-        let mut node = Node4::EMPTY;
+        self.nodes.push(Node::EMPTY);
+        let mut node = Node::EMPTY;
         for (slot, &c) in children.iter().enumerate() {
             let child = binary_node(bvh, c);
             let target = if child.leaf { child.first } else { self.collapse(bvh, c, depth + 1) };
@@ -204,12 +213,12 @@ impl Bvh4 {
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Node4>()
+        self.nodes.len() * std::mem::size_of::<Node>()
     }
 
     /// Entries the traversal stack may need.
     pub fn stack_size(&self) -> usize {
-        3 * self.depth + 1
+        (WIDTH - 1) * self.depth + 1
     }
 
     /// Closest-hit traversal: `leaf(first, count, t_max)` tests a leaf's
@@ -228,8 +237,8 @@ impl Bvh4 {
         loop {
             let node = &self.nodes[node_index as usize];
             let (mut mask, t_near) = slab_test(node, ray, t_max);
-            // Hit children sorted by entry distance (insertion sort of ≤ 4).
-            let mut order = [(0.0f32, 0usize); 4];
+            // Hit children sorted by entry distance (insertion sort of ≤ WIDTH).
+            let mut order = [(0.0f32, 0usize); WIDTH];
             let mut hits = 0;
             while mask != 0 {
                 let slot = mask.trailing_zeros() as usize;
@@ -242,7 +251,7 @@ impl Bvh4 {
                 order[j] = (t_near[slot], slot);
                 hits += 1;
             }
-            let mut inner = [(0.0f32, 0u32); 4];
+            let mut inner = [(0.0f32, 0u32); WIDTH];
             let mut inner_count = 0;
             for &(t, slot) in &order[..hits] {
                 if t > t_max {
@@ -311,7 +320,7 @@ impl Bvh4 {
     }
 }
 
-fn set_slot(node: &mut Node4, slot: usize, child: &BinaryNode, target: u32) {
+fn set_slot(node: &mut Node, slot: usize, child: &BinaryNode, target: u32) {
     for axis in 0..3 {
         node.bounds[axis][slot] = child.lo[axis];
         node.bounds[axis + 3][slot] = child.hi[axis];
@@ -330,18 +339,42 @@ fn unpack(entry: u64) -> (u32, f32) {
     (entry as u32, f32::from_bits((entry >> 32) as u32))
 }
 
-/// The four slab tests: (bit mask of the hit slots, entry distances).
+/// The WIDTH slab tests: (bit mask of the hit slots, entry distances).
 #[inline(always)]
-fn slab_test(node: &Node4, ray: &SlabRay, t_max: f32) -> (u32, [f32; 4]) {
-    #[cfg(target_arch = "x86_64")]
-    // SSE is part of x86_64; Node4 is 64-byte aligned, so every row is 16-byte aligned.
+fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
+    let far = |axis: usize| if ray.near[axis] == axis { axis + 3 } else { axis };
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    // SAFETY: AVX is enabled at compile time; Node is 64-byte aligned, so every row is 32-byte aligned.
+    unsafe {
+        use std::arch::x86_64::*;
+        let axis_t = |axis: usize, plane: usize| {
+            let bounds = _mm256_load_ps(node.bounds[plane].as_ptr());
+            _mm256_mul_ps(
+                _mm256_sub_ps(bounds, _mm256_set1_ps(ray.origin[axis])),
+                _mm256_set1_ps(ray.inverse_direction[axis]),
+            )
+        };
+        let t_near = _mm256_max_ps(
+            _mm256_max_ps(axis_t(0, ray.near[0]), axis_t(1, ray.near[1])),
+            _mm256_max_ps(axis_t(2, ray.near[2]), _mm256_setzero_ps()),
+        );
+        let t_far = _mm256_min_ps(
+            _mm256_min_ps(axis_t(0, far(0)), axis_t(1, far(1))),
+            _mm256_min_ps(axis_t(2, far(2)), _mm256_set1_ps(t_max)),
+        );
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far)) as u32;
+        let mut near = [0.0f32; WIDTH];
+        _mm256_storeu_ps(near.as_mut_ptr(), t_near);
+        (mask, near)
+    }
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx")))]
+    // SAFETY: SSE is part of x86_64; Node is 64-byte aligned, so every row is 16-byte aligned.
     unsafe {
         use std::arch::x86_64::*;
         let axis_t = |axis: usize, plane: usize| {
             let bounds = _mm_load_ps(node.bounds[plane].as_ptr());
             _mm_mul_ps(_mm_sub_ps(bounds, _mm_set1_ps(ray.origin[axis])), _mm_set1_ps(ray.inverse_direction[axis]))
         };
-        let far = |axis: usize| if ray.near[axis] == axis { axis + 3 } else { axis };
         let t_near = _mm_max_ps(
             _mm_max_ps(axis_t(0, ray.near[0]), axis_t(1, ray.near[1])),
             _mm_max_ps(axis_t(2, ray.near[2]), _mm_setzero_ps()),
@@ -351,18 +384,17 @@ fn slab_test(node: &Node4, ray: &SlabRay, t_max: f32) -> (u32, [f32; 4]) {
             _mm_min_ps(axis_t(2, far(2)), _mm_set1_ps(t_max)),
         );
         let mask = _mm_movemask_ps(_mm_cmple_ps(t_near, t_far)) as u32;
-        let mut near = [0.0f32; 4];
+        let mut near = [0.0f32; WIDTH];
         _mm_storeu_ps(near.as_mut_ptr(), t_near);
         (mask, near)
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let mut mask = 0;
-        let mut near = [0.0f32; 4];
-        for slot in 0..4 {
+        let mut near = [0.0f32; WIDTH];
+        for slot in 0..WIDTH {
             let t =
                 |axis: usize, plane: usize| (node.bounds[plane][slot] - ray.origin[axis]) * ray.inverse_direction[axis];
-            let far = |axis: usize| if ray.near[axis] == axis { axis + 3 } else { axis };
             let t0 = t(0, ray.near[0]).max(t(1, ray.near[1])).max(t(2, ray.near[2])).max(0.0);
             let t1 = t(0, far(0)).min(t(1, far(1))).min(t(2, far(2))).min(t_max);
             if t0 <= t1 {
@@ -393,9 +425,9 @@ mod tests {
             .collect()
     }
 
-    fn build(prims: &[Aabb]) -> (Bvh2, Bvh4) {
+    fn build(prims: &[Aabb]) -> (Bvh2, WideBvh) {
         let binary = obvhs::bvh2::builder::build_bvh2(prims, BvhBuildParams::medium_build(), &mut Duration::default());
-        let wide = Bvh4::from_binary(&binary);
+        let wide = WideBvh::from_binary(&binary);
         (binary, wide)
     }
 
