@@ -43,12 +43,13 @@ const SOBOL_DIMENSION_1: [u32; 32] = {
     m
 };
 
-/// The generator matrix applied byte by byte: `SOBOL_DIMENSION_1_BYTES[b][x]`
-/// is the XOR of the columns 8b + j over the set bits j of x. The matrix is
-/// linear over GF(2), so the point of index i is the XOR of four lookups
-/// (4 KiB, in L1) — no loop whose trip count, and branch misses, grow with
-/// the sample index.
-const SOBOL_DIMENSION_1_BYTES: [[u32; 256]; 4] = {
+/// The generator matrix with its columns bit-reversed, applied byte by
+/// byte: `REVERSED_SOBOL_DIMENSION_1_BYTES[b][x]` is the XOR of the reversed
+/// columns 8b + j over the set bits j of x. The matrix is linear over GF(2),
+/// so reverse(v(i)) is the XOR of four lookups (4 KiB, in L1) — no loop
+/// whose trip count, and branch misses, grow with the sample index — and it
+/// comes already reversed, as the Owen scramble wants it.
+const REVERSED_SOBOL_DIMENSION_1_BYTES: [[u32; 256]; 4] = {
     let mut table = [[0u32; 256]; 4];
     let mut b = 0;
     while b < 4 {
@@ -58,7 +59,7 @@ const SOBOL_DIMENSION_1_BYTES: [[u32; 256]; 4] = {
             let mut j = 0;
             while j < 8 {
                 if x & (1 << j) != 0 {
-                    v ^= SOBOL_DIMENSION_1[8 * b + j];
+                    v ^= SOBOL_DIMENSION_1[8 * b + j].reverse_bits();
                 }
                 j += 1;
             }
@@ -70,11 +71,11 @@ const SOBOL_DIMENSION_1_BYTES: [[u32; 256]; 4] = {
     table
 };
 
-/// The i-th point of Sobol's second dimension as 32 fixed-point bits:
-/// v = ⊕_k i_k c_k.
+/// The i-th point of Sobol's second dimension as 32 fixed-point bits,
+/// bit-reversed: reverse(v), v = ⊕_k i_k c_k.
 #[inline]
-fn sobol_dimension_1(i: u32) -> u32 {
-    let t = &SOBOL_DIMENSION_1_BYTES;
+fn reversed_sobol_dimension_1(i: u32) -> u32 {
+    let t = &REVERSED_SOBOL_DIMENSION_1_BYTES;
     t[0][(i & 0xff) as usize]
         ^ t[1][((i >> 8) & 0xff) as usize]
         ^ t[2][((i >> 16) & 0xff) as usize]
@@ -199,7 +200,8 @@ impl Sampler for SobolSampler {
         self.dimension += 2;
         let index = permute_in_block(self.index, seeds.padding);
         let x = scrambled_van_der_corput(index, seeds.x);
-        let y = owen_scramble(sobol_dimension_1(index), seeds.y);
+        // owen(v) = reverse(LK(reverse(v))), with reverse(v) from the table.
+        let y = laine_karras_permutation(reversed_sobol_dimension_1(index), seeds.y).reverse_bits();
         Vec2::new(to_unit(x), to_unit(y))
     }
 }
