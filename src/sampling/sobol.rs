@@ -157,7 +157,9 @@ impl PairSeeds {
 /// Padded Owen-scrambled (0,2)-sequence sampler (Mitsuba's `ldsampler`).
 #[derive(Clone, Debug)]
 pub struct SobolSampler {
-    seed: u64,
+    /// hash(scene seed, a constant): the part of every pixel's hash that
+    /// does not depend on the pixel.
+    seed_hash: u64,
     pixel_hash: u64,
     index: u32,
     dimension: u32,
@@ -166,7 +168,7 @@ pub struct SobolSampler {
 impl SobolSampler {
     /// A sampler for the scene seed `seed`.
     pub fn new(seed: u64) -> Self {
-        Self { seed, pixel_hash: 0, index: 0, dimension: 0 }
+        Self { seed_hash: hash_combine(seed, 0x1d5a_3b1e), pixel_hash: 0, index: 0, dimension: 0 }
     }
 }
 
@@ -174,7 +176,7 @@ impl Sampler for SobolSampler {
     #[inline]
     fn start_sample(&mut self, pixel: UVec2, index: u64) {
         let pixel_key = ((pixel.y as u64) << 32) | pixel.x as u64;
-        self.pixel_hash = hash_combine(hash_combine(self.seed, 0x1d5a_3b1e), pixel_key);
+        self.pixel_hash = hash_combine(self.seed_hash, pixel_key);
         // Beyond 2³² samples per pixel the sequence repeats with a new scramble.
         let epoch = index >> 32;
         if epoch != 0 {
