@@ -57,6 +57,13 @@ impl Bsdf {
         }
     }
 
+    /// True when sampling chooses between lobes with its `u_lobe` number
+    /// (Phong: diffuse or glossy); the Lambertian sampler ignores it.
+    #[inline]
+    pub fn chooses_lobe(&self) -> bool {
+        matches!(self, Bsdf::Phong(_))
+    }
+
     /// The specular reflectance and exponent of a glossy lobe, if any.
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {

@@ -128,12 +128,14 @@ impl PathIntegrator {
             // are used (same order; a path that ends here just discards
             // them), so images are bit-identical. Measured: ldsampler −5% time
             // on the Cornell box.
-            let (mut u_light, mut u_lobe, mut u_bsdf, mut u_roulette) = (Vec2::ZERO, 0.0, Vec2::ZERO, 0.0);
+            let (mut u_light, mut u_bsdf, mut u_roulette) = (Vec2::ZERO, Vec2::ZERO, 0.0);
+            let mut u_lobe = None;
             if depth + 1 < self.max_depth {
                 if has_emitters {
                     u_light = sampler.next_2d();
                 }
-                u_lobe = sampler.next_1d();
+                // Only a material with a lobe choice reads it (below).
+                u_lobe = Some(sampler.defer_1d());
                 u_bsdf = sampler.next_2d();
                 if depth + 1 >= self.rr_depth {
                     u_roulette = sampler.next_1d();
@@ -193,6 +195,10 @@ impl PathIntegrator {
             }
 
             // BSDF sampling.
+            let u_lobe = match u_lobe {
+                Some(deferred) if material.bsdf.chooses_lobe() => sampler.resolve_1d(deferred),
+                _ => 0.0,
+            };
             let Some(bs) = material.sample(wi, u_lobe, u_bsdf) else {
                 break;
             };

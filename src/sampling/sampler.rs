@@ -17,6 +17,17 @@ pub trait Sampler {
     fn next_1d(&mut self) -> f32;
     /// The next two dimensions.
     fn next_2d(&mut self) -> Vec2;
+
+    /// The next dimension, set aside for a number the caller may not need
+    /// (Phong's lobe choice, needless on a diffuse hit): [`Self::resolve_1d`]
+    /// gives the value [`Self::next_1d`] would have given here, and the
+    /// dimensions after it are the same either way, so deferring never
+    /// changes an image. Resolve before the next `start_sample`.
+    type Deferred: Copy;
+    /// Sets the next dimension aside.
+    fn defer_1d(&mut self) -> Self::Deferred;
+    /// The value of a set-aside dimension.
+    fn resolve_1d(&self, deferred: Self::Deferred) -> f32;
 }
 
 /// Mitsuba's `independent` sampler: uncorrelated uniform numbers, one PCG32
@@ -51,6 +62,17 @@ impl Sampler for IndependentSampler {
     fn next_2d(&mut self) -> Vec2 {
         let x = self.rng.next_f32();
         Vec2::new(x, self.rng.next_f32())
+    }
+
+    /// A stream must be drawn in order: the number is drawn now (cheap).
+    type Deferred = f32;
+    #[inline]
+    fn defer_1d(&mut self) -> f32 {
+        self.rng.next_f32()
+    }
+    #[inline]
+    fn resolve_1d(&self, deferred: f32) -> f32 {
+        deferred
     }
 }
 

@@ -190,10 +190,8 @@ impl Sampler for SobolSampler {
     /// starts a new pair).
     #[inline]
     fn next_1d(&mut self) -> f32 {
-        let seeds = PairSeeds::new(self.pixel_hash, self.dimension);
-        self.dimension += 1;
-        let index = permute_in_block(self.index, seeds.padding);
-        to_unit(scrambled_van_der_corput(index, seeds.x))
+        let dimension = self.defer_1d();
+        self.resolve_1d(dimension)
     }
 
     #[inline]
@@ -205,6 +203,21 @@ impl Sampler for SobolSampler {
         // owen(v) = reverse(LK(reverse(v))), with reverse(v) from the table.
         let y = laine_karras_permutation(reversed_sobol_dimension_1(index), seeds.y).reverse_bits();
         Vec2::new(to_unit(x), to_unit(y))
+    }
+
+    /// Every dimension is a function of (pixel, index, dimension): only the
+    /// dimension is kept, and the value computed if it is asked for.
+    type Deferred = u32;
+    #[inline]
+    fn defer_1d(&mut self) -> u32 {
+        self.dimension += 1;
+        self.dimension - 1
+    }
+    #[inline]
+    fn resolve_1d(&self, dimension: u32) -> f32 {
+        let seeds = PairSeeds::new(self.pixel_hash, dimension);
+        let index = permute_in_block(self.index, seeds.padding);
+        to_unit(scrambled_van_der_corput(index, seeds.x))
     }
 }
 
