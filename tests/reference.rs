@@ -196,6 +196,8 @@ fn biased_render_is_caught() {
 /// the sample variance over seeds; per 16×16 block and channel,
 /// z = (Σ x̄ − Σ r)/k / sqrt(Σ Var(x̄)/k² + Σ Var(r)/k²) with the reference's
 /// variance of its mean. Returns (max |z|, number of z's, var(z), whole-image z).
+/// (Not `block_z_test`: it takes per-sample variances and floors ours at the
+/// reference's, which would hide the lower variance of QMC.)
 fn ldsampler_z(light_scale: f32, seeds: u64, spp_per_seed: u32) -> (f64, usize, f64, [f64; 3]) {
     let reference = Reference::load(&reference_path("cornell-box")).unwrap_or_else(|e| panic!("{e}"));
     let mut loaded = load(&project_scene("cornell-box.xml"), &[]);
