@@ -1,6 +1,10 @@
 //! Ray throughput on a scene: camera rays and diffuse bounce rays, closest
-//! hit and shadow (occlusion) queries, on one thread.
+//! hit and shadow (occlusion) queries, on one thread (best of 7 passes).
 //!     cargo run --release --example raybench -- SCENE.xml [-D k=v]
+//! With RAYS_OUT=PREFIX it also writes the rays to PREFIX.camera.f32 and
+//! PREFIX.bounce.f32 (per ray: origin xyz, direction xyz, little-endian f32)
+//! and prints its hit counts, for tracing the same rays with Mitsuba
+//! (compare/ray_throughput.py).
 use std::time::Instant;
 
 use penumbra::math::{Frame, Ray, Vec2};
@@ -31,22 +35,30 @@ fn main() {
         }
     }
     for (name, rays) in [("camera", &camera_rays), ("bounce", &bounce_rays)] {
-        let start = Instant::now();
-        let mut hits = 0usize;
-        for _ in 0..3 {
-            for r in rays.iter() {
-                hits += scene.accel.intersect(r).is_some() as usize;
-            }
+        if let Ok(prefix) = std::env::var("RAYS_OUT") {
+            let bytes: Vec<u8> = rays
+                .iter()
+                .flat_map(|r| [r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z])
+                .flat_map(f32::to_le_bytes)
+                .collect();
+            std::fs::write(format!("{prefix}.{name}.f32"), bytes).unwrap();
         }
-        let closest = 3.0 * rays.len() as f64 / start.elapsed().as_secs_f64() / 1e6;
-        let start = Instant::now();
-        let mut blocked = 0usize;
-        for _ in 0..3 {
-            for r in rays.iter() {
-                blocked += scene.accel.occluded(r) as usize;
-            }
-        }
-        let shadow = 3.0 * rays.len() as f64 / start.elapsed().as_secs_f64() / 1e6;
+        let (closest, hits) = best_rate(rays, |r| scene.accel.intersect(r).is_some());
+        let (shadow, blocked) = best_rate(rays, |r| scene.accel.occluded(r));
         println!("{name:7} rays: closest hit {closest:6.2} Mrays/s, occlusion {shadow:6.2} Mrays/s ({hits} {blocked})");
     }
+}
+
+/// Mrays/s of `query` over `rays`, best of 7 passes (this machine's speed
+/// varies between runs), and how many rays it was true for.
+fn best_rate(rays: &[Ray], query: impl Fn(&Ray) -> bool) -> (f64, usize) {
+    const PASSES: usize = 7;
+    let mut best = 0.0f64;
+    let mut count = 0usize;
+    for _ in 0..PASSES {
+        let start = Instant::now();
+        count = rays.iter().filter(|r| query(r)).count();
+        best = best.max(rays.len() as f64 / start.elapsed().as_secs_f64() / 1e6);
+    }
+    (best, count)
 }
