@@ -1,11 +1,13 @@
-//! Scene generators shared by the benchmarks.
+//! Scene generators and query rays shared by the benchmarks (and by
+//! examples/raybench.rs, which includes this file).
 #![allow(dead_code)]
 
 use penumbra::accel::Accel;
 use penumbra::bsdf::{Bsdf, Diffuse, Material};
 use penumbra::geometry::{Shape, ShapeGeometry, TriangleMesh};
-use penumbra::math::{Ray, Rgb, Vec2, Vec3};
+use penumbra::math::{Frame, Ray, Rgb, Vec2, Vec3};
 use penumbra::sampling::{warp, Pcg32};
+use penumbra::scene::Scene;
 
 /// A bumpy torus tessellated into about `triangles` triangles: a closed,
 /// curved mesh with a realistic spread of triangle sizes.
@@ -70,9 +72,29 @@ pub fn rays(accel: &Accel, shapes: &[Shape], count: usize) -> (Vec<Ray>, Vec<Ray
             let n = mesh.face_normal(hit.triangle as usize);
             let n = if n.dot(r.d) < 0.0 { n } else { -n };
             let p = r.at(hit.t) + n * 1e-4;
-            let d = penumbra::math::Frame::from_normal(n)
+            let d = Frame::from_normal(n)
                 .to_world(warp::sample_cosine_hemisphere(Vec2::new(rng.next_f32(), rng.next_f32())));
             bounce.push(Ray::new(p, d));
+        }
+    }
+    (camera, bounce)
+}
+
+/// `count` camera rays of `scene` (uniform over its film: coherent) and a
+/// diffuse bounce ray from each one's hit (cosine-distributed about the
+/// normal facing the camera ray: incoherent).
+pub fn scene_rays(scene: &Scene, count: usize) -> (Vec<Ray>, Vec<Ray>) {
+    let cam = &scene.camera;
+    let mut rng = Pcg32::new(1, 1);
+    let camera: Vec<Ray> = (0..count)
+        .map(|_| cam.generate_ray(Vec2::new(rng.next_f32() * cam.width as f32, rng.next_f32() * cam.height as f32)))
+        .collect();
+    let mut bounce = Vec::with_capacity(count);
+    for r in &camera {
+        if let Some(si) = scene.intersect(r) {
+            let f = Frame::from_normal(if si.n.dot(si.wi) > 0.0 { si.n } else { -si.n });
+            let d = f.to_world(warp::sample_cosine_hemisphere(Vec2::new(rng.next_f32(), rng.next_f32())));
+            bounce.push(si.spawn_ray(d));
         }
     }
     (camera, bounce)

@@ -1,8 +1,9 @@
 //! BVH build time and ray throughput against triangle count (10k … 4M), on
 //! a generated bumpy torus: closest-hit and shadow (any-hit) queries, for
-//! camera-coherent and diffuse-bounce rays. Throughput is reported as
-//! elements (rays) per second by criterion; the memory per triangle of the
-//! acceleration structure is printed once per size.
+//! camera-coherent and diffuse-bounce rays, and the same queries on the
+//! Cornell box (scenes/cornell-box.xml, its own camera). Throughput is
+//! reported as elements (rays) per second by criterion; the memory per
+//! triangle of the acceleration structure is printed once per size.
 //!
 //!     cargo bench --bench rays
 
@@ -10,6 +11,7 @@ mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use penumbra::accel::Accel;
+use penumbra::math::Ray;
 
 fn sizes() -> Vec<usize> {
     match std::env::var("PENUMBRA_BENCH_QUICK") {
@@ -34,26 +36,38 @@ fn bvh_build(c: &mut Criterion) {
     group.finish();
 }
 
+const RAYS: usize = 65_536;
+
 fn ray_queries(c: &mut Criterion) {
-    const RAYS: usize = 65_536;
     for n in sizes() {
         let shapes = common::shapes(common::torus(n));
         let accel = Accel::build(&shapes);
         let (camera, bounce) = common::rays(&accel, &shapes, RAYS);
-        let mut group = c.benchmark_group(format!("rays_{n}"));
-        group.sample_size(10);
-        for (name, rays) in [("camera", &camera), ("bounce", &bounce)] {
-            group.throughput(Throughput::Elements(rays.len() as u64));
-            group.bench_function(format!("closest_{name}"), |b| {
-                b.iter(|| rays.iter().filter(|r| accel.intersect(r).is_some()).count())
-            });
-            group.bench_function(format!("shadow_{name}"), |b| {
-                b.iter(|| rays.iter().filter(|r| accel.occluded(r)).count())
-            });
-        }
-        group.finish();
+        bench_queries(c, &format!("rays_{n}"), &accel, [&camera, &bounce]);
     }
 }
 
-criterion_group!(benches, bvh_build, ray_queries);
+fn cornell_queries(c: &mut Criterion) {
+    let scene = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.xml");
+    let loaded = penumbra::loader::load_file(&scene, &[]).unwrap();
+    let (camera, bounce) = common::scene_rays(&loaded.scene, RAYS);
+    bench_queries(c, "rays_cornell_box", &loaded.scene.accel, [&camera, &bounce]);
+}
+
+/// Closest-hit and shadow queries of camera and bounce rays, in group `group`.
+fn bench_queries(c: &mut Criterion, group: &str, accel: &Accel, [camera, bounce]: [&Vec<Ray>; 2]) {
+    let mut group = c.benchmark_group(group);
+    group.sample_size(10);
+    for (name, rays) in [("camera", camera), ("bounce", bounce)] {
+        group.throughput(Throughput::Elements(rays.len() as u64));
+        group.bench_function(format!("closest_{name}"), |b| {
+            b.iter(|| rays.iter().filter(|r| accel.intersect(r).is_some()).count())
+        });
+        group
+            .bench_function(format!("shadow_{name}"), |b| b.iter(|| rays.iter().filter(|r| accel.occluded(r)).count()));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bvh_build, ray_queries, cornell_queries);
 criterion_main!(benches);

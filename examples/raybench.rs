@@ -7,8 +7,10 @@
 //! (compare/ray_throughput.py).
 use std::time::Instant;
 
-use penumbra::math::{Frame, Ray, Vec2};
-use penumbra::sampling::{warp, Pcg32};
+use penumbra::math::Ray;
+
+#[path = "../benches/common.rs"]
+mod common;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -20,20 +22,8 @@ fn main() {
         .collect();
     let loaded = penumbra::loader::load_file(&path, &defines).unwrap();
     let scene = &loaded.scene;
-    let cam = &scene.camera;
-    let mut rng = Pcg32::new(1, 1);
     let n: usize = std::env::var("RAYS").ok().and_then(|v| v.parse().ok()).unwrap_or(400_000);
-    let camera_rays: Vec<Ray> = (0..n)
-        .map(|_| cam.generate_ray(Vec2::new(rng.next_f32() * cam.width as f32, rng.next_f32() * cam.height as f32)))
-        .collect();
-    let mut bounce_rays = Vec::with_capacity(n);
-    for r in &camera_rays {
-        if let Some(si) = scene.intersect(r) {
-            let f = Frame::from_normal(if si.n.dot(si.wi) > 0.0 { si.n } else { -si.n });
-            let d = f.to_world(warp::sample_cosine_hemisphere(Vec2::new(rng.next_f32(), rng.next_f32())));
-            bounce_rays.push(si.spawn_ray(d));
-        }
-    }
+    let (camera_rays, bounce_rays) = common::scene_rays(scene, n);
     for (name, rays) in [("camera", &camera_rays), ("bounce", &bounce_rays)] {
         if let Ok(prefix) = std::env::var("RAYS_OUT") {
             let bytes: Vec<u8> = rays
