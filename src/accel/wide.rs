@@ -237,40 +237,45 @@ impl WideBvh {
         loop {
             let node = &self.nodes[node_index as usize];
             let (mut mask, t_near) = slab_test(node, ray, t_max);
-            // Hit children sorted by entry distance (insertion sort of ≤ WIDTH).
-            let mut order = [(0.0f32, 0usize); WIDTH];
+            // Hit children sorted by entry distance, ties by slot: insertion
+            // sort of ≤ WIDTH keys pack(slot, t_near), one integer compare
+            // each (t_near ≥ +0, see `pack`).
+            let mut order = [0u64; WIDTH];
             let mut hits = 0;
             while mask != 0 {
-                let slot = mask.trailing_zeros() as usize;
+                let slot = mask.trailing_zeros();
                 mask &= mask - 1;
+                let key = pack(slot, t_near[slot as usize]);
                 let mut j = hits;
-                while j > 0 && order[j - 1].0 > t_near[slot] {
+                while j > 0 && order[j - 1] > key {
                     order[j] = order[j - 1];
                     j -= 1;
                 }
-                order[j] = (t_near[slot], slot);
+                order[j] = key;
                 hits += 1;
             }
-            let mut inner = [(0.0f32, 0u32); WIDTH];
+            let mut inner = [0u64; WIDTH];
             let mut inner_count = 0;
-            for &(t, slot) in &order[..hits] {
+            for &key in &order[..hits] {
+                let (slot, t) = unpack(key);
                 if t > t_max {
                     break;
                 }
+                let slot = slot as usize;
                 if node.count[slot] > 0 {
                     if let Some(t) = leaf(node.child[slot], node.count[slot], t_max) {
                         t_max = t;
                     }
                 } else {
-                    inner[inner_count] = (t, node.child[slot]);
+                    inner[inner_count] = pack(node.child[slot], t);
                     inner_count += 1;
                 }
             }
             if inner_count > 0 {
-                for &(t, child) in inner[1..inner_count].iter().rev() {
-                    stack.push(pack(child, t));
+                for &entry in inner[1..inner_count].iter().rev() {
+                    stack.push(entry);
                 }
-                node_index = inner[0].1;
+                node_index = unpack(inner[0]).0;
                 continue;
             }
             loop {
@@ -329,6 +334,10 @@ fn set_slot(node: &mut Node, slot: usize, child: &BinaryNode, target: u32) {
     node.count[slot] = if child.leaf { child.count } else { 0 };
 }
 
+/// A stack entry or sort key: t's bits above a node (or slot) index. For
+/// t ≥ +0, as every entry distance is (the slab test clamps it at +0), the
+/// keys order as (t, index). Any order finds the closest t; near to far
+/// is the fast one.
 #[inline]
 fn pack(node: u32, t: f32) -> u64 {
     ((t.to_bits() as u64) << 32) | node as u64
@@ -400,7 +409,8 @@ fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
             if t0 <= t1 {
                 mask |= 1 << slot;
             }
-            near[slot] = t0;
+            // f32::max may return −0 for max(−0, 0); the sort keys need +0.
+            near[slot] = if t0 == 0.0 { 0.0 } else { t0 };
         }
         (mask, near)
     }
