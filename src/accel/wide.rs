@@ -75,6 +75,8 @@ pub struct SlabRay {
     inverse_direction: Vec3,
     /// Index into `Node::bounds` of the near plane per axis.
     near: [usize; 3],
+    /// Index into `Node::bounds` of the far plane per axis.
+    far: [usize; 3],
 }
 
 impl SlabRay {
@@ -84,7 +86,8 @@ impl SlabRay {
         let inverse = |d: f32| if d.abs() < 1.0 / f32::MAX { f32::MAX.copysign(d) } else { 1.0 / d };
         let inverse_direction = Vec3::new(inverse(direction.x), inverse(direction.y), inverse(direction.z));
         let near = [0, 1, 2].map(|axis| if inverse_direction[axis] < 0.0 { axis + 3 } else { axis });
-        Self { origin, inverse_direction, near }
+        let far = near.map(|plane| (plane + 3) % 6);
+        Self { origin, inverse_direction, near, far }
     }
 }
 
@@ -351,7 +354,7 @@ fn unpack(entry: u64) -> (u32, f32) {
 /// The WIDTH slab tests: (bit mask of the hit slots, entry distances).
 #[inline(always)]
 fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
-    let far = |axis: usize| if ray.near[axis] == axis { axis + 3 } else { axis };
+    let far = |axis: usize| ray.far[axis];
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
     // SAFETY: AVX is enabled at compile time; Node is 64-byte aligned, so every row is 32-byte aligned.
     unsafe {
