@@ -81,22 +81,23 @@ def mitsuba(scene_xml, prefix, names):
         a = a.astype(np.float32)
         ray = mi.Ray3f(mi.Point3f(a[:, 0], a[:, 1], a[:, 2]), mi.Vector3f(a[:, 3], a[:, 4], a[:, 5]))
 
+        # Each query returns its evaluated mask; counting it is outside the timing.
         def closest():
             pi = scene.ray_intersect_preliminary(ray)
             hit = pi.is_valid()
             dr.eval(pi.t, hit)
             dr.sync_thread()
-            return int(dr.count(hit)[0]) if hasattr(dr.count(hit), "__getitem__") else int(dr.count(hit))
+            return hit
 
         def shadow():
             blocked = scene.ray_test(ray)
             dr.eval(blocked)
             dr.sync_thread()
-            c = dr.count(blocked)
-            return int(c[0]) if hasattr(c, "__getitem__") else int(c)
+            return blocked
 
-        t_closest, hits = timed(closest)
+        t_closest, hit = timed(closest)
         t_shadow, blocked = timed(shadow)
+        hits, blocked = (int(np.count_nonzero(np.array(m))) for m in (hit, blocked))
         n = len(a)
         result[name] = {"closest": n / t_closest / 1e6, "shadow": n / t_shadow / 1e6, "hits": hits,
                         "blocked": blocked, "n": n}

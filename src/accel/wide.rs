@@ -354,7 +354,6 @@ fn unpack(entry: u64) -> (u32, f32) {
 /// The WIDTH slab tests: (bit mask of the hit slots, entry distances).
 #[inline(always)]
 fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
-    let far = |axis: usize| ray.far[axis];
     #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
     // SAFETY: AVX is enabled at compile time; Node is 64-byte aligned, so every row is 32-byte aligned.
     unsafe {
@@ -371,8 +370,8 @@ fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
             _mm256_max_ps(axis_t(2, ray.near[2]), _mm256_setzero_ps()),
         );
         let t_far = _mm256_min_ps(
-            _mm256_min_ps(axis_t(0, far(0)), axis_t(1, far(1))),
-            _mm256_min_ps(axis_t(2, far(2)), _mm256_set1_ps(t_max)),
+            _mm256_min_ps(axis_t(0, ray.far[0]), axis_t(1, ray.far[1])),
+            _mm256_min_ps(axis_t(2, ray.far[2]), _mm256_set1_ps(t_max)),
         );
         let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far)) as u32;
         let mut near = [0.0f32; WIDTH];
@@ -392,8 +391,8 @@ fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
             _mm_max_ps(axis_t(2, ray.near[2]), _mm_setzero_ps()),
         );
         let t_far = _mm_min_ps(
-            _mm_min_ps(axis_t(0, far(0)), axis_t(1, far(1))),
-            _mm_min_ps(axis_t(2, far(2)), _mm_set1_ps(t_max)),
+            _mm_min_ps(axis_t(0, ray.far[0]), axis_t(1, ray.far[1])),
+            _mm_min_ps(axis_t(2, ray.far[2]), _mm_set1_ps(t_max)),
         );
         let mask = _mm_movemask_ps(_mm_cmple_ps(t_near, t_far)) as u32;
         let mut near = [0.0f32; WIDTH];
@@ -408,7 +407,7 @@ fn slab_test(node: &Node, ray: &SlabRay, t_max: f32) -> (u32, [f32; WIDTH]) {
             let t =
                 |axis: usize, plane: usize| (node.bounds[plane][slot] - ray.origin[axis]) * ray.inverse_direction[axis];
             let t0 = t(0, ray.near[0]).max(t(1, ray.near[1])).max(t(2, ray.near[2])).max(0.0);
-            let t1 = t(0, far(0)).min(t(1, far(1))).min(t(2, far(2))).min(t_max);
+            let t1 = t(0, ray.far[0]).min(t(1, ray.far[1])).min(t(2, ray.far[2])).min(t_max);
             if t0 <= t1 {
                 mask |= 1 << slot;
             }
