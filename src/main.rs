@@ -35,7 +35,7 @@ use penumbra::film::exact::MAX_SAMPLES_PER_PIXEL;
 use penumbra::film::RgbImage;
 use penumbra::film::{read_state, write_state, StateKey};
 use penumbra::film::{write_exr, write_part, write_png, Film, PartInfo, PixelRect, SampleSet};
-use penumbra::integrator::Integrator;
+use penumbra::integrator::{Integrator, IntegratorSettings};
 use penumbra::loader::{load_file, LoadedScene};
 use penumbra::render::{render_progressive, render_with, Checkpoint, Control, ProgressiveOptions};
 use penumbra::sampling::SamplerKind;
@@ -304,10 +304,12 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
     let mut loaded: LoadedScene = load_file(&args.scene, &overrides)?;
     if let Some(name) = &args.integrator {
         if name != loaded.integrator.name() {
-            loaded.integrator = Integrator::with_defaults(name)
+            let settings = IntegratorSettings::with_defaults(name)
                 .ok_or_else(|| Diagnostic::new(format!("unknown integrator '{name}'")))?;
             let start = Instant::now();
-            for w in loaded.integrator.prepare(&loaded.scene)? {
+            let (integrator, warnings) = settings.prepare(&loaded.scene, &loaded.gl_lights)?;
+            loaded.integrator = integrator;
+            for w in warnings {
                 loaded.warnings.push(Diagnostic::new(w));
             }
             loaded.preprocess_time = start.elapsed();
@@ -483,12 +485,14 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
         write_exr(&with_suffix(&exr_path, "variance"), &film.variance_image(), &attributes)?;
     }
     if let Some(path) = &args.side_by_side {
-        let integrator_of = |name: &str| match loaded.integrator.name() == name {
-            true => loaded.integrator.clone(),
-            false => Integrator::with_defaults(name).unwrap_or_else(|| loaded.integrator.clone()),
-        };
-        let (gl, _) = pool.install(|| render_with(scene, &integrator_of("opengl"), sampler, seed, spp.max(1) as u32));
-        let (pt, _) = pool.install(|| render_with(scene, &integrator_of("path"), sampler, seed, spp.max(1) as u32));
+        let integrator_of =
+            |name: &str| match (loaded.integrator.name() == name, IntegratorSettings::with_defaults(name)) {
+                (false, Some(settings)) => settings.prepare(scene, &loaded.gl_lights).map(|(integrator, _)| integrator),
+                _ => Ok(loaded.integrator.clone()),
+            };
+        let (opengl, path_tracer) = (integrator_of("opengl")?, integrator_of("path")?);
+        let (gl, _) = pool.install(|| render_with(scene, &opengl, sampler, seed, spp.max(1) as u32));
+        let (pt, _) = pool.install(|| render_with(scene, &path_tracer, sampler, seed, spp.max(1) as u32));
         let (gl, pt) = (gl.image(), pt.image());
         let difference = penumbra::stats::compare::false_color_difference(&pt, &gl)?;
         write_png(path, &RgbImage::side_by_side(&[&gl, &pt, &difference]))?;
@@ -518,9 +522,7 @@ fn render(args: RenderArgs) -> Result<(), Diagnostic> {
             process_start.elapsed().as_secs_f64()
         );
         if let Integrator::Radiosity(r) = &loaded.integrator {
-            if let Some(solution) = r.solution() {
-                print_radiosity_summary(solution, loaded.preprocess_time.as_secs_f64());
-            }
+            print_radiosity_summary(r.solution(), loaded.preprocess_time.as_secs_f64());
         }
         outln!(
             "throughput  {:.3} Mpaths/s, {:.3} Mrays/s",

@@ -15,7 +15,7 @@ use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 
 use crate::film::{Film, PixelStats};
-use crate::integrator::Integrator;
+use crate::integrator::{Integrator, RadianceEstimator};
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
 use crate::scene::Scene;

@@ -226,7 +226,7 @@ fn flat_gouraud_and_phong_shading() {
     let Integrator::OpenGl(gl_gouraud) = gouraud.integrator else { panic!() };
     let Integrator::OpenGl(gl_phong) = phong.integrator else { panic!() };
     assert_eq!(
-        (gl_flat.shading, gl_gouraud.shading, gl_phong.shading),
+        (gl_flat.settings.shading, gl_gouraud.settings.shading, gl_phong.settings.shading),
         (Shading::Flat, Shading::Gouraud, Shading::Phong)
     );
     let scene = &flat.scene;
@@ -320,8 +320,8 @@ fn cornell_scenes_render_with_opengl() {
     let (loaded, film) = render_scene(&project_scene("cornell-box.xml"), &[("res", "32"), ("spp", "1")]);
     assert!(film.image().all_finite());
     let _ = loaded;
-    let gl = Integrator::OpenGl(OpenGlIntegrator::default());
     let l = common::load(&project_scene("cornell-box.xml"), &[("res", "32")]);
+    let gl = Integrator::OpenGl(OpenGlIntegrator::default().prepare(&l.scene, &l.gl_lights));
     let (f, _) = render(&l.scene, &gl, 0, 1);
     let image = f.image();
     assert!(image.all_finite() && image.mean()[0] > 0.0);

@@ -40,7 +40,7 @@ fn white_sphere(rho: f64, params: &str) -> LoadedScene {
 
 fn solution_of(loaded: &LoadedScene) -> &penumbra::radiosity::Solution {
     match &loaded.integrator {
-        Integrator::Radiosity(r) => r.solution().expect("prepared by the loader"),
+        Integrator::Radiosity(r) => r.solution(),
         _ => panic!("not a radiosity integrator"),
     }
 }

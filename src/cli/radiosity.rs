@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use penumbra::diagnostic::Diagnostic;
 use penumbra::film::{read_exr, write_exr, write_png, RgbImage};
-use penumbra::integrator::{Display, Integrator, RadiosityIntegrator};
+use penumbra::integrator::{Integrator, IntegratorSettings, RadiosityDisplay, RadiosityIntegrator};
 use penumbra::loader::load_file_unprepared;
 use penumbra::radiosity::{solve, FormFactorMethod, Resolution, Solution, SolverKind};
 use penumbra::render::render_with;
@@ -103,7 +103,7 @@ pub struct RadiosityArgs {
     quiet: bool,
 }
 
-fn output_for(base: &Path, display: Display, several: bool, spp: Option<u32>) -> PathBuf {
+fn output_for(base: &Path, display: RadiosityDisplay, several: bool, spp: Option<u32>) -> PathBuf {
     if !several && spp.is_none() {
         return base.to_path_buf();
     }
@@ -122,7 +122,7 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
         eprintln!("warning: {w}");
     }
     let mut integrator = match &loaded.integrator {
-        Integrator::Radiosity(r) => r.clone(),
+        IntegratorSettings::Radiosity(r) => r.clone(),
         _ => RadiosityIntegrator::default(),
     };
     let s = &mut integrator.settings;
@@ -178,20 +178,21 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
     if args.no_ambient {
         s.ambient = false;
     }
-    let displays: Vec<Display> = if args.display.is_empty() {
+    let displays: Vec<RadiosityDisplay> = if args.display.is_empty() {
         vec![integrator.display]
     } else {
-        args.display.iter().filter_map(|d| Display::from_name(d)).collect()
+        args.display.iter().filter_map(|d| RadiosityDisplay::from_name(d)).collect()
     };
     // The solution must carry enough bounces for every display.
-    integrator.display = if displays.contains(&Display::Flat) || displays.contains(&Display::Gouraud) {
-        displays.iter().copied().find(|d| *d != Display::FinalGather).unwrap_or(Display::Gouraud)
+    integrator.display = if displays.contains(&RadiosityDisplay::Flat) || displays.contains(&RadiosityDisplay::Gouraud)
+    {
+        displays.iter().copied().find(|d| *d != RadiosityDisplay::FinalGather).unwrap_or(RadiosityDisplay::Gouraud)
     } else {
-        Display::FinalGather
+        RadiosityDisplay::FinalGather
     };
     if integrator.settings.max_depth.is_some() && displays.len() > 1 {
-        let gathered = displays.contains(&Display::FinalGather);
-        let direct = displays.iter().any(|d| *d != Display::FinalGather);
+        let gathered = displays.contains(&RadiosityDisplay::FinalGather);
+        let direct = displays.iter().any(|d| *d != RadiosityDisplay::FinalGather);
         if gathered && direct {
             return Err(Diagnostic::new(
                 "with --max-depth, final_gather and flat/gouraud need different solutions: render them in separate runs",
@@ -229,7 +230,7 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
         let mut checkpoint = |snapshot: &Solution| {
             let (Some(_), Some(reference)) = (&args.convergence, &reference) else { return };
             let mut view = integrator.with_solution(Arc::new(snapshot.clone()));
-            view.display = first_display;
+            view.settings.display = first_display;
             let (film, _) =
                 render_with(scene, &Integrator::Radiosity(view), sampler, seed, args.convergence_spp.max(1));
             if let Ok(m) = metrics(&film.image(), reference) {
@@ -299,13 +300,13 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
 
     // Renders.
     if let Some(base) = &args.render {
-        let mut jobs: Vec<(Display, u32, Option<u32>)> = Vec::new();
+        let mut jobs: Vec<(RadiosityDisplay, u32, Option<u32>)> = Vec::new();
         for &display in &displays {
             match display {
-                Display::FinalGather if args.gather_spp.len() > 1 => {
+                RadiosityDisplay::FinalGather if args.gather_spp.len() > 1 => {
                     jobs.extend(args.gather_spp.iter().map(|&n| (display, n.max(1), Some(n.max(1)))))
                 }
-                Display::FinalGather => {
+                RadiosityDisplay::FinalGather => {
                     jobs.push((display, args.gather_spp.first().copied().unwrap_or(spp).max(1), None))
                 }
                 _ => jobs.push((display, spp, None)),
@@ -313,7 +314,7 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
         }
         for (k, &(display, spp, suffix)) in jobs.iter().enumerate() {
             let mut view = integrator.with_solution(solution.clone());
-            view.display = display;
+            view.settings.display = display;
             let view = Integrator::Radiosity(view);
             let (film, pass) = pool.install(|| render_with(scene, &view, sampler, seed, spp));
             let image: RgbImage = film.image();

@@ -9,13 +9,21 @@
 //! | `emitter_samples` | integer | shading_samples | light samples per hit        |
 //! | `bsdf_samples`    | integer | shading_samples | BSDF samples per hit         |
 //! | `hide_emitters`   | boolean | false   | directly visible emitters appear black |
+//!
+//! The defaults are [`DirectIntegrator::default`]'s.
 
 use crate::bsdf::BsdfModel;
+use crate::diagnostic::Result;
+use crate::loader::Props;
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
 use super::mis::power_heuristic;
+use super::RadianceEstimator;
+
+/// `shading_samples`' default: the default of both sample counts.
+const DEFAULT_SHADING_SAMPLES: u32 = 1;
 
 /// Direct illumination settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,13 +38,25 @@ pub struct DirectIntegrator {
 
 impl Default for DirectIntegrator {
     fn default() -> Self {
-        Self { emitter_samples: 1, bsdf_samples: 1, hide_emitters: false }
+        Self { emitter_samples: DEFAULT_SHADING_SAMPLES, bsdf_samples: DEFAULT_SHADING_SAMPLES, hide_emitters: false }
     }
 }
 
 impl DirectIntegrator {
+    /// Reads `<integrator type="direct">`'s parameters (table above).
+    pub fn from_props(props: &Props) -> Result<Self> {
+        let defaults = Self::default();
+        let shading = props.integer_in("shading_samples", DEFAULT_SHADING_SAMPLES as i64, 0, 1 << 16)?;
+        let emitter_samples = props.integer_in("emitter_samples", shading, 0, 1 << 16)? as u32;
+        let bsdf_samples = props.integer_in("bsdf_samples", shading, 0, 1 << 16)? as u32;
+        let hide_emitters = props.boolean("hide_emitters", defaults.hide_emitters)?;
+        Ok(Self { emitter_samples, bsdf_samples, hide_emitters })
+    }
+}
+
+impl RadianceEstimator for DirectIntegrator {
     /// Radiance along `ray`.
-    pub fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+    fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
         *rays += 1;
         let Some(si) = scene.intersect(&ray) else {
             return if self.hide_emitters { Rgb::ZERO } else { scene.environment_radiance(ray.d) };
@@ -97,5 +117,26 @@ impl DirectIntegrator {
             }
         }
         radiance
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::read;
+    use super::*;
+
+    #[test]
+    fn parameters_and_defaults() {
+        assert_eq!(read("direct", "", DirectIntegrator::from_props).unwrap(), DirectIntegrator::default());
+        let shading = read("direct", r#"<integer name="shading_samples" value="4"/>"#, DirectIntegrator::from_props);
+        assert_eq!(shading.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 4, hide_emitters: false });
+        let split = read(
+            "direct",
+            r#"<integer name="shading_samples" value="4"/><integer name="bsdf_samples" value="0"/><boolean name="hide_emitters" value="true"/>"#,
+            DirectIntegrator::from_props,
+        );
+        assert_eq!(split.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 0, hide_emitters: true });
+        let e = read("direct", r#"<integer name="emitter_samples" value="-1"/>"#, DirectIntegrator::from_props);
+        assert!(e.unwrap_err().to_string().contains("'emitter_samples' must be in [0, 65536]"));
     }
 }

@@ -26,14 +26,25 @@
 //!
 //! Analytic shapes (spheres, disks) have no vertices: `gouraud` shades them
 //! per pixel like `phong`, and `flat` uses their geometric normal.
+//!
+//! The defaults are [`OpenGlIntegrator::default`]'s. Preparing
+//! ([`OpenGlIntegrator::prepare`]) gives the renderable [`PreparedOpenGl`]:
+//! the settings with the scene's lights and its global ambient
+//! (`ambient` + the environment's mean radiance), the state only this model
+//! needs.
 
 use glam::Vec3;
 
 use crate::bsdf::Material;
+use crate::diagnostic::Result;
 use crate::geometry::{ShapeGeometry, SurfaceInteraction};
-use crate::light::GlLight;
+use crate::light::{Emitter, GlLight};
+use crate::loader::Props;
 use crate::math::{gamma, offset_ray_origin, Ray, Rgb, INV_PI, INV_TWO_PI};
+use crate::sampling::Sampler;
 use crate::scene::Scene;
+
+use super::RadianceEstimator;
 
 /// How normals and lighting are interpolated across triangles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,6 +55,17 @@ pub enum Shading {
     Gouraud,
     /// Normals interpolated, lighting per pixel.
     Phong,
+}
+
+impl Shading {
+    /// The parameter value.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Shading::Flat => "flat",
+            Shading::Gouraud => "gouraud",
+            Shading::Phong => "phong",
+        }
+    }
 }
 
 /// The OpenGL material terms of a surface.
@@ -113,7 +135,7 @@ pub fn gl_light_model(
     color
 }
 
-/// The `opengl` integrator.
+/// The `opengl` integrator's settings, as parsed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OpenGlIntegrator {
     /// Global ambient radiance.
@@ -135,19 +157,76 @@ impl Default for OpenGlIntegrator {
 }
 
 impl OpenGlIntegrator {
-    /// The color along `ray` (deterministic: no random numbers).
-    pub fn li(&self, scene: &Scene, ray: Ray, rays: &mut u64) -> Rgb {
+    /// Reads `<integrator type="opengl">`'s parameters (table above).
+    pub fn from_props(props: &Props) -> Result<Self> {
+        let defaults = Self::default();
+        let shading = match props.choice("shading", defaults.shading.name(), &["flat", "gouraud", "phong"])?.as_str() {
+            "flat" => Shading::Flat,
+            "gouraud" => Shading::Gouraud,
+            _ => Shading::Phong,
+        };
+        Ok(Self {
+            ambient: props.color_nonnegative("ambient", defaults.ambient)?,
+            two_sided: props.boolean("two_sided", defaults.two_sided)?,
+            shadows: props.boolean("shadows", defaults.shadows)?,
+            shading,
+            hide_emitters: props.boolean("hide_emitters", defaults.hide_emitters)?,
+        })
+    }
+
+    /// These settings with the scene's OpenGL lights (the emitters' OpenGL
+    /// parameters, read by the loader) and global ambient.
+    pub fn prepare(&self, scene: &Scene, lights: &[GlLight]) -> PreparedOpenGl {
+        PreparedOpenGl {
+            settings: *self,
+            lights: lights.to_vec(),
+            global_ambient: self.ambient + environment_mean(scene),
+        }
+    }
+}
+
+/// The environment's mean radiance over the sphere (the OpenGL model's
+/// global ambient): a `constant` emitter's radiance, an `envmap`'s mean.
+fn environment_mean(scene: &Scene) -> Rgb {
+    match scene.environment.map(|e| &scene.emitters[e as usize]) {
+        Some(Emitter::Constant(l)) => l.radiance,
+        Some(Emitter::EnvMap(l)) => l.map.mean() * l.scale,
+        _ => Rgb::ZERO,
+    }
+}
+
+/// The `opengl` integrator prepared for a scene: what renders.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedOpenGl {
+    /// The settings.
+    pub settings: OpenGlIntegrator,
+    /// The scene's emitters as OpenGL lights.
+    lights: Vec<GlLight>,
+    /// `ambient` plus the environment's mean radiance.
+    global_ambient: Rgb,
+}
+
+impl RadianceEstimator for PreparedOpenGl {
+    /// The color along `ray` (deterministic: draws no random numbers).
+    fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, _sampler: &mut S, rays: &mut u64) -> Rgb {
         *rays += 1;
         let Some(si) = scene.intersect(&ray) else {
-            return if self.hide_emitters { Rgb::ZERO } else { scene.environment_radiance(ray.d) };
+            return if self.settings.hide_emitters { Rgb::ZERO } else { scene.environment_radiance(ray.d) };
         };
         self.shade_hit(scene, &si, ray.o, rays)
+    }
+}
+
+impl PreparedOpenGl {
+    /// The scene's emitters as OpenGL lights.
+    pub fn lights(&self) -> &[GlLight] {
+        &self.lights
     }
 
     /// The color of the hit `si` seen from `eye`.
     pub fn shade_hit(&self, scene: &Scene, si: &SurfaceInteraction, eye: Vec3, rays: &mut u64) -> Rgb {
         let mut material = GlMaterial::from_material(&scene.material_at(si));
-        if !self.hide_emitters {
+        if !self.settings.hide_emitters {
             if let Some((le, _)) = scene.surface_emission(si) {
                 material.emission = le;
             }
@@ -158,9 +237,9 @@ impl OpenGlIntegrator {
             _ => None,
         };
         // The side the viewer sees decides two-sided flipping, per polygon.
-        let flip = self.two_sided && si.n.dot(si.wi) < 0.0;
+        let flip = self.settings.two_sided && si.n.dot(si.wi) < 0.0;
         let orient = |n: Vec3| if flip { -n } else { n };
-        match (self.shading, mesh) {
+        match (self.settings.shading, mesh) {
             (Shading::Flat, Some(mesh)) => {
                 let i = si.triangle as usize;
                 let [p0, p1, p2] = mesh.vertices(i);
@@ -199,26 +278,61 @@ impl OpenGlIntegrator {
     ) -> Rgb {
         let v = (eye - p).normalize_or_zero();
         let p_error = p.abs() * gamma(8);
-        gl_light_model(
-            p,
-            n,
-            v,
-            material,
-            &scene.gl_lights,
-            self.ambient + scene.environment_mean(),
-            |light, l, dist| {
-                if !self.shadows {
-                    return true;
-                }
-                *rays += 1;
-                let origin = offset_ray_origin(p, p_error, n, l);
-                let mut ray = Ray::new(origin, l);
-                if dist.is_finite() {
-                    let _ = light;
-                    ray.tmax = (dist - (origin - p).length()) * (1.0 - crate::geometry::SHADOW_EPSILON);
-                }
-                !scene.occluded(&ray)
-            },
+        gl_light_model(p, n, v, material, &self.lights, self.global_ambient, |light, l, dist| {
+            if !self.settings.shadows {
+                return true;
+            }
+            *rays += 1;
+            let origin = offset_ray_origin(p, p_error, n, l);
+            let mut ray = Ray::new(origin, l);
+            if dist.is_finite() {
+                let _ = light;
+                ray.tmax = (dist - (origin - p).length()) * (1.0 - crate::geometry::SHADOW_EPSILON);
+            }
+            !scene.occluded(&ray)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{read, scene_with};
+    use super::*;
+
+    #[test]
+    fn parameters_and_defaults() {
+        assert_eq!(read("opengl", "", OpenGlIntegrator::from_props).unwrap(), OpenGlIntegrator::default());
+        let gl = read(
+            "opengl",
+            r#"<string name="shading" value="Gouraud"/><rgb name="ambient" value="0.1, 0.2, 0.3"/><boolean name="two_sided" value="true"/><boolean name="shadows" value="true"/><boolean name="hide_emitters" value="true"/>"#,
+            OpenGlIntegrator::from_props,
         )
+        .unwrap();
+        assert_eq!(
+            gl,
+            OpenGlIntegrator {
+                ambient: Rgb::new(0.1, 0.2, 0.3),
+                two_sided: true,
+                shadows: true,
+                shading: Shading::Gouraud,
+                hide_emitters: true
+            }
+        );
+        let e = read("opengl", r#"<string name="shading" value="toon"/>"#, OpenGlIntegrator::from_props).unwrap_err();
+        assert!(e.to_string().contains("must be one of flat, gouraud, phong, got 'toon'"), "{e}");
+    }
+
+    /// Preparing takes the lights the loader read and adds the constant
+    /// emitter's radiance to the global ambient.
+    #[test]
+    fn prepare_owns_the_lights_and_the_global_ambient() {
+        let loaded = scene_with(r#"<integrator type="opengl"><float name="ambient" value="0.5"/></integrator>"#);
+        let crate::integrator::Integrator::OpenGl(gl) = &loaded.integrator else { panic!("not opengl") };
+        assert_eq!(gl.global_ambient, Rgb::splat(0.75));
+        assert_eq!(gl.lights(), &loaded.gl_lights[..]);
+        assert!(!gl.lights().is_empty());
+        let without = gl.settings.prepare(&loaded.scene, &[]);
+        assert!(without.lights().is_empty());
+        assert_eq!(without.global_ambient, gl.global_ambient);
     }
 }

@@ -13,6 +13,8 @@
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //!
+//! The defaults are [`PathIntegrator::default`]'s.
+//!
 //! **Ambient approximation** (OpenGL's ambient term used for what it stands
 //! for): when `max_depth` ends a path at a surface, the light that surface
 //! would have reflected toward the path — its direct and indirect light — is
@@ -25,11 +27,14 @@
 use glam::Vec2;
 
 use crate::bsdf::BsdfModel;
+use crate::diagnostic::Result;
+use crate::loader::Props;
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
 use super::mis::power_heuristic;
+use super::RadianceEstimator;
 
 /// Path tracer settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,11 +47,38 @@ pub struct PathIntegrator {
     pub hide_emitters: bool,
     /// Ambient radiance for paths cut by `max_depth` (0 = off).
     pub ambient: Rgb,
+    /// `ambient = "auto"`: the loader sets `ambient` to [`estimate_ambient`]
+    /// of the scene.
+    pub ambient_auto: bool,
 }
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        Self { max_depth: u32::MAX, rr_depth: 5, hide_emitters: false, ambient: Rgb::ZERO }
+        Self { max_depth: u32::MAX, rr_depth: 5, hide_emitters: false, ambient: Rgb::ZERO, ambient_auto: false }
+    }
+}
+
+impl PathIntegrator {
+    /// Reads `<integrator type="path">`'s parameters (table above).
+    pub fn from_props(props: &Props) -> Result<Self> {
+        let defaults = Self::default();
+        let default_depth = if defaults.max_depth == u32::MAX { -1 } else { defaults.max_depth as i64 };
+        let max_depth = props.integer_in("max_depth", default_depth, -1, u32::MAX as i64 - 1)?;
+        let rr_depth = props.integer_in("rr_depth", defaults.rr_depth as i64, 1, u32::MAX as i64)? as u32;
+        let hide_emitters = props.boolean("hide_emitters", defaults.hide_emitters)?;
+        let (ambient, ambient_auto) = if props.is_string("ambient") {
+            props.choice("ambient", "auto", &["auto"])?;
+            (defaults.ambient, true)
+        } else {
+            (props.color_nonnegative("ambient", defaults.ambient)?, false)
+        };
+        Ok(Self {
+            max_depth: if max_depth < 0 { u32::MAX } else { max_depth as u32 },
+            rr_depth,
+            hide_emitters,
+            ambient,
+            ambient_auto,
+        })
     }
 }
 
@@ -106,9 +138,9 @@ pub fn estimate_ambient(scene: &Scene, seed: u64) -> Rgb {
 /// still ends paths in a lossless enclosure. Same expected value as Mitsuba.
 const RR_MAX_PROBABILITY: f32 = 0.9999;
 
-impl PathIntegrator {
+impl RadianceEstimator for PathIntegrator {
     /// Radiance along `ray`.
-    pub fn li<S: Sampler>(&self, scene: &Scene, mut ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+    fn li<S: Sampler>(&self, scene: &Scene, mut ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
         if self.max_depth == 0 {
             return Rgb::ZERO;
         }
@@ -221,5 +253,53 @@ impl PathIntegrator {
             }
         }
         radiance
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::read;
+    use super::*;
+
+    #[test]
+    fn parameters_and_defaults() {
+        assert_eq!(read("path", "", PathIntegrator::from_props).unwrap(), PathIntegrator::default());
+        let p = read(
+            "path",
+            r#"<integer name="max_depth" value="3"/><integer name="rr_depth" value="2"/><boolean name="hide_emitters" value="true"/><float name="ambient" value="0.5"/>"#,
+            PathIntegrator::from_props,
+        )
+        .unwrap();
+        assert_eq!(
+            p,
+            PathIntegrator {
+                max_depth: 3,
+                rr_depth: 2,
+                hide_emitters: true,
+                ambient: Rgb::splat(0.5),
+                ambient_auto: false
+            }
+        );
+        let auto = read("path", r#"<string name="ambient" value="auto"/>"#, PathIntegrator::from_props).unwrap();
+        assert!(auto.ambient_auto && auto.ambient == Rgb::ZERO);
+        let e = read("path", r#"<integer name="max_depth" value="-2"/>"#, PathIntegrator::from_props).unwrap_err();
+        assert!(e.to_string().contains("'max_depth' must be in [-1,"), "{e}");
+        assert!(read("path", r#"<string name="ambient" value="on"/>"#, PathIntegrator::from_props).is_err());
+    }
+
+    #[test]
+    fn max_depth_zero_is_black_and_one_sees_only_emitters() {
+        let loaded = super::super::tests::scene_with("");
+        let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::new(0.0, 0.0, -1.0));
+        let mut sampler = crate::sampling::IndependentSampler::new(3);
+        sampler.start_sample(glam::UVec2::ZERO, 0);
+        let li = |max_depth| {
+            let tracer = PathIntegrator { max_depth, ..PathIntegrator::default() };
+            tracer.li(&loaded.scene, ray, &mut sampler.clone(), &mut 0)
+        };
+        assert_eq!(li(0), Rgb::ZERO);
+        // The rectangle is not an emitter: depth 1 shows nothing, depth 2 its direct light.
+        assert_eq!(li(1), Rgb::ZERO);
+        assert!(li(2).max_element() > 0.0);
     }
 }

@@ -1,5 +1,7 @@
 //! The `radiosity` integrator: a thin view over a [`crate::radiosity`]
-//! solution, computed once before rendering ([`RadiosityIntegrator::prepare`]).
+//! solution, computed once before rendering: [`RadiosityIntegrator::prepare`]
+//! turns the parsed settings into a [`PreparedRadiosity`] holding the
+//! solution, the only form that renders.
 //! Per camera ray it shows
 //!
 //! - `flat`: the radiance L = B_e/π of the element hit (constant per element);
@@ -38,21 +40,31 @@
 //! | `ambient`            | boolean | true         | add the ambient term of the unshot remainder (progressive) |
 //! | `batch`              | integer | 4            | patches shot at once (in parallel) |
 //! | `direct_samples`     | integer | 16           | light samples per element for point, spot, directional and constant emitters |
+//!
+//! The defaults are [`RadiosityIntegrator::default`]'s (the solver's
+//! [`RadiositySettings::default`] and the `DEFAULT_*` constants of
+//! [`crate::radiosity`] for the form-factor methods not chosen).
 
 use std::sync::Arc;
+use std::time::Duration;
 
 use crate::bsdf::BsdfModel;
 use crate::diagnostic::Result;
+use crate::loader::Props;
 use crate::math::{Ray, Rgb, INV_PI};
-use crate::radiosity::{bounce_limit, solve, RadiositySettings, Solution};
+use crate::radiosity::{
+    bounce_limit, solve, FormFactorMethod, RadiositySettings, Resolution, Solution, SolverKind, StopCriteria,
+    DEFAULT_ADAPTIVE_RAYS, DEFAULT_HEMICUBE_RESOLUTION, DEFAULT_PATCH_COUNT, DEFAULT_RAYS,
+};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
 use super::mis::power_heuristic;
+use super::RadianceEstimator;
 
-/// How the solution is shown.
+/// How the solution is shown (the `display` parameter).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Display {
+pub enum RadiosityDisplay {
     /// Element values.
     Flat,
     /// Vertex values interpolated.
@@ -61,107 +73,155 @@ pub enum Display {
     FinalGather,
 }
 
-impl Display {
+impl RadiosityDisplay {
     /// The parameter value.
     pub fn name(&self) -> &'static str {
         match self {
-            Display::Flat => "flat",
-            Display::Gouraud => "gouraud",
-            Display::FinalGather => "final_gather",
+            RadiosityDisplay::Flat => "flat",
+            RadiosityDisplay::Gouraud => "gouraud",
+            RadiosityDisplay::FinalGather => "final_gather",
         }
     }
 
     /// From the parameter value.
     pub fn from_name(name: &str) -> Option<Self> {
         match name {
-            "flat" => Some(Display::Flat),
-            "gouraud" => Some(Display::Gouraud),
-            "final_gather" => Some(Display::FinalGather),
+            "flat" => Some(RadiosityDisplay::Flat),
+            "gouraud" => Some(RadiosityDisplay::Gouraud),
+            "final_gather" => Some(RadiosityDisplay::FinalGather),
             _ => None,
         }
     }
 }
 
-/// The `radiosity` integrator.
-#[derive(Clone, Debug)]
+/// The `solver` parameter's values.
+const SOLVERS: [(&str, SolverKind); 3] = [
+    ("progressive", SolverKind::Progressive),
+    ("jacobi", SolverKind::Jacobi),
+    ("gauss_seidel", SolverKind::GaussSeidel),
+];
+
+/// The `radiosity` integrator's settings, as parsed.
+#[derive(Clone, Debug, PartialEq)]
 pub struct RadiosityIntegrator {
     /// What to solve.
     pub settings: RadiositySettings,
     /// How to show it.
-    pub display: Display,
+    pub display: RadiosityDisplay,
     /// Final gather reads interpolated (true) or element (false) values.
     pub gather_smooth: bool,
-    solution: Option<Arc<Solution>>,
-}
-
-impl PartialEq for RadiosityIntegrator {
-    fn eq(&self, other: &Self) -> bool {
-        let same_solution = match (&self.solution, &other.solution) {
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b),
-            (None, None) => true,
-            _ => false,
-        };
-        self.settings == other.settings
-            && self.display == other.display
-            && self.gather_smooth == other.gather_smooth
-            && same_solution
-    }
 }
 
 impl Default for RadiosityIntegrator {
     fn default() -> Self {
-        Self::new(RadiositySettings::default(), Display::FinalGather)
+        Self { settings: RadiositySettings::default(), display: RadiosityDisplay::FinalGather, gather_smooth: true }
     }
 }
 
 impl RadiosityIntegrator {
-    /// An integrator that still has to be prepared.
-    pub fn new(settings: RadiositySettings, display: Display) -> Self {
-        Self { settings, display, gather_smooth: true, solution: None }
-    }
-
-    /// The same view of another solution (e.g. an intermediate one).
-    pub fn with_solution(&self, solution: Arc<Solution>) -> Self {
-        Self { solution: Some(solution), ..self.clone() }
-    }
-
-    /// The solution, once prepared.
-    pub fn solution(&self) -> Option<&Arc<Solution>> {
-        self.solution.as_ref()
+    /// Reads `<integrator type="radiosity">`'s parameters (table above).
+    pub fn from_props(props: &Props) -> Result<Self> {
+        let defaults = Self::default();
+        let d = &defaults.settings;
+        let resolution = match (props.float_opt("patch_size")?, props.has("patch_count")) {
+            (Some(_), true) => return Err(props.error("give either 'patch_size' or 'patch_count', not both")),
+            (Some(size), false) => {
+                if !(size > 0.0 && size.is_finite()) {
+                    return Err(props.error(format!("'patch_size' must be positive, got {size}")));
+                }
+                Resolution::PatchSize(size as f32)
+            }
+            (None, _) => {
+                Resolution::PatchCount(
+                    props.integer_in("patch_count", DEFAULT_PATCH_COUNT as i64, 1, 50_000_000)? as u32
+                )
+            }
+        };
+        let subdivision = props.integer_in("subdivision", d.subdivision as i64, 1, 64)? as u32;
+        let resolution_cells =
+            props.integer_in("hemicube_resolution", DEFAULT_HEMICUBE_RESOLUTION as i64, 2, 8192)? as u32;
+        let rays = props.integer_in("rays", DEFAULT_RAYS as i64, 0, 1 << 16)? as u32;
+        let adaptive = props.boolean("adaptive_rays", DEFAULT_ADAPTIVE_RAYS)?;
+        let default_method = match d.form_factors {
+            FormFactorMethod::Hemicube { .. } => "hemicube",
+            FormFactorMethod::Rays { .. } => "rays",
+        };
+        let form_factors = match props.choice("form_factors", default_method, &["hemicube", "rays"])?.as_str() {
+            "rays" => FormFactorMethod::Rays { rays, adaptive },
+            _ => FormFactorMethod::Hemicube { resolution: resolution_cells & !1 },
+        };
+        let default_solver = SOLVERS.iter().find(|(_, kind)| *kind == d.solver).map_or(SOLVERS[0].0, |(name, _)| name);
+        let solver_name = props.choice("solver", default_solver, &SOLVERS.map(|(name, _)| name))?;
+        let solver = SOLVERS.iter().find(|(name, _)| *name == solver_name).map_or(d.solver, |(_, kind)| *kind);
+        let tolerance = props.float("tolerance", d.stop.tolerance)?;
+        if !(tolerance >= 0.0) {
+            return Err(props.error(format!("'tolerance' must be ≥ 0, got {tolerance}")));
+        }
+        let max_iterations =
+            props.has("max_iterations").then(|| props.integer_in("max_iterations", 0, 0, i64::MAX)).transpose()?;
+        let time_budget = match props.float_opt("time_budget")? {
+            Some(t) if t > 0.0 && t.is_finite() => Some(Duration::from_secs_f64(t)),
+            Some(t) => return Err(props.error(format!("'time_budget' must be a positive number of seconds, got {t}"))),
+            None => d.stop.time_budget,
+        };
+        let default_depth = d.max_depth.map_or(-1, |depth| depth as i64);
+        let max_depth = props.integer_in("max_depth", default_depth, -1, u32::MAX as i64 - 1)?;
+        let display_name = props.choice("display", defaults.display.name(), &["flat", "gouraud", "final_gather"])?;
+        let display = RadiosityDisplay::from_name(&display_name).unwrap_or(defaults.display);
+        let default_lookup = if defaults.gather_smooth { "gouraud" } else { "flat" };
+        let gather_smooth = props.choice("gather_lookup", default_lookup, &["flat", "gouraud"])? == "gouraud";
+        let settings = RadiositySettings {
+            resolution,
+            subdivision,
+            form_factors,
+            solver,
+            stop: StopCriteria {
+                tolerance,
+                max_iterations: max_iterations.map(|m| m as u64).or(d.stop.max_iterations),
+                time_budget,
+            },
+            max_depth: (max_depth >= 0).then_some(max_depth as u32),
+            ambient: props.boolean("ambient", d.ambient)?,
+            batch: props.integer_in("batch", d.batch as i64, 1, 1024)? as usize,
+            direct_samples: props.integer_in("direct_samples", d.direct_samples as i64, 1, 1 << 16)? as u32,
+        };
+        Ok(Self { settings, display, gather_smooth })
     }
 
     /// The number of bounces the solution must carry for this display.
     pub fn bounce_limit(&self) -> Option<u64> {
-        bounce_limit(self.settings.max_depth, self.display == Display::FinalGather)
+        bounce_limit(self.settings.max_depth, self.display == RadiosityDisplay::FinalGather)
     }
 
-    /// Meshes the scene and solves; returns the warnings.
-    pub fn prepare(&mut self, scene: &Scene) -> Result<Vec<String>> {
+    /// This view of `solution` (e.g. an intermediate one, or one solved
+    /// by the caller).
+    pub fn with_solution(&self, solution: Arc<Solution>) -> PreparedRadiosity {
+        PreparedRadiosity { settings: self.clone(), solution }
+    }
+
+    /// Meshes the scene and solves; returns the view and the warnings.
+    pub fn prepare(&self, scene: &Scene) -> Result<(PreparedRadiosity, Vec<String>)> {
         let solution =
             solve(&scene.shapes, &scene.materials, &scene.emitters, &self.settings, self.bounce_limit(), &mut |_| {})?;
         let mut warnings = solution.mesh.warnings.clone();
         warnings.extend(crate::radiosity::texture_warnings(scene));
-        self.solution = Some(Arc::new(solution));
-        Ok(warnings)
+        Ok((self.with_solution(Arc::new(solution)), warnings))
     }
+}
 
-    /// Radiance along `ray`.
-    pub fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
-        let solution = self.solution.as_deref().expect("the radiosity integrator must be prepared before rendering");
-        *rays += 1;
-        let Some(si) = scene.intersect(&ray) else {
-            return scene.environment_radiance(ray.d);
-        };
-        if self.settings.max_depth == Some(0) {
-            return Rgb::ZERO;
-        }
-        match self.display {
-            Display::Flat => solution.mesh.locate(&si).map_or(Rgb::ZERO, |(e, _)| solution.element(e) * INV_PI),
-            Display::Gouraud => {
-                solution.mesh.locate(&si).map_or(Rgb::ZERO, |(e, w)| solution.interpolated(e, w) * INV_PI)
-            }
-            Display::FinalGather => self.final_gather(scene, solution, &si, sampler, rays),
-        }
+/// The `radiosity` integrator with its solution: what renders.
+#[derive(Clone, Debug)]
+pub struct PreparedRadiosity {
+    /// The settings (the solution was solved for them; changing `display`
+    /// shows the same solution another way).
+    pub settings: RadiosityIntegrator,
+    solution: Arc<Solution>,
+}
+
+impl PreparedRadiosity {
+    /// The solution shown.
+    pub fn solution(&self) -> &Arc<Solution> {
+        &self.solution
     }
 
     fn final_gather<S: Sampler>(
@@ -173,7 +233,7 @@ impl RadiosityIntegrator {
         rays: &mut u64,
     ) -> Rgb {
         let mut radiance = scene.surface_emission(si).map_or(Rgb::ZERO, |(le, _)| le);
-        let depth = self.settings.max_depth.unwrap_or(u32::MAX);
+        let depth = self.settings.settings.max_depth.unwrap_or(u32::MAX);
         if depth < 2 {
             return radiance;
         }
@@ -214,11 +274,89 @@ impl RadiosityIntegrator {
         }
         if depth >= 3 {
             if let Some((e, w)) = solution.mesh.locate(&y) {
-                let b = if self.gather_smooth { solution.interpolated(e, w) } else { solution.element(e) };
+                let b = if self.settings.gather_smooth { solution.interpolated(e, w) } else { solution.element(e) };
                 let reflected = (b - solution.emission(e)).max(Rgb::ZERO);
                 radiance += bs.weight * reflected * INV_PI;
             }
         }
         radiance
+    }
+}
+
+impl RadianceEstimator for PreparedRadiosity {
+    /// Radiance along `ray`.
+    fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+        let solution = &*self.solution;
+        *rays += 1;
+        let Some(si) = scene.intersect(&ray) else {
+            return scene.environment_radiance(ray.d);
+        };
+        if self.settings.settings.max_depth == Some(0) {
+            return Rgb::ZERO;
+        }
+        match self.settings.display {
+            RadiosityDisplay::Flat => {
+                solution.mesh.locate(&si).map_or(Rgb::ZERO, |(e, _)| solution.element(e) * INV_PI)
+            }
+            RadiosityDisplay::Gouraud => {
+                solution.mesh.locate(&si).map_or(Rgb::ZERO, |(e, w)| solution.interpolated(e, w) * INV_PI)
+            }
+            RadiosityDisplay::FinalGather => self.final_gather(scene, solution, &si, sampler, rays),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{read, scene_with};
+    use super::*;
+
+    #[test]
+    fn parameters_and_defaults() {
+        assert_eq!(read("radiosity", "", RadiosityIntegrator::from_props).unwrap(), RadiosityIntegrator::default());
+        let r = read(
+            "radiosity",
+            r#"<float name="patch_size" value="0.5"/><string name="form_factors" value="rays"/><integer name="rays" value="8"/><string name="solver" value="gauss_seidel"/><integer name="max_depth" value="3"/><string name="display" value="flat"/><string name="gather_lookup" value="flat"/>"#,
+            RadiosityIntegrator::from_props,
+        )
+        .unwrap();
+        assert_eq!(r.settings.resolution, Resolution::PatchSize(0.5));
+        assert_eq!(r.settings.form_factors, FormFactorMethod::Rays { rays: 8, adaptive: DEFAULT_ADAPTIVE_RAYS });
+        assert_eq!(r.settings.solver, SolverKind::GaussSeidel);
+        assert_eq!(r.settings.max_depth, Some(3));
+        assert_eq!((r.display, r.gather_smooth), (RadiosityDisplay::Flat, false));
+        for (name, kind) in SOLVERS {
+            let body = format!(r#"<string name="solver" value="{name}"/>"#);
+            assert_eq!(read("radiosity", &body, RadiosityIntegrator::from_props).unwrap().settings.solver, kind);
+        }
+        let both = r#"<float name="patch_size" value="1"/><integer name="patch_count" value="10"/>"#;
+        let e = read("radiosity", both, RadiosityIntegrator::from_props).unwrap_err();
+        assert!(e.to_string().contains("give either 'patch_size' or 'patch_count', not both"), "{e}");
+        let e = read("radiosity", r#"<float name="tolerance" value="-1"/>"#, RadiosityIntegrator::from_props);
+        assert!(e.unwrap_err().to_string().contains("'tolerance' must be ≥ 0"));
+    }
+
+    #[test]
+    fn display_names_round_trip() {
+        for d in [RadiosityDisplay::Flat, RadiosityDisplay::Gouraud, RadiosityDisplay::FinalGather] {
+            assert_eq!(RadiosityDisplay::from_name(d.name()), Some(d));
+        }
+        assert_eq!(RadiosityDisplay::from_name("smooth"), None);
+    }
+
+    /// The loader prepares the view; another display of it shares the solution.
+    #[test]
+    fn prepared_view_holds_the_solution() {
+        let loaded =
+            scene_with(r#"<integrator type="radiosity"><integer name="patch_count" value="16"/></integrator>"#);
+        let crate::integrator::Integrator::Radiosity(view) = &loaded.integrator else { panic!("not radiosity") };
+        assert!(!view.solution().mesh.elements.is_empty());
+        let flat = RadiosityIntegrator { display: RadiosityDisplay::Flat, ..view.settings.clone() }
+            .with_solution(view.solution().clone());
+        assert!(Arc::ptr_eq(flat.solution(), view.solution()));
+        let mut sampler = crate::sampling::IndependentSampler::new(1);
+        sampler.start_sample(glam::UVec2::ZERO, 0);
+        let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::new(0.0, 0.0, -1.0));
+        assert!(flat.li(&loaded.scene, ray, &mut sampler, &mut 0).max_element() > 0.0);
     }
 }

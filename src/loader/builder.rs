@@ -15,9 +15,12 @@ use glam::{DAffine3, DMat3, DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{Bsdf, Diffuse, Material, MaterialTextures, Phong};
-use crate::diagnostic::{Diagnostic, Result};
+use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
-use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
+use crate::integrator::{
+    estimate_ambient, DirectIntegrator, Integrator, IntegratorSettings, OpenGlIntegrator, PathIntegrator,
+    RadiosityIntegrator,
+};
 use crate::light::{
     AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMap, EnvMapLight, GlLight, GlPosition, GlSpot, PointLight,
     SpotLight,
@@ -32,12 +35,17 @@ use super::mesh_io::{self, MeshData};
 use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
 
-/// A scene ready to render, with the settings its file gave.
-pub struct LoadedScene {
+/// A scene ready to render, with the settings its file gave; with
+/// `I` = [`IntegratorSettings`] ([`load_file_unprepared`]), its integrator
+/// still has to be prepared ([`IntegratorSettings::prepare`]).
+pub struct LoadedScene<I = Integrator> {
     /// The scene.
     pub scene: Scene,
     /// The integrator.
-    pub integrator: Integrator,
+    pub integrator: I,
+    /// The emitters as OpenGL lights (their OpenGL parameters), for
+    /// preparing the `opengl` integrator.
+    pub gl_lights: Vec<GlLight>,
     /// Samples per pixel (`sample_count`).
     pub spp: u32,
     /// Sampler seed.
@@ -52,7 +60,7 @@ pub struct LoadedScene {
     pub load_time: Duration,
     /// Time spent building the BVHs.
     pub bvh_time: Duration,
-    /// Time spent in [`Integrator::prepare`] (the radiosity solve).
+    /// Time spent in [`IntegratorSettings::prepare`] (the radiosity solve).
     pub preprocess_time: Duration,
     /// World position of the render-space origin: world = render + this.
     pub world_offset: DVec3,
@@ -62,16 +70,16 @@ pub struct LoadedScene {
 pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
     let start = Instant::now();
     let tree = xml::parse_file(path, overrides)?;
-    build(tree, path, start, true)
+    prepare(build(tree, path, start)?)
 }
 
 /// Like [`load_file`], but leaves the integrator unprepared (call
-/// [`Integrator::prepare`] before rendering), for callers that change its
-/// settings first.
-pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
+/// [`IntegratorSettings::prepare`] before rendering), for callers that
+/// change its settings first.
+pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene<IntegratorSettings>> {
     let start = Instant::now();
     let tree = xml::parse_file(path, overrides)?;
-    build(tree, path, start, false)
+    Ok(build(tree, path, start)?.0)
 }
 
 /// Loads a scene from a string; relative paths resolve against
@@ -79,7 +87,30 @@ pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Resu
 pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
     let start = Instant::now();
     let tree = xml::parse_str(text, virtual_path, overrides)?;
-    build(tree, virtual_path, start, true)
+    prepare(build(tree, virtual_path, start)?)
+}
+
+/// Prepares a built scene's integrator; its warnings point at `location`
+/// (the `<integrator>`, or the `<scene>` without one).
+fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> Result<LoadedScene> {
+    let start = Instant::now();
+    let (integrator, warnings) = loaded.integrator.prepare(&loaded.scene, &loaded.gl_lights)?;
+    let mut all_warnings = loaded.warnings;
+    all_warnings.extend(warnings.into_iter().map(|w| Diagnostic::at(location.clone(), w)));
+    Ok(LoadedScene {
+        scene: loaded.scene,
+        integrator,
+        gl_lights: loaded.gl_lights,
+        spp: loaded.spp,
+        seed: loaded.seed,
+        sampler: loaded.sampler,
+        warnings: all_warnings,
+        source: loaded.source,
+        load_time: loaded.load_time,
+        bvh_time: loaded.bvh_time,
+        preprocess_time: start.elapsed(),
+        world_offset: loaded.world_offset,
+    })
 }
 
 /// Largest film accepted (pixels).
@@ -118,7 +149,14 @@ const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
 const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
-const INTEGRATORS: &str = "path, direct, opengl, radiosity";
+/// Integrator plugins: name → `from_props`.
+type IntegratorConstructor = fn(&Props) -> Result<IntegratorSettings>;
+const INTEGRATORS: &[(&str, IntegratorConstructor)] = &[
+    ("path", |p| PathIntegrator::from_props(p).map(IntegratorSettings::Path)),
+    ("direct", |p| DirectIntegrator::from_props(p).map(IntegratorSettings::Direct)),
+    ("opengl", |p| OpenGlIntegrator::from_props(p).map(IntegratorSettings::OpenGl)),
+    ("radiosity", |p| RadiosityIntegrator::from_props(p).map(IntegratorSettings::Radiosity)),
+];
 
 struct SensorSettings {
     to_world: DMat4,
@@ -129,16 +167,8 @@ struct SensorSettings {
     height: u32,
 }
 
-/// The path integrator's `ambient` setting.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Ambient {
-    Value(Rgb),
-    Auto,
-}
-
 struct Builder {
     warnings: Vec<Diagnostic>,
-    ambient: Ambient,
     /// World position of the render-space origin (the camera).
     offset: DVec3,
     materials: Vec<Material>,
@@ -154,11 +184,12 @@ struct Builder {
     gl_lights: Vec<GlLight>,
 }
 
-fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Result<LoadedScene> {
+/// The scene with its integrator as parsed, and where the integrator is
+/// declared (for its preparation's warnings).
+fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedScene<IntegratorSettings>, Location)> {
     let root = tree.root.clone();
     let mut builder = Builder {
         warnings: tree.warnings,
-        ambient: Ambient::Value(Rgb::ZERO),
         offset: DVec3::ZERO,
         materials: Vec::new(),
         material_textures: Vec::new(),
@@ -208,7 +239,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
     }
     let mut integrator = match integrators.first() {
         Some(i) => builder.integrator(i)?,
-        None => Integrator::Path(PathIntegrator::default()),
+        None => IntegratorSettings::Path(PathIntegrator::default()),
     };
 
     for texture in root_props.children("texture") {
@@ -256,23 +287,18 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
         accel,
         camera,
         bounds,
-        gl_lights: builder.gl_lights,
     };
-    if let (Ambient::Auto, Integrator::Path(path)) = (builder.ambient, &mut integrator) {
-        path.ambient = estimate_ambient(&scene, sampler.2);
-    }
-    let preprocess_start = Instant::now();
-    if prepare {
-        let location = integrators.first().map_or_else(|| root.location.clone(), |i| i.location.clone());
-        for w in integrator.prepare(&scene)? {
-            builder.warnings.push(Diagnostic::at(location.clone(), w));
+    if let IntegratorSettings::Path(path) = &mut integrator {
+        if path.ambient_auto {
+            path.ambient = estimate_ambient(&scene, sampler.2);
         }
     }
-    let preprocess_time = preprocess_start.elapsed();
-    let load_time = start.elapsed() - bvh_time - preprocess_time;
-    Ok(LoadedScene {
+    let location = integrators.first().map_or_else(|| root.location.clone(), |i| i.location.clone());
+    let load_time = start.elapsed() - bvh_time;
+    let loaded = LoadedScene {
         scene,
         integrator,
+        gl_lights: builder.gl_lights,
         spp: sampler.1,
         seed: sampler.2,
         sampler: sampler.0,
@@ -280,9 +306,10 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
         source: path.to_path_buf(),
         load_time,
         bvh_time,
-        preprocess_time,
+        preprocess_time: Duration::ZERO,
         world_offset: builder.offset,
-    })
+    };
+    Ok((loaded, location))
 }
 
 fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
@@ -483,54 +510,13 @@ impl Builder {
         Ok((kind, spp, seed))
     }
 
-    fn integrator(&mut self, obj: &SceneObject) -> Result<Integrator> {
+    fn integrator(&self, obj: &SceneObject) -> Result<IntegratorSettings> {
         let props = Props::new(obj);
-        let integrator = match obj.plugin_type.as_str() {
-            "path" => {
-                let max_depth = props.integer_in("max_depth", -1, -1, u32::MAX as i64 - 1)?;
-                let rr_depth = props.integer_in("rr_depth", 5, 1, u32::MAX as i64)? as u32;
-                let hide_emitters = props.boolean("hide_emitters", false)?;
-                let ambient = if props.is_string("ambient") {
-                    props.choice("ambient", "auto", &["auto"])?;
-                    Ambient::Auto
-                } else {
-                    Ambient::Value(props.color_nonnegative("ambient", Rgb::ZERO)?)
-                };
-                self.ambient = ambient;
-                Integrator::Path(PathIntegrator {
-                    max_depth: if max_depth < 0 { u32::MAX } else { max_depth as u32 },
-                    rr_depth,
-                    hide_emitters,
-                    ambient: match ambient {
-                        Ambient::Value(v) => v,
-                        Ambient::Auto => Rgb::ZERO,
-                    },
-                })
-            }
-            "direct" => {
-                let shading = props.integer_in("shading_samples", 1, 0, 1 << 16)? as u32;
-                let emitter_samples = props.integer_in("emitter_samples", shading as i64, 0, 1 << 16)? as u32;
-                let bsdf_samples = props.integer_in("bsdf_samples", shading as i64, 0, 1 << 16)? as u32;
-                let hide_emitters = props.boolean("hide_emitters", false)?;
-                Integrator::Direct(DirectIntegrator { emitter_samples, bsdf_samples, hide_emitters })
-            }
-            "opengl" => {
-                let shading = match props.choice("shading", "phong", &["flat", "gouraud", "phong"])?.as_str() {
-                    "flat" => Shading::Flat,
-                    "gouraud" => Shading::Gouraud,
-                    _ => Shading::Phong,
-                };
-                Integrator::OpenGl(OpenGlIntegrator {
-                    ambient: props.color_nonnegative("ambient", Rgb::ZERO)?,
-                    two_sided: props.boolean("two_sided", false)?,
-                    shadows: props.boolean("shadows", false)?,
-                    shading,
-                    hide_emitters: props.boolean("hide_emitters", false)?,
-                })
-            }
-            "radiosity" => Integrator::Radiosity(super::radiosity::radiosity_integrator(&props)?),
-            _ => return Err(props.error(format!("unsupported integrator; supported: {INTEGRATORS}"))),
+        let Some((_, from_props)) = INTEGRATORS.iter().find(|(name, _)| *name == obj.plugin_type) else {
+            let names: Vec<&str> = INTEGRATORS.iter().map(|(name, _)| *name).collect();
+            return Err(props.error(format!("unsupported integrator; supported: {}", names.join(", "))));
         };
+        let integrator = from_props(&props)?;
         props.finish()?;
         Ok(integrator)
     }

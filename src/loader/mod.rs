@@ -9,8 +9,8 @@ mod builder;
 pub mod image_io;
 pub mod mesh_io;
 mod props;
-mod radiosity;
 pub mod xml;
 
 pub use crate::sampling::SamplerKind;
 pub use builder::{load_file, load_file_unprepared, load_str, LoadedScene};
+pub(crate) use props::Props;

@@ -39,6 +39,15 @@ use crate::geometry::Shape;
 use crate::light::Emitter;
 use crate::math::Rgb;
 
+/// `patch_count`'s default (the default resolution).
+pub const DEFAULT_PATCH_COUNT: u32 = 1000;
+/// `hemicube_resolution`'s default (the default form-factor method).
+pub const DEFAULT_HEMICUBE_RESOLUTION: u32 = 128;
+/// `rays`' default for the `rays` form-factor method.
+pub const DEFAULT_RAYS: u32 = 16;
+/// `adaptive_rays`' default for the `rays` form-factor method.
+pub const DEFAULT_ADAPTIVE_RAYS: bool = true;
+
 /// Everything that decides a radiosity solution.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RadiositySettings {
@@ -67,9 +76,9 @@ pub struct RadiositySettings {
 impl Default for RadiositySettings {
     fn default() -> Self {
         Self {
-            resolution: Resolution::PatchCount(1000),
+            resolution: Resolution::PatchCount(DEFAULT_PATCH_COUNT),
             subdivision: 1,
-            form_factors: FormFactorMethod::Hemicube { resolution: 128 },
+            form_factors: FormFactorMethod::Hemicube { resolution: DEFAULT_HEMICUBE_RESOLUTION },
             solver: SolverKind::Progressive,
             stop: StopCriteria { tolerance: 1e-3, max_iterations: None, time_budget: None },
             max_depth: None,

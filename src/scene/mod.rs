@@ -10,7 +10,7 @@ use glam::{Vec2, Vec3};
 use crate::accel::{Accel, Hit};
 use crate::bsdf::{Material, MaterialTextures};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
-use crate::light::{Emitter, EmitterSample, GlLight};
+use crate::light::{Emitter, EmitterSample};
 use crate::math::{Frame, Ray, Rgb};
 use crate::texture::Texture;
 
@@ -36,8 +36,6 @@ pub struct Scene {
     pub camera: PerspectiveCamera,
     /// Bounding box of all shapes (min, max); empty scenes give (0, 0).
     pub bounds: (Vec3, Vec3),
-    /// The emitters as OpenGL lights (for the `opengl` integrator).
-    pub gl_lights: Vec<GlLight>,
 }
 
 /// A light sample together with which emitter produced it.
@@ -196,16 +194,6 @@ impl Scene {
         match self.environment {
             Some(e) => self.emitters[e as usize].eval_environment(d),
             None => Rgb::ZERO,
-        }
-    }
-
-    /// The environment's mean radiance over the sphere (the OpenGL model's
-    /// global ambient): a `constant` emitter's radiance, an `envmap`'s mean.
-    pub fn environment_mean(&self) -> Rgb {
-        match self.environment.map(|e| &self.emitters[e as usize]) {
-            Some(Emitter::Constant(l)) => l.radiance,
-            Some(Emitter::EnvMap(l)) => l.map.mean() * l.scale,
-            _ => Rgb::ZERO,
         }
     }
 
