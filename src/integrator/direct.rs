@@ -126,8 +126,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn parameters_and_defaults() {
-        assert_eq!(read("direct", "", DirectIntegrator::from_props).unwrap(), DirectIntegrator::default());
+    fn parameters_are_read() {
         let shading = read("direct", r#"<integer name="shading_samples" value="4"/>"#, DirectIntegrator::from_props);
         assert_eq!(shading.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 4, hide_emitters: false });
         let split = read(

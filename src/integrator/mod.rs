@@ -42,6 +42,19 @@ pub trait RadianceEstimator {
     fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb;
 }
 
+/// The Mitsuba plugin name of an [`IntegratorSettings`] or [`Integrator`]
+/// (their variants have the same names).
+macro_rules! plugin_name {
+    ($integrator:expr) => {
+        match $integrator {
+            Self::Path(_) => "path",
+            Self::Direct(_) => "direct",
+            Self::OpenGl(_) => "opengl",
+            Self::Radiosity(_) => "radiosity",
+        }
+    };
+}
+
 /// The integrators penumbra offers, as parsed (see the module doc).
 #[derive(Clone, Debug, PartialEq)]
 pub enum IntegratorSettings {
@@ -58,23 +71,18 @@ pub enum IntegratorSettings {
 impl IntegratorSettings {
     /// The integrator `name` with its default parameters (for `--integrator`).
     pub fn with_defaults(name: &str) -> Option<Self> {
-        match name {
-            "path" => Some(Self::Path(PathIntegrator::default())),
-            "direct" => Some(Self::Direct(DirectIntegrator::default())),
-            "opengl" => Some(Self::OpenGl(OpenGlIntegrator::default())),
-            "radiosity" => Some(Self::Radiosity(RadiosityIntegrator::default())),
-            _ => None,
-        }
+        let all = [
+            Self::Path(PathIntegrator::default()),
+            Self::Direct(DirectIntegrator::default()),
+            Self::OpenGl(OpenGlIntegrator::default()),
+            Self::Radiosity(RadiosityIntegrator::default()),
+        ];
+        all.into_iter().find(|i| i.name() == name)
     }
 
     /// The Mitsuba plugin name.
     pub fn name(&self) -> &'static str {
-        match self {
-            Self::Path(_) => "path",
-            Self::Direct(_) => "direct",
-            Self::OpenGl(_) => "opengl",
-            Self::Radiosity(_) => "radiosity",
-        }
+        plugin_name!(self)
     }
 
     /// The work done once per scene before rendering: the radiosity solve,
@@ -110,12 +118,7 @@ pub enum Integrator {
 impl Integrator {
     /// The Mitsuba plugin name.
     pub fn name(&self) -> &'static str {
-        match self {
-            Self::Path(_) => "path",
-            Self::Direct(_) => "direct",
-            Self::OpenGl(_) => "opengl",
-            Self::Radiosity(_) => "radiosity",
-        }
+        plugin_name!(self)
     }
 }
 
@@ -163,6 +166,14 @@ mod tests {
         </scene>"#
         );
         crate::loader::load_str(&xml, Path::new("integrator-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn no_parameters_give_the_defaults() {
+        assert_eq!(read("path", "", PathIntegrator::from_props).unwrap(), PathIntegrator::default());
+        assert_eq!(read("direct", "", DirectIntegrator::from_props).unwrap(), DirectIntegrator::default());
+        assert_eq!(read("opengl", "", OpenGlIntegrator::from_props).unwrap(), OpenGlIntegrator::default());
+        assert_eq!(read("radiosity", "", RadiosityIntegrator::from_props).unwrap(), RadiosityIntegrator::default());
     }
 
     #[test]

@@ -299,9 +299,22 @@ mod tests {
     use super::super::tests::{read, scene_with};
     use super::*;
 
+    /// Preparing takes the lights the loader read and adds the constant
+    /// emitter's radiance to the global ambient.
     #[test]
-    fn parameters_and_defaults() {
-        assert_eq!(read("opengl", "", OpenGlIntegrator::from_props).unwrap(), OpenGlIntegrator::default());
+    fn prepare_owns_the_lights_and_the_global_ambient() {
+        let loaded = scene_with(r#"<integrator type="opengl"><float name="ambient" value="0.5"/></integrator>"#);
+        let crate::integrator::Integrator::OpenGl(gl) = &loaded.integrator else { panic!("not opengl") };
+        assert_eq!(gl.global_ambient, Rgb::splat(0.75));
+        assert_eq!(gl.lights(), &loaded.gl_lights[..]);
+        assert!(!gl.lights().is_empty());
+        let without = gl.settings.prepare(&loaded.scene, &[]);
+        assert!(without.lights().is_empty());
+        assert_eq!(without.global_ambient, gl.global_ambient);
+    }
+
+    #[test]
+    fn parameters_are_read() {
         let gl = read(
             "opengl",
             r#"<string name="shading" value="Gouraud"/><rgb name="ambient" value="0.1, 0.2, 0.3"/><boolean name="two_sided" value="true"/><boolean name="shadows" value="true"/><boolean name="hide_emitters" value="true"/>"#,
@@ -320,19 +333,5 @@ mod tests {
         );
         let e = read("opengl", r#"<string name="shading" value="toon"/>"#, OpenGlIntegrator::from_props).unwrap_err();
         assert!(e.to_string().contains("must be one of flat, gouraud, phong, got 'toon'"), "{e}");
-    }
-
-    /// Preparing takes the lights the loader read and adds the constant
-    /// emitter's radiance to the global ambient.
-    #[test]
-    fn prepare_owns_the_lights_and_the_global_ambient() {
-        let loaded = scene_with(r#"<integrator type="opengl"><float name="ambient" value="0.5"/></integrator>"#);
-        let crate::integrator::Integrator::OpenGl(gl) = &loaded.integrator else { panic!("not opengl") };
-        assert_eq!(gl.global_ambient, Rgb::splat(0.75));
-        assert_eq!(gl.lights(), &loaded.gl_lights[..]);
-        assert!(!gl.lights().is_empty());
-        let without = gl.settings.prepare(&loaded.scene, &[]);
-        assert!(without.lights().is_empty());
-        assert_eq!(without.global_ambient, gl.global_ambient);
     }
 }

@@ -262,8 +262,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn parameters_and_defaults() {
-        assert_eq!(read("path", "", PathIntegrator::from_props).unwrap(), PathIntegrator::default());
+    fn max_depth_zero_is_black_and_one_sees_only_emitters() {
+        let loaded = super::super::tests::scene_with("");
+        let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::new(0.0, 0.0, -1.0));
+        let mut sampler = crate::sampling::IndependentSampler::new(3);
+        sampler.start_sample(glam::UVec2::ZERO, 0);
+        let li = |max_depth| {
+            let tracer = PathIntegrator { max_depth, ..PathIntegrator::default() };
+            tracer.li(&loaded.scene, ray, &mut sampler.clone(), &mut 0)
+        };
+        assert_eq!(li(0), Rgb::ZERO);
+        // The rectangle is not an emitter: depth 1 shows nothing, depth 2 its direct light.
+        assert_eq!(li(1), Rgb::ZERO);
+        assert!(li(2).max_element() > 0.0);
+    }
+
+    #[test]
+    fn parameters_are_read() {
         let p = read(
             "path",
             r#"<integer name="max_depth" value="3"/><integer name="rr_depth" value="2"/><boolean name="hide_emitters" value="true"/><float name="ambient" value="0.5"/>"#,
@@ -285,21 +300,5 @@ mod tests {
         let e = read("path", r#"<integer name="max_depth" value="-2"/>"#, PathIntegrator::from_props).unwrap_err();
         assert!(e.to_string().contains("'max_depth' must be in [-1,"), "{e}");
         assert!(read("path", r#"<string name="ambient" value="on"/>"#, PathIntegrator::from_props).is_err());
-    }
-
-    #[test]
-    fn max_depth_zero_is_black_and_one_sees_only_emitters() {
-        let loaded = super::super::tests::scene_with("");
-        let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::new(0.0, 0.0, -1.0));
-        let mut sampler = crate::sampling::IndependentSampler::new(3);
-        sampler.start_sample(glam::UVec2::ZERO, 0);
-        let li = |max_depth| {
-            let tracer = PathIntegrator { max_depth, ..PathIntegrator::default() };
-            tracer.li(&loaded.scene, ray, &mut sampler.clone(), &mut 0)
-        };
-        assert_eq!(li(0), Rgb::ZERO);
-        // The rectangle is not an emitter: depth 1 shows nothing, depth 2 its direct light.
-        assert_eq!(li(1), Rgb::ZERO);
-        assert!(li(2).max_element() > 0.0);
     }
 }

@@ -311,9 +311,24 @@ mod tests {
     use super::super::tests::{read, scene_with};
     use super::*;
 
+    /// The loader prepares the view; another display of it shares the solution.
     #[test]
-    fn parameters_and_defaults() {
-        assert_eq!(read("radiosity", "", RadiosityIntegrator::from_props).unwrap(), RadiosityIntegrator::default());
+    fn prepared_view_holds_the_solution() {
+        let loaded =
+            scene_with(r#"<integrator type="radiosity"><integer name="patch_count" value="16"/></integrator>"#);
+        let crate::integrator::Integrator::Radiosity(view) = &loaded.integrator else { panic!("not radiosity") };
+        assert!(!view.solution().mesh.elements.is_empty());
+        let flat = RadiosityIntegrator { display: RadiosityDisplay::Flat, ..view.settings.clone() }
+            .with_solution(view.solution().clone());
+        assert!(Arc::ptr_eq(flat.solution(), view.solution()));
+        let mut sampler = crate::sampling::IndependentSampler::new(1);
+        sampler.start_sample(glam::UVec2::ZERO, 0);
+        let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::new(0.0, 0.0, -1.0));
+        assert!(flat.li(&loaded.scene, ray, &mut sampler, &mut 0).max_element() > 0.0);
+    }
+
+    #[test]
+    fn parameters_are_read() {
         let r = read(
             "radiosity",
             r#"<float name="patch_size" value="0.5"/><string name="form_factors" value="rays"/><integer name="rays" value="8"/><string name="solver" value="gauss_seidel"/><integer name="max_depth" value="3"/><string name="display" value="flat"/><string name="gather_lookup" value="flat"/>"#,
@@ -342,21 +357,5 @@ mod tests {
             assert_eq!(RadiosityDisplay::from_name(d.name()), Some(d));
         }
         assert_eq!(RadiosityDisplay::from_name("smooth"), None);
-    }
-
-    /// The loader prepares the view; another display of it shares the solution.
-    #[test]
-    fn prepared_view_holds_the_solution() {
-        let loaded =
-            scene_with(r#"<integrator type="radiosity"><integer name="patch_count" value="16"/></integrator>"#);
-        let crate::integrator::Integrator::Radiosity(view) = &loaded.integrator else { panic!("not radiosity") };
-        assert!(!view.solution().mesh.elements.is_empty());
-        let flat = RadiosityIntegrator { display: RadiosityDisplay::Flat, ..view.settings.clone() }
-            .with_solution(view.solution().clone());
-        assert!(Arc::ptr_eq(flat.solution(), view.solution()));
-        let mut sampler = crate::sampling::IndependentSampler::new(1);
-        sampler.start_sample(glam::UVec2::ZERO, 0);
-        let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::new(0.0, 0.0, -1.0));
-        assert!(flat.li(&loaded.scene, ray, &mut sampler, &mut 0).max_element() > 0.0);
     }
 }
