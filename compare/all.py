@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Equal-time comparison of penumbra against Mitsuba on all test scenes.
 
-    python3 compare/all.py [--quick] [--spps 4,16,64,256] [--repeat R]
+    python3 -m compare.all [--quick] [--spps 4,16,64,256] [--repeat R]
         [--scenes cornell-box,bunny,veach-mis,teapot-museum] [--variant V]
         [--penumbra-samplers independent,ldsampler]
         [--mitsuba-samplers independent,multijitter,ldsampler]
         [--out-dir compare/results] [--wait-load 1.0 --wait-max 1200]
 
-Runs compare/equal_time.py's run() for each scene (in this one process, so
+Runs compare.comparison.run() (what compare/equal_time.py runs) for each scene (in this one process, so
 `import mitsuba` is paid once), writing OUT_DIR/<scene>/{results.csv,
 fit.json, convergence.png}, OUT_DIR/summary.md (tables, machine, load,
 command), OUT_DIR/log.txt, and copies the Cornell box plot to
@@ -33,14 +33,13 @@ import shutil
 import sys
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(HERE)
-SHARED_SCENES = os.path.normpath(os.path.join(REPO, "..", "shared", "scenes"))
-if HERE not in sys.path:
-    sys.path.insert(0, HERE)
+from compare import common
+from compare import comparison as cmp
+from compare import mitsuba_run as mr
+from compare.common import is_penumbra, label, sampler_of, series_of
+from compare.penumbra_run import penumbra_version, snapshot_penumbra
 
-import equal_time as et  # noqa: E402
-import mitsuba_run as mr  # noqa: E402
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 SCENES = ["cornell-box", "bunny", "veach-mis", "teapot-museum"]
 
@@ -100,30 +99,22 @@ def tri(r):
 
 def best_series(fits, penumbra):
     """The penumbra (or Mitsuba) series with the best whole-run efficiency (smallest c_whole)."""
-    ks = [k for k in fits if et.is_penumbra(k) == penumbra]
+    ks = [k for k in fits if is_penumbra(k) == penumbra]
     return min(ks, key=lambda k: fits[k]["c_whole"]) if ks else None
-
-
-def label(k):
-    return k.replace("mitsuba ", "Mitsuba ")
-
-
-def sampler_of(k):
-    return k.split(" ", 1)[1] if k and " " in k else (k or "")
 
 
 def scene_section(name, res):
     rows = res["rows"]
     fits = res["fits"]
     rat = res["ratios_penumbra_over"]  # [penumbra series][Mitsuba series]
-    pb_keys = [k for k in fits if et.is_penumbra(k)]
-    mi_keys = [k for k in fits if not et.is_penumbra(k)]
+    pb_keys = [k for k in fits if is_penumbra(k)]
+    mi_keys = [k for k in fits if not is_penumbra(k)]
     best_pb, best_mi = best_series(fits, True), best_series(fits, False)
     ind = "mitsuba independent" if "mitsuba independent" in fits else (mi_keys[0] if mi_keys else None)
     cols = list(dict.fromkeys(k for k in pb_keys + [ind, best_mi] if k))
 
     def by(k):
-        return {r["spp"]: r for r in rows if et._key(r) == k}
+        return {r["spp"]: r for r in rows if series_of(r) == k}
 
     tab = {k: by(k) for k in cols}
     spps = sorted({r["spp"] for r in rows})
@@ -167,8 +158,8 @@ def scene_section(name, res):
     out.append("")
     if len(pb_keys) > 1:
         base = pb_keys[0]
-        # et.ratios(a, b) = c_b / c_a: the efficiency of a over b
-        gains = "; ".join(f"{sampler_of(k)} over {sampler_of(base)}: {tri(et.ratios(fits[k], fits[base]))}"
+        # cmp.ratios(a, b) = c_b / c_a: the efficiency of a over b
+        gains = "; ".join(f"{sampler_of(k)} over {sampler_of(base)}: {tri(cmp.ratios(fits[k], fits[base]))}"
                           for k in pb_keys[1:])
         out.append(f"penumbra's samplers against each other, efficiency ratio at equal time (whole, render, "
                    f"asymptotic; > 1: the first named reaches the same relMSE sooner): {gains}.")
@@ -199,26 +190,25 @@ def main(argv=None):
                     help="per-scene override, e.g. bunny=4,16,64")
     ap.add_argument("--repeat", type=int, default=None, help="default 1")
     ap.add_argument("--scenes", default=",".join(SCENES))
-    ap.add_argument("--penumbra-samplers", default=",".join(et.PENUMBRA_SAMPLERS),
+    ap.add_argument("--penumbra-samplers", default=",".join(cmp.PENUMBRA_SAMPLERS),
                     help="penumbra `render --sampler` values, each a series (default %(default)s)")
-    ap.add_argument("--mitsuba-samplers", default=",".join(et.MITSUBA_SAMPLERS),
+    ap.add_argument("--mitsuba-samplers", default=",".join(cmp.MITSUBA_SAMPLERS),
                     help="Mitsuba samplers, each a series (default %(default)s)")
     ap.add_argument("--variant", default=None)
     ap.add_argument("--seed", type=int, default=1000)
     ap.add_argument("--out-dir", default=None, help="default compare/results (--quick: /tmp/penumbra-equal-time-quick)")
     ap.add_argument("--wait-load", type=float, default=None)
     ap.add_argument("--wait-max", type=float, default=1200)
-    ap.add_argument("--retries", type=int, default=2, help="see equal_time.py")
-    ap.add_argument("--disturbed", type=float, default=0.25, help="see equal_time.py")
+    ap.add_argument("--retries", type=int, default=2, help="see compare/equal_time.py")
+    ap.add_argument("--disturbed", type=float, default=0.25, help="see compare/equal_time.py")
     ap.add_argument("-v", "--verbose", action="store_true", help="log every single run")
     a = ap.parse_args(argv)
-    cmdline = "python3 " + shlex.join([os.path.relpath(os.path.abspath(__file__), os.getcwd())] +
-                                      (sys.argv[1:] if argv is None else list(argv)))
-    spps = et.parse_spps(a.spps or ("1,4" if a.quick else "4,16,64,256"))
+    cmdline = "python3 -m compare.all" + "".join(" " + shlex.quote(x) for x in (sys.argv[1:] if argv is None else argv))
+    spps = cmp.parse_spps(a.spps or ("1,4" if a.quick else "4,16,64,256"))
     scene_spps = {}
     for s in a.scene_spps:
         k, v = s.split("=", 1)
-        scene_spps[k] = et.parse_spps(v)
+        scene_spps[k] = cmp.parse_spps(v)
     repeat = a.repeat or 1
     psamps = list(dict.fromkeys(s for s in a.penumbra_samplers.split(",") if s))
     msamps = list(dict.fromkeys(s for s in a.mitsuba_samplers.split(",") if s))
@@ -233,10 +223,9 @@ def main(argv=None):
         logf.write(msg + "\n")
         logf.flush()
 
-    if not os.path.exists(et.PENUMBRA):
-        raise SystemExit(f"{et.PENUMBRA} missing: run `cargo build --release` first")
+    common.default_penumbra()  # stops with a message if there is no binary
     log(f"$ {cmdline}")
-    et.snapshot_penumbra()  # one binary for all scenes, even if someone rebuilds it meanwhile
+    snapshot_penumbra()  # one binary for all scenes, even if someone rebuilds it meanwhile
     waited_ok = None
     if a.wait_load is not None:
         waited_ok = wait_for_load(a.wait_load, a.wait_max, log)
@@ -246,7 +235,7 @@ def main(argv=None):
     log(f"start {started}, load average {fmt_load(la_before)}")
     results, skipped = {}, {}
     for name in [s for s in a.scenes.split(",") if s]:
-        scene = name if name.endswith(".xml") else os.path.join(SHARED_SCENES, name + ".xml")
+        scene = name if name.endswith(".xml") else os.path.join(common.SHARED_SCENES, name + ".xml")
         stem = os.path.splitext(os.path.basename(scene))[0]
         msgs = []
 
@@ -254,7 +243,7 @@ def main(argv=None):
             msgs.append(m)
             log(m)
 
-        res = et.run(scene, None, scene_spps.get(stem, spps), msamps, a.variant,
+        res = cmp.run(scene, None, scene_spps.get(stem, spps), msamps, a.variant,
                      os.path.join(out_dir, stem), None, repeat, a.seed, None, None, slog,
                      a.retries, a.disturbed, 30.0, a.verbose, psamps)
         if res is None:
@@ -272,7 +261,7 @@ def main(argv=None):
     import mitsuba as mi
     import drjit as dr
     m = machine()
-    pv = et.penumbra_version()
+    pv = penumbra_version()
     variant = next(iter(results.values()))["variant"] if results else (a.variant or mr.default_variant())
     L = ["# penumbra vs Mitsuba 3.9.1: equal-time comparison", ""]
     L.append(f"Generated by `compare/all.py` on {started} in {elapsed / 60:.1f} min. Command:")
@@ -324,7 +313,7 @@ def main(argv=None):
              "penumbra sampler over the same Mitsuba sampler.")
     L.append("")
     if results:
-        mkeys = {k for res in results.values() for k in res["fits"] if not et.is_penumbra(k)}
+        mkeys = {k for res in results.values() for k in res["fits"] if not is_penumbra(k)}
         same = [x for x in psamps if f"mitsuba {x}" in mkeys]  # penumbra samplers Mitsuba also ran
         L.append("## Overview")
         L.append("")

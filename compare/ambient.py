@@ -7,20 +7,20 @@ and relMSE against the Mitsuba reference (unlimited depth, 4096 spp).
 Timing: penumbra's own render time (the `render` figure of its summary; the
 ambient pre-pass is in `load`), plus the whole-process wall time.
 
-    python3 compare/ambient.py [--spp 64] [--out compare/results/ambient.md]
+    python3 -m compare.ambient [--spp 64] [--out compare/results/ambient.md]
 
-Needs only penumbra (target/release/penumbra), not Mitsuba.
+Needs only penumbra (compare.common.penumbra_binary()), not Mitsuba.
 """
 import argparse
 import os
 import re
 import subprocess
-import sys
 import tempfile
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.path.join(ROOT, "target", "release", "penumbra")
+from compare import common
+
+ROOT = str(common.REPO)
 SCENE = os.path.join(ROOT, "scenes", "cornell-box.xml")
 REFERENCE = os.path.join(ROOT, "reference", "cornell-box-unlimited.exr")
 
@@ -30,7 +30,7 @@ def render(scene_text, max_depth, spp, seed, workdir):
     with open(path, "w") as f:
         f.write(scene_text)
     out = os.path.join(workdir, "out.exr")
-    cmd = [BIN, "render", path, "-o", out, "--spp", str(spp), "--seed", str(seed),
+    cmd = [common.default_penumbra(), "render", path, "-o", out, "--spp", str(spp), "--seed", str(seed),
            "-D", f"max_depth={max_depth}", "--reference", REFERENCE]
     start = time.perf_counter()
     text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
@@ -47,8 +47,7 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=os.path.join(ROOT, "compare", "results", "ambient.md"))
     args = parser.parse_args()
-    if not os.path.exists(BIN):
-        sys.exit("build penumbra first: cargo build --release")
+    common.default_penumbra()  # stops with a message if there is no binary
     base = open(SCENE).read()
     anchor = '<integer name="max_depth" value="$max_depth"/>'
     with_auto = base.replace(anchor, anchor + '<string name="ambient" value="auto"/>')
@@ -74,7 +73,7 @@ def main():
                      f"{auto['render']:.2f} (+{auto['load']:.3f}) |")
     lines.append(f"| −1 (unlimited) | {unlimited['rel_mse']:.3e} | {unlimited['render']:.2f} | — | — |")
     lines.append("")
-    lines.append(f"Reproduce: `python3 compare/ambient.py --spp {args.spp}`")
+    lines.append(f"Reproduce: `python3 -m compare.ambient --spp {args.spp}`")
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Pools equal_time.py results of several runs and keeps only undisturbed timings.
 
-    python3 compare/clean_points.py compare/results compare/results/first-run [--max-others 0.05]
+    python3 -m compare.clean_points compare/results compare/results/first-run [--max-others 0.05]
 
 Each argument is an all.py output directory (with <scene>/results.csv). The
 images of a configuration (renderer, sampler, spp, seed) are the same in
@@ -26,19 +26,7 @@ import math
 import os
 import sys
 
-
-def series_of(r):
-    """As equal_time.series_of (not imported: that would import Mitsuba)."""
-    if r.get("series"):
-        return r["series"]
-    s = r["sampler"]
-    if r["renderer"] == "penumbra" and s in ("penumbra", ""):
-        s = "independent"
-    return f"{r['renderer']} {s}"
-
-
-def is_penumbra(cfg):
-    return cfg.startswith("penumbra")
+from compare.common import is_penumbra, series_of
 
 
 def load(dirs, max_others):

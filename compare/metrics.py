@@ -22,10 +22,9 @@ and channels.
         m (number of z's), p_min (two-sided), p_sidak (Sidak-adjusted over the
         m z's), z_crit(alpha) for alpha = 1e-3 after Sidak, passed.
 
-Self-test: python3 compare/metrics.py
+Tests: tests/python/test_metrics.py (python3 -m pytest tests/python/test_metrics.py).
 """
 import math
-import sys
 from statistics import NormalDist
 
 import numpy as np
@@ -119,67 +118,3 @@ def block_ztest(mean_a, var_a, n_a, mean_b, var_b=None, n_b=None, block=8, alpha
 
 def summary(x, r):
     return {"mse": mse(x, r), "relmse": relmse(x, r), "smape": smape(x, r)}
-
-
-# ---------------------------------------------------------------- self-test
-def _selftest():
-    fails = 0
-    npass = 0
-
-    def ok(name, cond, detail=""):
-        nonlocal fails, npass
-        print(f"[{'PASS' if cond else 'FAIL'}] {name} {detail}")
-        if cond:
-            npass += 1
-        else:
-            fails += 1
-
-    x = np.array([[[1.0, 2.0, 0.0]]])
-    r = np.array([[[1.0, 1.0, 0.0]]])
-    ok("mse", abs(mse(x, r) - 1 / 3) < 1e-12)
-    ok("relmse", abs(relmse(x, r) - (1 / 1.01) / 3) < 1e-12)
-    ok("smape (0/0 counts 0)", abs(smape(x, r) - (2 / 3) / 3) < 1e-12)
-
-    rng = np.random.default_rng(42)
-    h, w, spp_a, spp_b = 64, 64, 4096, 256
-    yy, xx = np.mgrid[0:h, 0:w]
-    truth = np.stack([0.2 + 0.5 * (xx / w), 0.1 + 0.3 * (yy / h), 0.5 + 0 * xx], -1)
-    sigma2 = (0.5 * truth) ** 2 + 0.01  # per-sample variance
-
-    def render(spp, bias=0.0):
-        mean = truth * (1 + bias) + rng.normal(size=truth.shape) * np.sqrt(sigma2 / spp)
-        # noisy per-pixel variance estimate (chi-square with spp-1 dof)
-        var = sigma2 * rng.chisquare(spp - 1, size=truth.shape) / (spp - 1)
-        return mean, var
-
-    ref, ref_v = render(spp_a)
-    zs = []
-    for _ in range(20):
-        t, t_v = render(spp_b)
-        res = block_ztest(t, t_v, spp_b, ref, ref_v, spp_a)
-        zs.append(res)
-    ok("unbiased: all 20 pass at alpha=1e-3", all(r_["passed"] for r_ in zs),
-       f"(max|z| {max(r_['max_abs_z'] for r_ in zs):.2f}, z_crit {zs[0]['z_crit']:.2f})")
-    vz = np.mean([r_["var_z"] for r_ in zs])
-    ok("unbiased: var(z) ~ 1", abs(vz - 1) < 0.1, f"({vz:.3f})")
-    t, t_v = render(spp_b, bias=0.03)
-    res = block_ztest(t, t_v, spp_b, ref, ref_v, spp_a)
-    ok("3% bias detected", not res["passed"], f"(max|z| {res['max_abs_z']:.1f})")
-    # self-estimated variance of the test image
-    t, _ = render(spp_b)
-    res = block_ztest(ref, ref_v, spp_a, t, None, None)
-    ok("var_b=None, unbiased passes", res["passed"] and abs(res["var_z"] - 1) < 0.25,
-       f"(max|z| {res['max_abs_z']:.2f}, var_z {res['var_z']:.2f})")
-    t, _ = render(spp_b, bias=0.03)
-    res = block_ztest(ref, ref_v, spp_a, t, None, None)
-    ok("var_b=None, 3% bias detected", not res["passed"], f"(max|z| {res['max_abs_z']:.1f})")
-    # partial blocks and zero variance
-    a = np.zeros((10, 13, 3))
-    res = block_ztest(a, a, 16, a, a, 16)
-    ok("zero variance, equal means: z = 0; partial blocks", res["max_abs_z"] == 0 and res["z"].shape == (2, 2, 3))
-    print(f"{npass} passed, {fails} failed")
-    return fails == 0
-
-
-if __name__ == "__main__":
-    sys.exit(0 if _selftest() else 1)

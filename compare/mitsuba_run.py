@@ -2,14 +2,14 @@
 """Render a Mitsuba 3 XML scene the way penumbra's comparisons need it.
 
 Library:
-    import mitsuba_run as mr
+    from compare import mitsuba_run as mr
     img, t = mr.render("/work/shared/scenes/cornell-box.xml", spp=64, seed=0,
                        sampler="independent", variant=None, params={"max_depth": 8})
     # img: H x W x 3 float32 (RGB, alpha dropped)
     # t:   {"load_s", "render_s", "total_s", "jit_s", "kernels_compiled", ...}
 
 CLI:
-    python3 compare/mitsuba_run.py SCENE.xml --spp 64 --seed 0 [--sampler independent]
+    python3 -m compare.mitsuba_run SCENE.xml --spp 64 --seed 0 [--sampler independent]
         [--variant llvm_ad_rgb] [-D name=value ...] [--repeat 2] [--out img.exr]
     prints the timings as JSON.
 
@@ -37,19 +37,14 @@ import ctypes
 import json
 import os
 import re
-import sys
 import time
 
-os.environ.setdefault("DRJIT_LIBLLVM_PATH", "libLLVM.so.19.1")
-HERE = os.path.dirname(os.path.abspath(__file__))
-if HERE not in sys.path:
-    sys.path.insert(0, HERE)
+import drjit as dr
+import mitsuba as mi
+import numpy as np
 
-import numpy as np  # noqa: E402
-import drjit as dr  # noqa: E402
-import mitsuba as mi  # noqa: E402
-
-import phong  # noqa: E402
+from compare import phong
+from compare.common import parse_defines, write_exr
 
 SAMPLERS = ("independent", "stratified", "multijitter", "orthogonal", "ldsampler")
 _registered_moment = set()
@@ -223,36 +218,6 @@ def render(scene_path, spp, seed=0, sampler="independent", variant=None, params=
         "total_s": time.perf_counter() - t_all,
     }
     return img, timings
-
-
-def write_exr(path, arr, channel_names=None, metadata=None):
-    """Writes float32 EXR with Mitsuba's Bitmap (lossless PIZ compression,
-    Mitsuba's only lossless EXR option). 3 channels without names = RGB."""
-    arr = np.ascontiguousarray(arr, dtype=np.float32)
-    if channel_names is None and arr.shape[2] == 3:
-        bmp = mi.Bitmap(arr, mi.Bitmap.PixelFormat.RGB)
-    else:
-        names = channel_names or [f"C{i}" for i in range(arr.shape[2])]
-        bmp = mi.Bitmap(arr, mi.Bitmap.PixelFormat.MultiChannel, names)
-    md = bmp.metadata()
-    for k, val in (metadata or {}).items():
-        md[str(k)] = val if isinstance(val, (int, float, str, bool)) else json.dumps(val)
-    bmp.write(path)
-
-
-def read_exr(path):
-    """Reads an EXR into H x W x C float32 (via Mitsuba's Bitmap)."""
-    return np.array(mi.Bitmap(path), dtype=np.float32)
-
-
-def parse_defines(defs):
-    out = {}
-    for d in defs or []:
-        if "=" not in d:
-            raise SystemExit(f"-D expects name=value, got {d!r}")
-        k, val = d.split("=", 1)
-        out[k] = val
-    return out
 
 
 def main(argv=None):

@@ -3,17 +3,15 @@
 installed Mitsuba (scalar_rgb), and prints them. Nothing here is taken from
 documentation: every line is a measurement.
 
-    python3 compare/probe_conventions.py
+    python3 -m compare.probe_conventions
 """
 import math
 import os
-import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-SHARED = os.path.normpath(os.path.join(HERE, "..", "..", "shared"))
+import mitsuba as mi
+import numpy as np
 
-import numpy as np  # noqa: E402
-import mitsuba as mi  # noqa: E402
+from compare.common import SHARED
 
 mi.set_variant("scalar_rgb")
 

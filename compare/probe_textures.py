@@ -2,7 +2,7 @@
 """Measures Mitsuba 3.9.1's texture, envmap and uv conventions point by point
 and writes them as a table that penumbra's tests replay (tests/textures.rs):
 
-    python3 compare/probe_textures.py          # writes tests/data/mitsuba-probes.txt
+    python3 -m compare.probe_textures          # writes tests/data/mitsuba-probes.txt
                                                # and tests/data/envmap-7x5.exr
 
 Every value is Mitsuba's own answer (scalar_rgb): `Texture.eval` at given
@@ -25,12 +25,12 @@ import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(HERE)
-DATA = os.path.join(REPO, "tests", "data")
-SHARED_REL = "../../../shared/textures"  # relative to tests/data
+import mitsuba as mi
 
-import mitsuba as mi  # noqa: E402
+from compare import common
+
+DATA = os.path.join(common.REPO, "tests", "data")
+SHARED_REL = "../../../shared/textures"  # relative to tests/data
 
 mi.set_variant("scalar_rgb")
 

@@ -15,7 +15,7 @@ rays were traced (penumbra's rays are in its render space, the world
 translated to put the camera at the origin; they are moved back, so origins
 differ from penumbra's by one f32 rounding).
 
-    python3 compare/ray_throughput.py [--scenes bunny,cornell-box] [--rays 400000]
+    python3 -m compare.ray_throughput [--scenes bunny,cornell-box] [--rays 400000]
 
 Writes compare/results/ray-throughput.md.
 """
@@ -23,19 +23,17 @@ import argparse
 import os
 import re
 import subprocess
-import sys
 import tempfile
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-REPO = os.path.normpath(os.path.join(HERE, ".."))
-SCENES = os.path.normpath(os.path.join(REPO, "..", "shared", "scenes"))
-os.environ.setdefault("DRJIT_LIBLLVM_PATH", "libLLVM.so.19.1")
+import drjit as dr
+import mitsuba as mi
+import numpy as np
 
-import numpy as np  # noqa: E402
-import drjit as dr  # noqa: E402
-import mitsuba as mi  # noqa: E402
+from compare import common
+
+REPO = str(common.REPO)
+SCENES = str(common.SHARED_SCENES)
 
 REPEAT = 7
 LINE = re.compile(r"^(\w+)\s+rays: closest hit\s+([\d.]+) Mrays/s, occlusion\s+([\d.]+) Mrays/s \((\d+) (\d+)\)")
@@ -125,7 +123,7 @@ def main():
     lines = [
         "# Ray throughput: penumbra's BVH vs Mitsuba 3.9.1 (Embree, llvm_ad_rgb), same rays, one thread",
         "",
-        f"Command: `python3 compare/ray_throughput.py --scenes {args.scenes} --rays {args.rays}`"
+        f"Command: `python3 -m compare.ray_throughput --scenes {args.scenes} --rays {args.rays}`"
         f" ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}). Mrays/s; Mitsuba: one kernel over all rays,"
         f" min of {REPEAT} runs after the compiling one. Hits: rays with a closest hit / rays blocked.",
         "",

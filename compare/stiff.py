@@ -7,7 +7,7 @@ from the Rust `format!` strings), rendered with Mitsuba, and measured against
 the same analytic expectation the Rust test asserts. Writes
 compare/results/stiff.md (table) and compare/results/stiff.csv.
 
-    nice -n 10 python3 compare/stiff.py [--variant llvm_ad_rgb] [--out-dir compare/results]
+    nice -n 10 python3 -m compare.stiff [--variant llvm_ad_rgb] [--out-dir compare/results]
 
 Differences from the Rust scenes, all deliberate:
   * every generated film gets <rfilter type="box"/>: penumbra always uses a
@@ -30,18 +30,18 @@ import argparse
 import csv
 import math
 import os
-import sys
 import tempfile
 import time
 import warnings
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-PROJECT = os.path.normpath(os.path.join(HERE, ".."))
+import mitsuba as mi
+import numpy as np
 
-import numpy as np  # noqa: E402
-import mitsuba_run as mr  # noqa: E402
-import mitsuba as mi  # noqa: E402
+from compare import common
+from compare import mitsuba_run as mr
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PROJECT = str(common.REPO)
 
 F32 = np.float32
 TMP = tempfile.mkdtemp(prefix="penumbra-stiff-mitsuba-")

@@ -24,7 +24,7 @@ relMSE·spp (the metric of compare/equal_time.py). The script reports
                       over SEEDS seeds, weighted 1/(r^2 + 0.01) by the full
                       reference) over the full render's relMSE.
 
-    python3 compare/variance_budget.py [--spp 64] [--seeds 4] [--scenes cornell-box,bunny,veach-mis]
+    python3 -m compare.variance_budget [--spp 64] [--seeds 4] [--scenes cornell-box,bunny,veach-mis]
 
 Writes compare/results/variance-budget.md. Needs ../shared/scenes and the
 references in reference/, not Mitsuba. About 1 minute on 2 cores.
@@ -35,19 +35,18 @@ import subprocess
 import sys
 import tempfile
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-REPO = os.path.normpath(os.path.join(HERE, ".."))
-PENUMBRA = os.path.join(REPO, "target", "release", "penumbra")
-SCENES = os.path.normpath(os.path.join(REPO, "..", "shared", "scenes"))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from mitsuba_run import read_exr  # noqa: E402
-from metrics import relmse  # noqa: E402
+from compare import common
+from compare.common import read_exr
+from compare.metrics import relmse
+
+REPO = str(common.REPO)
+SCENES = str(common.SHARED_SCENES)
 
 
 def render(scene, out, spp, depth=None, sampler="independent", seed=None, variance=False):
-    cmd = [PENUMBRA, "render", os.path.join(SCENES, scene + ".xml"), "--spp", str(spp), "--sampler", sampler,
+    cmd = [common.default_penumbra(), "render", os.path.join(SCENES, scene + ".xml"), "--spp", str(spp), "--sampler", sampler,
            "-o", out, "--quiet"]
     if depth is not None:
         cmd += ["-D", f"max_depth={depth}"]
@@ -109,7 +108,7 @@ def main():
     lines = [
         "# Where the error comes from (compare/variance_budget.py)",
         "",
-        f"Command: `python3 compare/variance_budget.py --spp {args.spp} --seeds {args.seeds} --scenes {args.scenes}`."
+        f"Command: `python3 -m compare.variance_budget --spp {args.spp} --seeds {args.seeds} --scenes {args.scenes}`."
         " relvar = relMSE·spp of an independent-sampler render (mean over pixels of per-sample variance / (r² + 0.01));"
         " shares are of the full-depth relvar. See the script's docstring for each column.",
         "",

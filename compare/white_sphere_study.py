@@ -7,23 +7,20 @@ both variants and prints the relative error of the image mean (with its
 standard error), and the fraction of single samples that are off by more
 than 1e-3 relative.
 
-    python3 compare/white_sphere_study.py [--spp 64] [--res 64]
+    python3 -m compare.white_sphere_study [--spp 64] [--res 64]
 """
 import argparse
 import os
-import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-SHARED = os.path.normpath(os.path.join(HERE, "..", "..", "shared"))
+import numpy as np
 
-import numpy as np  # noqa: E402
-import mitsuba_run as mr  # noqa: E402
+from compare import mitsuba_run as mr
+from compare.common import SHARED_SCENES
 
 
 def study(variant, depths, spp, res, seed=11):
     mr.setup_variant(variant)
-    path = os.path.join(SHARED, "scenes", "white-sphere.xml")
+    path = os.path.join(SHARED_SCENES, "white-sphere.xml")
     rows = []
     for D in depths:
         expect = (1 - 0.5 ** D) / 0.5
