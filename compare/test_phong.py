@@ -1,12 +1,12 @@
-#!/usr/bin/env python3
-"""Checks of the Python Phong plugin (compare/phong.py).
+"""Checks of the Python Phong plugin (compare/phong.py), under pytest; they
+need Mitsuba with its llvm_ad_rgb variant and are skipped without it.
 
-    python3 compare/test_phong.py            # all checks, both variants
-    python3 compare/test_phong.py --quick    # skip the veach-mis renders
+    python3 -m pytest compare/test_phong.py                  # all checks, both variants
+    python3 -m pytest compare/test_phong.py -k "not veach"   # skip the veach-mis renders
 
 Checks, in llvm_ad_rgb (vectorized), using an *independent* float64 numpy
-importance sampler (half uniform hemisphere, half a cos^n lobe around R) to
-integrate the plugin's pdf() and eval() numerically:
+importance sampler (compare/phong_reference.py: half uniform hemisphere, half
+a cos^n lobe around R) to integrate the plugin's pdf() and eval() numerically:
   1. int pdf dw = 1 at theta_i = 0 and 45 deg (n = 30, 200, 1e4, 1e6);
   2. int eval dw = kd + ks at theta_i = 0 (directional albedo, exact);
      at 45 deg it equals kd + ks * (energy fraction of the lobe above the
@@ -17,30 +17,36 @@ integrate the plugin's pdf() and eval() numerically:
   5. no NaN/Inf anywhere, including n = 1e6 and grazing 89.9 deg;
   6. the kd + ks > 1 rule (scaling per channel);
 then scalar_rgb agrees with llvm_ad_rgb on a set of directions, and
-/work/shared/scenes/veach-mis.xml renders at low spp in both variants.
-Prints 'N passed, N failed' and exits non-zero on failure.
+../shared/scenes/veach-mis.xml renders at low spp in both variants.
 """
 import os
-import sys
 import time
 
-os.environ.setdefault("DRJIT_LIBLLVM_PATH", "libLLVM.so.19.1")
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-SHARED = os.path.normpath(os.path.join(HERE, "..", "..", "shared"))
+import numpy as np
+import pytest
 
-import numpy as np  # noqa: E402
-import drjit as dr  # noqa: E402
-import mitsuba as mi  # noqa: E402
+from compare.common import SHARED_SCENES
+from compare.phong_reference import lobe_energy_above_horizon, lobe_mass_below_horizon, mixture_samples
 
-import phong  # noqa: E402
+mi = pytest.importorskip("mitsuba")
+dr = pytest.importorskip("drjit")
 
-RESULTS = []
+from compare import mitsuba_run  # noqa: E402  (needs Mitsuba)
+from compare import phong  # noqa: E402
+
+if mitsuba_run.default_variant() != "llvm_ad_rgb":
+    pytest.skip("Mitsuba's llvm_ad_rgb variant cannot load libLLVM (see compare/setup.sh)", allow_module_level=True)
+
+
+@pytest.fixture(autouse=True)
+def llvm_variant():
+    """Every check starts in llvm_ad_rgb with the plugin registered (some switch to scalar_rgb)."""
+    mi.set_variant("llvm_ad_rgb")
+    phong.register()
 
 
 def check(name, ok, detail=""):
-    RESULTS.append(bool(ok))
-    print(f"[{'PASS' if ok else 'FAIL'}] {name} {detail}")
+    assert ok, f"{name} {detail}"
 
 
 KD = [0.07, 0.09, 0.13]
@@ -74,59 +80,8 @@ def col_np(c):
     return np.stack([np.array(c[i], dtype=np.float64) for i in range(3)], axis=-1)
 
 
-def frame(nz):
-    """Orthonormal basis around unit vector nz (float64)."""
-    a = np.array([1.0, 0.0, 0.0]) if abs(nz[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t = np.cross(nz, a)
-    t /= np.linalg.norm(t)
-    b = np.cross(nz, t)
-    return t, b
-
-
-def mixture_samples(wi, n, count, rng):
-    """Independent importance sampler: 1/2 uniform upper hemisphere,
-    1/2 normalized cos^n lobe around R on the full sphere. float64."""
-    R = np.array([-wi[0], -wi[1], wi[2]])
-    u = rng.random((count, 3))
-    pick = u[:, 0] < 0.5
-    # uniform hemisphere
-    z = u[:, 1]
-    r = np.sqrt(np.maximum(0, 1 - z * z))
-    ph = 2 * np.pi * u[:, 2]
-    d_uni = np.stack([r * np.cos(ph), r * np.sin(ph), z], -1)
-    # lobe: cos a = u^(1/(n+1)), sin^2 via expm1
-    x = np.log(np.maximum(u[:, 1], 1e-300)) / (n + 1)
-    ca = np.exp(x)
-    sa = np.sqrt(np.maximum(0, -np.expm1(2 * x)))
-    t, b = frame(R)
-    d_lobe = (sa * np.cos(ph))[:, None] * t + (sa * np.sin(ph))[:, None] * b + ca[:, None] * R
-    d = np.where(pick[:, None], d_uni, d_lobe)
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    # density of the mixture
-    q_uni = np.where(d[:, 2] > 0, 1 / (2 * np.pi), 0.0)
-    one_minus_cos = 0.5 * np.sum((d - R) ** 2, axis=1)
-    with np.errstate(divide="ignore"):
-        q_lobe = np.where(one_minus_cos < 1, (n + 1) / (2 * np.pi)
-                          * np.exp(n * np.log1p(-np.minimum(one_minus_cos, 1 - 1e-300))), 0.0)
-    q = 0.5 * q_uni + 0.5 * q_lobe
-    return d, q
-
-
-def lobe_energy_above_horizon(wi, n, count=2_000_000, seed=7):
-    """Fraction of int (n+2)/(2pi) cos^n(a) cos_o dw that lies above the
-    horizon, float64 MC with the exact lobe sampler (cos_o weight)."""
-    rng = np.random.default_rng(seed)
-    R = np.array([-wi[0], -wi[1], wi[2]])
-    u = rng.random((count, 2))
-    x = np.log(np.maximum(u[:, 0], 1e-300)) / (n + 1)
-    ca, sa = np.exp(x), np.sqrt(np.maximum(0, -np.expm1(2 * x)))
-    ph = 2 * np.pi * u[:, 1]
-    t, b = frame(R)
-    d = (sa * np.cos(ph))[:, None] * t + (sa * np.sin(ph))[:, None] * b + ca[:, None] * R
-    # int (n+2)/(2pi) cos^n cos_o dw = E_lobe[(n+2)/(n+1) max(0,cos_o)]
-    return np.mean((n + 2) / (n + 1) * np.maximum(d[:, 2], 0.0))
-
-
+@pytest.mark.parametrize("theta", (0, 45))
+@pytest.mark.parametrize("n", (30.0, 200.0, 1e4, 1e6))
 def test_integrals(n, theta):
     rng = np.random.default_rng(1234 + int(theta) + int(np.log10(n) * 100))
     count = 1_000_000
@@ -171,17 +126,8 @@ def phong_ps(kd, ks):
     return ls / (ld + ls)
 
 
-def lobe_mass_below_horizon(R, n, count=2_000_000, seed=3):
-    rng = np.random.default_rng(seed)
-    u = rng.random((count, 2))
-    x = np.log(np.maximum(u[:, 0], 1e-300)) / (n + 1)
-    ca, sa = np.exp(x), np.sqrt(np.maximum(0, -np.expm1(2 * x)))
-    ph = 2 * np.pi * u[:, 1]
-    t, b = frame(R)
-    z = sa * np.cos(ph) * t[2] + sa * np.sin(ph) * b[2] + ca * R[2]
-    return np.mean(z <= 0)
-
-
+@pytest.mark.parametrize("theta", (0, 45))
+@pytest.mark.parametrize("n", (30.0, 1e4, 1e6))
 def test_sample(n, theta, count=1_000_000):
     wi = wi_of(theta)
     bsdf = load(KD, KS, n)
@@ -214,6 +160,7 @@ def test_sample(n, theta, count=1_000_000):
           f"= {np.round(alb, 5)} (expect {np.round(expect, 5)})")
 
 
+@pytest.mark.parametrize("n, theta", ((30.0, 0), (30.0, 45), (200.0, 60)))
 def test_chi2(n, theta):
     from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain
     wi = [float(c) for c in wi_of(theta)]
@@ -224,8 +171,7 @@ def test_chi2(n, theta):
                          sample_dim=3, sample_count=1_000_000, res=101, ires=32, seed=5)
     ok = chi2.run(0.01, test_count=8)
     check(f"chi2 sample vs pdf n={n:g} theta={theta}", ok, f"p={chi2.p_value}")
-    if not ok:
-        print(chi2.messages)
+    assert ok, chi2.messages
 
 
 def test_normalization():
@@ -292,7 +238,7 @@ def eval_dirs(variant):
 def render_veach(variant, spp=4):
     mi.set_variant(variant)
     phong.register()
-    path = os.path.join(SHARED, "scenes", "veach-mis.xml")
+    path = os.path.join(SHARED_SCENES, "veach-mis.xml")
     t0 = time.time()
     scene = mi.load_file(path, spp=spp)
     img = np.array(mi.render(scene, spp=spp))
@@ -302,34 +248,16 @@ def render_veach(variant, spp=4):
     return img
 
 
-def main():
-    quick = "--quick" in sys.argv
-    mi.set_variant("llvm_ad_rgb")
-    phong.register()
-    for n in (30.0, 200.0, 1e4, 1e6):
-        for theta in (0, 45):
-            test_integrals(n, theta)
-    for n in (30.0, 1e4, 1e6):
-        for theta in (0, 45):
-            test_sample(n, theta)
-    for n, theta in ((30.0, 0), (30.0, 45), (200.0, 60)):
-        test_chi2(n, theta)
-    test_normalization()
-    test_grazing()
+def test_scalar_rgb_matches_llvm_ad_rgb():
     a = eval_dirs("llvm_ad_rgb")
     b = eval_dirs("scalar_rgb")
     check("scalar_rgb == llvm_ad_rgb eval/pdf", np.allclose(a, b, rtol=1e-4, atol=1e-6),
           f"(max abs diff {np.abs(a - b).max():.2e})")
-    if not quick:
-        img_s = render_veach("scalar_rgb", spp=2)
-        img_l = render_veach("llvm_ad_rgb", spp=2)
-        check("veach-mis scalar and llvm means agree within 10%",
-              abs(img_s.mean() / img_l.mean() - 1) < 0.1, f"({img_s.mean():.4f} vs {img_l.mean():.4f})")
-    npass = sum(RESULTS)
-    nfail = len(RESULTS) - npass
-    print(f"{npass} passed, {nfail} failed")
-    sys.exit(1 if nfail else 0)
 
 
-if __name__ == "__main__":
-    main()
+@pytest.mark.skipif(not (SHARED_SCENES / "veach-mis.xml").is_file(), reason="needs ../shared/scenes/veach-mis.xml")
+def test_veach_mis_renders_in_both_variants():
+    img_s = render_veach("scalar_rgb", spp=2)
+    img_l = render_veach("llvm_ad_rgb", spp=2)
+    check("veach-mis scalar and llvm means agree within 10%",
+          abs(img_s.mean() / img_l.mean() - 1) < 0.1, f"({img_s.mean():.4f} vs {img_l.mean():.4f})")

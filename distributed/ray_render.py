@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Render a penumbra scene with Ray: one task per sample range, merged exactly.
 
-    python3 distributed/ray_render.py SCENE.xml --spp N --chunk K [-o OUT.exr]
+    python3 -m distributed.ray_render SCENE.xml --spp N --chunk K [-o OUT.exr]
         [--address ADDR] [--workers W] [--time-budget S] [-D name=value ...]
         [--seed S] [--sampler independent|ldsampler] [--threads-per-task T]
         [--ship [--assets DIR]] [--max-retries R] [--aov variance]
@@ -57,7 +57,7 @@ from pathlib import Path
 
 import ray
 
-REPO = Path(__file__).resolve().parent.parent
+from compare.common import penumbra_binary
 
 # penumbra's summary line with the render time: "time load X s | BVH Y s (...) | render Z s | total T s".
 RENDER_SECONDS = re.compile(r"\| render ([0-9.]+) s \| total ([0-9.]+) s")
@@ -153,12 +153,9 @@ def sample_chunks(spp: int, chunk: int) -> list[tuple[int, int]]:
 
 
 def find_penumbra(given: str | None) -> Path:
-    """--penumbra, $PENUMBRA, or this checkout's release build."""
-    candidate = Path(given or os.environ.get("PENUMBRA") or REPO / "target" / "release" / "penumbra")
-    if not candidate.is_file() or not os.access(candidate, os.X_OK):
-        sys.exit(f"error: no penumbra binary at {candidate} (build it with `cargo build --release`, or pass "
-                 "--penumbra PATH / set PENUMBRA)")
-    return candidate.resolve()
+    """--penumbra, $PENUMBRA, or this checkout's release or ci build (compare.common.penumbra_binary);
+    stops with a message if there is none."""
+    return penumbra_binary(given)
 
 
 def stage_assets(binary: Path, scene: Path, assets: Path, staging: Path) -> tuple[dict, str, str]:
@@ -237,7 +234,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--integrator", help="integrator override, as for penumbra render")
     parser.add_argument("--threads-per-task", type=int, default=1,
                         help="penumbra threads (and Ray CPUs) per task (default 1)")
-    parser.add_argument("--penumbra", help="the penumbra binary (default $PENUMBRA or target/release/penumbra)")
+    parser.add_argument("--penumbra", help="the penumbra binary (default $PENUMBRA, else target/release/penumbra, else target/ci/penumbra)")
     parser.add_argument("--ship", action="store_true",
                         help="ship the binary and --assets to the nodes in Ray's runtime_env (no shared filesystem)")
     parser.add_argument("--assets", type=Path, help="with --ship: the folder to ship (default: the scene's folder)")

@@ -2,7 +2,7 @@
 """Scaling of the Ray driver on this machine: throughput against the number of
 workers, the overhead of a task, and the chunk size that keeps it under 5%.
 
-    python3 distributed/scaling.py [--res 128] [--spp 256] [--chunks 2,4,...,256]
+    python3 -m distributed.scaling [--res 128] [--spp 256] [--chunks 2,4,...,256]
         [--workers 1,2] [--repeats 2] [--out compare/results/distributed]
 
 One local Ray instance with as many CPUs as the largest worker count runs
@@ -32,16 +32,13 @@ import argparse
 import json
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import ray
 
-import ray  # noqa: E402
-
-import ray_render  # noqa: E402
+from compare.common import REPO
+from distributed import ray_render
 
 SCENE = REPO / "scenes" / "cornell-box.xml"
 
@@ -155,7 +152,7 @@ def measure(args: argparse.Namespace) -> dict:
     overhead_fits = fit_overhead_per_resolution(drive, [int(r) for r in args.overhead_res.split(",") if r],
                                                 args.repeats)
     ray.shutdown()
-    return {"command": f"python3 distributed/scaling.py --res {args.res} --spp {args.spp} --chunks {args.chunks} "
+    return {"command": f"python3 -m distributed.scaling --res {args.res} --spp {args.spp} --chunks {args.chunks} "
                        f"--workers {args.workers} --repeats {args.repeats} --overhead-res {args.overhead_res}",
             "date": time.strftime("%Y-%m-%d"), "res": args.res, "spp": args.spp, "chunks": chunk_sizes,
             "workers": worker_counts, "repeats": args.repeats, "cores": os.cpu_count(),

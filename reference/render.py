@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
 """Renders the Mitsuba 3 reference images that penumbra is tested against.
 
-    python3 reference/render.py SCENE.xml [--spp N] [--seed S] [--variant V]
+    python3 -m reference.render SCENE.xml [--spp N] [--seed S] [--variant V]
                                 [-D name=value ...] [--out NAME] [--batch-spp B]
-    python3 reference/render.py --all          # the default list, default spp
-    python3 reference/render.py --table        # README table from the .json files
+    python3 -m reference.render --all          # the default list, default spp
+    python3 -m reference.render --table        # README table from the .json files
+
+(from the checkout's root; the JSONs of references rendered before it was a
+module record the old command, `python3 reference/render.py ...`).
 
 SCENE may be a path or a scene name from ../shared/scenes (relative to the
 checkout), e.g. `cornell-box`. For each reference NAME (default: the scene
@@ -43,14 +46,14 @@ import shlex
 import sys
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(HERE)
-SHARED = os.path.normpath(os.path.join(REPO, "..", "shared"))
-sys.path.insert(0, os.path.join(REPO, "compare"))
+import mitsuba as mi
+import numpy as np
 
-import numpy as np  # noqa: E402
-import mitsuba_run as mr  # noqa: E402  (sets DRJIT_LIBLLVM_PATH)
-import mitsuba as mi  # noqa: E402
+from compare import common
+from compare import mitsuba_run as mr
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = str(common.REPO)
 
 # name -> (spp, batch_spp); spp chosen so each render stays well under 10 min
 # on 2 cores with llvm_ad_rgb (see README.md for the measured times).
@@ -69,7 +72,7 @@ DEFAULTS = {
 def scene_path_of(s):
     if os.path.exists(s):
         return os.path.abspath(s)
-    p = os.path.join(SHARED, "scenes", s if s.endswith(".xml") else s + ".xml")
+    p = os.path.join(common.SHARED_SCENES, s if s.endswith(".xml") else s + ".xml")
     if os.path.exists(p):
         return p
     raise SystemExit(f"scene not found: {s}")
@@ -204,7 +207,7 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
         "mitsuba_seeds": f"{seed}*65536 + k, k = 0..{K - 1}",
         "resolution": [w, h],
         "params": {k_: v_ for k_, v_ in params.items() if k_ != "spp"},
-        "command": "python3 reference/render.py " + " ".join(shlex.quote(x) for x in (argv or [])),
+        "command": "python3 -m reference.render " + " ".join(shlex.quote(x) for x in (argv or [])),
         "timings": {
             "load_s": load_s,
             "render_s": render_s,
@@ -220,8 +223,8 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
     }
     exr_meta = {"mitsuba_version": mi.__version__, "variant": v, "spp": spp, "seed": seed,
                 "scene": meta["scene"]}
-    mr.write_exr(os.path.join(HERE, name + ".exr"), mean.astype(np.float32), metadata=exr_meta)
-    mr.write_exr(os.path.join(HERE, name + ".var.exr"), var.astype(np.float32),
+    common.write_exr(os.path.join(HERE, name + ".exr"), mean.astype(np.float32), metadata=exr_meta)
+    common.write_exr(os.path.join(HERE, name + ".var.exr"), var.astype(np.float32),
                  metadata=dict(exr_meta, content="per-pixel sample variance of one sample"))
     meta["timings"]["total_s"] = time.perf_counter() - t_whole
     meta["files"] = {f: os.path.getsize(os.path.join(HERE, f)) for f in (name + ".exr", name + ".var.exr")}
@@ -271,7 +274,7 @@ def main():
     if a.table:
         table()
         return
-    defines = mr.parse_defines(a.defines)
+    defines = common.parse_defines(a.defines)
     if a.all:
         for name in DEFAULTS:
             render_reference(name, seed=a.seed, variant=a.variant,
