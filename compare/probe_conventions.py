@@ -5,6 +5,7 @@ documentation: every line is a measurement.
 
     python3 -m compare.probe_conventions
 """
+import argparse
 import math
 import os
 
@@ -215,6 +216,7 @@ def path_depth():
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     print(f"Mitsuba {mi.__version__}, variant {mi.variant()}")
     camera()
     rectangle_sphere_cube()

@@ -19,6 +19,7 @@ Format, one record per line (numbers separated by spaces):
     env dx dy dz r g b           envmap radiance arriving from direction d
     hit ox oy oz dx dy dz u v    uv where the ray o + t d first hits the shape
 """
+import argparse
 import math
 import os
 import sys
@@ -201,4 +202,5 @@ def main():
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     sys.exit(main())
