@@ -19,6 +19,7 @@ import tempfile
 import time
 
 from compare import common
+from compare.penumbra_run import TIME_RE
 
 ROOT = str(common.REPO)
 SCENE = os.path.join(ROOT, "scenes", "cornell-box.xml")
@@ -35,7 +36,7 @@ def render(scene_text, max_depth, spp, seed, workdir):
     start = time.perf_counter()
     text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     wall = time.perf_counter() - start
-    timing = re.search(r"load ([0-9.]+) s \| BVH ([0-9.]+) s .*\| render ([0-9.]+) s", text)
+    timing = TIME_RE.search(text)
     error = re.search(r"relMSE ([0-9.eE+-]+)", text)
     return {"load": float(timing.group(1)), "render": float(timing.group(3)), "wall": wall,
             "rel_mse": float(error.group(1))}

@@ -54,6 +54,7 @@ import sys
 import time
 
 from compare import common
+from compare.penumbra_run import TIME_RE
 
 ROOT = str(common.REPO)
 SCENE = os.path.join(ROOT, "scenes", "cornell-box.xml")
@@ -161,8 +162,7 @@ def path_runs(args, rows, refs, csv_path):
             lb = loadavg()
             out, wall, cpu = run([common.default_penumbra(), "render", SCENE, "-D", f"max_depth={depth}", "--spp", str(spp),
                                   "--seed", str(100 + i), "-o", out_exr])
-            m = re.search(r"load ([0-9.]+) s \| BVH ([0-9.]+) s .*\| render ([0-9.]+) s", out)
-            load, bvh, render = (float(x) for x in m.groups())
+            load, bvh, render = (float(x) for x in TIME_RE.search(out).groups()[:3])
             row = dict(series=f"path-d{depth}", method="path", display="path", requested="", patches="", elements="", spp=spp,
                        max_depth=depth, seconds=load + bvh + render, solve_s=0, render_s=render, cpu_s=cpu,
                        wall_process_s=wall, shots="", unshot_fraction="",
