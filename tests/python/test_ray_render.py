@@ -4,32 +4,29 @@ one `penumbra render` bit for bit, also when a task's worker dies once and is
 retried, and when the binary and scene are shipped in Ray's runtime_env; a
 time budget writes the samples done.
 
-Run: python3 tests/python/test_ray_render.py (needs `cargo build --release`
-and ray==2.61.0; .ci/run does both). Closes with 'N passed, N failed'.
+Run from the checkout's root: python3 -m pytest tests/python/test_ray_render.py
+(needs a penumbra binary, see compare.common.penumbra_binary, and
+ray==2.61.0 from distributed/requirements.txt; .ci/run has both).
 """
 
-import os
 import subprocess
 import sys
 import tempfile
 import unittest
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "distributed"))
+import ray
 
-import ray  # noqa: E402
+from compare.common import REPO, PenumbraNotFound, penumbra_binary
+from distributed import ray_render
 
-import ray_render  # noqa: E402
-
-PENUMBRA = Path(os.environ.get("PENUMBRA", REPO / "target" / "release" / "penumbra"))
 SCENE = REPO / "scenes" / "cornell-box.xml"
 COMMON = ["-D", "res=32", "--seed", "5"]
 SPP, CHUNK = 16, 4
 
 
 def penumbra(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([str(PENUMBRA), *args], capture_output=True, text=True)
+    return subprocess.run([str(RayRender.binary), *args], capture_output=True, text=True)
 
 
 def relmse(image: Path, reference: Path) -> float:
@@ -39,10 +36,14 @@ def relmse(image: Path, reference: Path) -> float:
 
 
 class RayRender(unittest.TestCase):
+    binary = None  # the penumbra binary, found by setUpClass
+
     @classmethod
     def setUpClass(cls):
-        if not PENUMBRA.is_file():
-            raise unittest.SkipTest(f"no penumbra binary at {PENUMBRA}: run cargo build --release")
+        try:
+            cls.binary = penumbra_binary()
+        except PenumbraNotFound as missing:
+            raise unittest.SkipTest(str(missing))
         cls.dir = tempfile.TemporaryDirectory(prefix="penumbra-ray-test-")
         cls.tmp = Path(cls.dir.name)
         cls.single = cls.tmp / "single.exr"
@@ -63,7 +64,7 @@ class RayRender(unittest.TestCase):
     def drive(self, name: str, *extra: str) -> dict:
         out = self.tmp / f"{name}.exr"
         summary = ray_render.main([str(SCENE), "--spp", str(SPP), "--chunk", str(CHUNK), *COMMON, "-o", str(out),
-                                   "--penumbra", str(PENUMBRA), "--quiet", *extra])
+                                   "--penumbra", str(self.binary), "--quiet", *extra])
         self.assertIsNone(summary["failure"])
         return summary
 
@@ -83,7 +84,7 @@ class RayRender(unittest.TestCase):
     def test_a_time_budget_writes_the_samples_done(self):
         out = self.tmp / "budget.exr"
         summary = ray_render.main([str(SCENE), "--spp", "1000000", "--chunk", "20000", *COMMON, "-o", str(out),
-                                   "--penumbra", str(PENUMBRA), "--quiet", "--time-budget", "1.5"])
+                                   "--penumbra", str(self.binary), "--quiet", "--time-budget", "1.5"])
         self.assertFalse(summary["complete"])
         self.assertIsNone(summary["failure"])
         self.assertGreater(summary["samples_done"], 0)
@@ -96,22 +97,16 @@ class RayRender(unittest.TestCase):
         self.assertLess(relmse(out, reference), 0.5 * relmse(self.single, reference))
 
     def test_shipped_assets_and_a_retry_as_a_script(self):
-        # --ship needs a job-level runtime_env, so the driver runs as a script with its own local instance.
+        # --ship needs a job-level runtime_env, so the driver runs as a program (python3 -m
+        # distributed.ray_render, from the checkout's root) with its own local instance.
         out = self.tmp / "shipped.exr"
         script = subprocess.run(
-            [sys.executable, str(REPO / "distributed" / "ray_render.py"), str(SCENE), "--spp", str(SPP),
-             "--chunk", str(CHUNK), *COMMON, "-o", str(out), "--penumbra", str(PENUMBRA), "--workers", "2",
+            [sys.executable, "-m", "distributed.ray_render", str(SCENE), "--spp", str(SPP),
+             "--chunk", str(CHUNK), *COMMON, "-o", str(out), "--penumbra", str(self.binary), "--workers", "2",
              "--ship", "--fail-once", "1"],
-            capture_output=True, text=True, timeout=300)
+            capture_output=True, text=True, timeout=300, cwd=REPO)
         self.assertEqual(script.returncode, 0, script.stdout + script.stderr)
         self.assertIn("complete: 16 of 16 spp in 4 tasks, 1 retried attempts", script.stdout)
         self.assertIn("M pixel samples/s", script.stdout)
         self.assert_identical_to_single(out)
 
-
-if __name__ == "__main__":
-    result = unittest.main(exit=False, verbosity=2).result
-    failed = len(result.failures) + len(result.errors)
-    print(f"python: {result.testsRun - failed - len(result.skipped)} passed, {failed} failed"
-          + (f", {len(result.skipped)} skipped" if result.skipped else ""))
-    sys.exit(1 if failed or not result.wasSuccessful() else 0)
