@@ -28,8 +28,8 @@ import pytest
 from compare.common import SHARED_SCENES
 from compare.phong_reference import lobe_energy_above_horizon, lobe_mass_below_horizon, mixture_samples
 
-mi = pytest.importorskip("mitsuba")
-dr = pytest.importorskip("drjit")
+mi = pytest.importorskip("mitsuba", exc_type=ImportError)  # also a broken install: skip, do not fail
+dr = pytest.importorskip("drjit", exc_type=ImportError)
 
 from compare import mitsuba_run  # noqa: E402  (needs Mitsuba)
 from compare import phong  # noqa: E402
