@@ -96,7 +96,8 @@ def pt_reference(renders):
     path = os.path.join(renders, "pt-unlimited-8192.exr")
     if not os.path.exists(path):
         print("rendering the converged path tracer (max_depth -1, 8192 spp) ...", flush=True)
-        run([common.default_penumbra(), "render", SCENE, "-D", "max_depth=-1", "--spp", "8192", "--seed", "4242", "-o", path, "-q"])
+        run([common.default_penumbra(), "render", SCENE, "-D", "max_depth=-1", "--spp", "8192", "--seed", "4242",
+             "-o", path, "-q"])
     return path
 
 
@@ -160,8 +161,8 @@ def path_runs(args, rows, refs, csv_path):
                 continue
             out_exr = os.path.join(args.renders_dir, f"path-d{depth}-{spp}.exr")
             lb = loadavg()
-            out, wall, cpu = run([common.default_penumbra(), "render", SCENE, "-D", f"max_depth={depth}", "--spp", str(spp),
-                                  "--seed", str(100 + i), "-o", out_exr])
+            out, wall, cpu = run([common.default_penumbra(), "render", SCENE, "-D", f"max_depth={depth}",
+                                  "--spp", str(spp), "--seed", str(100 + i), "-o", out_exr])
             load, bvh, render = (float(x) for x in TIME_RE.search(out).groups()[:3])
             row = dict(series=f"path-d{depth}", method="path", display="path", requested="", patches="", elements="", spp=spp,
                        max_depth=depth, seconds=load + bvh + render, solve_s=0, render_s=render, cpu_s=cpu,

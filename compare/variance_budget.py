@@ -46,8 +46,8 @@ SCENES = str(common.SHARED_SCENES)
 
 
 def render(scene, out, spp, depth=None, sampler="independent", seed=None, variance=False):
-    cmd = [common.default_penumbra(), "render", os.path.join(SCENES, scene + ".xml"), "--spp", str(spp), "--sampler", sampler,
-           "-o", out, "--quiet"]
+    cmd = [common.default_penumbra(), "render", os.path.join(SCENES, scene + ".xml"), "--spp", str(spp),
+           "--sampler", sampler, "-o", out, "--quiet"]
     if depth is not None:
         cmd += ["-D", f"max_depth={depth}"]
     if seed is not None:

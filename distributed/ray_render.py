@@ -234,7 +234,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--integrator", help="integrator override, as for penumbra render")
     parser.add_argument("--threads-per-task", type=int, default=1,
                         help="penumbra threads (and Ray CPUs) per task (default 1)")
-    parser.add_argument("--penumbra", help="the penumbra binary (default $PENUMBRA, else target/release/penumbra, else target/ci/penumbra)")
+    parser.add_argument("--penumbra", help="the penumbra binary (default $PENUMBRA, else target/release/penumbra, "
+                                           "else target/ci/penumbra)")
     parser.add_argument("--ship", action="store_true",
                         help="ship the binary and --assets to the nodes in Ray's runtime_env (no shared filesystem)")
     parser.add_argument("--assets", type=Path, help="with --ship: the folder to ship (default: the scene's folder)")

@@ -61,7 +61,8 @@ def test_binary_none_at_all_says_how_to_get_one(builds):
 
 
 def test_binary_default_builds_are_this_checkouts():
-    assert common.BUILDS == (common.REPO / "target" / "release" / "penumbra", common.REPO / "target" / "ci" / "penumbra")
+    target = common.REPO / "target"
+    assert common.BUILDS == (target / "release" / "penumbra", target / "ci" / "penumbra")
     assert (common.REPO / "compare" / "common.py").is_file()
 
 
