@@ -9,7 +9,7 @@ The penumbra binary (`penumbra_binary`), first that applies:
 A path given in 1 or 2 must exist: it is never silently replaced by 3 or 4.
 
 EXR files are H x W x C float32 arrays; channels R, G, B (and A) come in
-that order. Reading uses the OpenEXR package if it is installed, else
+that order, then each layer's (m2.R, m2.G, m2.B), then other channels by name. Reading uses the OpenEXR package if it is installed, else
 Mitsuba's Bitmap; writing uses Mitsuba's Bitmap if Mitsuba is installed
 (lossless PIZ, Mitsuba's header, as the committed references were written),
 else OpenEXR (PIZ too).

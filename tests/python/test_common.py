@@ -111,6 +111,17 @@ def test_exr_round_trip_is_bit_exact(tmp_path, writer, reader, channels):
     assert np.array_equal(back, image)
 
 
+@pytest.mark.parametrize("reader", BACKENDS)
+@pytest.mark.parametrize("writer", BACKENDS)
+def test_exr_named_layers_read_back_in_rgba_order(tmp_path, writer, reader):
+    """R, G, B, A, then the layer m2's R, G, B (what the rgb_moment film holds): the files store
+    channels sorted by name (A, B, G, R, m2.B, ...), both readers give them back as written."""
+    image = np.random.default_rng(7).random((3, 4, 7)).astype(np.float32)
+    path = tmp_path / "layers.exr"
+    common.write_exr(path, image, channel_names=["R", "G", "B", "A", "m2.R", "m2.G", "m2.B"], backend=writer)
+    assert np.array_equal(common.read_exr(path, backend=reader), image)
+
+
 @pytest.mark.skipif(not backend_available("openexr"), reason="OpenEXR not installed")
 def test_exr_openexr_writes_piz_and_the_metadata(tmp_path):
     import OpenEXR
