@@ -2,7 +2,7 @@
 """Measures Mitsuba 3.9.1's texture, envmap and uv conventions point by point
 and writes them as a table that penumbra's tests replay (tests/textures.rs):
 
-    python3 compare/probe_textures.py          # writes tests/data/mitsuba-probes.txt
+    python3 -m compare.probe_textures          # writes tests/data/mitsuba-probes.txt
                                                # and tests/data/envmap-7x5.exr
 
 Every value is Mitsuba's own answer (scalar_rgb): `Texture.eval` at given
@@ -19,18 +19,19 @@ Format, one record per line (numbers separated by spaces):
     env dx dy dz r g b           envmap radiance arriving from direction d
     hit ox oy oz dx dy dz u v    uv where the ray o + t d first hits the shape
 """
+import argparse
 import math
 import os
 import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-REPO = os.path.dirname(HERE)
-DATA = os.path.join(REPO, "tests", "data")
-SHARED_REL = "../../../shared/textures"  # relative to tests/data
+import mitsuba as mi
 
-import mitsuba as mi  # noqa: E402
+from compare import common
+
+DATA = os.path.join(common.REPO, "tests", "data")
+SHARED_REL = "../../../shared/textures"  # relative to tests/data
 
 mi.set_variant("scalar_rgb")
 
@@ -201,4 +202,5 @@ def main():
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     sys.exit(main())
