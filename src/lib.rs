@@ -7,7 +7,8 @@
 //!
 //! by path tracing with next-event estimation and multiple importance
 //! sampling; beside it, [`radiosity`] solves the diffuse finite-element
-//! problem. Layers point down: `math` → `sampling`, `geometry`, `texture` →
+//! problem. Layers point down: `math` (with `params`, the interface plugins
+//! read their parameters through) → `sampling`, `geometry`, `texture` →
 //! `bsdf`, `light`, `accel` → `scene` → `radiosity` → `integrator` →
 //! `loader`, `render`, `film` → the CLI in `main.rs` (`film` itself needs
 //! only `math`; `radiosity` uses its sRGB encoding for the PLY export).
@@ -21,6 +22,7 @@ pub mod integrator;
 pub mod light;
 pub mod loader;
 pub mod math;
+pub mod params;
 pub mod radiosity;
 pub mod render;
 pub mod sampling;

@@ -3,22 +3,52 @@
 //! f(wi, wo) = ρ/π for wi, wo both above the surface, else 0 (one-sided).
 //! Sampling is cosine-weighted: pdf(wo) = cos θo/π, so eval/pdf = ρ exactly.
 //!
-//! | Parameter     | Type        | Default | Meaning            |
-//! |---------------|-------------|---------|--------------------|
-//! | `reflectance` | rgb / float | 0.5     | albedo ρ ∈ [0, 1]  |
+//! Directions are in the local shading frame (z the normal); `eval` includes
+//! cos θo and `pdf` is per steradian, as for every BSDF (see [`super`]).
+//!
+//! | Parameter     | Type                  | Default | Meaning            |
+//! |---------------|-----------------------|---------|--------------------|
+//! | `reflectance` | rgb / float / texture | 0.5     | albedo ρ ∈ [0, 1]  |
 
 use glam::{Vec2, Vec3};
 
+use crate::diagnostic::Result;
 use crate::math::{Rgb, INV_PI};
+use crate::params::PluginParams;
 use crate::sampling::warp;
 
-use super::{BsdfModel, BsdfSample};
+use super::{BsdfModel, BsdfSample, MaterialTextures, Reflectance};
 
 /// Lambertian BSDF with reflectance ρ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Diffuse {
     /// ρ per channel.
     pub reflectance: Rgb,
+}
+
+impl Default for Diffuse {
+    /// The defaults of the parameter table.
+    fn default() -> Self {
+        Self { reflectance: Rgb::splat(0.5) }
+    }
+}
+
+impl Diffuse {
+    /// Reads the parameters of the table above; a textured `reflectance` is
+    /// recorded in `textures` (its mean stands in for it here).
+    pub fn from_props(params: &mut dyn PluginParams, textures: &mut MaterialTextures) -> Result<Self> {
+        let reflectance = Reflectance::from_props(params, "reflectance", Self::default().reflectance)?;
+        textures.diffuse = reflectance.texture();
+        Ok(Self { reflectance: reflectance.value() })
+    }
+
+    /// ρ looked up in its texture, if it has one.
+    #[inline]
+    pub fn resolve_textures(&mut self, textures: &MaterialTextures, lookup: impl Fn(u32) -> Rgb) {
+        if let Some(t) = textures.diffuse {
+            self.reflectance = lookup(t);
+        }
+    }
 }
 
 impl BsdfModel for Diffuse {
@@ -62,6 +92,46 @@ impl BsdfModel for Diffuse {
             self.reflectance
         } else {
             Rgb::ZERO
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Sampling matches the pdf (chi-square) and sample weights equal eval/pdf.
+
+    use super::super::local_direction as local;
+    use super::*;
+    use crate::stats::chi2::{chi2_test_directions, sidak};
+
+    /// Overall false-failure rate of the chi-square tests below (Šidák
+    /// corrected over them and tests/bsdf.rs's warp test, as when they
+    /// shared that file).
+    const ALPHA: f64 = 1e-4;
+    const TESTS: usize = 4;
+
+    #[test]
+    fn samples_match_pdf_and_weight_is_eval_over_pdf() {
+        let diffuse = Diffuse { reflectance: Rgb::new(0.2, 0.5, 0.9) };
+        for (k, theta) in [0.0f32, 60.0].iter().enumerate() {
+            let wi = local(*theta, 30.0);
+            let r = chi2_test_directions(
+                |u| diffuse.sample(wi, 0.5, u).map(|s| s.wo),
+                |w| diffuse.pdf(wi, w) as f64,
+                500_000,
+                (21, 42),
+                4,
+                20 + k as u64,
+            );
+            assert!(r.p_value > sidak(ALPHA, TESTS), "θi = {theta}: {r:?}");
+            for i in 0..100 {
+                let u = Vec2::new((i % 10) as f32 / 10.0 + 0.03, (i / 10) as f32 / 10.0 + 0.07);
+                let s = diffuse.sample(wi, 0.5, u).unwrap();
+                let (f, pdf) = diffuse.eval_pdf(wi, s.wo);
+                assert!((s.pdf - pdf).abs() <= 1e-6 * pdf);
+                assert!((s.weight - f / pdf).abs().max_element() < 1e-5);
+                assert_eq!(f, diffuse.eval(wi, s.wo));
+            }
         }
     }
 }

@@ -1,8 +1,26 @@
-//! A shape's material: the closed set of BSDFs, optionally two-sided.
+//! A shape's material: the closed set of BSDFs, optionally two-sided (see
+//! [`super::twosided`]), with its ambient reflectance and the textures of
+//! its reflectances.
+//!
+//! A reflectance parameter is a constant or a texture ([`Reflectance`]).
+//! Each BSDF's `from_props` records its textured parameters in a
+//! [`MaterialTextures`]; at a hit, [`MaterialTextures::resolve`] has each
+//! BSDF look its textures up (`resolve_textures`), so integrators only ever
+//! see constant materials.
+//!
+//! An extension read from the parameters of every BSDF (the inner one of a
+//! `twosided`), for the `opengl` integrator and the path tracer's ambient
+//! approximation:
+//!
+//! | Parameter             | Type                  | Default                  | Meaning                       |
+//! |-----------------------|-----------------------|--------------------------|-------------------------------|
+//! | `ambient_reflectance` | rgb / float / texture | the diffuse reflectance  | OpenGL's ambient_m ∈ [0, 1]   |
 
 use glam::{Vec2, Vec3};
 
+use crate::diagnostic::Result;
 use crate::math::Rgb;
+use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
 use super::{BsdfModel, BsdfSample, Diffuse, Phong};
@@ -23,6 +41,18 @@ macro_rules! dispatch {
             Bsdf::Phong($b) => $e,
         }
     };
+}
+
+impl From<Diffuse> for Bsdf {
+    fn from(b: Diffuse) -> Self {
+        Bsdf::Diffuse(b)
+    }
+}
+
+impl From<Phong> for Bsdf {
+    fn from(b: Phong) -> Self {
+        Bsdf::Phong(b)
+    }
 }
 
 impl BsdfModel for Bsdf {
@@ -73,9 +103,9 @@ impl Bsdf {
     }
 }
 
-/// A BSDF as a shape wears it. With `two_sided` (Mitsuba's `twosided`), a
-/// query from below the surface is mirrored to the upper hemisphere
-/// (wi.z, wo.z → −wi.z, −wo.z), so both sides reflect alike.
+/// A BSDF as a shape wears it. With `two_sided` (Mitsuba's `twosided`, see
+/// [`super::twosided`]), a query from below the surface is mirrored to the
+/// upper hemisphere, so both sides reflect alike.
 ///
 /// `ambient` is OpenGL's ambient reflectance ambient_m (the
 /// `ambient_reflectance` parameter, default: the diffuse reflectance): the
@@ -91,20 +121,99 @@ pub struct Material {
     pub ambient: Rgb,
 }
 
-#[inline]
-fn flip_z(v: Vec3) -> Vec3 {
-    Vec3::new(v.x, v.y, -v.z)
-}
-
 impl Material {
     /// A material whose ambient reflectance is the diffuse reflectance.
     pub fn new(bsdf: Bsdf, two_sided: bool) -> Self {
         Self { bsdf, two_sided, ambient: bsdf.diffuse_reflectance() }
     }
 
-    #[inline]
-    fn mirrored(&self, wi: Vec3) -> bool {
-        self.two_sided && wi.z < 0.0
+    /// `bsdf`, read by its plugin's `from_props` from `params` (its textured
+    /// reflectances in `textures`), with `ambient_reflectance` read from the
+    /// same parameters (the table above).
+    pub fn from_props(
+        params: &mut dyn PluginParams,
+        bsdf: Bsdf,
+        two_sided: bool,
+        textures: &mut MaterialTextures,
+    ) -> Result<Self> {
+        let ambient = match Reflectance::from_props_opt(params, "ambient_reflectance")? {
+            Some(a) => {
+                textures.ambient = a.texture();
+                a.value()
+            }
+            None => {
+                textures.ambient = textures.diffuse;
+                bsdf.diffuse_reflectance()
+            }
+        };
+        Ok(Self { bsdf, two_sided, ambient })
+    }
+}
+
+/// A reflectance parameter as given: an `<rgb>`/`<float>` in [0, 1], or a
+/// texture nested or referenced in its slot.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reflectance {
+    /// A constant.
+    Constant(Rgb),
+    /// A texture (its values are used as they are, even outside [0, 1]).
+    Texture(TextureSlot),
+}
+
+impl Reflectance {
+    /// The parameter `name`, `default` when absent.
+    pub fn from_props(params: &mut dyn PluginParams, name: &'static str, default: Rgb) -> Result<Self> {
+        Ok(match params.texture(name)? {
+            Some(slot) => Self::textured(params, name, slot),
+            None => Reflectance::Constant(params.reflectance(name, default)?),
+        })
+    }
+
+    /// The parameter `name`, if given.
+    pub fn from_props_opt(params: &mut dyn PluginParams, name: &'static str) -> Result<Option<Self>> {
+        Ok(match params.texture(name)? {
+            Some(slot) => Some(Self::textured(params, name, slot)),
+            None if params.has(name) => Some(Reflectance::Constant(params.reflectance(name, Rgb::ZERO)?)),
+            None => None,
+        })
+    }
+
+    /// A texture given as a reflectance; warns if it leaves [0, 1].
+    fn textured(params: &mut dyn PluginParams, name: &str, slot: TextureSlot) -> Self {
+        let (lo, hi) = (slot.min, slot.max);
+        if lo.min_element() < 0.0 || hi.max_element() > 1.0 {
+            params.warn_at(
+                &slot.location,
+                &format!(
+                    "the texture for '{name}' has values outside [0, 1] (from {lo} to {hi}); they are used as they are"
+                ),
+            );
+        }
+        Reflectance::Texture(slot)
+    }
+
+    /// The texture's index, if textured.
+    pub fn texture(&self) -> Option<u32> {
+        match self {
+            Reflectance::Constant(_) => None,
+            Reflectance::Texture(t) => Some(t.index),
+        }
+    }
+
+    /// The constant, or the texture's mean as its stand-in.
+    pub fn value(&self) -> Rgb {
+        match self {
+            Reflectance::Constant(c) => *c,
+            Reflectance::Texture(t) => t.mean,
+        }
+    }
+
+    /// The largest value per channel.
+    pub fn max(&self) -> Rgb {
+        match self {
+            Reflectance::Constant(c) => *c,
+            Reflectance::Texture(t) => t.max,
+        }
     }
 }
 
@@ -123,79 +232,19 @@ pub struct MaterialTextures {
 }
 
 impl MaterialTextures {
-    /// `base` with its textured reflectances looked up at `uv`. For Phong,
-    /// kd and ks are scaled per channel where kd + ks > 1, the same rule the
-    /// loader applies to constants.
+    /// `base` with its textured reflectances looked up at `uv`, each BSDF
+    /// resolving its own.
     #[inline]
     pub fn resolve(&self, base: &Material, uv: Vec2, textures: &[Texture]) -> Material {
         let lookup = |t: u32| textures[t as usize].eval(uv);
         let mut m = *base;
         match &mut m.bsdf {
-            Bsdf::Diffuse(d) => {
-                if let Some(t) = self.diffuse {
-                    d.reflectance = lookup(t);
-                }
-            }
-            Bsdf::Phong(p) => {
-                if self.diffuse.is_some() || self.specular.is_some() {
-                    let mut kd = self.diffuse.map_or(p.diffuse, lookup);
-                    let mut ks = self.specular.map_or(p.specular, lookup);
-                    let sum = kd + ks;
-                    if sum.max_element() > 1.0 {
-                        let scale = Rgb::ONE / sum.max(Rgb::ONE);
-                        kd *= scale;
-                        ks *= scale;
-                    }
-                    *p = Phong::new(kd, ks, p.exponent);
-                }
-            }
+            Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
+            Bsdf::Phong(p) => p.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);
         }
         m
-    }
-}
-
-impl BsdfModel for Material {
-    #[inline]
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
-        if self.mirrored(wi) {
-            self.bsdf.eval(flip_z(wi), flip_z(wo))
-        } else {
-            self.bsdf.eval(wi, wo)
-        }
-    }
-    #[inline]
-    fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
-        if self.mirrored(wi) {
-            self.bsdf.pdf(flip_z(wi), flip_z(wo))
-        } else {
-            self.bsdf.pdf(wi, wo)
-        }
-    }
-    #[inline]
-    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
-        if self.mirrored(wi) {
-            self.bsdf.eval_pdf(flip_z(wi), flip_z(wo))
-        } else {
-            self.bsdf.eval_pdf(wi, wo)
-        }
-    }
-    #[inline]
-    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        if self.mirrored(wi) {
-            self.bsdf.sample(flip_z(wi), u_lobe, u).map(|s| BsdfSample { wo: flip_z(s.wo), ..s })
-        } else {
-            self.bsdf.sample(wi, u_lobe, u)
-        }
-    }
-    #[inline]
-    fn albedo(&self, wi: Vec3) -> Rgb {
-        if self.mirrored(wi) {
-            self.bsdf.albedo(flip_z(wi))
-        } else {
-            self.bsdf.albedo(wi)
-        }
     }
 }

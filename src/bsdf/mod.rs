@@ -9,14 +9,25 @@
 //! as in Mitsuba 3. [`BsdfModel::pdf`] is per steradian of `wo`.
 //! [`BsdfModel::sample`] takes its random numbers from the caller and returns
 //! `weight = eval(wi, wo) / pdf(wi, wo)` for the direction it chose.
+//!
+//! # Plugins
+//! One file per Mitsuba plugin, each with its math, its parameter table,
+//! `from_props` (the one place that reads its parameters, through
+//! [`crate::params::PluginParams`]), its `Default` (the one place that knows
+//! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
+//! [`phong`], [`twosided`]. [`material`] holds the closed [`Bsdf`] enum, the
+//! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
+//! the textured reflectances.
 
-mod diffuse;
-mod material;
-mod phong;
+pub mod diffuse;
+pub mod material;
+pub mod phong;
+pub mod twosided;
 
 pub use diffuse::Diffuse;
-pub use material::{Bsdf, Material, MaterialTextures};
+pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use phong::Phong;
+pub use twosided::check_twosided_nesting;
 
 use glam::{Vec2, Vec3};
 
@@ -46,4 +57,12 @@ pub trait BsdfModel {
     fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample>;
     /// Directional albedo ∫ f(wi, wo) cos θo dωo, exact where known.
     fn albedo(&self, wi: Vec3) -> Rgb;
+}
+
+/// The unit vector at polar angle θ and azimuth φ (degrees) in the local
+/// frame, for the BSDF tests.
+#[cfg(test)]
+fn local_direction(theta_deg: f32, phi_deg: f32) -> Vec3 {
+    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
 }

@@ -14,20 +14,21 @@ use std::time::{Duration, Instant};
 use glam::{DAffine3, DMat3, DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
-use crate::bsdf::{Bsdf, Diffuse, Material, MaterialTextures, Phong};
-use crate::diagnostic::{Diagnostic, Result};
+use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
+use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
 use crate::light::{
     AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMap, EnvMapLight, GlLight, GlPosition, GlSpot, PointLight,
     SpotLight,
 };
-use crate::math::{round_to_f16, Rgb};
+use crate::math::Rgb;
+use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::SamplerKind;
 use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
-use crate::texture::{Bitmap, Checkerboard, FilterType, Texture, UvTransform, WrapMode};
+use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
 
-use super::image_io::{self, SampleFormat};
+use super::image_io;
 use super::mesh_io::{self, MeshData};
 use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
@@ -541,29 +542,17 @@ impl Builder {
         if let Some(&index) = self.material_cache.get(&key) {
             return Ok(index);
         }
-        let material = if obj.plugin_type == "twosided" {
+        let (material, textures) = if obj.plugin_type == "twosided" {
             let props = Props::new(obj);
             let nested = props.children("bsdf");
-            if nested.len() != 1 {
-                return Err(props.error(format!(
-                    "expected exactly one nested <bsdf>, got {} (different front and back BSDFs are not supported)",
-                    nested.len()
-                )));
-            }
-            if nested[0].plugin_type == "twosided" {
-                return Err(Diagnostic::at(
-                    nested[0].location.clone(),
-                    "<bsdf type=\"twosided\"> cannot be nested in another twosided",
-                ));
-            }
-            let (bsdf, ambient, textures) = self.bsdf_model(nested[0])?;
+            let plugins: Vec<_> = nested.iter().map(|b| (b.plugin_type.as_str(), &b.location)).collect();
+            check_twosided_nesting(&PluginContext { obj, props: &props, builder: self }, &plugins)?;
+            let built = self.bsdf_model(nested[0], true)?;
             props.finish()?;
-            (Material { bsdf, two_sided: true, ambient }, textures)
+            built
         } else {
-            let (bsdf, ambient, textures) = self.bsdf_model(obj)?;
-            (Material { bsdf, two_sided: false, ambient }, textures)
+            self.bsdf_model(obj, false)?
         };
-        let (material, textures) = material;
         let index = self.materials.len() as u32;
         self.materials.push(material);
         self.material_textures.push((textures != MaterialTextures::default()).then_some(textures));
@@ -571,164 +560,39 @@ impl Builder {
         Ok(index)
     }
 
-    /// A BSDF, its ambient reflectance (`ambient_reflectance`, default the
-    /// diffuse reflectance: an extension for the OpenGL model) and which of
-    /// them are textured. A textured reflectance's constant stand-in in the
-    /// returned BSDF is the texture's mean.
-    fn bsdf_model(&mut self, obj: &SceneObject) -> Result<(Bsdf, Rgb, MaterialTextures)> {
+    /// A BSDF plugin (the table from names to `from_props`) as a shape wears
+    /// it, and which of its reflectances are textured.
+    fn bsdf_model(&mut self, obj: &SceneObject, two_sided: bool) -> Result<(Material, MaterialTextures)> {
         let props = Props::new(obj);
+        let mut params = PluginContext { obj, props: &props, builder: self };
         let mut textures = MaterialTextures::default();
-        let bsdf = match obj.plugin_type.as_str() {
-            "diffuse" => {
-                let rho = self.reflectance(&props, "reflectance", Rgb::splat(0.5))?;
-                textures.diffuse = rho.texture();
-                Bsdf::Diffuse(Diffuse { reflectance: rho.value(&self.textures) })
-            }
-            "phong" => {
-                let kd_param = self.reflectance(&props, "diffuse_reflectance", Rgb::splat(0.5))?;
-                let ks_param = self.reflectance(&props, "specular_reflectance", Rgb::splat(0.2))?;
-                textures.diffuse = kd_param.texture();
-                textures.specular = ks_param.texture();
-                let mut kd = kd_param.value(&self.textures);
-                let mut ks = ks_param.value(&self.textures);
-                let exponent = props.float("exponent", 30.0)?;
-                if !(exponent >= 0.0) || exponent as f32 == f32::INFINITY {
-                    return Err(props.error(format!("'exponent' must be finite and ≥ 0, got {exponent}")));
-                }
-                if textures.diffuse.is_some() || textures.specular.is_some() {
-                    let bound = kd_param.max(&self.textures) + ks_param.max(&self.textures);
-                    if bound.max_element() > 1.0 {
-                        self.warn(
-                            &props,
-                            format!(
-                                "diffuse + specular reflectance can exceed 1 (up to {bound}): both are scaled per hit where they do"
-                            ),
-                        );
-                    }
-                } else {
-                    let sum = kd + ks;
-                    if sum.max_element() > 1.0 {
-                        let scale = Rgb::ONE / sum.max(Rgb::ONE);
-                        kd *= scale;
-                        ks *= scale;
-                        self.warn(
-                            &props,
-                            format!(
-                                "diffuse + specular reflectance exceeds 1 ({sum}): both scaled to kd = {kd}, ks = {ks}"
-                            ),
-                        );
-                    }
-                }
-                Bsdf::Phong(Phong::new(kd, ks, exponent as f32))
-            }
+        let bsdf: Bsdf = match obj.plugin_type.as_str() {
+            "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
+            "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
-        let ambient = if props.has("ambient_reflectance") || props.named_child("ambient_reflectance").is_some() {
-            let a = self.reflectance(&props, "ambient_reflectance", Rgb::ZERO)?;
-            textures.ambient = a.texture();
-            a.value(&self.textures)
-        } else {
-            textures.ambient = textures.diffuse;
-            bsdf.diffuse_reflectance()
-        };
+        let material = Material::from_props(&mut params, bsdf, two_sided, &mut textures)?;
         props.finish()?;
-        Ok((bsdf, ambient, textures))
+        Ok((material, textures))
     }
 
-    /// A reflectance parameter: an `<rgb>`/`<float>` in [0, 1], or a texture
-    /// nested or referenced in the slot `name`.
-    fn reflectance(&mut self, props: &Props, name: &'static str, default: Rgb) -> Result<Reflectance> {
-        let Some(child) = props.named_child(name) else {
-            return Ok(Reflectance::Constant(props.reflectance(name, default)?));
-        };
-        if child.object.tag != "texture" {
-            return Err(Diagnostic::at(
-                child.location.clone(),
-                format!(
-                    "{}: '{name}' must be an <rgb>, a <float> or a <texture>, got {}",
-                    props.describe(),
-                    describe(&child.object)
-                ),
-            ));
-        }
-        let index = self.texture(&child.object)?;
-        let texture = &self.textures[index as usize];
-        let (lo, hi) = (texture.min_value(), texture.max_value());
-        if lo.min_element() < 0.0 || hi.max_element() > 1.0 {
-            self.warnings.push(Diagnostic::at(
-                child.location.clone(),
-                format!(
-                    "{}: the texture for '{name}' has values outside [0, 1] (from {lo} to {hi}); they are used as they are",
-                    props.describe()
-                ),
-            ));
-        }
-        Ok(Reflectance::Texture(index))
-    }
-
-    /// The index of a `<texture>` (built once per object).
+    /// The index of a `<texture>` (built once per object): the table from
+    /// texture plugin names to `from_props`.
     fn texture(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
         let key = Arc::as_ptr(obj);
         if let Some(&index) = self.texture_cache.get(&key) {
             return Ok(index);
         }
         let props = Props::new(obj);
-        let to_uv = uv_transform(&props)?;
+        let mut params = PluginContext { obj, props: &props, builder: self };
         let texture = match obj.plugin_type.as_str() {
-            "bitmap" => {
-                let filter = match props.choice("filter_type", "bilinear", &["bilinear", "nearest"])?.as_str() {
-                    "nearest" => FilterType::Nearest,
-                    _ => FilterType::Bilinear,
-                };
-                let wrap = match props.choice("wrap_mode", "repeat", &["repeat", "mirror", "clamp"])?.as_str() {
-                    "mirror" => WrapMode::Mirror,
-                    "clamp" => WrapMode::Clamp,
-                    _ => WrapMode::Repeat,
-                };
-                let raw = props.boolean("raw", false)?;
-                let format = props.choice("format", "auto", &["auto", "variant", "fp16"])?;
-                props.boolean("accel", true)?; // CUDA texture units: nothing to do on a CPU
-                let (path, filename) = self.image_file(obj, &props)?;
-                let image = image_io::read_image(&path, !raw)
-                    .map_err(|e| props.error(format!("texture file '{filename}' ({}): {e}", path.display())))?;
-                // Mitsuba's storage: half precision for 16-bit files with
-                // format "auto" (measured: 8-bit files keep f32) or "fp16".
-                let half = format == "fp16" || (format == "auto" && image.format == SampleFormat::U16);
-                let mut texels: Vec<Rgb> = image
-                    .pixels
-                    .iter()
-                    .map(|p| {
-                        if half {
-                            Rgb::new(round_to_f16(p[0]), round_to_f16(p[1]), round_to_f16(p[2]))
-                        } else {
-                            Rgb::new(p[0] as f32, p[1] as f32, p[2] as f32)
-                        }
-                    })
-                    .collect();
-                let (mut width, mut height) = (image.width, image.height);
-                if width < 2 || height < 2 {
-                    // Mitsuba up-samples to 2 texels with a tent filter, which
-                    // for a single row or column is a copy of it.
-                    self.warn(
-                        &props,
-                        format!("the image is {width}×{height}: up-sampled to at least 2×2 (as Mitsuba does)"),
-                    );
-                    let (w2, h2) = (width.max(2), height.max(2));
-                    texels = (0..w2 * h2)
-                        .map(|k| texels[(k / w2).min(height - 1) * width + (k % w2).min(width - 1)])
-                        .collect();
-                    (width, height) = (w2, h2);
-                }
-                let mut bitmap = Bitmap::new(width as u32, height as u32, texels, filter, wrap);
-                bitmap.to_uv = to_uv;
-                Texture::Bitmap(bitmap)
+            "bitmap" => Texture::Bitmap(Bitmap::from_props(&mut params)?),
+            "checkerboard" => Texture::Checkerboard(Checkerboard::from_props(&params)?),
+            _ => {
+                // A bad `to_uv` is reported before the unknown type, as it was.
+                UvTransform::from_props(&params)?;
+                return Err(props.error(format!("unsupported texture type; supported: {TEXTURES}")));
             }
-            "checkerboard" => {
-                let color0 = props.color_opt("color0")?.unwrap_or(Rgb::splat(0.4));
-                let color1 = props.color_opt("color1")?.unwrap_or(Rgb::splat(0.2));
-                Texture::Checkerboard(Checkerboard { color0, color1, to_uv })
-            }
-            _ => return Err(props.error(format!("unsupported texture type; supported: {TEXTURES}"))),
         };
         props.finish()?;
         let index = self.textures.len() as u32;
@@ -753,7 +617,7 @@ impl Builder {
 
     fn default_material(&mut self) -> u32 {
         *self.default_material.get_or_insert_with(|| {
-            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance: Rgb::splat(0.5) }), false));
+            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse::default()), false));
             self.materials.len() as u32 - 1
         })
     }
@@ -1061,48 +925,74 @@ impl Builder {
     }
 }
 
-/// A reflectance parameter as given.
-#[derive(Clone, Copy, Debug)]
-enum Reflectance {
-    Constant(Rgb),
-    Texture(u32),
+/// A plugin's parameters as [`PluginParams`] gives them to its `from_props`:
+/// the object's [`Props`], with the builder for nested textures, file search
+/// and warnings.
+struct PluginContext<'a, 'o> {
+    obj: &'o SceneObject,
+    props: &'a Props<'o>,
+    builder: &'a mut Builder,
 }
 
-impl Reflectance {
-    fn texture(self) -> Option<u32> {
-        match self {
-            Reflectance::Constant(_) => None,
-            Reflectance::Texture(t) => Some(t),
-        }
+impl PluginParams for PluginContext<'_, '_> {
+    fn describe(&self) -> String {
+        self.props.describe()
     }
-
-    /// The constant, or the texture's mean as its stand-in.
-    fn value(self, textures: &[Texture]) -> Rgb {
-        match self {
-            Reflectance::Constant(c) => c,
-            Reflectance::Texture(t) => textures[t as usize].mean(),
-        }
+    fn error(&self, message: &str) -> Diagnostic {
+        self.props.error(message)
     }
-
-    /// The largest value per channel.
-    fn max(self, textures: &[Texture]) -> Rgb {
-        match self {
-            Reflectance::Constant(c) => c,
-            Reflectance::Texture(t) => textures[t as usize].max_value(),
-        }
+    fn warn(&mut self, message: &str) {
+        self.builder.warn(self.props, message);
     }
-}
-
-/// A texture's `to_uv`: rows and columns 0, 1 and 3 of the 4×4 transform,
-/// as Mitsuba takes a 3×3 uv matrix from an XML `<transform>`.
-fn uv_transform(props: &Props) -> Result<UvTransform> {
-    Ok(match props.transform_opt("to_uv")? {
-        None => UvTransform::IDENTITY,
-        Some(m) => {
-            let e = |r: usize, c: usize| m.col(c)[r] as f32;
-            UvTransform { rows: [[e(0, 0), e(0, 1), e(0, 3)], [e(1, 0), e(1, 1), e(1, 3)]] }
+    fn warn_at(&mut self, location: &Location, message: &str) {
+        self.builder.warnings.push(Diagnostic::at(location.clone(), format!("{}: {message}", self.props.describe())));
+    }
+    fn has(&self, name: &'static str) -> bool {
+        self.props.has(name)
+    }
+    fn float(&self, name: &'static str, default: f64) -> Result<f64> {
+        self.props.float(name, default)
+    }
+    fn boolean(&self, name: &'static str, default: bool) -> Result<bool> {
+        self.props.boolean(name, default)
+    }
+    fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String> {
+        self.props.choice(name, default, choices)
+    }
+    fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        self.props.color_opt(name)
+    }
+    fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
+        self.props.reflectance(name, default)
+    }
+    fn transform_opt(&self, name: &'static str) -> Result<Option<DMat4>> {
+        self.props.transform_opt(name)
+    }
+    fn texture(&mut self, name: &'static str) -> Result<Option<TextureSlot>> {
+        let Some(child) = self.props.named_child(name) else { return Ok(None) };
+        if child.object.tag != "texture" {
+            return Err(Diagnostic::at(
+                child.location.clone(),
+                format!(
+                    "{}: '{name}' must be an <rgb>, a <float> or a <texture>, got {}",
+                    self.props.describe(),
+                    describe(&child.object)
+                ),
+            ));
         }
-    })
+        let index = self.builder.texture(&child.object)?;
+        let texture = &self.builder.textures[index as usize];
+        Ok(Some(TextureSlot {
+            index,
+            min: texture.min_value(),
+            max: texture.max_value(),
+            mean: texture.mean(),
+            location: child.location.clone(),
+        }))
+    }
+    fn image_file(&self) -> Result<(PathBuf, String)> {
+        self.builder.image_file(self.obj, self.props)
+    }
 }
 
 fn props_error(obj: &SceneObject, message: &str) -> Diagnostic {

@@ -14,8 +14,11 @@
 //!   `clamp` to [0, n−1]; `mirror` with p = i mod 2n, p < n ? p : 2n − 1 − p.
 //!
 //! Values are linear RGB: 8- and 16-bit images are sRGB-decoded at load
-//! unless `raw` (done by the loader). Mitsuba stores 16-bit images in half
-//! precision, and so does the loader (8-bit ones and float images in f32).
+//! unless `raw`. Mitsuba stores 16-bit images in half precision (`format`
+//! `auto`, measured: 8-bit files keep f32) or all images with `fp16`, and so
+//! does [`Bitmap::from_props`]. Images narrower or lower than 2 texels are
+//! up-sampled to 2 with Mitsuba's tent filter, which for a single row or
+//! column is a copy of it.
 //!
 //! | Parameter     | Type      | Default  | Meaning                                |
 //! |---------------|-----------|----------|----------------------------------------|
@@ -23,27 +26,45 @@
 //! | `filter_type` | string    | bilinear | `bilinear` or `nearest`                |
 //! | `wrap_mode`   | string    | repeat   | `repeat`, `mirror` or `clamp`          |
 //! | `raw`         | boolean   | false    | no sRGB decoding (linear data)         |
+//! | `format`      | string    | auto     | `auto`, `variant` or `fp16` (storage)  |
+//! | `accel`       | boolean   | true     | GPU texture units: ignored on the CPU  |
 //! | `to_uv`       | transform | identity | uv transform                           |
 
 use glam::Vec2;
 
-use crate::math::Rgb;
+use crate::diagnostic::Result;
+use crate::loader::image_io::{self, SampleFormat};
+use crate::math::{round_to_f16, Rgb};
+use crate::params::PluginParams;
 
 use super::UvTransform;
 
+/// Defaults of the parameters that only steer loading (the others are the
+/// `Default`s of [`FilterType`], [`WrapMode`] and [`UvTransform`]).
+const RAW: bool = false;
+const FORMAT: &str = "auto";
+const ACCEL: bool = true;
+
 /// How texels are interpolated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FilterType {
     /// The texel containing the point.
     Nearest,
     /// Bilinear interpolation between texel centres.
+    #[default]
     Bilinear,
 }
 
+impl FilterType {
+    /// The values of `filter_type`, in the order messages list them.
+    const NAMES: [(&'static str, Self); 2] = [("bilinear", Self::Bilinear), ("nearest", Self::Nearest)];
+}
+
 /// What lies outside [0, 1]².
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum WrapMode {
     /// Tiles.
+    #[default]
     Repeat,
     /// Tiles mirrored at every edge.
     Mirror,
@@ -52,6 +73,10 @@ pub enum WrapMode {
 }
 
 impl WrapMode {
+    /// The values of `wrap_mode`, in the order messages list them.
+    const NAMES: [(&'static str, Self); 3] =
+        [("repeat", Self::Repeat), ("mirror", Self::Mirror), ("clamp", Self::Clamp)];
+
     /// A texel index folded into [0, n).
     #[inline]
     fn wrap(self, i: i32, n: i32) -> usize {
@@ -84,7 +109,55 @@ pub struct Bitmap {
     pub to_uv: UvTransform,
 }
 
+/// A string parameter whose values name the variants in `table`.
+fn named<T: Copy + PartialEq>(
+    params: &dyn PluginParams,
+    name: &'static str,
+    default: T,
+    table: &[(&'static str, T)],
+) -> Result<T> {
+    let names: Vec<&'static str> = table.iter().map(|(n, _)| *n).collect();
+    let default_name = table.iter().find(|(_, v)| *v == default).map_or(names[0], |(n, _)| *n);
+    let chosen = params.choice(name, default_name, &names)?;
+    Ok(table.iter().find(|(n, _)| *n == chosen).map_or(default, |(_, v)| *v))
+}
+
 impl Bitmap {
+    /// Reads the parameters of the table above and loads the image.
+    pub fn from_props(params: &mut dyn PluginParams) -> Result<Self> {
+        let to_uv = UvTransform::from_props(params)?;
+        let filter = named(params, "filter_type", FilterType::default(), &FilterType::NAMES)?;
+        let wrap = named(params, "wrap_mode", WrapMode::default(), &WrapMode::NAMES)?;
+        let raw = params.boolean("raw", RAW)?;
+        let format = params.choice("format", FORMAT, &["auto", "variant", "fp16"])?;
+        params.boolean("accel", ACCEL)?;
+        let (path, filename) = params.image_file()?;
+        let image = image_io::read_image(&path, !raw)
+            .map_err(|e| params.error(&format!("texture file '{filename}' ({}): {e}", path.display())))?;
+        let half = format == "fp16" || (format == "auto" && image.format == SampleFormat::U16);
+        let mut texels: Vec<Rgb> = image
+            .pixels
+            .iter()
+            .map(|p| {
+                if half {
+                    Rgb::new(round_to_f16(p[0]), round_to_f16(p[1]), round_to_f16(p[2]))
+                } else {
+                    Rgb::new(p[0] as f32, p[1] as f32, p[2] as f32)
+                }
+            })
+            .collect();
+        let (mut width, mut height) = (image.width, image.height);
+        if width < 2 || height < 2 {
+            params.warn(&format!("the image is {width}×{height}: up-sampled to at least 2×2 (as Mitsuba does)"));
+            let (w2, h2) = (width.max(2), height.max(2));
+            texels = (0..w2 * h2).map(|k| texels[(k / w2).min(height - 1) * width + (k % w2).min(width - 1)]).collect();
+            (width, height) = (w2, h2);
+        }
+        let mut bitmap = Bitmap::new(width as u32, height as u32, texels, filter, wrap);
+        bitmap.to_uv = to_uv;
+        Ok(bitmap)
+    }
+
     /// A texture from `width`·`height` row-major texels (row 0 at the top).
     /// Panics unless the sizes agree and both are at least 1.
     pub fn new(width: u32, height: u32, texels: Vec<Rgb>, filter: FilterType, wrap: WrapMode) -> Self {

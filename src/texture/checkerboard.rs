@@ -11,7 +11,9 @@
 
 use glam::Vec2;
 
+use crate::diagnostic::Result;
 use crate::math::Rgb;
+use crate::params::PluginParams;
 
 use super::UvTransform;
 
@@ -26,7 +28,23 @@ pub struct Checkerboard {
     pub to_uv: UvTransform,
 }
 
+impl Default for Checkerboard {
+    /// The defaults of the parameter table.
+    fn default() -> Self {
+        Self { color0: Rgb::splat(0.4), color1: Rgb::splat(0.2), to_uv: UvTransform::default() }
+    }
+}
+
 impl Checkerboard {
+    /// Reads the parameters of the table above.
+    pub fn from_props(params: &dyn PluginParams) -> Result<Self> {
+        let defaults = Self::default();
+        let to_uv = UvTransform::from_props(params)?;
+        let color0 = params.color_opt("color0")?.unwrap_or(defaults.color0);
+        let color1 = params.color_opt("color1")?.unwrap_or(defaults.color1);
+        Ok(Self { color0, color1, to_uv })
+    }
+
     /// The value at `uv`.
     #[inline]
     pub fn eval(&self, uv: Vec2) -> Rgb {
@@ -46,7 +64,7 @@ mod tests {
 
     #[test]
     fn squares_as_mitsuba_measures_them() {
-        let c = Checkerboard { color0: Rgb::splat(0.4), color1: Rgb::splat(0.2), to_uv: UvTransform::IDENTITY };
+        let c = Checkerboard::default();
         for (u, v, first) in [
             (0.25, 0.25, true),
             (0.75, 0.25, false),

@@ -13,7 +13,9 @@ pub use checkerboard::Checkerboard;
 
 use glam::Vec2;
 
+use crate::diagnostic::Result;
 use crate::math::Rgb;
+use crate::params::PluginParams;
 
 /// Mitsuba's `to_uv`: a 2D affine map applied to the surface uv before the
 /// lookup, uv′ = A·uv + b. From a 4×4 XML `<transform>` Mitsuba keeps rows
@@ -29,11 +31,31 @@ impl UvTransform {
     /// The identity.
     pub const IDENTITY: Self = Self { rows: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] };
 
+    /// The `to_uv` parameter (identity when absent): rows and columns 0, 1
+    /// and 3 of the 4×4 transform, as Mitsuba takes a 3×3 uv matrix from an
+    /// XML `<transform>`.
+    pub fn from_props(params: &dyn PluginParams) -> Result<Self> {
+        Ok(match params.transform_opt("to_uv")? {
+            None => Self::default(),
+            Some(m) => {
+                let e = |r: usize, c: usize| m.col(c)[r] as f32;
+                Self { rows: [[e(0, 0), e(0, 1), e(0, 3)], [e(1, 0), e(1, 1), e(1, 3)]] }
+            }
+        })
+    }
+
     /// uv′ = A·uv + b.
     #[inline]
     pub fn apply(&self, uv: Vec2) -> Vec2 {
         let [a, b] = self.rows;
         Vec2::new(a[0] * uv.x + a[1] * uv.y + a[2], b[0] * uv.x + b[1] * uv.y + b[2])
+    }
+}
+
+impl Default for UvTransform {
+    /// The identity.
+    fn default() -> Self {
+        Self::IDENTITY
     }
 }
 

@@ -1,0 +1,67 @@
+//! The interface through which a plugin (a BSDF, a texture, ...) reads its
+//! parameters: each plugin's `from_props` takes a [`PluginParams`], and the
+//! loader implements it over a parsed Mitsuba XML object (type checks, use
+//! tracking, file search paths, nested textures).
+//!
+//! It sits at the bottom of the layers (it needs only `math` and
+//! `diagnostic`), so a plugin reads its own parameters without depending
+//! upward on the loader, as pbrt-v4's `ParameterDictionary` sits in `util/`
+//! below its materials and textures.
+
+use std::path::PathBuf;
+
+use glam::DMat4;
+
+use crate::diagnostic::{Diagnostic, Location, Result};
+use crate::math::Rgb;
+
+/// A texture the loader built for a parameter slot (`<texture name=...>` or
+/// `<ref name=... id=...>`), as plain data: its index in the scene's texture
+/// table and the statistics a plugin needs at load time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureSlot {
+    /// Index into the scene's textures.
+    pub index: u32,
+    /// Smallest value per channel.
+    pub min: Rgb,
+    /// Largest value per channel.
+    pub max: Rgb,
+    /// Mean over the unit uv square.
+    pub mean: Rgb,
+    /// Where the texture is given.
+    pub location: Location,
+}
+
+/// A plugin's parameters. Every read marks the parameter as known and used,
+/// so the loader rejects the ones no plugin asked for.
+pub trait PluginParams {
+    /// `<tag type="...">` of the object, for messages.
+    fn describe(&self) -> String;
+    /// An error at the object's declaration, prefixed with [`Self::describe`].
+    fn error(&self, message: &str) -> Diagnostic;
+    /// A warning at the object's declaration.
+    fn warn(&mut self, message: &str);
+    /// A warning at `location`, prefixed with [`Self::describe`].
+    fn warn_at(&mut self, location: &Location, message: &str);
+    /// True when the parameter is given as a value (not as a nested object).
+    fn has(&self, name: &'static str) -> bool;
+    /// A finite float (integers accepted) with a default.
+    fn float(&self, name: &'static str, default: f64) -> Result<f64>;
+    /// A boolean with a default.
+    fn boolean(&self, name: &'static str, default: bool) -> Result<bool>;
+    /// A string that must be one of `choices` (case-insensitive), lowercased.
+    fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String>;
+    /// A color (`<rgb>` or a gray `<float>`) with finite channels, if given.
+    fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>>;
+    /// A constant reflectance in [0, 1] per channel, with a default.
+    fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb>;
+    /// A `<transform>` with finite entries, if given.
+    fn transform_opt(&self, name: &'static str) -> Result<Option<DMat4>>;
+    /// The texture nested or referenced in the slot `name`, built (once) by
+    /// the loader; `None` when the slot is empty. A slot holding anything
+    /// but a texture is an error.
+    fn texture(&mut self, name: &'static str) -> Result<Option<TextureSlot>>;
+    /// The required `filename` of an image, resolved along the scene's
+    /// search paths: (the path found, the name as given).
+    fn image_file(&self) -> Result<(PathBuf, String)>;
+}
