@@ -65,3 +65,66 @@ pub trait PluginParams {
     /// search paths: (the path found, the name as given).
     fn image_file(&self) -> Result<(PathBuf, String)>;
 }
+
+/// Parameters given in code, for the plugins' unit tests: floats and colors
+/// by name, everything else at its default; warnings are collected.
+#[cfg(test)]
+#[derive(Default)]
+pub(crate) struct TestParams {
+    /// `<float>` values.
+    pub floats: Vec<(&'static str, f64)>,
+    /// `<rgb>` values.
+    pub colors: Vec<(&'static str, Rgb)>,
+    /// Warnings given.
+    pub warnings: Vec<String>,
+}
+
+#[cfg(test)]
+impl TestParams {
+    fn find<T: Copy>(values: &[(&'static str, T)], name: &str) -> Option<T> {
+        values.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+    }
+}
+
+#[cfg(test)]
+impl PluginParams for TestParams {
+    fn describe(&self) -> String {
+        "<test>".to_string()
+    }
+    fn error(&self, message: &str) -> Diagnostic {
+        Diagnostic::new(format!("{}: {message}", self.describe()))
+    }
+    fn warn(&mut self, message: &str) {
+        self.warnings.push(message.to_string());
+    }
+    fn warn_at(&mut self, _location: &Location, message: &str) {
+        self.warnings.push(message.to_string());
+    }
+    fn has(&self, name: &'static str) -> bool {
+        Self::find(&self.floats, name).is_some() || Self::find(&self.colors, name).is_some()
+    }
+    fn float(&self, name: &'static str, default: f64) -> Result<f64> {
+        Ok(Self::find(&self.floats, name).unwrap_or(default))
+    }
+    fn boolean(&self, _name: &'static str, default: bool) -> Result<bool> {
+        Ok(default)
+    }
+    fn choice(&self, _name: &'static str, default: &'static str, _choices: &[&'static str]) -> Result<String> {
+        Ok(default.to_string())
+    }
+    fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        Ok(Self::find(&self.colors, name))
+    }
+    fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
+        Ok(Self::find(&self.colors, name).unwrap_or(default))
+    }
+    fn transform_opt(&self, _name: &'static str) -> Result<Option<DMat4>> {
+        Ok(None)
+    }
+    fn texture(&mut self, _name: &'static str) -> Result<Option<TextureSlot>> {
+        Ok(None)
+    }
+    fn image_file(&self) -> Result<(PathBuf, String)> {
+        Err(self.error("no files in unit tests"))
+    }
+}

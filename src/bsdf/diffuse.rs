@@ -102,6 +102,8 @@ mod tests {
 
     use super::super::local_direction as local;
     use super::*;
+    use crate::bsdf::{Bsdf, Material};
+    use crate::params::TestParams;
     use crate::stats::chi2::{chi2_test_directions, sidak};
 
     /// Overall false-failure rate of the chi-square tests below (Šidák
@@ -133,5 +135,27 @@ mod tests {
                 assert_eq!(f, diffuse.eval(wi, s.wo));
             }
         }
+    }
+
+    /// The default, a given value, and the ambient reflectance that follows
+    /// the diffuse one unless given.
+    #[test]
+    fn from_props_defaults_and_ambient() {
+        let mut textures = MaterialTextures::default();
+        let mut params = TestParams::default();
+        let d = Diffuse::from_props(&mut params, &mut textures).unwrap();
+        assert_eq!(d, Diffuse::default());
+        let m = Material::from_props(&mut params, Bsdf::Diffuse(d), false, &mut textures).unwrap();
+        assert_eq!(m.ambient, Rgb::splat(0.5));
+
+        let mut params = TestParams {
+            colors: vec![("reflectance", Rgb::new(0.1, 0.2, 0.3)), ("ambient_reflectance", Rgb::splat(0.05))],
+            ..Default::default()
+        };
+        let d = Diffuse::from_props(&mut params, &mut textures).unwrap();
+        assert_eq!(d.reflectance, Rgb::new(0.1, 0.2, 0.3));
+        let m = Material::from_props(&mut params, Bsdf::Diffuse(d), true, &mut textures).unwrap();
+        assert_eq!((m.ambient, m.two_sided), (Rgb::splat(0.05), true));
+        assert_eq!(textures, MaterialTextures::default());
     }
 }

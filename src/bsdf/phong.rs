@@ -256,6 +256,7 @@ mod tests {
 
     use super::super::local_direction as local;
     use super::*;
+    use crate::params::TestParams;
     use crate::sampling::Pcg32;
     use crate::stats::chi2::{chi2_test_mapped, sidak, LobeMap};
 
@@ -409,5 +410,33 @@ mod tests {
             77,
         );
         assert!(r.p_value < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn from_props_defaults_energy_rule_and_bad_exponent() {
+        let mut textures = MaterialTextures::default();
+        let mut params = TestParams::default();
+        assert_eq!(Phong::from_props(&mut params, &mut textures).unwrap(), Phong::default());
+        assert!(params.warnings.is_empty() && textures == MaterialTextures::default());
+
+        let (kd, ks) = (Rgb::new(0.8, 0.2, 0.1), Rgb::new(0.6, 0.3, 0.1));
+        let mut params = TestParams {
+            colors: vec![("diffuse_reflectance", kd), ("specular_reflectance", ks)],
+            floats: vec![("exponent", 7.0)],
+            ..Default::default()
+        };
+        let phong = Phong::from_props(&mut params, &mut textures).unwrap();
+        assert!((phong.diffuse + phong.specular).max_element() <= 1.0 + 1e-6);
+        let scale = Rgb::new(1.0 / (kd.x + ks.x), 1.0, 1.0);
+        assert_eq!(phong, Phong::new(kd * scale, ks * scale, 7.0));
+        assert_eq!(params.warnings.len(), 1);
+        assert!(params.warnings[0].contains("exceeds 1"), "{:?}", params.warnings);
+        assert_eq!(energy_conserving(phong.diffuse * 0.5, phong.specular), None);
+
+        for bad in [-1.0, 1e39] {
+            let mut params = TestParams { floats: vec![("exponent", bad)], ..Default::default() };
+            let e = Phong::from_props(&mut params, &mut textures).unwrap_err().to_string();
+            assert!(e.contains("'exponent' must be finite and ≥ 0"), "{e}");
+        }
     }
 }

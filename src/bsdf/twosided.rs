@@ -53,32 +53,30 @@ impl Material {
     fn mirrored(&self, wi: Vec3) -> bool {
         self.two_sided && wi.z < 0.0
     }
+
+    /// `f(wi, wo)` of the inner BSDF, on the mirrored pair when mirrored.
+    #[inline]
+    fn query<T>(&self, wi: Vec3, wo: Vec3, f: impl FnOnce(Vec3, Vec3) -> T) -> T {
+        if self.mirrored(wi) {
+            f(flip_z(wi), flip_z(wo))
+        } else {
+            f(wi, wo)
+        }
+    }
 }
 
 impl BsdfModel for Material {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
-        if self.mirrored(wi) {
-            self.bsdf.eval(flip_z(wi), flip_z(wo))
-        } else {
-            self.bsdf.eval(wi, wo)
-        }
+        self.query(wi, wo, |wi, wo| self.bsdf.eval(wi, wo))
     }
     #[inline]
     fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
-        if self.mirrored(wi) {
-            self.bsdf.pdf(flip_z(wi), flip_z(wo))
-        } else {
-            self.bsdf.pdf(wi, wo)
-        }
+        self.query(wi, wo, |wi, wo| self.bsdf.pdf(wi, wo))
     }
     #[inline]
     fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
-        if self.mirrored(wi) {
-            self.bsdf.eval_pdf(flip_z(wi), flip_z(wo))
-        } else {
-            self.bsdf.eval_pdf(wi, wo)
-        }
+        self.query(wi, wo, |wi, wo| self.bsdf.eval_pdf(wi, wo))
     }
     #[inline]
     fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {

@@ -61,6 +61,15 @@ impl Checkerboard {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::TestParams;
+
+    #[test]
+    fn from_props_defaults_and_colors() {
+        assert_eq!(Checkerboard::from_props(&TestParams::default()).unwrap(), Checkerboard::default());
+        let params = TestParams { colors: vec![("color1", Rgb::new(1.0, 0.0, 2.0))], ..Default::default() };
+        let c = Checkerboard::from_props(&params).unwrap();
+        assert_eq!((c.color0, c.color1), (Rgb::splat(0.4), Rgb::new(1.0, 0.0, 2.0)));
+    }
 
     #[test]
     fn squares_as_mitsuba_measures_them() {
