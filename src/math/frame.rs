@@ -1,6 +1,49 @@
-//! Orthonormal frames: the local shading frame in which BSDFs work (z = normal).
+//! Orthonormal frames: the local shading frame in which BSDFs work (z = normal),
+//! and the one orthonormal-basis construction that both [`Frame`] (f32, on the
+//! render path) and the scene loader's `lookat` (f64) use.
+
+use std::ops::{Add, Div, Mul, Neg};
 
 use glam::Vec3;
+
+/// The scalar arithmetic [`orthonormal_basis`] needs: `f32` and `f64`.
+pub trait BasisScalar:
+    Copy + Add<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+{
+    /// 1.
+    const ONE: Self;
+}
+
+impl BasisScalar for f32 {
+    const ONE: Self = 1.0;
+}
+
+impl BasisScalar for f64 {
+    const ONE: Self = 1.0;
+}
+
+/// Two unit tangents `(s, t)` completing the unit vector `n` to a
+/// right-handed orthonormal basis `(s, t, n)` (Duff et al. 2017, "Building an
+/// orthonormal basis, revisited"; Mitsuba's `coordinate_system`):
+///
+/// ```text
+/// a = -1 / (σ + n_z),  b = n_x n_y a
+/// s = (1 + σ n_x² a,  σ b,  -σ n_x)
+/// t = (b,  σ + n_y² a,  -n_y)
+/// ```
+///
+/// `sign` is σ = ±1, the sign given to `n_z`. Callers choose it, because the
+/// two users differ exactly at `n_z = -0`: [`Frame::from_normal`] takes the
+/// sign bit (`copysign`, so -0 gives -1) and the loader's `lookat` takes
+/// `n_z >= 0` (so -0 gives +1). Everything else is the same computation, to the
+/// bit, for both precisions.
+#[inline(always)]
+pub fn orthonormal_basis<T: BasisScalar>(n: [T; 3], sign: T) -> ([T; 3], [T; 3]) {
+    let [x, y, z] = n;
+    let a = -T::ONE / (sign + z);
+    let b = x * y * a;
+    ([T::ONE + sign * x * x * a, sign * b, -sign * x], [b, sign + y * y * a, -y])
+}
 
 /// An orthonormal basis (s, t, n). Local coordinates: x along `s`, y along `t`,
 /// z along `n`; `cos θ` of a local direction is its z.
@@ -15,16 +58,13 @@ pub struct Frame {
 }
 
 impl Frame {
-    /// A frame around the unit vector `n`, branchless and continuous except at
-    /// n.z = 0⁻ (Duff et al. 2017, "Building an orthonormal basis, revisited").
+    /// A frame around the unit vector `n` by [`orthonormal_basis`] with the
+    /// sign of `n.z` taken from its sign bit: branchless and continuous except
+    /// at n.z = 0⁻.
     #[inline]
     pub fn from_normal(n: Vec3) -> Self {
-        let sign = 1.0f32.copysign(n.z);
-        let a = -1.0 / (sign + n.z);
-        let b = n.x * n.y * a;
-        let s = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
-        let t = Vec3::new(b, sign + n.y * n.y * a, -n.y);
-        Self { s, t, n }
+        let (s, t) = orthonormal_basis(n.to_array(), 1.0f32.copysign(n.z));
+        Self { s: Vec3::from_array(s), t: Vec3::from_array(t), n }
     }
 
     /// World direction → local coordinates.
@@ -57,5 +97,14 @@ mod tests {
             let v = Vec3::new(0.2, 0.7, -0.1);
             assert!((f.to_world(f.to_local(v)) - v).length() < 1e-6);
         }
+    }
+
+    #[test]
+    fn negative_zero_takes_the_sign_bit() {
+        // n.z = -0 builds the frame of σ = -1 (coordinate_system takes +1).
+        let minus = Frame::from_normal(Vec3::new(1.0, 0.0, -0.0));
+        let plus = Frame::from_normal(Vec3::X);
+        assert_eq!((minus.t.y, plus.t.y), (-1.0, 1.0));
+        assert!((minus.s.cross(minus.t) - Vec3::X).length() < 1e-6, "still right-handed");
     }
 }

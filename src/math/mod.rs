@@ -1,11 +1,12 @@
-//! The bottom layer: vectors, frames, rays, colors and robust floating point helpers.
+//! The bottom layer: vectors, frames, transforms, rays, colors and robust floating point helpers.
 
 mod float;
 mod frame;
 mod ray;
+pub mod transform;
 
 pub use float::{difference_of_products, gamma, next_float_down, next_float_up, offset_ray_origin, round_to_f16};
-pub use frame::Frame;
+pub use frame::{orthonormal_basis, BasisScalar, Frame};
 pub use ray::Ray;
 
 pub use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
