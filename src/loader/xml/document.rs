@@ -206,22 +206,24 @@ mod tests {
 
     #[test]
     fn error_xml_syntax() {
-        let e = fails("<scene version=\"3.0.0\">\n  <shape type=\"sphere\">\n</scene>\n");
-        assert_err(&e, 3, &["XML syntax error"]);
+        let e = fails_at("<scene version=\"3.0.0\">\n  <shape type=\"sphere\">\n</scene>\n", 3, &["XML syntax error"]);
         assert!(!e.message.contains(" at 3:"), "{e}");
-        let e = fails("<scene version=\"3.0.0\">\n<float name=\"a\" value=\"1\" value=\"2\"/>\n</scene>");
-        assert_err(&e, 2, &["XML syntax error"]);
+        fails_at(
+            "<scene version=\"3.0.0\">\n<float name=\"a\" value=\"1\" value=\"2\"/>\n</scene>",
+            2,
+            &["XML syntax error"],
+        );
     }
 
     #[test]
     fn error_unexpected_attribute_text_and_children() {
-        let e = fails(&scene("<float name=\"x\" value=\"1\" units=\"cm\"/>"));
-        assert_err(&e, 2, &["unexpected attribute 'units'"]);
-        let e = fails(&scene("<shape type=\"s\">\n  hello\n</shape>"));
-        assert_err(&e, 2, &["unexpected text 'hello'"]);
-        let e = fails(&scene("<float name=\"x\" value=\"1\">\n<float name=\"y\" value=\"2\"/></float>"));
-        assert_err(&e, 3, &["cannot occur inside <float name=\"x\">"]);
-        let e = fails(&scene("<shape type=\"s\" name=\"_x\"/>"));
-        assert_err(&e, 2, &["leading underscores"]);
+        scene_fails_at("<float name=\"x\" value=\"1\" units=\"cm\"/>", 2, &["unexpected attribute 'units'"]);
+        scene_fails_at("<shape type=\"s\">\n  hello\n</shape>", 2, &["unexpected text 'hello'"]);
+        scene_fails_at(
+            "<float name=\"x\" value=\"1\">\n<float name=\"y\" value=\"2\"/></float>",
+            3,
+            &["cannot occur inside <float name=\"x\">"],
+        );
+        scene_fails_at("<shape type=\"s\" name=\"_x\"/>", 2, &["leading underscores"]);
     }
 }

@@ -211,10 +211,7 @@ mod tests {
     fn parse_file_reads_and_reports_missing_files() {
         let dir = TempDir::new("file");
         let path = dir.write("scene.xml", &scene("<integrator type=\"path\"/>"));
-        let t = match parse_file(&path, &[]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = file_ok(&path);
         assert_eq!(t.root.children[0].object.plugin_type, "path");
         assert_eq!(t.root.location.file, path);
         assert_eq!(*t.root.search_paths, vec![dir.0.clone()]);
@@ -238,19 +235,14 @@ mod tests {
         );
         dir.write("parts/mesh.obj", "");
         dir.write("parts/single.xml", r#"<emitter type="constant" version="3.0.0"/>"#);
-        let main = dir.write(
+        let main = dir.write_scene(
             "main.xml",
-            &scene(
-                r#"<integrator type="path"/>
+            r#"<integrator type="path"/>
 <include filename="parts/inc.xml"/>
 <include filename="parts/single.xml"/>
 <shape type="sphere"><ref id="shared"/></shape>"#,
-            ),
         );
-        let t = match parse_file(&main, &[]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = file_ok(&main);
         let tags: Vec<&str> = t.root.children.iter().map(|c| c.object.plugin_type.as_str()).collect();
         assert_eq!(tags, ["path", "diffuse", "obj", "constant", "sphere"]);
         let mesh = &t.root.children[2].object;
@@ -274,8 +266,11 @@ mod tests {
 
     #[test]
     fn error_missing_include() {
-        let e = fails(&scene("<shape type=\"s\"/>\n<include filename=\"missing.xml\"/>"));
-        assert_err(&e, 3, &["<include filename=\"missing.xml\">", "not found"]);
+        scene_fails_at(
+            "<shape type=\"s\"/>\n<include filename=\"missing.xml\"/>",
+            3,
+            &["<include filename=\"missing.xml\">", "not found"],
+        );
     }
 
     #[test]
@@ -296,14 +291,12 @@ mod tests {
     fn repeated_non_recursive_include_is_fine() {
         let dir = TempDir::new("repeat");
         dir.write("leaf.xml", &scene("<float name=\"x\" value=\"1\"/>"));
-        let main = dir.write(
+        let include = "<include filename=\"leaf.xml\"/>";
+        let main = dir.write_scene(
             "main.xml",
-            &scene("<shape type=\"a\"><include filename=\"leaf.xml\"/></shape><shape type=\"b\"><include filename=\"leaf.xml\"/></shape>"),
+            &format!("<shape type=\"a\">{include}</shape><shape type=\"b\">{include}</shape>"),
         );
-        let t = match parse_file(&main, &[]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = file_ok(&main);
         for c in &t.root.children {
             assert_eq!(prop(&c.object, "x"), &Value::Float(1.0));
         }
@@ -316,20 +309,15 @@ mod tests {
         let more = dir.mkdir("more");
         dir.write("textures/wood.png", "");
         dir.write("textures/inc.xml", &scene("<shape type=\"inc\"/>"));
-        let main = dir.write(
+        let main = dir.write_scene(
             "main.xml",
-            &scene(
-                r#"<shape type="before"/>
+            r#"<shape type="before"/>
 <path value="textures"/>
 <include filename="inc.xml"/>
 <path value="more"/>
 <shape type="after"/>"#,
-            ),
         );
-        let t = match parse_file(&main, &[]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = file_ok(&main);
         let c = &t.root.children;
         let expected = vec![dir.0.clone(), more.clone(), textures.clone()];
         assert_eq!(*c[0].object.search_paths, expected);
@@ -344,9 +332,11 @@ mod tests {
 
     #[test]
     fn error_bad_path() {
-        let e = fails(&scene("\n<path value=\"no/such/dir\"/>"));
-        assert_err(&e, 3, &["directory 'no/such/dir' not found"]);
-        let e = fails(&scene("<shape type=\"s\">\n<path value=\".\"/></shape>"));
-        assert_err(&e, 3, &["only occur directly inside the root <scene>"]);
+        scene_fails_at("\n<path value=\"no/such/dir\"/>", 3, &["directory 'no/such/dir' not found"]);
+        scene_fails_at(
+            "<shape type=\"s\">\n<path value=\".\"/></shape>",
+            3,
+            &["only occur directly inside the root <scene>"],
+        );
     }
 }

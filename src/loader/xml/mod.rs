@@ -69,6 +69,20 @@
 //! (counting `<include>`s); object graphs (counting references) are at most
 //! [`MAX_OBJECT_DEPTH`] deep; an attribute value after substitution is at
 //! most [`MAX_ATTRIBUTE_BYTES`].
+//!
+//! # Files
+//!
+//! | file | what |
+//! | --- | --- |
+//! | `tree.rs` | the result: [`SceneTree`], [`SceneObject`], [`Child`], [`Property`], [`Value`] |
+//! | `parser.rs` | the walk over the document: objects, properties, the element dispatch |
+//! | `document.rs` | one XML file: roxmltree parsing, locations, attributes and their checks, messages |
+//! | `variables.rs` | `$name` variables: overrides, `<default>`, substitution |
+//! | `values.rs` | property values (`integer` ... `vector`) and number lists |
+//! | `transform.rs` | `<transform>` and its operations (the matrices are [`crate::math::transform`]'s) |
+//! | `includes.rs` | reading files, `<include>`, `<path>`, search paths |
+//! | `references.rs` | ids, `<ref>`, `<alias>`, resolving references into the tree |
+//! | `test_support.rs` | helpers for the unit tests at the bottom of each file |
 
 mod document;
 mod includes;

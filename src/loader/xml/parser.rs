@@ -232,7 +232,11 @@ impl Parser {
             return container.add_property(file, node, name, value);
         }
         match tag {
-            "ref" => self.parse_ref(file, node, &attrs, container),
+            "ref" => {
+                let id = self.parse_ref(file, node, &attrs)?;
+                let name = slot_name(file, node, &attrs)?;
+                container.add_child(file, node, name, Target::Ref(id))
+            }
             "alias" => self.parse_alias(file, node, &attrs),
             "default" => self.variables.parse_default(file, node, &attrs),
             "path" => self.parse_path(file, node, &attrs, container),
@@ -417,49 +421,55 @@ mod tests {
 
     #[test]
     fn version_is_required_and_checked() {
-        let e = fails("<scene>\n</scene>");
-        assert_err(&e, 1, &["missing required attribute 'version'"]);
-        let e = fails("<scene version=\"3.0\">\n</scene>");
-        assert_err(&e, 1, &["could not parse version number '3.0'"]);
-        let e = fails("\n<shape type=\"sphere\" version=\"3.0.0\"/>");
-        assert_err(&e, 2, &["root element must be <scene"]);
+        let cases = [
+            ("<scene>\n</scene>", 1, "missing required attribute 'version'"),
+            ("<scene version=\"3.0\">\n</scene>", 1, "could not parse version number '3.0'"),
+            ("\n<shape type=\"sphere\" version=\"3.0.0\"/>", 2, "root element must be <scene"),
+        ];
+        for (text, line, message) in cases {
+            fails_at(text, line, &[message]);
+        }
     }
 
     #[test]
     fn error_unknown_tag() {
-        let e = fails(&scene("<shape type=\"s\">\n  <colour name=\"x\" value=\"1\"/>\n</shape>"));
-        assert_err(&e, 3, &["unknown tag <colour>", "integrator", "spectrum", "alias"]);
-        let e = fails(&scene("<scene version=\"3.0.0\"/>"));
-        assert_err(&e, 2, &["root element"]);
+        scene_fails_at(
+            "<shape type=\"s\">\n  <colour name=\"x\" value=\"1\"/>\n</shape>",
+            3,
+            &["unknown tag <colour>", "integrator", "spectrum", "alias"],
+        );
+        scene_fails_at("<scene version=\"3.0.0\"/>", 2, &["root element"]);
     }
 
     #[test]
     fn error_missing_type() {
-        let e = fails(&scene("\n<shape id=\"x\">\n</shape>"));
-        assert_err(&e, 3, &["<shape id=\"x\">", "missing required attribute 'type'"]);
+        scene_fails_at("\n<shape id=\"x\">\n</shape>", 3, &["<shape id=\"x\">", "missing required attribute 'type'"]);
     }
 
     #[test]
     fn error_missing_name_or_value() {
-        let e = fails(&scene("<float value=\"1\"/>"));
-        assert_err(&e, 2, &["missing required attribute 'name'"]);
-        let e = fails(&scene("<string name=\"s\"/>"));
-        assert_err(&e, 2, &["missing required attribute 'value'"]);
-        let e = fails(&scene("<default name=\"s\"/>"));
-        assert_err(&e, 2, &["missing required attribute 'value'"]);
+        for (body, attribute) in [
+            ("<float value=\"1\"/>", "'name'"),
+            ("<string name=\"s\"/>", "'value'"),
+            ("<default name=\"s\"/>", "'value'"),
+        ] {
+            scene_fails_at(body, 2, &["missing required attribute", attribute]);
+        }
     }
 
     #[test]
     fn error_duplicate_property() {
-        let e = fails(&scene(
-            "<bsdf type=\"diffuse\">\n<float name=\"alpha\" value=\"1\"/>\n<float name=\"alpha\" value=\"2\"/>\n</bsdf>",
-        ));
-        assert_err(&e, 4, &["property 'alpha' was specified multiple times", "mem/test.xml:3:1"]);
+        let alpha_twice = r#"<bsdf type="diffuse">
+<float name="alpha" value="1"/>
+<float name="alpha" value="2"/>
+</bsdf>"#;
+        scene_fails_at(alpha_twice, 4, &["property 'alpha' was specified multiple times", "mem/test.xml:3:1"]);
         // Named children share the namespace with properties.
-        let e = fails(&scene(
-            "<bsdf type=\"diffuse\">\n<rgb name=\"reflectance\" value=\"1\"/>\n<texture name=\"reflectance\" type=\"bitmap\"/>\n</bsdf>",
-        ));
-        assert_err(&e, 4, &["property 'reflectance' was specified multiple times"]);
+        let slot_twice = r#"<bsdf type="diffuse">
+<rgb name="reflectance" value="1"/>
+<texture name="reflectance" type="bitmap"/>
+</bsdf>"#;
+        scene_fails_at(slot_twice, 4, &["property 'reflectance' was specified multiple times"]);
     }
 
     #[test]

@@ -9,9 +9,9 @@ use roxmltree::Node;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 
-use super::document::{check_allowed, check_leaf, require, slot_name, Attrs, FileContext};
+use super::document::{check_allowed, check_leaf, require, Attrs, FileContext};
 use super::includes::search_order;
-use super::parser::{Container, Parser};
+use super::parser::Parser;
 use super::{Child, Property, SceneObject, MAX_OBJECT_DEPTH};
 
 /// An object as parsed, before references are resolved.
@@ -88,21 +88,12 @@ impl Parser {
         Ok(Some(id.to_string()))
     }
 
-    /// `<ref id=".." name=".."/>`: a child slot filled by the object `id`.
-    pub(super) fn parse_ref(
-        &mut self,
-        file: &FileContext,
-        node: Node<'_, '_>,
-        attrs: &Attrs,
-        container: &mut Container,
-    ) -> Result<()> {
+    /// `<ref id=".." name=".."/>`, a child slot filled by the object `id`:
+    /// checks the element and returns the id.
+    pub(super) fn parse_ref(&mut self, file: &FileContext, node: Node<'_, '_>, attrs: &Attrs) -> Result<String> {
         check_allowed(file, node, attrs, &["id", "name"])?;
         check_leaf(file, node)?;
-        let Some(id) = self.id_attr(file, node, attrs)? else {
-            return Err(file.err(node, "missing required attribute 'id'"));
-        };
-        let name = slot_name(file, node, attrs)?;
-        container.add_child(file, node, name, Target::Ref(id))
+        self.id_attr(file, node, attrs)?.ok_or_else(|| file.err(node, "missing required attribute 'id'"))
     }
 
     /// `<alias id="a" as="b"/>`: `b` names the (already declared) object `a`.
@@ -265,40 +256,42 @@ mod tests {
 
     #[test]
     fn error_unknown_ref() {
-        let e = fails(&scene(
+        scene_fails_at(
             r#"<shape type="a">
 
   <ref id="nothing"/>
 </shape>"#,
-        ));
-        assert_err(&e, 4, &["unknown id 'nothing'"]);
+            4,
+            &["unknown id 'nothing'"],
+        );
     }
 
     #[test]
     fn error_duplicate_id() {
-        let e = fails(&scene(
+        scene_fails_at(
             r#"<bsdf type="diffuse" id="m"/>
 <shape type="a">
   <bsdf type="conductor" id="m"/>
 </shape>"#,
-        ));
-        assert_err(&e, 4, &["duplicate id 'm'", "mem/test.xml:2:1"]);
+            4,
+            &["duplicate id 'm'", "mem/test.xml:2:1"],
+        );
     }
 
     #[test]
     fn error_reference_cycle() {
-        let e = fails(&scene(
+        scene_fails_at(
             r#"<bsdf type="blend" id="a">
   <bsdf type="twosided" id="b"><ref id="a"/></bsdf>
 </bsdf>"#,
-        ));
-        assert_err(&e, 3, &["reference cycle"]);
+            3,
+            &["reference cycle"],
+        );
     }
 
     #[test]
     fn error_alias_unknown() {
-        let e = fails(&scene("\n<alias id=\"x\" as=\"y\"/>"));
-        assert_err(&e, 3, &["unknown id 'x'"]);
+        scene_fails_at("\n<alias id=\"x\" as=\"y\"/>", 3, &["unknown id 'x'"]);
     }
 
     #[test]

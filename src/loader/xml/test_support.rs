@@ -26,11 +26,24 @@ pub(super) fn scene(body: &str) -> String {
     format!("<scene version=\"3.0.0\">\n{body}\n</scene>\n")
 }
 
-pub(super) fn ok(text: &str) -> SceneTree {
-    match parse(text) {
+/// The tree, or a panic naming the error.
+pub(super) fn expect_tree(result: Result<SceneTree>) -> SceneTree {
+    match result {
         Ok(t) => t,
         Err(e) => panic!("unexpected error: {e}"),
     }
+}
+
+pub(super) fn ok(text: &str) -> SceneTree {
+    expect_tree(parse(text))
+}
+
+pub(super) fn ok_with(text: &str, overrides: &[(&str, &str)]) -> SceneTree {
+    expect_tree(parse_with(text, overrides))
+}
+
+pub(super) fn file_ok(path: &Path) -> SceneTree {
+    expect_tree(parse_file(path, &[]))
 }
 
 pub(super) fn fails(text: &str) -> Diagnostic {
@@ -101,6 +114,11 @@ impl TempDir {
         p
     }
 
+    /// Writes `scene(body)` to `rel`.
+    pub(super) fn write_scene(&self, rel: &str, body: &str) -> PathBuf {
+        self.write(rel, &scene(body))
+    }
+
     pub(super) fn mkdir(&self, rel: &str) -> PathBuf {
         let p = self.0.join(rel);
         fs::create_dir_all(&p).expect("create dir");
@@ -112,4 +130,28 @@ impl Drop for TempDir {
     fn drop(&mut self) {
         let _ = fs::remove_dir_all(&self.0);
     }
+}
+
+/// Parses `text`, expecting an error at `line` (1-based) whose message
+/// contains all of `needles`; returns the error.
+pub(super) fn fails_at(text: &str, line: u32, needles: &[&str]) -> Diagnostic {
+    let e = fails(text);
+    assert_err(&e, line, needles);
+    e
+}
+
+/// [`fails_at`] for `body` inside a `<scene version="3.0.0">` whose first
+/// line is line 1 (so `body` starts on line 2).
+pub(super) fn scene_fails_at(body: &str, line: u32, needles: &[&str]) -> Diagnostic {
+    fails_at(&scene(body), line, needles)
+}
+
+/// [`fails_at`] for the transform operations `text_ops` (see [`transform_of`]).
+pub(super) fn transform_fails_at(text_ops: &str, line: u32, needles: &[&str]) -> Diagnostic {
+    let e = match transform_of(text_ops) {
+        Ok(m) => panic!("expected an error for {text_ops}, got {m:?}"),
+        Err(e) => e,
+    };
+    assert_err(&e, line, needles);
+    e
 }

@@ -163,39 +163,46 @@ mod tests {
 
     #[test]
     fn error_zero_rotation_axis() {
-        let e = transform_of("\n<rotate x=\"0\" y=\"0\" z=\"0\" angle=\"30\"/>").expect_err("zero axis");
-        assert_err(&e, 3, &["<rotate>", "rotation axis is zero"]);
-        let e = transform_of(r#"<rotate angle="30"/>"#).expect_err("no axis");
-        assert_err(&e, 2, &["rotation axis is zero"]);
+        transform_fails_at(
+            "\n<rotate x=\"0\" y=\"0\" z=\"0\" angle=\"30\"/>",
+            3,
+            &["<rotate>", "rotation axis is zero"],
+        );
+        transform_fails_at(r#"<rotate angle="30"/>"#, 2, &["rotation axis is zero"]);
     }
 
     #[test]
     fn error_degenerate_lookat() {
-        let e = transform_of("\n\n<lookat origin=\"1,1,1\" target=\"1,1,1\"/>").expect_err("coincide");
-        assert_err(&e, 4, &["degenerate lookat", "coincide"]);
-        let e = transform_of(r#"<lookat origin="0,0,0" target="0,5,0" up="0,1,0"/>"#).expect_err("parallel");
-        assert_err(&e, 2, &["degenerate lookat", "parallel"]);
+        transform_fails_at("\n\n<lookat origin=\"1,1,1\" target=\"1,1,1\"/>", 4, &["degenerate lookat", "coincide"]);
+        transform_fails_at(
+            r#"<lookat origin="0,0,0" target="0,5,0" up="0,1,0"/>"#,
+            2,
+            &["degenerate lookat", "parallel"],
+        );
     }
 
     #[test]
     fn error_bad_transform_ops() {
-        let e = transform_of(r#"<matrix value="1 2 3"/>"#).expect_err("count");
-        assert_err(&e, 2, &["<matrix>", "16 (4x4) or 9 (3x3)", "got 3"]);
-        let e = transform_of(r#"<translate x="1" y="q"/>"#).expect_err("number");
-        assert_err(&e, 2, &["<translate>", "attribute 'y'", "got 'q'"]);
-        let e = transform_of(r#"<translate value="1 2"/>"#).expect_err("count");
-        assert_err(&e, 2, &["expected 1 or 3 numbers", "got 2"]);
-        let e = transform_of(r#"<translate value="1" x="2"/>"#).expect_err("mix");
-        assert_err(&e, 2, &["cannot mix"]);
-        let e = transform_of(r#"<lookat origin="0 0" target="0 0 1"/>"#).expect_err("count");
-        assert_err(&e, 2, &["expected 3 numbers for attribute 'origin'"]);
-        let e = transform_of("\n<shear value=\"1\"/>").expect_err("unknown op");
-        assert_err(&e, 3, &["<shear> cannot occur inside a <transform>", "translate, rotate"]);
-        let e = transform_of(r#"<rotate z="1"/>"#).expect_err("angle");
-        assert_err(&e, 2, &["missing required attribute 'angle'"]);
-        let e = fails(&scene("<shape type=\"s\">\n<translate x=\"1\"/></shape>"));
-        assert_err(&e, 3, &["can only occur inside a <transform>"]);
-        let e = fails(&scene("<shape type=\"s\">\n<transform><scale value=\"2\"/></transform></shape>"));
-        assert_err(&e, 3, &["missing required attribute 'name'"]);
+        transform_fails_at(r#"<matrix value="1 2 3"/>"#, 2, &["<matrix>", "16 (4x4) or 9 (3x3)", "got 3"]);
+        transform_fails_at(r#"<translate x="1" y="q"/>"#, 2, &["<translate>", "attribute 'y'", "got 'q'"]);
+        transform_fails_at(r#"<translate value="1 2"/>"#, 2, &["expected 1 or 3 numbers", "got 2"]);
+        transform_fails_at(r#"<translate value="1" x="2"/>"#, 2, &["cannot mix"]);
+        transform_fails_at(
+            r#"<lookat origin="0 0" target="0 0 1"/>"#,
+            2,
+            &["expected 3 numbers for attribute 'origin'"],
+        );
+        transform_fails_at(
+            "\n<shear value=\"1\"/>",
+            3,
+            &["<shear> cannot occur inside a <transform>", "translate, rotate"],
+        );
+        transform_fails_at(r#"<rotate z="1"/>"#, 2, &["missing required attribute 'angle'"]);
+        scene_fails_at("<shape type=\"s\">\n<translate x=\"1\"/></shape>", 3, &["can only occur inside a <transform>"]);
+        scene_fails_at(
+            "<shape type=\"s\">\n<transform><scale value=\"2\"/></transform></shape>",
+            3,
+            &["missing required attribute 'name'"],
+        );
     }
 }

@@ -227,54 +227,54 @@ mod tests {
 
     #[test]
     fn error_bad_float() {
-        let e = fails(&scene("<sensor type=\"perspective\">\n  <float name=\"fov\" value=\"abc\"/>\n</sensor>"));
-        assert_err(
-            &e,
+        let e = scene_fails_at(
+            "<sensor type=\"perspective\">\n  <float name=\"fov\" value=\"abc\"/>\n</sensor>",
             3,
             &["<float name=\"fov\">", "expected a floating point number for attribute 'value', got 'abc'"],
         );
         assert_eq!(e.location.as_ref().map(|l| l.column), Some(3));
-        let e = fails(&scene("<float name=\"x\" value=\"1.5f\"/>"));
-        assert_err(&e, 2, &["got '1.5f'"]);
-        let e = fails(&scene("<float name=\"x\" value=\"nan\"/>"));
-        assert_err(&e, 2, &["got 'nan'"]);
+        scene_fails_at("<float name=\"x\" value=\"1.5f\"/>", 2, &["got '1.5f'"]);
+        scene_fails_at("<float name=\"x\" value=\"nan\"/>", 2, &["got 'nan'"]);
     }
 
     #[test]
     fn error_bad_integer() {
-        let e = fails(&scene("\n<integer name=\"max_depth\" value=\"3.5\"/>"));
-        assert_err(&e, 3, &["<integer name=\"max_depth\">", "expected an integer", "'3.5'"]);
+        scene_fails_at(
+            "\n<integer name=\"max_depth\" value=\"3.5\"/>",
+            3,
+            &["<integer name=\"max_depth\">", "expected an integer", "'3.5'"],
+        );
     }
 
     #[test]
     fn error_bad_boolean() {
-        let e = fails(&scene("<boolean name=\"b\" value=\"yes\"/>"));
-        assert_err(&e, 2, &["expected 'true' or 'false'", "'yes'"]);
+        scene_fails_at("<boolean name=\"b\" value=\"yes\"/>", 2, &["expected 'true' or 'false'", "'yes'"]);
     }
 
     #[test]
     fn error_bad_rgb_count() {
-        let e = fails(&scene("<bsdf type=\"diffuse\">\n<rgb name=\"reflectance\" value=\"0.1, 0.2\"/>\n</bsdf>"));
-        assert_err(&e, 3, &["<rgb name=\"reflectance\">", "expected 1 or 3 numbers", "got 2"]);
-        let e = fails(&scene("<rgb name=\"c\" value=\"0.1 x 0.3\"/>"));
-        assert_err(&e, 2, &["got 'x'"]);
+        scene_fails_at(
+            "<bsdf type=\"diffuse\">\n<rgb name=\"reflectance\" value=\"0.1, 0.2\"/>\n</bsdf>",
+            3,
+            &["<rgb name=\"reflectance\">", "expected 1 or 3 numbers", "got 2"],
+        );
+        scene_fails_at("<rgb name=\"c\" value=\"0.1 x 0.3\"/>", 2, &["got 'x'"]);
     }
 
     #[test]
     fn error_non_uniform_spectrum() {
-        let e = fails(&scene("<spectrum name=\"eta\" value=\"400:1.5, 700:1.4\"/>"));
-        assert_err(&e, 2, &["only uniform spectra are supported"]);
-        let e = fails(&scene("<spectrum name=\"eta\" filename=\"x.spd\"/>"));
-        assert_err(&e, 2, &["only uniform spectra are supported"]);
-        let e = fails(&scene("<spectrum name=\"r\" type=\"blackbody\"/>"));
-        assert_err(&e, 2, &["spectrum plugins"]);
+        scene_fails_at(
+            "<spectrum name=\"eta\" value=\"400:1.5, 700:1.4\"/>",
+            2,
+            &["only uniform spectra are supported"],
+        );
+        scene_fails_at("<spectrum name=\"eta\" filename=\"x.spd\"/>", 2, &["only uniform spectra are supported"]);
+        scene_fails_at("<spectrum name=\"r\" type=\"blackbody\"/>", 2, &["spectrum plugins"]);
     }
 
     #[test]
     fn error_point_mixing_and_missing() {
-        let e = fails(&scene("<point name=\"p\" value=\"1 2 3\" x=\"1\"/>"));
-        assert_err(&e, 2, &["cannot mix"]);
-        let e = fails(&scene("<vector name=\"v\"/>"));
-        assert_err(&e, 2, &["expected a 'value' attribute or 'x'/'y'/'z'"]);
+        scene_fails_at("<point name=\"p\" value=\"1 2 3\" x=\"1\"/>", 2, &["cannot mix"]);
+        scene_fails_at("<vector name=\"v\"/>", 2, &["expected a 'value' attribute or 'x'/'y'/'z'"]);
     }
 }

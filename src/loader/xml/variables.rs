@@ -160,10 +160,7 @@ mod tests {
 <film type="hdrfilm"><integer name="a" value="$spp2"/><integer name="b" value="$res"/>
 <string name="c" value="x$spp-$spp2$spp"/><string name="d" value="$free"/></film>"#,
         );
-        let t = match parse_with(&text, &[("free", "yes")]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = ok_with(&text, &[("free", "yes")]);
         assert!(t.warnings.is_empty(), "{:?}", t.warnings);
         let sampler = &t.root.children[0].object;
         assert_eq!(prop(sampler, "sample_count"), &Value::Integer(16));
@@ -174,10 +171,7 @@ mod tests {
         assert_eq!(prop(film, "d"), &Value::String("yes".into()));
 
         // An override wins over the <default>.
-        let t = match parse_with(&text, &[("spp", "64"), ("free", "no")]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = ok_with(&text, &[("spp", "64"), ("free", "no")]);
         assert_eq!(prop(&t.root.children[0].object, "sample_count"), &Value::Integer(64));
         assert_eq!(prop(&t.root.children[1].object, "c"), &Value::String("x64-9964".into()));
     }
@@ -201,39 +195,37 @@ mod tests {
 
     #[test]
     fn unused_override_warns() {
-        let t = match parse_with(&scene(""), &[("nope", "1")]) {
-            Ok(t) => t,
-            Err(e) => panic!("{e}"),
-        };
+        let t = ok_with(&scene(""), &[("nope", "1")]);
         assert_eq!(t.warnings.len(), 1);
         assert!(t.warnings[0].message.contains("'nope' is never used"));
     }
 
     #[test]
     fn error_undefined_variable() {
-        let e = fails(&scene(
+        let e = scene_fails_at(
             r#"<default name="sppx" value="1"/>
 <sampler type="independent">
     <integer name="sample_count" value="$spp"/>
 </sampler>"#,
-        ));
-        assert_err(&e, 4, &["undefined variable '$spp'", "'value'"]);
+            4,
+            &["undefined variable '$spp'", "'value'"],
+        );
         assert!(e.to_string().starts_with("mem/test.xml:4:5: "), "{e}");
     }
 
     #[test]
     fn error_default_after_use() {
-        let e = fails(&scene(
+        scene_fails_at(
             r#"<integer name="x" value="$n"/>
 <default name="n" value="1"/>"#,
-        ));
-        assert_err(&e, 2, &["undefined variable '$n'"]);
+            2,
+            &["undefined variable '$n'"],
+        );
     }
 
     #[test]
     fn error_stray_dollar() {
-        let e = fails(&scene(r#"<string name="x" value="5$"/>"#));
-        assert_err(&e, 2, &["stray '$'"]);
+        scene_fails_at(r#"<string name="x" value="5$"/>"#, 2, &["stray '$'"]);
     }
 
     #[test]
@@ -243,8 +235,7 @@ mod tests {
             "<default name=\"a\" value=\"{big}\"/>\n<string name=\"s\" value=\"{}\"/>",
             "$a".repeat(20)
         ));
-        let e = fails(&text);
-        assert_err(&e, 3, &["longer than"]);
+        fails_at(&text, 3, &["longer than"]);
     }
 
     #[test]
