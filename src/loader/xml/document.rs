@@ -17,11 +17,13 @@ pub(super) struct FileContext {
 }
 
 impl FileContext {
+    /// The context of the file `path` whose text is `text` (not yet upgraded).
     pub(super) fn new(path: &Path, text: &str) -> Self {
         let line_starts = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
         FileContext { path: path.to_path_buf(), line_starts, upgrade: false }
     }
 
+    /// Where `node` starts: line and column (in characters), both 1-based.
     pub(super) fn loc(&self, node: Node<'_, '_>) -> Location {
         let text = node.document().input_text();
         let pos = node.range().start;
@@ -55,15 +57,19 @@ impl FileContext {
 pub(super) struct Attrs(pub(super) Vec<(String, String)>);
 
 impl Attrs {
+    /// The value of attribute `key`.
     pub(super) fn get(&self, key: &str) -> Option<&str> {
         self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
     }
 
+    /// Whether attribute `key` is present.
     pub(super) fn has(&self, key: &str) -> bool {
         self.get(key).is_some()
     }
 }
 
+/// The roxmltree document of `text` (DTDs allowed); a syntax error names
+/// `path`, line and column.
 pub(super) fn parse_document<'i>(text: &'i str, path: &Path) -> Result<Document<'i>> {
     let options = ParsingOptions { allow_dtd: true, ..ParsingOptions::default() };
     Document::parse_with_options(text, options).map_err(|e| {
@@ -106,6 +112,7 @@ pub(super) fn shorten(s: &str) -> String {
     }
 }
 
+/// An error for the first attribute not in `allowed`.
 pub(super) fn check_allowed(file: &FileContext, node: Node<'_, '_>, attrs: &Attrs, allowed: &[&str]) -> Result<()> {
     for (key, _) in &attrs.0 {
         if !allowed.contains(&key.as_str()) {
@@ -115,6 +122,7 @@ pub(super) fn check_allowed(file: &FileContext, node: Node<'_, '_>, attrs: &Attr
     Ok(())
 }
 
+/// The attribute `key`, which must be present.
 pub(super) fn require<'a>(file: &FileContext, node: Node<'_, '_>, attrs: &'a Attrs, key: &str) -> Result<&'a str> {
     attrs.get(key).ok_or_else(|| file.err(node, format!("missing required attribute '{key}'")))
 }
@@ -156,6 +164,7 @@ pub(super) fn camel_to_snake(name: &str) -> String {
     c.into_iter().collect()
 }
 
+/// An error unless the text node `node` is blank.
 pub(super) fn check_blank_text(file: &FileContext, node: Node<'_, '_>) -> Result<()> {
     let text = node.text().unwrap_or("");
     if text.trim().is_empty() {

@@ -10,7 +10,7 @@ use roxmltree::Node;
 use crate::diagnostic::Result;
 
 use super::document::{check_allowed, check_leaf, require, shorten, Attrs, FileContext};
-use super::parser::{Container, Parser};
+use super::parser::{ObjectContents, Parser};
 use super::{MAX_FILE_BYTES, MAX_INCLUDE_DEPTH, MAX_TOTAL_BYTES};
 
 /// A file being parsed: the main file or an included one.
@@ -63,12 +63,12 @@ impl Parser {
         file: &FileContext,
         node: Node<'_, '_>,
         attrs: &Attrs,
-        container: &Container,
+        contents: &ObjectContents,
     ) -> Result<()> {
         check_allowed(file, node, attrs, &["value"])?;
         check_leaf(file, node)?;
         let value = require(file, node, attrs, "value")?;
-        if !container.at_scene_root {
+        if !contents.at_scene_root {
             return Err(file.err(node, "<path> can only occur directly inside the root <scene>"));
         }
         let dirs = self.lookup_dirs();
@@ -81,13 +81,13 @@ impl Parser {
         Ok(())
     }
 
-    /// `<include filename=".."/>`: splices the file's children into `container`.
+    /// `<include filename=".."/>`: splices the file's children into `contents`.
     pub(super) fn parse_include(
         &mut self,
         file: &FileContext,
         node: Node<'_, '_>,
         attrs: &Attrs,
-        container: &mut Container,
+        contents: &mut ObjectContents,
     ) -> Result<()> {
         check_allowed(file, node, attrs, &["filename"])?;
         check_leaf(file, node)?;
@@ -117,9 +117,9 @@ impl Parser {
         self.add_bytes(text.len()).map_err(|msg| file.err(node, msg))?;
         let include_loc = file.loc(node);
         self.push_include_frame(canonical, &resolved);
-        container.depth += 1;
-        let result = self.parse_included(&text, &resolved, container);
-        container.depth -= 1;
+        contents.depth += 1;
+        let result = self.parse_included(&text, &resolved, contents);
+        contents.depth -= 1;
         self.frames.pop();
         result.map_err(|mut e| {
             if e.location.as_ref().is_some_and(|l| l.file != include_loc.file) {

@@ -38,7 +38,7 @@ const PROPERTY_TAGS: [&str; 9] =
 const OTHER_TAGS: [&str; 5] = ["default", "include", "path", "ref", "alias"];
 
 /// What an object (or the scene) collects while its children are parsed.
-pub(super) struct Container {
+pub(super) struct ObjectContents {
     pub(super) at_scene_root: bool,
     /// The nesting depth of the elements collected (the root `<scene>`'s
     /// children are at 1; an `<include>` counts as a level).
@@ -49,11 +49,13 @@ pub(super) struct Container {
     names: HashMap<String, Location>,
 }
 
-impl Container {
+impl ObjectContents {
+    /// An empty contents whose elements are at nesting `depth`.
     pub(super) fn new(at_scene_root: bool, depth: usize) -> Self {
-        Container { at_scene_root, depth, properties: Vec::new(), children: Vec::new(), names: HashMap::new() }
+        ObjectContents { at_scene_root, depth, properties: Vec::new(), children: Vec::new(), names: HashMap::new() }
     }
 
+    /// Records `name` as taken in this object; a second use is an error.
     fn claim_name(&mut self, file: &FileContext, node: Node<'_, '_>, name: &str) -> Result<Location> {
         let loc = file.loc(node);
         if let Some(previous) = self.names.get(name) {
@@ -63,12 +65,14 @@ impl Container {
         Ok(loc)
     }
 
+    /// Adds a property, its name unique in the object.
     fn add_property(&mut self, file: &FileContext, node: Node<'_, '_>, name: String, value: Value) -> Result<()> {
         let location = self.claim_name(file, node, &name)?;
         self.properties.push(Property { name, value, location });
         Ok(())
     }
 
+    /// Adds a child, its slot name (if any) unique in the object.
     pub(super) fn add_child(
         &mut self,
         file: &FileContext,
@@ -132,8 +136,8 @@ impl Parser {
         if let Some(id) = &id {
             self.register_id(&file, root, id, index)?;
         }
-        let mut container = Container::new(true, 1);
-        self.parse_children(&file, root, &mut container)?;
+        let mut contents = ObjectContents::new(true, 1);
+        self.parse_children(&file, root, &mut contents)?;
         let dirs = self.current_dirs();
         self.finish_object(
             index,
@@ -143,8 +147,8 @@ impl Parser {
                 id,
                 name: None,
                 location: file.loc(root),
-                properties: container.properties,
-                children: container.children,
+                properties: contents.properties,
+                children: contents.children,
                 dirs,
             },
         );
@@ -201,10 +205,10 @@ impl Parser {
     }
 
     /// The children of `node` (elements, and text that must be blank).
-    fn parse_children(&mut self, file: &FileContext, node: Node<'_, '_>, container: &mut Container) -> Result<()> {
+    fn parse_children(&mut self, file: &FileContext, node: Node<'_, '_>, contents: &mut ObjectContents) -> Result<()> {
         for child in node.children() {
             match child.node_type() {
-                NodeType::Element => self.parse_element(file, child, container)?,
+                NodeType::Element => self.parse_element(file, child, contents)?,
                 NodeType::Text => check_blank_text(file, child)?,
                 _ => {}
             }
@@ -213,8 +217,8 @@ impl Parser {
     }
 
     /// One element inside an object, the scene or a file's root.
-    fn parse_element(&mut self, file: &FileContext, node: Node<'_, '_>, container: &mut Container) -> Result<()> {
-        if container.depth > MAX_NESTING_DEPTH {
+    fn parse_element(&mut self, file: &FileContext, node: Node<'_, '_>, contents: &mut ObjectContents) -> Result<()> {
+        if contents.depth > MAX_NESTING_DEPTH {
             return Err(file.err(
                 node,
                 format!("elements are nested too deeply (limit {MAX_NESTING_DEPTH}, counting <include>s)"),
@@ -224,23 +228,23 @@ impl Parser {
         let attrs = self.variables.attrs(file, node)?;
         let tag = tag.as_str();
         if OBJECT_TAGS.contains(&tag) {
-            let (index, name) = self.parse_object(file, node, tag, &attrs, container.depth)?;
-            return container.add_child(file, node, name, Target::Inline(index));
+            let (index, name) = self.parse_object(file, node, tag, &attrs, contents.depth)?;
+            return contents.add_child(file, node, name, Target::Inline(index));
         }
         if PROPERTY_TAGS.contains(&tag) {
             let (name, value) = self.parse_property(file, node, tag, &attrs)?;
-            return container.add_property(file, node, name, value);
+            return contents.add_property(file, node, name, value);
         }
         match tag {
             "ref" => {
                 let id = self.parse_ref(file, node, &attrs)?;
                 let name = slot_name(file, node, &attrs)?;
-                container.add_child(file, node, name, Target::Ref(id))
+                contents.add_child(file, node, name, Target::Ref(id))
             }
             "alias" => self.parse_alias(file, node, &attrs),
             "default" => self.variables.parse_default(file, node, &attrs),
-            "path" => self.parse_path(file, node, &attrs, container),
-            "include" => self.parse_include(file, node, &attrs, container),
+            "path" => self.parse_path(file, node, &attrs, contents),
+            "include" => self.parse_include(file, node, &attrs, contents),
             "scene" => Err(file.err(node, "<scene> can only be the root element of a file")),
             t if TRANSFORM_OPS.contains(&t) => {
                 Err(file.err(node, format!("<{t}> can only occur inside a <transform>")))
@@ -279,8 +283,8 @@ impl Parser {
         if let Some(id) = &id {
             self.register_id(file, node, id, index)?;
         }
-        let mut container = Container::new(false, depth + 1);
-        self.parse_children(file, node, &mut container)?;
+        let mut contents = ObjectContents::new(false, depth + 1);
+        self.parse_children(file, node, &mut contents)?;
         let dirs = self.current_dirs();
         self.finish_object(
             index,
@@ -290,8 +294,8 @@ impl Parser {
                 id,
                 name: name.clone(),
                 location: file.loc(node),
-                properties: container.properties,
-                children: container.children,
+                properties: contents.properties,
+                children: contents.children,
                 dirs,
             },
         );
@@ -299,7 +303,7 @@ impl Parser {
     }
 
     /// The included file's root `<scene>` (its children) or single object.
-    pub(super) fn parse_included(&mut self, text: &str, path: &Path, container: &mut Container) -> Result<()> {
+    pub(super) fn parse_included(&mut self, text: &str, path: &Path, contents: &mut ObjectContents) -> Result<()> {
         let doc = parse_document(text, path)?;
         let root = doc.root_element();
         let mut file = FileContext::new(path, text);
@@ -311,9 +315,9 @@ impl Parser {
         if tag == "scene" {
             let attrs = self.variables.attrs(&file, root)?;
             check_allowed(&file, root, &attrs, &["version"])?;
-            self.parse_children(&file, root, container)
+            self.parse_children(&file, root, contents)
         } else if OBJECT_TAGS.contains(&tag.as_str()) {
-            self.parse_element(&file, root, container)
+            self.parse_element(&file, root, contents)
         } else {
             Err(file.err(root, "the root element of an included file must be <scene> or an object"))
         }
