@@ -63,6 +63,7 @@ DEFAULTS = {
     "furnace": (65536, 4096),
     "white-sphere": (16384, 2048),
     "textured-plane": (4096, 512),
+    "light-without-bsdf": (65536, 4096),
 }
 
 

@@ -34,6 +34,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{load, project_scene, shared_scene};
+use penumbra::loader::{load_str, LoadedScene};
 use penumbra::render::{render, render_with};
 use penumbra::sampling::SamplerKind;
 use penumbra::stats::compare::{block_z_test, image_z, sidak_z, Estimate, Reference};
@@ -75,9 +76,12 @@ fn test_spp(reference: &str) -> u32 {
 }
 
 fn check(scene: &Path, reference: &str, spp: u32, seed: u64, light_scale: f32) -> Check {
+    check_loaded(load(scene, &[]), reference, spp, seed, light_scale)
+}
+
+fn check_loaded(mut loaded: LoadedScene, reference: &str, spp: u32, seed: u64, light_scale: f32) -> Check {
     let reference_name = reference;
     let reference = Reference::load(&reference_path(reference)).unwrap_or_else(|e| panic!("{e}"));
-    let mut loaded = load(scene, &[]);
     for e in &mut loaded.scene.emitters {
         e.scale(light_scale);
     }
@@ -179,6 +183,32 @@ fn textured_plane_matches_mitsuba() {
 }
 
 /// The checks have teeth: the Cornell box with its light 2% too bright fails.
+/// Mitsuba gives a shape with an emitter and no BSDF a black diffuse BSDF
+/// (issue 23): with the 0.5 default of other shapes, the light's surface
+/// reflects the floor's light back and the floor reads brighter.
+#[test]
+fn light_without_bsdf_is_black_as_in_mitsuba() {
+    let c = check(&project_scene("light-without-bsdf.xml"), "light-without-bsdf", 64, 1, 1.0);
+    assert_matches("light-without-bsdf", &c);
+}
+
+/// The same scene with an explicit `reflectance 0.5` BSDF on the light must be
+/// brighter than Mitsuba's image of the scene without one: the test above
+/// could not pass with the old default, and this one shows by how much.
+#[test]
+fn light_with_grey_bsdf_is_brighter() {
+    let path = project_scene("light-without-bsdf.xml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let grey = r#"<bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf>
+        <emitter type="area">"#;
+    assert_eq!(text.matches(r#"<emitter type="area">"#).count(), 1);
+    let text = text.replace(r#"<emitter type="area">"#, grey);
+    let loaded = load_str(&text, &path, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let c = check_loaded(loaded, "light-without-bsdf", 64, 1, 1.0);
+    eprintln!("grey light: image z {:?}", c.image_z);
+    assert!(c.image_z.iter().all(|&z| z > 3.0 * IMAGE_Z_MAX), "not brighter: image z {:?}", c.image_z);
+}
+
 #[test]
 fn biased_render_is_caught() {
     let c = check(&project_scene("cornell-box.xml"), "cornell-box", 64, 1, 1.02);
@@ -267,7 +297,10 @@ fn ldsampler_matches_mitsuba() {
 #[test]
 #[ignore]
 fn calibrate() {
-    let mut scenes = vec![(project_scene("cornell-box.xml"), "cornell-box")];
+    let mut scenes = vec![
+        (project_scene("cornell-box.xml"), "cornell-box"),
+        (project_scene("light-without-bsdf.xml"), "light-without-bsdf"),
+    ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));
     }

@@ -66,3 +66,60 @@ fn unsupported_features_fail_clearly() {
     assert!(err.contains("unsupported.xml:3"), "{err}");
     assert!(err.contains("roughconductor") && err.contains("supported: diffuse, phong, twosided"), "{err}");
 }
+
+/// A scene of a floor and a rectangle light above it, with `light_bsdf` and
+/// `floor_bsdf` inserted into the two shapes (empty: no BSDF).
+fn floor_and_light(light_bsdf: &str, floor_bsdf: &str) -> String {
+    format!(
+        r#"<scene version="3.0.0">
+    <integrator type="path"><integer name="max_depth" value="4"/></integrator>
+    <sensor type="perspective">
+        <float name="fov" value="90"/>
+        <transform name="to_world"><lookat origin="0, 0, 0.45" target="0, 0, 0" up="0, 1, 0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="4"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/></film>
+    </sensor>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="2"/></transform>
+        {floor_bsdf}
+    </shape>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="0.8"/><rotate x="1" angle="180"/><translate z="0.5"/></transform>
+        {light_bsdf}
+        <emitter type="area"><rgb name="radiance" value="4"/></emitter>
+    </shape>
+</scene>"#
+    )
+}
+
+fn render_text(text: &str) -> Vec<penumbra::math::Rgb> {
+    let loaded =
+        penumbra::loader::load_str(text, std::path::Path::new("defaults.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let (film, _) = penumbra::render::render(&loaded.scene, &loaded.integrator, 3, 4);
+    film.image().pixels
+}
+
+/// Mitsuba's `Shape` constructor (src/render/shape.cpp; checked in 3.9.1 with
+/// `mi.load_dict`): a shape without a BSDF gets `diffuse` with reflectance
+/// 0.5, or 0 when it carries an emitter (issue 23).
+#[test]
+fn default_bsdfs_are_mitsubas() {
+    let diffuse = |r: &str| format!(r#"<bsdf type="diffuse"><rgb name="reflectance" value="{r}"/></bsdf>"#);
+    let implicit = render_text(&floor_and_light("", ""));
+    let explicit = render_text(&floor_and_light(&diffuse("0"), &diffuse("0.5")));
+    assert_eq!(implicit, explicit, "the implicit BSDFs are not black (light) and 0.5 (floor)");
+    let grey_light = render_text(&floor_and_light(&diffuse("0.5"), &diffuse("0.5")));
+    assert_ne!(implicit, grey_light, "the light's BSDF must matter at max_depth 4");
+}
+
+/// Mitsuba 3.9.1's `perspective` without `<film>` or `<sampler>` (checked with
+/// `mi.load_dict`): an `hdrfilm` of 768 × 576 and an `independent` sampler
+/// with 4 samples and seed 0.
+#[test]
+fn default_film_and_sampler_are_mitsubas() {
+    let text = r#"<scene version="3.0.0"><sensor type="perspective"/><emitter type="constant"/></scene>"#;
+    let loaded =
+        penumbra::loader::load_str(text, std::path::Path::new("defaults.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((loaded.scene.camera.width, loaded.scene.camera.height), (768, 576));
+    assert_eq!((loaded.sampler, loaded.spp, loaded.seed), (penumbra::sampling::SamplerKind::Independent, 4, 0));
+}

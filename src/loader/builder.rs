@@ -147,7 +147,8 @@ struct Builder {
     material_cache: HashMap<*const SceneObject, u32>,
     textures: Vec<Texture>,
     texture_cache: HashMap<*const SceneObject, u32>,
-    default_material: Option<u32>,
+    /// The shared default BSDFs: [of a plain shape, of an emitting shape].
+    default_material: [Option<u32>; 2],
     shapes: Vec<Shape>,
     emitters: Vec<Emitter>,
     environment: Option<u32>,
@@ -165,7 +166,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
         material_cache: HashMap::new(),
         textures: Vec::new(),
         texture_cache: HashMap::new(),
-        default_material: None,
+        default_material: [None; 2],
         shapes: Vec::new(),
         emitters: Vec::new(),
         environment: None,
@@ -751,9 +752,18 @@ impl Builder {
         Ok((path, filename))
     }
 
-    fn default_material(&mut self) -> u32 {
-        *self.default_material.get_or_insert_with(|| {
-            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance: Rgb::splat(0.5) }), false));
+    /// The BSDF of a shape that declares none, as Mitsuba's `Shape`
+    /// constructor chooses it (src/render/shape.cpp): `diffuse` with
+    /// reflectance 0.5, or reflectance 0 (black) when the shape carries an
+    /// emitter, so that a light's own surface reflects nothing.
+    fn default_material(&mut self, emitting: bool) -> u32 {
+        let (slot, reflectance) = if emitting {
+            (&mut self.default_material[1], Rgb::ZERO)
+        } else {
+            (&mut self.default_material[0], Rgb::splat(0.5))
+        };
+        *slot.get_or_insert_with(|| {
+            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false));
             self.materials.len() as u32 - 1
         })
     }
@@ -837,7 +847,7 @@ impl Builder {
 
         let material = match props.child("bsdf")? {
             Some(b) => self.material(b)?,
-            None => self.default_material(),
+            None => self.default_material(props.child("emitter")?.is_some()),
         };
         let shape_index = self.shapes.len() as u32;
         let mut area_gl = None;
