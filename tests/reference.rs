@@ -23,6 +23,9 @@
 //! | teapot-museum  | 3.16, 4.11           | 0.836–1.081   | 3.57          | 0 / 50 (2026-12-14, bilinear envmap density; critical 4.87) |
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
 //!
+//! | cornell-box (2026-12-17, test variance used wherever the test has any) | 3.23, 3.99 | 0.846–1.173 | 2.92 | 0 / 50 |
+//! | light-without-bsdf (2026-12-17) | 2.60, 4.11 | 0.605–1.283 | 2.25 | 0 / 50 (critical 4.60; var(z) came within 0.005 of its bound once) |
+//!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
 //!
