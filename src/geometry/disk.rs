@@ -1,9 +1,16 @@
 //! Analytic disk (Mitsuba's `disk`): the unit disk in the local z = 0 plane,
 //! normal +z, mapped to the world by an affine `to_world` (so it may be an
 //! ellipse). Intersected exactly in local coordinates.
+//!
+//! | Parameter      | Type      | Default  | Meaning                                 |
+//! |----------------|-----------|----------|-----------------------------------------|
+//! | `flip_normals` | boolean   | false    | normal −z                               |
+//! | `to_world`     | transform | identity | object → world; must not collapse the disk |
 
-use glam::{DAffine3, DVec3, Vec2, Vec3};
+use glam::{DAffine3, DMat4, DVec3, Vec2, Vec3};
 
+use crate::diagnostic::Result;
+use crate::loader::props::Props;
 use crate::math::{gamma, Ray};
 use crate::sampling::warp;
 
@@ -22,6 +29,13 @@ pub struct Disk {
 }
 
 impl Disk {
+    /// The `disk` shape under `to_world` (render space, read by the loader
+    /// with `flip_normals`); it has no parameters of its own.
+    pub fn from_props(props: &Props, to_world: DMat4, flip_normals: bool) -> Result<Self> {
+        Self::new(DAffine3::from_mat4(to_world), flip_normals)
+            .ok_or_else(|| props.error("'to_world' collapses the disk to zero area"))
+    }
+
     /// A disk under `to_world`; None if the map is singular in the disk's plane.
     pub fn new(to_world: DAffine3, flip_normals: bool) -> Option<Self> {
         let ex = to_world.transform_vector3(DVec3::X);

@@ -1,13 +1,43 @@
-//! Triangle meshes in world space, with area sampling for emissive meshes.
+//! Triangle meshes in world space, with area sampling for emissive meshes,
+//! and Mitsuba's mesh shapes: `obj` and `ply` (a mesh file), `rectangle`
+//! (the square [−1, 1]² at z = 0, normal +z) and `cube` ([−1, 1]³, normals
+//! outward), each placed by `to_world` (moved to render space by the loader).
+//!
+//! | Parameter         | Type      | Default  | Meaning                                          |
+//! |-------------------|-----------|----------|--------------------------------------------------|
+//! | `filename`        | string    | —        | `obj`, `ply`: the mesh file (required)           |
+//! | `face_normals`    | boolean   | false    | `obj`, `ply`: flat shading (ignore or skip vertex normals) |
+//! | `flip_tex_coords` | boolean   | true     | `obj` only: v ↦ 1 − v, Mitsuba's default         |
+//! | `flip_normals`    | boolean   | false    | normals point the other way (geometric and shading) |
+//! | `to_world`        | transform | identity | object → world                                   |
+//!
+//! Normals are set up as Mitsuba does: the file's vertex normals if present
+//! (transformed by the inverse transpose of `to_world`), else angle-weighted
+//! vertex normals unless `face_normals`; `rectangle` and `cube` are flat.
+//! Triangles with zero area or non-finite vertices are dropped with a
+//! warning; a shape without triangles left is ignored with a warning.
 
-use glam::{Vec2, Vec3};
+use glam::{DMat3, DMat4, Vec2, Vec3};
 
+use crate::diagnostic::{Diagnostic, Result};
+use crate::loader::mesh_io::{self, MeshData};
+use crate::loader::props::Props;
+use crate::loader::xml::SceneObject;
 use crate::sampling::{warp, Distribution1D};
 
 use super::sphere::PositionSample;
 use super::spherical_rectangle::SphericalRectangle;
 use super::triangle::barycentric_point_error;
 use super::{area_to_solid_angle, EmitterPoint};
+
+/// Memory while loading and rendering a mesh, per byte of its file (a binary
+/// PLY spends ~25 bytes per triangle on disk and ~200 in memory: positions,
+/// normals, indices, BVH nodes and the BVH-ordered copy).
+const MESH_BYTES_PER_FILE_BYTE: u64 = 8;
+/// `face_normals`' default.
+const DEFAULT_FACE_NORMALS: bool = false;
+/// `flip_tex_coords`' default (`obj`).
+const DEFAULT_FLIP_TEX_COORDS: bool = true;
 
 /// An indexed triangle mesh in world coordinates. Degenerate triangles have
 /// been removed by the scene builder, so every triangle has positive area.
@@ -33,6 +63,138 @@ pub struct TriangleMesh {
 }
 
 impl TriangleMesh {
+    /// The `obj` or `ply` shape (`object.plugin_type`) read from its file;
+    /// `to_world` is in render space. None (with a warning) when no valid
+    /// triangle is left.
+    pub fn from_file_props(
+        props: &Props,
+        object: &SceneObject,
+        to_world: DMat4,
+        flip_normals: bool,
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<Option<Self>> {
+        let is_obj = object.plugin_type == "obj";
+        let filename = props
+            .string_opt("filename")?
+            .ok_or_else(|| props.error("missing required parameter 'filename' (<string>)"))?;
+        let face_normals = props.boolean("face_normals", DEFAULT_FACE_NORMALS)?;
+        let flip_tex_coords = if is_obj { props.boolean("flip_tex_coords", DEFAULT_FLIP_TEX_COORDS)? } else { false };
+        let path = object.resolve_file(&filename).ok_or_else(|| {
+            props.error(format!(
+                "mesh file '{filename}' not found (searched: {})",
+                object.search_paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            ))
+        })?;
+        let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        props.check_memory(&format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
+        let mut data = if is_obj { mesh_io::load_obj(&path) } else { mesh_io::load_ply(&path) }.map_err(|e| {
+            Diagnostic::new(format!("{}: {e}", props.describe())).with_location(object.location.clone())
+        })?;
+        // mesh_io::load_obj already flips v as Mitsuba's default does
+        // (checked against Mitsuba: tests/data/mitsuba-probes.txt);
+        // `flip_tex_coords = false` undoes it.
+        if !flip_tex_coords && is_obj {
+            if let Some(uvs) = &mut data.uvs {
+                for uv in uvs.iter_mut() {
+                    uv.y = 1.0 - uv.y;
+                }
+            }
+        }
+        Self::from_mesh_data(props, data, to_world, face_normals, true, flip_normals, warnings)
+    }
+
+    /// The `rectangle` or `cube` shape (`object.plugin_type`), flat-shaded;
+    /// `to_world` is in render space. None (with a warning) when `to_world`
+    /// collapses every triangle.
+    pub fn primitive_from_props(
+        props: &Props,
+        object: &SceneObject,
+        to_world: DMat4,
+        flip_normals: bool,
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<Option<Self>> {
+        let data = if object.plugin_type == "cube" { mesh_io::cube() } else { mesh_io::rectangle() };
+        Self::from_mesh_data(props, data, to_world, true, false, flip_normals, warnings)
+    }
+
+    /// Moves mesh data to render space, drops degenerate triangles (with a
+    /// warning that counts them), and sets up normals the way Mitsuba does:
+    /// file normals if present, else angle-weighted vertex normals unless
+    /// `face_normals` (computed only with `compute_normals`). None when no
+    /// triangle survives.
+    fn from_mesh_data(
+        props: &Props,
+        mut data: MeshData,
+        to_world: DMat4,
+        face_normals: bool,
+        compute_normals: bool,
+        flip_normals: bool,
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<Option<Self>> {
+        for p in data.positions.iter_mut() {
+            *p = to_world.transform_point3(p.as_dvec3()).as_vec3();
+        }
+        let normal_matrix = DMat3::from_mat4(to_world).inverse().transpose();
+        let vertex_count = data.positions.len();
+        let mut non_finite = 0usize;
+        let mut zero_area = 0usize;
+        data.triangles.retain(|t| {
+            let [a, b, c] = t.map(|i| data.positions[i as usize]);
+            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+                non_finite += 1;
+                return false;
+            }
+            let area2 = (b - a).cross(c - a).length_squared();
+            if !(area2 > 0.0 && area2.is_finite()) {
+                zero_area += 1;
+                return false;
+            }
+            true
+        });
+        if non_finite + zero_area > 0 {
+            warnings.push(props.error(format!(
+                "skipped {} degenerate triangles ({zero_area} with zero area, {non_finite} with non-finite vertices)",
+                non_finite + zero_area
+            )));
+        }
+        if data.triangles.is_empty() {
+            warnings.push(props.error("no valid triangles left: the shape is ignored"));
+            return Ok(None);
+        }
+        if face_normals {
+            data.normals = None;
+        } else if let Some(normals) = &mut data.normals {
+            let mut invalid = 0usize;
+            for n in normals.iter_mut() {
+                let t = (normal_matrix * n.as_dvec3()).as_vec3();
+                let len = t.length();
+                *n = if len > 0.0 && len.is_finite() {
+                    t / len
+                } else {
+                    invalid += 1;
+                    Vec3::ZERO
+                };
+            }
+            if invalid > 0 {
+                warnings.push(
+                    props.error(format!("{invalid} zero or non-finite vertex normals: the face normal is used there")),
+                );
+            }
+        } else if compute_normals {
+            let invalid = mesh_io::compute_vertex_normals(&mut data);
+            if invalid > 0 {
+                warnings.push(props.error(format!("{invalid} vertices without a valid computed normal")));
+            }
+        }
+        if let (true, Some(normals)) = (flip_normals, &mut data.normals) {
+            for n in normals.iter_mut() {
+                *n = -*n;
+            }
+        }
+        debug_assert!(data.positions.len() == vertex_count);
+        Ok(Some(Self::new(data.positions, data.normals, data.uvs, data.triangles, flip_normals)))
+    }
+
     /// A mesh (area sampling is prepared separately, for emitters only).
     pub fn new(
         positions: Vec<Vec3>,

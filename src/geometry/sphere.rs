@@ -1,8 +1,17 @@
 //! Analytic sphere (Mitsuba's `sphere`): exact intersection, exact area, and
 //! solid-angle sampling of the visible cap from outside.
+//!
+//! | Parameter      | Type      | Default  | Meaning                                       |
+//! |----------------|-----------|----------|-----------------------------------------------|
+//! | `center`       | point     | (0,0,0)  | center in object space                        |
+//! | `radius`       | float     | 1        | radius in object space (> 0)                  |
+//! | `flip_normals` | boolean   | false    | normals point inward                          |
+//! | `to_world`     | transform | identity | object → world; must scale uniformly          |
 
-use glam::{DVec3, Mat3, Vec2, Vec3};
+use glam::{DMat3, DMat4, DVec3, Mat3, Vec2, Vec3};
 
+use crate::diagnostic::Result;
+use crate::loader::props::Props;
 use crate::math::{gamma, Frame, Ray, INV_TWO_PI, PI};
 use crate::sampling::warp;
 
@@ -36,7 +45,37 @@ pub struct PositionSample {
     pub pdf_solid_angle: f32,
 }
 
+impl Default for Sphere {
+    /// The unit sphere at the origin, normals outward.
+    fn default() -> Self {
+        Self { center: Vec3::ZERO, radius: 1.0, flip_normals: false, to_object: Mat3::IDENTITY }
+    }
+}
+
 impl Sphere {
+    /// The `sphere` shape: reads `center` and `radius` and places them by
+    /// `to_world` (render space, read by the loader with `flip_normals`).
+    pub fn from_props(props: &Props, to_world: DMat4, flip_normals: bool) -> Result<Self> {
+        let defaults = Self::default();
+        let center = props.point_opt("center")?.unwrap_or(defaults.center.as_dvec3());
+        let radius = props.float("radius", defaults.radius as f64)?;
+        if !(radius > 0.0) {
+            return Err(props.error(format!("'radius' must be positive, got {radius}")));
+        }
+        let scales = [DVec3::X, DVec3::Y, DVec3::Z].map(|a| to_world.transform_vector3(a).length());
+        let scale = scales[0];
+        if scales.iter().any(|s| (s - scale).abs() > 1e-5 * scale) || !(scale > 0.0) {
+            return Err(props.error("a sphere's 'to_world' must scale uniformly (use 'radius')"));
+        }
+        let c = to_world.transform_point3(center);
+        let r = (radius * scale) as f32;
+        if !(r > 0.0 && r.is_finite()) {
+            return Err(props.error(format!("radius {} is not representable in single precision", radius * scale)));
+        }
+        let to_object = (DMat3::from_mat4(to_world) / scale).inverse().as_mat3();
+        Ok(Self { center: c.as_vec3(), radius: r, flip_normals, to_object })
+    }
+
     /// Mitsuba's uv of the surface point `p`: in object coordinates
     /// (x, y, z) on the unit sphere, u = φ/(2π) with φ = atan2(y, x) in
     /// [0, 2π), v = θ/π with θ = acos z.

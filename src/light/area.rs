@@ -1,16 +1,26 @@
-//! Mitsuba's `area` emitter: a shape's surface emits constant radiance from
-//! its front side (where the normal points).
+//! Mitsuba's `area` emitter: a shape's surface emits constant radiance L_e
+//! from its front side (where the normal points). Nested in a `<shape>`.
+//!
+//! Sampled through the shape ([`Shape::sample_direction`]: by solid angle
+//! where the shape can, else by area, converted to a density per steradian
+//! once, in [`crate::geometry::area_to_solid_angle`]).
 //!
 //! | Parameter  | Type        | Default | Meaning                 |
 //! |------------|-------------|---------|-------------------------|
 //! | `radiance` | rgb / float | 1       | emitted radiance L_e    |
+//! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
+//!
+//! Power (for light selection): L_e·π·A. In the OpenGL model the emitter is
+//! its far field ([`AreaLight::far_field`]).
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 
-use crate::geometry::{Shape, SurfaceInteraction};
-use crate::math::Rgb;
+use crate::diagnostic::Result;
+use crate::geometry::{EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
+use crate::loader::props::Props;
+use crate::math::{Rgb, PI};
 
-use super::EmitterSample;
+use super::{EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot};
 
 /// A diffuse area light on shape `shape`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,22 +31,63 @@ pub struct AreaLight {
     pub radiance: Rgb,
 }
 
+impl Default for AreaLight {
+    /// Radiance 1 on shape 0.
+    fn default() -> Self {
+        Self { shape: 0, radiance: Rgb::ONE }
+    }
+}
+
 impl AreaLight {
-    /// Radiance leaving the hit point `si` toward `si.wi`: L_e on the front
-    /// side (cos θ > 0 in the shading frame, as in Mitsuba), else 0.
-    #[inline]
-    pub fn eval(&self, si: &SurfaceInteraction) -> Rgb {
-        if si.shading.n.dot(si.wi) > 0.0 {
-            self.radiance
+    /// Reads the parameters of the emitter on shape `shape`, and its OpenGL
+    /// extension parameters (for [`Self::far_field`], once the shape exists).
+    pub fn from_props(props: &Props, shape: u32) -> Result<(Self, GlParams)> {
+        let radiance = props.color_nonnegative("radiance", Self::default().radiance)?;
+        let gl = GlParams::from_props(props, false)?;
+        Ok((Self { shape, radiance }, gl))
+    }
+
+    /// The OpenGL stand-in, its far field: a flat emitter of area A is a
+    /// cosine spot (exponent 1, cutoff 90°) at its centroid with intensity
+    /// L·A along its normal; any other shape (closed, curved) an isotropic
+    /// point light with L·A/4 (exact for convex bodies, e.g. a sphere: L·πr²).
+    pub fn far_field(&self, shape: &Shape, gl: &GlParams) -> GlLight {
+        let area = shape.area();
+        let (centroid, net_normal) = match &shape.geometry {
+            ShapeGeometry::Mesh(m) => {
+                let (mut c, mut n) = (Vec3::ZERO, Vec3::ZERO);
+                for i in 0..m.triangles.len() {
+                    let [p0, p1, p2] = m.vertices(i);
+                    let a = m.triangle_area(i);
+                    c += (p0 + p1 + p2) / 3.0 * a;
+                    n += m.face_normal(i) * a;
+                }
+                (c / area.max(f32::MIN_POSITIVE), n)
+            }
+            ShapeGeometry::Sphere(s) => (s.center, Vec3::ZERO),
+            ShapeGeometry::Disk(d) => {
+                let (lo, hi) = d.bounds();
+                ((lo + hi) * 0.5, d.normal * area)
+            }
+        };
+        let radiance = self.radiance;
+        if net_normal.length() > 0.99 * area {
+            let axis = net_normal.normalize();
+            gl.light(GlPosition::Point(centroid), radiance * area, GlSpot::Cone { axis, cos_cutoff: 0.0, exponent: 1.0 })
         } else {
-            Rgb::ZERO
+            gl.light(GlPosition::Point(centroid), radiance * (area / 4.0), GlSpot::None)
         }
     }
+}
+
+impl EmitterModel for AreaLight {
+    const DELTA: bool = false;
+    const ENVIRONMENT: bool = false;
 
     /// Picks a point on the shape (by solid angle where the shape can, else by
     /// area) and returns the radiance it sends toward `si`.
     #[inline]
-    pub fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
+    fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
         let ps = shapes[self.shape as usize].sample_direction(si.p, u)?;
         let to_light = ps.p - si.p;
         let dist = to_light.length();
@@ -54,5 +105,88 @@ impl AreaLight {
             delta: false,
             shadow_ray: si.spawn_ray_to(ps.p, ps.p_error, ps.n),
         })
+    }
+
+    /// The shape's density per steradian of choosing `point`.
+    #[inline]
+    fn pdf(&self, shapes: &[Shape], reference: Vec3, point: &EmitterPoint) -> f32 {
+        shapes[self.shape as usize].pdf_direction(reference, point)
+    }
+
+    /// Radiance leaving the hit point `si` toward `si.wi`: L_e on the front
+    /// side (cos θ > 0 in the shading frame, as in Mitsuba), else 0.
+    #[inline]
+    fn eval(&self, hit: &EmitterHit) -> Rgb {
+        match hit {
+            EmitterHit::Surface(si) if si.shading.n.dot(si.wi) > 0.0 => self.radiance,
+            _ => Rgb::ZERO,
+        }
+    }
+
+    fn power(&self, shapes: &[Shape], _scene_radius: f32) -> Rgb {
+        self.radiance * (shapes[self.shape as usize].area() * PI)
+    }
+
+    fn scale(&mut self, k: f32) {
+        self.radiance *= k;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Sphere;
+    use crate::light::tests::interaction_at;
+    use crate::loader::props::with_props;
+
+    fn unit_sphere_shape() -> Shape {
+        let sphere = Sphere { center: Vec3::ZERO, radius: 1.0, flip_normals: false, to_object: glam::Mat3::IDENTITY };
+        Shape { geometry: ShapeGeometry::Sphere(sphere), material: 0, emitter: Some(0) }
+    }
+
+    #[test]
+    fn front_side_only() {
+        let light = AreaLight { shape: 0, radiance: Rgb::splat(2.0) };
+        let front = interaction_at(Vec3::Z, Vec3::Z);
+        assert_eq!(light.eval(&EmitterHit::Surface(&front)), Rgb::splat(2.0));
+        let back = SurfaceInteraction { wi: -Vec3::Z, ..front };
+        assert_eq!(light.eval(&EmitterHit::Surface(&back)), Rgb::ZERO);
+        assert_eq!(light.eval(&EmitterHit::Escaped(Vec3::Z)), Rgb::ZERO);
+    }
+
+    #[test]
+    fn sample_agrees_with_pdf() {
+        let shapes = [unit_sphere_shape()];
+        let light = AreaLight::default();
+        let si = interaction_at(Vec3::new(0.0, 0.0, 3.0), -Vec3::Z);
+        for k in 0..50 {
+            let u = Vec2::new((k as f32 * 0.618034) % 1.0, (k as f32 * 0.414214 + 0.01) % 1.0);
+            let s = light.sample(&shapes, &si, u).unwrap();
+            let t = s.shadow_ray.tmax / (1.0 - crate::geometry::SHADOW_EPSILON);
+            let p = s.shadow_ray.o + s.wi * t;
+            let point = EmitterPoint::between(si.p, p, p.normalize());
+            let pdf = light.pdf(&shapes, si.p, &point);
+            assert!((pdf / s.pdf - 1.0).abs() < 1e-2, "{pdf} vs {}", s.pdf);
+        }
+        assert!((light.power(&shapes, 1.0) - Rgb::splat(4.0 * PI * PI)).abs().max_element() < 1e-3);
+    }
+
+    #[test]
+    fn far_field_of_a_sphere_is_a_point_light() {
+        let light = AreaLight { shape: 0, radiance: Rgb::ONE };
+        let gl = light.far_field(&unit_sphere_shape(), &GlParams::default());
+        assert_eq!(gl.position, GlPosition::Point(Vec3::ZERO));
+        assert!((gl.diffuse - Rgb::splat(PI)).abs().max_element() < 1e-5, "L·πr²: {}", gl.diffuse);
+        assert_eq!(gl.spot, GlSpot::None);
+    }
+
+    #[test]
+    fn parameters_and_their_errors() {
+        let (light, gl) = with_props(r#"<emitter type="area"/>"#, |p| AreaLight::from_props(p, 3)).unwrap();
+        assert_eq!(light, AreaLight { shape: 3, ..AreaLight::default() });
+        assert_eq!(gl, GlParams::default());
+        let xml = r#"<emitter type="area"><float name="constant_attenuation" value="-0.5"/></emitter>"#;
+        let e = with_props(xml, |p| AreaLight::from_props(p, 0)).unwrap_err();
+        assert!(e.to_string().contains("'constant_attenuation' must be non-negative"), "{e}");
     }
 }

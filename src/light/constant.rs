@@ -1,17 +1,22 @@
-//! Mitsuba's `constant` emitter: uniform radiance from every direction at
-//! infinity. Sampled uniformly over the sphere (pdf 1/(4π)), like Mitsuba.
+//! Mitsuba's `constant` emitter: uniform radiance L_e from every direction at
+//! infinity. Sampled uniformly over the sphere, pdf 1/(4π) per steradian,
+//! like Mitsuba. In the OpenGL model it is the global ambient.
 //!
 //! | Parameter  | Type        | Default | Meaning     |
 //! |------------|-------------|---------|-------------|
 //! | `radiance` | rgb / float | 1       | L_e         |
+//!
+//! Power (for light selection): L_e·4π·πr², r the scene's bounding radius.
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 
-use crate::geometry::SurfaceInteraction;
-use crate::math::Rgb;
+use crate::diagnostic::Result;
+use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
+use crate::loader::props::Props;
+use crate::math::{Rgb, PI};
 use crate::sampling::warp;
 
-use super::EmitterSample;
+use super::{EmitterHit, EmitterModel, EmitterSample};
 
 /// A uniform environment.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,10 +25,27 @@ pub struct ConstantLight {
     pub radiance: Rgb,
 }
 
+impl Default for ConstantLight {
+    /// Radiance 1.
+    fn default() -> Self {
+        Self { radiance: Rgb::ONE }
+    }
+}
+
 impl ConstantLight {
+    /// Reads the parameters.
+    pub fn from_props(props: &Props) -> Result<Self> {
+        Ok(Self { radiance: props.color_nonnegative("radiance", Self::default().radiance)? })
+    }
+}
+
+impl EmitterModel for ConstantLight {
+    const DELTA: bool = false;
+    const ENVIRONMENT: bool = true;
+
     /// A uniformly distributed direction.
     #[inline]
-    pub fn sample(&self, si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
+    fn sample(&self, _shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
         let wi = warp::sample_uniform_sphere(u);
         Some(EmitterSample {
             wi,
@@ -32,5 +54,42 @@ impl ConstantLight {
             delta: false,
             shadow_ray: si.spawn_ray_infinite(wi),
         })
+    }
+
+    /// 1/(4π) in every direction.
+    #[inline]
+    fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
+        warp::uniform_sphere_pdf()
+    }
+
+    /// L_e along every escaping ray.
+    #[inline]
+    fn eval(&self, hit: &EmitterHit) -> Rgb {
+        match hit {
+            EmitterHit::Escaped(_) => self.radiance,
+            EmitterHit::Surface(_) => Rgb::ZERO,
+        }
+    }
+
+    fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
+        self.radiance * (4.0 * PI * PI * scene_radius * scene_radius)
+    }
+
+    fn scale(&mut self, k: f32) {
+        self.radiance *= k;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loader::props::with_props;
+
+    #[test]
+    fn parameters_and_their_errors() {
+        assert_eq!(with_props(r#"<emitter type="constant"/>"#, ConstantLight::from_props).unwrap().radiance, Rgb::ONE);
+        let xml = r#"<emitter type="constant"><rgb name="radiance" value="1, -1, 0"/></emitter>"#;
+        let e = with_props(xml, ConstantLight::from_props).unwrap_err();
+        assert!(e.to_string().contains("parameter 'radiance' must be non-negative"), "{e}");
     }
 }

@@ -8,6 +8,10 @@
 //! | `to_world`         | transform | identity | rotation from map space to the world      |
 //! | `mis_compensation` | boolean   | false    | sample ∝ max(lum − mean lum, 0) (Karlík et al. 2019) |
 //!
+//! In the OpenGL model the map's mean radiance is the global ambient.
+//! Power (for light selection): scale · mean radiance · 4π·πr², r the
+//! scene's bounding radius.
+//!
 //! # Orientation and lookup (Mitsuba 3.9.1, measured: compare/README.md)
 //! A map-space unit direction d has
 //! u = atan2(d.x, −d.z)/(2π) (mod 1), v = acos(d.y)/π,
@@ -50,13 +54,24 @@
 //! non-zero weight and q > 0 inside it, so light sampling covers every
 //! direction where the radiance is non-zero.
 
-use glam::{Mat3, Vec2, Vec3, Vec4};
+use std::path::PathBuf;
+use std::sync::Arc;
 
-use crate::geometry::SurfaceInteraction;
+use glam::{DMat3, Mat3, Vec2, Vec3, Vec4};
+
+use crate::diagnostic::Result as LoadResult;
+use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
+use crate::loader::image_io;
+use crate::loader::props::Props;
 use crate::math::{luminance, safe_acos, Rgb, INV_PI, INV_TWO_PI, PI};
 use crate::sampling::{warp, Distribution2D};
 
-use super::EmitterSample;
+use super::{EmitterHit, EmitterModel, EmitterSample};
+
+/// `scale`'s default.
+const DEFAULT_SCALE: f64 = 1.0;
+/// `mis_compensation`'s default.
+const DEFAULT_MIS_COMPENSATION: bool = false;
 
 /// The map data and its sampling distribution (shared, immutable).
 #[derive(Debug)]
@@ -327,21 +342,47 @@ impl EnvMap {
 #[derive(Clone, Debug)]
 pub struct EnvMapLight {
     /// The map.
-    pub map: std::sync::Arc<EnvMap>,
+    pub map: Arc<EnvMap>,
     /// Factor on the radiance.
     pub scale: f32,
 }
 
 impl EnvMapLight {
-    /// Radiance arriving from world direction `d`.
-    #[inline]
-    pub fn eval(&self, d: Vec3) -> Rgb {
-        self.map.eval(d) * self.scale
+    /// Reads the parameters and the map. `image_file` resolves the required
+    /// `filename` parameter to (path, filename as given), with the loader's
+    /// search paths and messages.
+    pub fn from_props(
+        props: &Props,
+        image_file: impl FnOnce(&Props) -> LoadResult<(PathBuf, String)>,
+    ) -> LoadResult<Self> {
+        let scale = props.float("scale", DEFAULT_SCALE)?;
+        if !(scale >= 0.0) {
+            return Err(props.error(format!("'scale' must be non-negative, got {scale}")));
+        }
+        let m3 = DMat3::from_mat4(props.transform("to_world")?);
+        let gram = m3.transpose() * m3;
+        if !gram.abs_diff_eq(DMat3::IDENTITY, 1e-5) {
+            return Err(props.error(
+                "'to_world' of an envmap must be a rotation (no scale or shear: directions are not renormalised)",
+            ));
+        }
+        let mis_compensation = props.boolean("mis_compensation", DEFAULT_MIS_COMPENSATION)?;
+        let (path, filename) = image_file(props)?;
+        let image = image_io::read_image(&path, true)
+            .map_err(|e| props.error(format!("environment map '{filename}' ({}): {e}", path.display())))?;
+        let map = EnvMap::new(image.width, image.height, &image.to_rgb(), m3.as_mat3(), mis_compensation)
+            .map_err(|e| props.error(format!("environment map '{filename}': {e}")))?;
+        Ok(Self { map: Arc::new(map), scale: scale as f32 })
     }
+}
 
-    /// Samples a direction from `si` by importance.
+impl EmitterModel for EnvMapLight {
+    const DELTA: bool = false;
+    const ENVIRONMENT: bool = true;
+
+    /// Samples a direction from `si` by importance ([`EnvMap::sample`]).
     #[inline]
-    pub fn sample(&self, si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
+    fn sample(&self, _shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
         let (wi, radiance, pdf) = self.map.sample(u)?;
         Some(EmitterSample {
             wi,
@@ -352,10 +393,27 @@ impl EnvMapLight {
         })
     }
 
-    /// Density per steradian of sampling world direction `d`.
+    /// Density per steradian of sampling `point.direction` ([`EnvMap::pdf`]).
     #[inline]
-    pub fn pdf(&self, d: Vec3) -> f32 {
-        self.map.pdf(d)
+    fn pdf(&self, _shapes: &[Shape], _reference: Vec3, point: &EmitterPoint) -> f32 {
+        self.map.pdf(point.direction)
+    }
+
+    /// Radiance arriving along an escaping ray, times `scale`.
+    #[inline]
+    fn eval(&self, hit: &EmitterHit) -> Rgb {
+        match hit {
+            EmitterHit::Escaped(d) => self.map.eval(*d) * self.scale,
+            EmitterHit::Surface(_) => Rgb::ZERO,
+        }
+    }
+
+    fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
+        self.map.mean() * (self.scale * 4.0 * PI * PI * scene_radius * scene_radius)
+    }
+
+    fn scale(&mut self, k: f32) {
+        self.scale *= k;
     }
 }
 
@@ -451,5 +509,24 @@ mod tests {
         let black = map(4, 3, |_, _| Rgb::ZERO);
         assert!(black.sample(Vec2::splat(0.5)).is_none());
         assert_eq!(black.pdf(Vec3::Y), 0.0);
+    }
+
+    #[test]
+    fn light_scales_the_map_and_its_parameters_are_checked() {
+        let light = EnvMapLight { map: Arc::new(map(4, 3, |_, _| Rgb::splat(2.0))), scale: 0.5 };
+        assert!((light.eval(&EmitterHit::Escaped(Vec3::X)) - Rgb::ONE).abs().max_element() < 1e-6);
+        let s = light.sample(&[], &crate::light::tests::interaction_at(Vec3::ZERO, Vec3::Z), Vec2::splat(0.3)).unwrap();
+        assert!((s.radiance - Rgb::ONE).abs().max_element() < 1e-6);
+        let point = EmitterPoint { p: Vec3::ZERO, n: Vec3::ZERO, distance: f32::INFINITY, direction: s.wi };
+        assert!((light.pdf(&[], Vec3::ZERO, &point) / s.pdf - 1.0).abs() < 1e-4);
+        let unreachable = |_: &Props| -> LoadResult<(PathBuf, String)> { panic!("read after the checks") };
+        for (xml, message) in [
+            (r#"<float name="scale" value="-1"/>"#, "'scale' must be non-negative, got -1"),
+            (r#"<transform name="to_world"><scale value="2"/></transform>"#, "must be a rotation"),
+        ] {
+            let text = format!(r#"<emitter type="envmap">{xml}</emitter>"#);
+            let e = crate::loader::props::with_props(&text, |p| EnvMapLight::from_props(p, unreachable)).unwrap_err();
+            assert!(e.to_string().contains(message), "{e}");
+        }
     }
 }

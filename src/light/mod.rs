@@ -1,6 +1,13 @@
 //! Emitters: the closed set of light sources, each sampled from a reference
 //! point with a density per steradian (or as a delta), and evaluated where a
 //! ray finds it.
+//!
+//! One file per Mitsuba plugin (`area`, `point`, `spot`, `directional`,
+//! `constant`, `envmap`), each with its parameter table, `from_props` (the
+//! one place that reads its parameters), its [`EmitterModel`] methods and its
+//! tests; [`opengl`](GlLight) holds the OpenGL-model extension parameters
+//! every finite emitter accepts. [`Emitter`] is the closed enum the
+//! integrators call: a `match` per call, no virtual dispatch.
 
 mod area;
 mod constant;
@@ -14,7 +21,7 @@ pub use area::AreaLight;
 pub use constant::ConstantLight;
 pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvMapError, EnvMapLight};
-pub use opengl::{GlLight, GlPosition, GlSpot};
+pub use opengl::{GlLight, GlParams, GlPosition, GlSpot};
 pub use point::PointLight;
 pub use spot::SpotLight;
 
@@ -40,6 +47,56 @@ pub struct EmitterSample {
     pub shadow_ray: Ray,
 }
 
+/// What a ray found of an emitter: a point on its surface (area emitters)
+/// or nothing, leaving the scene in a unit direction (environments).
+#[derive(Clone, Copy, Debug)]
+pub enum EmitterHit<'a> {
+    /// The ray hit an emitting surface at `si`; the radiance sought leaves
+    /// it toward `si.wi`.
+    Surface(&'a SurfaceInteraction),
+    /// The ray escaped the scene in this unit (world) direction.
+    Escaped(Vec3),
+}
+
+/// The contract of every emitter, with the same arguments for all of them.
+///
+/// Measures: `sample` returns a direction with a density **per steradian**
+/// at the reference point, and `pdf` is that density for a given point on the
+/// emitter. A delta emitter (point, spot, directional: [`Self::DELTA`]) has
+/// no density: its sample carries pdf 1 and the arriving radiance-equivalent
+/// (e.g. I/d²), so that `radiance / pdf` is the estimate either way, and its
+/// `pdf` is 0 (no ray can find it). Areas are converted to solid angle once,
+/// in [`crate::geometry::area_to_solid_angle`].
+pub trait EmitterModel {
+    /// True when no ray can hit the emitter (only light sampling finds it).
+    const DELTA: bool;
+    /// True for emitters at infinity that an escaping ray sees.
+    const ENVIRONMENT: bool;
+
+    /// Samples light arriving at `si` from two random numbers `u` (the
+    /// emitter's shape, if any, is `shapes[..]`). None when no light arrives
+    /// (behind the emitter, outside a cone, a black map).
+    fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample>;
+
+    /// Density per steradian with which [`Self::sample`] from `reference`
+    /// produces the direction toward `point` on the emitter (for environment
+    /// emitters only `point.direction` matters); 0 for delta emitters.
+    fn pdf(&self, shapes: &[Shape], reference: Vec3, point: &EmitterPoint) -> f32;
+
+    /// Radiance that a ray finds: L_e leaving the surface point toward the
+    /// ray's origin, or arriving along the escaped direction; 0 where the
+    /// emitter cannot be seen this way (always for delta emitters).
+    fn eval(&self, hit: &EmitterHit) -> Rgb;
+
+    /// Total emitted power in watts (per channel), for light selection;
+    /// emitters at infinity count what crosses a disk of the scene's bounding
+    /// radius `scene_radius`.
+    fn power(&self, shapes: &[Shape], scene_radius: f32) -> Rgb;
+
+    /// Multiplies the emitted radiance (or intensity, irradiance) by `k`.
+    fn scale(&mut self, k: f32);
+}
+
 /// The closed set of emitters.
 #[derive(Clone, Debug)]
 pub enum Emitter {
@@ -57,81 +114,159 @@ pub enum Emitter {
     EnvMap(EnvMapLight),
 }
 
+/// `$body` with `$l` bound to the variant's light and `$T` to its type.
+macro_rules! dispatch {
+    ($self:expr, $l:ident, $T:ident => $body:expr) => {
+        match $self {
+            Emitter::Area($l) => {
+                type $T = AreaLight;
+                $body
+            }
+            Emitter::Point($l) => {
+                type $T = PointLight;
+                $body
+            }
+            Emitter::Spot($l) => {
+                type $T = SpotLight;
+                $body
+            }
+            Emitter::Directional($l) => {
+                type $T = DirectionalLight;
+                $body
+            }
+            Emitter::Constant($l) => {
+                type $T = ConstantLight;
+                $body
+            }
+            Emitter::EnvMap($l) => {
+                type $T = EnvMapLight;
+                $body
+            }
+        }
+    };
+}
+
 impl Emitter {
-    /// Samples light arriving at `si` using two random numbers.
+    /// Samples light arriving at `si` using two random numbers
+    /// ([`EmitterModel::sample`]).
     #[inline]
     pub fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
-        match self {
-            Emitter::Area(l) => l.sample(shapes, si, u),
-            Emitter::Point(l) => l.sample(si),
-            Emitter::Spot(l) => l.sample(si),
-            Emitter::Directional(l) => l.sample(si),
-            Emitter::Constant(l) => l.sample(si, u),
-            Emitter::EnvMap(l) => l.sample(si, u),
-        }
+        dispatch!(self, l, _T => l.sample(shapes, si, u))
     }
 
     /// Multiplies the emitted radiance (or intensity, irradiance) by `k`.
     pub fn scale(&mut self, k: f32) {
-        match self {
-            Emitter::Area(l) => l.radiance *= k,
-            Emitter::Point(l) => l.intensity *= k,
-            Emitter::Spot(l) => l.intensity *= k,
-            Emitter::Directional(l) => l.irradiance *= k,
-            Emitter::Constant(l) => l.radiance *= k,
-            Emitter::EnvMap(l) => l.scale *= k,
-        }
+        dispatch!(self, l, _T => l.scale(k))
     }
 
-    /// True for point and directional lights (found only by light sampling).
+    /// True for point, spot and directional lights (found only by light
+    /// sampling).
     #[inline]
     pub fn is_delta(&self) -> bool {
-        matches!(self, Emitter::Point(_) | Emitter::Spot(_) | Emitter::Directional(_))
+        dispatch!(self, _l, T => T::DELTA)
     }
 
     /// True for emitters at infinity that a missed ray sees.
     #[inline]
     pub fn is_environment(&self) -> bool {
-        matches!(self, Emitter::Constant(_) | Emitter::EnvMap(_))
+        dispatch!(self, _l, T => T::ENVIRONMENT)
     }
 
     /// Radiance seen along a ray that escapes the scene in direction `d`
     /// (environment emitters only, else 0).
     #[inline]
     pub fn eval_environment(&self, d: Vec3) -> Rgb {
-        match self {
-            Emitter::Constant(l) => l.radiance,
-            Emitter::EnvMap(l) => l.eval(d),
-            _ => Rgb::ZERO,
-        }
+        self.eval(&EmitterHit::Escaped(d))
+    }
+
+    /// Radiance a ray finds ([`EmitterModel::eval`]).
+    #[inline]
+    pub fn eval(&self, hit: &EmitterHit) -> Rgb {
+        dispatch!(self, l, _T => l.eval(hit))
     }
 
     /// Density per steradian with which [`Self::sample`] from `reference`
-    /// produces the direction toward `point` on the emitter (for environment
-    /// emitters only `point.direction` matters).
+    /// produces the direction toward `point` on the emitter
+    /// ([`EmitterModel::pdf`]).
     #[inline]
     pub fn pdf_direction(&self, shapes: &[Shape], reference: Vec3, point: &EmitterPoint) -> f32 {
-        match self {
-            Emitter::Area(l) => shapes[l.shape as usize].pdf_direction(reference, point),
-            Emitter::Constant(_) => crate::sampling::warp::uniform_sphere_pdf(),
-            Emitter::EnvMap(l) => l.pdf(point.direction),
-            _ => 0.0,
-        }
+        dispatch!(self, l, _T => l.pdf(shapes, reference, point))
     }
 
     /// Total emitted power in watts (per channel), for light selection.
     pub fn power(&self, shapes: &[Shape], scene_radius: f32) -> Rgb {
-        match self {
-            Emitter::Area(l) => l.radiance * (shapes[l.shape as usize].area() * crate::math::PI),
-            Emitter::Point(l) => l.intensity * (4.0 * crate::math::PI),
-            Emitter::Spot(l) => l.power(),
-            Emitter::Directional(l) => l.irradiance * (crate::math::PI * scene_radius * scene_radius),
-            Emitter::Constant(l) => {
-                l.radiance * (4.0 * crate::math::PI * crate::math::PI * scene_radius * scene_radius)
+        dispatch!(self, l, _T => l.power(shapes, scene_radius))
+    }
+}
+
+/// The delta sample of a light at `position` seen from `si`: the unit
+/// direction wi toward it and the squared distance d² (None at d = 0).
+#[inline]
+fn toward_position(position: Vec3, si: &SurfaceInteraction) -> Option<(Vec3, f32)> {
+    let to_light = position - si.p;
+    let dist2 = to_light.length_squared();
+    if !(dist2 > 0.0) {
+        return None;
+    }
+    Some((to_light / dist2.sqrt(), dist2))
+}
+
+/// A delta sample arriving at `si` from `position` along `wi` with
+/// radiance-equivalent `radiance`.
+#[inline]
+fn positional_delta_sample(si: &SurfaceInteraction, position: Vec3, wi: Vec3, radiance: Rgb) -> EmitterSample {
+    EmitterSample { wi, radiance, pdf: 1.0, delta: true, shadow_ray: si.spawn_ray_to(position, Vec3::ZERO, wi) }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::math::Frame;
+
+    /// A surface point `p` with normal `n` (tight error bounds).
+    pub(crate) fn interaction_at(p: Vec3, n: Vec3) -> SurfaceInteraction {
+        SurfaceInteraction {
+            t: 1.0,
+            p,
+            p_error: Vec3::splat(1e-7),
+            n,
+            shading: Frame::from_normal(n),
+            wi: n,
+            shape: 0,
+            triangle: 0,
+            barycentric: Vec2::ZERO,
+        }
+    }
+
+    /// The enum's dispatch answers what each plugin answers, and the kinds
+    /// agree with the samples' `delta` flags.
+    #[test]
+    fn dispatch_agrees_with_the_plugins() {
+        let si = interaction_at(Vec3::ZERO, Vec3::Z);
+        let emitters = [
+            Emitter::Point(PointLight { position: Vec3::new(0.0, 0.0, 1.0), intensity: Rgb::ONE }),
+            Emitter::Spot(SpotLight { position: Vec3::new(0.0, 0.0, 1.0), axis: -Vec3::Z, ..SpotLight::default() }),
+            Emitter::Directional(DirectionalLight { direction: -Vec3::Z, irradiance: Rgb::ONE }),
+            Emitter::Constant(ConstantLight::default()),
+        ];
+        for e in &emitters {
+            let s = e.sample(&[], &si, Vec2::new(0.3, 0.6)).unwrap();
+            assert_eq!(s.delta, e.is_delta(), "{e:?}");
+            let point = EmitterPoint { p: Vec3::ZERO, n: Vec3::ZERO, distance: f32::INFINITY, direction: s.wi };
+            let pdf = e.pdf_direction(&[], Vec3::ZERO, &point);
+            if e.is_delta() {
+                assert_eq!(pdf, 0.0);
+                assert_eq!(e.eval_environment(s.wi), Rgb::ZERO);
+            } else {
+                assert!((pdf - s.pdf).abs() < 1e-6, "{e:?}: {pdf} vs {}", s.pdf);
+                assert_eq!(e.eval_environment(s.wi), s.radiance);
             }
-            Emitter::EnvMap(l) => {
-                l.map.mean() * (l.scale * 4.0 * crate::math::PI * crate::math::PI * scene_radius * scene_radius)
-            }
+            assert_eq!(e.is_environment(), matches!(e, Emitter::Constant(_)));
+            let mut scaled = e.clone();
+            scaled.scale(2.0);
+            let s2 = scaled.sample(&[], &si, Vec2::new(0.3, 0.6)).unwrap();
+            assert_eq!(s2.radiance, s.radiance * 2.0);
+            assert_eq!(scaled.power(&[], 1.0), e.power(&[], 1.0) * 2.0);
         }
     }
 }

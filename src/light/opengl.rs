@@ -24,9 +24,21 @@
 //!   at the centre with I = L·πr². The area emitter also gives emission_m.
 //! * `constant`: the global ambient, added to the integrator's `ambient`;
 //!   `envmap`: its mean radiance, likewise.
+//!
+//! # Extension parameters ([`GlParams`]; on `area`, `point`, `spot`, `directional`)
+//!
+//! | Parameter               | Type        | Default | Meaning                                  |
+//! |-------------------------|-------------|---------|------------------------------------------|
+//! | `ambient`               | rgb / float | 0       | ambient_l                                |
+//! | `constant_attenuation`  | float       | 0       | k0 (≥ 0)                                 |
+//! | `linear_attenuation`    | float       | 0       | k1 (≥ 0)                                 |
+//! | `quadratic_attenuation` | float       | 1       | k2 (≥ 0); k0, k1, k2 not all 0           |
+//! | `spot_exponent`         | float       | —       | `spot` only: OpenGL's cone exponent e ≥ 0 (absent: Mitsuba's falloff) |
 
 use glam::Vec3;
 
+use crate::diagnostic::Result;
+use crate::loader::props::Props;
 use crate::math::Rgb;
 
 use super::SpotLight;
@@ -123,6 +135,64 @@ impl GlLight {
                 }
             }
             GlSpot::Mitsuba(s) => s.falloff((-l).dot(s.axis)),
+        }
+    }
+}
+
+/// The OpenGL extension parameters of an emitter (table above).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GlParams {
+    /// ambient_l.
+    pub ambient: Rgb,
+    /// (k0, k1, k2).
+    pub attenuation: [f32; 3],
+    /// OpenGL's spot exponent (`spot` only); None: Mitsuba's falloff.
+    pub spot_exponent: Option<f32>,
+}
+
+impl Default for GlParams {
+    /// No ambient, the inverse-square law, no OpenGL cone.
+    fn default() -> Self {
+        Self { ambient: Rgb::ZERO, attenuation: [0.0, 0.0, 1.0], spot_exponent: None }
+    }
+}
+
+impl GlParams {
+    /// Reads the parameters (`spot_exponent` only when `spot`).
+    pub fn from_props(props: &Props, spot: bool) -> Result<Self> {
+        let defaults = Self::default();
+        let ambient = props.color_nonnegative("ambient", defaults.ambient)?;
+        let mut attenuation = [0.0f32; 3];
+        for (k, name) in ["constant_attenuation", "linear_attenuation", "quadratic_attenuation"].iter().enumerate() {
+            let v = props.float(name, defaults.attenuation[k] as f64)?;
+            if v < 0.0 {
+                return Err(props.error(format!("'{name}' must be non-negative, got {v}")));
+            }
+            attenuation[k] = v as f32;
+        }
+        if attenuation == [0.0; 3] {
+            return Err(props.error("the attenuation coefficients cannot all be 0"));
+        }
+        let spot_exponent = if spot {
+            match props.float_opt("spot_exponent")? {
+                Some(e) if e < 0.0 => return Err(props.error(format!("'spot_exponent' must be ≥ 0, got {e}"))),
+                e => e.map(|e| e as f32),
+            }
+        } else {
+            defaults.spot_exponent
+        };
+        Ok(Self { ambient, attenuation, spot_exponent })
+    }
+
+    /// The OpenGL light at `position` with diffuse_l = specular_l = `intensity`.
+    pub fn light(&self, position: GlPosition, intensity: Rgb, spot: GlSpot) -> GlLight {
+        GlLight {
+            position,
+            ambient: self.ambient,
+            diffuse: intensity,
+            specular: intensity,
+            attenuation: self.attenuation,
+            spot,
         }
     }
 }

@@ -3,20 +3,35 @@
 //!
 //! falloff(θ) = 1 for θ ≤ beam_width, (cutoff − θ)/(cutoff − beam_width) for
 //! beam_width < θ < cutoff, 0 beyond. Arriving irradiance: I·falloff(θ)/d².
+//! A delta emitter: its sample has pdf 1 and the radiance-equivalent
+//! I·falloff(θ)/d²; no ray can hit it.
 //!
 //! | Parameter      | Type        | Default         | Meaning                    |
 //! |----------------|-------------|-----------------|----------------------------|
 //! | `intensity`    | rgb / float | 1               | intensity on the axis (W/sr) |
-//! | `cutoff_angle` | float       | 20              | cone half-angle (degrees)  |
-//! | `beam_width`   | float       | ¾·cutoff_angle  | full-intensity half-angle (degrees) |
+//! | `cutoff_angle` | float       | 20              | cone half-angle (degrees), in (0, 180] |
+//! | `beam_width`   | float       | ¾·cutoff_angle  | full-intensity half-angle (degrees), in [0, cutoff_angle] |
 //! | `to_world`     | transform   | identity        | position and orientation   |
+//! | `spot_exponent` | float      | —               | OpenGL model: cone max(cos θ, 0)^e inside `cutoff_angle` instead of the falloff ([`super::GlParams`]) |
+//! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
+//!
+//! Power (for light selection): I·2π(1 − cos θ̄), θ̄ the mean of beam width
+//! and cutoff (an approximation of I·2π∫ falloff(θ) sin θ dθ).
 
-use glam::Vec3;
+use glam::{DMat4, DVec3, Vec2, Vec3};
 
-use crate::geometry::SurfaceInteraction;
+use crate::diagnostic::Result;
+use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
+use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
 
-use super::EmitterSample;
+use super::{positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample};
+use super::{GlLight, GlParams, GlPosition, GlSpot};
+
+/// `cutoff_angle`'s default (degrees); `beam_width`'s is ¾ of the cutoff.
+const DEFAULT_CUTOFF_DEGREES: f64 = 20.0;
+/// `beam_width` = this × `cutoff_angle` unless given.
+const DEFAULT_BEAM_FRACTION: f64 = 0.75;
 
 /// A spot light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,7 +48,56 @@ pub struct SpotLight {
     pub beam_width: f32,
 }
 
+impl Default for SpotLight {
+    /// Intensity 1 at the origin along +z, cutoff 20°, beam width 15°.
+    fn default() -> Self {
+        Self {
+            position: Vec3::ZERO,
+            axis: Vec3::Z,
+            intensity: Rgb::ONE,
+            cutoff: DEFAULT_CUTOFF_DEGREES.to_radians() as f32,
+            beam_width: (DEFAULT_CUTOFF_DEGREES * DEFAULT_BEAM_FRACTION).to_radians() as f32,
+        }
+    }
+}
+
 impl SpotLight {
+    /// Reads the parameters; `offset` is the world position of the
+    /// render-space origin. Also returns the light's OpenGL stand-in: with
+    /// `spot_exponent`, OpenGL's cone (none for a 180° cutoff), else
+    /// Mitsuba's falloff.
+    pub fn from_props(props: &Props, offset: DVec3) -> Result<(Self, GlLight)> {
+        let defaults = Self::default();
+        let intensity = props.color_nonnegative("intensity", defaults.intensity)?;
+        let cutoff = props.float("cutoff_angle", DEFAULT_CUTOFF_DEGREES)?;
+        if !(cutoff > 0.0 && cutoff <= 180.0) {
+            return Err(props.error(format!("'cutoff_angle' must be in (0, 180] degrees, got {cutoff}")));
+        }
+        let beam = props.float("beam_width", cutoff * DEFAULT_BEAM_FRACTION)?;
+        if !(beam >= 0.0 && beam <= cutoff) {
+            return Err(props.error(format!("'beam_width' must be in [0, cutoff_angle = {cutoff}], got {beam}")));
+        }
+        let m = DMat4::from_translation(-offset) * props.transform("to_world")?;
+        let axis = m.transform_vector3(defaults.axis.as_dvec3());
+        if !(axis.length() > 0.0) {
+            return Err(props.error("'to_world' collapses the spot direction"));
+        }
+        let spot = Self {
+            position: m.w_axis.truncate().as_vec3(),
+            axis: axis.normalize().as_vec3(),
+            intensity,
+            cutoff: cutoff.to_radians() as f32,
+            beam_width: beam.to_radians() as f32,
+        };
+        let gl = GlParams::from_props(props, true)?;
+        let cone = match gl.spot_exponent {
+            Some(_) if cutoff >= 180.0 => GlSpot::None,
+            Some(exponent) => GlSpot::Cone { axis: spot.axis, cos_cutoff: spot.cutoff.cos(), exponent },
+            None => GlSpot::Mitsuba(spot),
+        };
+        Ok((spot, gl.light(GlPosition::Point(spot.position), intensity, cone)))
+    }
+
     /// Mitsuba's falloff for a direction at cos θ from the axis.
     #[inline]
     pub fn falloff(&self, cos_theta: f32) -> f32 {
@@ -46,33 +110,91 @@ impl SpotLight {
         let theta = cos_theta.clamp(-1.0, 1.0).acos();
         ((self.cutoff - theta) / (self.cutoff - self.beam_width)).clamp(0.0, 1.0)
     }
+}
 
-    /// The delta sample toward the light.
+impl EmitterModel for SpotLight {
+    const DELTA: bool = true;
+    const ENVIRONMENT: bool = false;
+
+    /// The delta sample toward the light: I·falloff(θ)/d², None outside the
+    /// cone.
     #[inline]
-    pub fn sample(&self, si: &SurfaceInteraction) -> Option<EmitterSample> {
-        let to_light = self.position - si.p;
-        let dist2 = to_light.length_squared();
-        if !(dist2 > 0.0) {
-            return None;
-        }
-        let wi = to_light / dist2.sqrt();
+    fn sample(&self, _shapes: &[Shape], si: &SurfaceInteraction, _u: Vec2) -> Option<EmitterSample> {
+        let (wi, dist2) = toward_position(self.position, si)?;
         let falloff = self.falloff(self.axis.dot(-wi));
         if falloff <= 0.0 {
             return None;
         }
-        Some(EmitterSample {
-            wi,
-            radiance: self.intensity * (falloff / dist2),
-            pdf: 1.0,
-            delta: true,
-            shadow_ray: si.spawn_ray_to(self.position, Vec3::ZERO, wi),
-        })
+        Some(positional_delta_sample(si, self.position, wi, self.intensity * (falloff / dist2)))
     }
 
-    /// Emitted power: I·2π·∫ falloff(θ) sin θ dθ (approximated by the cone of
-    /// the mean of beam width and cutoff; used only for light selection).
-    pub fn power(&self) -> Rgb {
+    #[inline]
+    fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
+        0.0
+    }
+
+    #[inline]
+    fn eval(&self, _hit: &EmitterHit) -> Rgb {
+        Rgb::ZERO
+    }
+
+    fn power(&self, _shapes: &[Shape], _scene_radius: f32) -> Rgb {
         let half = 0.5 * (self.cutoff + self.beam_width);
         self.intensity * (2.0 * PI * (1.0 - half.cos()))
+    }
+
+    fn scale(&mut self, k: f32) {
+        self.intensity *= k;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::tests::interaction_at;
+    use crate::loader::props::with_props;
+
+    #[test]
+    fn falloff_is_mitsubas_linear_ramp() {
+        let spot = SpotLight { cutoff: 0.4, beam_width: 0.2, ..SpotLight::default() };
+        assert_eq!(spot.falloff(1.0), 1.0);
+        assert_eq!(spot.falloff(0.19f32.cos()), 1.0);
+        assert!((spot.falloff(0.3f32.cos()) - 0.5).abs() < 1e-4);
+        assert_eq!(spot.falloff(0.41f32.cos()), 0.0);
+        assert_eq!(spot.falloff(-1.0), 0.0);
+    }
+
+    #[test]
+    fn sample_is_inside_the_cone_only() {
+        let spot = SpotLight { position: Vec3::new(0.0, 0.0, 2.0), axis: -Vec3::Z, ..SpotLight::default() };
+        let below = spot.sample(&[], &interaction_at(Vec3::ZERO, Vec3::Z), Vec2::ZERO).unwrap();
+        assert!((below.radiance - Rgb::splat(0.25)).abs().max_element() < 1e-6);
+        assert!(below.delta && below.pdf == 1.0);
+        let aside = interaction_at(Vec3::new(2.0, 0.0, 0.0), Vec3::Z);
+        assert!(spot.sample(&[], &aside, Vec2::ZERO).is_none(), "45° is outside a 20° cone");
+    }
+
+    #[test]
+    fn parameters_and_their_errors() {
+        let (spot, gl) = with_props(r#"<emitter type="spot"/>"#, |p| SpotLight::from_props(p, DVec3::ZERO)).unwrap();
+        assert_eq!(spot, SpotLight::default());
+        assert_eq!(gl.spot, GlSpot::Mitsuba(spot));
+        let xml = r#"<emitter type="spot"><float name="cutoff_angle" value="30"/>
+            <float name="spot_exponent" value="4"/>
+            <transform name="to_world"><translate x="3"/></transform></emitter>"#;
+        let (spot, gl) = with_props(xml, |p| SpotLight::from_props(p, DVec3::new(1.0, 0.0, 0.0))).unwrap();
+        assert_eq!(spot.position, Vec3::new(2.0, 0.0, 0.0));
+        assert_eq!(spot.beam_width, 22.5f64.to_radians() as f32);
+        assert!(matches!(gl.spot, GlSpot::Cone { exponent, .. } if exponent == 4.0));
+        for (xml, message) in [
+            (r#"<float name="cutoff_angle" value="0"/>"#, "'cutoff_angle' must be in (0, 180] degrees, got 0"),
+            (r#"<float name="beam_width" value="25"/>"#, "'beam_width' must be in [0, cutoff_angle = 20], got 25"),
+            (r#"<transform name="to_world"><scale value="0"/></transform>"#, "collapses the spot direction"),
+            (r#"<float name="spot_exponent" value="-1"/>"#, "'spot_exponent' must be ≥ 0"),
+        ] {
+            let text = format!(r#"<emitter type="spot">{xml}</emitter>"#);
+            let e = with_props(&text, |p| SpotLight::from_props(p, DVec3::ZERO)).unwrap_err();
+            assert!(e.to_string().contains(message), "{e}");
+        }
     }
 }

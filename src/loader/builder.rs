@@ -11,24 +11,20 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{DAffine3, DMat3, DMat4, DVec3, Mat3, Vec3};
+use glam::{DMat3, DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{Bsdf, Diffuse, Material, MaterialTextures, Phong};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
-use crate::light::{
-    AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMap, EnvMapLight, GlLight, GlPosition, GlSpot, PointLight,
-    SpotLight,
-};
+use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMapLight, GlLight, PointLight, SpotLight};
 use crate::math::{round_to_f16, Rgb};
 use crate::sampling::SamplerKind;
 use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
 use crate::texture::{Bitmap, Checkerboard, FilterType, Texture, UvTransform, WrapMode};
 
 use super::image_io::{self, SampleFormat};
-use super::mesh_io::{self, MeshData};
 use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
 
@@ -88,10 +84,6 @@ const MAX_FILM_PIXELS: u64 = 1 << 28;
 const STATISTICS_BYTES_PER_PIXEL: u64 = std::mem::size_of::<crate::film::PixelStats>() as u64;
 /// Bytes of memory per pixel while rendering (statistics, image, tile copies).
 const FILM_BYTES_PER_PIXEL: u64 = 2 * STATISTICS_BYTES_PER_PIXEL + 12;
-/// Memory while loading and rendering a mesh, per byte of its file (a binary
-/// PLY spends ~25 bytes per triangle on disk and ~200 in memory: positions,
-/// normals, indices, BVH nodes and the BVH-ordered copy).
-const MESH_BYTES_PER_FILE_BYTE: u64 = 8;
 
 /// Memory the system can give us (Linux's MemAvailable), if known.
 fn available_memory() -> Option<u64> {
@@ -762,78 +754,17 @@ impl Builder {
         let props = Props::new(obj);
         let to_world = self.to_render(props.transform("to_world")?);
         let flip_normals = props.boolean("flip_normals", false)?;
+        let warnings = &mut self.warnings;
         let geometry = match obj.plugin_type.as_str() {
-            "obj" | "ply" => {
-                let filename = props
-                    .string_opt("filename")?
-                    .ok_or_else(|| props.error("missing required parameter 'filename' (<string>)"))?;
-                let face_normals = props.boolean("face_normals", false)?;
-                let flip_tex_coords =
-                    if obj.plugin_type == "obj" { props.boolean("flip_tex_coords", true)? } else { false };
-                let path = obj.resolve_file(&filename).ok_or_else(|| {
-                    props.error(format!(
-                        "mesh file '{filename}' not found (searched: {})",
-                        obj.search_paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-                    ))
-                })?;
-                let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-                check_memory(&props, &format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
-                let mut data =
-                    if obj.plugin_type == "obj" { mesh_io::load_obj(&path) } else { mesh_io::load_ply(&path) }
-                        .map_err(|e| {
-                            Diagnostic::new(format!("{}: {e}", props.describe())).with_location(obj.location.clone())
-                        })?;
-                // mesh_io::load_obj already flips v as Mitsuba's default does
-                // (checked against Mitsuba: tests/data/mitsuba-probes.txt);
-                // `flip_tex_coords = false` undoes it.
-                if !flip_tex_coords && obj.plugin_type == "obj" {
-                    if let Some(uvs) = &mut data.uvs {
-                        for uv in uvs.iter_mut() {
-                            uv.y = 1.0 - uv.y;
-                        }
-                    }
-                }
-                match self.mesh(&props, data, to_world, face_normals, true, flip_normals)? {
-                    Some(mesh) => ShapeGeometry::Mesh(mesh),
-                    None => return props.finish(),
-                }
-            }
-            "rectangle" | "cube" => {
-                let data = if obj.plugin_type == "cube" { mesh_io::cube() } else { mesh_io::rectangle() };
-                match self.mesh(&props, data, to_world, true, false, flip_normals)? {
-                    Some(mesh) => ShapeGeometry::Mesh(mesh),
-                    None => return props.finish(),
-                }
-            }
-            "sphere" => {
-                let center = props.point_opt("center")?.unwrap_or(DVec3::ZERO);
-                let radius = props.float("radius", 1.0)?;
-                if !(radius > 0.0) {
-                    return Err(props.error(format!("'radius' must be positive, got {radius}")));
-                }
-                let scales = [DVec3::X, DVec3::Y, DVec3::Z].map(|a| to_world.transform_vector3(a).length());
-                let scale = scales[0];
-                if scales.iter().any(|s| (s - scale).abs() > 1e-5 * scale) || !(scale > 0.0) {
-                    return Err(props.error("a sphere's 'to_world' must scale uniformly (use 'radius')"));
-                }
-                let c = to_world.transform_point3(center);
-                let r = (radius * scale) as f32;
-                if !(r > 0.0 && r.is_finite()) {
-                    return Err(
-                        props.error(format!("radius {} is not representable in single precision", radius * scale))
-                    );
-                }
-                let to_object = (DMat3::from_mat4(to_world) / scale).inverse().as_mat3();
-                ShapeGeometry::Sphere(Sphere { center: c.as_vec3(), radius: r, flip_normals, to_object })
-            }
-            "disk" => {
-                let affine = DAffine3::from_mat4(to_world);
-                let disk = Disk::new(affine, flip_normals)
-                    .ok_or_else(|| props.error("'to_world' collapses the disk to zero area"))?;
-                ShapeGeometry::Disk(disk)
-            }
+            "obj" | "ply" => TriangleMesh::from_file_props(&props, obj, to_world, flip_normals, warnings)?
+                .map(ShapeGeometry::Mesh),
+            "rectangle" | "cube" => TriangleMesh::primitive_from_props(&props, obj, to_world, flip_normals, warnings)?
+                .map(ShapeGeometry::Mesh),
+            "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
+            "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
             _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
         };
+        let Some(geometry) = geometry else { return props.finish() };
 
         let material = match props.child("bsdf")? {
             Some(b) => self.material(b)?,
@@ -847,11 +778,10 @@ impl Builder {
                 if e.plugin_type != "area" {
                     return Err(ep.error("only 'area' emitters can be attached to a shape"));
                 }
-                let radiance = ep.color_nonnegative("radiance", Rgb::ONE)?;
-                let gl = GlParams::read(&ep, false)?;
+                let (light, gl) = AreaLight::from_props(&ep, shape_index)?;
                 ep.finish()?;
-                self.emitters.push(Emitter::Area(AreaLight { shape: shape_index, radiance }));
-                area_gl = Some((radiance, gl));
+                self.emitters.push(Emitter::Area(light));
+                area_gl = Some((light, gl));
                 Some(self.emitters.len() as u32 - 1)
             }
             None => None,
@@ -863,192 +793,26 @@ impl Builder {
                 mesh.prepare_sampling();
             }
         }
-        if let Some((radiance, gl)) = area_gl {
-            self.gl_lights.push(area_far_field(&shape, radiance, gl));
+        if let Some((light, gl)) = area_gl {
+            self.gl_lights.push(light.far_field(&shape, &gl));
         }
         self.shapes.push(shape);
         Ok(())
     }
 
-    /// Moves mesh data to render space, drops degenerate triangles (with a
-    /// warning that counts them), and sets up normals the way Mitsuba does:
-    /// file normals if present, else angle-weighted vertex normals unless
-    /// `face_normals`. None when no triangle survives.
-    fn mesh(
-        &mut self,
-        props: &Props,
-        mut data: MeshData,
-        to_world: DMat4,
-        face_normals: bool,
-        compute_normals: bool,
-        flip_normals: bool,
-    ) -> Result<Option<TriangleMesh>> {
-        for p in data.positions.iter_mut() {
-            *p = to_world.transform_point3(p.as_dvec3()).as_vec3();
-        }
-        let normal_matrix = DMat3::from_mat4(to_world).inverse().transpose();
-        let vertex_count = data.positions.len();
-        let mut non_finite = 0usize;
-        let mut zero_area = 0usize;
-        data.triangles.retain(|t| {
-            let [a, b, c] = t.map(|i| data.positions[i as usize]);
-            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
-                non_finite += 1;
-                return false;
-            }
-            let area2 = (b - a).cross(c - a).length_squared();
-            if !(area2 > 0.0 && area2.is_finite()) {
-                zero_area += 1;
-                return false;
-            }
-            true
-        });
-        if non_finite + zero_area > 0 {
-            self.warn(
-                props,
-                format!(
-                    "skipped {} degenerate triangles ({zero_area} with zero area, {non_finite} with non-finite vertices)",
-                    non_finite + zero_area
-                ),
-            );
-        }
-        if data.triangles.is_empty() {
-            self.warn(props, "no valid triangles left: the shape is ignored");
-            return Ok(None);
-        }
-        if face_normals {
-            data.normals = None;
-        } else if let Some(normals) = &mut data.normals {
-            let mut invalid = 0usize;
-            for n in normals.iter_mut() {
-                let t = (normal_matrix * n.as_dvec3()).as_vec3();
-                let len = t.length();
-                *n = if len > 0.0 && len.is_finite() {
-                    t / len
-                } else {
-                    invalid += 1;
-                    Vec3::ZERO
-                };
-            }
-            if invalid > 0 {
-                self.warn(props, format!("{invalid} zero or non-finite vertex normals: the face normal is used there"));
-            }
-        } else if compute_normals {
-            let invalid = mesh_io::compute_vertex_normals(&mut data);
-            if invalid > 0 {
-                self.warn(props, format!("{invalid} vertices without a valid computed normal"));
-            }
-        }
-        if let (true, Some(normals)) = (flip_normals, &mut data.normals) {
-            for n in normals.iter_mut() {
-                *n = -*n;
-            }
-        }
-        debug_assert!(data.positions.len() == vertex_count);
-        Ok(Some(TriangleMesh::new(data.positions, data.normals, data.uvs, data.triangles, flip_normals)))
-    }
-
+    /// A top-level `<emitter>`: the table of emitter plugins.
     fn emitter(&mut self, obj: &SceneObject) -> Result<()> {
         let props = Props::new(obj);
-        let emitter = match obj.plugin_type.as_str() {
-            "point" => {
-                let intensity = props.color_nonnegative("intensity", Rgb::ONE)?;
-                let position = match (props.point_opt("position")?, props.transform_opt("to_world")?) {
-                    (Some(_), Some(_)) => return Err(props.error("give either 'position' or 'to_world', not both")),
-                    (Some(p), None) => p,
-                    (None, Some(m)) => m.w_axis.truncate(),
-                    (None, None) => DVec3::ZERO,
-                };
-                let position = (position - self.offset).as_vec3();
-                self.gl_lights.push(GlParams::read(&props, false)?.light(
-                    GlPosition::Point(position),
-                    intensity,
-                    GlSpot::None,
-                ));
-                Emitter::Point(PointLight { position, intensity })
-            }
-            "spot" => {
-                let intensity = props.color_nonnegative("intensity", Rgb::ONE)?;
-                let cutoff = props.float("cutoff_angle", 20.0)?;
-                if !(cutoff > 0.0 && cutoff <= 180.0) {
-                    return Err(props.error(format!("'cutoff_angle' must be in (0, 180] degrees, got {cutoff}")));
-                }
-                let beam = props.float("beam_width", cutoff * 0.75)?;
-                if !(beam >= 0.0 && beam <= cutoff) {
-                    return Err(
-                        props.error(format!("'beam_width' must be in [0, cutoff_angle = {cutoff}], got {beam}"))
-                    );
-                }
-                let m = self.to_render(props.transform("to_world")?);
-                let axis = m.transform_vector3(DVec3::Z);
-                if !(axis.length() > 0.0) {
-                    return Err(props.error("'to_world' collapses the spot direction"));
-                }
-                let spot = SpotLight {
-                    position: m.w_axis.truncate().as_vec3(),
-                    axis: axis.normalize().as_vec3(),
-                    intensity,
-                    cutoff: cutoff.to_radians() as f32,
-                    beam_width: beam.to_radians() as f32,
-                };
-                let gl = GlParams::read(&props, true)?;
-                let cone = match gl.spot_exponent {
-                    Some(exponent) if cutoff >= 180.0 => {
-                        let _ = exponent;
-                        GlSpot::None
-                    }
-                    Some(exponent) => GlSpot::Cone { axis: spot.axis, cos_cutoff: spot.cutoff.cos(), exponent },
-                    None => GlSpot::Mitsuba(spot),
-                };
-                self.gl_lights.push(gl.light(GlPosition::Point(spot.position), intensity, cone));
-                Emitter::Spot(spot)
-            }
-            "directional" => {
-                let irradiance = props.color_nonnegative("irradiance", Rgb::ONE)?;
-                let direction = match (props.vector_opt("direction")?, props.transform_opt("to_world")?) {
-                    (Some(_), Some(_)) => return Err(props.error("give either 'direction' or 'to_world', not both")),
-                    (Some(d), None) => d,
-                    (None, Some(m)) => m.transform_vector3(DVec3::Z),
-                    (None, None) => DVec3::Z,
-                };
-                if !(direction.length() > 0.0) {
-                    return Err(props.error("the light direction is zero"));
-                }
-                let direction = direction.normalize().as_vec3();
-                self.gl_lights.push(GlParams::read(&props, false)?.light(
-                    GlPosition::Direction(-direction),
-                    irradiance,
-                    GlSpot::None,
-                ));
-                Emitter::Directional(DirectionalLight { direction, irradiance })
-            }
-            "constant" => {
-                let radiance = props.color_nonnegative("radiance", Rgb::ONE)?;
-                Emitter::Constant(ConstantLight { radiance })
-            }
-            "envmap" => {
-                let scale = props.float("scale", 1.0)?;
-                if !(scale >= 0.0) {
-                    return Err(props.error(format!("'scale' must be non-negative, got {scale}")));
-                }
-                let m3 = DMat3::from_mat4(props.transform("to_world")?);
-                let gram = m3.transpose() * m3;
-                if !gram.abs_diff_eq(DMat3::IDENTITY, 1e-5) {
-                    return Err(props.error(
-                        "'to_world' of an envmap must be a rotation (no scale or shear: directions are not renormalised)",
-                    ));
-                }
-                let mis_compensation = props.boolean("mis_compensation", false)?;
-                let (path, filename) = self.image_file(obj, &props)?;
-                let image = image_io::read_image(&path, true)
-                    .map_err(|e| props.error(format!("environment map '{filename}' ({}): {e}", path.display())))?;
-                let map = EnvMap::new(image.width, image.height, &image.to_rgb(), m3.as_mat3(), mis_compensation)
-                    .map_err(|e| props.error(format!("environment map '{filename}': {e}")))?;
-                Emitter::EnvMap(EnvMapLight { map: Arc::new(map), scale: scale as f32 })
-            }
+        let (emitter, gl_light) = match obj.plugin_type.as_str() {
+            "point" => with_gl(Emitter::Point, PointLight::from_props(&props, self.offset)?),
+            "spot" => with_gl(Emitter::Spot, SpotLight::from_props(&props, self.offset)?),
+            "directional" => with_gl(Emitter::Directional, DirectionalLight::from_props(&props)?),
+            "constant" => (Emitter::Constant(ConstantLight::from_props(&props)?), None),
+            "envmap" => (Emitter::EnvMap(EnvMapLight::from_props(&props, |p| self.image_file(obj, p))?), None),
             "area" => return Err(props.error("an 'area' emitter must be nested inside a <shape>")),
             _ => return Err(props.error(format!("unsupported emitter type; supported: {EMITTERS}"))),
         };
+        self.gl_lights.extend(gl_light);
         props.finish()?;
         if emitter.is_environment() {
             if self.environment.is_some() {
@@ -1109,82 +873,7 @@ fn props_error(obj: &SceneObject, message: &str) -> Diagnostic {
     Diagnostic::at(obj.location.clone(), format!("{}: {message}", describe(obj)))
 }
 
-/// The OpenGL extension parameters of an emitter (see [`crate::light::GlLight`]).
-struct GlParams {
-    ambient: Rgb,
-    attenuation: [f32; 3],
-    spot_exponent: Option<f32>,
-}
-
-impl GlParams {
-    fn read(props: &Props, spot: bool) -> Result<Self> {
-        let ambient = props.color_nonnegative("ambient", Rgb::ZERO)?;
-        let mut attenuation = [0.0f32; 3];
-        for (k, (name, default)) in
-            [("constant_attenuation", 0.0), ("linear_attenuation", 0.0), ("quadratic_attenuation", 1.0)]
-                .iter()
-                .enumerate()
-        {
-            let v = props.float(name, *default)?;
-            if v < 0.0 {
-                return Err(props.error(format!("'{name}' must be non-negative, got {v}")));
-            }
-            attenuation[k] = v as f32;
-        }
-        if attenuation == [0.0; 3] {
-            return Err(props.error("the attenuation coefficients cannot all be 0"));
-        }
-        let spot_exponent = if spot {
-            match props.float_opt("spot_exponent")? {
-                Some(e) if e < 0.0 => return Err(props.error(format!("'spot_exponent' must be ≥ 0, got {e}"))),
-                e => e.map(|e| e as f32),
-            }
-        } else {
-            None
-        };
-        Ok(Self { ambient, attenuation, spot_exponent })
-    }
-
-    fn light(&self, position: GlPosition, intensity: Rgb, spot: GlSpot) -> GlLight {
-        GlLight {
-            position,
-            ambient: self.ambient,
-            diffuse: intensity,
-            specular: intensity,
-            attenuation: self.attenuation,
-            spot,
-        }
-    }
-}
-
-/// An area emitter's OpenGL stand-in, its far field: a flat emitter of area A
-/// and radiance L is a cosine spot (exponent 1, cutoff 90°) at its centroid
-/// with intensity L·A along its normal; any other shape (closed, curved) an
-/// isotropic point light with L·A/4 (exact for convex bodies, e.g. a sphere:
-/// L·πr²).
-fn area_far_field(shape: &Shape, radiance: Rgb, gl: GlParams) -> GlLight {
-    let area = shape.area();
-    let (centroid, net_normal) = match &shape.geometry {
-        ShapeGeometry::Mesh(m) => {
-            let (mut c, mut n) = (Vec3::ZERO, Vec3::ZERO);
-            for i in 0..m.triangles.len() {
-                let [p0, p1, p2] = m.vertices(i);
-                let a = m.triangle_area(i);
-                c += (p0 + p1 + p2) / 3.0 * a;
-                n += m.face_normal(i) * a;
-            }
-            (c / area.max(f32::MIN_POSITIVE), n)
-        }
-        ShapeGeometry::Sphere(s) => (s.center, Vec3::ZERO),
-        ShapeGeometry::Disk(d) => {
-            let (lo, hi) = d.bounds();
-            ((lo + hi) * 0.5, d.normal * area)
-        }
-    };
-    if net_normal.length() > 0.99 * area {
-        let axis = net_normal.normalize();
-        gl.light(GlPosition::Point(centroid), radiance * area, GlSpot::Cone { axis, cos_cutoff: 0.0, exponent: 1.0 })
-    } else {
-        gl.light(GlPosition::Point(centroid), radiance * (area / 4.0), GlSpot::None)
-    }
+/// An emitter and its OpenGL stand-in, as the builder stores them.
+fn with_gl<T>(variant: fn(T) -> Emitter, (light, gl): (T, GlLight)) -> (Emitter, Option<GlLight>) {
+    (variant(light), Some(gl))
 }

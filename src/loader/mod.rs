@@ -8,7 +8,7 @@
 mod builder;
 pub mod image_io;
 pub mod mesh_io;
-mod props;
+pub(crate) mod props;
 mod radiosity;
 pub mod xml;
 

@@ -273,6 +273,19 @@ impl<'a> Props<'a> {
         Ok(all.first().copied())
     }
 
+    /// Refuses up front what would not fit in memory (`bytes` for `what`),
+    /// instead of aborting later.
+    pub fn check_memory(&self, what: &str, bytes: u64) -> Result<()> {
+        match available_memory() {
+            Some(available) if bytes > available => Err(self.error(format!(
+                "{what} needs about {:.1} GiB of memory, but only {:.1} GiB are available",
+                bytes as f64 / (1u64 << 30) as f64,
+                available as f64 / (1u64 << 30) as f64
+            ))),
+            _ => Ok(()),
+        }
+    }
+
     /// Fails on any parameter or nested object that was never asked for.
     pub fn finish(self) -> Result<()> {
         for (i, p) in self.object.properties.iter().enumerate() {
@@ -300,6 +313,24 @@ impl<'a> Props<'a> {
         }
         Ok(())
     }
+}
+
+/// Memory the system can give us (Linux's MemAvailable), if known.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// For plugins' unit tests: `f` applied to the parameters of the first
+/// object in `xml` (parsed inside a `<scene>`; a parse error panics).
+#[cfg(test)]
+pub(crate) fn with_props<T>(xml: &str, f: impl FnOnce(&Props) -> Result<T>) -> Result<T> {
+    let text = format!(r#"<scene version="3.0.0">{xml}</scene>"#);
+    let tree = super::xml::parse_str(&text, std::path::Path::new("test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let object = &tree.root.children[0].object;
+    f(&Props::new(object))
 }
 
 fn finite_vec(props: &Props, p: &Property, v: [f64; 3]) -> Result<DVec3> {

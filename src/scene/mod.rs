@@ -10,7 +10,7 @@ use glam::{Vec2, Vec3};
 use crate::accel::{Accel, Hit};
 use crate::bsdf::{Material, MaterialTextures};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
-use crate::light::{Emitter, EmitterSample, GlLight};
+use crate::light::{Emitter, EmitterHit, EmitterModel, EmitterSample, GlLight};
 use crate::math::{Frame, Ray, Rgb};
 use crate::texture::Texture;
 
@@ -214,7 +214,7 @@ impl Scene {
     pub fn surface_emission(&self, si: &SurfaceInteraction) -> Option<(Rgb, u32)> {
         let e = self.shapes[si.shape as usize].emitter?;
         match &self.emitters[e as usize] {
-            Emitter::Area(area) => Some((area.eval(si), e)),
+            Emitter::Area(area) => Some((area.eval(&EmitterHit::Surface(si)), e)),
             _ => None,
         }
     }
