@@ -2,12 +2,14 @@
 //! bit for bit), image files, render states and parts.
 
 pub mod exact;
+mod hdrfilm;
 mod image;
 mod io;
 mod merge;
 mod part;
 mod state;
 
+pub use hdrfilm::HdrFilm;
 pub use image::RgbImage;
 pub use io::{read_exr, srgb_encode, write_exr, write_png};
 pub use merge::{merge_parts, Gap, LoadedPart, Merged};

@@ -73,7 +73,11 @@ impl AreaLight {
         let radiance = self.radiance;
         if net_normal.length() > 0.99 * area {
             let axis = net_normal.normalize();
-            gl.light(GlPosition::Point(centroid), radiance * area, GlSpot::Cone { axis, cos_cutoff: 0.0, exponent: 1.0 })
+            gl.light(
+                GlPosition::Point(centroid),
+                radiance * area,
+                GlSpot::Cone { axis, cos_cutoff: 0.0, exponent: 1.0 },
+            )
         } else {
             gl.light(GlPosition::Point(centroid), radiance * (area / 4.0), GlSpot::None)
         }

@@ -11,17 +11,18 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{DMat3, DMat4, DVec3, Mat3, Vec3};
+use glam::{DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{Bsdf, Diffuse, Material, MaterialTextures, Phong};
 use crate::diagnostic::{Diagnostic, Result};
+use crate::film::HdrFilm;
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
 use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMapLight, GlLight, PointLight, SpotLight};
 use crate::math::{round_to_f16, Rgb};
-use crate::sampling::SamplerKind;
-use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
+use crate::sampling::{SamplerKind, SamplerSettings};
+use crate::scene::{PerspectiveCamera, PerspectiveSensor, Scene};
 use crate::texture::{Bitmap, Checkerboard, FilterType, Texture, UvTransform, WrapMode};
 
 use super::image_io::{self, SampleFormat};
@@ -78,48 +79,12 @@ pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)])
     build(tree, virtual_path, start, true)
 }
 
-/// Largest film accepted (pixels).
-const MAX_FILM_PIXELS: u64 = 1 << 28;
-/// Bytes of exact sample statistics per pixel (see `film::exact`).
-const STATISTICS_BYTES_PER_PIXEL: u64 = std::mem::size_of::<crate::film::PixelStats>() as u64;
-/// Bytes of memory per pixel while rendering (statistics, image, tile copies).
-const FILM_BYTES_PER_PIXEL: u64 = 2 * STATISTICS_BYTES_PER_PIXEL + 12;
-
-/// Memory the system can give us (Linux's MemAvailable), if known.
-fn available_memory() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
-/// Refuses up front what would not fit in memory, instead of aborting later.
-fn check_memory(props: &Props, what: &str, bytes: u64) -> Result<()> {
-    match available_memory() {
-        Some(available) if bytes > available => Err(props.error(format!(
-            "{what} needs about {:.1} GiB of memory, but only {:.1} GiB are available",
-            bytes as f64 / (1u64 << 30) as f64,
-            available as f64 / (1u64 << 30) as f64
-        ))),
-        _ => Ok(()),
-    }
-}
-
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
 const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 const INTEGRATORS: &str = "path, direct, opengl, radiosity";
-
-struct SensorSettings {
-    to_world: DMat4,
-    tan_half_fov_x: f64,
-    near_clip: f64,
-    far_clip: f64,
-    width: u32,
-    height: u32,
-}
 
 /// The path integrator's `ambient` setting.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -335,144 +300,48 @@ impl Builder {
         DMat4::from_translation(-self.offset) * m
     }
 
-    fn sensor(&mut self, obj: &SceneObject) -> Result<(SensorSettings, (SamplerKind, u32, u64))> {
+    /// The `<sensor>` (only `perspective`) with its film and sampler.
+    fn sensor(&mut self, obj: &SceneObject) -> Result<(PerspectiveSensor, (SamplerKind, u32, u64))> {
         let props = Props::new(obj);
         if obj.plugin_type != "perspective" {
             return Err(props.error("unsupported sensor type; supported: perspective"));
         }
-        let to_world = props.transform("to_world")?;
-        let m3 = DMat3::from_mat4(to_world);
-        if !(m3.determinant().abs() > 0.0) {
-            return Err(props.error("'to_world' is singular"));
-        }
-        if [m3.x_axis, m3.y_axis, m3.z_axis].iter().any(|c| (c.length() - 1.0).abs() > 1e-3) {
-            // Mitsuba refuses them too: clip distances would silently change.
-            return Err(props.error("scale factors in the sensor's 'to_world' are not allowed (as in Mitsuba)"));
-        }
-        let film = props.child("film")?;
-        let (width, height) = match film {
-            Some(f) => self.film(f)?,
-            None => (768, 576),
-        };
-        let aspect = width as f64 / height as f64;
-        let fov_x = if props.has("focal_length") && props.has("fov") {
-            return Err(props.error("give either 'fov' or 'focal_length', not both"));
-        } else if props.has("fov") {
-            let fov = props.float("fov", 0.0)?;
-            if !(fov > 0.0 && fov < 180.0) {
-                return Err(props.error(format!("'fov' must be in (0, 180) degrees, got {fov}")));
-            }
-            let axis = match props.choice("fov_axis", "x", &["x", "y", "diagonal", "smaller", "larger"])?.as_str() {
-                "y" => FovAxis::Y,
-                "diagonal" => FovAxis::Diagonal,
-                "smaller" => FovAxis::Smaller,
-                "larger" => FovAxis::Larger,
-                _ => FovAxis::X,
+        let settings = PerspectiveSensor::from_props(&props, || {
+            let film = match props.child("film")? {
+                Some(f) => self.film(f)?,
+                None => HdrFilm::default(),
             };
-            horizontal_fov(fov, axis, aspect)
-        } else {
-            let text = props.string("focal_length", "50mm")?;
-            let mm: f64 = text.trim().trim_end_matches("mm").trim().parse().map_err(|_| {
-                props.error(format!("'focal_length' must be a length in mm such as \"50mm\", got '{text}'"))
-            })?;
-            if !(mm > 0.0 && mm.is_finite()) {
-                return Err(props.error(format!("'focal_length' must be positive, got {mm}")));
-            }
-            let diagonal_fov = 2.0 * ((36f64 * 36.0 + 24.0 * 24.0).sqrt() / (2.0 * mm)).atan().to_degrees();
-            horizontal_fov(diagonal_fov, FovAxis::Diagonal, aspect)
-        };
-        let near_clip = props.float("near_clip", 1e-2)?;
-        let far_clip = props.float("far_clip", 1e4)?;
-        if !(near_clip > 0.0 && far_clip > near_clip) {
-            return Err(props
-                .error(format!("need 0 < near_clip < far_clip, got near_clip = {near_clip}, far_clip = {far_clip}")));
-        }
+            Ok((film.width, film.height))
+        })?;
         let sampler = match props.child("sampler")? {
             Some(s) => self.sampler(s)?,
-            None => (SamplerKind::Independent, 4, 0),
+            None => SamplerSettings::default(),
         };
         props.finish()?;
-        let settings = SensorSettings {
-            to_world,
-            tan_half_fov_x: (fov_x.to_radians() / 2.0).tan(),
-            near_clip,
-            far_clip,
-            width,
-            height,
-        };
-        Ok((settings, sampler))
+        Ok((settings, (sampler.kind, sampler.sample_count, sampler.seed)))
     }
 
-    fn camera(&self, s: &SensorSettings) -> PerspectiveCamera {
-        let m = self.to_render(s.to_world);
-        PerspectiveCamera {
-            width: s.width,
-            height: s.height,
-            origin: m.w_axis.truncate().as_vec3(),
-            frame: DMat3::from_mat4(m).as_mat3(),
-            tan_half_fov_x: s.tan_half_fov_x as f32,
-            near_clip: s.near_clip as f32,
-            far_clip: s.far_clip as f32,
-        }
+    fn camera(&self, s: &PerspectiveSensor) -> PerspectiveCamera {
+        s.camera(self.offset)
     }
 
-    fn film(&mut self, obj: &SceneObject) -> Result<(u32, u32)> {
+    /// The `<film>` (only `hdrfilm`).
+    fn film(&mut self, obj: &SceneObject) -> Result<HdrFilm> {
         let props = Props::new(obj);
         if obj.plugin_type != "hdrfilm" {
             return Err(props.error("unsupported film type; supported: hdrfilm"));
         }
-        let width = props.integer_in("width", 768, 1, 1 << 20)? as u32;
-        let height = props.integer_in("height", 576, 1, 1 << 20)? as u32;
-        if width as u64 * height as u64 > MAX_FILM_PIXELS {
-            return Err(props.error(format!(
-                "a {width}×{height} film needs {} GiB of sample statistics; the limit is {MAX_FILM_PIXELS} pixels",
-                (width as u64 * height as u64 * STATISTICS_BYTES_PER_PIXEL) >> 30
-            )));
-        }
-        check_memory(&props, &format!("a {width}×{height} film"), width as u64 * height as u64 * FILM_BYTES_PER_PIXEL)?;
-        props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
-        props.choice("component_format", "float32", &["float16", "float32"])?;
-        props.choice("file_format", "openexr", &["openexr", "exr"])?;
-        if let Some(filter) = props.child("rfilter")? {
-            let fp = Props::new(filter);
-            match filter.plugin_type.as_str() {
-                "box" => {
-                    let radius = fp.float("radius", 0.5)?;
-                    if radius != 0.5 {
-                        self.warn(&fp, "box filters other than radius 0.5 are rendered as radius 0.5");
-                    }
-                }
-                "gaussian" | "tent" | "mitchell" | "catmullrom" | "lanczos" => {
-                    for name in ["stddev", "radius", "B", "C", "lobes"] {
-                        fp.float_opt(name)?;
-                    }
-                    self.warn(&fp, "this reconstruction filter is approximated by a box filter (pixel averages)");
-                }
-                _ => return Err(fp.error("unsupported rfilter; supported: box (gaussian, tent, mitchell, catmullrom, lanczos are approximated by box)")),
-            }
-            fp.finish()?;
-        }
+        let film = HdrFilm::from_props(&props, &mut self.warnings)?;
         props.finish()?;
-        Ok((width, height))
+        Ok(film)
     }
 
-    fn sampler(&mut self, obj: &SceneObject) -> Result<(SamplerKind, u32, u64)> {
+    /// The `<sampler>`.
+    fn sampler(&mut self, obj: &SceneObject) -> Result<SamplerSettings> {
         let props = Props::new(obj);
-        let spp = props.integer_in("sample_count", 4, 1, u32::MAX as i64)? as u32;
-        let seed = props.integer_in("seed", 0, 0, i64::MAX)? as u64;
-        let kind = match obj.plugin_type.as_str() {
-            "independent" => SamplerKind::Independent,
-            "ldsampler" => SamplerKind::LowDiscrepancy,
-            "stratified" | "multijitter" | "orthogonal" => {
-                props.boolean("jitter", true)?;
-                props.float_opt("strength")?;
-                self.warn(&props, "this sampler is not implemented: using 'ldsampler' (stratified (0,2)-sequences)");
-                SamplerKind::LowDiscrepancy
-            }
-            _ => return Err(props.error("unsupported sampler; supported: independent, ldsampler")),
-        };
+        let sampler = SamplerSettings::from_props(&props, &obj.plugin_type, &mut self.warnings)?;
         props.finish()?;
-        Ok((kind, spp, seed))
+        Ok(sampler)
     }
 
     fn integrator(&mut self, obj: &SceneObject) -> Result<Integrator> {
@@ -756,8 +625,9 @@ impl Builder {
         let flip_normals = props.boolean("flip_normals", false)?;
         let warnings = &mut self.warnings;
         let geometry = match obj.plugin_type.as_str() {
-            "obj" | "ply" => TriangleMesh::from_file_props(&props, obj, to_world, flip_normals, warnings)?
-                .map(ShapeGeometry::Mesh),
+            "obj" | "ply" => {
+                TriangleMesh::from_file_props(&props, obj, to_world, flip_normals, warnings)?.map(ShapeGeometry::Mesh)
+            }
             "rectangle" | "cube" => TriangleMesh::primitive_from_props(&props, obj, to_world, flip_normals, warnings)?
                 .map(ShapeGeometry::Mesh),
             "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),

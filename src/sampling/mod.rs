@@ -10,7 +10,7 @@ pub mod warp;
 
 pub use distribution::{CellSample, Distribution1D, Distribution2D};
 pub use rng::{hash_combine, Pcg32};
-pub use sampler::{IndependentSampler, Sampler};
+pub use sampler::{IndependentSampler, Sampler, SamplerSettings};
 pub use sobol::SobolSampler;
 
 /// Which sampler renders (Mitsuba's `<sampler type=...>`).

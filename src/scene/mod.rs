@@ -3,7 +3,7 @@
 
 mod camera;
 
-pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera};
+pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera, PerspectiveSensor};
 
 use glam::{Vec2, Vec3};
 

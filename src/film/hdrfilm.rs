@@ -1,0 +1,115 @@
+//! Mitsuba's `hdrfilm` and its reconstruction filter `rfilter`: what the
+//! scene file says about the image (its resolution; the output format is
+//! fixed: linear RGB in 32-bit float OpenEXR).
+//!
+//! | Parameter          | Type    | Default   | Meaning                                  |
+//! |--------------------|---------|-----------|------------------------------------------|
+//! | `width`            | integer | 768       | image width in pixels, in [1, 2²⁰]       |
+//! | `height`           | integer | 576       | image height in pixels, in [1, 2²⁰]      |
+//! | `pixel_format`     | string  | `rgb`     | `rgb` or `rgba` (written as rgb)         |
+//! | `component_format` | string  | `float32` | `float16` or `float32` (written as float32) |
+//! | `file_format`      | string  | `openexr` | `openexr` or `exr`                       |
+//!
+//! At most 2²⁸ pixels, and no more than the memory
+//! available holds (statistics, image and tile copies per pixel).
+//!
+//! Nested `<rfilter>`: `box` (`radius`, default 0.5: pixel averages; other
+//! radii are rendered as 0.5, with a warning); `gaussian`, `tent`,
+//! `mitchell`, `catmullrom`, `lanczos` (parameters `stddev`, `radius`, `B`,
+//! `C`, `lobes` accepted) are approximated by the box filter, with a warning.
+
+use crate::diagnostic::{Diagnostic, Result};
+use crate::loader::props::Props;
+
+use super::PixelStats;
+
+/// Largest film accepted (pixels).
+const MAX_FILM_PIXELS: u64 = 1 << 28;
+/// Bytes of exact sample statistics per pixel (see [`super::exact`]).
+const STATISTICS_BYTES_PER_PIXEL: u64 = std::mem::size_of::<PixelStats>() as u64;
+/// Bytes of memory per pixel while rendering (statistics, image, tile copies).
+const FILM_BYTES_PER_PIXEL: u64 = 2 * STATISTICS_BYTES_PER_PIXEL + 12;
+/// The box filter's radius, the only one rendered.
+const BOX_RADIUS: f64 = 0.5;
+
+/// The film's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HdrFilm {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl Default for HdrFilm {
+    /// Mitsuba's 768 × 576.
+    fn default() -> Self {
+        Self { width: 768, height: 576 }
+    }
+}
+
+impl HdrFilm {
+    /// Reads the parameters and the nested `<rfilter>` (warnings for filters
+    /// rendered differently go to `warnings`).
+    pub fn from_props(props: &Props, warnings: &mut Vec<Diagnostic>) -> Result<Self> {
+        let defaults = Self::default();
+        let width = props.integer_in("width", defaults.width as i64, 1, 1 << 20)? as u32;
+        let height = props.integer_in("height", defaults.height as i64, 1, 1 << 20)? as u32;
+        if width as u64 * height as u64 > MAX_FILM_PIXELS {
+            return Err(props.error(format!(
+                "a {width}×{height} film needs {} GiB of sample statistics; the limit is {MAX_FILM_PIXELS} pixels",
+                (width as u64 * height as u64 * STATISTICS_BYTES_PER_PIXEL) >> 30
+            )));
+        }
+        props.check_memory(&format!("a {width}×{height} film"), width as u64 * height as u64 * FILM_BYTES_PER_PIXEL)?;
+        props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
+        props.choice("component_format", "float32", &["float16", "float32"])?;
+        props.choice("file_format", "openexr", &["openexr", "exr"])?;
+        if let Some(filter) = props.child("rfilter")? {
+            let fp = Props::new(filter);
+            match filter.plugin_type.as_str() {
+                "box" => {
+                    let radius = fp.float("radius", BOX_RADIUS)?;
+                    if radius != BOX_RADIUS {
+                        warnings.push(fp.error("box filters other than radius 0.5 are rendered as radius 0.5"));
+                    }
+                }
+                "gaussian" | "tent" | "mitchell" | "catmullrom" | "lanczos" => {
+                    for name in ["stddev", "radius", "B", "C", "lobes"] {
+                        fp.float_opt(name)?;
+                    }
+                    warnings.push(fp.error("this reconstruction filter is approximated by a box filter (pixel averages)"));
+                }
+                _ => return Err(fp.error("unsupported rfilter; supported: box (gaussian, tent, mitchell, catmullrom, lanczos are approximated by box)")),
+            }
+            fp.finish()?;
+        }
+        Ok(Self { width, height })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loader::props::with_props;
+
+    fn film(xml: &str) -> (Result<HdrFilm>, Vec<Diagnostic>) {
+        let mut warnings = Vec::new();
+        let text = format!(r#"<film type="hdrfilm">{xml}</film>"#);
+        (with_props(&text, |p| HdrFilm::from_props(p, &mut warnings)), warnings)
+    }
+
+    #[test]
+    fn parameters_filters_and_their_errors() {
+        assert_eq!(film("").0.unwrap(), HdrFilm::default());
+        let (sized, warnings) = film(r#"<integer name="width" value="64"/><rfilter type="gaussian"/>"#);
+        assert_eq!(sized.unwrap(), HdrFilm { width: 64, height: 576 });
+        assert!(warnings[0].to_string().contains("approximated by a box filter"), "{warnings:?}");
+        let (_, warnings) = film(r#"<rfilter type="box"><float name="radius" value="1"/></rfilter>"#);
+        assert!(warnings[0].to_string().contains("rendered as radius 0.5"), "{warnings:?}");
+        let e = film(r#"<integer name="width" value="1000000"/><integer name="height" value="1000000"/>"#).0;
+        assert!(e.unwrap_err().to_string().contains("1000000×1000000 film"));
+        let e = film(r#"<rfilter type="sinc"/>"#).0.unwrap_err();
+        assert!(e.to_string().contains("unsupported rfilter"), "{e}");
+    }
+}
