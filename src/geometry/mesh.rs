@@ -63,16 +63,29 @@ pub struct TriangleMesh {
 }
 
 impl TriangleMesh {
-    /// The `obj` or `ply` shape (`object.plugin_type`) read from its file;
+    /// The `obj`, `ply`, `rectangle` or `cube` shape (`object.plugin_type`);
     /// `to_world` is in render space. None (with a warning) when no valid
     /// triangle is left.
-    pub fn from_file_props(
+    pub fn from_props(
         props: &Props,
         object: &SceneObject,
         to_world: DMat4,
         flip_normals: bool,
         warnings: &mut Vec<Diagnostic>,
     ) -> Result<Option<Self>> {
+        let (data, face_normals, compute_normals) = match object.plugin_type.as_str() {
+            "rectangle" => (mesh_io::rectangle(), true, false),
+            "cube" => (mesh_io::cube(), true, false),
+            _ => {
+                let (data, face_normals) = Self::read_file(props, object)?;
+                (data, face_normals, true)
+            }
+        };
+        Self::from_mesh_data(props, data, to_world, face_normals, compute_normals, flip_normals, warnings)
+    }
+
+    /// The mesh data of an `obj` or `ply` shape and its `face_normals`.
+    fn read_file(props: &Props, object: &SceneObject) -> Result<(MeshData, bool)> {
         let is_obj = object.plugin_type == "obj";
         let filename = props
             .string_opt("filename")?
@@ -100,21 +113,7 @@ impl TriangleMesh {
                 }
             }
         }
-        Self::from_mesh_data(props, data, to_world, face_normals, true, flip_normals, warnings)
-    }
-
-    /// The `rectangle` or `cube` shape (`object.plugin_type`), flat-shaded;
-    /// `to_world` is in render space. None (with a warning) when `to_world`
-    /// collapses every triangle.
-    pub fn primitive_from_props(
-        props: &Props,
-        object: &SceneObject,
-        to_world: DMat4,
-        flip_normals: bool,
-        warnings: &mut Vec<Diagnostic>,
-    ) -> Result<Option<Self>> {
-        let data = if object.plugin_type == "cube" { mesh_io::cube() } else { mesh_io::rectangle() };
-        Self::from_mesh_data(props, data, to_world, true, false, flip_normals, warnings)
+        Ok((data, face_normals))
     }
 
     /// Moves mesh data to render space, drops degenerate triangles (with a

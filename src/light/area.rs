@@ -111,6 +111,10 @@ impl EmitterModel for AreaLight {
         })
     }
 
+    fn scale(&mut self, k: f32) {
+        self.radiance *= k;
+    }
+
     /// The shape's density per steradian of choosing `point`.
     #[inline]
     fn pdf(&self, shapes: &[Shape], reference: Vec3, point: &EmitterPoint) -> f32 {
@@ -129,10 +133,6 @@ impl EmitterModel for AreaLight {
 
     fn power(&self, shapes: &[Shape], _scene_radius: f32) -> Rgb {
         self.radiance * (shapes[self.shape as usize].area() * PI)
-    }
-
-    fn scale(&mut self, k: f32) {
-        self.radiance *= k;
     }
 }
 

@@ -56,6 +56,10 @@ impl EmitterModel for ConstantLight {
         })
     }
 
+    fn scale(&mut self, k: f32) {
+        self.radiance *= k;
+    }
+
     /// 1/(4π) in every direction.
     #[inline]
     fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
@@ -73,10 +77,6 @@ impl EmitterModel for ConstantLight {
 
     fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
         self.radiance * (4.0 * PI * PI * scene_radius * scene_radius)
-    }
-
-    fn scale(&mut self, k: f32) {
-        self.radiance *= k;
     }
 }
 

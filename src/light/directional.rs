@@ -19,7 +19,9 @@ use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
 use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
 
-use super::{EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot};
+use super::{
+    delta_emitter_cannot_be_hit, EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot,
+};
 
 /// A directional light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,22 +77,14 @@ impl EmitterModel for DirectionalLight {
         })
     }
 
-    #[inline]
-    fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
-        0.0
+    fn scale(&mut self, k: f32) {
+        self.irradiance *= k;
     }
 
-    #[inline]
-    fn eval(&self, _hit: &EmitterHit) -> Rgb {
-        Rgb::ZERO
-    }
+    delta_emitter_cannot_be_hit!();
 
     fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
         self.irradiance * (PI * scene_radius * scene_radius)
-    }
-
-    fn scale(&mut self, k: f32) {
-        self.irradiance *= k;
     }
 }
 

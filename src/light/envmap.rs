@@ -393,6 +393,10 @@ impl EmitterModel for EnvMapLight {
         })
     }
 
+    fn scale(&mut self, k: f32) {
+        self.scale *= k;
+    }
+
     /// Density per steradian of sampling `point.direction` ([`EnvMap::pdf`]).
     #[inline]
     fn pdf(&self, _shapes: &[Shape], _reference: Vec3, point: &EmitterPoint) -> f32 {
@@ -410,10 +414,6 @@ impl EmitterModel for EnvMapLight {
 
     fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
         self.map.mean() * (self.scale * 4.0 * PI * PI * scene_radius * scene_radius)
-    }
-
-    fn scale(&mut self, k: f32) {
-        self.scale *= k;
     }
 }
 

@@ -114,37 +114,39 @@ pub enum Emitter {
     EnvMap(EnvMapLight),
 }
 
-/// `$body` with `$l` bound to the variant's light and `$T` to its type.
+/// `$body` with `$l` bound to the variant's light and `$T` to its type, for
+/// each variant of [`Emitter`]: one `match`, no virtual call.
 macro_rules! dispatch {
     ($self:expr, $l:ident, $T:ident => $body:expr) => {
+        dispatch!(@arms $self, $l, $T, $body; Area AreaLight, Point PointLight, Spot SpotLight,
+            Directional DirectionalLight, Constant ConstantLight, EnvMap EnvMapLight)
+    };
+    (@arms $self:expr, $l:ident, $T:ident, $body:expr; $($variant:ident $light:ident),*) => {
         match $self {
-            Emitter::Area($l) => {
-                type $T = AreaLight;
+            $(Emitter::$variant($l) => {
+                type $T = $light;
                 $body
-            }
-            Emitter::Point($l) => {
-                type $T = PointLight;
-                $body
-            }
-            Emitter::Spot($l) => {
-                type $T = SpotLight;
-                $body
-            }
-            Emitter::Directional($l) => {
-                type $T = DirectionalLight;
-                $body
-            }
-            Emitter::Constant($l) => {
-                type $T = ConstantLight;
-                $body
-            }
-            Emitter::EnvMap($l) => {
-                type $T = EnvMapLight;
-                $body
-            }
+            })*
         }
     };
 }
+
+/// [`EmitterModel::pdf`] and [`EmitterModel::eval`] of a delta emitter: no
+/// ray can find it, so both are 0.
+macro_rules! delta_emitter_cannot_be_hit {
+    () => {
+        #[inline]
+        fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
+            0.0
+        }
+
+        #[inline]
+        fn eval(&self, _hit: &EmitterHit) -> Rgb {
+            Rgb::ZERO
+        }
+    };
+}
+use delta_emitter_cannot_be_hit;
 
 impl Emitter {
     /// Samples light arriving at `si` using two random numbers

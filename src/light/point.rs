@@ -20,7 +20,9 @@ use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
 use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
 
-use super::{positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample};
+use super::{
+    delta_emitter_cannot_be_hit, positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample,
+};
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
 /// An isotropic point light.
@@ -69,22 +71,14 @@ impl EmitterModel for PointLight {
         Some(positional_delta_sample(si, self.position, wi, self.intensity / dist2))
     }
 
-    #[inline]
-    fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
-        0.0
+    fn scale(&mut self, k: f32) {
+        self.intensity *= k;
     }
 
-    #[inline]
-    fn eval(&self, _hit: &EmitterHit) -> Rgb {
-        Rgb::ZERO
-    }
+    delta_emitter_cannot_be_hit!();
 
     fn power(&self, _shapes: &[Shape], _scene_radius: f32) -> Rgb {
         self.intensity * (4.0 * PI)
-    }
-
-    fn scale(&mut self, k: f32) {
-        self.intensity *= k;
     }
 }
 

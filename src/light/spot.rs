@@ -25,7 +25,9 @@ use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
 use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
 
-use super::{positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample};
+use super::{
+    delta_emitter_cannot_be_hit, positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample,
+};
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
 /// `cutoff_angle`'s default (degrees); `beam_width`'s is ¾ of the cutoff.
@@ -128,23 +130,15 @@ impl EmitterModel for SpotLight {
         Some(positional_delta_sample(si, self.position, wi, self.intensity * (falloff / dist2)))
     }
 
-    #[inline]
-    fn pdf(&self, _shapes: &[Shape], _reference: Vec3, _point: &EmitterPoint) -> f32 {
-        0.0
+    fn scale(&mut self, k: f32) {
+        self.intensity *= k;
     }
 
-    #[inline]
-    fn eval(&self, _hit: &EmitterHit) -> Rgb {
-        Rgb::ZERO
-    }
+    delta_emitter_cannot_be_hit!();
 
     fn power(&self, _shapes: &[Shape], _scene_radius: f32) -> Rgb {
         let half = 0.5 * (self.cutoff + self.beam_width);
         self.intensity * (2.0 * PI * (1.0 - half.cos()))
-    }
-
-    fn scale(&mut self, k: f32) {
-        self.intensity *= k;
     }
 }
 

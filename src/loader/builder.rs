@@ -625,11 +625,9 @@ impl Builder {
         let flip_normals = props.boolean("flip_normals", false)?;
         let warnings = &mut self.warnings;
         let geometry = match obj.plugin_type.as_str() {
-            "obj" | "ply" => {
-                TriangleMesh::from_file_props(&props, obj, to_world, flip_normals, warnings)?.map(ShapeGeometry::Mesh)
+            "obj" | "ply" | "rectangle" | "cube" => {
+                TriangleMesh::from_props(&props, obj, to_world, flip_normals, warnings)?.map(ShapeGeometry::Mesh)
             }
-            "rectangle" | "cube" => TriangleMesh::primitive_from_props(&props, obj, to_world, flip_normals, warnings)?
-                .map(ShapeGeometry::Mesh),
             "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
             "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
             _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
