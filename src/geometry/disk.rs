@@ -157,4 +157,15 @@ mod tests {
         assert!(d.intersect(&Ray::new(Vec3::new(2.1, 0.0, 0.0), -Vec3::Z)).is_none());
         assert!(Disk::new(DAffine3::from_scale(DVec3::new(1.0, 0.0, 1.0)), false).is_none());
     }
+
+    #[test]
+    fn from_props_refuses_a_collapsed_disk() {
+        use crate::loader::props::with_props;
+        let read = |to_world: DMat4| with_props(r#"<shape type="disk"/>"#, |p| Disk::from_props(p, to_world, true));
+        let disk = read(DMat4::IDENTITY).unwrap();
+        assert_eq!(disk.normal, -Vec3::Z, "flip_normals");
+        assert!((disk.area - std::f32::consts::PI).abs() < 1e-6);
+        let e = read(DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0))).unwrap_err();
+        assert!(e.to_string().contains("'to_world' collapses the disk to zero area"), "{e}");
+    }
 }

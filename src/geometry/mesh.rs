@@ -291,3 +291,50 @@ impl TriangleMesh {
         area_to_solid_angle(1.0 / self.total_area, point)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// `TriangleMesh::from_props` of the first object of `xml`, and the warnings.
+    fn read(xml: &str, to_world: DMat4) -> (Result<Option<TriangleMesh>>, Vec<Diagnostic>) {
+        let text = format!(r#"<scene version="3.0.0">{xml}</scene>"#);
+        let tree = crate::loader::xml::parse_str(&text, std::path::Path::new("test.xml"), &[]).unwrap();
+        let object = &tree.root.children[0].object;
+        let mut warnings = Vec::new();
+        (TriangleMesh::from_props(&Props::new(object), object, to_world, false, &mut warnings), warnings)
+    }
+
+    fn shape(plugin: &str, to_world: DMat4) -> (Option<TriangleMesh>, Vec<Diagnostic>) {
+        let (mesh, warnings) = read(&format!(r#"<shape type="{plugin}"/>"#), to_world);
+        (mesh.unwrap(), warnings)
+    }
+
+    #[test]
+    fn primitives_are_placed_and_flat() {
+        let (rectangle, warnings) = shape("rectangle", DMat4::from_scale(DVec3::splat(2.0)));
+        let rectangle = rectangle.unwrap();
+        assert!(warnings.is_empty());
+        assert!((rectangle.area() - 16.0).abs() < 1e-5, "[−2, 2]²: {}", rectangle.area());
+        assert!(rectangle.normals.is_none());
+        assert_eq!(rectangle.face_normal(0), Vec3::Z);
+        let (cube, _) = shape("cube", DMat4::IDENTITY);
+        assert!((cube.unwrap().area() - 24.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_collapsed_shape_is_ignored_with_warnings() {
+        let (mesh, warnings) = shape("rectangle", DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0)));
+        assert!(mesh.is_none());
+        assert!(warnings[0].to_string().contains("skipped 2 degenerate triangles (2 with zero area"), "{warnings:?}");
+        assert!(warnings[1].to_string().contains("no valid triangles left"), "{warnings:?}");
+    }
+
+    #[test]
+    fn a_missing_file_is_an_error() {
+        let xml = r#"<shape type="obj"><string name="filename" value="nowhere.obj"/></shape>"#;
+        let e = read(xml, DMat4::IDENTITY).0.unwrap_err();
+        assert!(e.to_string().contains("mesh file 'nowhere.obj' not found"), "{e}");
+    }
+}

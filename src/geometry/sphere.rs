@@ -279,4 +279,24 @@ mod tests {
             assert!((pdf - ps.pdf_solid_angle).abs() <= 1e-4 * pdf);
         }
     }
+
+    #[test]
+    fn parameters_and_their_errors() {
+        use crate::loader::props::with_props;
+        let read = |xml: &str, to_world: DMat4| {
+            with_props(&format!(r#"<shape type="sphere">{xml}</shape>"#), |p| Sphere::from_props(p, to_world, false))
+        };
+        let unit = read("", DMat4::IDENTITY).unwrap();
+        assert_eq!((unit.center, unit.radius), (Vec3::ZERO, 1.0));
+        let placed = read(
+            r#"<point name="center" x="1" y="0" z="0"/><float name="radius" value="0.5"/>"#,
+            DMat4::from_scale_rotation_translation(DVec3::splat(2.0), glam::DQuat::IDENTITY, DVec3::Z),
+        )
+        .unwrap();
+        assert_eq!((placed.center, placed.radius), (Vec3::new(2.0, 0.0, 1.0), 1.0));
+        let e = read(r#"<float name="radius" value="0"/>"#, DMat4::IDENTITY).unwrap_err();
+        assert!(e.to_string().contains("'radius' must be positive, got 0"), "{e}");
+        let e = read("", DMat4::from_scale(DVec3::new(1.0, 2.0, 1.0))).unwrap_err();
+        assert!(e.to_string().contains("must scale uniformly"), "{e}");
+    }
 }
