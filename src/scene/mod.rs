@@ -3,14 +3,14 @@
 
 mod camera;
 
-pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera};
+pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera, PerspectiveSensor};
 
 use glam::{Vec2, Vec3};
 
 use crate::accel::{Accel, Hit};
 use crate::bsdf::{Material, MaterialTextures};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
-use crate::light::{Emitter, EmitterSample};
+use crate::light::{Emitter, EmitterHit, EmitterModel, EmitterSample};
 use crate::math::{Frame, Ray, Rgb};
 use crate::texture::Texture;
 
@@ -202,7 +202,7 @@ impl Scene {
     pub fn surface_emission(&self, si: &SurfaceInteraction) -> Option<(Rgb, u32)> {
         let e = self.shapes[si.shape as usize].emitter?;
         match &self.emitters[e as usize] {
-            Emitter::Area(area) => Some((area.eval(si), e)),
+            Emitter::Area(area) => Some((area.eval(&EmitterHit::Surface(si)), e)),
             _ => None,
         }
     }
