@@ -47,7 +47,7 @@ fn bsdfs(c: &mut Criterion) {
 fn museum_map() -> (&'static str, penumbra::light::EnvMap) {
     use penumbra::light::EnvMap;
     let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/textures/museum.exr");
-    if let Ok(image) = penumbra::loader::image_io::read_image(&path, false) {
+    if let Ok(image) = penumbra::io::image::read_image(&path, false) {
         let map = EnvMap::new(image.width, image.height, &image.to_rgb(), glam::Mat3::IDENTITY, false).unwrap();
         return ("museum", map);
     }

@@ -18,6 +18,7 @@ pub mod diagnostic;
 pub mod film;
 pub mod geometry;
 pub mod integrator;
+pub mod io;
 pub mod light;
 pub mod loader;
 pub mod math;

@@ -104,8 +104,8 @@ fn mutated_scenes_and_meshes_never_panic() {
             let file = dir.join(format!("mutant.{ext}"));
             std::fs::write(&file, &mutant).unwrap();
             let result = std::panic::catch_unwind(|| match ext.as_str() {
-                "ply" => penumbra::loader::mesh_io::load_ply(&file).is_ok(),
-                "obj" => penumbra::loader::mesh_io::load_obj(&file).is_ok(),
+                "ply" => penumbra::io::ply::load_ply(&file).is_ok(),
+                "obj" => penumbra::io::obj::load_obj(&file).is_ok(),
                 _ => {
                     let text = String::from_utf8_lossy(&mutant).into_owned();
                     // Resolve relative mesh paths against the seed's folder.

@@ -1,14 +1,15 @@
 //! Image files: linear float EXR (ZIP compressed) via `exr`, sRGB PNG previews
-//! via `image`. Files are written to a temporary name and renamed, so a file
-//! with the final name is always complete.
+//! via `image`. Files are written by [`crate::io::atomic`], so a file with
+//! the final name is always complete.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use exr::prelude::{
     AttributeValue, Encoding, Image as ExrImage, Layer, LayerAttributes, SpecificChannels, Text, WritableImage,
 };
 
 use crate::diagnostic::{Diagnostic, Result};
+use crate::io::atomic::write_file;
 use crate::math::Rgb;
 
 use super::RgbImage;
@@ -18,19 +19,6 @@ use super::RgbImage;
 pub(super) fn exr_text(value: &str) -> Text {
     let latin1: String = value.chars().map(|c| if (c as u32) < 256 { c } else { '?' }).collect();
     Text::new_or_none(&latin1).unwrap_or_default()
-}
-
-pub(super) fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(format!(".partial-{}", std::process::id()));
-    path.with_file_name(name)
-}
-
-pub(super) fn commit(temporary: &Path, path: &Path) -> Result<()> {
-    std::fs::rename(temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(temporary);
-        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
-    })
 }
 
 /// Writes a linear RGB float32 EXR with ZIP compression and string header
@@ -47,12 +35,7 @@ pub fn write_exr(path: &Path, image: &RgbImage, attributes: &[(&str, String)]) -
         (p.x, p.y, p.z)
     });
     let layer = Layer::new((width, image.height as usize), layer_attributes, Encoding::SMALL_LOSSLESS, channels);
-    let temporary = temporary_path(path);
-    ExrImage::from_layer(layer).write().to_file(&temporary).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
-    })?;
-    commit(&temporary, path)
+    write_file(path, |w| ExrImage::from_layer(layer).write().to_buffered(w).map_err(std::io::Error::other))
 }
 
 /// Reads the first RGB(A) layer of an EXR file as linear RGB.
@@ -88,20 +71,17 @@ pub fn write_png(path: &Path, image: &RgbImage) -> Result<()> {
         .flat_map(|p| [p.x, p.y, p.z])
         .map(|v| (srgb_encode(if v.is_finite() { v } else { 0.0 }) * 255.0 + 0.5) as u8)
         .collect();
-    let temporary = temporary_path(path);
-    ::image::save_buffer_with_format(
-        &temporary,
-        &bytes,
-        image.width,
-        image.height,
-        ::image::ExtendedColorType::Rgb8,
-        ::image::ImageFormat::Png,
-    )
-    .map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
-    })?;
-    commit(&temporary, path)
+    write_file(path, |w| {
+        ::image::write_buffer_with_format(
+            w,
+            &bytes,
+            image.width,
+            image.height,
+            ::image::ExtendedColorType::Rgb8,
+            ::image::ImageFormat::Png,
+        )
+        .map_err(std::io::Error::other)
+    })
 }
 
 #[cfg(test)]

@@ -34,8 +34,9 @@ use exr::prelude::{
 };
 
 use crate::diagnostic::{Diagnostic, Result};
+use crate::io::atomic::write_file;
 
-use super::io::{commit, exr_text, temporary_path};
+use super::io::exr_text;
 use super::state::{pixel_from_words, pixel_words, PIXEL_WORDS};
 use super::{Film, PixelRect};
 
@@ -247,12 +248,8 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     let size = (film.width as usize, film.height as usize);
     let layer = Layer::new(size, attributes, PART_ENCODING, AnyChannels::sort(channels.into()));
     let display = IntegerBounds::from_dimensions((info.resolution.0 as usize, info.resolution.1 as usize));
-    let temporary = temporary_path(path);
-    ExrImage::new(ImageAttributes::new(display), layer).write().to_file(&temporary).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        Diagnostic::new(format!("cannot write {}: {e}", path.display()))
-    })?;
-    commit(&temporary, path)
+    let image = ExrImage::new(ImageAttributes::new(display), layer);
+    write_file(path, |w| image.write().to_buffered(w).map_err(std::io::Error::other))
 }
 
 /// Reads a part written by [`write_part`]: its film (with its crop as

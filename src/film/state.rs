@@ -12,6 +12,7 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 use crate::diagnostic::{Diagnostic, Result};
+use crate::io::atomic::write_file;
 
 use super::exact::{SQUARE_SUM_LIMBS, SUM_LIMBS};
 use super::{Film, PixelRect, PixelStats};
@@ -55,7 +56,7 @@ pub struct StateKey {
     pub scene: u64,
 }
 
-/// Writes the film's exact state to `path` (temporary file, then rename).
+/// Writes the film's exact state to `path` (atomically, see [`crate::io::atomic`]).
 pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
     let mut bytes = Vec::with_capacity(HEADER_BYTES + film.pixels.len() * PIXEL_BYTES);
     bytes.extend_from_slice(MAGIC);
@@ -73,13 +74,7 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
             bytes.extend_from_slice(&w.to_le_bytes());
         }
     }
-    let temporary = path.with_extension(format!("partial-{}", std::process::id()));
-    let result = std::fs::File::create(&temporary).and_then(|mut f| f.write_all(&bytes).and_then(|_| f.sync_all()));
-    if let Err(e) = result.and_then(|_| std::fs::rename(&temporary, path)) {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(Diagnostic::new(format!("cannot write {}: {e}", path.display())));
-    }
-    Ok(())
+    write_file(path, |w| w.write_all(&bytes))
 }
 
 /// Reads a state written by [`write_state`], checking it belongs to `key`.

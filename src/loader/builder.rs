@@ -18,6 +18,8 @@ use crate::bsdf::{Bsdf, Diffuse, Material, MaterialTextures, Phong};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
+use crate::io::image::{read_image, SampleFormat};
+use crate::io::MeshData;
 use crate::light::{
     AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMap, EnvMapLight, GlLight, GlPosition, GlSpot, PointLight,
     SpotLight,
@@ -27,8 +29,7 @@ use crate::sampling::SamplerKind;
 use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
 use crate::texture::{Bitmap, Checkerboard, FilterType, Texture, UvTransform, WrapMode};
 
-use super::image_io::{self, SampleFormat};
-use super::mesh_io::{self, MeshData};
+use super::mesh;
 use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
 
@@ -689,7 +690,7 @@ impl Builder {
                 let format = props.choice("format", "auto", &["auto", "variant", "fp16"])?;
                 props.boolean("accel", true)?; // CUDA texture units: nothing to do on a CPU
                 let (path, filename) = self.image_file(obj, &props)?;
-                let image = image_io::read_image(&path, !raw)
+                let image = read_image(&path, !raw)
                     .map_err(|e| props.error(format!("texture file '{filename}' ({}): {e}", path.display())))?;
                 // Mitsuba's storage: half precision for 16-bit files with
                 // format "auto" (measured: 8-bit files keep f32) or "fp16".
@@ -778,12 +779,15 @@ impl Builder {
                 })?;
                 let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
                 check_memory(&props, &format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
-                let mut data =
-                    if obj.plugin_type == "obj" { mesh_io::load_obj(&path) } else { mesh_io::load_ply(&path) }
-                        .map_err(|e| {
-                            Diagnostic::new(format!("{}: {e}", props.describe())).with_location(obj.location.clone())
-                        })?;
-                // mesh_io::load_obj already flips v as Mitsuba's default does
+                let mut data = if obj.plugin_type == "obj" {
+                    crate::io::obj::load_obj(&path)
+                } else {
+                    crate::io::ply::load_ply(&path)
+                }
+                .map_err(|e| {
+                    Diagnostic::new(format!("{}: {e}", props.describe())).with_location(obj.location.clone())
+                })?;
+                // io::obj::load_obj already flips v as Mitsuba's default does
                 // (checked against Mitsuba: tests/data/mitsuba-probes.txt);
                 // `flip_tex_coords = false` undoes it.
                 if !flip_tex_coords && obj.plugin_type == "obj" {
@@ -799,7 +803,7 @@ impl Builder {
                 }
             }
             "rectangle" | "cube" => {
-                let data = if obj.plugin_type == "cube" { mesh_io::cube() } else { mesh_io::rectangle() };
+                let data = if obj.plugin_type == "cube" { mesh::cube() } else { mesh::rectangle() };
                 match self.mesh(&props, data, to_world, true, false, flip_normals)? {
                     Some(mesh) => ShapeGeometry::Mesh(mesh),
                     None => return props.finish(),
@@ -934,7 +938,7 @@ impl Builder {
                 self.warn(props, format!("{invalid} zero or non-finite vertex normals: the face normal is used there"));
             }
         } else if compute_normals {
-            let invalid = mesh_io::compute_vertex_normals(&mut data);
+            let invalid = mesh::compute_vertex_normals(&mut data);
             if invalid > 0 {
                 self.warn(props, format!("{invalid} vertices without a valid computed normal"));
             }
@@ -1040,7 +1044,7 @@ impl Builder {
                 }
                 let mis_compensation = props.boolean("mis_compensation", false)?;
                 let (path, filename) = self.image_file(obj, &props)?;
-                let image = image_io::read_image(&path, true)
+                let image = read_image(&path, true)
                     .map_err(|e| props.error(format!("environment map '{filename}' ({}): {e}", path.display())))?;
                 let map = EnvMap::new(image.width, image.height, &image.to_rgb(), m3.as_mat3(), mis_compensation)
                     .map_err(|e| props.error(format!("environment map '{filename}': {e}")))?;

@@ -1,4 +1,5 @@
-//! Reading scenes: Mitsuba 3 XML ([`xml`]), meshes ([`mesh_io`]), and the
+//! Reading scenes: Mitsuba 3 XML ([`xml`]), built-in meshes and vertex
+//! normals ([`mesh`]; mesh and image files are read by [`crate::io`]), and the
 //! assembly of a [`crate::scene::Scene`] from them ([`load_file`]).
 //!
 //! Assembly decides what a render needs: triangle and analytic BVHs are built
@@ -6,8 +7,7 @@
 //! meshes, and light sampling is skipped when there is nothing to sample.
 
 mod builder;
-pub mod image_io;
-pub mod mesh_io;
+pub mod mesh;
 mod props;
 mod radiosity;
 pub mod xml;

@@ -13,8 +13,10 @@
 use std::io::Write;
 use std::path::Path;
 
-use crate::diagnostic::{Diagnostic, Result};
+use crate::diagnostic::Result;
 use crate::film::srgb_encode;
+use crate::io::atomic::write_file;
+use crate::io::ply::{ElementDef, PlyWriter, PropertyDef, PropertyKind, Scalar};
 use crate::math::INV_PI;
 
 use super::Solution;
@@ -23,53 +25,61 @@ use super::Solution;
 /// world space).
 pub fn ply_bytes(solution: &Solution, offset: glam::DVec3) -> Vec<u8> {
     let mesh = &solution.mesh;
-    let header = format!(
-        "ply\nformat binary_little_endian 1.0\ncomment penumbra radiosity solution: {} patches, {} elements\n\
-         comment red/green/blue: sRGB of radiance L = B/pi; radiosity_*: B in W/m^2\n\
-         element vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
-         property uchar red\nproperty uchar green\nproperty uchar blue\n\
-         property float radiosity_r\nproperty float radiosity_g\nproperty float radiosity_b\n\
-         element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-        mesh.patches.len(),
-        mesh.elements.len(),
-        mesh.positions.len(),
-        mesh.elements.len()
-    );
-    let mut out = header.into_bytes();
-    out.reserve(mesh.positions.len() * 27 + mesh.elements.len() * 13);
+    let scalar = |name: &str, s: Scalar| PropertyDef { name: name.into(), kind: PropertyKind::Scalar(s) };
+    let vertex_properties = [
+        ("x", Scalar::F32),
+        ("y", Scalar::F32),
+        ("z", Scalar::F32),
+        ("red", Scalar::U8),
+        ("green", Scalar::U8),
+        ("blue", Scalar::U8),
+        ("radiosity_r", Scalar::F32),
+        ("radiosity_g", Scalar::F32),
+        ("radiosity_b", Scalar::F32),
+    ];
+    let elements = [
+        ElementDef {
+            name: "vertex".into(),
+            count: mesh.positions.len(),
+            properties: vertex_properties.iter().map(|&(name, s)| scalar(name, s)).collect(),
+        },
+        ElementDef {
+            name: "face".into(),
+            count: mesh.elements.len(),
+            properties: vec![PropertyDef {
+                name: "vertex_indices".into(),
+                kind: PropertyKind::List { len: Scalar::U8, item: Scalar::I32 },
+            }],
+        },
+    ];
+    let comments = [
+        format!("penumbra radiosity solution: {} patches, {} elements", mesh.patches.len(), mesh.elements.len()),
+        "red/green/blue: sRGB of radiance L = B/pi; radiosity_*: B in W/m^2".to_string(),
+    ];
+    let mut out = PlyWriter::new(&comments, &elements);
     for (p, b) in mesh.positions.iter().zip(&solution.vertex_radiosity) {
         for c in (p.as_dvec3() + offset).as_vec3().to_array() {
-            out.extend_from_slice(&c.to_le_bytes());
+            out.f32(c);
         }
         for c in (*b * INV_PI).to_array() {
             let v = if c.is_finite() { srgb_encode(c.clamp(0.0, 1.0)) } else { 0.0 };
-            out.push((v * 255.0 + 0.5) as u8);
+            out.u8((v * 255.0 + 0.5) as u8);
         }
         for c in b.to_array() {
-            out.extend_from_slice(&c.to_le_bytes());
+            out.f32(c);
         }
     }
     for e in &mesh.elements {
-        out.push(3);
+        out.u8(3);
         for v in e.vertices {
-            out.extend_from_slice(&(v as i32).to_le_bytes());
+            out.i32(v as i32);
         }
     }
-    out
+    out.into_bytes()
 }
 
-/// Writes the PLY file (to a temporary name, then renamed).
+/// Writes the PLY file (atomically, see [`crate::io::atomic`]).
 pub fn write_ply(path: &Path, solution: &Solution, offset: glam::DVec3) -> Result<()> {
     let bytes = ply_bytes(solution, offset);
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(format!(".partial-{}", std::process::id()));
-    let temporary = path.with_file_name(name);
-    let error = |e: std::io::Error| Diagnostic::new(format!("cannot write {}: {e}", path.display()));
-    let mut file = std::fs::File::create(&temporary).map_err(error)?;
-    file.write_all(&bytes).map_err(error)?;
-    drop(file);
-    std::fs::rename(&temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        error(e)
-    })
+    write_file(path, |w| w.write_all(&bytes))
 }
