@@ -19,6 +19,8 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
 use crate::io::image::{read_image, SampleFormat};
+use crate::io::obj::load_obj;
+use crate::io::ply::load_ply;
 use crate::io::MeshData;
 use crate::light::{
     AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMap, EnvMapLight, GlLight, GlPosition, GlSpot, PointLight,
@@ -779,14 +781,10 @@ impl Builder {
                 })?;
                 let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
                 check_memory(&props, &format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
-                let mut data = if obj.plugin_type == "obj" {
-                    crate::io::obj::load_obj(&path)
-                } else {
-                    crate::io::ply::load_ply(&path)
-                }
-                .map_err(|e| {
-                    Diagnostic::new(format!("{}: {e}", props.describe())).with_location(obj.location.clone())
-                })?;
+                let mut data =
+                    if obj.plugin_type == "obj" { load_obj(&path) } else { load_ply(&path) }.map_err(|e| {
+                        Diagnostic::new(format!("{}: {e}", props.describe())).with_location(obj.location.clone())
+                    })?;
                 // io::obj::load_obj already flips v as Mitsuba's default does
                 // (checked against Mitsuba: tests/data/mitsuba-probes.txt);
                 // `flip_tex_coords = false` undoes it.
