@@ -52,22 +52,17 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
 /// has uvs for all its vertices).
 pub fn load_obj_from_str(text: &str, path_for_messages: &Path) -> Result<MeshData> {
     let path = path_for_messages;
-    // The pre-pass: face indices only. If it finds a problem, the full
-    // check finds the first one in the file (maybe a number before it).
+    // The first problem in the file, with its line: the full check, numbers
+    // included (run only on the error path).
+    let locate = || check_obj(text, path, Numbers::Check).err();
+    // The pre-pass checks the face indices only; tobj parses the numbers.
     if let Err(e) = check_obj(text, path, Numbers::Skip) {
-        return Err(check_obj(text, path, Numbers::Check).err().unwrap_or(e));
+        return Err(locate().unwrap_or(e));
     }
-
     let mut reader = text.as_bytes();
     let (models, _materials) =
-        tobj::load_obj_buf(&mut reader, &tobj::GPU_LOAD_OPTIONS, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
-            |e| {
-                // tobj says what, not where: the full check locates the line.
-                check_obj(text, path, Numbers::Check)
-                    .err()
-                    .unwrap_or_else(|| at_file(path, format!("invalid OBJ file: {e}")))
-            },
-        )?;
+        tobj::load_obj_buf(&mut reader, &tobj::GPU_LOAD_OPTIONS, |_| Err(tobj::LoadError::OpenFileFailed))
+            .map_err(|e| locate().unwrap_or_else(|| at_file(path, format!("invalid OBJ file: {e}"))))?;
 
     let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::new();
@@ -302,28 +297,22 @@ mod tests {
     #[test]
     fn obj_bad_indices() {
         let base = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
-        let err = obj(&format!("{base}f 1 2 4\n"));
-        assert_err(err, "test.obj:4:7", &["vertex 4", "only 3 vertices"]);
-        let err = obj(&format!("{base}f 1 2 0\n"));
-        assert_err(err, "test.obj:4:7", &["index 0"]);
-        let err = obj(&format!("{base}f -1 -2 -4\n"));
-        assert_err(err, "test.obj:4:9", &["vertex -4", "only 3"]);
-        let err = obj(&format!("{base}f 1/1 2/1 3/1\n"));
-        assert_err(err, "test.obj:4:5", &["texture coordinate 1", "only 0"]);
-        let err = obj(&format!("{base}vn 0 0 1\nf 1//1 2//-9223372036854775807 3//1\n"));
-        assert_err(err, "test.obj:5:11", &["normal -9223372036854775807"]);
-        let err = obj(&format!("{base}vt 0 0\nf 1/-9223372036854775808 2/1 3/1\n"));
-        assert_err(err, "test.obj:5:5", &["texture coordinate"]);
-        let err = obj(&format!("{base}f 1 2 x\n"));
-        assert_err(err, "test.obj:4:7", &["invalid index 'x'"]);
-        let err = obj(&format!("{base}f 1 2 3/1/1/1\n"));
-        assert_err(err, "test.obj:4:7", &["invalid OBJ face vertex"]);
-        let err = obj(&format!("{base}f 1 2 /1\n"));
-        assert_err(err, "test.obj:4:7", &["no vertex index"]);
-        let err = obj("v 0 0\nf 1 1 1\n");
-        assert_err(err, "test.obj:1:6", &["'v' line has 2 numbers, expected 3"]);
-        let err = obj("v 0 0 zero\n");
-        assert_err(err, "test.obj:1:7", &["invalid number 'zero'"]);
+        let cases: [(&str, &str, &[&str]); 9] = [
+            ("f 1 2 4\n", "test.obj:4:7", &["vertex 4", "only 3 vertices"]),
+            ("f 1 2 0\n", "test.obj:4:7", &["index 0"]),
+            ("f -1 -2 -4\n", "test.obj:4:9", &["vertex -4", "only 3"]),
+            ("f 1/1 2/1 3/1\n", "test.obj:4:5", &["texture coordinate 1", "only 0"]),
+            ("vn 0 0 1\nf 1//1 2//-9223372036854775807 3//1\n", "test.obj:5:11", &["normal -9223372036854775807"]),
+            ("vt 0 0\nf 1/-9223372036854775808 2/1 3/1\n", "test.obj:5:5", &["texture coordinate"]),
+            ("f 1 2 x\n", "test.obj:4:7", &["invalid index 'x'"]),
+            ("f 1 2 3/1/1/1\n", "test.obj:4:7", &["invalid OBJ face vertex"]),
+            ("f 1 2 /1\n", "test.obj:4:7", &["no vertex index"]),
+        ];
+        for (faces, at, parts) in cases {
+            assert_err(obj(&format!("{base}{faces}")), at, parts);
+        }
+        assert_err(obj("v 0 0\nf 1 1 1\n"), "test.obj:1:6", &["'v' line has 2 numbers, expected 3"]);
+        assert_err(obj("v 0 0 zero\n"), "test.obj:1:7", &["invalid number 'zero'"]);
     }
 
     #[test]

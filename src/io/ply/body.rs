@@ -274,7 +274,7 @@ pub(super) fn decode_body<S: PlyValueReader>(
             src.start_element().map_err(|e| src.fail(path, describe(e, el, index, "")))?;
             let mut values = [0.0f64; 8];
             for prop in &el.props {
-                let fail = |src: &S, e| src.fail(path, describe(e, el, index, &prop.name));
+                let fail = |src: &S, e| src.fail(path, describe(e, el, index, prop.name));
                 match prop.kind {
                     PropertyKind::Scalar(s) => {
                         let v = src.number(s).map_err(|e| fail(src, e))?;

@@ -349,30 +349,24 @@ pub(super) fn parse_header(bytes: &[u8], path: &Path) -> Result<Header> {
                     format!("unsupported PLY version '{}' (only 1.0 is supported)", String::from_utf8_lossy(tokens[2])),
                 ));
             }
-            Some(b"element") => {
-                let name = tokens.get(1).copied().unwrap_or_default();
-                if element_names.contains(&name) {
+            Some(keyword @ (b"element" | b"property")) => {
+                let is_element = keyword == b"element";
+                // An element's name is its second word, a property's its last.
+                let name = if is_element { tokens.get(1) } else { tokens.last() }.copied().unwrap_or_default();
+                let names = if is_element { &mut element_names } else { &mut property_names };
+                if names.contains(&name) {
+                    let what = if is_element { "element" } else { "property" };
                     return Err(at_line(
                         path,
                         line_no,
                         column_of(line, name),
-                        format!("duplicate PLY element '{}'", String::from_utf8_lossy(name)),
+                        format!("duplicate PLY {what} '{}'", String::from_utf8_lossy(name)),
                     ));
                 }
-                element_names.push(name);
-                property_names.clear();
-            }
-            Some(b"property") => {
-                let name = tokens.last().copied().unwrap_or_default();
-                if property_names.contains(&name) {
-                    return Err(at_line(
-                        path,
-                        line_no,
-                        column_of(line, name),
-                        format!("duplicate PLY property '{}'", String::from_utf8_lossy(name)),
-                    ));
+                names.push(name);
+                if is_element {
+                    property_names.clear();
                 }
-                property_names.push(name);
             }
             _ => {}
         }

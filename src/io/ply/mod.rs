@@ -352,39 +352,22 @@ mod tests {
         bytes: Vec<u8>,
     }
 
+    /// Methods appending one value each in the writer's byte order.
+    macro_rules! put {
+        ($($t:ident),*) => {
+            $(fn $t(&mut self, v: $t) -> &mut Self {
+                let b = if self.big_endian { v.to_be_bytes() } else { v.to_le_bytes() };
+                self.bytes.extend_from_slice(&b);
+                self
+            })*
+        };
+    }
+
     impl Writer {
         fn new(big_endian: bool) -> Self {
             Writer { big_endian, bytes: Vec::new() }
         }
-        fn f32(&mut self, v: f32) -> &mut Self {
-            let b = if self.big_endian { v.to_be_bytes() } else { v.to_le_bytes() };
-            self.bytes.extend_from_slice(&b);
-            self
-        }
-        fn f64(&mut self, v: f64) -> &mut Self {
-            let b = if self.big_endian { v.to_be_bytes() } else { v.to_le_bytes() };
-            self.bytes.extend_from_slice(&b);
-            self
-        }
-        fn u8(&mut self, v: u8) -> &mut Self {
-            self.bytes.push(v);
-            self
-        }
-        fn u16(&mut self, v: u16) -> &mut Self {
-            let b = if self.big_endian { v.to_be_bytes() } else { v.to_le_bytes() };
-            self.bytes.extend_from_slice(&b);
-            self
-        }
-        fn i32(&mut self, v: i32) -> &mut Self {
-            let b = if self.big_endian { v.to_be_bytes() } else { v.to_le_bytes() };
-            self.bytes.extend_from_slice(&b);
-            self
-        }
-        fn u32(&mut self, v: u32) -> &mut Self {
-            let b = if self.big_endian { v.to_be_bytes() } else { v.to_le_bytes() };
-            self.bytes.extend_from_slice(&b);
-            self
-        }
+        put!(f32, f64, u8, u16, i32, u32);
     }
 
     /// A unit square as a binary PLY (one quad, float x y z, uchar/int list).
@@ -405,6 +388,15 @@ mod tests {
     const SQUARE_ASCII: &str = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n\
         property float y\nproperty float z\nelement face 1\nproperty list uchar int \
         vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
+
+    /// Asserts that each edit of [`SQUARE_ASCII`] (`from` replaced by `to`)
+    /// fails at `at` with a message containing `parts`.
+    #[track_caller]
+    fn assert_edits_fail(cases: &[(&str, &str, &str, &[&str])]) {
+        for &(from, to, at, parts) in cases {
+            assert_err(ply(&SQUARE_ASCII.replace(from, to)), at, parts);
+        }
+    }
 
     #[test]
     fn loads_bunny_binary() {
@@ -670,21 +662,24 @@ mod tests {
 
     #[test]
     fn absurd_counts() {
-        let text = SQUARE_ASCII.replace("element vertex 4", "element vertex 1000000000000");
-        assert_err(ply(&text), "test.ply:3:", &["1000000000000 'vertex' elements", "bytes"]);
         let bytes = square_binary();
         let at = bytes.windows(8).position(|w| w == b"vertex 4").unwrap();
         let bytes = [&bytes[..at], b"vertex 1000000000000", &bytes[at + 8..]].concat();
         let err = load_ply_from_bytes(&bytes, Path::new("huge.ply"));
         assert_err(err, "huge.ply:3:", &["1000000000000 'vertex' elements"]);
-        // Beyond u64: ply-rs 0.1.3 would panic on these.
-        let text = SQUARE_ASCII.replace("element vertex 4", "element vertex 123456789012345678901234567890");
-        assert_err(ply(&text), "test.ply:3:16", &["number too large"]);
-        let text = SQUARE_ASCII.replace("format ascii 1.0", "format ascii 99999999999999999999999.0");
-        assert_err(ply(&text), "test.ply:2:", &["number too large"]);
-        // More vertices than u32 indices can address.
-        let text = SQUARE_ASCII.replace("element vertex 4", "element vertex 5000000000");
-        assert_err(ply(&text), "test.ply:3:", &["5000000000"]);
+        assert_edits_fail(&[
+            (
+                "element vertex 4",
+                "element vertex 1000000000000",
+                "test.ply:3:",
+                &["1000000000000 'vertex' elements", "bytes"],
+            ),
+            // Beyond u64: ply-rs 0.1.3 would panic on these.
+            ("element vertex 4", "element vertex 99999999999999999999", "test.ply:3:16", &["number too large"]),
+            ("format ascii 1.0", "format ascii 99999999999999999999999.0", "test.ply:2:", &["number too large"]),
+            // More vertices than u32 indices can address.
+            ("element vertex 4", "element vertex 5000000000", "test.ply:3:", &["5000000000"]),
+        ]);
         // An element without properties does not make us loop over its count.
         let text = SQUARE_ASCII.replace("element face 1", "element nothing 18446744073709551615\nelement face 1");
         assert_eq!(ply(&text).unwrap().triangles.len(), 2);
@@ -692,18 +687,14 @@ mod tests {
 
     #[test]
     fn header_oddities() {
-        let text = SQUARE_ASCII.replace("property float z\n", "property float z\nproperty float y\n");
-        assert_err(ply(&text), "test.ply:7:", &["duplicate PLY property 'y'"]);
-        let text = SQUARE_ASCII.replace("element face 1", "element vertex 1");
-        assert_err(ply(&text), "test.ply:7:", &["duplicate PLY element 'vertex'"]);
-        let text = SQUARE_ASCII.replace("format ascii 1.0", "format ascii 2.0");
-        assert_err(ply(&text), "test.ply:2:14", &["unsupported PLY version '2.0'"]);
-        let text = SQUARE_ASCII.replace("format ascii 1.0", "format binary_middle_endian 1.0");
-        assert_err(ply(&text), "test.ply:2:", &["invalid PLY header"]);
-        let text = SQUARE_ASCII.replace("property float x", "property int64 x");
-        assert_err(ply(&text), "test.ply:4:", &["invalid PLY header"]);
-        let text = SQUARE_ASCII.replace("list uchar int", "list float int");
-        assert_err(ply(&text), "test.ply:7:", &["non-integer length type"]);
+        assert_edits_fail(&[
+            ("float z\n", "float z\nproperty float y\n", "test.ply:7:", &["duplicate PLY property 'y'"]),
+            ("element face 1", "element vertex 1", "test.ply:7:", &["duplicate PLY element 'vertex'"]),
+            ("format ascii 1.0", "format ascii 2.0", "test.ply:2:14", &["unsupported PLY version '2.0'"]),
+            ("format ascii 1.0", "format binary_middle_endian 1.0", "test.ply:2:", &["invalid PLY header"]),
+            ("property float x", "property int64 x", "test.ply:4:", &["invalid PLY header"]),
+            ("list uchar int", "list float int", "test.ply:7:", &["non-integer length type"]),
+        ]);
         // Latin-1 in a comment is fine.
         let mut bytes = SQUARE_ASCII.replace("ply\n", "ply\ncomment caf\u{1}\n").into_bytes();
         let at = bytes.iter().position(|&b| b == 1).unwrap();
