@@ -1,9 +1,12 @@
-//! Files in and out, in one place: meshes ([`ply`], [`obj`], into
-//! [`MeshData`]), images ([`image`]: textures in, film EXR and PNG out) and
-//! the one atomic file writer every writer uses ([`write_atomically`]).
+//! Files in and out, in one place: meshes ([`ply`] read and written,
+//! [`obj`] read, into [`MeshData`]), texture images ([`image`]) and the one
+//! atomic file writer every writer of the library uses
+//! ([`write_atomically`]).
 //!
 //! This layer sits low: it uses only `math` and `diagnostic`, and knows
-//! nothing of scenes; the loader and the film call it.
+//! nothing of scenes; the loader, the film and radiosity call it. (The
+//! film's EXR and PNG files stay in `film/io.rs`: they are written from
+//! `film::RgbImage`, a type above this layer, through [`write_atomically`].)
 
 pub mod atomic;
 pub mod image;

@@ -1,8 +1,8 @@
 //! PLY meshes: reading (ASCII, binary little and big endian) into
 //! [`MeshData`], and writing binary little-endian files ([`PlyWriter`]).
-//! One parser, this one: the header is read once ([`header`]), a plan says
+//! One parser, this one: the header is read once (`header.rs`), a plan says
 //! where each property goes, and the body is decoded by that plan
-//! ([`body`]) without allocating per element.
+//! (`body.rs`) without allocating per element.
 //!
 //! # Conventions, matched to Mitsuba 3 (`src/shapes/ply.cpp`)
 //!
