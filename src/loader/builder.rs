@@ -14,11 +14,14 @@ use std::time::{Duration, Instant};
 use glam::{DAffine3, DMat3, DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
-use crate::bsdf::{Bsdf, Diffuse, Material, MaterialTextures, Phong};
-use crate::diagnostic::{Diagnostic, Result};
+use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
+use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
-use crate::integrator::{estimate_ambient, DirectIntegrator, Integrator, OpenGlIntegrator, PathIntegrator, Shading};
-use crate::io::image::{read_image, SampleFormat};
+use crate::integrator::{
+    estimate_ambient, DirectIntegrator, Integrator, IntegratorSettings, OpenGlIntegrator, PathIntegrator,
+    RadiosityIntegrator,
+};
+use crate::io::image::read_image;
 use crate::io::obj::load_obj;
 use crate::io::ply::load_ply;
 use crate::io::MeshData;
@@ -26,21 +29,27 @@ use crate::light::{
     AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMap, EnvMapLight, GlLight, GlPosition, GlSpot, PointLight,
     SpotLight,
 };
-use crate::math::{round_to_f16, Rgb};
+use crate::math::Rgb;
+use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::SamplerKind;
 use crate::scene::{horizontal_fov, FovAxis, PerspectiveCamera, Scene};
-use crate::texture::{Bitmap, Checkerboard, FilterType, Texture, UvTransform, WrapMode};
+use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
 
 use super::mesh;
 use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
 
-/// A scene ready to render, with the settings its file gave.
-pub struct LoadedScene {
+/// A scene ready to render, with the settings its file gave; with
+/// `I` = [`IntegratorSettings`] ([`load_file_unprepared`]), its integrator
+/// still has to be prepared ([`IntegratorSettings::prepare`]).
+pub struct LoadedScene<I = Integrator> {
     /// The scene.
     pub scene: Scene,
     /// The integrator.
-    pub integrator: Integrator,
+    pub integrator: I,
+    /// The emitters as OpenGL lights (their OpenGL parameters), for
+    /// preparing the `opengl` integrator.
+    pub gl_lights: Vec<GlLight>,
     /// Samples per pixel (`sample_count`).
     pub spp: u32,
     /// Sampler seed.
@@ -55,7 +64,7 @@ pub struct LoadedScene {
     pub load_time: Duration,
     /// Time spent building the BVHs.
     pub bvh_time: Duration,
-    /// Time spent in [`Integrator::prepare`] (the radiosity solve).
+    /// Time spent in [`IntegratorSettings::prepare`] (the radiosity solve).
     pub preprocess_time: Duration,
     /// World position of the render-space origin: world = render + this.
     pub world_offset: DVec3,
@@ -65,16 +74,16 @@ pub struct LoadedScene {
 pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
     let start = Instant::now();
     let tree = xml::parse_file(path, overrides)?;
-    build(tree, path, start, true)
+    prepare(build(tree, path, start)?)
 }
 
 /// Like [`load_file`], but leaves the integrator unprepared (call
-/// [`Integrator::prepare`] before rendering), for callers that change its
-/// settings first.
-pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
+/// [`IntegratorSettings::prepare`] before rendering), for callers that
+/// change its settings first.
+pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene<IntegratorSettings>> {
     let start = Instant::now();
     let tree = xml::parse_file(path, overrides)?;
-    build(tree, path, start, false)
+    Ok(build(tree, path, start)?.0)
 }
 
 /// Loads a scene from a string; relative paths resolve against
@@ -82,7 +91,30 @@ pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Resu
 pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
     let start = Instant::now();
     let tree = xml::parse_str(text, virtual_path, overrides)?;
-    build(tree, virtual_path, start, true)
+    prepare(build(tree, virtual_path, start)?)
+}
+
+/// Prepares a built scene's integrator; its warnings point at `location`
+/// (the `<integrator>`, or the `<scene>` without one).
+fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> Result<LoadedScene> {
+    let start = Instant::now();
+    let (integrator, warnings) = loaded.integrator.prepare(&loaded.scene, &loaded.gl_lights)?;
+    let mut all_warnings = loaded.warnings;
+    all_warnings.extend(warnings.into_iter().map(|w| Diagnostic::at(location.clone(), w)));
+    Ok(LoadedScene {
+        scene: loaded.scene,
+        integrator,
+        gl_lights: loaded.gl_lights,
+        spp: loaded.spp,
+        seed: loaded.seed,
+        sampler: loaded.sampler,
+        warnings: all_warnings,
+        source: loaded.source,
+        load_time: loaded.load_time,
+        bvh_time: loaded.bvh_time,
+        preprocess_time: start.elapsed(),
+        world_offset: loaded.world_offset,
+    })
 }
 
 /// Largest film accepted (pixels).
@@ -121,7 +153,14 @@ const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
 const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
-const INTEGRATORS: &str = "path, direct, opengl, radiosity";
+/// Integrator plugins: name → `from_props`.
+type IntegratorConstructor = fn(&Props) -> Result<IntegratorSettings>;
+const INTEGRATORS: &[(&str, IntegratorConstructor)] = &[
+    ("path", |p| PathIntegrator::from_props(p).map(IntegratorSettings::Path)),
+    ("direct", |p| DirectIntegrator::from_props(p).map(IntegratorSettings::Direct)),
+    ("opengl", |p| OpenGlIntegrator::from_props(p).map(IntegratorSettings::OpenGl)),
+    ("radiosity", |p| RadiosityIntegrator::from_props(p).map(IntegratorSettings::Radiosity)),
+];
 
 struct SensorSettings {
     to_world: DMat4,
@@ -132,16 +171,8 @@ struct SensorSettings {
     height: u32,
 }
 
-/// The path integrator's `ambient` setting.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Ambient {
-    Value(Rgb),
-    Auto,
-}
-
 struct Builder {
     warnings: Vec<Diagnostic>,
-    ambient: Ambient,
     /// World position of the render-space origin (the camera).
     offset: DVec3,
     materials: Vec<Material>,
@@ -150,25 +181,27 @@ struct Builder {
     material_cache: HashMap<*const SceneObject, u32>,
     textures: Vec<Texture>,
     texture_cache: HashMap<*const SceneObject, u32>,
-    default_material: Option<u32>,
+    /// The shared default BSDFs: [of a plain shape, of an emitting shape].
+    default_material: [Option<u32>; 2],
     shapes: Vec<Shape>,
     emitters: Vec<Emitter>,
     environment: Option<u32>,
     gl_lights: Vec<GlLight>,
 }
 
-fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Result<LoadedScene> {
+/// The scene with its integrator as parsed, and where the integrator is
+/// declared (for its preparation's warnings).
+fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedScene<IntegratorSettings>, Location)> {
     let root = tree.root.clone();
     let mut builder = Builder {
         warnings: tree.warnings,
-        ambient: Ambient::Value(Rgb::ZERO),
         offset: DVec3::ZERO,
         materials: Vec::new(),
         material_textures: Vec::new(),
         material_cache: HashMap::new(),
         textures: Vec::new(),
         texture_cache: HashMap::new(),
-        default_material: None,
+        default_material: [None; 2],
         shapes: Vec::new(),
         emitters: Vec::new(),
         environment: None,
@@ -211,7 +244,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
     }
     let mut integrator = match integrators.first() {
         Some(i) => builder.integrator(i)?,
-        None => Integrator::Path(PathIntegrator::default()),
+        None => IntegratorSettings::Path(PathIntegrator::default()),
     };
 
     for texture in root_props.children("texture") {
@@ -259,23 +292,18 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
         accel,
         camera,
         bounds,
-        gl_lights: builder.gl_lights,
     };
-    if let (Ambient::Auto, Integrator::Path(path)) = (builder.ambient, &mut integrator) {
-        path.ambient = estimate_ambient(&scene, sampler.2);
-    }
-    let preprocess_start = Instant::now();
-    if prepare {
-        let location = integrators.first().map_or_else(|| root.location.clone(), |i| i.location.clone());
-        for w in integrator.prepare(&scene)? {
-            builder.warnings.push(Diagnostic::at(location.clone(), w));
+    if let IntegratorSettings::Path(path) = &mut integrator {
+        if path.ambient_auto {
+            path.ambient = estimate_ambient(&scene, sampler.2);
         }
     }
-    let preprocess_time = preprocess_start.elapsed();
-    let load_time = start.elapsed() - bvh_time - preprocess_time;
-    Ok(LoadedScene {
+    let location = integrators.first().map_or_else(|| root.location.clone(), |i| i.location.clone());
+    let load_time = start.elapsed() - bvh_time;
+    let loaded = LoadedScene {
         scene,
         integrator,
+        gl_lights: builder.gl_lights,
         spp: sampler.1,
         seed: sampler.2,
         sampler: sampler.0,
@@ -283,9 +311,10 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant, prepare: bool) -> Re
         source: path.to_path_buf(),
         load_time,
         bvh_time,
-        preprocess_time,
+        preprocess_time: Duration::ZERO,
         world_offset: builder.offset,
-    })
+    };
+    Ok((loaded, location))
 }
 
 fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
@@ -486,54 +515,13 @@ impl Builder {
         Ok((kind, spp, seed))
     }
 
-    fn integrator(&mut self, obj: &SceneObject) -> Result<Integrator> {
+    fn integrator(&self, obj: &SceneObject) -> Result<IntegratorSettings> {
         let props = Props::new(obj);
-        let integrator = match obj.plugin_type.as_str() {
-            "path" => {
-                let max_depth = props.integer_in("max_depth", -1, -1, u32::MAX as i64 - 1)?;
-                let rr_depth = props.integer_in("rr_depth", 5, 1, u32::MAX as i64)? as u32;
-                let hide_emitters = props.boolean("hide_emitters", false)?;
-                let ambient = if props.is_string("ambient") {
-                    props.choice("ambient", "auto", &["auto"])?;
-                    Ambient::Auto
-                } else {
-                    Ambient::Value(props.color_nonnegative("ambient", Rgb::ZERO)?)
-                };
-                self.ambient = ambient;
-                Integrator::Path(PathIntegrator {
-                    max_depth: if max_depth < 0 { u32::MAX } else { max_depth as u32 },
-                    rr_depth,
-                    hide_emitters,
-                    ambient: match ambient {
-                        Ambient::Value(v) => v,
-                        Ambient::Auto => Rgb::ZERO,
-                    },
-                })
-            }
-            "direct" => {
-                let shading = props.integer_in("shading_samples", 1, 0, 1 << 16)? as u32;
-                let emitter_samples = props.integer_in("emitter_samples", shading as i64, 0, 1 << 16)? as u32;
-                let bsdf_samples = props.integer_in("bsdf_samples", shading as i64, 0, 1 << 16)? as u32;
-                let hide_emitters = props.boolean("hide_emitters", false)?;
-                Integrator::Direct(DirectIntegrator { emitter_samples, bsdf_samples, hide_emitters })
-            }
-            "opengl" => {
-                let shading = match props.choice("shading", "phong", &["flat", "gouraud", "phong"])?.as_str() {
-                    "flat" => Shading::Flat,
-                    "gouraud" => Shading::Gouraud,
-                    _ => Shading::Phong,
-                };
-                Integrator::OpenGl(OpenGlIntegrator {
-                    ambient: props.color_nonnegative("ambient", Rgb::ZERO)?,
-                    two_sided: props.boolean("two_sided", false)?,
-                    shadows: props.boolean("shadows", false)?,
-                    shading,
-                    hide_emitters: props.boolean("hide_emitters", false)?,
-                })
-            }
-            "radiosity" => Integrator::Radiosity(super::radiosity::radiosity_integrator(&props)?),
-            _ => return Err(props.error(format!("unsupported integrator; supported: {INTEGRATORS}"))),
+        let Some((_, from_props)) = INTEGRATORS.iter().find(|(name, _)| *name == obj.plugin_type) else {
+            let names: Vec<&str> = INTEGRATORS.iter().map(|(name, _)| *name).collect();
+            return Err(props.error(format!("unsupported integrator; supported: {}", names.join(", "))));
         };
+        let integrator = from_props(&props)?;
         props.finish()?;
         Ok(integrator)
     }
@@ -544,29 +532,17 @@ impl Builder {
         if let Some(&index) = self.material_cache.get(&key) {
             return Ok(index);
         }
-        let material = if obj.plugin_type == "twosided" {
+        let (material, textures) = if obj.plugin_type == "twosided" {
             let props = Props::new(obj);
             let nested = props.children("bsdf");
-            if nested.len() != 1 {
-                return Err(props.error(format!(
-                    "expected exactly one nested <bsdf>, got {} (different front and back BSDFs are not supported)",
-                    nested.len()
-                )));
-            }
-            if nested[0].plugin_type == "twosided" {
-                return Err(Diagnostic::at(
-                    nested[0].location.clone(),
-                    "<bsdf type=\"twosided\"> cannot be nested in another twosided",
-                ));
-            }
-            let (bsdf, ambient, textures) = self.bsdf_model(nested[0])?;
+            let plugins: Vec<_> = nested.iter().map(|b| (b.plugin_type.as_str(), &b.location)).collect();
+            check_twosided_nesting(&PluginContext { obj, props: &props, builder: self }, &plugins)?;
+            let built = self.bsdf_model(nested[0], true)?;
             props.finish()?;
-            (Material { bsdf, two_sided: true, ambient }, textures)
+            built
         } else {
-            let (bsdf, ambient, textures) = self.bsdf_model(obj)?;
-            (Material { bsdf, two_sided: false, ambient }, textures)
+            self.bsdf_model(obj, false)?
         };
-        let (material, textures) = material;
         let index = self.materials.len() as u32;
         self.materials.push(material);
         self.material_textures.push((textures != MaterialTextures::default()).then_some(textures));
@@ -574,164 +550,39 @@ impl Builder {
         Ok(index)
     }
 
-    /// A BSDF, its ambient reflectance (`ambient_reflectance`, default the
-    /// diffuse reflectance: an extension for the OpenGL model) and which of
-    /// them are textured. A textured reflectance's constant stand-in in the
-    /// returned BSDF is the texture's mean.
-    fn bsdf_model(&mut self, obj: &SceneObject) -> Result<(Bsdf, Rgb, MaterialTextures)> {
+    /// A BSDF plugin (the table from names to `from_props`) as a shape wears
+    /// it, and which of its reflectances are textured.
+    fn bsdf_model(&mut self, obj: &SceneObject, two_sided: bool) -> Result<(Material, MaterialTextures)> {
         let props = Props::new(obj);
+        let mut params = PluginContext { obj, props: &props, builder: self };
         let mut textures = MaterialTextures::default();
-        let bsdf = match obj.plugin_type.as_str() {
-            "diffuse" => {
-                let rho = self.reflectance(&props, "reflectance", Rgb::splat(0.5))?;
-                textures.diffuse = rho.texture();
-                Bsdf::Diffuse(Diffuse { reflectance: rho.value(&self.textures) })
-            }
-            "phong" => {
-                let kd_param = self.reflectance(&props, "diffuse_reflectance", Rgb::splat(0.5))?;
-                let ks_param = self.reflectance(&props, "specular_reflectance", Rgb::splat(0.2))?;
-                textures.diffuse = kd_param.texture();
-                textures.specular = ks_param.texture();
-                let mut kd = kd_param.value(&self.textures);
-                let mut ks = ks_param.value(&self.textures);
-                let exponent = props.float("exponent", 30.0)?;
-                if !(exponent >= 0.0) || exponent as f32 == f32::INFINITY {
-                    return Err(props.error(format!("'exponent' must be finite and ≥ 0, got {exponent}")));
-                }
-                if textures.diffuse.is_some() || textures.specular.is_some() {
-                    let bound = kd_param.max(&self.textures) + ks_param.max(&self.textures);
-                    if bound.max_element() > 1.0 {
-                        self.warn(
-                            &props,
-                            format!(
-                                "diffuse + specular reflectance can exceed 1 (up to {bound}): both are scaled per hit where they do"
-                            ),
-                        );
-                    }
-                } else {
-                    let sum = kd + ks;
-                    if sum.max_element() > 1.0 {
-                        let scale = Rgb::ONE / sum.max(Rgb::ONE);
-                        kd *= scale;
-                        ks *= scale;
-                        self.warn(
-                            &props,
-                            format!(
-                                "diffuse + specular reflectance exceeds 1 ({sum}): both scaled to kd = {kd}, ks = {ks}"
-                            ),
-                        );
-                    }
-                }
-                Bsdf::Phong(Phong::new(kd, ks, exponent as f32))
-            }
+        let bsdf: Bsdf = match obj.plugin_type.as_str() {
+            "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
+            "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
-        let ambient = if props.has("ambient_reflectance") || props.named_child("ambient_reflectance").is_some() {
-            let a = self.reflectance(&props, "ambient_reflectance", Rgb::ZERO)?;
-            textures.ambient = a.texture();
-            a.value(&self.textures)
-        } else {
-            textures.ambient = textures.diffuse;
-            bsdf.diffuse_reflectance()
-        };
+        let material = Material::from_props(&mut params, bsdf, two_sided, &mut textures)?;
         props.finish()?;
-        Ok((bsdf, ambient, textures))
+        Ok((material, textures))
     }
 
-    /// A reflectance parameter: an `<rgb>`/`<float>` in [0, 1], or a texture
-    /// nested or referenced in the slot `name`.
-    fn reflectance(&mut self, props: &Props, name: &'static str, default: Rgb) -> Result<Reflectance> {
-        let Some(child) = props.named_child(name) else {
-            return Ok(Reflectance::Constant(props.reflectance(name, default)?));
-        };
-        if child.object.tag != "texture" {
-            return Err(Diagnostic::at(
-                child.location.clone(),
-                format!(
-                    "{}: '{name}' must be an <rgb>, a <float> or a <texture>, got {}",
-                    props.describe(),
-                    describe(&child.object)
-                ),
-            ));
-        }
-        let index = self.texture(&child.object)?;
-        let texture = &self.textures[index as usize];
-        let (lo, hi) = (texture.min_value(), texture.max_value());
-        if lo.min_element() < 0.0 || hi.max_element() > 1.0 {
-            self.warnings.push(Diagnostic::at(
-                child.location.clone(),
-                format!(
-                    "{}: the texture for '{name}' has values outside [0, 1] (from {lo} to {hi}); they are used as they are",
-                    props.describe()
-                ),
-            ));
-        }
-        Ok(Reflectance::Texture(index))
-    }
-
-    /// The index of a `<texture>` (built once per object).
+    /// The index of a `<texture>` (built once per object): the table from
+    /// texture plugin names to `from_props`.
     fn texture(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
         let key = Arc::as_ptr(obj);
         if let Some(&index) = self.texture_cache.get(&key) {
             return Ok(index);
         }
         let props = Props::new(obj);
-        let to_uv = uv_transform(&props)?;
+        let mut params = PluginContext { obj, props: &props, builder: self };
         let texture = match obj.plugin_type.as_str() {
-            "bitmap" => {
-                let filter = match props.choice("filter_type", "bilinear", &["bilinear", "nearest"])?.as_str() {
-                    "nearest" => FilterType::Nearest,
-                    _ => FilterType::Bilinear,
-                };
-                let wrap = match props.choice("wrap_mode", "repeat", &["repeat", "mirror", "clamp"])?.as_str() {
-                    "mirror" => WrapMode::Mirror,
-                    "clamp" => WrapMode::Clamp,
-                    _ => WrapMode::Repeat,
-                };
-                let raw = props.boolean("raw", false)?;
-                let format = props.choice("format", "auto", &["auto", "variant", "fp16"])?;
-                props.boolean("accel", true)?; // CUDA texture units: nothing to do on a CPU
-                let (path, filename) = self.image_file(obj, &props)?;
-                let image = read_image(&path, !raw)
-                    .map_err(|e| props.error(format!("texture file '{filename}' ({}): {e}", path.display())))?;
-                // Mitsuba's storage: half precision for 16-bit files with
-                // format "auto" (measured: 8-bit files keep f32) or "fp16".
-                let half = format == "fp16" || (format == "auto" && image.format == SampleFormat::U16);
-                let mut texels: Vec<Rgb> = image
-                    .pixels
-                    .iter()
-                    .map(|p| {
-                        if half {
-                            Rgb::new(round_to_f16(p[0]), round_to_f16(p[1]), round_to_f16(p[2]))
-                        } else {
-                            Rgb::new(p[0] as f32, p[1] as f32, p[2] as f32)
-                        }
-                    })
-                    .collect();
-                let (mut width, mut height) = (image.width, image.height);
-                if width < 2 || height < 2 {
-                    // Mitsuba up-samples to 2 texels with a tent filter, which
-                    // for a single row or column is a copy of it.
-                    self.warn(
-                        &props,
-                        format!("the image is {width}×{height}: up-sampled to at least 2×2 (as Mitsuba does)"),
-                    );
-                    let (w2, h2) = (width.max(2), height.max(2));
-                    texels = (0..w2 * h2)
-                        .map(|k| texels[(k / w2).min(height - 1) * width + (k % w2).min(width - 1)])
-                        .collect();
-                    (width, height) = (w2, h2);
-                }
-                let mut bitmap = Bitmap::new(width as u32, height as u32, texels, filter, wrap);
-                bitmap.to_uv = to_uv;
-                Texture::Bitmap(bitmap)
+            "bitmap" => Texture::Bitmap(Bitmap::from_props(&mut params)?),
+            "checkerboard" => Texture::Checkerboard(Checkerboard::from_props(&params)?),
+            _ => {
+                // A bad `to_uv` is reported before the unknown type, as it was.
+                UvTransform::from_props(&params)?;
+                return Err(props.error(format!("unsupported texture type; supported: {TEXTURES}")));
             }
-            "checkerboard" => {
-                let color0 = props.color_opt("color0")?.unwrap_or(Rgb::splat(0.4));
-                let color1 = props.color_opt("color1")?.unwrap_or(Rgb::splat(0.2));
-                Texture::Checkerboard(Checkerboard { color0, color1, to_uv })
-            }
-            _ => return Err(props.error(format!("unsupported texture type; supported: {TEXTURES}"))),
         };
         props.finish()?;
         let index = self.textures.len() as u32;
@@ -754,9 +605,18 @@ impl Builder {
         Ok((path, filename))
     }
 
-    fn default_material(&mut self) -> u32 {
-        *self.default_material.get_or_insert_with(|| {
-            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance: Rgb::splat(0.5) }), false));
+    /// The BSDF of a shape that declares none, as Mitsuba's `Shape`
+    /// constructor chooses it (src/render/shape.cpp): `diffuse` with
+    /// reflectance 0.5, or reflectance 0 (black) when the shape carries an
+    /// emitter, so that a light's own surface reflects nothing.
+    fn default_material(&mut self, emitting: bool) -> u32 {
+        let (slot, reflectance) = if emitting {
+            (&mut self.default_material[1], Rgb::ZERO)
+        } else {
+            (&mut self.default_material[0], Diffuse::default().reflectance)
+        };
+        *slot.get_or_insert_with(|| {
+            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false));
             self.materials.len() as u32 - 1
         })
     }
@@ -839,7 +699,7 @@ impl Builder {
 
         let material = match props.child("bsdf")? {
             Some(b) => self.material(b)?,
-            None => self.default_material(),
+            None => self.default_material(props.child("emitter")?.is_some()),
         };
         let shape_index = self.shapes.len() as u32;
         let mut area_gl = None;
@@ -1063,48 +923,74 @@ impl Builder {
     }
 }
 
-/// A reflectance parameter as given.
-#[derive(Clone, Copy, Debug)]
-enum Reflectance {
-    Constant(Rgb),
-    Texture(u32),
+/// A plugin's parameters as [`PluginParams`] gives them to its `from_props`:
+/// the object's [`Props`], with the builder for nested textures, file search
+/// and warnings.
+struct PluginContext<'a, 'o> {
+    obj: &'o SceneObject,
+    props: &'a Props<'o>,
+    builder: &'a mut Builder,
 }
 
-impl Reflectance {
-    fn texture(self) -> Option<u32> {
-        match self {
-            Reflectance::Constant(_) => None,
-            Reflectance::Texture(t) => Some(t),
-        }
+impl PluginParams for PluginContext<'_, '_> {
+    fn describe(&self) -> String {
+        self.props.describe()
     }
-
-    /// The constant, or the texture's mean as its stand-in.
-    fn value(self, textures: &[Texture]) -> Rgb {
-        match self {
-            Reflectance::Constant(c) => c,
-            Reflectance::Texture(t) => textures[t as usize].mean(),
-        }
+    fn error(&self, message: &str) -> Diagnostic {
+        self.props.error(message)
     }
-
-    /// The largest value per channel.
-    fn max(self, textures: &[Texture]) -> Rgb {
-        match self {
-            Reflectance::Constant(c) => c,
-            Reflectance::Texture(t) => textures[t as usize].max_value(),
-        }
+    fn warn(&mut self, message: &str) {
+        self.builder.warn(self.props, message);
     }
-}
-
-/// A texture's `to_uv`: rows and columns 0, 1 and 3 of the 4×4 transform,
-/// as Mitsuba takes a 3×3 uv matrix from an XML `<transform>`.
-fn uv_transform(props: &Props) -> Result<UvTransform> {
-    Ok(match props.transform_opt("to_uv")? {
-        None => UvTransform::IDENTITY,
-        Some(m) => {
-            let e = |r: usize, c: usize| m.col(c)[r] as f32;
-            UvTransform { rows: [[e(0, 0), e(0, 1), e(0, 3)], [e(1, 0), e(1, 1), e(1, 3)]] }
+    fn warn_at(&mut self, location: &Location, message: &str) {
+        self.builder.warnings.push(Diagnostic::at(location.clone(), format!("{}: {message}", self.props.describe())));
+    }
+    fn has(&self, name: &'static str) -> bool {
+        self.props.has(name)
+    }
+    fn float(&self, name: &'static str, default: f64) -> Result<f64> {
+        self.props.float(name, default)
+    }
+    fn boolean(&self, name: &'static str, default: bool) -> Result<bool> {
+        self.props.boolean(name, default)
+    }
+    fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String> {
+        self.props.choice(name, default, choices)
+    }
+    fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        self.props.color_opt(name)
+    }
+    fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
+        self.props.reflectance(name, default)
+    }
+    fn transform_opt(&self, name: &'static str) -> Result<Option<DMat4>> {
+        self.props.transform_opt(name)
+    }
+    fn texture(&mut self, name: &'static str) -> Result<Option<TextureSlot>> {
+        let Some(child) = self.props.named_child(name) else { return Ok(None) };
+        if child.object.tag != "texture" {
+            return Err(Diagnostic::at(
+                child.location.clone(),
+                format!(
+                    "{}: '{name}' must be an <rgb>, a <float> or a <texture>, got {}",
+                    self.props.describe(),
+                    describe(&child.object)
+                ),
+            ));
         }
-    })
+        let index = self.builder.texture(&child.object)?;
+        let texture = &self.builder.textures[index as usize];
+        Ok(Some(TextureSlot {
+            index,
+            min: texture.min_value(),
+            max: texture.max_value(),
+            mean: texture.mean(),
+            location: child.location.clone(),
+        }))
+    }
+    fn image_file(&self) -> Result<(PathBuf, String)> {
+        self.builder.image_file(self.obj, self.props)
+    }
 }
 
 fn props_error(obj: &SceneObject, message: &str) -> Diagnostic {
