@@ -1,5 +1,6 @@
 //! Shapes and their intersection, surface points and area sampling.
 
+pub mod builtin_mesh;
 mod disk;
 mod interaction;
 mod mesh;

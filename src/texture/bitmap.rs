@@ -33,7 +33,7 @@
 use glam::Vec2;
 
 use crate::diagnostic::Result;
-use crate::loader::image_io::{self, SampleFormat};
+use crate::io::image::{read_image, SampleFormat};
 use crate::math::{round_to_f16, Rgb};
 use crate::params::PluginParams;
 
@@ -132,7 +132,7 @@ impl Bitmap {
         let format = params.choice("format", FORMAT, &["auto", "variant", "fp16"])?;
         params.boolean("accel", ACCEL)?;
         let (path, filename) = params.image_file()?;
-        let image = image_io::read_image(&path, !raw)
+        let image = read_image(&path, !raw)
             .map_err(|e| params.error(&format!("texture file '{filename}' ({}): {e}", path.display())))?;
         let half = format == "fp16" || (format == "auto" && image.format == SampleFormat::U16);
         let mut texels: Vec<Rgb> = image
