@@ -7,11 +7,14 @@
 //!
 //! by path tracing with next-event estimation and multiple importance
 //! sampling; beside it, [`radiosity`] solves the diffuse finite-element
-//! problem. Layers point down: `math` (with `params`, the interface plugins
-//! read their parameters through) → `sampling`, `geometry`, `texture` →
-//! `bsdf`, `light`, `accel` → `scene` → `radiosity` → `integrator` →
-//! `loader`, `render`, `film` → the CLI in `main.rs` (`film` itself needs
-//! only `math`; `radiosity` uses its sRGB encoding for the PLY export).
+//! problem. Layers point down (nothing outside `#[cfg(test)]` imports
+//! upward): `math`, `diagnostic` → `properties` (a plugin's parameters as
+//! parsed, Mitsuba's `Properties`) and `params` (the interface BSDFs and
+//! textures read them through), `io` (file formats: PLY, OBJ, images, atomic
+//! writes) → `sampling`, `geometry`, `texture` → `bsdf`, `light`, `accel` →
+//! `scene` → `radiosity` → `integrator` → `loader` (the XML parser and the
+//! table from plugin names to each plugin's `from_props`), `film`, `render`
+//! → the CLI in `main.rs`.
 
 pub mod accel;
 pub mod bsdf;
@@ -24,6 +27,7 @@ pub mod light;
 pub mod loader;
 pub mod math;
 pub mod params;
+pub mod properties;
 pub mod radiosity;
 pub mod render;
 pub mod sampling;

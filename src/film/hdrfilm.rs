@@ -19,7 +19,7 @@
 //! `C`, `lobes` accepted) are approximated by the box filter, with a warning.
 
 use crate::diagnostic::{Diagnostic, Result};
-use crate::loader::props::Props;
+use crate::properties::Props;
 
 use super::PixelStats;
 
@@ -91,7 +91,7 @@ impl HdrFilm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     fn film(xml: &str) -> (Result<HdrFilm>, Vec<Diagnostic>) {
         let mut warnings = Vec::new();

@@ -10,8 +10,8 @@
 use glam::{DAffine3, DMat4, DVec3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
-use crate::loader::props::Props;
 use crate::math::{gamma, Ray};
+use crate::properties::Props;
 use crate::sampling::warp;
 
 use super::sphere::PositionSample;
@@ -160,7 +160,7 @@ mod tests {
 
     #[test]
     fn from_props_refuses_a_collapsed_disk() {
-        use crate::loader::props::with_props;
+        use crate::properties::with_props;
         let read = |to_world: DMat4| with_props(r#"<shape type="disk"/>"#, |p| Disk::from_props(p, to_world, true));
         let disk = read(DMat4::IDENTITY).unwrap();
         assert_eq!(disk.normal, -Vec3::Z, "flip_normals");

@@ -24,8 +24,8 @@ use crate::geometry::builtin_mesh::{compute_vertex_normals, cube, rectangle};
 use crate::io::obj::load_obj;
 use crate::io::ply::load_ply;
 use crate::io::MeshData;
-use crate::loader::props::Props;
-use crate::loader::xml::SceneObject;
+use crate::properties::Props;
+use crate::properties::SceneObject;
 use crate::sampling::{warp, Distribution1D};
 
 use super::sphere::PositionSample;

@@ -11,8 +11,8 @@
 use glam::{DMat3, DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
-use crate::loader::props::Props;
 use crate::math::{gamma, Frame, Ray, INV_TWO_PI, PI};
+use crate::properties::Props;
 use crate::sampling::warp;
 
 use super::{area_to_solid_angle, EmitterPoint};
@@ -282,7 +282,7 @@ mod tests {
 
     #[test]
     fn parameters_and_their_errors() {
-        use crate::loader::props::with_props;
+        use crate::properties::with_props;
         let read = |xml: &str, to_world: DMat4| {
             with_props(&format!(r#"<shape type="sphere">{xml}</shape>"#), |p| Sphere::from_props(p, to_world, false))
         };

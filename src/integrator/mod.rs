@@ -139,7 +139,7 @@ mod tests {
     use std::path::Path;
 
     use super::*;
-    use crate::loader::Props;
+    use crate::properties::Props;
 
     /// Reads `<integrator type="plugin">body</integrator>` with `from_props`
     /// and checks that every parameter was read ([`Props::finish`]).

@@ -39,8 +39,8 @@ use crate::bsdf::Material;
 use crate::diagnostic::Result;
 use crate::geometry::{ShapeGeometry, SurfaceInteraction};
 use crate::light::{Emitter, GlLight};
-use crate::loader::Props;
 use crate::math::{gamma, offset_ray_origin, Ray, Rgb, INV_PI, INV_TWO_PI};
+use crate::properties::Props;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 

@@ -28,8 +28,8 @@ use glam::Vec2;
 
 use crate::bsdf::BsdfModel;
 use crate::diagnostic::Result;
-use crate::loader::Props;
 use crate::math::{Ray, Rgb};
+use crate::properties::Props;
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 

@@ -50,8 +50,8 @@ use std::time::Duration;
 
 use crate::bsdf::BsdfModel;
 use crate::diagnostic::Result;
-use crate::loader::Props;
 use crate::math::{Ray, Rgb, INV_PI};
+use crate::properties::Props;
 use crate::radiosity::{
     bounce_limit, solve, FormFactorMethod, RadiositySettings, Resolution, Solution, SolverKind, StopCriteria,
     DEFAULT_ADAPTIVE_RAYS, DEFAULT_HEMICUBE_RESOLUTION, DEFAULT_PATCH_COUNT, DEFAULT_RAYS,

@@ -17,8 +17,8 @@ use glam::{Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
-use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
+use crate::properties::Props;
 
 use super::{EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot};
 
@@ -141,7 +141,7 @@ mod tests {
     use super::*;
     use crate::geometry::Sphere;
     use crate::light::tests::interaction_at;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     fn unit_sphere_shape() -> Shape {
         let sphere = Sphere { center: Vec3::ZERO, radius: 1.0, flip_normals: false, to_object: glam::Mat3::IDENTITY };

@@ -12,8 +12,8 @@ use glam::{Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
+use crate::properties::Props;
 use crate::sampling::warp;
 
 use super::{EmitterHit, EmitterModel, EmitterSample};
@@ -83,7 +83,7 @@ impl EmitterModel for ConstantLight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     #[test]
     fn parameters_and_their_errors() {

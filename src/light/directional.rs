@@ -16,8 +16,8 @@ use glam::{Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
+use crate::properties::Props;
 
 use super::{
     delta_emitter_cannot_be_hit, EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot,
@@ -92,7 +92,7 @@ impl EmitterModel for DirectionalLight {
 mod tests {
     use super::*;
     use crate::light::tests::interaction_at;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     #[test]
     fn sample_arrives_against_the_direction() {

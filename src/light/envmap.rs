@@ -62,8 +62,8 @@ use glam::{DMat3, Mat3, Vec2, Vec3, Vec4};
 use crate::diagnostic::Result as LoadResult;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
 use crate::io::image::read_image;
-use crate::loader::props::Props;
 use crate::math::{luminance, safe_acos, Rgb, INV_PI, INV_TWO_PI, PI};
+use crate::properties::Props;
 use crate::sampling::{warp, Distribution2D};
 
 use super::{EmitterHit, EmitterModel, EmitterSample};
@@ -525,7 +525,7 @@ mod tests {
             (r#"<transform name="to_world"><scale value="2"/></transform>"#, "must be a rotation"),
         ] {
             let text = format!(r#"<emitter type="envmap">{xml}</emitter>"#);
-            let e = crate::loader::props::with_props(&text, |p| EnvMapLight::from_props(p, unreachable)).unwrap_err();
+            let e = crate::properties::with_props(&text, |p| EnvMapLight::from_props(p, unreachable)).unwrap_err();
             assert!(e.to_string().contains(message), "{e}");
         }
     }

@@ -38,8 +38,8 @@
 use glam::Vec3;
 
 use crate::diagnostic::Result;
-use crate::loader::props::Props;
 use crate::math::Rgb;
+use crate::properties::Props;
 
 use super::SpotLight;
 

@@ -17,8 +17,8 @@ use glam::{DVec3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
+use crate::properties::Props;
 
 use super::{
     delta_emitter_cannot_be_hit, positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample,
@@ -86,7 +86,7 @@ impl EmitterModel for PointLight {
 mod tests {
     use super::*;
     use crate::light::tests::interaction_at;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     #[test]
     fn irradiance_falls_off_with_the_square_of_the_distance() {

@@ -22,8 +22,8 @@ use glam::{DMat4, DVec3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::loader::props::Props;
 use crate::math::{Rgb, PI};
+use crate::properties::Props;
 
 use super::{
     delta_emitter_cannot_be_hit, positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample,
@@ -146,7 +146,7 @@ impl EmitterModel for SpotLight {
 mod tests {
     use super::*;
     use crate::light::tests::interaction_at;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     #[test]
     fn falloff_is_mitsubas_linear_ramp() {

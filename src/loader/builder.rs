@@ -29,8 +29,8 @@ use crate::sampling::{SamplerKind, SamplerSettings};
 use crate::scene::{PerspectiveCamera, PerspectiveSensor, Scene};
 use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
 
-use super::props::{describe, Props};
 use super::xml::{self, SceneObject};
+use crate::properties::{describe, Props};
 
 /// A scene ready to render, with the settings its file gave; with
 /// `I` = [`IntegratorSettings`] ([`load_file_unprepared`]), its integrator

@@ -7,9 +7,7 @@
 //! meshes, and light sampling is skipped when there is nothing to sample.
 
 mod builder;
-pub(crate) mod props;
 pub mod xml;
 
 pub use crate::sampling::SamplerKind;
 pub use builder::{load_file, load_file_unprepared, load_str, LoadedScene};
-pub(crate) use props::Props;

@@ -21,7 +21,7 @@
 use glam::{UVec2, Vec2};
 
 use crate::diagnostic::{Diagnostic, Result};
-use crate::loader::props::Props;
+use crate::properties::Props;
 
 use super::rng::{hash_combine, Pcg32};
 use super::SamplerKind;
@@ -138,7 +138,7 @@ impl Sampler for IndependentSampler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     #[test]
     fn settings_and_their_errors() {

@@ -21,8 +21,8 @@
 use glam::{DMat3, DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
-use crate::loader::props::Props;
 use crate::math::Ray;
+use crate::properties::Props;
 
 /// `fov_axis`' default.
 const DEFAULT_FOV_AXIS: &str = "x";
@@ -203,7 +203,7 @@ impl PerspectiveCamera {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loader::props::with_props;
+    use crate::properties::with_props;
 
     fn sensor(xml: &str) -> Result<PerspectiveSensor> {
         with_props(&format!(r#"<sensor type="perspective">{xml}</sensor>"#), |p| {

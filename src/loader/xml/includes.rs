@@ -8,6 +8,7 @@ use std::sync::Arc;
 use roxmltree::Node;
 
 use crate::diagnostic::Result;
+use crate::properties::tree::resolve_in;
 
 use super::document::{check_allowed, check_leaf, require, shorten, Attrs, FileContext};
 use super::parser::{ObjectContents, Parser};
@@ -140,19 +141,6 @@ pub(super) fn search_order(dirs: &[PathBuf], path_dirs: &[PathBuf]) -> Vec<PathB
         }
     }
     out
-}
-
-/// `name` itself if absolute, else the first `dir/name` among `dirs`, that
-/// passes `ok` (exists, is a file, is a directory).
-pub(super) fn resolve_in(name: &str, dirs: &[PathBuf], ok: impl Fn(&Path) -> bool) -> Option<PathBuf> {
-    if name.is_empty() {
-        return None;
-    }
-    let path = Path::new(name);
-    if path.is_absolute() {
-        return ok(path).then(|| path.to_path_buf());
-    }
-    dirs.iter().map(|d| d.join(path)).find(|p| ok(p))
 }
 
 /// `dirs` for messages.

@@ -91,7 +91,6 @@ mod references;
 #[cfg(test)]
 mod test_support;
 mod transform;
-mod tree;
 mod values;
 mod variables;
 
@@ -100,9 +99,9 @@ use std::path::Path;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 
+pub use crate::properties::tree::{Child, Property, SceneObject, SceneTree, Value};
 use includes::{absolute, read_text_file};
 use parser::Parser;
-pub use tree::{Child, Property, SceneObject, SceneTree, Value};
 
 /// Maximum nesting of `<include>` elements.
 pub const MAX_INCLUDE_DEPTH: usize = 32;

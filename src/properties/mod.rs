@@ -1,5 +1,12 @@
-//! Typed, checked access to a plugin's parameters. Every parameter read is
-//! remembered, so that [`Props::finish`] can reject the ones nobody asked for:
+//! A plugin's parameters as the scene file gave them, Mitsuba's
+//! `Properties`: the parsed object tree ([`tree`]: objects, their typed
+//! values, nested objects, file search paths) and typed, checked access to one
+//! object's parameters ([`Props`]). It sits low in the layers, so that every
+//! plugin's `from_props` (BSDFs through [`crate::params`], emitters, shapes,
+//! sensor, film, sampler, integrators) reads it without depending on the
+//! loader; the XML parser ([`crate::loader::xml`]) produces it.
+//!
+//! Every parameter read is remembered, so that [`Props::finish`] can reject the ones nobody asked for:
 //! an unknown or misspelled parameter is an error, never silently ignored.
 
 use std::cell::{Cell, RefCell};
@@ -10,7 +17,9 @@ use glam::{DMat4, DVec3};
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::math::Rgb;
 
-use super::xml::{Child, Property, SceneObject, Value};
+pub mod tree;
+
+pub use tree::{Child, Property, SceneObject, SceneTree, Value};
 
 /// A plugin's parameters and nested objects, with use tracking.
 pub struct Props<'a> {
@@ -328,7 +337,8 @@ fn available_memory() -> Option<u64> {
 #[cfg(test)]
 pub(crate) fn with_props<T>(xml: &str, f: impl FnOnce(&Props) -> Result<T>) -> Result<T> {
     let text = format!(r#"<scene version="3.0.0">{xml}</scene>"#);
-    let tree = super::xml::parse_str(&text, std::path::Path::new("test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let tree =
+        crate::loader::xml::parse_str(&text, std::path::Path::new("test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
     let object = &tree.root.children[0].object;
     f(&Props::new(object))
 }

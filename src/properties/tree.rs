@@ -2,14 +2,12 @@
 //! children, and property values.
 
 use std::fmt::{self, Display};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::DMat4;
 
 use crate::diagnostic::{Diagnostic, Location};
-
-use super::includes::resolve_in;
 
 /// A parsed scene file: the root `<scene>` object and any warnings.
 #[derive(Debug, Clone, PartialEq)]
@@ -147,4 +145,17 @@ impl Display for Value {
             }
         }
     }
+}
+
+/// `name` itself if absolute, else the first `dir/name` among `dirs`, that
+/// passes `ok` (exists, is a file, is a directory).
+pub fn resolve_in(name: &str, dirs: &[PathBuf], ok: impl Fn(&Path) -> bool) -> Option<PathBuf> {
+    if name.is_empty() {
+        return None;
+    }
+    let path = Path::new(name);
+    if path.is_absolute() {
+        return ok(path).then(|| path.to_path_buf());
+    }
+    dirs.iter().map(|d| d.join(path)).find(|p| ok(p))
 }
