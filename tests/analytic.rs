@@ -178,14 +178,10 @@ fn polygon_irradiance(p: glam::DVec3, n: glam::DVec3, vertices: &[glam::DVec3]) 
 #[test]
 fn floor_beside_a_rectangular_light_matches_the_polygon_formula() {
     use glam::DVec3;
-    let xml = r#"<scene version="3.0.0">
+    let xml = format!(
+        r#"<scene version="3.0.0">
         <integrator type="path"><integer name="max_depth" value="2"/></integrator>
-        <sensor type="perspective">
-            <float name="fov" value="60"/>
-            <transform name="to_world"><lookat origin="-2, 0, 1.5" target="0.8, 0, 0" up="0, 0, 1"/></transform>
-            <sampler type="independent"><integer name="sample_count" value="64"/></sampler>
-            <film type="hdrfilm"><integer name="width" value="40"/><integer name="height" value="40"/></film>
-        </sensor>
+        {sensor}
         <shape type="rectangle">
             <transform name="to_world"><scale x="10" y="10"/></transform>
             <bsdf type="diffuse"><float name="reflectance" value="0.5"/></bsdf>
@@ -195,8 +191,10 @@ fn floor_beside_a_rectangular_light_matches_the_polygon_formula() {
             <bsdf type="diffuse"><float name="reflectance" value="0"/></bsdf>
             <emitter type="area"><float name="radiance" value="1"/></emitter>
         </shape>
-    </scene>"#;
-    let loaded = penumbra::loader::load_str(xml, std::path::Path::new("inline.xml"), &[]).unwrap();
+    </scene>"#,
+        sensor = common::sensor_xml("60", r#"origin="-2, 0, 1.5" target="0.8, 0, 0" up="0, 0, 1""#, "64", 40, 40)
+    );
+    let loaded = penumbra::loader::load_str(&xml, std::path::Path::new("inline.xml"), &[]).unwrap();
     let (film, _) = penumbra::render::render(&loaded.scene, &loaded.integrator, loaded.seed, loaded.spp);
     let cam = &loaded.scene.camera;
     let eye = DVec3::new(-2.0, 0.0, 1.5); // render space = world − eye

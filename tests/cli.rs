@@ -1,6 +1,8 @@
 //! The command line: bad input gives a clear error naming the problem and a
 //! non-zero exit, never a panic; a good scene writes its EXR and PNG.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -30,17 +32,17 @@ fn render_text(name: &str, xml: &str, extra: &[&str]) -> (bool, String, PathBuf)
     (output.status.success(), stderr, out)
 }
 
-const SMALL_SCENE: &str = r#"<scene version="3.0.0">
+fn small_scene() -> String {
+    format!(
+        r#"<scene version="3.0.0">
     <default name="spp" value="2"/>
-    <sensor type="perspective">
-        <float name="fov" value="45"/>
-        <transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
-        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="12"/></film>
-    </sensor>
+    {sensor}
     <emitter type="constant"/>
     <shape type="sphere"/>
-</scene>"#;
+</scene>"#,
+        sensor = common::sensor_xml("45", r#"origin="0,0,4" target="0,0,0" up="0,1,0""#, "$spp", 16, 12)
+    )
+}
 
 fn expect_error(name: &str, xml: &str, needles: &[&str]) {
     let (ok, stderr, out) = render_text(name, xml, &[]);
@@ -53,7 +55,7 @@ fn expect_error(name: &str, xml: &str, needles: &[&str]) {
 
 #[test]
 fn renders_a_small_scene() {
-    let (ok, stderr, out) = render_text("ok", SMALL_SCENE, &[]);
+    let (ok, stderr, out) = render_text("ok", &small_scene(), &[]);
     assert!(ok, "{stderr}");
     assert!(out.exists() && out.with_extension("png").exists());
 }
@@ -65,20 +67,20 @@ fn malformed_xml() {
 
 #[test]
 fn unknown_plugin() {
-    let xml = SMALL_SCENE.replace("<shape type=\"sphere\"/>", "<shape type=\"teapot\"/>");
+    let xml = small_scene().replace("<shape type=\"sphere\"/>", "<shape type=\"teapot\"/>");
     expect_error("plugin", &xml, &["plugin.xml:10", "teapot", "supported"]);
 }
 
 #[test]
 fn unknown_parameter() {
-    let xml = SMALL_SCENE
+    let xml = small_scene()
         .replace("<shape type=\"sphere\"/>", "<shape type=\"sphere\"><float name=\"radiuss\" value=\"2\"/></shape>");
     expect_error("param", &xml, &["param.xml:10", "radiuss", "radius"]);
 }
 
 #[test]
 fn missing_mesh_file() {
-    let xml = SMALL_SCENE.replace(
+    let xml = small_scene().replace(
         "<shape type=\"sphere\"/>",
         "<shape type=\"ply\"><string name=\"filename\" value=\"nowhere.ply\"/></shape>",
     );
@@ -87,19 +89,19 @@ fn missing_mesh_file() {
 
 #[test]
 fn bad_number() {
-    let xml = SMALL_SCENE.replace("value=\"45\"", "value=\"forty-five\"");
+    let xml = small_scene().replace("value=\"45\"", "value=\"forty-five\"");
     expect_error("number", &xml, &["number.xml:4", "forty-five"]);
 }
 
 #[test]
 fn undefined_variable() {
-    let xml = SMALL_SCENE.replace("value=\"$spp\"", "value=\"$samples\"");
+    let xml = small_scene().replace("value=\"$spp\"", "value=\"$samples\"");
     expect_error("variable", &xml, &["variable.xml:6", "samples"]);
 }
 
 #[test]
 fn bad_define_and_missing_scene() {
-    let (ok, stderr, _) = render_text("define", SMALL_SCENE, &["-D", "spp"]);
+    let (ok, stderr, _) = render_text("define", &small_scene(), &["-D", "spp"]);
     assert!(!ok && stderr.contains("NAME=VALUE"), "{stderr}");
     let output = penumbra().args(["render", "/nonexistent/scene.xml", "--quiet"]).output().unwrap();
     assert!(!output.status.success());
@@ -185,7 +187,7 @@ fn checkpoints_are_written_during_the_render() {
 fn radiosity_saves_a_ply_mesh_and_renders() {
     let dir = temp_dir("radiosity");
     let scene = dir.join("small.xml");
-    std::fs::write(&scene, SMALL_SCENE).unwrap();
+    std::fs::write(&scene, small_scene()).unwrap();
     let (ply, exr) = (dir.join("mesh.ply"), dir.join("view.exr"));
     let output = penumbra()
         .args(["radiosity", scene.to_str().unwrap(), "--patch-count", "100", "--save", ply.to_str().unwrap()])
@@ -228,7 +230,7 @@ fn radiosity_saves_a_ply_mesh_and_renders() {
 /// written. The command still finishes normally, with no panic.
 #[test]
 fn closed_stdout_is_not_a_panic() {
-    let (ok, stderr, out) = render_text("pipe", SMALL_SCENE, &[]);
+    let (ok, stderr, out) = render_text("pipe", &small_scene(), &[]);
     assert!(ok, "{stderr}");
     let mut child = penumbra()
         .args(["compare", out.to_str().unwrap(), out.to_str().unwrap()])

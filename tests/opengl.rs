@@ -103,14 +103,11 @@ fn spot_cutoff_and_exponent() {
     close(gl_light_model(p, N, V, &material(), &[light], Rgb::ZERO, |_, _, _| true), Rgb::ZERO);
 }
 
-const ONE_LIGHT_BOX: &str = r#"<scene version="3.0.0">
+fn one_light_box_text() -> String {
+    format!(
+        r#"<scene version="3.0.0">
     <integrator type="$integrator">$params</integrator>
-    <sensor type="perspective">
-        <float name="fov" value="40"/>
-        <transform name="to_world"><lookat origin="0, 0, 3.9" target="0, 0, 0" up="0, 1, 0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="4"/></sampler>
-        <film type="hdrfilm"><integer name="width" value="48"/><integer name="height" value="48"/></film>
-    </sensor>
+    {sensor}
     <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.8, 0.7, 0.6"/></bsdf>
     <emitter type="point">
         <point name="position" x="0.3" y="0.6" z="0.4"/>
@@ -124,10 +121,13 @@ const ONE_LIGHT_BOX: &str = r#"<scene version="3.0.0">
         <ref id="white"/>
     </shape>
     <shape type="sphere"><point name="center" x="0.4" y="-0.6" z="0.2"/><float name="radius" value="0.3"/><ref id="white"/></shape>
-</scene>"#;
+</scene>"#,
+        sensor = common::sensor_xml("40", r#"origin="0, 0, 3.9" target="0, 0, 0" up="0, 1, 0""#, "4", 48, 48)
+    )
+}
 
 fn one_light_box(integrator: &str, params: &str) -> penumbra::loader::LoadedScene {
-    let text = ONE_LIGHT_BOX.replace("$integrator", integrator).replace("$params", params);
+    let text = one_light_box_text().replace("$integrator", integrator).replace("$params", params);
     load_str(&text, std::path::Path::new("one-light-box.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -21,19 +21,15 @@ fn white_sphere(rho: f64, params: &str) -> LoadedScene {
     let xml = format!(
         r#"<scene version="3.0.0">
     <integrator type="radiosity">{params}</integrator>
-    <sensor type="perspective">
-        <float name="fov" value="90"/>
-        <transform name="to_world"><lookat origin="0.3, -0.2, 0.1" target="1, 0.5, 0" up="0, 0, 1"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="1"/></sampler>
-        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/></film>
-    </sensor>
+    {sensor}
     <shape type="sphere">
         <float name="radius" value="1"/>
         <boolean name="flip_normals" value="true"/>
         <bsdf type="diffuse"><rgb name="reflectance" value="{rho}"/></bsdf>
         <emitter type="area"><rgb name="radiance" value="1, 1, 1"/></emitter>
     </shape>
-</scene>"#
+</scene>"#,
+        sensor = common::sensor_xml("90", r#"origin="0.3, -0.2, 0.1" target="1, 0.5, 0" up="0, 0, 1""#, "1", 16, 16)
     );
     load_str(&xml, Path::new("white-sphere.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -246,20 +242,18 @@ fn furnace_sphere_shows_rho_times_le() {
     // constant emitter has no patches: its light is gathered at the elements
     // and shot from there; nothing else is visible to the sphere): every
     // sphere pixel is ρ·L_e, the background L_e.
-    let xml = r#"<scene version="3.0.0">
+    let xml = format!(
+        r#"<scene version="3.0.0">
     <integrator type="radiosity"><integer name="patch_count" value="200"/><string name="display" value="$display"/></integrator>
-    <sensor type="perspective">
-        <float name="fov" value="30"/>
-        <transform name="to_world"><lookat origin="0,0,5" target="0,0,0" up="0,1,0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="1"/></sampler>
-        <film type="hdrfilm"><integer name="width" value="24"/><integer name="height" value="24"/></film>
-    </sensor>
+    {sensor}
     <emitter type="constant"/>
     <shape type="sphere"><bsdf type="diffuse"><rgb name="reflectance" value="0.8"/></bsdf></shape>
-</scene>"#;
+</scene>"#,
+        sensor = common::sensor_xml("30", r#"origin="0,0,5" target="0,0,0" up="0,1,0""#, "1", 24, 24)
+    );
     let mut interior: Vec<bool> = Vec::new();
     for display in ["flat", "gouraud", "final_gather"] {
-        let loaded = load_str(xml, Path::new("furnace.xml"), &common::defines(&[("display", display)]))
+        let loaded = load_str(&xml, Path::new("furnace.xml"), &common::defines(&[("display", display)]))
             .unwrap_or_else(|e| panic!("{e}"));
         let spp = if display == "final_gather" { 256 } else { 1 };
         let (film, _) = render(&loaded.scene, &loaded.integrator, 3, spp);

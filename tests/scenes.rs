@@ -73,12 +73,7 @@ fn floor_and_light(light_bsdf: &str, floor_bsdf: &str) -> String {
     format!(
         r#"<scene version="3.0.0">
     <integrator type="path"><integer name="max_depth" value="4"/></integrator>
-    <sensor type="perspective">
-        <float name="fov" value="90"/>
-        <transform name="to_world"><lookat origin="0, 0, 0.45" target="0, 0, 0" up="0, 1, 0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="4"/></sampler>
-        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/></film>
-    </sensor>
+    {sensor}
     <shape type="rectangle">
         <transform name="to_world"><scale value="2"/></transform>
         {floor_bsdf}
@@ -88,7 +83,8 @@ fn floor_and_light(light_bsdf: &str, floor_bsdf: &str) -> String {
         {light_bsdf}
         <emitter type="area"><rgb name="radiance" value="4"/></emitter>
     </shape>
-</scene>"#
+</scene>"#,
+        sensor = common::sensor_xml("90", r#"origin="0, 0, 0.45" target="0, 0, 0" up="0, 1, 0""#, "4", 16, 16)
     )
 }
 

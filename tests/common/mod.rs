@@ -46,3 +46,18 @@ pub fn render_scene(path: &std::path::Path, pairs: &[(&str, &str)]) -> (LoadedSc
     let (film, _) = render(&loaded.scene, &loaded.integrator, loaded.seed, loaded.spp);
     (loaded, film)
 }
+
+/// The `<sensor>` block of the small test scenes: a `perspective` camera with
+/// `fov` degrees looking as `lookat` says (`origin="…" target="…" up="…"`),
+/// an `independent` sampler of `spp` samples (a number or `$name`) and a
+/// `width` × `height` film.
+pub fn sensor_xml(fov: &str, lookat: &str, spp: &str, width: u32, height: u32) -> String {
+    format!(
+        r#"<sensor type="perspective">
+        <float name="fov" value="{fov}"/>
+        <transform name="to_world"><lookat {lookat}/></transform>
+        <sampler type="independent"><integer name="sample_count" value="{spp}"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="{width}"/><integer name="height" value="{height}"/></film>
+    </sensor>"#
+    )
+}
