@@ -1,11 +1,14 @@
 //! `penumbra merge`: the parts of a render (sample ranges and crops, from any
-//! machines) into its image, exactly (see `penumbra::film::merge_parts`).
+//! machines) into its image, exactly (see `penumbra::render::merge`).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use penumbra::diagnostic::Diagnostic;
-use penumbra::film::{merge_parts, read_part, write_exr, write_part, write_png, LoadedPart};
+use penumbra::render::merge::{merge_files, MergeOptions};
+use penumbra::render::session::preview_path;
+
+use super::AovArg;
 
 #[derive(clap::Args)]
 pub struct MergeArgs {
@@ -26,8 +29,8 @@ pub struct MergeArgs {
     allow_gaps: bool,
     /// Also write per-pixel sample variance: `--aov variance` writes
     /// OUT.variance.exr (variance of one sample; divide by spp for the mean's).
-    #[arg(long, value_parser = ["variance"])]
-    aov: Vec<String>,
+    #[arg(long, value_enum)]
+    aov: Vec<AovArg>,
     /// Also write the merged statistics as a part, which merges again with
     /// further parts (for merging as parts arrive).
     #[arg(long, value_name = "MERGED.exr")]
@@ -37,78 +40,35 @@ pub struct MergeArgs {
     quiet: bool,
 }
 
-/// Gaps listed in a message before "and N more".
-const GAPS_LISTED: usize = 8;
-
 pub fn run(args: MergeArgs) -> Result<(), Diagnostic> {
     let start = Instant::now();
-    if args.spp == Some(0) {
-        return Err(Diagnostic::new("--spp must be at least 1"));
+    let options = MergeOptions {
+        spp: args.spp,
+        allow_gaps: args.allow_gaps,
+        variance: args.aov.contains(&AovArg::Variance),
+        part: args.part,
+    };
+    let outcome = merge_files(&args.parts, &args.output, &options)?;
+    if let Some(gaps) = &outcome.gaps {
+        eprintln!("warning: {gaps}");
     }
-    let parts = args
-        .parts
-        .iter()
-        .map(|path| read_part(path).map(|(film, info)| LoadedPart { path: path.clone(), film, info }))
-        .collect::<Result<Vec<_>, _>>()?;
-    let merged = merge_parts(&parts, args.spp)?;
-    if !merged.gaps.is_empty() {
-        let mut list: Vec<String> = merged.gaps.iter().take(GAPS_LISTED).map(|g| format!("  {g}")).collect();
-        if merged.gaps.len() > GAPS_LISTED {
-            list.push(format!("  and {} more", merged.gaps.len() - GAPS_LISTED));
-        }
-        let (width, height) = merged.info.resolution;
-        let expected = args.spp.unwrap_or(merged.info.samples.end());
-        let summary = format!(
-            "the parts do not hold every sample 0..{expected} of every pixel of the {width}×{height} image:\n{}",
-            list.join("\n")
-        );
-        if !args.allow_gaps {
-            return Err(Diagnostic::new(format!(
-                "{summary}\nrender the missing parts, or pass --allow-gaps to write the image of the samples present"
-            )));
-        }
-        eprintln!("warning: {summary}");
-    }
-    let film = &merged.film;
-    let image = film.image();
-    let attributes = vec![
-        ("penumbra:spp", film.min_samples().to_string()),
-        ("penumbra:spp_max", film.max_samples().to_string()),
-        ("penumbra:samples", merged.info.samples.to_string()),
-        ("penumbra:seed", merged.info.seed.to_string()),
-        ("penumbra:sampler", merged.info.sampler.clone()),
-        ("penumbra:scene", merged.info.scene.clone()),
-        ("penumbra:integrator", merged.info.integrator.clone()),
-        ("penumbra:crop", film.rect().to_string()),
-        ("penumbra:parts", parts.len().to_string()),
-    ];
-    write_exr(&args.output, &image, &attributes)?;
-    let png = args.output.with_extension("png");
-    write_png(&png, &image)?;
-    if args.aov.iter().any(|a| a == "variance") {
-        write_exr(&super::with_suffix(&args.output, "variance"), &film.variance_image(), &attributes)?;
-    }
-    if let Some(path) = &args.part {
-        write_part(path, film, &merged.info)?;
-    }
-    if film.rejected_samples > 0 {
-        eprintln!("warning: {} samples were NaN or infinite and were recorded as 0", film.rejected_samples);
-    }
+    let (film, info) = (&outcome.merged.film, &outcome.merged.info);
+    super::warn_rejected(film);
     if !args.quiet {
-        outln!("parts       {} (scene {})", parts.len(), merged.info.scene);
+        outln!("parts       {} (scene {})", outcome.parts, info.scene);
         outln!(
             "merged      pixels {} of {}×{}; samples {} ({}–{} per pixel); seed {}, sampler {}",
             film.rect().span(),
-            merged.info.resolution.0,
-            merged.info.resolution.1,
-            merged.info.samples,
+            info.resolution.0,
+            info.resolution.1,
+            info.samples,
             film.min_samples(),
             film.max_samples(),
-            merged.info.seed,
-            merged.info.sampler
+            info.seed,
+            info.sampler
         );
         outln!("time        {:.3} s", start.elapsed().as_secs_f64());
-        outln!("wrote       {} and {}", args.output.display(), png.display());
+        outln!("wrote       {} and {}", args.output.display(), preview_path(&args.output).display());
     }
     Ok(())
 }

@@ -1,17 +1,41 @@
-//! `penumbra radiosity`: solve, export, render views, report.
+//! `penumbra radiosity`: the flags of a radiosity study and its report (the
+//! study itself is `penumbra::render::radiosity`).
 
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use penumbra::diagnostic::Diagnostic;
-use penumbra::film::{read_exr, write_exr, write_png, RgbImage};
-use penumbra::integrator::{Display, Integrator, RadiosityIntegrator};
+use penumbra::integrator::Display;
 use penumbra::loader::load_file_unprepared;
-use penumbra::radiosity::{solve, FormFactorMethod, Resolution, Solution, SolverKind};
-use penumbra::render::render_with;
-use penumbra::stats::compare::metrics;
+use penumbra::radiosity::SolverKind;
+use penumbra::render::radiosity::{FormFactorKind, RadiosityOptions, RadiositySession};
+
+use super::{parse_defines, positive_seconds, print_radiosity_summary};
+
+/// `--form-factors`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum FormFactorsArg {
+    Hemicube,
+    Rays,
+}
+
+/// `--solver`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum SolverArg {
+    Progressive,
+    Jacobi,
+    #[value(name = "gauss_seidel")]
+    GaussSeidel,
+}
+
+/// `--display`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum DisplayArg {
+    Flat,
+    Gouraud,
+    #[value(name = "final_gather")]
+    FinalGather,
+}
 
 #[derive(clap::Args)]
 pub struct RadiosityArgs {
@@ -35,8 +59,8 @@ pub struct RadiosityArgs {
     #[arg(long)]
     subdivision: Option<u32>,
     /// Form factors by hemicube or by rays.
-    #[arg(long, value_parser = ["hemicube", "rays"])]
-    form_factors: Option<String>,
+    #[arg(long, value_enum)]
+    form_factors: Option<FormFactorsArg>,
     /// Hemicube cells per edge.
     #[arg(long)]
     hemicube_resolution: Option<u32>,
@@ -47,8 +71,8 @@ pub struct RadiosityArgs {
     #[arg(long)]
     no_adaptive_rays: bool,
     /// The solver.
-    #[arg(long, value_parser = ["progressive", "jacobi", "gauss_seidel"])]
-    solver: Option<String>,
+    #[arg(long, value_enum)]
+    solver: Option<SolverArg>,
     /// Stop when the unshot fraction of the emitted power falls below this.
     #[arg(long)]
     tolerance: Option<f64>,
@@ -56,8 +80,8 @@ pub struct RadiosityArgs {
     #[arg(long)]
     max_iterations: Option<u64>,
     /// Solve for at most this many seconds.
-    #[arg(long, value_name = "SECONDS")]
-    time_budget: Option<f64>,
+    #[arg(long, value_name = "SECONDS", value_parser = solve_seconds)]
+    time_budget: Option<Duration>,
     /// Mitsuba's max_depth for the light the solution carries (−1: unlimited).
     #[arg(long, allow_hyphen_values = true)]
     max_depth: Option<i64>,
@@ -69,8 +93,8 @@ pub struct RadiosityArgs {
     #[arg(long, value_name = "OUT.exr")]
     render: Option<PathBuf>,
     /// Displays to render (repeatable). Default: the scene's, or final_gather.
-    #[arg(long, value_parser = ["flat", "gouraud", "final_gather"])]
-    display: Vec<String>,
+    #[arg(long, value_enum)]
+    display: Vec<DisplayArg>,
     /// Samples per pixel of the renders (default: the scene's).
     #[arg(long)]
     spp: Option<u32>,
@@ -103,259 +127,87 @@ pub struct RadiosityArgs {
     quiet: bool,
 }
 
-fn output_for(base: &Path, display: Display, several: bool, spp: Option<u32>) -> PathBuf {
-    if !several && spp.is_none() {
-        return base.to_path_buf();
-    }
-    let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    match spp {
-        Some(n) => base.with_file_name(format!("{stem}.{}.spp{n}.exr", display.name())),
-        None => base.with_file_name(format!("{stem}.{}.exr", display.name())),
-    }
+fn solve_seconds(text: &str) -> Result<Duration, String> {
+    positive_seconds(text, "--time-budget must be positive")
 }
 
 pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
     let process_start = Instant::now();
-    let overrides = super::parse_defines(&args.define)?;
+    let overrides = parse_defines(&args.define)?;
     let loaded = load_file_unprepared(&args.scene, &overrides)?;
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
-    let mut integrator = match &loaded.integrator {
-        Integrator::Radiosity(r) => r.clone(),
-        _ => RadiosityIntegrator::default(),
+    let options = RadiosityOptions {
+        scene_file: args.scene.clone(),
+        save: args.save.clone(),
+        patch_size: args.patch_size,
+        patch_count: args.patch_count,
+        subdivision: args.subdivision,
+        form_factors: args.form_factors.map(|f| match f {
+            FormFactorsArg::Hemicube => FormFactorKind::Hemicube,
+            FormFactorsArg::Rays => FormFactorKind::Rays,
+        }),
+        hemicube_resolution: args.hemicube_resolution,
+        rays: args.rays,
+        no_adaptive_rays: args.no_adaptive_rays,
+        solver: args.solver.map(|s| match s {
+            SolverArg::Progressive => SolverKind::Progressive,
+            SolverArg::Jacobi => SolverKind::Jacobi,
+            SolverArg::GaussSeidel => SolverKind::GaussSeidel,
+        }),
+        tolerance: args.tolerance,
+        max_iterations: args.max_iterations,
+        time_budget: args.time_budget,
+        max_depth: args.max_depth,
+        no_ambient: args.no_ambient,
+        render: args.render.clone(),
+        displays: (args.display.iter())
+            .map(|d| match d {
+                DisplayArg::Flat => Display::Flat,
+                DisplayArg::Gouraud => Display::Gouraud,
+                DisplayArg::FinalGather => Display::FinalGather,
+            })
+            .collect(),
+        spp: args.spp,
+        gather_spp: args.gather_spp.clone(),
+        seed: args.seed,
+        threads: args.threads,
+        reference: args.reference.clone(),
+        convergence: args.convergence.clone(),
+        convergence_spp: args.convergence_spp,
     };
-    let s = &mut integrator.settings;
-    if let Some(size) = args.patch_size {
-        s.resolution = Resolution::PatchSize(size);
-    }
-    if let Some(count) = args.patch_count {
-        s.resolution = Resolution::PatchCount(count.max(1));
-    }
-    if let Some(m) = args.subdivision {
-        s.subdivision = m.max(1);
-    }
-    let (mut resolution, mut rays, mut adaptive) = match s.form_factors {
-        FormFactorMethod::Hemicube { resolution } => (resolution, 16, true),
-        FormFactorMethod::Rays { rays, adaptive } => (128, rays, adaptive),
-    };
-    if args.no_adaptive_rays {
-        adaptive = false;
-    }
-    resolution = args.hemicube_resolution.map_or(resolution, |r| r.max(2) & !1);
-    rays = args.rays.unwrap_or(rays);
-    let method = args.form_factors.as_deref().unwrap_or(match s.form_factors {
-        FormFactorMethod::Hemicube { .. } => "hemicube",
-        FormFactorMethod::Rays { .. } => "rays",
-    });
-    s.form_factors = if method == "rays" {
-        FormFactorMethod::Rays { rays, adaptive }
-    } else {
-        FormFactorMethod::Hemicube { resolution }
-    };
-    if let Some(solver) = &args.solver {
-        s.solver = match solver.as_str() {
-            "jacobi" => SolverKind::Jacobi,
-            "gauss_seidel" => SolverKind::GaussSeidel,
-            _ => SolverKind::Progressive,
-        };
-    }
-    if let Some(t) = args.tolerance {
-        s.stop.tolerance = t.max(0.0);
-    }
-    if let Some(m) = args.max_iterations {
-        s.stop.max_iterations = Some(m);
-    }
-    if let Some(t) = args.time_budget {
-        if !(t > 0.0 && t.is_finite()) {
-            return Err(Diagnostic::new(format!("--time-budget must be positive, got {t}")));
-        }
-        s.stop.time_budget = Some(Duration::from_secs_f64(t));
-    }
-    if let Some(d) = args.max_depth {
-        s.max_depth = (d >= 0).then_some(d as u32);
-    }
-    if args.no_ambient {
-        s.ambient = false;
-    }
-    let displays: Vec<Display> = if args.display.is_empty() {
-        vec![integrator.display]
-    } else {
-        args.display.iter().filter_map(|d| Display::from_name(d)).collect()
-    };
-    // The solution must carry enough bounces for every display.
-    integrator.display = if displays.contains(&Display::Flat) || displays.contains(&Display::Gouraud) {
-        displays.iter().copied().find(|d| *d != Display::FinalGather).unwrap_or(Display::Gouraud)
-    } else {
-        Display::FinalGather
-    };
-    if integrator.settings.max_depth.is_some() && displays.len() > 1 {
-        let gathered = displays.contains(&Display::FinalGather);
-        let direct = displays.iter().any(|d| *d != Display::FinalGather);
-        if gathered && direct {
-            return Err(Diagnostic::new(
-                "with --max-depth, final_gather and flat/gouraud need different solutions: render them in separate runs",
-            ));
-        }
-    }
-
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build().map_err(|e| Diagnostic::new(format!("cannot start worker threads: {e}")))?;
-    let scene = &loaded.scene;
-    let reference = match &args.reference {
-        Some(path) => Some(read_exr(path)?),
-        None => None,
-    };
-    if let Some(r) = &reference {
-        if (r.width, r.height) != (scene.camera.width, scene.camera.height) {
-            return Err(Diagnostic::new(format!(
-                "the reference is {}×{}, the render {}×{}",
-                r.width, r.height, scene.camera.width, scene.camera.height
-            )));
-        }
-    }
-    let seed = args.seed.unwrap_or(loaded.seed);
-    let sampler = loaded.sampler;
-    let spp = args.spp.unwrap_or(loaded.spp).max(1);
-
-    // Solve (with convergence checkpoints).
-    let mut curve = String::from("shots,seconds,unshot_fraction,rel_mse,mse,smape\n");
-    let mut checkpoints = 0usize;
-    let first_display = displays[0];
-    let solution = pool.install(|| {
-        let mut checkpoint = |snapshot: &Solution| {
-            let (Some(_), Some(reference)) = (&args.convergence, &reference) else { return };
-            let mut view = integrator.with_solution(Arc::new(snapshot.clone()));
-            view.display = first_display;
-            let (film, _) =
-                render_with(scene, &Integrator::Radiosity(view), sampler, seed, args.convergence_spp.max(1));
-            if let Ok(m) = metrics(&film.image(), reference) {
-                let _ = writeln!(
-                    curve,
-                    "{},{:.6},{:.6e},{:.6e},{:.6e},{:.6e}",
-                    snapshot.stats.shots,
-                    snapshot.stats.solve.as_secs_f64(),
-                    snapshot.stats.unshot_fraction,
-                    m.rel_mse,
-                    m.mse,
-                    m.smape
-                );
-                checkpoints += 1;
-            }
-        };
-        solve(
-            &scene.shapes,
-            &scene.materials,
-            &scene.emitters,
-            &integrator.settings,
-            integrator.bounce_limit(),
-            &mut checkpoint,
-        )
-    })?;
-    for w in solution.mesh.warnings.iter().chain(&penumbra::radiosity::texture_warnings(&loaded.scene)) {
+    let session = RadiositySession::new(loaded, options)?;
+    let mut solved = session.solve()?;
+    for w in &solved.warnings {
         eprintln!("warning: {w}");
     }
-    if let Some(path) = &args.convergence {
-        std::fs::write(path, &curve).map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))?;
-    }
-    let solution = Arc::new(solution);
-    if let Some(path) = &args.save {
-        penumbra::radiosity::ply::write_ply(path, &solution, loaded.world_offset)?;
-    }
-    let stats = &solution.stats;
-    let mut json = format!(
-        "{{\n  \"scene\": {:?},\n  \"patches\": {},\n  \"elements\": {},\n  \"vertices\": {},\n  \"patch_size\": {},\n  \
-         \"subdivision\": {},\n  \"form_factors\": {:?},\n  \"solver\": {:?},\n  \"max_depth\": {},\n  \"shots\": {},\n  \
-         \"sweeps\": {},\n  \"unshot_fraction\": {:e},\n  \"meshing_s\": {:.6},\n  \"setup_s\": {:.6},\n  \"solve_s\": {:.6},\n  \
-         \"preprocess_s\": {:.6},\n  \"load_s\": {:.6},\n  \"renders\": [",
-        args.scene.display().to_string(),
-        stats.patches,
-        stats.elements,
-        stats.vertices,
-        stats.patch_size,
-        solution.mesh.subdivision,
-        format!("{:?}", integrator.settings.form_factors),
-        format!("{:?}", integrator.settings.solver),
-        integrator.settings.max_depth.map_or(-1, |d| d as i64),
-        stats.shots,
-        stats.sweeps,
-        stats.unshot_fraction,
-        stats.meshing.as_secs_f64(),
-        stats.setup.as_secs_f64(),
-        stats.solve.as_secs_f64(),
-        stats.total.as_secs_f64(),
-        (loaded.load_time + loaded.bvh_time).as_secs_f64(),
-    );
     if !args.quiet {
         outln!("scene       {}", args.scene.display());
-        super::print_radiosity_summary(&solution, stats.total.as_secs_f64());
+        print_radiosity_summary(&solved.solution, solved.solution.stats.total.as_secs_f64());
         if let Some(path) = &args.save {
             outln!("wrote       {}", path.display());
         }
     }
-
-    // Renders.
-    if let Some(base) = &args.render {
-        let mut jobs: Vec<(Display, u32, Option<u32>)> = Vec::new();
-        for &display in &displays {
-            match display {
-                Display::FinalGather if args.gather_spp.len() > 1 => {
-                    jobs.extend(args.gather_spp.iter().map(|&n| (display, n.max(1), Some(n.max(1)))))
-                }
-                Display::FinalGather => {
-                    jobs.push((display, args.gather_spp.first().copied().unwrap_or(spp).max(1), None))
-                }
-                _ => jobs.push((display, spp, None)),
-            }
-        }
-        for (k, &(display, spp, suffix)) in jobs.iter().enumerate() {
-            let mut view = integrator.with_solution(solution.clone());
-            view.display = display;
-            let view = Integrator::Radiosity(view);
-            let (film, pass) = pool.install(|| render_with(scene, &view, sampler, seed, spp));
-            let image: RgbImage = film.image();
-            let path = output_for(base, display, displays.len() > 1, suffix);
-            let attributes = [
-                ("penumbra:spp", spp.to_string()),
-                ("penumbra:seed", seed.to_string()),
-                ("penumbra:scene", args.scene.display().to_string()),
-                ("penumbra:integrator", format!("radiosity/{}", display.name())),
-            ];
-            write_exr(&path, &image, &attributes)?;
-            write_png(&path.with_extension("png"), &image)?;
-            let error = reference.as_ref().and_then(|r| metrics(&image, r).ok());
-            let _ = write!(
-                json,
-                "{}\n    {{\"display\": {:?}, \"spp\": {}, \"render_s\": {:.6}, \"file\": {:?}, \"rel_mse\": {}, \"mse\": {}, \"smape\": {}}}",
-                if k == 0 { "" } else { "," },
-                display.name(),
-                spp,
-                pass.time.as_secs_f64(),
-                path.display().to_string(),
-                error.as_ref().map_or("null".into(), |m| format!("{:e}", m.rel_mse)),
-                error.as_ref().map_or("null".into(), |m| format!("{:e}", m.mse)),
-                error.as_ref().map_or("null".into(), |m| format!("{:e}", m.smape)),
+    for job in session.jobs() {
+        let view = session.render_view(&mut solved, job)?;
+        if !args.quiet {
+            out!(
+                "render      {} {} spp: {:.3} s, wrote {}",
+                job.display.name(),
+                job.spp,
+                view.seconds,
+                view.path.display()
             );
-            if !args.quiet {
-                out!(
-                    "render      {} {spp} spp: {:.3} s, wrote {}",
-                    display.name(),
-                    pass.time.as_secs_f64(),
-                    path.display()
-                );
-                match &error {
-                    Some(m) => outln!("; relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e}", m.rel_mse, m.mse, m.smape),
-                    None => outln!(),
-                }
+            match &view.error {
+                Some(m) => outln!("; relMSE {:.4e}, MSE {:.4e}, SMAPE {:.4e}", m.rel_mse, m.mse, m.smape),
+                None => outln!(),
             }
         }
     }
-    json += "\n  ]\n}\n";
+    let checkpoints = solved.checkpoints;
     if let Some(path) = &args.summary {
-        std::fs::write(path, json).map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))?;
+        session.write_summary(solved, path)?;
     }
     if !args.quiet {
         if let Some(path) = &args.convergence {

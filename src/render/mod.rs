@@ -14,7 +14,12 @@ use std::time::{Duration, Instant};
 use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 
-use crate::film::{Film, PixelStats};
+pub mod merge;
+pub mod radiosity;
+pub mod session;
+
+use crate::diagnostic::Diagnostic;
+use crate::film::{Film, PixelStats, RgbImage};
 use crate::integrator::Integrator;
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
@@ -53,12 +58,6 @@ pub trait Progress: Sync {
 
 impl Progress for () {
     fn advance(&self, _: u64) {}
-}
-
-impl Progress for indicatif::ProgressBar {
-    fn advance(&self, samples: u64) {
-        self.inc(samples);
-    }
 }
 
 /// A periodic snapshot of the film during a render (`--checkpoint`).
@@ -221,6 +220,25 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
     pass
 }
 
+/// A pool of `threads` worker threads (default: one per core). Images do not
+/// depend on the count.
+pub fn thread_pool(threads: Option<usize>) -> crate::diagnostic::Result<rayon::ThreadPool> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    builder.build().map_err(|e| Diagnostic::new(format!("cannot start worker threads: {e}")))
+}
+
+/// Reads a reference image (EXR) and checks it has the render's size.
+pub fn read_reference(path: &std::path::Path, width: u32, height: u32) -> crate::diagnostic::Result<RgbImage> {
+    let r = crate::film::read_exr(path)?;
+    if (r.width, r.height) != (width, height) {
+        return Err(Diagnostic::new(format!("the reference is {}×{}, the render {width}×{height}", r.width, r.height)));
+    }
+    Ok(r)
+}
+
 /// Renders `spp` samples per pixel into a new film with the independent sampler.
 pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (Film, PassStats) {
     render_with(scene, integrator, SamplerKind::Independent, seed, spp)
@@ -273,7 +291,7 @@ pub fn render_progressive(
     seed: u64,
     film: &mut Film,
     options: ProgressiveOptions,
-    reference: Option<&crate::film::RgbImage>,
+    reference: Option<&RgbImage>,
     control: Control,
 ) -> (PassStats, Vec<ConvergencePoint>) {
     let mut total = PassStats::default();

@@ -1,0 +1,541 @@
+//! A render session: a loaded scene rendered to an image, or to a part of it,
+//! with everything around the passes of [`render_progressive`]: the sample
+//! count, seed and sampler (the scene's unless overridden), worker threads,
+//! a time budget, a convergence log against a reference, periodic
+//! checkpoints, resumption from a saved state, and the files it writes.
+//!
+//! A session renders the sample indices [A, B) of every pixel of the
+//! rectangle x0..x1 × y0..y1 of the sensor image (by default 0..spp of every
+//! pixel). Sample i of pixel p is the same number in every session (it
+//! depends on (seed, p, i) only), so parts rendered on different machines
+//! merge into the one-machine image bit for bit ([`crate::render::merge`]),
+//! and a session resumed from a state file ends with the image of an
+//! uninterrupted one.
+//!
+//! Files, beside the output `OUT.exr`: `OUT.png` (sRGB preview),
+//! `OUT.exr.state` (the exact render state, after a checkpoint or an
+//! interruption), `OUT.variance.exr` (the per-pixel variance of one sample);
+//! a part's `OUT.exr` holds its exact statistics (see
+//! [`crate::film::write_part`]).
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use crate::diagnostic::{Diagnostic, Location, Result};
+use crate::film::{
+    read_state, write_exr, write_part, write_png, write_state, Film, PartInfo, PixelRect, RgbImage, SampleSet, StateKey,
+};
+use crate::integrator::Integrator;
+use crate::loader::LoadedScene;
+use crate::render::{
+    read_reference, render_progressive, render_with, Checkpoint, Control, ConvergencePoint, PassStats, Progress,
+    ProgressiveOptions,
+};
+use crate::sampling::{hash_combine, SamplerKind};
+
+/// What a session renders and how; `None` fields take the scene's values.
+#[derive(Clone, Debug, Default)]
+pub struct SessionOptions {
+    /// The scene file the scene was loaded from: named in the outputs, and
+    /// its bytes are part of the state key (see [`scene_key`]).
+    pub scene_file: PathBuf,
+    /// The `-D` overrides the scene was loaded with (part of the state key).
+    pub overrides: Vec<(String, String)>,
+    /// Samples per pixel of the whole render (default: the scene's
+    /// `sample_count`, or unlimited under a time budget).
+    pub spp: Option<u32>,
+    /// Sampler seed.
+    pub seed: Option<u64>,
+    /// Sampler.
+    pub sampler: Option<SamplerKind>,
+    /// Worker threads (default: all cores). The image does not depend on it.
+    pub threads: Option<usize>,
+    /// Stop after this much render time (up to `spp` if given as well).
+    pub time_budget: Option<Duration>,
+    /// Write the image so far and the render state this often.
+    pub checkpoint: Option<Duration>,
+    /// Continue the render saved in this state file.
+    pub resume: Option<PathBuf>,
+    /// Render only these sample indices of every pixel (a part; non-empty).
+    pub samples: Option<Range<u64>>,
+    /// Render only these pixels (a part).
+    pub crop: Option<PixelRect>,
+    /// A reference image (EXR) to measure the error against.
+    pub reference: Option<PathBuf>,
+    /// Render in passes of 1, 2, 4, … spp and write the error after each to
+    /// this CSV (spp, seconds, MSE, relMSE, SMAPE).
+    pub convergence: Option<PathBuf>,
+    /// Also write `OUT.variance.exr`.
+    pub variance: bool,
+    /// Also render with the OpenGL model and the path tracer and write
+    /// opengl | path tracer | false-color difference as this PNG.
+    pub side_by_side: Option<PathBuf>,
+}
+
+/// What a session tells its caller while it runs.
+pub trait SessionObserver: Progress {
+    /// A periodic snapshot could not be written; the render goes on.
+    fn checkpoint_failed(&self, error: &Diagnostic);
+    /// The passes are over (finished, out of time or cancelled); the files
+    /// are written next.
+    fn passes_done(&self);
+}
+
+impl SessionObserver for () {
+    fn checkpoint_failed(&self, _: &Diagnostic) {}
+    fn passes_done(&self) {}
+}
+
+/// The result of [`RenderSession::run`].
+pub struct SessionOutcome {
+    /// The rendered pixels with their exact statistics.
+    pub film: Film,
+    /// What the passes did (paths, rays, render time).
+    pub stats: PassStats,
+    /// The error after each pass (with a reference; one point per pass).
+    pub curve: Vec<ConvergencePoint>,
+    /// The render was cancelled: the image and state are written, the
+    /// variance and side-by-side files are not.
+    pub interrupted: bool,
+}
+
+/// A loaded scene with everything decided about how to render it.
+pub struct RenderSession {
+    loaded: LoadedScene,
+    options: SessionOptions,
+    seed: u64,
+    sampler: SamplerKind,
+    key: StateKey,
+    /// The pixels rendered.
+    region: PixelRect,
+    /// The first sample index rendered and how many from there.
+    first_sample: u64,
+    max_spp: u64,
+    /// The session renders a part (`samples` or `crop` given).
+    is_part: bool,
+    reference: Option<RgbImage>,
+    pool: rayon::ThreadPool,
+}
+
+/// Replaces the scene's integrator by `name` with its default parameters
+/// (and prepares it) unless the scene's already is of that type.
+pub fn switch_integrator(loaded: &mut LoadedScene, name: &str) -> Result<()> {
+    if name != loaded.integrator.name() {
+        loaded.integrator =
+            Integrator::with_defaults(name).ok_or_else(|| Diagnostic::new(format!("unknown integrator '{name}'")))?;
+        let start = std::time::Instant::now();
+        for w in loaded.integrator.prepare(&loaded.scene)? {
+            loaded.warnings.push(Diagnostic::new(w));
+        }
+        loaded.preprocess_time = start.elapsed();
+    }
+    Ok(())
+}
+
+impl RenderSession {
+    /// Decides the sample count, seed, sampler, pixels and samples of the
+    /// render, reads the reference and starts the worker threads. Errors
+    /// name the option at fault.
+    pub fn new(loaded: LoadedScene, options: SessionOptions) -> Result<Self> {
+        let full_spp: u64 = match (options.spp, options.time_budget) {
+            (Some(n), _) => n as u64,
+            (None, Some(_)) => u32::MAX as u64,
+            (None, None) => loaded.spp as u64,
+        };
+        if full_spp == 0 {
+            return Err(Diagnostic::new("--spp must be at least 1"));
+        }
+        let seed = options.seed.unwrap_or(loaded.seed);
+        let sampler = options.sampler.unwrap_or(loaded.sampler);
+        let (full_width, full_height) = (loaded.scene.camera.width, loaded.scene.camera.height);
+        let region = match options.crop {
+            Some(r) if r.x0 < r.x1 && r.y0 < r.y1 && r.x1 <= full_width && r.y1 <= full_height => r,
+            Some(r) => {
+                return Err(Diagnostic::new(format!(
+                    "--crop expects x0,y0,x1,y1 with x0 < x1 ≤ {full_width} and y0 < y1 ≤ {full_height} (pixels; x1, \
+                     y1 exclusive) for this {full_width}×{full_height} image, got '{r}'"
+                )))
+            }
+            None => PixelRect::full(full_width, full_height),
+        };
+        let samples = options.samples.clone().unwrap_or(0..full_spp);
+        let (width, height) = (region.width(), region.height());
+        let reference = match &options.reference {
+            // "PATH: the reference is …"
+            Some(path) => Some(read_reference(path, width, height).map_err(|e| e.with_location(Location::file(path)))?),
+            None => None,
+        };
+        let pool = crate::render::thread_pool(options.threads)?;
+        let key =
+            StateKey { seed, scene: scene_key(&options.scene_file, &options.overrides, loaded.integrator.name()) };
+        Ok(RenderSession {
+            is_part: options.samples.is_some() || options.crop.is_some(),
+            first_sample: samples.start,
+            max_spp: samples.end - samples.start,
+            loaded,
+            options,
+            seed,
+            sampler,
+            key,
+            region,
+            reference,
+            pool,
+        })
+    }
+
+    /// The scene and its integrator.
+    pub fn loaded(&self) -> &LoadedScene {
+        &self.loaded
+    }
+
+    /// The options the session was made with.
+    pub fn options(&self) -> &SessionOptions {
+        &self.options
+    }
+
+    /// The sampler seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The sampler.
+    pub fn sampler(&self) -> SamplerKind {
+        self.sampler
+    }
+
+    /// Worker threads.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// The pixels rendered.
+    pub fn region(&self) -> PixelRect {
+        self.region
+    }
+
+    /// The session renders a part of the image (`samples` or `crop` given).
+    pub fn is_part(&self) -> bool {
+        self.is_part
+    }
+
+    /// The key its state files carry: a state resumes only the render that
+    /// wrote it.
+    pub fn key(&self) -> StateKey {
+        self.key
+    }
+
+    /// Pixel samples of the whole session (pixels × samples per pixel).
+    pub fn pixel_samples(&self) -> u64 {
+        self.region.area().saturating_mul(self.max_spp)
+    }
+
+    /// The output file when none is given: `SCENE.exr` in the current
+    /// directory, or for a part `SCENE.part-A-B.exr` (with
+    /// `.crop-x0_y0_x1_y1` for a crop).
+    pub fn default_output(&self) -> PathBuf {
+        let scene = &self.options.scene_file;
+        let stem = scene.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
+        if !self.is_part {
+            return PathBuf::from(format!("{stem}.exr"));
+        }
+        let crop = self.options.crop.map(|_| format!(".crop-{}", self.region).replace(',', "_")).unwrap_or_default();
+        let (start, end) = (self.first_sample, self.first_sample + self.max_spp);
+        PathBuf::from(format!("{stem}.part-{start}-{end}{crop}.exr"))
+    }
+
+    /// What a part written from `film` declares: the samples its pixels
+    /// hold, [A, A + count) (see `merge` for pixels that hold fewer, after an
+    /// interruption).
+    pub fn part_info(&self, film: &Film) -> PartInfo {
+        let camera = &self.loaded.scene.camera;
+        PartInfo {
+            scene_hash: self.key.scene,
+            scene: self.options.scene_file.display().to_string(),
+            seed: self.seed,
+            sampler: self.sampler.name().to_string(),
+            integrator: self.loaded.integrator.name().to_string(),
+            resolution: (camera.width, camera.height),
+            samples: SampleSet::range(film.first_sample, film.first_sample + film.max_samples()),
+        }
+    }
+
+    /// The EXR metadata of an image rendered from `film`.
+    fn attributes(&self, film: &Film) -> Vec<(&'static str, String)> {
+        let (lo, hi) = (film.min_samples(), film.max_samples());
+        vec![
+            ("penumbra:spp", lo.to_string()),
+            ("penumbra:spp_max", hi.to_string()),
+            ("penumbra:seed", self.seed.to_string()),
+            ("penumbra:scene", self.options.scene_file.display().to_string()),
+            ("penumbra:integrator", self.loaded.integrator.name().to_string()),
+        ]
+    }
+
+    /// Writes `film`'s image to `exr` (a part with its statistics, for a
+    /// part) and its sRGB preview beside it.
+    fn write_image(&self, exr: &Path, film: &Film) -> Result<()> {
+        let image = film.image();
+        match self.is_part {
+            true => write_part(exr, film, &self.part_info(film))?,
+            false => write_exr(exr, &image, &self.attributes(film))?,
+        }
+        write_png(&preview_path(exr), &image)
+    }
+
+    /// The film to start from: the resumed state, or an empty one.
+    fn start_film(&self) -> Result<Film> {
+        let Some(path) = &self.options.resume else { return Ok(Film::part(self.region, self.first_sample)) };
+        let film = read_state(path, self.key)?;
+        if (film.rect(), film.first_sample) != (self.region, self.first_sample) {
+            return Err(Diagnostic::new(format!(
+                "{}: the state holds pixels {} from sample {}, not pixels {} from sample {} as asked (give the same \
+                 --crop and --samples as the interrupted render)",
+                path.display(),
+                film.rect().span(),
+                film.first_sample,
+                self.region.span(),
+                self.first_sample
+            )));
+        }
+        Ok(film)
+    }
+
+    /// Renders, writing the image to `output` (and the files beside it; no
+    /// image files without one). Stops early when `cancel` becomes true:
+    /// then the image and the state are written and the outcome says
+    /// `interrupted`.
+    pub fn run(
+        &self,
+        output: Option<&Path>,
+        observer: &dyn SessionObserver,
+        cancel: &AtomicBool,
+    ) -> Result<SessionOutcome> {
+        let mut film = self.start_film()?;
+        observer.advance(film.pixels.iter().map(|p| p.count.min(self.max_spp)).sum());
+        let state = output.map(state_path);
+        let write_snapshot = |film: &Film| {
+            let (Some(exr), Some(state)) = (output, &state) else { return };
+            let written = self.write_image(exr, film).and_then(|_| write_state(state, film, self.key));
+            if let Err(e) = written {
+                observer.checkpoint_failed(&e);
+            }
+        };
+        let checkpoint = self.options.checkpoint.map(|interval| Checkpoint::new(interval, &write_snapshot));
+        let control = Control { progress: observer, cancel, checkpoint: checkpoint.as_ref() };
+        let options = ProgressiveOptions {
+            max_spp: self.max_spp,
+            time_budget: self.options.time_budget,
+            doubling: self.options.convergence.is_some(),
+        };
+        let (scene, integrator) = (&self.loaded.scene, &self.loaded.integrator);
+        let (stats, curve) = self.pool.install(|| {
+            render_progressive(
+                scene,
+                integrator,
+                self.sampler,
+                self.seed,
+                &mut film,
+                options,
+                self.reference.as_ref(),
+                control,
+            )
+        });
+        observer.passes_done();
+        let interrupted = cancel.load(Ordering::SeqCst);
+        if let Some(path) = &self.options.convergence {
+            let mut csv = String::from("spp,seconds,mse,rel_mse,smape\n");
+            for p in &curve {
+                if let Some(m) = &p.metrics {
+                    csv += &format!("{},{:.6},{:.9e},{:.9e},{:.9e}\n", p.spp, p.seconds, m.mse, m.rel_mse, m.smape);
+                }
+            }
+            std::fs::write(path, csv).map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))?;
+        }
+        if let (Some(exr), Some(state)) = (output, &state) {
+            self.write_image(exr, &film)?;
+            if interrupted || self.options.checkpoint.is_some() {
+                write_state(state, &film, self.key)?;
+            } else if self.options.resume.as_deref() == Some(state.as_path()) {
+                // The render is complete: its state file is no longer needed.
+                let _ = std::fs::remove_file(state);
+            }
+            if !interrupted && self.options.variance {
+                write_exr(&aov_path(exr, "variance"), &film.variance_image(), &self.attributes(&film))?;
+            }
+        }
+        if let (false, Some(path)) = (interrupted, &self.options.side_by_side) {
+            self.write_side_by_side(path, film.min_samples())?;
+        }
+        Ok(SessionOutcome { film, stats, curve, interrupted })
+    }
+
+    /// Renders the scene with the OpenGL model and with the path tracer at
+    /// `spp` and writes opengl | path tracer | difference as one PNG.
+    fn write_side_by_side(&self, path: &Path, spp: u64) -> Result<()> {
+        let loaded = &self.loaded;
+        let integrator_of = |name: &str| match loaded.integrator.name() == name {
+            true => loaded.integrator.clone(),
+            false => Integrator::with_defaults(name).unwrap_or_else(|| loaded.integrator.clone()),
+        };
+        let render = |name: &str| {
+            let integrator = integrator_of(name);
+            self.pool.install(|| render_with(&loaded.scene, &integrator, self.sampler, self.seed, spp.max(1) as u32))
+        };
+        let (gl, _) = render("opengl");
+        let (pt, _) = render("path");
+        let (gl, pt) = (gl.image(), pt.image());
+        let difference = crate::stats::compare::false_color_difference(&pt, &gl)?;
+        write_png(path, &RgbImage::side_by_side(&[&gl, &pt, &difference]))
+    }
+}
+
+/// The sRGB preview written beside `exr`: OUT.exr → OUT.png.
+pub fn preview_path(exr: &Path) -> PathBuf {
+    exr.with_extension("png")
+}
+
+/// The render state written beside `exr`: OUT.exr → OUT.exr.state.
+pub fn state_path(exr: &Path) -> PathBuf {
+    let mut name = exr.as_os_str().to_os_string();
+    name.push(".state");
+    PathBuf::from(name)
+}
+
+/// An extra image (AOV) written beside `exr`: OUT.exr → OUT.NAME.exr.
+pub fn aov_path(exr: &Path, name: &str) -> PathBuf {
+    let stem = exr.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    exr.with_file_name(format!("{stem}.{name}.exr"))
+}
+
+/// A hash of what determines a render besides the seed: the scene file's
+/// bytes, the -D overrides (in name order: `-D a=1 -D b=2` is `-D b=2 -D
+/// a=1`) and the integrator.
+pub fn scene_key(scene: &Path, overrides: &[(String, String)], integrator: &str) -> u64 {
+    let mut h = 0x5ce7e_u64;
+    for b in std::fs::read(scene).unwrap_or_default() {
+        h = hash_combine(h, b as u64);
+    }
+    let mut by_name: Vec<&(String, String)> = overrides.iter().collect();
+    by_name.sort_by(|a, b| a.0.cmp(&b.0)); // stable: repeats of one name keep their order
+    let integrator = ("integrator".to_string(), integrator.to_string());
+    for (k, v) in by_name.into_iter().chain(std::iter::once(&integrator)) {
+        for b in k.bytes().chain([b'=']).chain(v.bytes()).chain([0]) {
+            h = hash_combine(h, b as u64);
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::{merge_parts, LoadedPart};
+    use crate::loader::load_str;
+
+    const SCENE: &str = r#"<scene version="3.0.0">
+        <sensor type="perspective">
+            <float name="fov" value="45"/>
+            <transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
+            <sampler type="independent"><integer name="sample_count" value="5"/></sampler>
+            <film type="hdrfilm"><integer name="width" value="12"/><integer name="height" value="8"/></film>
+        </sensor>
+        <emitter type="constant"/>
+        <shape type="sphere"><bsdf type="diffuse"/></shape>
+    </scene>"#;
+
+    fn loaded() -> LoadedScene {
+        load_str(SCENE, Path::new("session-test.xml"), &[]).unwrap()
+    }
+
+    fn options() -> SessionOptions {
+        SessionOptions { scene_file: "session-test.xml".into(), threads: Some(2), ..Default::default() }
+    }
+
+    /// The image of `film`, as bits.
+    fn bits(film: &Film) -> Vec<[u32; 3]> {
+        film.image().pixels.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+    }
+
+    /// The plain render of the scene at `spp` with `sampler` and seed 11.
+    fn plain(sampler: SamplerKind, spp: u32) -> Vec<[u32; 3]> {
+        let loaded = loaded();
+        bits(&render_with(&loaded.scene, &loaded.integrator, sampler, 11, spp).0)
+    }
+
+    fn run(options: SessionOptions) -> (SessionOutcome, RenderSession) {
+        let session = RenderSession::new(loaded(), SessionOptions { seed: Some(11), ..options }).unwrap();
+        let outcome = session.run(None, &(), &AtomicBool::new(false)).unwrap();
+        assert!(!outcome.interrupted);
+        (outcome, session)
+    }
+
+    #[test]
+    fn a_plain_session_is_the_plain_render() {
+        let (outcome, _) = run(options());
+        assert_eq!(bits(&outcome.film), plain(SamplerKind::Independent, 5));
+        assert_eq!(outcome.stats.paths, 12 * 8 * 5);
+        let (outcome, _) =
+            run(SessionOptions { sampler: Some(SamplerKind::LowDiscrepancy), spp: Some(3), ..options() });
+        assert_eq!(bits(&outcome.film), plain(SamplerKind::LowDiscrepancy, 3));
+        assert_ne!(bits(&outcome.film), plain(SamplerKind::Independent, 3));
+    }
+
+    /// Samples 0..2 of the whole image, 2..5 of its left and right halves:
+    /// merged, the plain 5-sample render bit for bit.
+    #[test]
+    fn parts_of_sessions_merge_into_the_plain_render() {
+        let halves = [PixelRect { x0: 0, y0: 0, x1: 5, y1: 8 }, PixelRect { x0: 5, y0: 0, x1: 12, y1: 8 }];
+        let mut parts = Vec::new();
+        for (samples, crop) in [(0..2, None), (2..5, Some(halves[0])), (2..5, Some(halves[1]))] {
+            let (outcome, session) = run(SessionOptions { samples: Some(samples), crop, ..options() });
+            assert!(session.is_part());
+            let info = session.part_info(&outcome.film);
+            parts.push(LoadedPart { path: session.default_output(), film: outcome.film, info });
+        }
+        assert_eq!(parts[1].path, Path::new("session-test.part-2-5.crop-0_0_5_8.exr"));
+        let merged = merge_parts(&parts, None).unwrap();
+        assert!(merged.gaps.is_empty());
+        assert_eq!(bits(&merged.film), plain(SamplerKind::Independent, 5));
+        // The first samples of every pixel are the plain render's first samples.
+        assert_eq!(bits(&parts[0].film), plain(SamplerKind::Independent, 2));
+    }
+
+    /// A session that stops at 2 samples, saved and resumed to 5, ends with
+    /// the uninterrupted image; a state resumes only its own render.
+    #[test]
+    fn a_resumed_session_equals_the_uninterrupted_one() {
+        let (first, session) = run(SessionOptions { spp: Some(2), ..options() });
+        assert_eq!(bits(&first.film), plain(SamplerKind::Independent, 2));
+        let dir = std::env::temp_dir().join(format!("penumbra-session-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let state = dir.join("out.exr.state");
+        write_state(&state, &first.film, session.key()).unwrap();
+        let (resumed, _) = run(SessionOptions { resume: Some(state.clone()), ..options() });
+        assert_eq!(bits(&resumed.film), plain(SamplerKind::Independent, 5));
+        assert_eq!(resumed.stats.paths, 12 * 8 * 3, "only the missing samples are rendered");
+        let other_seed =
+            RenderSession::new(loaded(), SessionOptions { resume: Some(state), seed: Some(12), ..options() });
+        let other_seed = other_seed.and_then(|s| s.run(None, &(), &AtomicBool::new(false)).map(|_| ()));
+        assert!(other_seed.is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_cancelled_session_renders_nothing_and_says_so() {
+        let session = RenderSession::new(loaded(), options()).unwrap();
+        let outcome = session.run(None, &(), &AtomicBool::new(true)).unwrap();
+        assert!(outcome.interrupted);
+        assert_eq!(outcome.film.max_samples(), 0);
+    }
+
+    #[test]
+    fn options_outside_the_image_are_errors() {
+        let crop = Some(PixelRect { x0: 0, y0: 0, x1: 13, y1: 8 });
+        let error = RenderSession::new(loaded(), SessionOptions { crop, ..options() }).err().unwrap();
+        assert!(error.to_string().contains("for this 12×8 image, got '0,0,13,8'"), "{error}");
+        let error = RenderSession::new(loaded(), SessionOptions { spp: Some(0), ..options() }).err().unwrap();
+        assert!(error.to_string().contains("--spp must be at least 1"), "{error}");
+    }
+}
