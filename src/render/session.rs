@@ -434,16 +434,11 @@ mod tests {
     use crate::film::{merge_parts, LoadedPart};
     use crate::loader::load_str;
 
-    const SCENE: &str = r#"<scene version="3.0.0">
-        <sensor type="perspective">
-            <float name="fov" value="45"/>
-            <transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
-            <sampler type="independent"><integer name="sample_count" value="5"/></sampler>
-            <film type="hdrfilm"><integer name="width" value="12"/><integer name="height" value="8"/></film>
-        </sensor>
-        <emitter type="constant"/>
-        <shape type="sphere"><bsdf type="diffuse"/></shape>
-    </scene>"#;
+    /// A 12×8 diffuse sphere under a constant sky, 5 samples per pixel.
+    const SCENE: &str = r#"<scene version="3.0.0"><emitter type="constant"/><shape type="sphere"><bsdf type="diffuse"/></shape>
+        <sensor type="perspective"><transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="5"/></sampler><film type="hdrfilm">
+        <integer name="width" value="12"/><integer name="height" value="8"/></film></sensor></scene>"#;
 
     fn loaded() -> LoadedScene {
         load_str(SCENE, Path::new("session-test.xml"), &[]).unwrap()
