@@ -230,13 +230,15 @@ pub fn thread_pool(threads: Option<usize>) -> crate::diagnostic::Result<rayon::T
     builder.build().map_err(|e| Diagnostic::new(format!("cannot start worker threads: {e}")))
 }
 
-/// Reads a reference image (EXR) and checks it has the render's size.
-pub fn read_reference(path: &std::path::Path, width: u32, height: u32) -> crate::diagnostic::Result<RgbImage> {
-    let r = crate::film::read_exr(path)?;
-    if (r.width, r.height) != (width, height) {
-        return Err(Diagnostic::new(format!("the reference is {}×{}, the render {width}×{height}", r.width, r.height)));
+/// Checks that a reference image has the render's size.
+pub fn check_reference_size(reference: &RgbImage, width: u32, height: u32) -> crate::diagnostic::Result<()> {
+    match (reference.width, reference.height) == (width, height) {
+        true => Ok(()),
+        false => Err(Diagnostic::new(format!(
+            "the reference is {}×{}, the render {width}×{height}",
+            reference.width, reference.height
+        ))),
     }
-    Ok(r)
 }
 
 /// Renders `spp` samples per pixel into a new film with the independent sampler.

@@ -212,7 +212,11 @@ impl RadiositySession {
         let pool = crate::render::thread_pool(options.threads)?;
         let camera = &loaded.scene.camera;
         let reference = match &options.reference {
-            Some(path) => Some(crate::render::read_reference(path, camera.width, camera.height)?),
+            Some(path) => {
+                let r = crate::film::read_exr(path)?;
+                crate::render::check_reference_size(&r, camera.width, camera.height)?;
+                Some(r)
+            }
             None => None,
         };
         Ok(RadiositySession {

@@ -25,12 +25,13 @@ use std::time::Duration;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{
-    read_state, write_exr, write_part, write_png, write_state, Film, PartInfo, PixelRect, RgbImage, SampleSet, StateKey,
+    read_exr, read_state, write_exr, write_part, write_png, write_state, Film, PartInfo, PixelRect, RgbImage,
+    SampleSet, StateKey,
 };
 use crate::integrator::Integrator;
 use crate::loader::LoadedScene;
 use crate::render::{
-    read_reference, render_progressive, render_with, Checkpoint, Control, ConvergencePoint, PassStats, Progress,
+    check_reference_size, render_progressive, render_with, Checkpoint, Control, ConvergencePoint, PassStats, Progress,
     ProgressiveOptions,
 };
 use crate::sampling::{hash_combine, SamplerKind};
@@ -164,7 +165,11 @@ impl RenderSession {
         let (width, height) = (region.width(), region.height());
         let reference = match &options.reference {
             // "PATH: the reference is …"
-            Some(path) => Some(read_reference(path, width, height).map_err(|e| e.with_location(Location::file(path)))?),
+            Some(path) => {
+                let r = read_exr(path)?;
+                check_reference_size(&r, width, height).map_err(|e| e.with_location(Location::file(path)))?;
+                Some(r)
+            }
             None => None,
         };
         let pool = crate::render::thread_pool(options.threads)?;
