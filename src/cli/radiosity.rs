@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use penumbra::diagnostic::Diagnostic;
-use penumbra::integrator::Display;
+use penumbra::integrator::RadiosityDisplay;
 use penumbra::loader::load_file_unprepared;
 use penumbra::radiosity::SolverKind;
 use penumbra::render::radiosity::{FormFactorKind, RadiosityOptions, RadiositySession};
@@ -164,9 +164,9 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
         render: args.render.clone(),
         displays: (args.display.iter())
             .map(|d| match d {
-                DisplayArg::Flat => Display::Flat,
-                DisplayArg::Gouraud => Display::Gouraud,
-                DisplayArg::FinalGather => Display::FinalGather,
+                DisplayArg::Flat => RadiosityDisplay::Flat,
+                DisplayArg::Gouraud => RadiosityDisplay::Gouraud,
+                DisplayArg::FinalGather => RadiosityDisplay::FinalGather,
             })
             .collect(),
         spp: args.spp,

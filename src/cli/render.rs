@@ -280,9 +280,7 @@ fn print_summary(session: &RenderSession, outcome: &SessionOutcome, exr: &Path, 
         process_start.elapsed().as_secs_f64()
     );
     if let Integrator::Radiosity(r) = &loaded.integrator {
-        if let Some(solution) = r.solution() {
-            print_radiosity_summary(solution, loaded.preprocess_time.as_secs_f64());
-        }
+        print_radiosity_summary(r.solution(), loaded.preprocess_time.as_secs_f64());
     }
     outln!(
         "throughput  {:.3} Mpaths/s, {:.3} Mrays/s",

@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use crate::diagnostic::{Diagnostic, Result};
 use crate::film::{write_exr, write_png, RgbImage};
-use crate::integrator::{Display, Integrator, RadiosityIntegrator};
+use crate::integrator::{Integrator, IntegratorSettings, RadiosityDisplay, RadiosityIntegrator};
 use crate::loader::LoadedScene;
 use crate::radiosity::{solve, FormFactorMethod, Resolution, Solution, SolverKind};
 use crate::render::render_with;
@@ -69,7 +69,7 @@ pub struct RadiosityOptions {
     /// OUT.DISPLAY.exr each), plus PNG previews.
     pub render: Option<PathBuf>,
     /// Displays to render (default: the scene's).
-    pub displays: Vec<Display>,
+    pub displays: Vec<RadiosityDisplay>,
     /// Samples per pixel of the renders (default: the scene's).
     pub spp: Option<u32>,
     /// Samples per pixel of the final_gather renders, one render each
@@ -91,10 +91,10 @@ pub struct RadiosityOptions {
 
 /// A scene with its radiosity settings decided.
 pub struct RadiositySession {
-    loaded: LoadedScene,
+    loaded: LoadedScene<IntegratorSettings>,
     options: RadiosityOptions,
     integrator: RadiosityIntegrator,
-    displays: Vec<Display>,
+    displays: Vec<RadiosityDisplay>,
     reference: Option<RgbImage>,
     seed: u64,
     sampler: SamplerKind,
@@ -118,7 +118,7 @@ pub struct Solved {
 #[derive(Clone, Copy, Debug)]
 pub struct ViewJob {
     /// The display.
-    pub display: Display,
+    pub display: RadiosityDisplay,
     /// Samples per pixel.
     pub spp: u32,
     /// Name the file after the sample count (several final_gather renders).
@@ -140,9 +140,9 @@ impl RadiositySession {
     /// defaults, when the scene's integrator is another), starts the worker
     /// threads and reads the reference. `loaded` is unprepared
     /// ([`crate::loader::load_file_unprepared`]).
-    pub fn new(loaded: LoadedScene, options: RadiosityOptions) -> Result<Self> {
+    pub fn new(loaded: LoadedScene<IntegratorSettings>, options: RadiosityOptions) -> Result<Self> {
         let mut integrator = match &loaded.integrator {
-            Integrator::Radiosity(r) => r.clone(),
+            IntegratorSettings::Radiosity(r) => r.clone(),
             _ => RadiosityIntegrator::default(),
         };
         let s = &mut integrator.settings;
@@ -195,14 +195,16 @@ impl RadiositySession {
             false => options.displays.clone(),
         };
         // The solution must carry enough bounces for every display.
-        integrator.display = if displays.contains(&Display::Flat) || displays.contains(&Display::Gouraud) {
-            displays.iter().copied().find(|d| *d != Display::FinalGather).unwrap_or(Display::Gouraud)
+        integrator.display = if displays.contains(&RadiosityDisplay::Flat)
+            || displays.contains(&RadiosityDisplay::Gouraud)
+        {
+            displays.iter().copied().find(|d| *d != RadiosityDisplay::FinalGather).unwrap_or(RadiosityDisplay::Gouraud)
         } else {
-            Display::FinalGather
+            RadiosityDisplay::FinalGather
         };
         if integrator.settings.max_depth.is_some() && displays.len() > 1 {
-            let gathered = displays.contains(&Display::FinalGather);
-            let direct = displays.iter().any(|d| *d != Display::FinalGather);
+            let gathered = displays.contains(&RadiosityDisplay::FinalGather);
+            let direct = displays.iter().any(|d| *d != RadiosityDisplay::FinalGather);
             if gathered && direct {
                 return Err(Diagnostic::new(
                     "with --max-depth, final_gather and flat/gouraud need different solutions: render them in separate runs",
@@ -248,7 +250,7 @@ impl RadiositySession {
             let mut checkpoint = |snapshot: &Solution| {
                 let (Some(_), Some(reference)) = (&options.convergence, &self.reference) else { return };
                 let mut view = integrator.with_solution(Arc::new(snapshot.clone()));
-                view.display = first_display;
+                view.settings.display = first_display;
                 let (film, _) = render_with(
                     scene,
                     &Integrator::Radiosity(view),
@@ -326,10 +328,10 @@ impl RadiositySession {
         let gather_spp = &self.options.gather_spp;
         for &display in &self.displays {
             match display {
-                Display::FinalGather if gather_spp.len() > 1 => {
+                RadiosityDisplay::FinalGather if gather_spp.len() > 1 => {
                     jobs.extend(gather_spp.iter().map(|&n| ViewJob { display, spp: n.max(1), spp_in_name: true }))
                 }
-                Display::FinalGather => jobs.push(ViewJob {
+                RadiosityDisplay::FinalGather => jobs.push(ViewJob {
                     display,
                     spp: gather_spp.first().copied().unwrap_or(self.spp).max(1),
                     spp_in_name: false,
@@ -346,7 +348,7 @@ impl RadiositySession {
         let Some(base) = &self.options.render else { return Err(Diagnostic::new("no render output given")) };
         let ViewJob { display, spp, spp_in_name } = job;
         let mut view = self.integrator.with_solution(solved.solution.clone());
-        view.display = display;
+        view.settings.display = display;
         let view = Integrator::Radiosity(view);
         let (film, pass) = self.pool.install(|| render_with(&self.loaded.scene, &view, self.sampler, self.seed, spp));
         let image: RgbImage = film.image();
@@ -385,7 +387,7 @@ impl RadiositySession {
 
 /// The EXR of a view: `base`, or with several displays BASE.DISPLAY.exr,
 /// and with a sample count in the name BASE.DISPLAY.sppN.exr.
-fn view_path(base: &Path, display: Display, several: bool, spp: Option<u32>) -> PathBuf {
+fn view_path(base: &Path, display: RadiosityDisplay, several: bool, spp: Option<u32>) -> PathBuf {
     if !several && spp.is_none() {
         return base.to_path_buf();
     }

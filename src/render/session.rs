@@ -28,7 +28,7 @@ use crate::film::{
     read_exr, read_state, write_exr, write_part, write_png, write_state, Film, PartInfo, PixelRect, RgbImage,
     SampleSet, StateKey,
 };
-use crate::integrator::Integrator;
+use crate::integrator::{Integrator, IntegratorSettings};
 use crate::loader::LoadedScene;
 use crate::render::{
     check_reference_size, render_progressive, render_with, Checkpoint, Control, ConvergencePoint, PassStats, Progress,
@@ -124,10 +124,12 @@ pub struct RenderSession {
 /// (and prepares it) unless the scene's already is of that type.
 pub fn switch_integrator(loaded: &mut LoadedScene, name: &str) -> Result<()> {
     if name != loaded.integrator.name() {
-        loaded.integrator =
-            Integrator::with_defaults(name).ok_or_else(|| Diagnostic::new(format!("unknown integrator '{name}'")))?;
+        let settings = IntegratorSettings::with_defaults(name)
+            .ok_or_else(|| Diagnostic::new(format!("unknown integrator '{name}'")))?;
         let start = std::time::Instant::now();
-        for w in loaded.integrator.prepare(&loaded.scene)? {
+        let (integrator, warnings) = settings.prepare(&loaded.scene, &loaded.gl_lights)?;
+        loaded.integrator = integrator;
+        for w in warnings {
             loaded.warnings.push(Diagnostic::new(w));
         }
         loaded.preprocess_time = start.elapsed();
@@ -380,16 +382,17 @@ impl RenderSession {
     /// `spp` and writes opengl | path tracer | difference as one PNG.
     fn write_side_by_side(&self, path: &Path, spp: u64) -> Result<()> {
         let loaded = &self.loaded;
-        let integrator_of = |name: &str| match loaded.integrator.name() == name {
-            true => loaded.integrator.clone(),
-            false => Integrator::with_defaults(name).unwrap_or_else(|| loaded.integrator.clone()),
+        let integrator_of =
+            |name: &str| match (loaded.integrator.name() == name, IntegratorSettings::with_defaults(name)) {
+                (false, Some(settings)) => settings.prepare(&loaded.scene, &loaded.gl_lights).map(|(i, _)| i),
+                _ => Ok(loaded.integrator.clone()),
+            };
+        let (opengl, path_tracer) = (integrator_of("opengl")?, integrator_of("path")?);
+        let render = |integrator: &Integrator| {
+            self.pool.install(|| render_with(&loaded.scene, integrator, self.sampler, self.seed, spp.max(1) as u32))
         };
-        let render = |name: &str| {
-            let integrator = integrator_of(name);
-            self.pool.install(|| render_with(&loaded.scene, &integrator, self.sampler, self.seed, spp.max(1) as u32))
-        };
-        let (gl, _) = render("opengl");
-        let (pt, _) = render("path");
+        let (gl, _) = render(&opengl);
+        let (pt, _) = render(&path_tracer);
         let (gl, pt) = (gl.image(), pt.image());
         let difference = crate::stats::compare::false_color_difference(&pt, &gl)?;
         write_png(path, &RgbImage::side_by_side(&[&gl, &pt, &difference]))
