@@ -20,7 +20,10 @@
 use glam::{DMat3, DMat4, Vec2, Vec3};
 
 use crate::diagnostic::{Diagnostic, Result};
-use crate::loader::mesh_io::{self, MeshData};
+use crate::geometry::builtin_mesh::{compute_vertex_normals, cube, rectangle};
+use crate::io::obj::load_obj;
+use crate::io::ply::load_ply;
+use crate::io::MeshData;
 use crate::loader::props::Props;
 use crate::loader::xml::SceneObject;
 use crate::sampling::{warp, Distribution1D};
@@ -74,8 +77,8 @@ impl TriangleMesh {
         warnings: &mut Vec<Diagnostic>,
     ) -> Result<Option<Self>> {
         let (data, face_normals, compute_normals) = match object.plugin_type.as_str() {
-            "rectangle" => (mesh_io::rectangle(), true, false),
-            "cube" => (mesh_io::cube(), true, false),
+            "rectangle" => (rectangle(), true, false),
+            "cube" => (cube(), true, false),
             _ => {
                 let (data, face_normals) = Self::read_file(props, object)?;
                 (data, face_normals, true)
@@ -100,10 +103,10 @@ impl TriangleMesh {
         })?;
         let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         props.check_memory(&format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
-        let mut data = if is_obj { mesh_io::load_obj(&path) } else { mesh_io::load_ply(&path) }.map_err(|e| {
+        let mut data = if is_obj { load_obj(&path) } else { load_ply(&path) }.map_err(|e| {
             Diagnostic::new(format!("{}: {e}", props.describe())).with_location(object.location.clone())
         })?;
-        // mesh_io::load_obj already flips v as Mitsuba's default does
+        // load_obj already flips v as Mitsuba's default does
         // (checked against Mitsuba: tests/data/mitsuba-probes.txt);
         // `flip_tex_coords = false` undoes it.
         if !flip_tex_coords && is_obj {
@@ -180,7 +183,7 @@ impl TriangleMesh {
                 );
             }
         } else if compute_normals {
-            let invalid = mesh_io::compute_vertex_normals(&mut data);
+            let invalid = compute_vertex_normals(&mut data);
             if invalid > 0 {
                 warnings.push(props.error(format!("{invalid} vertices without a valid computed normal")));
             }

@@ -61,7 +61,7 @@ use glam::{DMat3, Mat3, Vec2, Vec3, Vec4};
 
 use crate::diagnostic::Result as LoadResult;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::loader::image_io;
+use crate::io::image::read_image;
 use crate::loader::props::Props;
 use crate::math::{luminance, safe_acos, Rgb, INV_PI, INV_TWO_PI, PI};
 use crate::sampling::{warp, Distribution2D};
@@ -368,7 +368,7 @@ impl EnvMapLight {
         }
         let mis_compensation = props.boolean("mis_compensation", DEFAULT_MIS_COMPENSATION)?;
         let (path, filename) = image_file(props)?;
-        let image = image_io::read_image(&path, true)
+        let image = read_image(&path, true)
             .map_err(|e| props.error(format!("environment map '{filename}' ({}): {e}", path.display())))?;
         let map = EnvMap::new(image.width, image.height, &image.to_rgb(), m3.as_mat3(), mis_compensation)
             .map_err(|e| props.error(format!("environment map '{filename}': {e}")))?;

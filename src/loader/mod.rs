@@ -1,4 +1,5 @@
-//! Reading scenes: Mitsuba 3 XML ([`xml`]), meshes ([`mesh_io`]), and the
+//! Reading scenes: Mitsuba 3 XML ([`xml`]) (mesh and image files are read
+//! by [`crate::io`], built-in meshes made by [`crate::geometry::builtin_mesh`]), and the
 //! assembly of a [`crate::scene::Scene`] from them ([`load_file`]).
 //!
 //! Assembly decides what a render needs: triangle and analytic BVHs are built
@@ -6,8 +7,6 @@
 //! meshes, and light sampling is skipped when there is nothing to sample.
 
 mod builder;
-pub mod image_io;
-pub mod mesh_io;
 pub(crate) mod props;
 pub mod xml;
 

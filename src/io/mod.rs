@@ -1,0 +1,18 @@
+//! Files in and out, in one place: meshes ([`ply`] read and written,
+//! [`obj`] read, into [`MeshData`]), texture images ([`image`]) and the one
+//! atomic file writer every writer of the library uses
+//! ([`write_atomically`]).
+//!
+//! This layer sits low: it uses only `math` and `diagnostic`, and knows
+//! nothing of scenes; the loader, the film and radiosity call it. (The
+//! film's EXR and PNG files stay in `film/io.rs`: they are written from
+//! `film::RgbImage`, a type above this layer, through [`write_atomically`].)
+
+pub mod atomic;
+pub mod image;
+pub(crate) mod mesh;
+pub mod obj;
+pub mod ply;
+
+pub use atomic::write_atomically;
+pub use mesh::MeshData;
