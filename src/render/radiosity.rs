@@ -9,6 +9,7 @@
 //! [`RadiositySession::jobs`], [`RadiositySession::write_summary`].
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
@@ -284,8 +285,7 @@ impl RadiositySession {
         let mut warnings = solution.mesh.warnings.clone();
         warnings.extend(crate::radiosity::texture_warnings(scene));
         if let Some(path) = &options.convergence {
-            std::fs::write(path, &curve)
-                .map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))?;
+            crate::io::atomic::write_file(path, |w| w.write_all(curve.as_bytes()))?;
         }
         let solution = Arc::new(solution);
         if let Some(path) = &options.save {
@@ -381,7 +381,7 @@ impl RadiositySession {
     /// Writes the JSON summary to `path`.
     pub fn write_summary(&self, solved: Solved, path: &Path) -> Result<()> {
         let json = solved.json + "\n  ]\n}\n";
-        std::fs::write(path, json).map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))
+        crate::io::atomic::write_file(path, |w| w.write_all(json.as_bytes()))
     }
 }
 

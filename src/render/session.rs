@@ -18,6 +18,7 @@
 //! a part's `OUT.exr` holds its exact statistics (see
 //! [`crate::film::write_part`]).
 
+use std::io::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -358,7 +359,7 @@ impl RenderSession {
                     csv += &format!("{},{:.6},{:.9e},{:.9e},{:.9e}\n", p.spp, p.seconds, m.mse, m.rel_mse, m.smape);
                 }
             }
-            std::fs::write(path, csv).map_err(|e| Diagnostic::new(format!("cannot write {}: {e}", path.display())))?;
+            crate::io::atomic::write_file(path, |w| w.write_all(csv.as_bytes()))?;
         }
         if let (Some(exr), Some(state)) = (output, &state) {
             self.write_image(exr, &film)?;
