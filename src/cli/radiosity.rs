@@ -1,5 +1,5 @@
 //! `penumbra radiosity`: the flags of a radiosity study and its report (the
-//! study itself is `penumbra::render::radiosity`).
+//! study itself is `penumbra::render::radiosity_session`).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -8,7 +8,7 @@ use penumbra::diagnostic::Diagnostic;
 use penumbra::integrator::RadiosityDisplay;
 use penumbra::loader::load_file_unprepared;
 use penumbra::radiosity::SolverKind;
-use penumbra::render::radiosity::{FormFactorKind, RadiosityOptions, RadiositySession};
+use penumbra::render::radiosity_session::{FormFactorKind, RadiosityOptions, RadiositySession};
 
 use super::{parse_defines, positive_seconds, print_radiosity_summary};
 

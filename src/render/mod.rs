@@ -15,7 +15,7 @@ use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 
 pub mod merge;
-pub mod radiosity;
+pub mod radiosity_session;
 pub mod session;
 
 use crate::diagnostic::Diagnostic;
