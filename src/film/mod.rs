@@ -208,7 +208,7 @@ impl Film {
             height: rect.height(),
             origin: [rect.x0, rect.y0],
             first_sample,
-            pixels: vec![PixelStats::default(); rect.area() as usize],
+            pixels: empty_pixels(rect.area() as usize),
             rejected_samples: 0,
         }
     }
@@ -245,9 +245,50 @@ impl Film {
     }
 }
 
+/// `n` pixels without samples, as zeroed memory from the allocator.
+///
+/// A film of a large image is hundreds of megabytes. Memory that the
+/// allocator hands out zeroed (`calloc`: fresh pages are zero already) costs
+/// nothing until a sample touches it, where filling a vector with
+/// `PixelStats::default()` writes every byte first (the render session's
+/// film showed up as a 36 M-instruction memset, +3.6% of a 1-spp veach-mis
+/// render, when LLVM stopped fusing the fill into `calloc`). All-zero bytes
+/// are `PixelStats::default()`: every field is an integer and there is no
+/// padding (test `zeroed_pixels_are_default`).
+fn empty_pixels(n: usize) -> Vec<PixelStats> {
+    let layout = std::alloc::Layout::array::<PixelStats>(n).expect("film sizes are bounded by the loader");
+    if layout.size() == 0 {
+        return Vec::new();
+    }
+    // SAFETY: the layout has a nonzero size; the pointer comes from the
+    // global allocator with the layout of `n` `PixelStats`, as
+    // `Vec::from_raw_parts` requires; zero bytes are a valid `PixelStats`
+    // (integers only), so all `n` elements are initialised.
+    unsafe {
+        let pixels = std::alloc::alloc_zeroed(layout).cast::<PixelStats>();
+        if pixels.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(pixels, n, n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn zeroed_pixels_are_default() {
+        assert_eq!(std::mem::size_of::<PixelStats>() % 8, 0);
+        let pixels = empty_pixels(3);
+        assert_eq!(pixels, vec![PixelStats::default(); 3]);
+        assert!(empty_pixels(0).is_empty());
+        // No padding: the fields' sizes add up to the struct's.
+        let p = PixelStats::default();
+        let fields =
+            std::mem::size_of_val(&p.count) + std::mem::size_of_val(&p.sum) + std::mem::size_of_val(&p.square_sum);
+        assert_eq!(fields, std::mem::size_of::<PixelStats>());
+    }
 
     fn two_pass(values: &[f32]) -> (f64, f64) {
         let n = values.len() as f64;
