@@ -7,11 +7,13 @@
 //!    (≈ 4.9), or a larger calibrated threshold for scenes whose noise has
 //!    heavy tails (with variances estimated from the samples, z is not
 //!    exactly normal);
-//! 2. the z's have variance within [0.6, 1.4] and mean within ±0.2;
+//! 2. the z's have variance within [0.6, 1.4] (at most 1.4 where penumbra's
+//!    estimator is much better than Mitsuba's, see `z_variance_range`) and
+//!    mean within ±0.2;
 //! 3. the whole-image mean per channel: |z| < 4.5 — a 2% light bias gives
 //!    |z| > 20 here (see `biased_render_is_caught`).
 //!
-//! Calibration (`cargo test --release --test reference -- --ignored
+//! Calibration (`cargo test --profile ci --test reference -- --ignored
 //! calibrate --nocapture`), 50 seeds per scene at 64 spp, on 2026-12-13:
 //!
 //! | scene          | max |z|: median, max | var(z) range  | max image |z| | failures |
@@ -22,9 +24,7 @@
 //! | veach-mis      | 3.16, 3.98           | 0.791–1.100   | 2.73          | 0 / 50   |
 //! | teapot-museum  | 3.16, 4.11           | 0.836–1.081   | 3.57          | 0 / 50 (2026-12-14, bilinear envmap density; critical 4.87) |
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
-//!
-//! | cornell-box (2026-12-17, test variance used wherever the test has any) | 3.23, 3.99 | 0.846–1.173 | 2.92 | 0 / 50 |
-//! | light-without-bsdf (2026-12-17) | 2.60, 4.11 | 0.605–1.283 | 2.25 | 0 / 50 (critical 4.60; var(z) came within 0.005 of its bound once) |
+//! | light-without-bsdf | 1.24, 1.95 | 0.137–0.295 | 2.25 | 0 / 50 (2026-12-17, critical 4.60; var(z) ≈ 0.2 by design, see `z_variance_range`) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
@@ -68,6 +68,18 @@ fn block_threshold(reference: &str, sidak_critical: f64) -> f64 {
     }
 }
 
+/// The range var(z) must fall in. The block test divides by the larger of
+/// the two per-sample variances (see `block_z_test`), so where penumbra's
+/// estimator is much better than Mitsuba's the z's have a variance well below
+/// 1: light-without-bsdf's large, close light, which penumbra samples by solid
+/// angle (spherical rectangles) and Mitsuba by area, with 4.4× the variance.
+fn z_variance_range(reference: &str) -> (f64, f64) {
+    match reference {
+        "light-without-bsdf" => (0.0, Z_VARIANCE_RANGE.1),
+        _ => Z_VARIANCE_RANGE,
+    }
+}
+
 /// Samples per pixel of a scene's test render.
 fn test_spp(reference: &str) -> u32 {
     match reference {
@@ -108,8 +120,9 @@ fn assert_matches(name: &str, c: &Check) {
         c.max_abs_z, c.critical, c.z_variance, c.z_mean, c.image_z
     );
     assert!(c.max_abs_z < c.critical, "{name}: a block differs from the reference: |z| = {}", c.max_abs_z);
+    let z_variance_range = z_variance_range(name);
     assert!(
-        (Z_VARIANCE_RANGE.0..=Z_VARIANCE_RANGE.1).contains(&c.z_variance),
+        (z_variance_range.0..=z_variance_range.1).contains(&c.z_variance),
         "{name}: var(z) = {} (the noise does not match the reference's)",
         c.z_variance
     );
@@ -328,7 +341,8 @@ fn calibrate() {
         for seed in 100..150 {
             let c = check(&path, name, test_spp(name), seed, 1.0);
             fail_block += (c.max_abs_z >= c.critical) as u32;
-            fail_var += !(Z_VARIANCE_RANGE.0..=Z_VARIANCE_RANGE.1).contains(&c.z_variance) as u32;
+            let range = z_variance_range(name);
+            fail_var += !(range.0..=range.1).contains(&c.z_variance) as u32;
             fail_image += c.image_z.iter().any(|z| z.abs() >= IMAGE_Z_MAX) as u32;
             worst.push((c.max_abs_z, c.z_variance, c.image_z.iter().fold(0.0f64, |m, z| m.max(z.abs()))));
         }

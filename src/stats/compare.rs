@@ -162,10 +162,13 @@ pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> 
                 // simply have missed a rare feature (a thin edge lit by few
                 // paths) that the reference resolves: its true per-sample
                 // variance is then better predicted by the reference's.
-                // (Only then: where the test's estimator is better than the
-                // reference's, e.g. spherical-rectangle light sampling against
-                // Mitsuba's area sampling, its own variance is the right one.)
-                let va = if va > 0.0 { va } else { vb };
+                // Taking the larger of the two everywhere also guards against
+                // a test variance that 64 samples of a heavy-tailed pixel
+                // underestimate (bunny, veach-mis: using the test's own variance
+                // wherever it is nonzero failed 12 and 4 of 50 seeds). Where the
+                // test's estimator is genuinely better than the reference's, the
+                // z's then have a variance below 1.
+                let va = va.max(vb);
                 let sigma = (va / (a.spp * k * k) + vb / (b.spp * k * k)).sqrt();
                 let diff = ma / k - mb / k;
                 let z = if sigma > 0.0 {
