@@ -198,7 +198,6 @@ fn textured_plane_matches_mitsuba() {
     assert!(exact > 500, "{exact}");
 }
 
-/// The checks have teeth: the Cornell box with its light 2% too bright fails.
 /// Mitsuba gives a shape with an emitter and no BSDF a black diffuse BSDF
 /// (issue 23): with the 0.5 default of other shapes, the light's surface
 /// reflects the floor's light back and the floor reads brighter.
@@ -225,6 +224,7 @@ fn light_with_grey_bsdf_is_brighter() {
     assert!(c.image_z.iter().all(|&z| z > 3.0 * IMAGE_Z_MAX), "not brighter: image z {:?}", c.image_z);
 }
 
+/// The checks have teeth: the Cornell box with its light 2% too bright fails.
 #[test]
 fn biased_render_is_caught() {
     let c = check(&project_scene("cornell-box.xml"), "cornell-box", 64, 1, 1.02);
