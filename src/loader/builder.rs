@@ -180,7 +180,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
             .warnings
             .push(Diagnostic::at(sensors[1].location.clone(), "more than one <sensor>: rendering with the first one"));
     }
-    let mut sampler = (SamplerKind::Independent, 4u32, 0u64);
+    let mut sampler = SamplerSettings::default();
     let sensor = match sensors.first() {
         Some(s) => {
             let (settings, sampler_settings) = builder.sensor(s)?;
@@ -248,7 +248,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
     };
     if let IntegratorSettings::Path(path) = &mut integrator {
         if path.ambient_auto {
-            path.ambient = estimate_ambient(&scene, sampler.2);
+            path.ambient = estimate_ambient(&scene, sampler.seed);
         }
     }
     let location = integrators.first().map_or_else(|| root.location.clone(), |i| i.location.clone());
@@ -257,9 +257,9 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         scene,
         integrator,
         gl_lights: builder.gl_lights,
-        spp: sampler.1,
-        seed: sampler.2,
-        sampler: sampler.0,
+        spp: sampler.sample_count,
+        seed: sampler.seed,
+        sampler: sampler.kind,
         warnings: builder.warnings,
         source: path.to_path_buf(),
         load_time,
@@ -307,9 +307,10 @@ fn default_camera((lo, hi): (Vec3, Vec3)) -> PerspectiveCamera {
     let center = (lo + hi) * 0.5;
     let extent = (hi - lo).max_element().max(1e-3);
     let distance = extent / (2.0 * (22.5f32).to_radians().tan());
+    let film = HdrFilm::default();
     PerspectiveCamera {
-        width: 768,
-        height: 576,
+        width: film.width,
+        height: film.height,
         origin: Vec3::new(center.x, center.y, lo.z - distance),
         frame: Mat3::IDENTITY,
         tan_half_fov_x: (22.5f32).to_radians().tan(),
@@ -329,7 +330,7 @@ impl Builder {
     }
 
     /// The `<sensor>` (only `perspective`) with its film and sampler.
-    fn sensor(&mut self, obj: &SceneObject) -> Result<(PerspectiveSensor, (SamplerKind, u32, u64))> {
+    fn sensor(&mut self, obj: &SceneObject) -> Result<(PerspectiveSensor, SamplerSettings)> {
         let props = Props::new(obj);
         if obj.plugin_type != "perspective" {
             return Err(props.error("unsupported sensor type; supported: perspective"));
@@ -346,7 +347,7 @@ impl Builder {
             None => SamplerSettings::default(),
         };
         props.finish()?;
-        Ok((settings, (sampler.kind, sampler.sample_count, sampler.seed)))
+        Ok((settings, sampler))
     }
 
     fn camera(&self, s: &PerspectiveSensor) -> PerspectiveCamera {
