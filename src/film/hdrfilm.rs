@@ -24,7 +24,7 @@ use crate::properties::Props;
 use super::PixelStats;
 
 /// Largest film accepted (pixels).
-const MAX_FILM_PIXELS: u64 = 1 << 28;
+pub(crate) const MAX_FILM_PIXELS: u64 = 1 << 28;
 /// Bytes of exact sample statistics per pixel (see [`super::exact`]).
 const STATISTICS_BYTES_PER_PIXEL: u64 = std::mem::size_of::<PixelStats>() as u64;
 /// Bytes of memory per pixel while rendering (statistics, image, tile copies).

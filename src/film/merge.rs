@@ -227,6 +227,15 @@ pub fn merge_parts(parts: &[LoadedPart], expected_spp: Option<u64>) -> Result<Me
     }
     let samples = parts.iter().fold(SampleSet::default(), |all, p| all.union(&p.info.samples));
     let bounds = parts.iter().skip(1).fold(first.film.rect(), |r, p| r.union_bounds(&p.film.rect()));
+    // Each part fits in memory, but parts far apart in a (claimed) huge image
+    // would span a film of any size: bound it as a scene's film is bounded.
+    if bounds.area() > super::hdrfilm::MAX_FILM_PIXELS {
+        return Err(Diagnostic::new(format!(
+            "the parts span {} pixels, more than a film may hold ({} pixels)",
+            bounds.span(),
+            super::hdrfilm::MAX_FILM_PIXELS
+        )));
+    }
     let mut film = Film::part(bounds, samples.start());
     for part in parts {
         let r = part.film.rect();
@@ -283,6 +292,17 @@ mod tests {
     }
 
     const FULL: PixelRect = PixelRect { x0: 0, y0: 0, x1: 4, y1: 2 };
+
+    #[test]
+    fn parts_spanning_more_than_a_film_are_refused() {
+        let far = PixelRect { x0: 1 << 30, y0: 1 << 30, x1: (1 << 30) + 1, y1: (1 << 30) + 1 };
+        let parts = [
+            part("a", PixelRect { x1: 1, y1: 1, ..FULL }, SampleSet::range(0, 1)),
+            part("b", far, SampleSet::range(0, 1)),
+        ];
+        let err = merge_parts(&parts, Some(1)).err().expect("refused").to_string();
+        assert!(err.contains("more than a film may hold"), "{err}");
+    }
 
     #[test]
     fn crops_and_ranges_merge_to_the_whole() {

@@ -256,7 +256,8 @@ impl Film {
 /// are `PixelStats::default()`: every field is an integer and there is no
 /// padding (test `zeroed_pixels_are_default`).
 fn empty_pixels(n: usize) -> Vec<PixelStats> {
-    let layout = std::alloc::Layout::array::<PixelStats>(n).expect("film sizes are bounded by the loader");
+    let layout = std::alloc::Layout::array::<PixelStats>(n)
+        .expect("film sizes are bounded by the loader, parts and states by their data, merges by MAX_FILM_PIXELS");
     if layout.size() == 0 {
         return Vec::new();
     }
