@@ -300,7 +300,8 @@ mod tests {
             part("a", PixelRect { x1: 1, y1: 1, ..FULL }, SampleSet::range(0, 1)),
             part("b", far, SampleSet::range(0, 1)),
         ];
-        let err = merge_parts(&parts, Some(1)).err().expect("refused").to_string();
+        let Err(err) = merge_parts(&parts, Some(1)) else { panic!("parts spanning 2^60 pixels were merged") };
+        let err = err.to_string();
         assert!(err.contains("more than a film may hold"), "{err}");
     }
 
