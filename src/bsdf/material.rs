@@ -76,6 +76,10 @@ impl BsdfModel for Bsdf {
     fn albedo(&self, wi: Vec3) -> Rgb {
         dispatch!(self, b => b.albedo(wi))
     }
+    #[inline]
+    fn has_smooth_lobe(&self) -> bool {
+        dispatch!(self, b => b.has_smooth_lobe())
+    }
 }
 
 impl Bsdf {

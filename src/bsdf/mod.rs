@@ -8,7 +8,11 @@
 //! [`BsdfModel::eval`] returns f(wi, wo)·cos θo — **the cosine is included**,
 //! as in Mitsuba 3. [`BsdfModel::pdf`] is per steradian of `wo`.
 //! [`BsdfModel::sample`] takes its random numbers from the caller and returns
-//! `weight = eval(wi, wo) / pdf(wi, wo)` for the direction it chose.
+//! `weight = eval(wi, wo) / pdf(wi, wo)` for the direction it chose, or, for
+//! a Dirac lobe ([`BsdfSample::delta`]), the lobe's throughput divided by the
+//! probability of choosing it. A BSDF that transmits (a dielectric) answers
+//! queries with `wi` on either side (cos θi < 0 inside) itself; one that only
+//! reflects returns 0 for `wi` and `wo` on opposite sides.
 //!
 //! # Plugins
 //! One file per Mitsuba plugin, each with its math, its parameter table,
@@ -42,6 +46,11 @@ pub struct BsdfSample {
     pub pdf: f32,
     /// eval(wi, wo) / pdf.
     pub weight: Rgb,
+    /// `wo` came from a Dirac lobe (a smooth mirror or refraction, a null
+    /// pass-through): `pdf` is then the discrete probability of choosing
+    /// that lobe, `weight` its throughput, and no other strategy can find
+    /// `wo` (eval and pdf of it are 0), so MIS gives the sample weight 1.
+    pub delta: bool,
 }
 
 /// The contract every BSDF fulfils; see the module docs for conventions.
@@ -57,6 +66,10 @@ pub trait BsdfModel {
     fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample>;
     /// Directional albedo ∫ f(wi, wo) cos θo dωo, exact where known.
     fn albedo(&self, wi: Vec3) -> Rgb;
+    /// False when every lobe is a Dirac delta: next-event estimation can
+    /// never reach such a BSDF (its eval is 0 everywhere), and integrators
+    /// skip it, as Mitsuba does for BSDFs without the `Smooth` flag.
+    fn has_smooth_lobe(&self) -> bool;
 }
 
 /// The unit vector at polar angle θ and azimuth φ (degrees) in the local

@@ -236,7 +236,7 @@ impl BsdfModel for Phong {
         if !(pdf > 0.0) {
             return None;
         }
-        Some(BsdfSample { wo, pdf, weight: f / pdf })
+        Some(BsdfSample { wo, pdf, weight: f / pdf, delta: false })
     }
 
     fn albedo(&self, wi: Vec3) -> Rgb {
@@ -244,6 +244,10 @@ impl BsdfModel for Phong {
             return Rgb::ZERO;
         }
         self.diffuse + self.specular * self.specular_albedo_factor(wi.z) as f32
+    }
+    #[inline]
+    fn has_smooth_lobe(&self) -> bool {
+        true
     }
 }
 

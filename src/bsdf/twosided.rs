@@ -94,6 +94,10 @@ impl BsdfModel for Material {
             self.bsdf.albedo(wi)
         }
     }
+    #[inline]
+    fn has_smooth_lobe(&self) -> bool {
+        self.bsdf.has_smooth_lobe()
+    }
 }
 
 #[cfg(test)]

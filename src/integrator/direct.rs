@@ -12,7 +12,7 @@
 //!
 //! The defaults are [`DirectIntegrator::default`]'s.
 
-use crate::bsdf::BsdfModel;
+use crate::bsdf::{BsdfModel, BsdfSample};
 use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
@@ -73,7 +73,7 @@ impl RadianceEstimator for DirectIntegrator {
         let frac_light = self.emitter_samples as f32 / total;
         let frac_bsdf = self.bsdf_samples as f32 / total;
 
-        if scene.emitter_count() > 0 {
+        if scene.emitter_count() > 0 && material.has_smooth_lobe() {
             let weight_light = 1.0 / self.emitter_samples.max(1) as f32;
             for _ in 0..self.emitter_samples {
                 let Some(light) = scene.sample_emitter(&si, sampler.next_2d()) else { continue };
@@ -92,6 +92,14 @@ impl RadianceEstimator for DirectIntegrator {
         }
 
         let weight_bsdf = 1.0 / self.bsdf_samples.max(1) as f32;
+        // A Dirac lobe's direction is found by BSDF sampling alone: weight 1.
+        let bsdf_mis = |bs: &BsdfSample, light_pdf: f32| {
+            if bs.delta {
+                1.0
+            } else {
+                power_heuristic(bs.pdf * frac_bsdf, light_pdf * frac_light)
+            }
+        };
         for _ in 0..self.bsdf_samples {
             let u_lobe = sampler.next_1d();
             let Some(bs) = material.sample(wi, u_lobe, sampler.next_2d()) else { continue };
@@ -102,7 +110,7 @@ impl RadianceEstimator for DirectIntegrator {
                 Some(hit) => {
                     if let Some((le, emitter)) = scene.surface_emission(&hit) {
                         let light_pdf = scene.emitter_pdf(emitter, si.p, &hit);
-                        let mis = power_heuristic(bs.pdf * frac_bsdf, light_pdf * frac_light);
+                        let mis = bsdf_mis(&bs, light_pdf);
                         radiance += bs.weight * le * (mis * weight_bsdf);
                     }
                 }
@@ -110,7 +118,7 @@ impl RadianceEstimator for DirectIntegrator {
                     let le = scene.environment_radiance(d);
                     if le != Rgb::ZERO {
                         let light_pdf = scene.environment_pdf(si.p, d);
-                        let mis = power_heuristic(bs.pdf * frac_bsdf, light_pdf * frac_light);
+                        let mis = bsdf_mis(&bs, light_pdf);
                         radiance += bs.weight * le * (mis * weight_bsdf);
                     }
                 }

@@ -147,7 +147,8 @@ impl RadianceEstimator for PathIntegrator {
         let mut radiance = Rgb::ZERO;
         let mut throughput = Rgb::ONE;
         // The previous vertex and the BSDF density of the direction leaving it;
-        // None for the camera vertex (no MIS for emitters seen directly).
+        // None for the camera vertex and after a Dirac lobe (no other strategy
+        // finds that direction: the emitter gets MIS weight 1).
         let mut previous: Option<(glam::Vec3, f32)> = None;
         let mut depth: u32 = 0;
         let has_emitters = scene.emitter_count() > 0;
@@ -210,8 +211,9 @@ impl RadianceEstimator for PathIntegrator {
 
             let wi = si.shading.to_local(si.wi);
 
-            // Next-event estimation.
-            if has_emitters {
+            // Next-event estimation (a BSDF of Dirac lobes only has eval 0 for
+            // every light direction: no shadow ray is traced).
+            if has_emitters && material.has_smooth_lobe() {
                 if let Some(light) = scene.sample_emitter(&si, u_light) {
                     let ls = light.sample;
                     let wo = si.shading.to_local(ls.wi);
@@ -237,7 +239,7 @@ impl RadianceEstimator for PathIntegrator {
             throughput *= bs.weight;
             let d = si.shading.to_world(bs.wo);
             ray = si.spawn_ray(d);
-            previous = Some((si.p, bs.pdf));
+            previous = (!bs.delta).then_some((si.p, bs.pdf));
             depth += 1;
 
             let throughput_max = throughput.max_element();
