@@ -24,6 +24,7 @@
 //! the textured reflectances.
 
 pub mod diffuse;
+pub mod fresnel;
 pub mod material;
 pub mod phong;
 pub mod twosided;
