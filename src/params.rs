@@ -45,6 +45,8 @@ pub trait PluginParams {
     fn warn_at(&mut self, location: &Location, message: &str);
     /// True when the parameter is given as a value (not as a nested object).
     fn has(&self, name: &'static str) -> bool;
+    /// True when the parameter is given as a `<string>`.
+    fn is_string(&self, name: &'static str) -> bool;
     /// A finite float (integers accepted) with a default.
     fn float(&self, name: &'static str, default: f64) -> Result<f64>;
     /// A boolean with a default.
@@ -75,6 +77,8 @@ pub(crate) struct TestParams {
     pub floats: Vec<(&'static str, f64)>,
     /// `<rgb>` values.
     pub colors: Vec<(&'static str, Rgb)>,
+    /// `<string>` values.
+    pub strings: Vec<(&'static str, &'static str)>,
     /// Warnings given.
     pub warnings: Vec<String>,
 }
@@ -101,7 +105,12 @@ impl PluginParams for TestParams {
         self.warnings.push(message.to_string());
     }
     fn has(&self, name: &'static str) -> bool {
-        Self::find(&self.floats, name).is_some() || Self::find(&self.colors, name).is_some()
+        Self::find(&self.floats, name).is_some()
+            || Self::find(&self.colors, name).is_some()
+            || Self::find(&self.strings, name).is_some()
+    }
+    fn is_string(&self, name: &'static str) -> bool {
+        Self::find(&self.strings, name).is_some()
     }
     fn float(&self, name: &'static str, default: f64) -> Result<f64> {
         Ok(Self::find(&self.floats, name).unwrap_or(default))
@@ -109,8 +118,13 @@ impl PluginParams for TestParams {
     fn boolean(&self, _name: &'static str, default: bool) -> Result<bool> {
         Ok(default)
     }
-    fn choice(&self, _name: &'static str, default: &'static str, _choices: &[&'static str]) -> Result<String> {
-        Ok(default.to_string())
+    fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String> {
+        let value = Self::find(&self.strings, name).unwrap_or(default).to_ascii_lowercase();
+        if choices.contains(&value.as_str()) {
+            Ok(value)
+        } else {
+            Err(self.error(&format!("parameter '{name}' must be one of {}, got '{value}'", choices.join(", "))))
+        }
     }
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
         Ok(Self::find(&self.colors, name))

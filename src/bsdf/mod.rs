@@ -25,6 +25,7 @@
 
 pub mod diffuse;
 pub mod fresnel;
+pub mod ior;
 pub mod material;
 pub mod phong;
 pub mod twosided;

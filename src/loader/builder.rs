@@ -578,6 +578,9 @@ impl PluginParams for PluginContext<'_, '_> {
     fn has(&self, name: &'static str) -> bool {
         self.props.has(name)
     }
+    fn is_string(&self, name: &'static str) -> bool {
+        self.props.is_string(name)
+    }
     fn float(&self, name: &'static str, default: f64) -> Result<f64> {
         self.props.float(name, default)
     }
