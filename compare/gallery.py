@@ -1,0 +1,224 @@
+"""Renders real Mitsuba 3 scene files as they are, with penumbra and (with
+--mitsuba) with Mitsuba 3.9.1, and reports which render, which agree, and
+what stops the rest.
+
+    python3 -m compare.gallery [SCENE.xml | DIR ...] [--mitsuba] [--spp 16]
+                               [--batches 16] [--out compare/results/gallery.md]
+
+Default input: ../shared/mitsuba-gallery/docs/scenes (Mitsuba's
+documentation scenes). A directory means its *.xml files (not its include/
+or fragments/ folders). Each file is rendered unchanged, with `-D spp=N`
+when the file declares `<default name="spp">` or needs it (an undefined
+`$spp`); both renderers get the same definitions.
+
+Agreement (--mitsuba): both renderers render K = --batches independent
+images of --spp samples (penumbra: seeds 0..K-1; Mitsuba: seeds
+1000+k). Per 8x8 block and channel, the K block means give the block's mean
+and the variance of that mean, whatever the reconstruction filter (a filter
+correlates neighbouring pixels, so per-pixel variances would underestimate a
+block's). z = (A - B) / sqrt(s_A^2/K + s_B^2/K); a scene agrees when
+max |z| over the m blocks stays below the Sidak critical value for a family
+false-failure rate of 1e-3 under a normal approximation. With K = 16 the
+variance estimates have 15 degrees of freedom each, so the true per-block
+tail is heavier than normal: the family false-failure rate is about 1-2%
+per scene for a 96x72 image, not 1e-3 (a survey, not a unit test; a scene
+that fails is rendered again with more batches before it is called a
+disagreement).
+
+Blockers: the first error penumbra prints, reduced to the feature it names
+(unsupported plugin, unknown parameter, ...), counted over the files.
+"""
+import argparse
+import collections
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from compare import common
+from compare.metrics import relmse, z_crit
+
+GALLERY = common.SHARED / "mitsuba-gallery" / "docs" / "scenes"
+BLOCK = 8
+
+
+def scene_files(inputs):
+    """The scene files of the inputs: files as given, directories' *.xml."""
+    out = []
+    for item in inputs:
+        p = Path(item)
+        if p.is_dir():
+            out += sorted(q.resolve() for q in p.glob("*.xml") if q.is_file())
+        elif p.is_file():
+            out.append(p.resolve())
+        else:
+            raise SystemExit(f"error: {item}: no such file or directory")
+    return out
+
+
+def declared_defaults(path):
+    return dict(re.findall(r'<default\s+name="([^"]+)"\s+value="([^"]*)"', path.read_text(errors="replace")))
+
+
+def first_error(stderr):
+    for line in stderr.splitlines():
+        line = re.sub(r"\x1b\[[0-9;]*m", "", line).strip()
+        if line.startswith("error"):
+            return line
+    lines = [l for l in stderr.splitlines() if l.strip()]
+    return lines[-1] if lines else "failed without a message"
+
+
+def blocker_of(message):
+    """The feature an error message names, for counting."""
+    patterns = [
+        (r'<(\w+) type="([^"]+)">: unsupported \w+ type', lambda m: f'{m[1]} type="{m[2]}"'),
+        (r'unsupported object <(\w+) type="([^"]+)">', lambda m: f'<{m[1]} type="{m[2]}"> (top level)'),
+        (r'<(\w+) type="([^"]+)">: unknown parameter \'([^\']+)\'', lambda m: f'{m[2]}: parameter {m[3]}'),
+        (r"only uniform spectra", lambda m: "spectra (wavelength:value)"),
+        (r"<(\w+) type=\"([^\"]+)\">: (.{0,60})", lambda m: f'{m[2]}: {m[3]}'),
+    ]
+    for pattern, name in patterns:
+        m = re.search(pattern, message)
+        if m:
+            return name(m)
+    return re.sub(r"^error: [^:]*:\d+:\d+: ", "", message)[:80]
+
+
+def run_penumbra(scene, out_exr, spp, seed, defines, timeout):
+    cmd = [common.default_penumbra(), "render", str(scene), "-o", str(out_exr), "-q", "--seed", str(seed)]
+    cmd += ["--spp", str(spp)]
+    for k, v in defines.items():
+        cmd += ["-D", f"{k}={v}"]
+    t0 = time.perf_counter()
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=scene.parent)
+    except subprocess.TimeoutExpired:
+        return None, f"timeout after {timeout} s", timeout
+    dt = time.perf_counter() - t0
+    if r.returncode != 0:
+        return None, first_error(r.stderr), dt
+    return common.read_exr(out_exr)[..., :3].astype(np.float64), None, dt
+
+
+def block_means(img):
+    h, w = img.shape[:2]
+    hb, wb = h // BLOCK, w // BLOCK
+    c = img[: hb * BLOCK, : wb * BLOCK].reshape(hb, BLOCK, wb, BLOCK, -1)
+    return c.mean(axis=(1, 3))
+
+
+def batch_stats(images):
+    """(mean image, block means' mean, variance of one batch's block mean)."""
+    stack = np.stack(images)
+    blocks = np.stack([block_means(i) for i in images])
+    return stack.mean(axis=0), blocks.mean(axis=0), blocks.var(axis=0, ddof=1)
+
+
+def agreement(pen, mit, k_pen, k_mit):
+    _, a, va = pen
+    _, b, vb = mit
+    den = np.sqrt(va / k_pen + vb / k_mit)
+    diff = a - b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(den > 0, diff / np.where(den > 0, den, 1), np.where(diff == 0, 0, np.inf))
+    m = z.size
+    return float(np.max(np.abs(z))), z_crit(m, 1e-3), m
+
+
+def mitsuba_batches(scene, spp, batches, defines):
+    from compare import mitsuba_run as mr
+    mr.setup_variant(None)
+    params = dict(defines)
+    loaded, _ = mr.load_scene(str(scene), params=params)
+    t0 = time.perf_counter()
+    images = [mr.render_loaded(loaded, spp, 1000 + k)[0][..., :3].astype(np.float64) for k in range(batches)]
+    return images, time.perf_counter() - t0
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("inputs", nargs="*", default=[str(GALLERY)])
+    ap.add_argument("--mitsuba", action="store_true", help="also render with Mitsuba and test agreement")
+    ap.add_argument("--spp", type=int, default=16, help="samples per pixel of each batch")
+    ap.add_argument("--batches", type=int, default=16)
+    ap.add_argument("--timeout", type=float, default=300)
+    ap.add_argument("--out", default=None, help="markdown report (default: print only)")
+    args = ap.parse_args(argv)
+
+    rows = []
+    blockers = collections.Counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        for scene in scene_files(args.inputs):
+            defines = {k: str(args.spp) for k in declared_defaults(scene) if k == "spp"}
+            img, err, dt = run_penumbra(scene, Path(tmp) / "probe.exr", 1, 0, defines, args.timeout)
+            if err and "undefined variable '$spp'" in err:
+                # The file expects `-D spp=N` on the command line (Mitsuba needs it too).
+                defines["spp"] = str(args.spp)
+                img, err, dt = run_penumbra(scene, Path(tmp) / "probe.exr", 1, 0, defines, args.timeout)
+            row = {"scene": scene.name, "error": err, "agree": None}
+            if err:
+                blockers[blocker_of(err)] += 1
+            elif args.mitsuba:
+                try:
+                    mit_images, mit_s = mitsuba_batches(scene, args.spp, args.batches, defines)
+                except Exception as e:  # Mitsuba refuses the file: not penumbra's to judge
+                    row["agree"] = f"Mitsuba fails: {str(e).splitlines()[0][:80]}"
+                    rows.append(row)
+                    print(row, flush=True)
+                    continue
+                pen_images = []
+                t0 = time.perf_counter()
+                for k in range(args.batches):
+                    im, err2, _ = run_penumbra(scene, Path(tmp) / f"b{k}.exr", args.spp, k, defines, args.timeout)
+                    if err2:
+                        row["error"] = err2
+                        break
+                    pen_images.append(im)
+                pen_s = time.perf_counter() - t0
+                if not row["error"]:
+                    if pen_images[0].shape != mit_images[0].shape:
+                        row["agree"] = f"size {pen_images[0].shape} vs Mitsuba {mit_images[0].shape}"
+                    else:
+                        pen, mit = batch_stats(pen_images), batch_stats(mit_images)
+                        zmax, zc, m = agreement(pen, mit, args.batches, args.batches)
+                        nonfinite = int((~np.isfinite(pen[0])).sum())
+                        row.update(zmax=zmax, zcrit=zc, blocks=m, nonfinite=nonfinite,
+                                   relmse=float(relmse(pen[0], mit[0])), pen_s=pen_s, mit_s=mit_s)
+                        row["agree"] = bool(zmax <= zc and nonfinite == 0)
+            rows.append(row)
+            print({k: v for k, v in row.items()}, flush=True)
+
+    rendered = [r for r in rows if not r["error"]]
+    lines = [f"# penumbra on {len(rows)} Mitsuba 3 scene files, as they are", "",
+             f"Command: `python3 -m compare.gallery {' '.join(argv if argv is not None else sys.argv[1:])}`", "",
+             f"Rendered: {len(rendered)} of {len(rows)}."]
+    if args.mitsuba:
+        agree = [r for r in rendered if r["agree"] is True]
+        lines.append(f"Agree with Mitsuba 3.9.1 (block z-test, {args.batches} batches of {args.spp} spp each): "
+                     f"{len(agree)} of {len(rendered)} rendered.")
+    lines += ["", "| scene | penumbra | agreement (max abs z / critical) | relMSE |", "|---|---|---|---|"]
+    for r in rows:
+        if r["error"]:
+            lines.append(f"| {r['scene']} | {blocker_of(r['error'])} | | |")
+        elif "zmax" in r:
+            verdict = "agrees" if r["agree"] else "DIFFERS"
+            lines.append(f"| {r['scene']} | renders | {verdict} ({r['zmax']:.2f} / {r['zcrit']:.2f}) | {r['relmse']:.2e} |")
+        else:
+            lines.append(f"| {r['scene']} | renders | {r['agree'] or ''} | |")
+    lines += ["", "## What stops the rest", "", "| feature | files |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in blockers.most_common()]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text)
+
+
+if __name__ == "__main__":
+    main()
