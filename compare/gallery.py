@@ -124,7 +124,10 @@ def batch_stats(images):
 def agreement(pen, mit, k_pen, k_mit):
     _, a, va = pen
     _, b, vb = mit
-    den = np.sqrt(va / k_pen + vb / k_mit)
+    # Blocks without noise on either side (a constant background) agree when
+    # they are equal to float rounding (1e-5 relative).
+    rounding = 1e-5 * np.maximum(np.abs(a), np.abs(b))
+    den = np.sqrt(va / k_pen + vb / k_mit + rounding * rounding)
     diff = a - b
     with np.errstate(divide="ignore", invalid="ignore"):
         z = np.where(den > 0, diff / np.where(den > 0, den, 1), np.where(diff == 0, 0, np.inf))
