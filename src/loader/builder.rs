@@ -6,7 +6,7 @@
 //! the camera sits at the origin (computed in f64), so a scene far from the
 //! origin keeps the precision of one at the origin.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -110,7 +110,11 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
     })
 }
 
-const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
+const ROOT_OBJECTS: &[&str] =
+    &["integrator", "sensor", "shape", "emitter", "bsdf", "texture", "sampler", "film", "rfilter"];
+/// Scene-level objects that only take effect where a `<ref>` uses them
+/// (Mitsuba's scene keeps them as children and ignores them otherwise).
+const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
 const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
@@ -140,6 +144,10 @@ struct Builder {
     emitters: Vec<Emitter>,
     environment: Option<u32>,
     gl_lights: Vec<GlLight>,
+    /// Every object some other object nests or references (not the scene).
+    nested: HashSet<*const SceneObject>,
+    /// The `area` emitters attached to a shape, and where that shape is.
+    attached_area_emitters: HashMap<*const SceneObject, Location>,
 }
 
 /// The scene with its integrator as parsed, and where the integrator is
@@ -159,6 +167,8 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         emitters: Vec::new(),
         environment: None,
         gl_lights: Vec::new(),
+        nested: nested_objects(&root),
+        attached_area_emitters: HashMap::new(),
     };
     for child in &root.children {
         if !ROOT_OBJECTS.contains(&child.object.tag.as_str()) {
@@ -211,6 +221,11 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
     }
     for emitter in root_props.children("emitter") {
         builder.emitter(emitter)?;
+    }
+    for tag in USED_BY_REFERENCE {
+        for object in root_props.children(tag) {
+            builder.used_by_reference(object)?;
+        }
     }
     root_props.finish()?;
 
@@ -506,6 +521,16 @@ impl Builder {
                 if e.plugin_type != "area" {
                     return Err(ep.error("only 'area' emitters can be attached to a shape"));
                 }
+                if let Some(first) = self.attached_area_emitters.insert(Arc::as_ptr(e), obj.location.clone()) {
+                    return Err(Diagnostic::at(
+                        child_location(obj, e),
+                        format!(
+                            "{}: an emitter can be attached to only one shape; this one is already attached to the \
+                             shape at {first}",
+                            describe(e)
+                        ),
+                    ));
+                }
                 let (light, gl) = AreaLight::from_props(&ep, shape_index)?;
                 ep.finish()?;
                 self.emitters.push(Emitter::Area(light));
@@ -528,18 +553,45 @@ impl Builder {
         Ok(())
     }
 
+    /// A scene-level `<sampler>`, `<film>` or `<rfilter>`: what a `<ref>`
+    /// uses is built there; one that nothing references is checked (as
+    /// Mitsuba instantiates it) and ignored with a warning.
+    fn used_by_reference(&mut self, obj: &SceneObject) -> Result<()> {
+        if self.nested.contains(&(obj as *const SceneObject)) {
+            return Ok(());
+        }
+        match obj.tag.as_str() {
+            "sampler" => {
+                self.sampler(obj)?;
+            }
+            "film" => {
+                self.film(obj)?;
+            }
+            _ => {}
+        }
+        self.warnings
+            .push(props_error(obj, "declared in <scene> but never referenced (<ref>): ignored, as Mitsuba does"));
+        Ok(())
+    }
+
     /// A top-level `<emitter>`: the table of emitter plugins.
     fn emitter(&mut self, obj: &SceneObject) -> Result<()> {
         let props = Props::new(obj);
-        let (emitter, gl_light) = match obj.plugin_type.as_str() {
-            "point" => with_gl(Emitter::Point, PointLight::from_props(&props, self.offset)?),
-            "spot" => with_gl(Emitter::Spot, SpotLight::from_props(&props, self.offset)?),
-            "directional" => with_gl(Emitter::Directional, DirectionalLight::from_props(&props)?),
-            "constant" => (Emitter::Constant(ConstantLight::from_props(&props)?), None),
-            "envmap" => (Emitter::EnvMap(EnvMapLight::from_props(&props, |p| self.image_file(obj, p))?), None),
-            "area" => return Err(props.error("an 'area' emitter must be nested inside a <shape>")),
-            _ => return Err(props.error(format!("unsupported emitter type; supported: {EMITTERS}"))),
-        };
+        let (emitter, gl_light) =
+            match obj.plugin_type.as_str() {
+                "point" => with_gl(Emitter::Point, PointLight::from_props(&props, self.offset)?),
+                "spot" => with_gl(Emitter::Spot, SpotLight::from_props(&props, self.offset)?),
+                "directional" => with_gl(Emitter::Directional, DirectionalLight::from_props(&props)?),
+                "constant" => (Emitter::Constant(ConstantLight::from_props(&props)?), None),
+                "envmap" => (Emitter::EnvMap(EnvMapLight::from_props(&props, |p| self.image_file(obj, p))?), None),
+                // Built by the shape that nests or references it.
+                "area" if self.nested.contains(&(obj as *const SceneObject)) => return Ok(()),
+                "area" => return Err(props.error(
+                    "an 'area' emitter must be nested inside a <shape> (or declared with an id and referenced from \
+                     one with <ref>)",
+                )),
+                _ => return Err(props.error(format!("unsupported emitter type; supported: {EMITTERS}"))),
+            };
         self.gl_lights.extend(gl_light);
         props.finish()?;
         if emitter.is_environment() {
@@ -621,6 +673,31 @@ impl PluginParams for PluginContext<'_, '_> {
     fn image_file(&self) -> Result<(PathBuf, String)> {
         self.builder.image_file(self.obj, self.props)
     }
+}
+
+/// Every object that another object nests or references (the objects
+/// reachable from the scene's children, without those children themselves
+/// unless something else uses them too).
+fn nested_objects(root: &SceneObject) -> HashSet<*const SceneObject> {
+    let mut nested = HashSet::new();
+    let mut stack: Vec<&SceneObject> = root.children.iter().map(|c| c.object.as_ref()).collect();
+    while let Some(object) = stack.pop() {
+        for child in &object.children {
+            if nested.insert(Arc::as_ptr(&child.object)) {
+                stack.push(&child.object);
+            }
+        }
+    }
+    nested
+}
+
+/// Where `parent` nests or references `child` (the `<ref>` for a reference).
+fn child_location(parent: &SceneObject, child: &Arc<SceneObject>) -> Location {
+    parent
+        .children
+        .iter()
+        .find(|c| Arc::ptr_eq(&c.object, child))
+        .map_or_else(|| child.location.clone(), |c| c.location.clone())
 }
 
 fn props_error(obj: &SceneObject, message: &str) -> Diagnostic {
