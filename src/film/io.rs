@@ -5,7 +5,8 @@
 use std::path::Path;
 
 use exr::prelude::{
-    AttributeValue, Encoding, Image as ExrImage, Layer, LayerAttributes, SpecificChannels, Text, WritableImage,
+    AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image as ExrImage, Layer, LayerAttributes,
+    SmallVec, SpecificChannels, Text, WritableImage,
 };
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -25,16 +26,49 @@ pub(super) fn exr_text(value: &str) -> Text {
 /// attributes (e.g. sample count, scene).
 pub fn write_exr(path: &Path, image: &RgbImage, attributes: &[(&str, String)]) -> Result<()> {
     let width = image.width as usize;
-    let mut layer_attributes = LayerAttributes::named("");
-    for (key, value) in attributes {
-        layer_attributes.other.insert(exr_text(key), AttributeValue::Text(exr_text(value)));
-    }
+    let layer_attributes = text_attributes(attributes);
     let pixels = &image.pixels;
     let channels = SpecificChannels::rgb(|pos: exr::math::Vec2<usize>| {
         let p = pixels[pos.1 * width + pos.0];
         (p.x, p.y, p.z)
     });
     let layer = Layer::new((width, image.height as usize), layer_attributes, Encoding::SMALL_LOSSLESS, channels);
+    write_file(path, |w| ExrImage::from_layer(layer).write().to_buffered(w).map_err(std::io::Error::other))
+}
+
+/// The layer attributes of an image: string header attributes.
+fn text_attributes(attributes: &[(&str, String)]) -> LayerAttributes {
+    let mut layer_attributes = LayerAttributes::named("");
+    for (key, value) in attributes {
+        layer_attributes.other.insert(exr_text(key), AttributeValue::Text(exr_text(value)));
+    }
+    layer_attributes
+}
+
+/// Writes a float32 EXR (ZIP) of `image` as channels R, G, B plus the
+/// named `channels` (row-major, one value per pixel each), as Mitsuba's
+/// film writes AOVs: one layer, channel names as given (`nn.X`, `m2_a.Y`).
+pub fn write_exr_with_channels(
+    path: &Path,
+    image: &RgbImage,
+    channels: &[(String, Vec<f32>)],
+    attributes: &[(&str, String)],
+) -> Result<()> {
+    let plane = |c: usize| FlatSamples::F32(image.pixels.iter().map(|p| p[c]).collect());
+    let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> =
+        ["R", "G", "B"].iter().enumerate().map(|(c, name)| AnyChannel::new(*name, plane(c))).collect();
+    for (name, values) in channels {
+        if values.len() != image.pixels.len() {
+            return Err(Diagnostic::new(format!(
+                "channel '{name}' has {} values for {} pixels",
+                values.len(),
+                image.pixels.len()
+            )));
+        }
+        list.push(AnyChannel::new(exr_text(name), FlatSamples::F32(values.clone())));
+    }
+    let size = (image.width as usize, image.height as usize);
+    let layer = Layer::new(size, text_attributes(attributes), Encoding::SMALL_LOSSLESS, AnyChannels::sort(list));
     write_file(path, |w| ExrImage::from_layer(layer).write().to_buffered(w).map_err(std::io::Error::other))
 }
 

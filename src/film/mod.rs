@@ -1,6 +1,7 @@
 //! The film: per-pixel sample statistics (exact, so parts of a render merge
 //! bit for bit), image files, render states and parts.
 
+mod aov;
 pub mod exact;
 mod hdrfilm;
 mod image;
@@ -9,9 +10,10 @@ mod merge;
 mod part;
 mod state;
 
+pub use aov::AovLayers;
 pub use hdrfilm::HdrFilm;
 pub use image::RgbImage;
-pub use io::{read_exr, srgb_encode, write_exr, write_png};
+pub use io::{read_exr, srgb_encode, write_exr, write_exr_with_channels, write_png};
 pub use merge::{merge_parts, Gap, LoadedPart, Merged};
 pub use part::{read_part, write_part, PartInfo, SampleSet};
 pub use state::{read_state, write_state, StateKey};
@@ -193,6 +195,9 @@ pub struct Film {
     pub pixels: Vec<PixelStats>,
     /// Samples whose value was NaN or infinite, recorded as 0 instead.
     pub rejected_samples: u64,
+    /// Extra channels (none unless the integrator gives them; see
+    /// [`Film::with_aovs`]).
+    pub aovs: AovLayers,
 }
 
 impl Film {
@@ -210,7 +215,15 @@ impl Film {
             first_sample,
             pixels: empty_pixels(rect.area() as usize),
             rejected_samples: 0,
+            aovs: AovLayers::default(),
         }
+    }
+
+    /// The film with the extra channels `names` (what
+    /// [`crate::integrator::Integrator::aov_names`] gives), without samples.
+    pub fn with_aovs(mut self, names: Vec<String>) -> Self {
+        self.aovs = AovLayers::new(names, self.pixels.len());
+        self
     }
 
     /// The pixels of the sensor's image this film covers.

@@ -15,14 +15,18 @@
 //! enum [`Integrator`] dispatches to them by `match`, once per sample (no
 //! virtual call).
 
+mod aov;
 mod direct;
 mod mis;
+mod moment;
 mod opengl;
 mod path;
 mod radiosity;
 
+pub use aov::{AovIntegrator, AovKind, PreparedAov};
 pub use direct::DirectIntegrator;
 pub use mis::power_heuristic;
+pub use moment::{srgb_to_xyz, MomentIntegrator, PreparedMoment};
 pub use opengl::{gl_light_model, GlMaterial, OpenGlIntegrator, PreparedOpenGl, Shading};
 pub use path::{estimate_ambient, PathIntegrator};
 pub use radiosity::{PreparedRadiosity, RadiosityDisplay, RadiosityIntegrator};
@@ -51,6 +55,8 @@ macro_rules! plugin_name {
             Self::Direct(_) => "direct",
             Self::OpenGl(_) => "opengl",
             Self::Radiosity(_) => "radiosity",
+            Self::Moment(_) => "moment",
+            Self::Aov(_) => "aov",
         }
     };
 }
@@ -66,6 +72,10 @@ pub enum IntegratorSettings {
     OpenGl(OpenGlIntegrator),
     /// A view of a radiosity solution.
     Radiosity(RadiosityIntegrator),
+    /// Mitsuba's `moment`: nested integrators and their second moments.
+    Moment(MomentIntegrator),
+    /// Mitsuba's `aov`: surface data of the first hit, and nested integrators.
+    Aov(AovIntegrator),
 }
 
 impl IntegratorSettings {
@@ -98,8 +108,61 @@ impl IntegratorSettings {
                 let (view, warnings) = i.prepare(scene)?;
                 (Integrator::Radiosity(view), warnings)
             }
+            Self::Moment(i) => {
+                let (nested, warnings) = prepare_nested(&i.nested, scene, gl_lights)?;
+                (Integrator::Moment(PreparedMoment { nested }), warnings)
+            }
+            Self::Aov(i) => {
+                let (nested, warnings) = prepare_nested(&i.nested, scene, gl_lights)?;
+                (Integrator::Aov(i.prepare(scene, nested)), warnings)
+            }
         })
     }
+}
+
+/// An integrator nested in `moment` or `aov`, with the name its channels
+/// carry: its `name` attribute, or Mitsuba's `_arg_N` for the N-th unnamed
+/// object nested in the parent (N counting from 0).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NestedIntegrator<I> {
+    /// The channels' prefix.
+    pub name: String,
+    /// The integrator.
+    pub integrator: I,
+}
+
+/// Reads the `<integrator>`s nested in `props` with `build` (the loader's
+/// table of integrator plugins), named as [`NestedIntegrator`] says.
+pub fn nested_integrators(
+    props: &crate::properties::Props,
+    build: &dyn Fn(&crate::properties::SceneObject) -> Result<IntegratorSettings>,
+) -> Result<Vec<NestedIntegrator<IntegratorSettings>>> {
+    let mut unnamed = 0;
+    let mut nested = Vec::new();
+    for child in props.nested("integrator") {
+        let name = child.name.clone().unwrap_or_else(|| {
+            unnamed += 1;
+            format!("_arg_{}", unnamed - 1)
+        });
+        nested.push(NestedIntegrator { name, integrator: build(&child.object)? });
+    }
+    Ok(nested)
+}
+
+/// Prepares nested integrators (their warnings collected).
+fn prepare_nested(
+    nested: &[NestedIntegrator<IntegratorSettings>],
+    scene: &Scene,
+    gl_lights: &[GlLight],
+) -> Result<(Vec<NestedIntegrator<Integrator>>, Vec<String>)> {
+    let mut warnings = Vec::new();
+    let mut prepared = Vec::new();
+    for n in nested {
+        let (integrator, w) = n.integrator.prepare(scene, gl_lights)?;
+        warnings.extend(w);
+        prepared.push(NestedIntegrator { name: n.name.clone(), integrator });
+    }
+    Ok((prepared, warnings))
 }
 
 /// The integrators prepared for a scene: what renders.
@@ -113,12 +176,44 @@ pub enum Integrator {
     OpenGl(PreparedOpenGl),
     /// A view of a radiosity solution.
     Radiosity(PreparedRadiosity),
+    /// Mitsuba's `moment`.
+    Moment(PreparedMoment),
+    /// Mitsuba's `aov`.
+    Aov(PreparedAov),
 }
 
 impl Integrator {
     /// The Mitsuba plugin name.
     pub fn name(&self) -> &'static str {
         plugin_name!(self)
+    }
+
+    /// The extra channels (arbitrary output variables) a sample gives after
+    /// R, G, B, named and ordered as Mitsuba 3.9.1's film names them; empty
+    /// for the integrators that give radiance only.
+    pub fn aov_names(&self) -> Vec<String> {
+        match self {
+            Integrator::Moment(i) => i.aov_names(),
+            Integrator::Aov(i) => i.aov_names(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// One sample, as [`RadianceEstimator::li`], that also writes its
+    /// [`aov_names`](Self::aov_names) channels into `aovs` (of that length).
+    pub fn sample<S: Sampler>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+    ) -> Rgb {
+        match self {
+            Integrator::Moment(i) => i.sample(scene, ray, sampler, rays, aovs),
+            Integrator::Aov(i) => i.sample(scene, ray, sampler, rays, aovs),
+            _ => self.li(scene, ray, sampler, rays),
+        }
     }
 }
 
@@ -130,6 +225,10 @@ impl RadianceEstimator for Integrator {
             Integrator::Direct(i) => i.li(scene, ray, sampler, rays),
             Integrator::OpenGl(i) => i.li(scene, ray, sampler, rays),
             Integrator::Radiosity(i) => i.li(scene, ray, sampler, rays),
+            Integrator::Moment(_) | Integrator::Aov(_) => {
+                let mut aovs = vec![0.0; self.aov_names().len()];
+                self.sample(scene, ray, sampler, rays, &mut aovs)
+            }
         }
     }
 }

@@ -19,8 +19,8 @@ use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::HdrFilm;
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{
-    estimate_ambient, DirectIntegrator, Integrator, IntegratorSettings, OpenGlIntegrator, PathIntegrator,
-    RadiosityIntegrator,
+    estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
+    OpenGlIntegrator, PathIntegrator, RadiosityIntegrator,
 };
 use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMapLight, GlLight, PointLight, SpotLight};
 use crate::math::Rgb;
@@ -126,6 +126,8 @@ const INTEGRATORS: &[(&str, IntegratorConstructor)] = &[
     ("direct", |p| DirectIntegrator::from_props(p).map(IntegratorSettings::Direct)),
     ("opengl", |p| OpenGlIntegrator::from_props(p).map(IntegratorSettings::OpenGl)),
     ("radiosity", |p| RadiosityIntegrator::from_props(p).map(IntegratorSettings::Radiosity)),
+    ("moment", |p| MomentIntegrator::from_props(p, &integrator).map(IntegratorSettings::Moment)),
+    ("aov", |p| AovIntegrator::from_props(p, &integrator).map(IntegratorSettings::Aov)),
 ];
 
 struct Builder {
@@ -206,7 +208,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         return Err(Diagnostic::at(integrators[1].location.clone(), "more than one <integrator>"));
     }
     let mut integrator = match integrators.first() {
-        Some(i) => builder.integrator(i)?,
+        Some(i) => integrator(i)?,
         None => IntegratorSettings::Path(PathIntegrator::default()),
     };
 
@@ -260,6 +262,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         accel,
         camera,
         bounds,
+        world_offset: builder.offset,
     };
     if let IntegratorSettings::Path(path) = &mut integrator {
         if path.ambient_auto {
@@ -283,6 +286,18 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         world_offset: builder.offset,
     };
     Ok((loaded, location))
+}
+
+/// An `<integrator>`: the table of integrator plugins.
+fn integrator(obj: &SceneObject) -> Result<IntegratorSettings> {
+    let props = Props::new(obj);
+    let Some((_, from_props)) = INTEGRATORS.iter().find(|(name, _)| *name == obj.plugin_type) else {
+        let names: Vec<&str> = INTEGRATORS.iter().map(|(name, _)| *name).collect();
+        return Err(props.error(format!("unsupported integrator; supported: {}", names.join(", "))));
+    };
+    let integrator = from_props(&props)?;
+    props.finish()?;
+    Ok(integrator)
 }
 
 fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
@@ -386,17 +401,6 @@ impl Builder {
         let sampler = SamplerSettings::from_props(&props, &obj.plugin_type, &mut self.warnings)?;
         props.finish()?;
         Ok(sampler)
-    }
-
-    fn integrator(&self, obj: &SceneObject) -> Result<IntegratorSettings> {
-        let props = Props::new(obj);
-        let Some((_, from_props)) = INTEGRATORS.iter().find(|(name, _)| *name == obj.plugin_type) else {
-            let names: Vec<&str> = INTEGRATORS.iter().map(|(name, _)| *name).collect();
-            return Err(props.error(format!("unsupported integrator; supported: {}", names.join(", "))));
-        };
-        let integrator = from_props(&props)?;
-        props.finish()?;
-        Ok(integrator)
     }
 
     /// The material index of a `<bsdf>` (built once per object).

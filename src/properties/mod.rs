@@ -244,11 +244,17 @@ impl<'a> Props<'a> {
 
     /// Nested objects with tag `tag`, marked as used.
     pub fn children(&self, tag: &str) -> Vec<&'a Arc<SceneObject>> {
+        self.nested(tag).into_iter().map(|c| &c.object).collect()
+    }
+
+    /// Nested objects with tag `tag` with their slots (name, location),
+    /// marked as used.
+    pub fn nested(&self, tag: &str) -> Vec<&'a Child> {
         let mut out = Vec::new();
         for (i, c) in self.object.children.iter().enumerate() {
             if c.object.tag == tag {
                 self.children_used[i].set(true);
-                out.push(&c.object);
+                out.push(c);
             }
         }
         out

@@ -133,18 +133,27 @@ pub fn render_pass(
     target: u64,
     control: Control,
 ) -> PassStats {
-    match sampler {
-        SamplerKind::Independent => {
-            render_pass_with(scene, integrator, IndependentSampler::new(seed), film, target, control)
+    // A film with extra channels takes the integrator's AOVs (a loop of its
+    // own: films without them pay nothing for it).
+    match (sampler, film.aovs.channels() > 0) {
+        (SamplerKind::Independent, false) => {
+            render_pass_with::<_, false>(scene, integrator, IndependentSampler::new(seed), film, target, control)
         }
-        SamplerKind::LowDiscrepancy => {
-            render_pass_with(scene, integrator, SobolSampler::new(seed), film, target, control)
+        (SamplerKind::LowDiscrepancy, false) => {
+            render_pass_with::<_, false>(scene, integrator, SobolSampler::new(seed), film, target, control)
+        }
+        (SamplerKind::Independent, true) => {
+            render_pass_with::<_, true>(scene, integrator, IndependentSampler::new(seed), film, target, control)
+        }
+        (SamplerKind::LowDiscrepancy, true) => {
+            render_pass_with::<_, true>(scene, integrator, SobolSampler::new(seed), film, target, control)
         }
     }
 }
 
-/// [`render_pass`] for one sampler type (monomorphized: no dispatch per sample).
-fn render_pass_with<S: Sampler + Clone + Sync>(
+/// [`render_pass`] for one sampler type (monomorphized: no dispatch per
+/// sample), with the film's extra channels when `AOVS`.
+fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(
     scene: &Scene,
     integrator: &Integrator,
     sampler: S,
@@ -156,6 +165,7 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
     let width = film.width;
     let ([origin_x, origin_y], first_sample) = (film.origin, film.first_sample);
     let tile_list = tiles(film.width, film.height);
+    let channels = film.aovs.channels();
     let shared = std::sync::Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let counts: Vec<(u64, u64, bool)> = tile_list
         .par_iter()
@@ -163,10 +173,18 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
             if control.cancel.load(Ordering::Relaxed) {
                 return (0, 0, true);
             }
-            let mut pixels: Vec<PixelStats> = {
+            let tile_pixels = || (y0..y1).flat_map(|y| (x0..x1).map(move |x| (y * width + x) as usize));
+            let (mut pixels, mut aov_sums): (Vec<PixelStats>, Vec<f64>) = {
                 let Ok(f) = shared.lock() else { return (0, 0, true) };
-                (y0..y1).flat_map(|y| (x0..x1).map(move |x| (y * width + x) as usize)).map(|i| f.pixels[i]).collect()
+                let sums = match AOVS {
+                    true => {
+                        tile_pixels().flat_map(|i| &f.aovs.sums[i * channels..(i + 1) * channels]).copied().collect()
+                    }
+                    false => Vec::new(),
+                };
+                (tile_pixels().map(|i| f.pixels[i]).collect(), sums)
             };
+            let mut aovs = vec![0.0f32; channels];
             let mut sampler = sampler.clone();
             let (mut rays, mut paths, mut rejected) = (0u64, 0u64, 0u64);
             let mut k = 0;
@@ -179,7 +197,17 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
                         sampler.start_sample(UVec2::new(image_x, image_y), first_sample + index);
                         let offset = sampler.next_2d();
                         let ray = scene.camera.generate_ray(Vec2::new(image_x as f32, image_y as f32) + offset);
-                        let mut value = integrator.li(scene, ray, &mut sampler, &mut rays);
+                        let mut value = match AOVS {
+                            true => {
+                                let value = integrator.sample(scene, ray, &mut sampler, &mut rays, &mut aovs);
+                                let sums = &mut aov_sums[(k - 1) * channels..k * channels];
+                                for (sum, &v) in sums.iter_mut().zip(&aovs) {
+                                    *sum += if v.is_finite() { v as f64 } else { 0.0 };
+                                }
+                                value
+                            }
+                            false => integrator.li(scene, ray, &mut sampler, &mut rays),
+                        };
                         if !is_finite_rgb(value) {
                             value = Rgb::ZERO;
                             rejected += 1;
@@ -190,6 +218,12 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
                 }
             }
             if let Ok(mut f) = shared.lock() {
+                if AOVS {
+                    for (t, i) in tile_pixels().enumerate() {
+                        f.aovs.sums[i * channels..(i + 1) * channels]
+                            .copy_from_slice(&aov_sums[t * channels..(t + 1) * channels]);
+                    }
+                }
                 let mut it = pixels.into_iter();
                 for y in y0..y1 {
                     for x in x0..x1 {
@@ -254,7 +288,7 @@ pub fn render_with(
     seed: u64,
     spp: u32,
 ) -> (Film, PassStats) {
-    let mut film = Film::new(scene.camera.width, scene.camera.height);
+    let mut film = Film::new(scene.camera.width, scene.camera.height).with_aovs(integrator.aov_names());
     let stats = render_pass(scene, integrator, sampler, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }

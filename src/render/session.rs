@@ -26,8 +26,8 @@ use std::time::Duration;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{
-    read_exr, read_state, write_exr, write_part, write_png, write_state, Film, PartInfo, PixelRect, RgbImage,
-    SampleSet, StateKey,
+    read_exr, read_state, write_exr, write_exr_with_channels, write_part, write_png, write_state, Film, PartInfo,
+    PixelRect, RgbImage, SampleSet, StateKey,
 };
 use crate::integrator::{Integrator, IntegratorSettings};
 use crate::loader::LoadedScene;
@@ -175,6 +175,14 @@ impl RenderSession {
             }
             None => None,
         };
+        let has_aovs = !loaded.integrator.aov_names().is_empty();
+        if has_aovs && (options.samples.is_some() || options.crop.is_some() || options.resume.is_some()) {
+            return Err(Diagnostic::new(format!(
+                "the '{}' integrator's extra channels are not kept in parts or render states: render it whole (no \
+                 --samples, --crop or --resume)",
+                loaded.integrator.name()
+            )));
+        }
         let pool = crate::render::thread_pool(options.threads)?;
         let key =
             StateKey { seed, scene: scene_key(&options.scene_file, &options.overrides, loaded.integrator.name()) };
@@ -287,6 +295,9 @@ impl RenderSession {
         let image = film.image();
         match self.is_part {
             true => write_part(exr, film, &self.part_info(film))?,
+            false if film.aovs.channels() > 0 => {
+                write_exr_with_channels(exr, &image, &film.aovs.means(&film.pixels), &self.attributes(film))?
+            }
             false => write_exr(exr, &image, &self.attributes(film))?,
         }
         write_png(&preview_path(exr), &image)
@@ -294,7 +305,9 @@ impl RenderSession {
 
     /// The film to start from: the resumed state, or an empty one.
     fn start_film(&self) -> Result<Film> {
-        let Some(path) = &self.options.resume else { return Ok(Film::part(self.region, self.first_sample)) };
+        let Some(path) = &self.options.resume else {
+            return Ok(Film::part(self.region, self.first_sample).with_aovs(self.loaded.integrator.aov_names()));
+        };
         let film = read_state(path, self.key)?;
         if (film.rect(), film.first_sample) != (self.region, self.first_sample) {
             return Err(Diagnostic::new(format!(

@@ -36,6 +36,8 @@ pub struct Scene {
     pub camera: PerspectiveCamera,
     /// Bounding box of all shapes (min, max); empty scenes give (0, 0).
     pub bounds: (Vec3, Vec3),
+    /// World position of the render-space origin: world = render + this.
+    pub world_offset: glam::DVec3,
 }
 
 /// A light sample together with which emitter produced it.
