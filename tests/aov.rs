@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec3, UVec2, Vec2};
 use penumbra::film::Film;
-use penumbra::integrator::{srgb_to_xyz, Integrator, IntegratorSettings, MomentIntegrator, NestedIntegrator};
-use penumbra::loader::{load_file_unprepared, LoadedScene};
+use penumbra::integrator::{srgb_to_xyz, AovEstimator, Integrator};
+use penumbra::loader::LoadedScene;
 use penumbra::render::render;
 use penumbra::sampling::{IndependentSampler, Sampler};
 use penumbra::stats::compare::{block_z_test, sidak_z, Estimate, Reference};
@@ -30,22 +30,12 @@ fn repo(path: &str) -> PathBuf {
 
 /// Every channel of an EXR by name, with its size.
 fn read_channels(path: &Path) -> (usize, usize, HashMap<String, Vec<f32>>) {
-    use exr::prelude::*;
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let size = image.layer_data.size;
-    let mut channels = HashMap::new();
-    for channel in &image.layer_data.channel_data.list {
-        let values: Vec<f32> = channel.sample_data.values_as_f32().collect();
-        channels.insert(channel.name.to_string(), values);
-    }
-    (size.0, size.1, channels)
+    let image =
+        exr::prelude::read_all_flat_layers_from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let layer = &image.layer_data[0];
+    let channels = layer.channel_data.list.iter();
+    let channels = channels.map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect())).collect();
+    (layer.size.0, layer.size.1, channels)
 }
 
 /// The film's channels: R, G, B and the AOV means, by name.
@@ -240,26 +230,15 @@ fn the_cli_writes_the_aov_channels_into_the_exr() {
     assert_eq!(written, film_channels(&film), "the file holds the film's means");
 }
 
-/// A scene's integrator wrapped in `moment` (unnamed: `_arg_0`).
+/// A scene file with its `<integrator>…</integrator>` wrapped in an
+/// (unnamed: `_arg_0`) `moment`.
 fn with_moment(scene: &Path) -> LoadedScene {
-    let loaded = load_file_unprepared(scene, &[]).unwrap_or_else(|e| panic!("{e}"));
-    let nested = vec![NestedIntegrator { name: "_arg_0".into(), integrator: loaded.integrator.clone() }];
-    let settings = IntegratorSettings::Moment(MomentIntegrator { nested });
-    let (integrator, _) = settings.prepare(&loaded.scene, &loaded.gl_lights).unwrap();
-    LoadedScene {
-        scene: loaded.scene,
-        integrator,
-        gl_lights: loaded.gl_lights,
-        spp: loaded.spp,
-        seed: loaded.seed,
-        sampler: loaded.sampler,
-        warnings: loaded.warnings,
-        source: loaded.source,
-        load_time: loaded.load_time,
-        bvh_time: loaded.bvh_time,
-        preprocess_time: loaded.preprocess_time,
-        world_offset: loaded.world_offset,
-    }
+    let text = std::fs::read_to_string(scene).unwrap();
+    let (start, end) = (text.find("<integrator").unwrap(), text.find("</integrator>").unwrap());
+    let end = end + "</integrator>".len();
+    let wrapped =
+        format!(r#"{}<integrator type="moment">{}</integrator>{}"#, &text[..start], &text[start..end], &text[end..]);
+    penumbra::loader::load_str(&wrapped, scene, &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The furnace (albedo-0.8 sphere in a uniform white environment) through

@@ -19,9 +19,9 @@
 //! | `prim_index` | I | index of the triangle hit in its mesh, as Mitsuba merges meshes (below); 0 for analytic shapes |
 //! | `shape_index` | I | 1 + the shape's index in Mitsuba's scene: the shapes that are not meshes in file order, then the meshes, those with the same BSDF and emitter merged into one; 0 for no hit |
 //!
-//! (`dp_du`, `dp_dv`, `duv_dx`, `duv_dy` are not supported. `rectangle` and
-//! `cube` are split into triangles along the other diagonal than Mitsuba's,
-//! so their `prim_index` differs; meshes from files agree.) Each nested
+//! (`dp_du`, `dp_dv`, `duv_dx`, `duv_dy` are not supported. penumbra splits
+//! a `rectangle` into triangles along the other diagonal than Mitsuba's, so
+//! its `prim_index` differs; meshes from files agree.) Each nested
 //! integrator `name` adds its image as `name.R/G/B` and an alpha `name.A`
 //! (1 where the ray hits a surface, or, for `path`, everywhere when the
 //! scene has a visible environment), its own AOVs as `name.<aov>`, and the
@@ -46,7 +46,7 @@ use crate::properties::{Props, SceneObject};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
-use super::{nested_integrators, Integrator, IntegratorSettings, NestedIntegrator};
+use super::{nested_integrators, AovEstimator, Integrator, IntegratorSettings, NestedIntegrator};
 
 /// The AOV types, with Mitsuba's names and channel suffixes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -179,9 +179,9 @@ pub struct PreparedAov {
     world_offset: DVec3,
 }
 
-impl PreparedAov {
+impl AovEstimator for PreparedAov {
     /// The channel names after R, G, B (see the module doc).
-    pub fn aov_names(&self) -> Vec<String> {
+    fn aov_names(&self) -> Vec<String> {
         let mut names = Vec::new();
         for n in &self.nested {
             names.extend(["R", "G", "B", "A"].map(|c| format!("{}.{c}", n.name)));
@@ -197,14 +197,7 @@ impl PreparedAov {
 
     /// One sample: the first nested integrator's radiance (black without
     /// one); `aovs` gets the channels of [`aov_names`](Self::aov_names).
-    pub fn sample<S: Sampler>(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
-        aovs: &mut [f32],
-    ) -> Rgb {
+    fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
         *rays += 1;
         let hit = scene.intersect(&ray);
         let (rgba, rest) = aovs.split_at_mut(4 * self.nested.len());
@@ -234,7 +227,9 @@ impl PreparedAov {
         }
         result
     }
+}
 
+impl PreparedAov {
     /// The channels of one AOV at the hit `si` of `ray`.
     fn write(&self, scene: &Scene, ray: &Ray, si: &SurfaceInteraction, kind: AovKind, out: &mut [f32]) {
         let vector = |out: &mut [f32], v: Vec3| out.copy_from_slice(&v.to_array());

@@ -46,6 +46,18 @@ pub trait RadianceEstimator {
     fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb;
 }
 
+/// The contract of the integrators that give extra film channels
+/// (arbitrary output variables, AOVs) beside the radiance: `moment`, `aov`.
+pub trait AovEstimator {
+    /// The channels a sample gives after R, G, B, named and ordered as
+    /// Mitsuba 3.9.1's film names them.
+    fn aov_names(&self) -> Vec<String>;
+
+    /// One sample, as [`RadianceEstimator::li`] (the R, G, B), that also
+    /// writes its [`aov_names`](Self::aov_names) channels into `aovs` (of that length).
+    fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb;
+}
+
 /// The Mitsuba plugin name of an [`IntegratorSettings`] or [`Integrator`]
 /// (their variants have the same names).
 macro_rules! plugin_name {
@@ -187,11 +199,11 @@ impl Integrator {
     pub fn name(&self) -> &'static str {
         plugin_name!(self)
     }
+}
 
-    /// The extra channels (arbitrary output variables) a sample gives after
-    /// R, G, B, named and ordered as Mitsuba 3.9.1's film names them; empty
-    /// for the integrators that give radiance only.
-    pub fn aov_names(&self) -> Vec<String> {
+impl AovEstimator for Integrator {
+    /// Empty for the integrators that give radiance only.
+    fn aov_names(&self) -> Vec<String> {
         match self {
             Integrator::Moment(i) => i.aov_names(),
             Integrator::Aov(i) => i.aov_names(),
@@ -199,16 +211,7 @@ impl Integrator {
         }
     }
 
-    /// One sample, as [`RadianceEstimator::li`], that also writes its
-    /// [`aov_names`](Self::aov_names) channels into `aovs` (of that length).
-    pub fn sample<S: Sampler>(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
-        aovs: &mut [f32],
-    ) -> Rgb {
+    fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
         match self {
             Integrator::Moment(i) => i.sample(scene, ray, sampler, rays, aovs),
             Integrator::Aov(i) => i.sample(scene, ray, sampler, rays, aovs),

@@ -30,7 +30,7 @@ use crate::properties::{Props, SceneObject};
 use crate::sampling::Sampler;
 use crate::scene::Scene;
 
-use super::{nested_integrators, Integrator, IntegratorSettings, NestedIntegrator};
+use super::{nested_integrators, AovEstimator, Integrator, IntegratorSettings, NestedIntegrator};
 
 /// `moment` as parsed.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -69,9 +69,9 @@ pub struct PreparedMoment {
     pub nested: Vec<NestedIntegrator<Integrator>>,
 }
 
-impl PreparedMoment {
+impl AovEstimator for PreparedMoment {
     /// The channel names after R, G, B (see the module doc).
-    pub fn aov_names(&self) -> Vec<String> {
+    fn aov_names(&self) -> Vec<String> {
         let mut means = Vec::new();
         for n in &self.nested {
             means.extend(n.integrator.aov_names().into_iter().map(|aov| format!("{}.{aov}", n.name)));
@@ -84,14 +84,7 @@ impl PreparedMoment {
 
     /// One sample of every nested integrator: the first one's radiance;
     /// `aovs` gets the channels of [`aov_names`](Self::aov_names).
-    pub fn sample<S: Sampler>(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
-        aovs: &mut [f32],
-    ) -> Rgb {
+    fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
         let (means, squares) = aovs.split_at_mut(aovs.len() / 2);
         let mut result = Rgb::ZERO;
         let mut offset = 0;

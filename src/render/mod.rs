@@ -20,7 +20,7 @@ pub mod session;
 
 use crate::diagnostic::Diagnostic;
 use crate::film::{Film, PixelStats, RgbImage};
-use crate::integrator::{Integrator, RadianceEstimator};
+use crate::integrator::{AovEstimator, Integrator, RadianceEstimator};
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
 use crate::scene::Scene;

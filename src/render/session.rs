@@ -29,7 +29,7 @@ use crate::film::{
     read_exr, read_state, write_exr, write_exr_with_channels, write_part, write_png, write_state, Film, PartInfo,
     PixelRect, RgbImage, SampleSet, StateKey,
 };
-use crate::integrator::{Integrator, IntegratorSettings};
+use crate::integrator::{AovEstimator, Integrator, IntegratorSettings};
 use crate::loader::LoadedScene;
 use crate::render::{
     check_reference_size, render_progressive, render_with, Checkpoint, Control, ConvergencePoint, PassStats, Progress,
