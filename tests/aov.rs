@@ -311,3 +311,17 @@ fn moment_channels_follow_a_nested_aov() {
     assert_eq!(names[8..], expected.map(|n| format!("m2_{n}")));
     assert!(matches!(loaded.integrator, Integrator::Moment(_)));
 }
+
+/// Parts and render states keep RGB statistics only: a session of an
+/// integrator with AOVs refuses to render a part or resume, naming why.
+#[test]
+fn aov_integrators_render_whole_images_only() {
+    use penumbra::render::session::{RenderSession, SessionOptions};
+    let options = SessionOptions { scene_file: repo(AOV_SCENE), samples: Some(0..2), ..Default::default() };
+    let error = RenderSession::new(aov_scene(), options).err().expect("a part is refused");
+    assert!(error.to_string().contains("'aov' integrator's extra channels are not kept in parts"), "{error}");
+    let whole = SessionOptions { scene_file: repo(AOV_SCENE), spp: Some(2), ..Default::default() };
+    let session = RenderSession::new(aov_scene(), whole).unwrap();
+    let outcome = session.run(None, &(), &std::sync::atomic::AtomicBool::new(false)).unwrap();
+    assert_eq!(outcome.film.aovs.names, aov_scene().integrator.aov_names());
+}
