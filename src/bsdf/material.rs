@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Diffuse, Phong};
+use super::{BsdfModel, BsdfSample, Diffuse, NullBsdf, Phong};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +32,8 @@ pub enum Bsdf {
     Diffuse(Diffuse),
     /// Modified Phong.
     Phong(Phong),
+    /// No interaction: rays pass straight through.
+    Null(NullBsdf),
 }
 
 macro_rules! dispatch {
@@ -39,6 +41,7 @@ macro_rules! dispatch {
         match $self {
             Bsdf::Diffuse($b) => $e,
             Bsdf::Phong($b) => $e,
+            Bsdf::Null($b) => $e,
         }
     };
 }
@@ -88,6 +91,7 @@ impl Bsdf {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
+            Bsdf::Null(_) => Rgb::ZERO,
         }
     }
 
@@ -101,7 +105,7 @@ impl Bsdf {
     /// The specular reflectance and exponent of a glossy lobe, if any.
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
-            Bsdf::Diffuse(_) => None,
+            Bsdf::Diffuse(_) | Bsdf::Null(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
         }
     }
@@ -245,6 +249,7 @@ impl MaterialTextures {
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
+            Bsdf::Null(_) => {}
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

@@ -23,15 +23,21 @@
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
+pub mod blendbsdf;
 pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
+pub mod mask;
 pub mod material;
+pub mod mix;
+pub mod null;
 pub mod phong;
 pub mod twosided;
 
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
+pub use mix::{MaterialMix, MixWeight};
+pub use null::NullBsdf;
 pub use phong::Phong;
 pub use twosided::check_twosided_nesting;
 

@@ -225,7 +225,9 @@ impl PreparedOpenGl {
 
     /// The color of the hit `si` seen from `eye`.
     pub fn shade_hit(&self, scene: &Scene, si: &SurfaceInteraction, eye: Vec3, rays: &mut u64) -> Rgb {
-        let mut material = GlMaterial::from_material(&scene.material_at(si));
+        // The local model is deterministic: a mix takes the part u = ½ chooses
+        // (a mask is an alpha test at opacity ½, a blend its heavier part).
+        let mut material = GlMaterial::from_material(&scene.material_at(si, 0.5));
         if !self.settings.hide_emitters {
             if let Some((le, _)) = scene.surface_emission(si) {
                 material.emission = le;

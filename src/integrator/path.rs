@@ -152,7 +152,10 @@ impl RadianceEstimator for PathIntegrator {
         let mut previous: Option<(glam::Vec3, f32)> = None;
         let mut depth: u32 = 0;
         let has_emitters = scene.emitter_count() > 0;
+        let has_mixes = scene.has_material_mixes();
         loop {
+            // The choice within a mix of materials (only scenes with mixes draw it).
+            let u_mix = if has_mixes { sampler.next_1d() } else { 0.0 };
             // This vertex's random numbers, drawn before its ray is traced
             // (none when max_depth ends the path here): they do not depend on
             // the hit, so the CPU overlaps the sampler's dependency chains
@@ -201,7 +204,7 @@ impl RadianceEstimator for PathIntegrator {
                 }
             }
 
-            let material = scene.material_at(&si);
+            let material = scene.material_at(&si, u_mix);
             if depth + 1 >= self.max_depth {
                 if self.ambient != Rgb::ZERO {
                     radiance += throughput * material.ambient * self.ambient;

@@ -237,7 +237,8 @@ impl PreparedRadiosity {
         if depth < 2 {
             return radiance;
         }
-        let material = scene.material_at(si);
+        let u_mix = if scene.has_material_mixes() { sampler.next_1d() } else { 0.0 };
+        let material = scene.material_at(si, u_mix);
         let wi = si.shading.to_local(si.wi);
         // Direct light: light sampling, MIS-weighted (the path tracer's first bounce).
         if scene.emitter_count() > 0 {

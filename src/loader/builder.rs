@@ -14,7 +14,9 @@ use std::time::{Duration, Instant};
 use glam::{DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
-use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
+use crate::bsdf::{
+    blendbsdf, check_twosided_nesting, mask, Bsdf, Diffuse, Material, MaterialMix, MaterialTextures, NullBsdf, Phong,
+};
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::HdrFilm;
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
@@ -112,7 +114,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
-const BSDFS: &str = "diffuse, phong, twosided";
+const BSDFS: &str = "diffuse, phong, twosided, null, mask, blendbsdf";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -131,6 +133,10 @@ struct Builder {
     materials: Vec<Material>,
     /// Parallel to `materials`.
     material_textures: Vec<Option<MaterialTextures>>,
+    /// Parallel to `materials`: the mixes (`mask`, `blendbsdf`).
+    material_mixes: Vec<Option<MaterialMix>>,
+    /// The shared null material of masks.
+    null_material: Option<u32>,
     material_cache: HashMap<*const SceneObject, u32>,
     textures: Vec<Texture>,
     texture_cache: HashMap<*const SceneObject, u32>,
@@ -151,6 +157,8 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         offset: DVec3::ZERO,
         materials: Vec::new(),
         material_textures: Vec::new(),
+        material_mixes: Vec::new(),
+        null_material: None,
         material_cache: HashMap::new(),
         textures: Vec::new(),
         texture_cache: HashMap::new(),
@@ -235,10 +243,13 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
     // Only scenes with a textured material pay for uvs and lookups.
     let material_textures =
         if builder.material_textures.iter().any(|t| t.is_some()) { builder.material_textures } else { Vec::new() };
+    let material_mixes =
+        if builder.material_mixes.iter().any(|m| m.is_some()) { builder.material_mixes } else { Vec::new() };
     let scene = Scene {
         shapes: builder.shapes,
         materials: builder.materials,
         material_textures,
+        material_mixes,
         textures: builder.textures,
         emitters: builder.emitters,
         environment: builder.environment,
@@ -390,6 +401,11 @@ impl Builder {
         if let Some(&index) = self.material_cache.get(&key) {
             return Ok(index);
         }
+        if obj.plugin_type == "mask" || obj.plugin_type == "blendbsdf" {
+            let index = self.material_mix(obj)?;
+            self.material_cache.insert(key, index);
+            return Ok(index);
+        }
         let (material, textures) = if obj.plugin_type == "twosided" {
             let props = Props::new(obj);
             let nested = props.children("bsdf");
@@ -401,11 +417,52 @@ impl Builder {
         } else {
             self.bsdf_model(obj, false)?
         };
-        let index = self.materials.len() as u32;
-        self.materials.push(material);
-        self.material_textures.push((textures != MaterialTextures::default()).then_some(textures));
+        let index = self.push_material(material, textures, None);
         self.material_cache.insert(key, index);
         Ok(index)
+    }
+
+    /// Adds a material, keeping the tables parallel to `materials` aligned.
+    fn push_material(&mut self, material: Material, textures: MaterialTextures, mix: Option<MaterialMix>) -> u32 {
+        self.materials.push(material);
+        self.material_textures.push((textures != MaterialTextures::default()).then_some(textures));
+        self.material_mixes.push(mix);
+        self.materials.len() as u32 - 1
+    }
+
+    /// A `mask` or `blendbsdf`: its nested materials, then the mix of them.
+    /// Its own entry in `materials` is what the deterministic views
+    /// (`opengl`, radiosity) use: the part u = ½ chooses at the weight's mean.
+    fn material_mix(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
+        let props = Props::new(obj);
+        let mut nested = Vec::new();
+        for child in props.children("bsdf") {
+            nested.push(self.material(child)?);
+        }
+        let null = if obj.plugin_type == "mask" { Some(self.null_material()) } else { None };
+        let mut params = PluginContext { obj, props: &props, builder: self };
+        let mix = match null {
+            Some(null) => mask::from_props(&mut params, &nested, null)?,
+            None => blendbsdf::from_props(&mut params, &nested)?,
+        };
+        props.finish()?;
+        let mean_weight = match mix.weight {
+            crate::bsdf::MixWeight::Constant(w) => w,
+            crate::bsdf::MixWeight::Texture(t) => crate::math::luminance(self.textures[t as usize].mean()),
+        };
+        let shown = if 0.5 < mean_weight { mix.second } else { mix.first };
+        let stand_in = self.materials[shown as usize];
+        Ok(self.push_material(stand_in, MaterialTextures::default(), Some(mix)))
+    }
+
+    /// The shared `null` material of masks.
+    fn null_material(&mut self) -> u32 {
+        if let Some(index) = self.null_material {
+            return index;
+        }
+        let index = self.push_material(Material::new(Bsdf::Null(NullBsdf), false), MaterialTextures::default(), None);
+        self.null_material = Some(index);
+        index
     }
 
     /// A BSDF plugin (the table from names to `from_props`) as a shape wears
@@ -417,6 +474,7 @@ impl Builder {
         let bsdf: Bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
+            "null" => Bsdf::Null(NullBsdf),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
         let material = Material::from_props(&mut params, bsdf, two_sided, &mut textures)?;
@@ -468,15 +526,15 @@ impl Builder {
     /// reflectance 0.5, or reflectance 0 (black) when the shape carries an
     /// emitter, so that a light's own surface reflects nothing.
     fn default_material(&mut self, emitting: bool) -> u32 {
-        let (slot, reflectance) = if emitting {
-            (&mut self.default_material[1], Rgb::ZERO)
-        } else {
-            (&mut self.default_material[0], Diffuse::default().reflectance)
-        };
-        *slot.get_or_insert_with(|| {
-            self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false));
-            self.materials.len() as u32 - 1
-        })
+        let slot = usize::from(emitting);
+        if let Some(index) = self.default_material[slot] {
+            return index;
+        }
+        let reflectance = if emitting { Rgb::ZERO } else { Diffuse::default().reflectance };
+        let material = Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false);
+        let index = self.push_material(material, MaterialTextures::default(), None);
+        self.default_material[slot] = Some(index);
+        index
     }
 
     fn shape(&mut self, obj: &Arc<SceneObject>) -> Result<()> {

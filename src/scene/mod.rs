@@ -8,7 +8,7 @@ pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera, PerspectiveSensor};
 use glam::{Vec2, Vec3};
 
 use crate::accel::{Accel, Hit};
-use crate::bsdf::{Material, MaterialTextures};
+use crate::bsdf::{Material, MaterialMix, MaterialTextures};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
 use crate::light::{Emitter, EmitterHit, EmitterModel, EmitterSample};
 use crate::math::{Frame, Ray, Rgb};
@@ -24,6 +24,11 @@ pub struct Scene {
     /// **empty** when no material is textured, so such scenes do no uv or
     /// texture work at all (one scene-constant branch per hit).
     pub material_textures: Vec<Option<MaterialTextures>>,
+    /// The mixes of materials (`mask`, `blendbsdf`, see [`crate::bsdf::mix`]),
+    /// indexed like `materials`: `Some` where a material is a mix of others;
+    /// **empty** when the scene has none, so such scenes draw no number and
+    /// do no work for them.
+    pub material_mixes: Vec<Option<MaterialMix>>,
     /// Textures, indexed by [`MaterialTextures`].
     pub textures: Vec<Texture>,
     /// All emitters.
@@ -207,12 +212,24 @@ impl Scene {
         }
     }
 
+    /// True when some material is a mix of others: integrators then draw a
+    /// uniform number per hit for [`Self::material_at`].
+    #[inline]
+    pub fn has_material_mixes(&self) -> bool {
+        !self.material_mixes.is_empty()
+    }
+
     /// The material at a hit, with any textures looked up: a plain constant
     /// material by value. Without textured materials in the scene this is
-    /// one copy and no uv work.
+    /// one copy and no uv work. Where the shape's material is a mix, the
+    /// uniform number `u_mix` chooses one of its parts
+    /// ([`crate::bsdf::mix`]); scenes without mixes ignore it.
     #[inline]
-    pub fn material_at(&self, si: &SurfaceInteraction) -> Material {
-        let index = self.shapes[si.shape as usize].material as usize;
+    pub fn material_at(&self, si: &SurfaceInteraction, u_mix: f32) -> Material {
+        let mut index = self.shapes[si.shape as usize].material as usize;
+        if self.has_material_mixes() {
+            index = self.choose_material(index, si, u_mix);
+        }
         let base = &self.materials[index];
         if self.material_textures.is_empty() {
             return *base;
@@ -221,6 +238,18 @@ impl Scene {
             None => *base,
             Some(textures) => textures.resolve(base, self.uv(si), &self.textures),
         }
+    }
+
+    /// The part of material `index` that `u` chooses at `si`, through nested
+    /// mixes (each rescales `u` for the next).
+    fn choose_material(&self, mut index: usize, si: &SurfaceInteraction, mut u: f32) -> usize {
+        while let Some(mix) = &self.material_mixes[index] {
+            let uv = if mix.weight.is_textured() { self.uv(si) } else { Vec2::ZERO };
+            let (chosen, rescaled) = mix.choose(u, uv, &self.textures);
+            index = chosen as usize;
+            u = rescaled;
+        }
+        index
     }
 
     /// Mitsuba's texture coordinates of a hit: interpolated vertex uvs of a
