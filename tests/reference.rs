@@ -25,6 +25,7 @@
 //! | teapot-museum  | 3.16, 4.11           | 0.836–1.081   | 3.57          | 0 / 50 (2026-12-14, bilinear envmap density; critical 4.87) |
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
 //! | light-without-bsdf | 1.24, 1.95 | 0.137–0.295 | 2.25 | 0 / 50 (2026-12-17, critical 4.60; var(z) ≈ 0.2 by design, see `z_variance_range`) |
+//! | mask-blend     | 2.22, 3.39           | 0.309–1.208   | 2.24          | 0 / 50 (2026-12-18, critical 4.39; var(z) from 0.2, see `z_variance_range`) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
@@ -76,6 +77,11 @@ fn block_threshold(reference: &str, sidak_critical: f64) -> f64 {
 fn z_variance_range(reference: &str) -> (f64, f64) {
     match reference {
         "light-without-bsdf" => (0.0, Z_VARIANCE_RANGE.1),
+        // 96×72 pixels give 30 blocks × 3 channels, so var(z) itself is
+        // noisy, and penumbra shades a mix with one of its parts per hit
+        // (src/bsdf/mix.rs) where Mitsuba evaluates both: more noise on the
+        // blended sphere and the masks, smaller z's there.
+        "mask-blend" => (0.2, Z_VARIANCE_RANGE.1),
         _ => Z_VARIANCE_RANGE,
     }
 }
@@ -309,6 +315,20 @@ fn ldsampler_matches_mitsuba() {
     assert!(biased.iter().all(|z| *z > IMAGE_Z_MAX), "a 2% bias must fail: {biased:?}");
 }
 
+/// The opacity texture of scenes/mask-blend.xml, relative to ../shared/scenes.
+const MASK_TEXTURE: &str = "../mitsuba-gallery/common/textures/leaf_mask.png";
+
+#[test]
+fn mask_blend_matches_mitsuba() {
+    // mask (opacity from Mitsuba's leaf_mask.png, and a constant one), a
+    // blendbsdf with a checkerboard weight, and a null pane, under an area
+    // light with full global illumination (the project's scene).
+    if shared_scene(MASK_TEXTURE).is_none() {
+        return;
+    }
+    assert_matches("mask-blend", &check(&project_scene("mask-blend.xml"), "mask-blend", 64, 1, 1.0));
+}
+
 /// Offline calibration of the thresholds over 50 seeds (not run in CI).
 #[test]
 #[ignore]
@@ -319,6 +339,9 @@ fn calibrate() {
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));
+    }
+    if shared_scene(MASK_TEXTURE).is_some() {
+        scenes.push((project_scene("mask-blend.xml"), "mask-blend"));
     }
     for (file, name) in [
         ("cornell-lights.xml", "cornell-lights"),

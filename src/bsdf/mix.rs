@@ -28,11 +28,11 @@
 use glam::Vec2;
 
 use crate::diagnostic::Result;
-use crate::math::luminance;
 use crate::params::PluginParams;
 use crate::texture::Texture;
 
-/// The weight w of a mix: a constant, or a texture whose luminance is w.
+/// The weight w of a mix: a constant, or a texture's scalar value
+/// ([`Texture::eval_1`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MixWeight {
     /// A constant in [0, 1].
@@ -66,7 +66,7 @@ impl MixWeight {
     pub fn at(&self, uv: Vec2, textures: &[Texture]) -> f32 {
         match *self {
             MixWeight::Constant(w) => w,
-            MixWeight::Texture(t) => luminance(textures[t as usize].eval(uv)).clamp(0.0, 1.0),
+            MixWeight::Texture(t) => textures[t as usize].eval_1(uv).clamp(0.0, 1.0),
         }
     }
 

@@ -3,6 +3,13 @@
 //! (f_v > ½), else `color1` — so the unit square holds 2×2 squares, `color0`
 //! at the bottom-left (u, v < ½) and top-right.
 //!
+//! As a scalar ([`Checkerboard::eval_1`]: a mask's opacity, a blend weight,
+//! a roughness) Mitsuba 3.9.1 swaps the two colours: its `eval_1` gives
+//! `color0` where (f_u > ½) differs from (f_v > ½) (src/textures/
+//! checkerboard.cpp tests `mask.x() != mask.y()` there and `==` in `eval`;
+//! measured: at uv = (0.25, 0.25) `eval` gives color0, `eval_1` color1).
+//! penumbra does the same, so Mitsuba's scenes render as in Mitsuba.
+//!
 //! | Parameter | Type        | Default  | Meaning                  |
 //! |-----------|-------------|----------|--------------------------|
 //! | `color0`  | rgb / float | 0.4      | first color              |
@@ -15,7 +22,7 @@ use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::params::PluginParams;
 
-use super::UvTransform;
+use super::{scalar_of, UvTransform};
 
 /// A checkerboard.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +52,15 @@ impl Checkerboard {
         Ok(Self { color0, color1, to_uv })
     }
 
+    /// The scalar value at `uv`, as Mitsuba 3.9.1's `eval_1` gives it: the
+    /// luminance of the colour of the *other* parity (module docs).
+    #[inline]
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        let p = self.to_uv.apply(uv);
+        let f = p - p.floor();
+        scalar_of(if (f.x > 0.5) == (f.y > 0.5) { self.color1 } else { self.color0 })
+    }
+
     /// The value at `uv`.
     #[inline]
     pub fn eval(&self, uv: Vec2) -> Rgb {
@@ -62,6 +78,22 @@ impl Checkerboard {
 mod tests {
     use super::*;
     use crate::params::TestParams;
+
+    /// Mitsuba 3.9.1 (scalar_rgb), checkerboard color0 = 0.9, color1 = 0.15,
+    /// to_uv = scale(8, 4): at uv (0.03, 0.05) `eval` gives 0.9 and `eval_1`
+    /// 0.15; at (0.1, 0.05), (0.03, 0.2) and (0.6, 0.1) `eval` 0.15 and
+    /// `eval_1` 0.9.
+    #[test]
+    fn scalar_lookup_swaps_colours_as_mitsuba() {
+        let mut params = TestParams::default();
+        params.colors = vec![("color0", Rgb::splat(0.9)), ("color1", Rgb::splat(0.15))];
+        let mut c = Checkerboard::from_props(&params).unwrap();
+        c.to_uv = UvTransform { rows: [[8.0, 0.0, 0.0], [0.0, 4.0, 0.0]] };
+        assert_eq!((c.eval(Vec2::new(0.03, 0.05)).x, c.eval_1(Vec2::new(0.03, 0.05))), (0.9, 0.15));
+        for uv in [Vec2::new(0.1, 0.05), Vec2::new(0.03, 0.2), Vec2::new(0.6, 0.1)] {
+            assert_eq!((c.eval(uv).x, c.eval_1(uv)), (0.15, 0.9), "{uv}");
+        }
+    }
 
     #[test]
     fn from_props_defaults_and_colors() {

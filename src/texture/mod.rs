@@ -59,6 +59,17 @@ impl Default for UvTransform {
     }
 }
 
+/// A colour as a scalar: a grey value exactly, else its luminance (Mitsuba's
+/// `eval_1` of a one-channel texture and of a three-channel one).
+#[inline]
+pub(crate) fn scalar_of(c: Rgb) -> f32 {
+    if c.x == c.y && c.y == c.z {
+        c.x
+    } else {
+        crate::math::luminance(c)
+    }
+}
+
 /// The closed set of textures.
 #[derive(Clone, Debug)]
 pub enum Texture {
@@ -75,6 +86,18 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.eval(uv),
             Texture::Checkerboard(t) => t.eval(uv),
+        }
+    }
+
+    /// The texture as a scalar at `uv`, as Mitsuba's `eval_1` gives it to
+    /// scalar parameters (a mask's opacity, a blend weight, a roughness): a
+    /// grey value as it is, a colour's luminance; a checkerboard swaps its
+    /// colours there, as Mitsuba 3.9.1 does ([`Checkerboard::eval_1`]).
+    #[inline]
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        match self {
+            Texture::Bitmap(t) => scalar_of(t.eval(uv)),
+            Texture::Checkerboard(t) => t.eval_1(uv),
         }
     }
 
