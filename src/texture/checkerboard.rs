@@ -85,8 +85,10 @@ mod tests {
     /// `eval_1` 0.9.
     #[test]
     fn scalar_lookup_swaps_colours_as_mitsuba() {
-        let mut params = TestParams::default();
-        params.colors = vec![("color0", Rgb::splat(0.9)), ("color1", Rgb::splat(0.15))];
+        let params = TestParams {
+            colors: vec![("color0", Rgb::splat(0.9)), ("color1", Rgb::splat(0.15))],
+            ..Default::default()
+        };
         let mut c = Checkerboard::from_props(&params).unwrap();
         c.to_uv = UvTransform { rows: [[8.0, 0.0, 0.0], [0.0, 4.0, 0.0]] };
         assert_eq!((c.eval(Vec2::new(0.03, 0.05)).x, c.eval_1(Vec2::new(0.03, 0.05))), (0.9, 0.15));
