@@ -1,12 +1,14 @@
 //! Triangle meshes in world space, with area sampling for emissive meshes,
-//! and Mitsuba's mesh shapes: `obj` and `ply` (a mesh file), `rectangle`
+//! and Mitsuba's mesh shapes: `obj`, `ply` and `serialized` (a mesh file:
+//! [`crate::io::serialized`] for Mitsuba's compressed format), `rectangle`
 //! (the square [−1, 1]² at z = 0, normal +z) and `cube` ([−1, 1]³, normals
 //! outward), each placed by `to_world` (moved to render space by the loader).
 //!
 //! | Parameter         | Type      | Default  | Meaning                                          |
 //! |-------------------|-----------|----------|--------------------------------------------------|
-//! | `filename`        | string    | —        | `obj`, `ply`: the mesh file (required)           |
-//! | `face_normals`    | boolean   | false    | `obj`, `ply`: flat shading (ignore or skip vertex normals) |
+//! | `filename`        | string    | —        | `obj`, `ply`, `serialized`: the mesh file (required) |
+//! | `shape_index`     | integer   | 0        | `serialized` only: which mesh of the file (from 0) |
+//! | `face_normals`    | boolean   | false    | `obj`, `ply`, `serialized`: flat shading (ignore or skip vertex normals) |
 //! | `flip_tex_coords` | boolean   | true     | `obj` only: v ↦ 1 − v, Mitsuba's default         |
 //! | `flip_normals`    | boolean   | false    | normals point the other way (geometric and shading) |
 //! | `to_world`        | transform | identity | object → world                                   |
@@ -23,6 +25,7 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::builtin_mesh::{compute_vertex_normals, cube, rectangle};
 use crate::io::obj::load_obj;
 use crate::io::ply::load_ply;
+use crate::io::serialized::SerializedFile;
 use crate::io::MeshData;
 use crate::properties::Props;
 use crate::properties::SceneObject;
@@ -35,12 +38,15 @@ use super::{area_to_solid_angle, EmitterPoint};
 
 /// Memory while loading and rendering a mesh, per byte of its file (a binary
 /// PLY spends ~25 bytes per triangle on disk and ~200 in memory: positions,
-/// normals, indices, BVH nodes and the BVH-ordered copy).
+/// normals, indices, BVH nodes and the BVH-ordered copy); of a `serialized`
+/// mesh, per byte of its decompressed data.
 const MESH_BYTES_PER_FILE_BYTE: u64 = 8;
 /// `face_normals`' default.
 const DEFAULT_FACE_NORMALS: bool = false;
 /// `flip_tex_coords`' default (`obj`).
 const DEFAULT_FLIP_TEX_COORDS: bool = true;
+/// `shape_index`'s default (`serialized`).
+const DEFAULT_SHAPE_INDEX: i64 = 0;
 
 /// An indexed triangle mesh in world coordinates. Degenerate triangles have
 /// been removed by the scene builder, so every triangle has positive area.
@@ -66,7 +72,7 @@ pub struct TriangleMesh {
 }
 
 impl TriangleMesh {
-    /// The `obj`, `ply`, `rectangle` or `cube` shape (`object.plugin_type`);
+    /// The `obj`, `ply`, `serialized`, `rectangle` or `cube` shape (`object.plugin_type`);
     /// `to_world` is in render space. None (with a warning) when no valid
     /// triangle is left.
     pub fn from_props(
@@ -87,7 +93,7 @@ impl TriangleMesh {
         Self::from_mesh_data(props, data, to_world, face_normals, compute_normals, flip_normals, warnings)
     }
 
-    /// The mesh data of an `obj` or `ply` shape and its `face_normals`.
+    /// The mesh data of an `obj`, `ply` or `serialized` shape and its `face_normals`.
     fn read_file(props: &Props, object: &SceneObject) -> Result<(MeshData, bool)> {
         let is_obj = object.plugin_type == "obj";
         let filename = props
@@ -103,9 +109,23 @@ impl TriangleMesh {
         })?;
         let file_bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         props.check_memory(&format!("mesh '{filename}'"), file_bytes * MESH_BYTES_PER_FILE_BYTE)?;
-        let mut data = if is_obj { load_obj(&path) } else { load_ply(&path) }.map_err(|e| {
+        let in_shape = |e: Diagnostic| {
             Diagnostic::new(format!("{}: {e}", props.describe())).with_location(object.location.clone())
-        })?;
+        };
+        let mut data = match object.plugin_type.as_str() {
+            "obj" => load_obj(&path),
+            "serialized" => {
+                let index = props.integer_in("shape_index", DEFAULT_SHAPE_INDEX, 0, u32::MAX as i64)? as u32;
+                let file = SerializedFile::open(&path, index).map_err(in_shape)?;
+                props.check_memory(
+                    &format!("mesh {index} of '{filename}'"),
+                    file.payload_bytes().saturating_mul(MESH_BYTES_PER_FILE_BYTE),
+                )?;
+                file.read()
+            }
+            _ => load_ply(&path),
+        }
+        .map_err(in_shape)?;
         // load_obj already flips v as Mitsuba's default does
         // (checked against Mitsuba: tests/data/mitsuba-probes.txt);
         // `flip_tex_coords = false` undoes it.

@@ -1,7 +1,7 @@
 //! Files in and out, in one place: meshes ([`ply`] read and written,
-//! [`obj`] read, into [`MeshData`]), texture images ([`image`]) and the one
-//! atomic file writer every writer of the library uses
-//! ([`write_atomically`]).
+//! [`obj`] and Mitsuba's [`serialized`] read, into [`MeshData`]), texture
+//! images ([`image`]) and the one atomic file writer every writer of the
+//! library uses ([`write_atomically`]).
 //!
 //! This layer sits low: it uses only `math` and `diagnostic`, and knows
 //! nothing of scenes; the loader, the film and radiosity call it. (The
@@ -13,6 +13,7 @@ pub mod image;
 pub(crate) mod mesh;
 pub mod obj;
 pub mod ply;
+pub mod serialized;
 
 pub use atomic::write_atomically;
 pub use mesh::MeshData;

@@ -29,6 +29,7 @@ use crate::sampling::{SamplerKind, SamplerSettings};
 use crate::scene::{PerspectiveCamera, PerspectiveSensor, Scene};
 use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
 
+use super::instance::{shapegroup_members, Instance};
 use super::xml::{self, SceneObject};
 use crate::properties::{describe, Props};
 
@@ -111,7 +112,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
 }
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
-const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
+const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shapegroup, instance";
 const BSDFS: &str = "diffuse, phong, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
@@ -479,13 +480,41 @@ impl Builder {
         })
     }
 
+    /// A `<shape>`: a `shapegroup` is only checked (its instances draw it),
+    /// an `instance` adds copies of its group's shapes (see
+    /// [`super::instance`]), any other shape is built.
     fn shape(&mut self, obj: &Arc<SceneObject>) -> Result<()> {
+        match obj.plugin_type.as_str() {
+            "shapegroup" => {
+                let props = Props::new(obj);
+                shapegroup_members(&props, obj)?;
+                props.finish()
+            }
+            "instance" => {
+                let props = Props::new(obj);
+                let instance = Instance::from_props(&props, obj)?;
+                props.finish()?;
+                let group = Props::new(instance.group);
+                for member in shapegroup_members(&group, instance.group)? {
+                    self.placed_shape(member, Some(instance.to_world))?;
+                }
+                group.finish()
+            }
+            _ => self.placed_shape(obj, None),
+        }
+    }
+
+    /// A shape plugin (the table from names to `from_props`), its
+    /// `to_world` preceded by `parent` (an instance's; without one the
+    /// matrix is used as given, not multiplied by the identity).
+    fn placed_shape(&mut self, obj: &Arc<SceneObject>, parent: Option<DMat4>) -> Result<()> {
         let props = Props::new(obj);
-        let to_world = self.to_render(props.transform("to_world")?);
+        let own = props.transform("to_world")?;
+        let to_world = self.to_render(parent.map_or(own, |p| p * own));
         let flip_normals = props.boolean("flip_normals", false)?;
         let warnings = &mut self.warnings;
         let geometry = match obj.plugin_type.as_str() {
-            "obj" | "ply" | "rectangle" | "cube" => {
+            "obj" | "ply" | "serialized" | "rectangle" | "cube" => {
                 TriangleMesh::from_props(&props, obj, to_world, flip_normals, warnings)?.map(ShapeGeometry::Mesh)
             }
             "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),

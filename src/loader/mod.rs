@@ -7,6 +7,7 @@
 //! meshes, and light sampling is skipped when there is nothing to sample.
 
 mod builder;
+mod instance;
 pub mod xml;
 
 pub use crate::sampling::SamplerKind;
