@@ -36,7 +36,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{load, project_scene, shared_scene};
+use common::{load, project_scene, shared_dir, shared_scene};
 use penumbra::loader::{load_str, LoadedScene};
 use penumbra::render::{render, render_with};
 use penumbra::sampling::SamplerKind;
@@ -90,8 +90,22 @@ fn test_spp(reference: &str) -> u32 {
     }
 }
 
+/// The `-D` definitions a scene's test render needs.
+fn scene_defines(reference: &str) -> Vec<(&'static str, String)> {
+    match (reference, shared_dir()) {
+        // The gallery's meshes, wherever ../shared is (the scene's default
+        // path assumes the checkout's layout).
+        ("matpreview-serialized", Some(shared)) => {
+            vec![("meshes", shared.join("mitsuba-gallery/common/meshes").display().to_string())]
+        }
+        _ => Vec::new(),
+    }
+}
+
 fn check(scene: &Path, reference: &str, spp: u32, seed: u64, light_scale: f32) -> Check {
-    check_loaded(load(scene, &[]), reference, spp, seed, light_scale)
+    let defines = scene_defines(reference);
+    let pairs: Vec<(&str, &str)> = defines.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    check_loaded(load(scene, &pairs), reference, spp, seed, light_scale)
 }
 
 fn check_loaded(mut loaded: LoadedScene, reference: &str, spp: u32, seed: u64, light_scale: f32) -> Check {
@@ -196,6 +210,18 @@ fn textured_plane_matches_mitsuba() {
     }
     eprintln!("textured-plane: {exact} noise-free lit pixels agree with Mitsuba to {worst:.1e} relative");
     assert!(exact > 500, "{exact}");
+}
+
+#[test]
+fn matpreview_serialized_matches_mitsuba() {
+    // Mitsuba's serialized meshes (the gallery's matpreview.serialized,
+    // meshes 0, 1 and 2, vertex normals from the file) and a shapegroup
+    // instanced twice, diffuse, under a constant environment and a sphere light.
+    if shared_scene("../mitsuba-gallery/common/meshes/matpreview.serialized").is_none() {
+        return;
+    }
+    let scene = project_scene("matpreview-serialized.xml");
+    assert_matches("matpreview-serialized", &check(&scene, "matpreview-serialized", 64, 1, 1.0));
 }
 
 /// Mitsuba gives a shape with an emitter and no BSDF a black diffuse BSDF
@@ -319,6 +345,9 @@ fn calibrate() {
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));
+    }
+    if shared_scene("../mitsuba-gallery/common/meshes/matpreview.serialized").is_some() {
+        scenes.push((project_scene("matpreview-serialized.xml"), "matpreview-serialized"));
     }
     for (file, name) in [
         ("cornell-lights.xml", "cornell-lights"),

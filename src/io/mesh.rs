@@ -89,9 +89,15 @@ pub(crate) fn area(mesh: &MeshData) -> f32 {
 /// layout), else `/work/shared/meshes`; `None` (with a note) if neither.
 #[cfg(test)]
 pub(crate) fn shared_mesh(name: &str) -> Option<std::path::PathBuf> {
-    let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes");
-    let dir = if beside.is_dir() { beside } else { std::path::PathBuf::from("/work/shared/meshes") };
-    let path = dir.join(name);
+    shared_file(&format!("meshes/{name}"))
+}
+
+/// A shared test file, `relative` to `../shared` beside the crate, else to
+/// `/work/shared`; `None` (with a note) if neither has it.
+#[cfg(test)]
+pub(crate) fn shared_file(relative: &str) -> Option<std::path::PathBuf> {
+    let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared").join(relative);
+    let path = if beside.exists() { beside } else { Path::new("/work/shared").join(relative) };
     if path.is_file() {
         Some(path)
     } else {

@@ -211,7 +211,7 @@ impl SerializedFile {
 
     /// An error about this mesh of the file.
     fn error(&self, message: impl AsRef<str>) -> Diagnostic {
-        at_file(&self.path, format!("mesh {} (shape_index): {}", self.shape_index, message.as_ref()))
+        at_file(&self.path, format!("shape_index {}: {}", self.shape_index, message.as_ref()))
     }
 }
 
@@ -277,12 +277,15 @@ fn mesh_offset(bytes: &[u8], version: u16, shape_index: u32, path: &Path) -> Res
     let offset = usize::try_from(offset).ok().filter(|&o| o < len - 4 - table).ok_or_else(|| {
         at_file(
             path,
-            format!("mesh {shape_index} (shape_index): its offset {offset} lies outside the file ({len} bytes)"),
+            format!("shape_index {shape_index}: the offset of its mesh, {offset}, lies outside the file ({len} bytes)"),
         )
     })?;
     let mesh_version = check_header(bytes, offset, path)?;
     if mesh_version != version {
-        return Err(at_file(path, format!("mesh {shape_index} has version {mesh_version}, the file {version}")));
+        return Err(at_file(
+            path,
+            format!("shape_index {shape_index}: the mesh has version {mesh_version}, the file {version}"),
+        ));
     }
     Ok(offset)
 }
@@ -387,7 +390,7 @@ impl MeshStream<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::mesh::{assert_err, fuzz};
+    use crate::io::mesh::{assert_err, fuzz, shared_file};
     use flate2::write::ZlibEncoder;
     use std::io::Write;
 
@@ -640,15 +643,12 @@ mod tests {
     /// 'serialized', 'filename': ..., 'shape_index': k})`, `s.vertex_count()`,
     /// `s.face_count()`, `s.bbox()` and `mi.traverse(s)['vertex_positions' |
     /// 'vertex_normals' | 'vertex_texcoords' | 'faces']` (normals as Mitsuba
-    /// stores them: normalized).
+    /// stores them: normalized). The values are Python's printout of
+    /// Mitsuba's `f32`s (17 digits), which parse back to the same `f32`s.
     #[test]
+    #[allow(clippy::excessive_precision)]
     fn matpreview_matches_mitsuba() {
-        let path =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mitsuba-gallery/common/meshes/matpreview.serialized");
-        if !path.is_file() {
-            println!("note: skipping, {} is not available", path.display());
-            return;
-        }
+        let Some(path) = shared_file("mitsuba-gallery/common/meshes/matpreview.serialized") else { return };
         type Vertex = (usize, [f32; 3], [f32; 3], [f32; 2]);
         struct Expected {
             vertices: usize,
