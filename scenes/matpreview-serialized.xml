@@ -24,8 +24,8 @@
             <integer name="sample_count" value="$spp"/>
         </sampler>
         <film type="hdrfilm">
-            <integer name="width" value="96"/>
-            <integer name="height" value="72"/>
+            <integer name="width" value="128"/>
+            <integer name="height" value="96"/>
             <rfilter type="box"/>
         </film>
     </sensor>

@@ -25,6 +25,7 @@
 //! | teapot-museum  | 3.16, 4.11           | 0.836–1.081   | 3.57          | 0 / 50 (2026-12-14, bilinear envmap density; critical 4.87) |
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
 //! | light-without-bsdf | 1.24, 1.95 | 0.137–0.295 | 2.25 | 0 / 50 (2026-12-17, critical 4.60; var(z) ≈ 0.2 by design, see `z_variance_range`) |
+//! | matpreview-serialized | 2.55, 3.48 | 0.592–1.241 | 2.97 | 1 / 50 var(z) = 0.592 (2026-12-18, critical 4.50; 144 z's; seed 1: 3.50, var(z) 1.353) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
