@@ -26,6 +26,7 @@
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
 //! | light-without-bsdf | 1.24, 1.95 | 0.137–0.295 | 2.25 | 0 / 50 (2026-12-17, critical 4.60; var(z) ≈ 0.2 by design, see `z_variance_range`) |
 //! | mask-blend     | 2.22, 3.39           | 0.309–1.208   | 2.24          | 0 / 50 (2026-12-18, critical 4.39; var(z) from 0.2, see `z_variance_range`) |
+//! | matpreview-serialized | 2.55, 3.48 | 0.592–1.241 | 2.97 | 1 / 50 var(z) = 0.592 (2026-12-18, critical 4.50; 144 z's; seed 1: 3.50, var(z) 1.353) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
@@ -37,7 +38,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{load, project_scene, shared_scene};
+use common::{load, project_scene, shared_dir, shared_scene};
 use penumbra::loader::{load_str, LoadedScene};
 use penumbra::render::{render, render_with};
 use penumbra::sampling::SamplerKind;
@@ -96,8 +97,22 @@ fn test_spp(reference: &str) -> u32 {
     }
 }
 
+/// The `-D` definitions a scene's test render needs.
+fn scene_defines(reference: &str) -> Vec<(&'static str, String)> {
+    match (reference, shared_dir()) {
+        // The gallery's meshes, wherever ../shared is (the scene's default
+        // path assumes the checkout's layout).
+        ("matpreview-serialized", Some(shared)) => {
+            vec![("meshes", shared.join("mitsuba-gallery/common/meshes").display().to_string())]
+        }
+        _ => Vec::new(),
+    }
+}
+
 fn check(scene: &Path, reference: &str, spp: u32, seed: u64, light_scale: f32) -> Check {
-    check_loaded(load(scene, &[]), reference, spp, seed, light_scale)
+    let defines = scene_defines(reference);
+    let pairs: Vec<(&str, &str)> = defines.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    check_loaded(load(scene, &pairs), reference, spp, seed, light_scale)
 }
 
 fn check_loaded(mut loaded: LoadedScene, reference: &str, spp: u32, seed: u64, light_scale: f32) -> Check {
@@ -202,6 +217,18 @@ fn textured_plane_matches_mitsuba() {
     }
     eprintln!("textured-plane: {exact} noise-free lit pixels agree with Mitsuba to {worst:.1e} relative");
     assert!(exact > 500, "{exact}");
+}
+
+#[test]
+fn matpreview_serialized_matches_mitsuba() {
+    // Mitsuba's serialized meshes (the gallery's matpreview.serialized,
+    // meshes 0, 1 and 2, vertex normals from the file) and a shapegroup
+    // instanced twice, diffuse, under a constant environment and a sphere light.
+    if shared_scene("../mitsuba-gallery/common/meshes/matpreview.serialized").is_none() {
+        return;
+    }
+    let scene = project_scene("matpreview-serialized.xml");
+    assert_matches("matpreview-serialized", &check(&scene, "matpreview-serialized", 64, 1, 1.0));
 }
 
 /// Mitsuba gives a shape with an emitter and no BSDF a black diffuse BSDF
@@ -342,6 +369,9 @@ fn calibrate() {
     }
     if shared_scene(MASK_TEXTURE).is_some() {
         scenes.push((project_scene("mask-blend.xml"), "mask-blend"));
+    }
+    if shared_scene("../mitsuba-gallery/common/meshes/matpreview.serialized").is_some() {
+        scenes.push((project_scene("matpreview-serialized.xml"), "matpreview-serialized"));
     }
     for (file, name) in [
         ("cornell-lights.xml", "cornell-lights"),
