@@ -32,5 +32,6 @@ pub mod radiosity;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod spectrum;
 pub mod stats;
 pub mod texture;

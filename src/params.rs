@@ -51,8 +51,13 @@ pub trait PluginParams {
     fn boolean(&self, name: &'static str, default: bool) -> Result<bool>;
     /// A string that must be one of `choices` (case-insensitive), lowercased.
     fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String>;
-    /// A color (`<rgb>` or a gray `<float>`) with finite channels, if given.
+    /// A color (`<rgb>`, `<spectrum>` or a gray `<float>`) with finite
+    /// channels, if given; a spectrum is converted as a reflectance (seen
+    /// under D65, clamped to [0, 1]: [`crate::spectrum`]).
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>>;
+    /// As [`Self::color_opt`], but a spectrum may exceed 1 (Mitsuba's
+    /// unbounded textures: a conductor's `eta` and `k`); clamped to ≥ 0.
+    fn unbounded_color_opt(&self, name: &'static str) -> Result<Option<Rgb>>;
     /// A constant reflectance in [0, 1] per channel, with a default.
     fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb>;
     /// A `<transform>` with finite entries, if given.
@@ -113,6 +118,9 @@ impl PluginParams for TestParams {
         Ok(default.to_string())
     }
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        Ok(Self::find(&self.colors, name))
+    }
+    fn unbounded_color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
         Ok(Self::find(&self.colors, name))
     }
     fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {

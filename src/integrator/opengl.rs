@@ -166,7 +166,7 @@ impl OpenGlIntegrator {
             _ => Shading::Phong,
         };
         Ok(Self {
-            ambient: props.color_nonnegative("ambient", defaults.ambient)?,
+            ambient: props.emission("ambient", defaults.ambient)?,
             two_sided: props.boolean("two_sided", defaults.two_sided)?,
             shadows: props.boolean("shadows", defaults.shadows)?,
             shading,

@@ -70,7 +70,7 @@ impl PathIntegrator {
             props.choice("ambient", "auto", &["auto"])?;
             (defaults.ambient, true)
         } else {
-            (props.color_nonnegative("ambient", defaults.ambient)?, false)
+            (props.emission("ambient", defaults.ambient)?, false)
         };
         Ok(Self {
             max_depth: if max_depth < 0 { u32::MAX } else { max_depth as u32 },

@@ -42,7 +42,7 @@ impl AreaLight {
     /// Reads the parameters of the emitter on shape `shape`, and its OpenGL
     /// extension parameters (for [`Self::far_field`], once the shape exists).
     pub fn from_props(props: &Props, shape: u32) -> Result<(Self, GlParams)> {
-        let radiance = props.color_nonnegative("radiance", Self::default().radiance)?;
+        let radiance = props.emission("radiance", Self::default().radiance)?;
         let gl = GlParams::from_props(props, false)?;
         Ok((Self { shape, radiance }, gl))
     }

@@ -35,7 +35,7 @@ impl Default for ConstantLight {
 impl ConstantLight {
     /// Reads the parameters.
     pub fn from_props(props: &Props) -> Result<Self> {
-        Ok(Self { radiance: props.color_nonnegative("radiance", Self::default().radiance)? })
+        Ok(Self { radiance: props.emission("radiance", Self::default().radiance)? })
     }
 }
 

@@ -44,7 +44,7 @@ impl DirectionalLight {
     /// directional light toward −direction).
     pub fn from_props(props: &Props) -> Result<(Self, GlLight)> {
         let defaults = Self::default();
-        let irradiance = props.color_nonnegative("irradiance", defaults.irradiance)?;
+        let irradiance = props.emission("irradiance", defaults.irradiance)?;
         let direction = match (props.vector_opt("direction")?, props.transform_opt("to_world")?) {
             (Some(_), Some(_)) => return Err(props.error("give either 'direction' or 'to_world', not both")),
             (Some(d), None) => d,

@@ -161,7 +161,7 @@ impl GlParams {
     /// Reads the parameters (`spot_exponent` only when `spot`).
     pub fn from_props(props: &Props, spot: bool) -> Result<Self> {
         let defaults = Self::default();
-        let ambient = props.color_nonnegative("ambient", defaults.ambient)?;
+        let ambient = props.emission("ambient", defaults.ambient)?;
         let mut attenuation = [0.0f32; 3];
         for (k, name) in ["constant_attenuation", "linear_attenuation", "quadratic_attenuation"].iter().enumerate() {
             let v = props.float(name, defaults.attenuation[k] as f64)?;

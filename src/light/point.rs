@@ -47,7 +47,7 @@ impl PointLight {
     /// returns the light's OpenGL stand-in, positional without a cone.
     pub fn from_props(props: &Props, offset: DVec3) -> Result<(Self, GlLight)> {
         let defaults = Self::default();
-        let intensity = props.color_nonnegative("intensity", defaults.intensity)?;
+        let intensity = props.emission("intensity", defaults.intensity)?;
         let position = match (props.point_opt("position")?, props.transform_opt("to_world")?) {
             (Some(_), Some(_)) => return Err(props.error("give either 'position' or 'to_world', not both")),
             (Some(p), None) => p,

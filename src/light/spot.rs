@@ -70,7 +70,7 @@ impl SpotLight {
     /// Mitsuba's falloff.
     pub fn from_props(props: &Props, offset: DVec3) -> Result<(Self, GlLight)> {
         let defaults = Self::default();
-        let intensity = props.color_nonnegative("intensity", defaults.intensity)?;
+        let intensity = props.emission("intensity", defaults.intensity)?;
         let cutoff = props.float("cutoff_angle", DEFAULT_CUTOFF_DEGREES)?;
         if !(cutoff > 0.0 && cutoff <= 180.0) {
             return Err(props.error(format!("'cutoff_angle' must be in (0, 180] degrees, got {cutoff}")));

@@ -590,6 +590,9 @@ impl PluginParams for PluginContext<'_, '_> {
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
         self.props.color_opt(name)
     }
+    fn unbounded_color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        self.props.unbounded_color_opt(name)
+    }
     fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
         self.props.reflectance(name, default)
     }

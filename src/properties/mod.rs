@@ -16,6 +16,7 @@ use glam::{DMat4, DVec3};
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::math::Rgb;
+use crate::spectrum::{uniform_to_srgb, Blackbody, SpectrumRole};
 
 pub mod tree;
 
@@ -166,25 +167,77 @@ impl<'a> Props<'a> {
         ))
     }
 
-    /// A color: `<rgb>`, `<spectrum>` (uniform) or a `<float>`/`<integer>`
-    /// gray value. Channels must be finite.
+    /// A color: `<rgb>`, `<spectrum>` or a `<float>`/`<integer>` gray
+    /// value, a spectrum converted as a reflectance (Mitsuba's default
+    /// texture: seen under D65, clamped to [0, 1]). Channels must be finite.
     pub fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
-        let Some(p) = self.find(name) else { return Ok(None) };
-        let c = match &p.value {
-            Value::Rgb(c) => *c,
-            Value::Float(v) => [*v; 3],
-            Value::Integer(v) => [*v as f64; 3],
-            _ => return Err(self.type_error(p, "an <rgb> or <float>")),
+        self.color_as_opt(name, SpectrumRole::Reflectance)
+    }
+
+    /// A color whose spectrum may exceed 1 (Mitsuba's unbounded textures,
+    /// such as a conductor's `eta` and `k`): seen under D65, clamped to ≥ 0.
+    pub fn unbounded_color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
+        self.color_as_opt(name, SpectrumRole::Unbounded)
+    }
+
+    /// An emitted color (radiance, intensity, irradiance) with a default:
+    /// `<rgb>`, a gray `<float>`, a `<spectrum>` integrated as emission
+    /// (a uniform one is an equal-energy light, not gray), or a nested
+    /// `<spectrum type="blackbody">` (see [`crate::spectrum`]). Must be
+    /// finite and non-negative.
+    pub fn emission(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
+        let color = match self.object.child(name) {
+            Some(child) if child.object.tag == "spectrum" && !self.has(name) => {
+                self.named_child(name);
+                Some(blackbody_from_props(Props::new(&child.object))?)
+            }
+            _ => self.color_as_opt(name, SpectrumRole::Emission)?,
         };
-        if !c.iter().all(|v| v.is_finite()) {
+        self.check_nonnegative(name, color.unwrap_or(default))
+    }
+
+    /// A color given as a value, its spectrum (if it is one) converted for
+    /// `role`; channels must be finite.
+    pub fn color_as_opt(&self, name: &'static str, role: SpectrumRole) -> Result<Option<Rgb>> {
+        let Some(p) = self.find(name) else {
+            if role != SpectrumRole::Emission {
+                if let Some(child) = self.object.child(name).filter(|c| c.object.tag == "spectrum") {
+                    return Err(Diagnostic::at(
+                        child.location.clone(),
+                        format!(
+                            "{}: '{name}' is not emitted light, and a <spectrum type=\"{}\"> is supported only \
+                             as an emitter's radiance (Mitsuba's RGB variants cannot evaluate it)",
+                            self.describe(),
+                            child.object.plugin_type
+                        ),
+                    ));
+                }
+            }
+            return Ok(None);
+        };
+        let color = match &p.value {
+            Value::Rgb(c) => Rgb::new(c[0] as f32, c[1] as f32, c[2] as f32),
+            Value::Float(v) => Rgb::splat(*v as f32),
+            Value::Integer(v) => Rgb::splat(*v as f32),
+            Value::UniformSpectrum(v) if v.is_finite() => uniform_to_srgb(*v, role),
+            Value::UniformSpectrum(_) => Rgb::splat(f32::INFINITY),
+            Value::Spectrum(s) => s.to_srgb(role),
+            _ => return Err(self.type_error(p, "an <rgb>, <spectrum> or <float>")),
+        };
+        if !crate::math::is_finite_rgb(color) {
             return Err(self.value_error(p, "must be finite"));
         }
-        Ok(Some(Rgb::new(c[0] as f32, c[1] as f32, c[2] as f32)))
+        Ok(Some(color))
     }
 
     /// A non-negative color with a default.
     pub fn color_nonnegative(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
         let c = self.color_opt(name)?.unwrap_or(default);
+        self.check_nonnegative(name, c)
+    }
+
+    /// `c` if no channel is negative; else an error at parameter `name`.
+    fn check_nonnegative(&self, name: &'static str, c: Rgb) -> Result<Rgb> {
         if c.min_element() < 0.0 {
             let p = self.find(name);
             let loc = p.map(|p| p.location.clone()).unwrap_or_else(|| self.location().clone());
@@ -322,6 +375,21 @@ impl<'a> Props<'a> {
         }
         Ok(())
     }
+}
+
+/// The radiance of a `<spectrum type="blackbody">` object as linear sRGB:
+/// its parameters (Mitsuba's `blackbody` plugin, table in
+/// [`crate::spectrum::Blackbody`]) read and checked, converted as Mitsuba's
+/// spectral variants render it.
+fn blackbody_from_props(props: Props<'_>) -> Result<Rgb> {
+    let Some(temperature) = props.float_opt("temperature")? else {
+        return Err(props.error("missing required parameter 'temperature' (kelvin)"));
+    };
+    let wavelength_min = props.float("wavelength_min", crate::spectrum::cie::CIE_MIN)?;
+    let wavelength_max = props.float("wavelength_max", crate::spectrum::cie::CIE_MAX)?;
+    let blackbody = Blackbody::new(temperature, wavelength_min, wavelength_max).map_err(|msg| props.error(msg))?;
+    props.finish()?;
+    Ok(blackbody.to_srgb())
 }
 
 /// Memory the system can give us (Linux's MemAvailable), if known.

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use glam::DMat4;
 
 use crate::diagnostic::{Diagnostic, Location};
+use crate::spectrum::SampledSpectrum;
 
 /// A parsed scene file: the root `<scene>` object and any warnings.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,8 +80,14 @@ pub enum Value {
     Boolean(bool),
     /// `<string>`.
     String(String),
-    /// `<rgb>`, or a uniform `<spectrum>` (all three components equal).
+    /// `<rgb>`.
     Rgb([f64; 3]),
+    /// A uniform `<spectrum value="0.5"/>`.
+    UniformSpectrum(f64),
+    /// `<spectrum value="λ:v, …"/>` or `<spectrum filename="….spd"/>`,
+    /// converted to RGB by the plugin that reads it, for its role
+    /// ([`crate::spectrum::SpectrumRole`]).
+    Spectrum(SampledSpectrum),
     /// `<point>`.
     Point([f64; 3]),
     /// `<vector>`.
@@ -91,8 +98,8 @@ pub enum Value {
 
 impl Value {
     /// The XML tag name of the value's kind (`"integer"`, `"float"`,
-    /// `"boolean"`, `"string"`, `"rgb"`, `"point"`, `"vector"`,
-    /// `"transform"`), for error messages.
+    /// `"boolean"`, `"string"`, `"rgb"`, `"spectrum"`, `"point"`,
+    /// `"vector"`, `"transform"`), for error messages.
     pub fn type_name(&self) -> &'static str {
         match self {
             Value::Integer(_) => "integer",
@@ -100,6 +107,7 @@ impl Value {
             Value::Boolean(_) => "boolean",
             Value::String(_) => "string",
             Value::Rgb(_) => "rgb",
+            Value::UniformSpectrum(_) | Value::Spectrum(_) => "spectrum",
             Value::Point(_) => "point",
             Value::Vector(_) => "vector",
             Value::Transform(_) => "transform",
@@ -137,6 +145,12 @@ impl Display for Value {
             Value::String(s) => f.write_str(s),
             Value::Rgb([r, g, b]) | Value::Point([r, g, b]) | Value::Vector([r, g, b]) => {
                 write!(f, "{r}, {g}, {b}")
+            }
+            Value::UniformSpectrum(v) => write!(f, "{v}"),
+            Value::Spectrum(s) => {
+                let pairs: Vec<String> =
+                    s.wavelengths().iter().zip(s.values()).map(|(w, v)| format!("{w}:{v}")).collect();
+                f.write_str(&pairs.join(", "))
             }
             Value::Transform(m) => {
                 let rows = m.transpose().to_cols_array();

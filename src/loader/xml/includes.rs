@@ -144,7 +144,7 @@ pub(super) fn search_order(dirs: &[PathBuf], path_dirs: &[PathBuf]) -> Vec<PathB
 }
 
 /// `dirs` for messages.
-fn list_dirs(dirs: &[PathBuf]) -> String {
+pub(super) fn list_dirs(dirs: &[PathBuf]) -> String {
     if dirs.is_empty() {
         return "no directories".to_string();
     }

@@ -14,7 +14,7 @@ use super::document::{
 use super::includes::IncludeFrame;
 use super::references::{IdEntry, RawChild, RawObject, ReferenceResolver, Target};
 use super::transform::{parse_transform, TRANSFORM_OPS};
-use super::values::parse_value;
+use super::values::{parse_spectrum, parse_value};
 use super::variables::Variables;
 use super::{Property, SceneTree, Value, MAX_NESTING_DEPTH};
 
@@ -231,6 +231,12 @@ impl Parser {
             let (index, name) = self.parse_object(file, node, tag, &attrs, contents.depth)?;
             return contents.add_child(file, node, name, Target::Inline(index));
         }
+        if tag == "spectrum" && attrs.has("type") {
+            // A spectrum plugin is an object, as in Mitsuba (a texture).
+            self.check_spectrum_plugin(file, node, &attrs)?;
+            let (index, name) = self.parse_object(file, node, tag, &attrs, contents.depth)?;
+            return contents.add_child(file, node, name, Target::Inline(index));
+        }
         if PROPERTY_TAGS.contains(&tag) {
             let (name, value) = self.parse_property(file, node, tag, &attrs)?;
             return contents.add_property(file, node, name, value);
@@ -331,13 +337,6 @@ impl Parser {
         tag: &str,
         attrs: &Attrs,
     ) -> Result<(String, Value)> {
-        if tag == "spectrum" && attrs.has("type") {
-            return Err(file.err(
-                node,
-                "spectrum plugins (<spectrum type=\"...\">) are not supported; use <rgb> or a \
-                 uniform <spectrum name=\"...\" value=\"0.5\"/>",
-            ));
-        }
         let allowed: &[&str] = match tag {
             "transform" => &["name"],
             "spectrum" => &["name", "value", "filename"],
@@ -353,7 +352,27 @@ impl Parser {
             return Ok((name, Value::Transform(matrix)));
         }
         check_leaf(file, node)?;
+        if tag == "spectrum" {
+            return Ok((name, parse_spectrum(file, node, attrs, &self.lookup_dirs())?));
+        }
         Ok((name, parse_value(file, node, tag, attrs)?))
+    }
+
+    /// `<spectrum type="...">`: only Mitsuba's `blackbody` plugin is
+    /// supported (the other spectrum plugins are what `value` and `filename`
+    /// already give, or spectral-only).
+    fn check_spectrum_plugin(&self, file: &FileContext, node: Node<'_, '_>, attrs: &Attrs) -> Result<()> {
+        match attrs.get("type") {
+            Some("blackbody") => Ok(()),
+            other => Err(file.err(
+                node,
+                format!(
+                    "unsupported spectrum plugin '{}'; supported: blackbody (and the properties \
+                     <spectrum name=\"...\" value=\"...\"/> or filename=\"...\")",
+                    shorten(other.unwrap_or(""))
+                ),
+            )),
+        }
     }
 }
 

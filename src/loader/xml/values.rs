@@ -1,13 +1,19 @@
 //! Property values: `<integer>`, `<float>`, `<boolean>`, `<string>`,
-//! `<rgb>`, uniform `<spectrum>`, `<point>` and `<vector>`, and the number
-//! lists they are written with.
+//! `<rgb>`, `<spectrum>` (uniform, wavelength:value pairs or an `.spd`
+//! file), `<point>` and `<vector>`, and the number lists they are written
+//! with.
+
+use std::path::PathBuf;
 
 use glam::DVec3;
 use roxmltree::Node;
 
-use crate::diagnostic::Result;
+use crate::diagnostic::{Diagnostic, Location, Result};
+use crate::properties::tree::resolve_in;
+use crate::spectrum::SampledSpectrum;
 
 use super::document::{require, shorten, Attrs, FileContext};
+use super::includes::{list_dirs, read_text_file};
 use super::Value;
 
 /// The value of a property element `<tag name=".." value=".."/>` other than
@@ -52,7 +58,6 @@ pub(super) fn parse_value(file: &FileContext, node: Node<'_, '_>, tag: &str, att
                 }
             }
         }
-        "spectrum" => parse_spectrum(file, node, attrs)?,
         "point" | "vector" => {
             let Some(v) = xyz(file, node, attrs, "value", 0.0)? else {
                 return Err(file.err(node, "expected a 'value' attribute or 'x'/'y'/'z' attributes"));
@@ -141,28 +146,52 @@ pub(super) fn xyz(
     Ok(Some(DVec3::from_array(v)))
 }
 
-fn parse_spectrum(file: &FileContext, node: Node<'_, '_>, attrs: &Attrs) -> Result<Value> {
+/// `<spectrum value=".."/>` (one number: uniform; else wavelength:value
+/// pairs) or `<spectrum filename="….spd"/>`, the file looked up along
+/// `dirs` (Mitsuba's `Properties::Spectrum` constructors).
+pub(super) fn parse_spectrum(file: &FileContext, node: Node<'_, '_>, attrs: &Attrs, dirs: &[PathBuf]) -> Result<Value> {
     match (attrs.get("value"), attrs.get("filename")) {
         (Some(_), Some(_)) | (None, None) => {
             Err(file.err(node, "expected exactly one of the attributes 'value' and 'filename'"))
         }
-        (None, Some(_)) => Err(file.err(node, "only uniform spectra are supported (spectrum files are not)")),
+        (None, Some(filename)) => spectrum_file(file, node, filename, dirs),
         (Some(v), None) => {
             if v.contains(':') {
-                return Err(file.err(
-                    node,
-                    format!("only uniform spectra are supported, got wavelength:value pairs '{}'", shorten(v)),
-                ));
+                return SampledSpectrum::parse_pairs(v)
+                    .map(Value::Spectrum)
+                    .map_err(|msg| file.err(node, format!("attribute 'value': {msg}")));
             }
             match numbers(file, node, "value", v)?.as_slice() {
-                [g] => Ok(Value::Rgb([*g; 3])),
+                [g] => Ok(Value::UniformSpectrum(*g)),
                 n => Err(file.err(
                     node,
-                    format!("expected a single number (a uniform spectrum) for attribute 'value', got {}", n.len()),
+                    format!(
+                        "expected a single number (a uniform spectrum) or wavelength:value pairs for attribute \
+                         'value', got {} numbers",
+                        n.len()
+                    ),
                 )),
             }
         }
     }
+}
+
+/// A spectrum read from the `.spd` file `filename`; errors in the file name
+/// its line (and the element that refers to it).
+fn spectrum_file(file: &FileContext, node: Node<'_, '_>, filename: &str, dirs: &[PathBuf]) -> Result<Value> {
+    let Some(path) = resolve_in(filename, dirs, |p| p.is_file()) else {
+        return Err(
+            file.err(node, format!("spectrum file '{}' not found (searched: {})", shorten(filename), list_dirs(dirs)))
+        );
+    };
+    let text = read_text_file(&path)
+        .map_err(|msg| file.err(node, format!("cannot read spectrum file '{}': {msg}", path.display())))?;
+    SampledSpectrum::parse_spd(&text).map(Value::Spectrum).map_err(|e| {
+        Diagnostic::at(
+            Location::new(&path, u32::try_from(e.line).unwrap_or(u32::MAX), 0),
+            format!("spectrum file: {} (read for the <spectrum> at {})", e.message, file.loc(node)),
+        )
+    })
 }
 
 #[cfg(test)]
@@ -199,7 +228,7 @@ mod tests {
         assert_eq!(prop(s, "s"), &Value::String("a b, c".into()));
         assert_eq!(prop(s, "c1"), &Value::Rgb([0.5; 3]));
         assert_eq!(prop(s, "c3"), &Value::Rgb([1.0, 2.0, 3.0]));
-        assert_eq!(prop(s, "sp"), &Value::Rgb([0.25; 3]));
+        assert_eq!(prop(s, "sp"), &Value::UniformSpectrum(0.25));
         assert_eq!(prop(s, "p1"), &Value::Point([1.0, 0.0, 3.0]));
         assert_eq!(prop(s, "p2"), &Value::Point([4.0, 5.0, 6.0]));
         assert_eq!(prop(s, "v1"), &Value::Vector([0.0, 2.0, 0.0]));
@@ -209,7 +238,7 @@ mod tests {
         assert_eq!(
             names,
             [
-                "float", "float", "float", "float", "integer", "boolean", "string", "rgb", "rgb", "rgb", "point",
+                "float", "float", "float", "float", "integer", "boolean", "string", "rgb", "rgb", "spectrum", "point",
                 "point", "vector", "vector"
             ]
         );
@@ -262,14 +291,33 @@ mod tests {
     }
 
     #[test]
-    fn error_non_uniform_spectrum() {
+    fn spectrum_pairs_are_kept_for_the_plugin_to_convert() {
+        let t = ok(&scene(r#"<bsdf type="diffuse"><spectrum name="r" value="400:0.1, 500:0.2 600:0.3"/></bsdf>"#));
+        let Value::Spectrum(s) = prop(&t.root.children[0].object, "r") else { panic!("not a sampled spectrum") };
+        assert_eq!(s.wavelengths(), [400.0, 500.0, 600.0]);
+        assert_eq!(s.values(), [0.1, 0.2, 0.3]);
+    }
+
+    #[test]
+    fn error_bad_spectrum_pairs() {
         scene_fails_at(
-            "<spectrum name=\"eta\" value=\"400:1.5, 700:1.4\"/>",
-            2,
-            &["only uniform spectra are supported"],
+            "<bsdf type=\"diffuse\">\n<spectrum name=\"r\" value=\"400:0.1, 500\"/></bsdf>",
+            3,
+            &["<spectrum name=\"r\">", "expected wavelength:value pairs, got '500'"],
         );
-        scene_fails_at("<spectrum name=\"eta\" filename=\"x.spd\"/>", 2, &["only uniform spectra are supported"]);
-        scene_fails_at("<spectrum name=\"r\" type=\"blackbody\"/>", 2, &["spectrum plugins"]);
+        scene_fails_at("<spectrum name=\"r\" value=\"400:0.1, 500:x\"/>", 2, &["'500:x' as two numbers"]);
+        scene_fails_at("<spectrum name=\"r\" value=\"400:1:2, 500:1\"/>", 2, &["got '400:1:2'"]);
+        scene_fails_at(
+            "<spectrum name=\"r\" value=\"500:0.1, 400:0.2\"/>",
+            2,
+            &["wavelengths must increase strictly, but 400 (pair 2) follows 500"],
+        );
+        scene_fails_at("<spectrum name=\"r\" value=\"500:0.1\"/>", 2, &["at least two", "got 1"]);
+        scene_fails_at("<spectrum name=\"r\" value=\"400:0.1, 500:inf\"/>", 2, &["'500:inf' as two numbers"]);
+        scene_fails_at("<spectrum name=\"r\" value=\"0.1 0.2\"/>", 2, &["a single number", "got 2"]);
+        scene_fails_at("<spectrum name=\"r\" filename=\"x.spd\"/>", 2, &["spectrum file 'x.spd' not found"]);
+        scene_fails_at("<spectrum name=\"r\" value=\"1\" filename=\"x.spd\"/>", 2, &["exactly one of"]);
+        scene_fails_at("<spectrum name=\"r\" type=\"d65\"/>", 2, &["unsupported spectrum plugin 'd65'", "blackbody"]);
     }
 
     #[test]

@@ -1,0 +1,133 @@
+//! Spectra in RGB mode against Mitsuba 3.9.1: every record of
+//! tests/data/mitsuba-spectra.txt (written by `python3 -m
+//! compare.probe_spectra`; see its docstring) is a `<spectrum>` element, the
+//! role it was read in (a `diffuse` reflectance, an `area` radiance, a
+//! `conductor` eta) and the RGB Mitsuba's scalar_rgb variant made of it
+//! (read back with `mi.traverse`). penumbra parses the same element through
+//! its loader, reads it in the same role and must give the same RGB within
+//! 1e-5 relative (the conversion is the same sum in double precision, stored
+//! as f32: the differences are f32 rounding).
+//!
+//! Blackbody records hold a scalar_spectral render instead (Mitsuba's RGB
+//! variants cannot evaluate a blackbody): a constant emitter's image,
+//! averaged over its pixels, and the standard error of that mean.
+
+use std::path::{Path, PathBuf};
+
+use penumbra::loader::xml::parse_str;
+use penumbra::math::Rgb;
+use penumbra::properties::Props;
+
+fn data_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+}
+
+/// Reads the `<spectrum>` element `element` in `role` as penumbra's plugins
+/// do (a diffuse BSDF's reflectance, an area emitter's radiance, an
+/// unbounded value), resolving files against tests/data.
+fn penumbra_rgb(role: &str, element: &str) -> Rgb {
+    let (tag, name) = match role {
+        "reflectance" => ("bsdf", "reflectance"),
+        "emission" => ("emitter", "radiance"),
+        "unbounded" => ("bsdf", "eta"),
+        other => panic!("unknown role {other}"),
+    };
+    let text = format!("<scene version=\"3.0.0\"><{tag} type=\"probe\">{element}</{tag}></scene>");
+    let tree = parse_str(&text, &data_dir().join("probe.xml"), &[]).unwrap_or_else(|e| panic!("{element}: {e}"));
+    let props = Props::new(&tree.root.children[0].object);
+    let rgb = match role {
+        "reflectance" => props.color_opt(name),
+        "emission" => props.emission(name, Rgb::ZERO).map(Some),
+        _ => props.unbounded_color_opt(name),
+    };
+    let rgb = rgb.unwrap_or_else(|e| panic!("{element}: {e}")).expect("given");
+    props.finish().unwrap();
+    rgb
+}
+
+struct Record {
+    role: String,
+    element: String,
+    /// The answer's numbers (`rgb`: 3; `spectral`: mean and standard error).
+    kind: String,
+    numbers: Vec<f64>,
+}
+
+fn records() -> Vec<Record> {
+    let text = std::fs::read_to_string(data_dir().join("mitsuba-spectra.txt")).unwrap();
+    let lines: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    lines
+        .chunks(2)
+        .map(|pair| {
+            let (head, answer) = (pair[0], pair[1]);
+            let rest = head.strip_prefix("spectrum ").expect("a spectrum line");
+            let (role, element) = rest.split_once(' ').unwrap();
+            let mut fields = answer.split_whitespace();
+            let kind = fields.next().unwrap().to_string();
+            let numbers = fields.map(|x| x.parse().unwrap()).collect();
+            Record { role: role.to_string(), element: element.to_string(), kind, numbers }
+        })
+        .collect()
+}
+
+#[test]
+fn spectra_convert_to_mitsubas_rgb() {
+    let records = records();
+    let exact: Vec<&Record> = records.iter().filter(|r| r.kind == "rgb").collect();
+    assert!(exact.len() >= 20, "expected at least 20 Mitsuba answers, found {}", exact.len());
+    let mut worst = 0.0f64;
+    for r in exact {
+        let ours = penumbra_rgb(&r.role, &r.element).to_array();
+        for (c, (&o, &m)) in ours.iter().zip(&r.numbers).enumerate() {
+            let err = (f64::from(o) - m).abs() / m.abs().max(1e-6);
+            worst = worst.max(err);
+            assert!(err <= 1e-5, "{} {} channel {c}: penumbra {o}, Mitsuba {m}", r.role, r.element);
+        }
+    }
+    eprintln!("worst relative difference from Mitsuba: {worst:.2e}");
+}
+
+#[test]
+fn uniform_spectra_are_exactly_their_constant() {
+    for v in ["0.5", "0.123456", "1", "0"] {
+        let element = format!("<spectrum name=\"reflectance\" value=\"{v}\"/>");
+        let c: f32 = v.parse().unwrap();
+        assert_eq!(penumbra_rgb("reflectance", &element), Rgb::splat(c));
+        let eta = format!("<spectrum name=\"eta\" value=\"{v}\"/>");
+        assert_eq!(penumbra_rgb("unbounded", &eta), Rgb::splat(c));
+    }
+}
+
+/// A blackbody emission against Mitsuba's spectral render of it: within 5
+/// standard errors of the render's mean (false-failure rate below 1e-6 per
+/// channel for a normal mean), plus 1e-4 relative for the quadrature
+/// (trapezoid rule on 1000 wavelengths against the exact integral the
+/// spectral render estimates).
+#[test]
+fn blackbody_matches_mitsubas_spectral_render() {
+    let records = records();
+    let spectral: Vec<&Record> = records.iter().filter(|r| r.kind == "spectral").collect();
+    assert_eq!(spectral.len(), 2);
+    for r in spectral {
+        let ours = penumbra_rgb(&r.role, &r.element).to_array();
+        for c in 0..3 {
+            let (mean, stderr) = (r.numbers[c], r.numbers[3 + c]);
+            let diff = (f64::from(ours[c]) - mean).abs();
+            eprintln!("{} channel {c}: penumbra {}, Mitsuba {mean} ± {stderr}", r.element, ours[c]);
+            assert!(diff <= 5.0 * stderr + 1e-4 * mean, "{} channel {c}: {} vs {mean} ± {stderr}", r.element, ours[c]);
+        }
+    }
+}
+
+#[test]
+fn spectrum_file_errors_name_the_file_and_line() {
+    let dir = std::env::temp_dir().join(format!("penumbra-spd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bad.spd"), "# wavelength value\n400 0.5\n500 oops\n").unwrap();
+    let text = "<scene version=\"3.0.0\">\n<bsdf type=\"diffuse\">\n\
+                <spectrum name=\"reflectance\" filename=\"bad.spd\"/></bsdf></scene>";
+    let err = parse_str(text, &dir.join("scene.xml"), &[]).unwrap_err().to_string();
+    assert!(err.contains(&format!("{}:3", Path::new(&dir).join("bad.spd").display())), "{err}");
+    assert!(err.contains("'500 oops'") && err.contains("scene.xml:3"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
