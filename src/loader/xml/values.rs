@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use glam::DVec3;
 use roxmltree::Node;
 
-use crate::diagnostic::{Diagnostic, Location, Result};
+use crate::diagnostic::Result;
 use crate::properties::tree::resolve_in;
 use crate::spectrum::SampledSpectrum;
 
@@ -176,8 +176,8 @@ pub(super) fn parse_spectrum(file: &FileContext, node: Node<'_, '_>, attrs: &Att
     }
 }
 
-/// A spectrum read from the `.spd` file `filename`; errors in the file name
-/// its line (and the element that refers to it).
+/// A spectrum read from the `.spd` file `filename`; an error is at the
+/// element and names the file and its line.
 fn spectrum_file(file: &FileContext, node: Node<'_, '_>, filename: &str, dirs: &[PathBuf]) -> Result<Value> {
     let Some(path) = resolve_in(filename, dirs, |p| p.is_file()) else {
         return Err(
@@ -187,10 +187,11 @@ fn spectrum_file(file: &FileContext, node: Node<'_, '_>, filename: &str, dirs: &
     let text = read_text_file(&path)
         .map_err(|msg| file.err(node, format!("cannot read spectrum file '{}': {msg}", path.display())))?;
     SampledSpectrum::parse_spd(&text).map(Value::Spectrum).map_err(|e| {
-        Diagnostic::at(
-            Location::new(&path, u32::try_from(e.line).unwrap_or(u32::MAX), 0),
-            format!("spectrum file: {} (read for the <spectrum> at {})", e.message, file.loc(node)),
-        )
+        let place = match e.line {
+            0 => path.display().to_string(),
+            line => format!("{}:{line}", path.display()),
+        };
+        file.err(node, format!("spectrum file {place}: {}", e.message))
     })
 }
 
