@@ -32,6 +32,7 @@ import numpy as np
 import mitsuba as mi
 
 from compare import common
+from compare.probe_textures import fnum, load_string
 
 DATA = os.path.join(common.REPO, "tests", "data")
 
@@ -114,24 +115,6 @@ SPD = """# A test spectrum in Mitsuba's .spd format: wavelength (nm) value
 """
 
 BLACKBODY_TEMPERATURES = [3000.0, 6500.0]
-
-
-def fnum(x):
-    return repr(float(x))
-
-
-def load_string(xml):
-    """mi.load_string with tests/data first on the file resolver (restored
-    afterwards: the resolver also finds Mitsuba's plugins)."""
-    fr = mi.file_resolver()
-    saved = [str(fr[i]) for i in range(len(fr))]
-    fr.prepend(DATA)
-    try:
-        return mi.load_string(xml)
-    finally:
-        fr.clear()
-        for p in saved:
-            fr.append(p)
 
 
 def spectrum_records():
