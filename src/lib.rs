@@ -8,7 +8,8 @@
 //! by path tracing with next-event estimation and multiple importance
 //! sampling; beside it, [`radiosity`] solves the diffuse finite-element
 //! problem. Layers point down (nothing outside `#[cfg(test)]` imports
-//! upward): `math`, `diagnostic` → `properties` (a plugin's parameters as
+//! upward): `math`, `spectrum` (spectra and their conversion to RGB, as
+//! Mitsuba's RGB variants do it), `diagnostic` → `properties` (a plugin's parameters as
 //! parsed, Mitsuba's `Properties`) and `params` (the interface BSDFs and
 //! textures read them through), `io` (file formats: PLY, OBJ, images, atomic
 //! writes) → `sampling`, `geometry`, `texture` → `bsdf`, `light`, `accel` →

@@ -110,11 +110,11 @@ fn blackbody_matches_mitsubas_spectral_render() {
     assert_eq!(spectral.len(), 2);
     for r in spectral {
         let ours = penumbra_rgb(&r.role, &r.element).to_array();
-        for c in 0..3 {
+        for (c, &o) in ours.iter().enumerate() {
             let (mean, stderr) = (r.numbers[c], r.numbers[3 + c]);
-            let diff = (f64::from(ours[c]) - mean).abs();
-            eprintln!("{} channel {c}: penumbra {}, Mitsuba {mean} ± {stderr}", r.element, ours[c]);
-            assert!(diff <= 5.0 * stderr + 1e-4 * mean, "{} channel {c}: {} vs {mean} ± {stderr}", r.element, ours[c]);
+            let diff = (f64::from(o) - mean).abs();
+            eprintln!("{} channel {c}: penumbra {o}, Mitsuba {mean} ± {stderr}", r.element);
+            assert!(diff <= 5.0 * stderr + 1e-4 * mean, "{} channel {c}: {o} vs {mean} ± {stderr}", r.element);
         }
     }
 }

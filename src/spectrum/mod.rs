@@ -70,6 +70,7 @@ pub const INTEGRATION_STEPS: usize = 1000;
 
 /// Mitsuba's XYZ → linear sRGB matrix (rows), `xyz_to_srgb` in
 /// `include/mitsuba/core/spectrum.h`, entries as the `f32` literals there.
+#[allow(clippy::excessive_precision)] // Mitsuba's digits, as written there
 const XYZ_TO_SRGB: [[f32; 3]; 3] =
     [[3.240479, -1.537150, -0.498535], [-0.969256, 1.875991, 0.041556], [0.055648, -0.204043, 1.057311]];
 
@@ -430,7 +431,8 @@ mod tests {
         // Mitsuba 3.9.1 (scalar_rgb), an area emitter's radiance of
         // <spectrum value="0.5"/>, read with mi.traverse.
         let e = uniform_to_srgb(0.5, SpectrumRole::Emission);
-        assert_eq!(e, Rgb::new(0.602_396_965, 0.474_145_502, 0.454_458_028));
+        let mitsuba = [0.6023969650268555_f64, 0.4741455018520355, 0.4544580280780792];
+        assert_eq!(e, Rgb::from_array(mitsuba.map(|v| v as f32)));
     }
 
     #[test]
@@ -489,7 +491,7 @@ mod tests {
     fn blackbody_obeys_wien_and_stefan_boltzmann() {
         let t = 5000.0;
         // Wien: the peak is at b / T (b = 2.897772e-3 m K).
-        let peak = (1000..=1000_000).map(|i| i as f64 * 1e-3).fold((0.0, 0.0), |best, w| {
+        let peak = (1000..=1_000_000).map(|i| i as f64 * 1e-3).fold((0.0, 0.0), |best, w| {
             let b = blackbody_radiance(w, t);
             if b > best.1 {
                 (w, b)
