@@ -83,7 +83,7 @@ impl BsdfModel for Diffuse {
         let wo = warp::sample_cosine_hemisphere(u);
         let pdf = warp::cosine_hemisphere_pdf(wo);
         // wo.z = 0 happens on the disk's rim: a direction with zero density.
-        (pdf > 0.0).then_some(BsdfSample { wo, pdf, weight: self.reflectance, delta: false })
+        (pdf > 0.0).then_some(BsdfSample { wo, pdf, weight: self.reflectance, delta: false, eta: 1.0 })
     }
 
     #[inline]

@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Diffuse, Phong};
+use super::{BsdfModel, BsdfSample, Dielectric, Diffuse, Phong, ThinDielectric};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +32,10 @@ pub enum Bsdf {
     Diffuse(Diffuse),
     /// Modified Phong.
     Phong(Phong),
+    /// Smooth dielectric interface.
+    Dielectric(Dielectric),
+    /// Thin dielectric slab.
+    ThinDielectric(ThinDielectric),
 }
 
 macro_rules! dispatch {
@@ -39,6 +43,8 @@ macro_rules! dispatch {
         match $self {
             Bsdf::Diffuse($b) => $e,
             Bsdf::Phong($b) => $e,
+            Bsdf::Dielectric($b) => $e,
+            Bsdf::ThinDielectric($b) => $e,
         }
     };
 }
@@ -52,6 +58,18 @@ impl From<Diffuse> for Bsdf {
 impl From<Phong> for Bsdf {
     fn from(b: Phong) -> Self {
         Bsdf::Phong(b)
+    }
+}
+
+impl From<Dielectric> for Bsdf {
+    fn from(b: Dielectric) -> Self {
+        Bsdf::Dielectric(b)
+    }
+}
+
+impl From<ThinDielectric> for Bsdf {
+    fn from(b: ThinDielectric) -> Self {
+        Bsdf::ThinDielectric(b)
     }
 }
 
@@ -83,25 +101,36 @@ impl BsdfModel for Bsdf {
 }
 
 impl Bsdf {
-    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd.
+    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd; 0 for the
+    /// dielectrics (no diffuse lobe: black to radiosity and OpenGL).
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => Rgb::ZERO,
         }
     }
 
     /// True when sampling chooses between lobes with its `u_lobe` number
-    /// (Phong: diffuse or glossy); the Lambertian sampler ignores it.
+    /// (Phong: diffuse or glossy; dielectrics: reflection or transmission);
+    /// the Lambertian sampler ignores it.
     #[inline]
     pub fn chooses_lobe(&self) -> bool {
-        matches!(self, Bsdf::Phong(_))
+        matches!(self, Bsdf::Phong(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
     }
 
-    /// The specular reflectance and exponent of a glossy lobe, if any.
+    /// True for a BSDF with a transmission lobe (the dielectrics): it answers
+    /// queries from both sides itself, and Mitsuba's `twosided` refuses it
+    /// unless `allow_transmission` is set.
+    pub fn transmits(&self) -> bool {
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
+    }
+
+    /// The specular reflectance and exponent of a glossy lobe, if any (none
+    /// for the dielectrics' Dirac lobes).
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
-            Bsdf::Diffuse(_) => None,
+            Bsdf::Diffuse(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
         }
     }
@@ -229,8 +258,10 @@ impl Reflectance {
 pub struct MaterialTextures {
     /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong`.
     pub diffuse: Option<u32>,
-    /// `specular_reflectance` of `phong`.
+    /// `specular_reflectance` of `phong` and the dielectrics.
     pub specular: Option<u32>,
+    /// `specular_transmittance` of the dielectrics.
+    pub transmittance: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
 }
@@ -245,6 +276,8 @@ impl MaterialTextures {
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
+            Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

@@ -23,17 +23,21 @@
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
+pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
 pub mod material;
 pub mod phong;
+pub mod thindielectric;
 pub mod twosided;
 
+pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use phong::Phong;
-pub use twosided::check_twosided_nesting;
+pub use thindielectric::ThinDielectric;
+pub use twosided::{check_twosided_nesting, check_twosided_transmission};
 
 use glam::{Vec2, Vec3};
 
@@ -53,6 +57,11 @@ pub struct BsdfSample {
     /// that lobe, `weight` its throughput, and no other strategy can find
     /// `wo` (eval and pdf of it are 0), so MIS gives the sample weight 1.
     pub delta: bool,
+    /// Relative index of refraction of the sampled event, η_t/η_i (Mitsuba's
+    /// `BSDFSample3f::eta`): 1 for reflection, η entering and 1/η leaving a
+    /// dielectric. The path integrator's Russian roulette divides the
+    /// radiance factor 1/η² of refraction back out with it.
+    pub eta: f32,
 }
 
 /// The contract every BSDF fulfils; see the module docs for conventions.

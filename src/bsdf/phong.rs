@@ -236,7 +236,7 @@ impl BsdfModel for Phong {
         if !(pdf > 0.0) {
             return None;
         }
-        Some(BsdfSample { wo, pdf, weight: f / pdf, delta: false })
+        Some(BsdfSample { wo, pdf, weight: f / pdf, delta: false, eta: 1.0 })
     }
 
     fn albedo(&self, wi: Vec3) -> Rgb {

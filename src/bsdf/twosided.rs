@@ -14,6 +14,11 @@
 //! | Parameter | Type         | Default | Meaning                                   |
 //! |-----------|--------------|---------|-------------------------------------------|
 //! | (nested)  | `<bsdf>`     | —       | exactly one BSDF, not itself `twosided`   |
+//! | `allow_transmission` | boolean | false | accept a nested BSDF that transmits (a dielectric) |
+//!
+//! As in Mitsuba, a transmissive BSDF (the dielectrics) may be nested only
+//! with `allow_transmission`: it is then mirrored like any other, so light
+//! arriving from below meets the interface as if from outside.
 //!
 //! Different front and back BSDFs (two nested ones) are not supported.
 
@@ -39,6 +44,16 @@ pub fn check_twosided_nesting(params: &dyn PluginParams, nested: &[(&str, &Locat
             nested.len()
         ))),
     }
+}
+
+/// Mitsuba's rule for a transmissive nested BSDF: an error unless the
+/// `twosided`'s `allow_transmission` (default false) is true.
+pub fn check_twosided_transmission(params: &dyn PluginParams, nested: &super::Bsdf) -> Result<()> {
+    let allowed = params.boolean("allow_transmission", false)?;
+    if nested.transmits() && !allowed {
+        return Err(params.error("only materials without a transmission component can be nested (Mitsuba's rule; set allow_transmission to override)"));
+    }
+    Ok(())
 }
 
 /// M(x, y, z) = (x, y, −z).

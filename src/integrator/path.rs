@@ -9,7 +9,7 @@
 //! | Parameter       | Type    | Default | Meaning                                   |
 //! |-----------------|---------|---------|-------------------------------------------|
 //! | `max_depth`     | integer | −1      | longest path: 1 = emitters seen directly, 2 = direct light, −1 = unlimited |
-//! | `rr_depth`      | integer | 5       | depth from which Russian roulette may end paths (survival probability min(max throughput, 0.9999)) |
+//! | `rr_depth`      | integer | 5       | depth from which Russian roulette may end paths (survival probability min(max throughput·η², 0.9999)) |
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //!
@@ -136,6 +136,12 @@ pub fn estimate_ambient(scene: &Scene, seed: u64) -> Rgb {
 /// (ρ/0.95)^k while paths survive as 0.95^k), this keeps β ≤ 1 after every
 /// roulette, so each sample is bounded by the path length; the cap below 1
 /// still ends paths in a lossless enclosure. Same expected value as Mitsuba.
+///
+/// As in Mitsuba, the throughput is taken times η², η the product of the
+/// relative indices of the refractions on the path ([`crate::bsdf::BsdfSample::eta`]):
+/// inside glass the radiance factor 1/η² of refraction would otherwise make
+/// roulette end paths that will regain the factor on the way out. Without
+/// refraction η = 1 exactly, and so is the product (bit-identical images).
 const RR_MAX_PROBABILITY: f32 = 0.9999;
 
 impl RadianceEstimator for PathIntegrator {
@@ -151,6 +157,8 @@ impl RadianceEstimator for PathIntegrator {
         // finds that direction: the emitter gets MIS weight 1).
         let mut previous: Option<(glam::Vec3, f32)> = None;
         let mut depth: u32 = 0;
+        // Product of the relative indices of refraction along the path.
+        let mut eta: f32 = 1.0;
         let has_emitters = scene.emitter_count() > 0;
         loop {
             // This vertex's random numbers, drawn before its ray is traced
@@ -237,6 +245,7 @@ impl RadianceEstimator for PathIntegrator {
                 break;
             };
             throughput *= bs.weight;
+            eta *= bs.eta;
             let d = si.shading.to_world(bs.wo);
             ray = si.spawn_ray(d);
             previous = (!bs.delta).then_some((si.p, bs.pdf));
@@ -247,7 +256,7 @@ impl RadianceEstimator for PathIntegrator {
                 break;
             }
             if depth >= self.rr_depth {
-                let q = throughput_max.min(RR_MAX_PROBABILITY);
+                let q = (throughput_max * (eta * eta)).min(RR_MAX_PROBABILITY);
                 if u_roulette >= q {
                     break;
                 }

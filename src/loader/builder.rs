@@ -14,7 +14,10 @@ use std::time::{Duration, Instant};
 use glam::{DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
-use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
+use crate::bsdf::{
+    check_twosided_nesting, check_twosided_transmission, Bsdf, Dielectric, Diffuse, Material, MaterialTextures, Phong,
+    ThinDielectric,
+};
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::HdrFilm;
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
@@ -112,7 +115,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
-const BSDFS: &str = "diffuse, phong, twosided";
+const BSDFS: &str = "diffuse, phong, twosided, dielectric, thindielectric";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -396,6 +399,7 @@ impl Builder {
             let plugins: Vec<_> = nested.iter().map(|b| (b.plugin_type.as_str(), &b.location)).collect();
             check_twosided_nesting(&PluginContext { obj, props: &props, builder: self }, &plugins)?;
             let built = self.bsdf_model(nested[0], true)?;
+            check_twosided_transmission(&PluginContext { obj, props: &props, builder: self }, &built.0.bsdf)?;
             props.finish()?;
             built
         } else {
@@ -417,6 +421,8 @@ impl Builder {
         let bsdf: Bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
+            "dielectric" => Dielectric::from_props(&mut params, &mut textures)?.into(),
+            "thindielectric" => ThinDielectric::from_props(&mut params, &mut textures)?.into(),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
         let material = Material::from_props(&mut params, bsdf, two_sided, &mut textures)?;
