@@ -27,6 +27,7 @@ pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
 pub mod material;
+pub mod microfacet;
 pub mod phong;
 pub mod twosided;
 

@@ -3,6 +3,7 @@
 mod float;
 mod frame;
 mod ray;
+pub mod special;
 pub mod transform;
 
 pub use float::{difference_of_products, gamma, next_float_down, next_float_up, offset_ray_origin, round_to_f16};
