@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Dielectric, Diffuse, Phong, ThinDielectric};
+use super::{BsdfModel, BsdfSample, Dielectric, Diffuse, Phong, RoughDielectric, ThinDielectric};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,6 +36,8 @@ pub enum Bsdf {
     Dielectric(Dielectric),
     /// Thin dielectric slab.
     ThinDielectric(ThinDielectric),
+    /// Rough dielectric interface (microfacet).
+    RoughDielectric(RoughDielectric),
 }
 
 macro_rules! dispatch {
@@ -45,6 +47,7 @@ macro_rules! dispatch {
             Bsdf::Phong($b) => $e,
             Bsdf::Dielectric($b) => $e,
             Bsdf::ThinDielectric($b) => $e,
+            Bsdf::RoughDielectric($b) => $e,
         }
     };
 }
@@ -70,6 +73,12 @@ impl From<Dielectric> for Bsdf {
 impl From<ThinDielectric> for Bsdf {
     fn from(b: ThinDielectric) -> Self {
         Bsdf::ThinDielectric(b)
+    }
+}
+
+impl From<RoughDielectric> for Bsdf {
+    fn from(b: RoughDielectric) -> Self {
+        Bsdf::RoughDielectric(b)
     }
 }
 
@@ -107,7 +116,7 @@ impl Bsdf {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
-            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => Rgb::ZERO,
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_) => Rgb::ZERO,
         }
     }
 
@@ -116,21 +125,21 @@ impl Bsdf {
     /// the Lambertian sampler ignores it.
     #[inline]
     pub fn chooses_lobe(&self) -> bool {
-        matches!(self, Bsdf::Phong(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
+        matches!(self, Bsdf::Phong(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
     }
 
     /// True for a BSDF with a transmission lobe (the dielectrics): it answers
     /// queries from both sides itself, and Mitsuba's `twosided` refuses it
     /// unless `allow_transmission` is set.
     pub fn transmits(&self) -> bool {
-        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_))
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
     }
 
     /// The specular reflectance and exponent of a glossy lobe, if any (none
     /// for the dielectrics' Dirac lobes).
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
-            Bsdf::Diffuse(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) => None,
+            Bsdf::Diffuse(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
         }
     }
@@ -278,6 +287,7 @@ impl MaterialTextures {
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
             Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::RoughDielectric(d) => d.tints.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

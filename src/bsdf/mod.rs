@@ -30,6 +30,7 @@ pub mod ior;
 pub mod material;
 pub mod microfacet;
 pub mod phong;
+pub mod roughdielectric;
 pub mod thindielectric;
 pub mod twosided;
 
@@ -37,6 +38,7 @@ pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use phong::Phong;
+pub use roughdielectric::RoughDielectric;
 pub use thindielectric::ThinDielectric;
 pub use twosided::{check_twosided_nesting, check_twosided_transmission};
 

@@ -16,7 +16,7 @@ use glam::{DMat4, DVec3, Mat3, Vec3};
 use crate::accel::Accel;
 use crate::bsdf::{
     check_twosided_nesting, check_twosided_transmission, Bsdf, Dielectric, Diffuse, Material, MaterialTextures, Phong,
-    ThinDielectric,
+    RoughDielectric, ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::HdrFilm;
@@ -115,7 +115,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
-const BSDFS: &str = "diffuse, phong, twosided, dielectric, thindielectric";
+const BSDFS: &str = "diffuse, phong, twosided, dielectric, thindielectric, roughdielectric";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -423,6 +423,7 @@ impl Builder {
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
             "dielectric" => Dielectric::from_props(&mut params, &mut textures)?.into(),
             "thindielectric" => ThinDielectric::from_props(&mut params, &mut textures)?.into(),
+            "roughdielectric" => RoughDielectric::from_props(&mut params, &mut textures)?.into(),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
         let material = Material::from_props(&mut params, bsdf, two_sided, &mut textures)?;
