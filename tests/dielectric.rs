@@ -112,3 +112,28 @@ fn twosided_refuses_a_dielectric_unless_allowed() {
     let allowed = scene(r#"<boolean name="allow_transmission" value="true"/>"#);
     assert!(load_str(&allowed, path, &[]).is_ok());
 }
+
+/// A rough glass sphere in the furnace loses the energy that single
+/// scattering on microfacets loses, as much as in Mitsuba: the film mean
+/// is below 1 (by more than 5 standard errors) and within 5 standard errors
+/// + 2e-3 of Mitsuba 3.9.1's (llvm_ad_rgb, the same scene at 2048 spp, film
+/// mean 0.8890 for GGX α 0.3 and 0.9943 for Beckmann α 0.1 with all-normal
+/// sampling; its noise is below 5e-4).
+#[test]
+fn rough_glass_in_a_white_furnace_loses_what_mitsuba_loses() {
+    for (bsdf, mitsuba) in [
+        (
+            r#"<bsdf type="roughdielectric"><float name="alpha" value="0.3"/><string name="distribution" value="ggx"/></bsdf>"#,
+            0.8890,
+        ),
+        (
+            r#"<bsdf type="roughdielectric"><float name="alpha" value="0.1"/><boolean name="sample_visible" value="false"/></bsdf>"#,
+            0.9943,
+        ),
+    ] {
+        let (_, film) = furnace_scene(bsdf, "", 32);
+        let (mean, se, _) = film_statistics(&film);
+        assert!(mean < 1.0 - 5.0 * se, "{bsdf}: {mean} ± {se}");
+        assert!((mean - mitsuba).abs() < 5.0 * se + 2e-3, "{bsdf}: {mean} ± {se} vs Mitsuba {mitsuba}");
+    }
+}

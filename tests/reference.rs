@@ -198,6 +198,16 @@ fn textured_plane_matches_mitsuba() {
     assert!(exact > 500, "{exact}");
 }
 
+/// Mitsuba's dielectrics (scenes/glass.xml): a smooth glass sphere, a rough
+/// (GGX) water sphere and a tinted thin pane over a checkerboard under an
+/// area light and a dim sky; refraction with its η² radiance factor, total
+/// internal reflection, caustics, Russian roulette with η².
+#[test]
+fn glass_matches_mitsuba() {
+    let c = check(&project_scene("glass.xml"), "glass", 256, 1, 1.0);
+    assert_matches("glass", &c);
+}
+
 /// Mitsuba gives a shape with an emitter and no BSDF a black diffuse BSDF
 /// (issue 23): with the 0.5 default of other shapes, the light's surface
 /// reflects the floor's light back and the floor reads brighter.

@@ -482,6 +482,8 @@ impl Builder {
         };
         *slot.get_or_insert_with(|| {
             self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false));
+            // Untextured, but indexed like every material (a textured scene looks it up).
+            self.material_textures.push(None);
             self.materials.len() as u32 - 1
         })
     }
