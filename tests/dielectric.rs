@@ -114,9 +114,9 @@ fn twosided_refuses_a_dielectric_unless_allowed() {
 }
 
 /// A rough glass sphere in the furnace loses the energy that single
-/// scattering on microfacets loses, as much as in Mitsuba: the film mean
-/// is below 1 (by more than 5 standard errors) and within 5 standard errors
-/// + 2e-3 of Mitsuba 3.9.1's (llvm_ad_rgb, the same scene at 2048 spp, film
+/// scattering on microfacets loses, as much as in Mitsuba: the film mean is
+/// below 1 (by more than 5 standard errors) and within 5 standard errors plus
+/// 2e-3 of Mitsuba 3.9.1's (llvm_ad_rgb, the same scene at 2048 spp, film
 /// mean 0.8890 for GGX α 0.3 and 0.9943 for Beckmann α 0.1 with all-normal
 /// sampling; its noise is below 5e-4).
 #[test]

@@ -437,7 +437,8 @@ mod tests {
     }
 
     /// (ggx?, α, visible?, wi, wo, eval, pdf), see above.
-    const MITSUBA_EVAL: [(bool, f32, bool, [f32; 3], [f32; 3], f32, f32); 48] = [
+    type MitsubaValue = (bool, f32, bool, [f32; 3], [f32; 3], f32, f32);
+    const MITSUBA_EVAL: [MitsubaValue; 48] = [
         (false, 0.15, true, [0.5, 0.0, 0.8660254], [-0.64278764, 7.871878e-17, 0.76604444], 0.12706059, 0.12706059),
         (false, 0.15, true, [0.5, 0.0, 0.8660254], [-0.3368241, -0.059391174, -0.9396926], 13.265953, 29.848396),
         (
