@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Diffuse, NullBsdf, Phong};
+use super::{BsdfModel, BsdfSample, Dielectric, Diffuse, NullBsdf, Phong, RoughDielectric, ThinDielectric};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,6 +34,12 @@ pub enum Bsdf {
     Phong(Phong),
     /// No interaction: rays pass straight through.
     Null(NullBsdf),
+    /// Smooth dielectric interface.
+    Dielectric(Dielectric),
+    /// Thin dielectric slab.
+    ThinDielectric(ThinDielectric),
+    /// Rough dielectric interface (microfacet).
+    RoughDielectric(RoughDielectric),
 }
 
 macro_rules! dispatch {
@@ -42,6 +48,9 @@ macro_rules! dispatch {
             Bsdf::Diffuse($b) => $e,
             Bsdf::Phong($b) => $e,
             Bsdf::Null($b) => $e,
+            Bsdf::Dielectric($b) => $e,
+            Bsdf::ThinDielectric($b) => $e,
+            Bsdf::RoughDielectric($b) => $e,
         }
     };
 }
@@ -55,6 +64,24 @@ impl From<Diffuse> for Bsdf {
 impl From<Phong> for Bsdf {
     fn from(b: Phong) -> Self {
         Bsdf::Phong(b)
+    }
+}
+
+impl From<Dielectric> for Bsdf {
+    fn from(b: Dielectric) -> Self {
+        Bsdf::Dielectric(b)
+    }
+}
+
+impl From<ThinDielectric> for Bsdf {
+    fn from(b: ThinDielectric) -> Self {
+        Bsdf::ThinDielectric(b)
+    }
+}
+
+impl From<RoughDielectric> for Bsdf {
+    fn from(b: RoughDielectric) -> Self {
+        Bsdf::RoughDielectric(b)
     }
 }
 
@@ -86,26 +113,41 @@ impl BsdfModel for Bsdf {
 }
 
 impl Bsdf {
-    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd.
+    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd; 0 for the
+    /// dielectrics (no diffuse lobe: black to radiosity and OpenGL).
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
             Bsdf::Null(_) => Rgb::ZERO,
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_) => Rgb::ZERO,
         }
     }
 
     /// True when sampling chooses between lobes with its `u_lobe` number
-    /// (Phong: diffuse or glossy); the Lambertian sampler ignores it.
+    /// (Phong: diffuse or glossy; dielectrics: reflection or transmission);
+    /// the Lambertian sampler ignores it.
     #[inline]
     pub fn chooses_lobe(&self) -> bool {
-        matches!(self, Bsdf::Phong(_))
+        matches!(self, Bsdf::Phong(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
     }
 
-    /// The specular reflectance and exponent of a glossy lobe, if any.
+    /// True for a BSDF with a transmission lobe (the dielectrics): it answers
+    /// queries from both sides itself, and Mitsuba's `twosided` refuses it
+    /// unless `allow_transmission` is set.
+    pub fn transmits(&self) -> bool {
+        matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
+    }
+
+    /// The specular reflectance and exponent of a glossy lobe, if any (none
+    /// for the dielectrics' Dirac lobes).
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
-            Bsdf::Diffuse(_) | Bsdf::Null(_) => None,
+            Bsdf::Diffuse(_)
+            | Bsdf::Null(_)
+            | Bsdf::Dielectric(_)
+            | Bsdf::ThinDielectric(_)
+            | Bsdf::RoughDielectric(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
         }
     }
@@ -233,8 +275,10 @@ impl Reflectance {
 pub struct MaterialTextures {
     /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong`.
     pub diffuse: Option<u32>,
-    /// `specular_reflectance` of `phong`.
+    /// `specular_reflectance` of `phong` and the dielectrics.
     pub specular: Option<u32>,
+    /// `specular_transmittance` of the dielectrics.
+    pub transmittance: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
 }
@@ -250,6 +294,9 @@ impl MaterialTextures {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
             Bsdf::Null(_) => {}
+            Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::RoughDielectric(d) => d.tints.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

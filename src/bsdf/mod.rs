@@ -24,6 +24,7 @@
 //! the textured reflectances.
 
 pub mod blendbsdf;
+pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
@@ -31,15 +32,21 @@ pub mod mask;
 pub mod material;
 pub mod mix;
 pub mod null;
+pub mod microfacet;
 pub mod phong;
+pub mod roughdielectric;
+pub mod thindielectric;
 pub mod twosided;
 
+pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use mix::{MaterialMix, MixWeight};
 pub use null::NullBsdf;
 pub use phong::Phong;
-pub use twosided::check_twosided_nesting;
+pub use roughdielectric::RoughDielectric;
+pub use thindielectric::ThinDielectric;
+pub use twosided::{check_twosided_nesting, check_twosided_transmission};
 
 use glam::{Vec2, Vec3};
 
@@ -59,6 +66,11 @@ pub struct BsdfSample {
     /// that lobe, `weight` its throughput, and no other strategy can find
     /// `wo` (eval and pdf of it are 0), so MIS gives the sample weight 1.
     pub delta: bool,
+    /// Relative index of refraction of the sampled event, η_t/η_i (Mitsuba's
+    /// `BSDFSample3f::eta`): 1 for reflection, η entering and 1/η leaving a
+    /// dielectric. The path integrator's Russian roulette divides the
+    /// radiance factor 1/η² of refraction back out with it.
+    pub eta: f32,
 }
 
 /// The contract every BSDF fulfils; see the module docs for conventions.

@@ -39,7 +39,7 @@ impl BsdfModel for NullBsdf {
     /// wo = −wi with probability 1 and throughput 1.
     #[inline]
     fn sample(&self, wi: Vec3, _u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
-        Some(BsdfSample { wo: -wi, pdf: 1.0, weight: Rgb::ONE, delta: true })
+        Some(BsdfSample { wo: -wi, pdf: 1.0, weight: Rgb::ONE, delta: true, eta: 1.0 })
     }
     /// Nothing is reflected; everything passes through.
     #[inline]

@@ -15,7 +15,8 @@ use glam::{DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{
-    blendbsdf, check_twosided_nesting, mask, Bsdf, Diffuse, Material, MaterialMix, MaterialTextures, NullBsdf, Phong,
+    blendbsdf, check_twosided_nesting, check_twosided_transmission, mask, Bsdf, Dielectric, Diffuse, Material,
+    MaterialMix, MaterialTextures, NullBsdf, Phong, RoughDielectric, ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::HdrFilm;
@@ -119,7 +120,8 @@ const ROOT_OBJECTS: &[&str] =
 /// (Mitsuba's scene keeps them as children and ignores them otherwise).
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
 const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shapegroup, instance";
-const BSDFS: &str = "diffuse, phong, twosided, null, mask, blendbsdf";
+const BSDFS: &str =
+    "diffuse, phong, twosided, dielectric, thindielectric, roughdielectric, null, mask, blendbsdf";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -432,6 +434,7 @@ impl Builder {
             let plugins: Vec<_> = nested.iter().map(|b| (b.plugin_type.as_str(), &b.location)).collect();
             check_twosided_nesting(&PluginContext { obj, props: &props, builder: self }, &plugins)?;
             let built = self.bsdf_model(nested[0], true)?;
+            check_twosided_transmission(&PluginContext { obj, props: &props, builder: self }, &built.0.bsdf)?;
             props.finish()?;
             built
         } else {
@@ -494,6 +497,9 @@ impl Builder {
         let bsdf: Bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
+            "dielectric" => Dielectric::from_props(&mut params, &mut textures)?.into(),
+            "thindielectric" => ThinDielectric::from_props(&mut params, &mut textures)?.into(),
+            "roughdielectric" => RoughDielectric::from_props(&mut params, &mut textures)?.into(),
             "null" => Bsdf::Null(NullBsdf),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
