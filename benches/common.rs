@@ -84,7 +84,7 @@ pub fn rays(accel: &Accel, shapes: &[Shape], count: usize) -> (Vec<Ray>, Vec<Ray
 /// diffuse bounce ray from each one's hit (cosine-distributed about the
 /// normal facing the camera ray: incoherent).
 pub fn scene_rays(scene: &Scene, count: usize) -> (Vec<Ray>, Vec<Ray>) {
-    let cam = &scene.camera;
+    let cam = &scene.camera.as_perspective().expect("a perspective camera");
     let mut rng = Pcg32::new(1, 1);
     let camera: Vec<Ray> = (0..count)
         .map(|_| cam.generate_ray(Vec2::new(rng.next_f32() * cam.width as f32, rng.next_f32() * cam.height as f32)))

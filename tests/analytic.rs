@@ -9,7 +9,7 @@ use penumbra::math::Vec2;
 
 /// Pixels whose four corner rays all hit the sphere (`true`) or all miss it.
 fn coverage(loaded: &penumbra::loader::LoadedScene) -> Vec<Option<bool>> {
-    let cam = &loaded.scene.camera;
+    let cam = &loaded.scene.camera.as_perspective().expect("a perspective camera");
     let mut out = Vec::new();
     for y in 0..cam.height {
         for x in 0..cam.width {
@@ -196,7 +196,7 @@ fn floor_beside_a_rectangular_light_matches_the_polygon_formula() {
     );
     let loaded = penumbra::loader::load_str(&xml, std::path::Path::new("inline.xml"), &[]).unwrap();
     let (film, _) = penumbra::render::render(&loaded.scene, &loaded.integrator, loaded.seed, loaded.spp);
-    let cam = &loaded.scene.camera;
+    let cam = &loaded.scene.camera.as_perspective().expect("a perspective camera");
     let eye = DVec3::new(-2.0, 0.0, 1.5); // render space = world − eye
     let light: Vec<DVec3> = [(1.0, -1.0, 0.0), (1.0, 1.0, 0.0), (1.0, 1.0, 2.0), (1.0, -1.0, 2.0)]
         .iter()

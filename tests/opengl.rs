@@ -234,7 +234,7 @@ fn flat_gouraud_and_phong_shading() {
         penumbra::geometry::ShapeGeometry::Mesh(m) => m,
         _ => panic!("the sphere is a mesh"),
     };
-    let eye = scene.camera.origin;
+    let eye = scene.camera.as_perspective().expect("a perspective camera").origin;
     let material = GlMaterial::from_material(&scene.materials[scene.shapes[0].material as usize]);
     let mut rays = 0;
     let mut checked = 0;

@@ -9,7 +9,7 @@ use penumbra::render::render_pass;
 
 fn renders_finite(path: &std::path::Path, pairs: &[(&str, &str)]) {
     let loaded = load(path, pairs);
-    let mut film = Film::new(loaded.scene.camera.width, loaded.scene.camera.height);
+    let mut film = Film::new(loaded.scene.camera.width(), loaded.scene.camera.height());
     render_pass(&loaded.scene, &loaded.integrator, loaded.sampler, 0, &mut film, 2, Default::default());
     let image = film.image();
     assert!(image.all_finite(), "{}", path.display());
@@ -116,6 +116,6 @@ fn default_film_and_sampler_are_mitsubas() {
     let text = r#"<scene version="3.0.0"><sensor type="perspective"/><emitter type="constant"/></scene>"#;
     let loaded =
         penumbra::loader::load_str(text, std::path::Path::new("defaults.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((loaded.scene.camera.width, loaded.scene.camera.height), (768, 576));
+    assert_eq!((loaded.scene.camera.width(), loaded.scene.camera.height()), (768, 576));
     assert_eq!((loaded.sampler, loaded.spp, loaded.seed), (penumbra::sampling::SamplerKind::Independent, 4, 0));
 }

@@ -260,7 +260,7 @@ fn closed_meshes_are_watertight() {
         }
     }
     let origins = [Vec3::new(0.1, -0.2, 0.05), Vec3::ZERO, Vec3::new(0.0, 0.0, 5.0), Vec3::new(3.0, -4.0, 2.0)];
-    let offset = scene.camera.origin - Vec3::new(0.1, -0.2, 0.05); // render space: camera at 0
+    let offset = scene.camera.as_perspective().expect("a perspective camera").origin - Vec3::new(0.1, -0.2, 0.05); // render space: camera at 0
     let (mut missed, mut aimed) = (0, 0);
     for o in origins {
         for &t in &targets {
@@ -317,7 +317,7 @@ fn grazing_light_and_view() {
     let (film, _) = render(&loaded.scene, &loaded.integrator, 0, 4);
     assert_finite(&film, "grazing");
     let expected = rho * e * grazing.cos() / std::f32::consts::PI;
-    let cam = &loaded.scene.camera;
+    let cam = &loaded.scene.camera.as_perspective().expect("a perspective camera");
     let mut plane = 0;
     for y in 0..cam.height {
         for x in 0..cam.width {
@@ -365,7 +365,7 @@ fn phong_exponents_up_to_1e9_in_a_furnace() {
         let (film, _) = render(&loaded.scene, &loaded.integrator, 4, 64);
         assert_finite(&film, "phong furnace");
         let scene = &loaded.scene;
-        let cam = &scene.camera;
+        let cam = &scene.camera.as_perspective().expect("a perspective camera");
         let (mut sum, mut var, mut albedo_sum, mut n) = (0.0, 0.0, 0.0, 0.0);
         for y in 0..cam.height {
             for x in 0..cam.width {
@@ -442,7 +442,7 @@ fn tiny_bright_lights() {
         let loaded = load(&xml);
         let (film, _) = render(&loaded.scene, &loaded.integrator, 7, 64);
         assert_finite(&film, "tiny light");
-        let cam = &loaded.scene.camera;
+        let cam = &loaded.scene.camera.as_perspective().expect("a perspective camera");
         let mut worst = 0.0f32;
         for y in 0..cam.height {
             for x in 0..cam.width {
@@ -574,7 +574,7 @@ fn axis_aligned_parallel_and_inside_rays() {
     </scene>"#;
     let loaded = load(xml);
     let scene = &loaded.scene;
-    let shift = scene.camera.origin - Vec3::new(0.2, 0.1, 0.3);
+    let shift = scene.camera.as_perspective().expect("a perspective camera").origin - Vec3::new(0.2, 0.1, 0.3);
     let at = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) + shift;
     // Origins exactly on the slab planes x = ±1, y = ±1, travelling along an axis:
     for (o, d) in [

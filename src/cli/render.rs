@@ -256,7 +256,7 @@ fn print_summary(session: &RenderSession, outcome: &SessionOutcome, exr: &Path, 
     let (loaded, film, stats, curve) = (session.loaded(), &outcome.film, &outcome.stats, &outcome.curve);
     let scene = &loaded.scene;
     let (width, height) = (film.width, film.height);
-    let (full_width, full_height) = (scene.camera.width, scene.camera.height);
+    let (full_width, full_height) = (scene.camera.width(), scene.camera.height());
     let secs = stats.time.as_secs_f64();
     outln!("scene       {}", session.options().scene_file.display());
     outln!(

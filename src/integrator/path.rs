@@ -106,10 +106,10 @@ pub fn estimate_ambient(scene: &Scene, seed: u64) -> Rgb {
                 sampler.start_sample(UVec2::new(gx, gy), index);
                 let u = sampler.next_2d();
                 let film = Vec2::new(
-                    (gx as f32 + u.x) / GRID as f32 * cam.width as f32,
-                    (gy as f32 + u.y) / GRID as f32 * cam.height as f32,
+                    (gx as f32 + u.x) / GRID as f32 * cam.width() as f32,
+                    (gy as f32 + u.y) / GRID as f32 * cam.height() as f32,
                 );
-                let Some(si) = scene.intersect(&cam.generate_ray(film)) else { continue };
+                let Some(si) = scene.intersect(&cam.sample_ray(film, &mut sampler)) else { continue };
                 let mut local = warp::sample_cosine_hemisphere(sampler.next_2d());
                 if si.shading.n.dot(si.wi) < 0.0 {
                     local = Vec3::new(local.x, local.y, -local.z);

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{DMat4, DVec3, Mat3, Vec3};
+use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
@@ -26,7 +26,7 @@ use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMapLi
 use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::{SamplerKind, SamplerSettings};
-use crate::scene::{PerspectiveCamera, PerspectiveSensor, Scene};
+use crate::scene::{PerspectiveCamera, Scene, Sensor};
 use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
 
 use super::xml::{self, SceneObject};
@@ -183,10 +183,10 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
     let mut sampler = SamplerSettings::default();
     let sensor = match sensors.first() {
         Some(s) => {
-            let (settings, sampler_settings) = builder.sensor(s)?;
+            let (camera, offset, sampler_settings) = builder.sensor(s)?;
             sampler = sampler_settings;
-            builder.offset = settings.to_world.w_axis.truncate();
-            Some(settings)
+            builder.offset = offset;
+            Some(camera)
         }
         None => None,
     };
@@ -216,7 +216,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
 
     let bounds = scene_bounds(&builder.shapes);
     let camera = match sensor {
-        Some(s) => builder.camera(&s),
+        Some(camera) => camera,
         None => {
             builder.warnings.push(Diagnostic::at(
                 root.location.clone(),
@@ -303,12 +303,12 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
 
 /// Mitsuba's camera for scenes without a sensor: 45° fov, looking along +z at
 /// the bounding box from in front of its min-z face.
-fn default_camera((lo, hi): (Vec3, Vec3)) -> PerspectiveCamera {
+fn default_camera((lo, hi): (Vec3, Vec3)) -> Sensor {
     let center = (lo + hi) * 0.5;
     let extent = (hi - lo).max_element().max(1e-3);
     let distance = extent / (2.0 * (22.5f32).to_radians().tan());
     let film = HdrFilm::default();
-    PerspectiveCamera {
+    Sensor::Perspective(PerspectiveCamera {
         width: film.width,
         height: film.height,
         origin: Vec3::new(center.x, center.y, lo.z - distance),
@@ -316,7 +316,8 @@ fn default_camera((lo, hi): (Vec3, Vec3)) -> PerspectiveCamera {
         tan_half_fov_x: (22.5f32).to_radians().tan(),
         near_clip: distance / 100.0,
         far_clip: extent * 5.0 + distance,
-    }
+        principal_point_offset: Vec2::ZERO,
+    })
 }
 
 impl Builder {
@@ -329,29 +330,26 @@ impl Builder {
         DMat4::from_translation(-self.offset) * m
     }
 
-    /// The `<sensor>` (only `perspective`) with its film and sampler.
-    fn sensor(&mut self, obj: &SceneObject) -> Result<(PerspectiveSensor, SamplerSettings)> {
+    /// The `<sensor>` with its film and sampler: the camera in render space,
+    /// the world position of the render-space origin, the sampler.
+    fn sensor(&mut self, obj: &SceneObject) -> Result<(Sensor, DVec3, SamplerSettings)> {
         let props = Props::new(obj);
-        if obj.plugin_type != "perspective" {
-            return Err(props.error("unsupported sensor type; supported: perspective"));
-        }
-        let settings = PerspectiveSensor::from_props(&props, || {
+        let mut warnings = Vec::new();
+        let film_size = || {
             let film = match props.child("film")? {
                 Some(f) => self.film(f)?,
                 None => HdrFilm::default(),
             };
             Ok((film.width, film.height))
-        })?;
+        };
+        let (camera, offset) = Sensor::from_props(&obj.plugin_type, &props, film_size, &mut warnings)?;
+        self.warnings.extend(warnings);
         let sampler = match props.child("sampler")? {
             Some(s) => self.sampler(s)?,
             None => SamplerSettings::default(),
         };
         props.finish()?;
-        Ok((settings, sampler))
-    }
-
-    fn camera(&self, s: &PerspectiveSensor) -> PerspectiveCamera {
-        s.camera(self.offset)
+        Ok((camera, offset, sampler))
     }
 
     /// The `<film>` (only `hdrfilm`).

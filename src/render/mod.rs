@@ -178,7 +178,8 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
                     for index in pixel.count..target {
                         sampler.start_sample(UVec2::new(image_x, image_y), first_sample + index);
                         let offset = sampler.next_2d();
-                        let ray = scene.camera.generate_ray(Vec2::new(image_x as f32, image_y as f32) + offset);
+                        let ray =
+                            scene.camera.sample_ray(Vec2::new(image_x as f32, image_y as f32) + offset, &mut sampler);
                         let mut value = integrator.li(scene, ray, &mut sampler, &mut rays);
                         if !is_finite_rgb(value) {
                             value = Rgb::ZERO;
@@ -254,7 +255,7 @@ pub fn render_with(
     seed: u64,
     spp: u32,
 ) -> (Film, PassStats) {
-    let mut film = Film::new(scene.camera.width, scene.camera.height);
+    let mut film = Film::new(scene.camera.width(), scene.camera.height());
     let stats = render_pass(scene, integrator, sampler, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }

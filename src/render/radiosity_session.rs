@@ -217,7 +217,7 @@ impl RadiositySession {
         let reference = match &options.reference {
             Some(path) => {
                 let r = crate::film::read_exr(path)?;
-                crate::render::check_reference_size(&r, camera.width, camera.height)?;
+                crate::render::check_reference_size(&r, camera.width(), camera.height())?;
                 Some(r)
             }
             None => None,

@@ -153,7 +153,7 @@ impl RenderSession {
         }
         let seed = options.seed.unwrap_or(loaded.seed);
         let sampler = options.sampler.unwrap_or(loaded.sampler);
-        let (full_width, full_height) = (loaded.scene.camera.width, loaded.scene.camera.height);
+        let (full_width, full_height) = (loaded.scene.camera.width(), loaded.scene.camera.height());
         let region = match options.crop {
             Some(r) if r.x0 < r.x1 && r.y0 < r.y1 && r.x1 <= full_width && r.y1 <= full_height => r,
             Some(r) => {
@@ -264,7 +264,7 @@ impl RenderSession {
             seed: self.seed,
             sampler: self.sampler.name().to_string(),
             integrator: self.loaded.integrator.name().to_string(),
-            resolution: (camera.width, camera.height),
+            resolution: (camera.width(), camera.height()),
             samples: SampleSet::range(film.first_sample, film.first_sample + film.max_samples()),
         }
     }

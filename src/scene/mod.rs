@@ -1,9 +1,9 @@
 //! The assembled scene that integrators query: shapes, materials, emitters,
 //! the acceleration structure and the camera. Built by [`crate::loader`].
 
-mod camera;
+mod sensor;
 
-pub use camera::{horizontal_fov, FovAxis, PerspectiveCamera, PerspectiveSensor};
+pub use sensor::{horizontal_fov, FovAxis, OrthographicCamera, PerspectiveCamera, Sensor, ThinLensCamera};
 
 use glam::{Vec2, Vec3};
 
@@ -33,7 +33,7 @@ pub struct Scene {
     /// Ray queries.
     pub accel: Accel,
     /// The sensor.
-    pub camera: PerspectiveCamera,
+    pub camera: Sensor,
     /// Bounding box of all shapes (min, max); empty scenes give (0, 0).
     pub bounds: (Vec3, Vec3),
 }
