@@ -2,7 +2,8 @@
 //! expected values must agree, checked statistically (../shared/TESTING.md).
 //!
 //! Three checks per scene, at a fixed seed:
-//! 1. block z-test: 16×16-pixel block means per channel, max |z| below the
+//! 1. block z-test: 16×16-pixel block means per channel (8×8 for the small
+//!    sensor scenes, see `block_size`), max |z| below the
 //!    Šidák critical value for an overall false-failure rate of 1e-3
 //!    (≈ 4.9), or a larger calibrated threshold for scenes whose noise has
 //!    heavy tails (with variances estimated from the samples, z is not
@@ -25,6 +26,8 @@
 //! | teapot-museum  | 3.16, 4.11           | 0.836–1.081   | 3.57          | 0 / 50 (2026-12-14, bilinear envmap density; critical 4.87) |
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
 //! | light-without-bsdf | 1.24, 1.95 | 0.137–0.295 | 2.25 | 0 / 50 (2026-12-17, critical 4.60; var(z) ≈ 0.2 by design, see `z_variance_range`) |
+//! | thinlens       | 2.89, 3.69           | 0.665–1.159   | 2.67          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
+//! | orthographic   | 2.83, 4.32           | 0.717–1.308   | 2.59          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
@@ -80,12 +83,25 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
     }
 }
 
+/// Edge length of a scene's blocks: 8 for the 96×72 sensor scenes, so that
+/// they have 108 blocks (with 16, only 30, and var(z) over 30 blocks × 3
+/// strongly correlated channels is too noisy to test: it ranged 0.40–2.18
+/// over 50 seeds).
+fn block_size(reference: &str) -> u32 {
+    match reference {
+        "thinlens" | "orthographic" => 8,
+        _ => BLOCK,
+    }
+}
+
 /// Samples per pixel of a scene's test render.
 fn test_spp(reference: &str) -> u32 {
     match reference {
         // Noise only at texel and shadow edges: few noisy blocks, whose z's
         // have heavier tails at 64 spp (coverage of an edge is binomial).
         "textured-plane" => 256,
+        // 96×72: few blocks, so more samples per block.
+        "thinlens" | "orthographic" => 256,
         _ => 64,
     }
 }
@@ -103,7 +119,7 @@ fn check_loaded(mut loaded: LoadedScene, reference: &str, spp: u32, seed: u64, l
     let (film, _) = render(&loaded.scene, &loaded.integrator, seed, spp);
     let (mean, variance) = (film.image(), film.variance_image());
     let ours = Estimate { mean: &mean, variance: &variance, spp: spp as f64 };
-    let blocks = block_z_test(ours, reference.estimate(), BLOCK).unwrap();
+    let blocks = block_z_test(ours, reference.estimate(), block_size(reference_name)).unwrap();
     let critical = block_threshold(reference_name, sidak_z(ALPHA, blocks.tests));
     Check {
         max_abs_z: blocks.max_abs_z,
@@ -224,6 +240,37 @@ fn light_with_grey_bsdf_is_brighter() {
     assert!(c.image_z.iter().all(|&z| z > 3.0 * IMAGE_Z_MAX), "not brighter: image z {:?}", c.image_z);
 }
 
+/// Depth of field: the `thinlens` sensor (the project's scene: spheres in
+/// and out of focus on a checkerboard floor) against Mitsuba's render.
+#[test]
+fn thinlens_matches_mitsuba() {
+    let c = check(&project_scene("thinlens.xml"), "thinlens", test_spp("thinlens"), 1, 1.0);
+    assert_matches("thinlens", &c);
+}
+
+/// The thin-lens test has teeth: the same view through a pinhole (sharp
+/// everywhere) differs from Mitsuba's depth of field.
+#[test]
+fn a_pinhole_is_not_a_thin_lens() {
+    let path = project_scene("thinlens.xml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let aperture = r#"<float name="aperture_radius" value="0.25"/>"#;
+    assert!(text.contains(aperture) && text.contains(r#"<sensor type="thinlens">"#));
+    let pinhole = text.replace(aperture, "").replace(r#"<sensor type="thinlens">"#, r#"<sensor type="perspective">"#);
+    let loaded = load_str(&pinhole, &path, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let c = check_loaded(loaded, "thinlens", test_spp("thinlens"), 1, 1.0);
+    eprintln!("pinhole against thinlens: max |z| {:.2} (critical {:.2})", c.max_abs_z, c.critical);
+    assert!(c.max_abs_z > 2.0 * c.critical, "a pinhole passes for a thin lens: max |z| {}", c.max_abs_z);
+}
+
+/// The `orthographic` sensor (its `to_world` scale sets the extent) on the
+/// same objects, against Mitsuba's render.
+#[test]
+fn orthographic_matches_mitsuba() {
+    let c = check(&project_scene("orthographic.xml"), "orthographic", test_spp("orthographic"), 1, 1.0);
+    assert_matches("orthographic", &c);
+}
+
 /// The checks have teeth: the Cornell box with its light 2% too bright fails.
 #[test]
 fn biased_render_is_caught() {
@@ -316,6 +363,8 @@ fn calibrate() {
     let mut scenes = vec![
         (project_scene("cornell-box.xml"), "cornell-box"),
         (project_scene("light-without-bsdf.xml"), "light-without-bsdf"),
+        (project_scene("thinlens.xml"), "thinlens"),
+        (project_scene("orthographic.xml"), "orthographic"),
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));

@@ -13,7 +13,7 @@ use penumbra::film::{PixelRect, SampleSet};
 use penumbra::integrator::Integrator;
 use penumbra::loader::load_file;
 use penumbra::render::session::{
-    preview_path, state_path, switch_integrator, RenderSession, SessionObserver, SessionOptions, SessionOutcome,
+    state_path, switch_integrator, RenderSession, SessionObserver, SessionOptions, SessionOutcome,
 };
 use penumbra::render::Progress;
 use penumbra::sampling::SamplerKind;
@@ -61,8 +61,11 @@ impl IntegratorArg {
 pub struct RenderArgs {
     /// The scene file (Mitsuba 3 XML).
     scene: PathBuf,
-    /// Output EXR path; the PNG preview is written beside it. Default: the
-    /// scene's name with .exr in the current directory.
+    /// Output image: an EXR, with the 8-bit preview written beside it (PNG,
+    /// or as the scene's ldrfilm says), or a .png/.jpg/.jpeg 8-bit image
+    /// alone (tonemapped by the ldrfilm). Default: the scene's name with
+    /// .exr (with the ldrfilm's .png or .jpg) in the current directory.
+    /// Never one of the scene's input files.
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Samples per pixel (overrides the scene's sampler `sample_count`).
@@ -236,10 +239,9 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
         let (lo, hi) = (film.min_samples(), film.max_samples());
         let done: u64 = film.pixels.iter().map(|p| p.count).sum();
         eprintln!(
-            "interrupted: {done} of {} pixel samples done ({lo}–{hi} per pixel); wrote {} and {}; continue with --resume {}",
+            "interrupted: {done} of {} pixel samples done ({lo}–{hi} per pixel); wrote {}; continue with --resume {}",
             session.pixel_samples(),
-            exr.display(),
-            preview_path(&exr).display(),
+            written(&session, &exr),
             state_path(&exr).display()
         );
         return Err(Diagnostic::new("render interrupted"));
@@ -293,5 +295,15 @@ fn print_summary(session: &RenderSession, outcome: &SessionOutcome, exr: &Path, 
     if let Some(path) = &session.options().convergence {
         outln!("curve       {} ({} steps)", path.display(), curve.len());
     }
-    outln!("wrote       {} and {}", exr.display(), preview_path(exr).display());
+    outln!("wrote       {}", written(session, exr));
+}
+
+/// The images a session with output `output` writes: "OUT.exr and OUT.png",
+/// or the 8-bit image alone.
+fn written(session: &RenderSession, output: &Path) -> String {
+    let ldr = session.ldr_output(output).0;
+    match session.writes_exr(output) {
+        true => format!("{} and {}", output.display(), ldr.display()),
+        false => ldr.display().to_string(),
+    }
 }

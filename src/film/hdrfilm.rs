@@ -9,6 +9,8 @@
 //! | `pixel_format`     | string  | `rgb`     | `rgb` or `rgba` (written as rgb)         |
 //! | `component_format` | string  | `float32` | `float16` or `float32` (written as float32) |
 //! | `file_format`      | string  | `openexr` | `openexr` or `exr`                       |
+//! | `banner`           | boolean | —         | accepted and ignored (as in Mitsuba 3, which has no banner) |
+//! | `compensate`       | boolean | —         | accepted and ignored with a warning (as in Mitsuba 3) |
 //!
 //! At most 2²⁸ pixels, and no more than the memory
 //! available holds (statistics, image and tile copies per pixel).
@@ -52,6 +54,21 @@ impl HdrFilm {
     /// Reads the parameters and the nested `<rfilter>` (warnings for filters
     /// rendered differently go to `warnings`).
     pub fn from_props(props: &Props, warnings: &mut Vec<Diagnostic>) -> Result<Self> {
+        let film = Self::base_from_props(props, warnings)?;
+        props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
+        props.choice("component_format", "float32", &["float16", "float32"])?;
+        props.choice("file_format", "openexr", &["openexr", "exr"])?;
+        props.boolean("banner", true)?;
+        if props.has("compensate") {
+            props.boolean("compensate", false)?;
+            warnings.push(props.error("'compensate' has been removed from Mitsuba and is ignored"));
+        }
+        Ok(film)
+    }
+
+    /// The parameters of every film (Mitsuba's `Film` base): the resolution
+    /// and the nested `<rfilter>`.
+    pub(crate) fn base_from_props(props: &Props, warnings: &mut Vec<Diagnostic>) -> Result<Self> {
         let defaults = Self::default();
         let width = props.integer_in("width", defaults.width as i64, 1, 1 << 20)? as u32;
         let height = props.integer_in("height", defaults.height as i64, 1, 1 << 20)? as u32;
@@ -62,9 +79,6 @@ impl HdrFilm {
             )));
         }
         props.check_memory(&format!("a {width}×{height} film"), width as u64 * height as u64 * FILM_BYTES_PER_PIXEL)?;
-        props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
-        props.choice("component_format", "float32", &["float16", "float32"])?;
-        props.choice("file_format", "openexr", &["openexr", "exr"])?;
         if let Some(filter) = props.child("rfilter")? {
             let fp = Props::new(filter);
             match filter.plugin_type.as_str() {
@@ -109,6 +123,10 @@ mod tests {
         assert!(warnings[0].to_string().contains("rendered as radius 0.5"), "{warnings:?}");
         let e = film(r#"<integer name="width" value="1000000"/><integer name="height" value="1000000"/>"#).0;
         assert!(e.unwrap_err().to_string().contains("1000000×1000000 film"));
+        let (banner, warnings) =
+            film(r#"<boolean name="banner" value="false"/><boolean name="compensate" value="true"/>"#);
+        assert_eq!(banner.unwrap(), HdrFilm::default());
+        assert!(warnings[0].to_string().contains("'compensate' has been removed"), "{warnings:?}");
         let e = film(r#"<rfilter type="sinc"/>"#).0.unwrap_err();
         assert!(e.to_string().contains("unsupported rfilter"), "{e}");
     }

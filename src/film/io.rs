@@ -63,25 +63,10 @@ pub fn srgb_encode(linear: f32) -> f32 {
     }
 }
 
-/// Writes an 8-bit sRGB PNG preview (values clamped to [0, 1]).
+/// Writes an 8-bit sRGB PNG preview (values clamped to [0, 1]): the default
+/// `ldrfilm`'s image.
 pub fn write_png(path: &Path, image: &RgbImage) -> Result<()> {
-    let bytes: Vec<u8> = image
-        .pixels
-        .iter()
-        .flat_map(|p| [p.x, p.y, p.z])
-        .map(|v| (srgb_encode(if v.is_finite() { v } else { 0.0 }) * 255.0 + 0.5) as u8)
-        .collect();
-    write_file(path, |w| {
-        ::image::write_buffer_with_format(
-            w,
-            &bytes,
-            image.width,
-            image.height,
-            ::image::ExtendedColorType::Rgb8,
-            ::image::ImageFormat::Png,
-        )
-        .map_err(std::io::Error::other)
-    })
+    super::LdrFilm::default().write(path, image, super::LdrFileFormat::Png)
 }
 
 #[cfg(test)]

@@ -5,15 +5,19 @@ pub mod exact;
 mod hdrfilm;
 mod image;
 mod io;
+mod ldrfilm;
 mod merge;
 mod part;
+mod settings;
 mod state;
 
 pub use hdrfilm::HdrFilm;
 pub use image::RgbImage;
 pub use io::{read_exr, srgb_encode, write_exr, write_png};
+pub use ldrfilm::{LdrFileFormat, LdrFilm, Tonemap};
 pub use merge::{merge_parts, Gap, LoadedPart, Merged};
 pub use part::{read_part, write_part, PartInfo, SampleSet};
+pub use settings::FilmSettings;
 pub use state::{read_state, write_state, StateKey};
 
 use crate::math::Rgb;

@@ -16,7 +16,7 @@ use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
 use crate::accel::Accel;
 use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
 use crate::diagnostic::{Diagnostic, Location, Result};
-use crate::film::HdrFilm;
+use crate::film::{FilmSettings, HdrFilm};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{
     estimate_ambient, DirectIntegrator, Integrator, IntegratorSettings, OpenGlIntegrator, PathIntegrator,
@@ -61,6 +61,11 @@ pub struct LoadedScene<I = Integrator> {
     pub preprocess_time: Duration,
     /// World position of the render-space origin: world = render + this.
     pub world_offset: DVec3,
+    /// The sensor's film (what the output file is).
+    pub film: FilmSettings,
+    /// The files the scene reads: the scene file, its includes, and every
+    /// `filename` its objects name (which outputs must not overwrite).
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Loads a Mitsuba 3 XML scene; `overrides` are `-D name=value` definitions.
@@ -107,6 +112,8 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
         bvh_time: loaded.bvh_time,
         preprocess_time: start.elapsed(),
         world_offset: loaded.world_offset,
+        film: loaded.film,
+        inputs: loaded.inputs,
     })
 }
 
@@ -181,11 +188,13 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
             .push(Diagnostic::at(sensors[1].location.clone(), "more than one <sensor>: rendering with the first one"));
     }
     let mut sampler = SamplerSettings::default();
+    let mut film = FilmSettings::default();
     let sensor = match sensors.first() {
         Some(s) => {
-            let (camera, offset, sampler_settings) = builder.sensor(s)?;
+            let (camera, offset, sensor_film, sampler_settings) = builder.sensor(s)?;
             sampler = sampler_settings;
             builder.offset = offset;
+            film = sensor_film;
             Some(camera)
         }
         None => None,
@@ -266,8 +275,39 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         bvh_time,
         preprocess_time: Duration::ZERO,
         world_offset: builder.offset,
+        film,
+        inputs: input_files(&root),
     };
     Ok((loaded, location))
+}
+
+/// The files a scene tree reads: the files its objects and properties are
+/// declared in, and the files its `filename` parameters resolve to.
+fn input_files(root: &Arc<SceneObject>) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut seen: std::collections::HashSet<*const SceneObject> = std::collections::HashSet::new();
+    let mut stack = vec![root];
+    while let Some(object) = stack.pop() {
+        if !seen.insert(Arc::as_ptr(object)) {
+            continue;
+        }
+        let mut add = |file: PathBuf| {
+            if !files.contains(&file) {
+                files.push(file);
+            }
+        };
+        add(object.location.file.clone());
+        for p in &object.properties {
+            add(p.location.file.clone());
+            if let (true, xml::Value::String(name)) = (p.name == "filename", &p.value) {
+                if let Some(file) = object.resolve_file(name) {
+                    add(file);
+                }
+            }
+        }
+        stack.extend(object.children.iter().map(|c| &c.object));
+    }
+    files
 }
 
 fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
@@ -331,16 +371,16 @@ impl Builder {
     }
 
     /// The `<sensor>` with its film and sampler: the camera in render space,
-    /// the world position of the render-space origin, the sampler.
-    fn sensor(&mut self, obj: &SceneObject) -> Result<(Sensor, DVec3, SamplerSettings)> {
+    /// the world position of the render-space origin, the film, the sampler.
+    fn sensor(&mut self, obj: &SceneObject) -> Result<(Sensor, DVec3, FilmSettings, SamplerSettings)> {
         let props = Props::new(obj);
         let mut warnings = Vec::new();
+        let mut film = FilmSettings::default();
         let film_size = || {
-            let film = match props.child("film")? {
-                Some(f) => self.film(f)?,
-                None => HdrFilm::default(),
-            };
-            Ok((film.width, film.height))
+            if let Some(f) = props.child("film")? {
+                film = self.film(f)?;
+            }
+            Ok((film.base().width, film.base().height))
         };
         let (camera, offset) = Sensor::from_props(&obj.plugin_type, &props, film_size, &mut warnings)?;
         self.warnings.extend(warnings);
@@ -349,16 +389,13 @@ impl Builder {
             None => SamplerSettings::default(),
         };
         props.finish()?;
-        Ok((camera, offset, sampler))
+        Ok((camera, offset, film, sampler))
     }
 
-    /// The `<film>` (only `hdrfilm`).
-    fn film(&mut self, obj: &SceneObject) -> Result<HdrFilm> {
+    /// The `<film>`.
+    fn film(&mut self, obj: &SceneObject) -> Result<FilmSettings> {
         let props = Props::new(obj);
-        if obj.plugin_type != "hdrfilm" {
-            return Err(props.error("unsupported film type; supported: hdrfilm"));
-        }
-        let film = HdrFilm::from_props(&props, &mut self.warnings)?;
+        let film = FilmSettings::from_props(&obj.plugin_type, &props, &mut self.warnings)?;
         props.finish()?;
         Ok(film)
     }

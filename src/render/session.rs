@@ -12,11 +12,16 @@
 //! and a session resumed from a state file ends with the image of an
 //! uninterrupted one.
 //!
-//! Files, beside the output `OUT.exr`: `OUT.png` (sRGB preview),
-//! `OUT.exr.state` (the exact render state, after a checkpoint or an
+//! Files, beside the output `OUT.exr`: `OUT.png` (the preview: sRGB, or
+//! tonemapped as the scene's `ldrfilm` says, then `OUT.jpg` for a JPEG
+//! one), `OUT.exr.state` (the exact render state, after a checkpoint or an
 //! interruption), `OUT.variance.exr` (the per-pixel variance of one sample);
 //! a part's `OUT.exr` holds its exact statistics (see
-//! [`crate::film::write_part`]).
+//! [`crate::film::write_part`]). An output named `.png`, `.jpg` or `.jpeg`
+//! (the default `SCENE.png` / `SCENE.jpg` of a scene with an `ldrfilm`, as
+//! Mitsuba 0.6 writes) is that 8-bit image alone, tonemapped by the film,
+//! with no EXR. No file a session writes may be one of the scene's inputs
+//! ([`RenderSession::run`] refuses before rendering).
 
 use std::io::Write as _;
 use std::ops::Range;
@@ -26,8 +31,8 @@ use std::time::Duration;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{
-    read_exr, read_state, write_exr, write_part, write_png, write_state, Film, PartInfo, PixelRect, RgbImage,
-    SampleSet, StateKey,
+    read_exr, read_state, write_exr, write_part, write_png, write_state, Film, LdrFileFormat, LdrFilm, PartInfo,
+    PixelRect, RgbImage, SampleSet, StateKey,
 };
 use crate::integrator::{Integrator, IntegratorSettings};
 use crate::loader::LoadedScene;
@@ -246,7 +251,8 @@ impl RenderSession {
         let scene = &self.options.scene_file;
         let stem = scene.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
         if !self.is_part {
-            return PathBuf::from(format!("{stem}.exr"));
+            let extension = self.loaded.film.ldr().map_or("exr", |f| f.file_format.extension());
+            return PathBuf::from(format!("{stem}.{extension}"));
         }
         let crop = self.options.crop.map(|_| format!(".crop-{}", self.region).replace(',', "_")).unwrap_or_default();
         let (start, end) = (self.first_sample, self.first_sample + self.max_spp);
@@ -281,15 +287,68 @@ impl RenderSession {
         ]
     }
 
-    /// Writes `film`'s image to `exr` (a part with its statistics, for a
-    /// part) and its sRGB preview beside it.
-    fn write_image(&self, exr: &Path, film: &Film) -> Result<()> {
-        let image = film.image();
-        match self.is_part {
-            true => write_part(exr, film, &self.part_info(film))?,
-            false => write_exr(exr, &image, &self.attributes(film))?,
+    /// Whether the output `output` is an EXR (a part always is; otherwise
+    /// unless it is named `.png`, `.jpg` or `.jpeg`).
+    pub fn writes_exr(&self, output: &Path) -> bool {
+        self.is_part || LdrFileFormat::of_path(output).is_none()
+    }
+
+    /// The 8-bit image written for output `output` and its format: `output`
+    /// itself when it is no EXR, else the preview beside it, in the format
+    /// of the scene's `ldrfilm` (PNG without one).
+    pub fn ldr_output(&self, output: &Path) -> (PathBuf, LdrFileFormat) {
+        match LdrFileFormat::of_path(output) {
+            Some(format) if !self.writes_exr(output) => (output.to_path_buf(), format),
+            _ => {
+                let format = self.ldr_film().file_format;
+                (output.with_extension(format.extension()), format)
+            }
         }
-        write_png(&preview_path(exr), &image)
+    }
+
+    /// How the 8-bit image is tonemapped: the scene's `ldrfilm`, or sRGB.
+    fn ldr_film(&self) -> LdrFilm {
+        self.loaded.film.ldr().copied().unwrap_or_default()
+    }
+
+    /// Writes `film`'s image to `output`: the EXR (a part with its
+    /// statistics, for a part) and the 8-bit image beside it, or the 8-bit
+    /// image alone (see [`Self::ldr_output`]).
+    fn write_image(&self, output: &Path, film: &Film) -> Result<()> {
+        let image = film.image();
+        if self.writes_exr(output) {
+            match self.is_part {
+                true => write_part(output, film, &self.part_info(film))?,
+                false => write_exr(output, &image, &self.attributes(film))?,
+            }
+        }
+        let (path, format) = self.ldr_output(output);
+        self.ldr_film().write(&path, &image, format)
+    }
+
+    /// Every file a session with output `output` may write.
+    fn output_files(&self, output: &Path) -> Vec<PathBuf> {
+        vec![output.to_path_buf(), self.ldr_output(output).0, state_path(output), aov_path(output, "variance")]
+    }
+
+    /// Refuses outputs that are inputs of the scene (its file, includes,
+    /// meshes, textures): a render never overwrites what it reads.
+    fn check_outputs(&self, output: Option<&Path>) -> Result<()> {
+        let inputs: Vec<PathBuf> = self.loaded.inputs.iter().filter_map(|p| std::fs::canonicalize(p).ok()).collect();
+        let mut files = output.map(|o| self.output_files(o)).unwrap_or_default();
+        files.extend(self.options.convergence.clone());
+        files.extend(self.options.side_by_side.clone());
+        for file in files {
+            if let Ok(canonical) = std::fs::canonicalize(&file) {
+                if inputs.contains(&canonical) {
+                    return Err(Diagnostic::new(format!(
+                        "{}: refusing to write over a file the scene reads (choose another output with -o)",
+                        file.display()
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The film to start from: the resumed state, or an empty one.
@@ -320,6 +379,7 @@ impl RenderSession {
         observer: &dyn SessionObserver,
         cancel: &AtomicBool,
     ) -> Result<SessionOutcome> {
+        self.check_outputs(output)?;
         let mut film = self.start_film()?;
         observer.advance(film.pixels.iter().map(|p| p.count.min(self.max_spp)).sum());
         let state = output.map(state_path);
@@ -532,6 +592,62 @@ mod tests {
         let outcome = session.run(None, &(), &AtomicBool::new(true)).unwrap();
         assert!(outcome.interrupted);
         assert_eq!(outcome.film.max_samples(), 0);
+    }
+
+    /// A scratch directory for one test.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("penumbra-session-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// With an `ldrfilm`, the default output is the 8-bit image alone
+    /// (SCENE.png, SCENE.jpg for JPEG), tonemapped by the film; an EXR output
+    /// gets the film's image as its preview.
+    #[test]
+    fn an_ldrfilm_writes_its_tonemapped_image() {
+        let film =
+            r#"<film type="ldrfilm"><string name="file_format" value="jpeg"/><float name="exposure" value="1"/>"#;
+        let text = SCENE.replace(r#"<film type="hdrfilm">"#, film);
+        let dir = scratch("ldrfilm");
+        let loaded = load_str(&text, &dir.join("ldr.xml"), &[]).unwrap();
+        let session = RenderSession::new(loaded, SessionOptions { seed: Some(11), ..options() }).unwrap();
+        assert_eq!(session.default_output(), Path::new("session-test.jpg"));
+        let output = dir.join("out.png");
+        let outcome = session.run(Some(&output), &(), &AtomicBool::new(false)).unwrap();
+        assert!(!dir.join("out.exr").exists() && output.exists());
+        let written = ::image::open(&output).unwrap().to_rgb8();
+        let ldr = session.loaded().film.ldr().copied().unwrap();
+        assert_eq!(written.as_raw(), &ldr.tonemap(&outcome.film.image()), "PNG as asked, tonemapped by the film");
+        assert_ne!(written.as_raw(), &LdrFilm::default().tonemap(&outcome.film.image()), "exposure +1 applied");
+        let exr = dir.join("out.exr");
+        session.run(Some(&exr), &(), &AtomicBool::new(false)).unwrap();
+        assert!(exr.exists() && dir.join("out.jpg").exists());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// No output may overwrite a file the scene reads: the scene file
+    /// itself, or a texture where the preview would go.
+    #[test]
+    fn outputs_never_overwrite_inputs() {
+        let dir = scratch("inputs");
+        write_png(&dir.join("wood.png"), &RgbImage::new(2, 2)).unwrap();
+        let texture = r#"<bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="wood.png"/></texture></bsdf>"#;
+        let text = SCENE.replace(r#"<bsdf type="diffuse"/>"#, texture);
+        let scene = dir.join("wood.xml");
+        std::fs::write(&scene, &text).unwrap();
+        let loaded = crate::loader::load_file(&scene, &[]).unwrap();
+        let session = RenderSession::new(loaded, options()).unwrap();
+        let before = std::fs::read(dir.join("wood.png")).unwrap();
+        for output in [dir.join("wood.exr"), dir.join("wood.png"), scene.clone()] {
+            let error = session.run(Some(&output), &(), &AtomicBool::new(false)).err().unwrap();
+            assert!(error.to_string().contains("refusing to write over a file the scene reads"), "{error}");
+        }
+        assert_eq!(std::fs::read(dir.join("wood.png")).unwrap(), before);
+        assert!(!dir.join("wood.exr").exists());
+        assert_eq!(std::fs::read_to_string(&scene).unwrap(), text);
+        session.run(Some(&dir.join("out.exr")), &(), &AtomicBool::new(false)).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

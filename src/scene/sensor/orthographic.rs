@@ -118,6 +118,21 @@ mod tests {
         assert!(center.truncate().length() < 1e-5, "{center}");
     }
 
+    /// Rays of Mitsuba 3.9.1's `orthographic` (scalar_rgb `sample_ray`) for
+    /// the camera above: film position → origin (directions (0, 0, −1), maxt
+    /// 19.5 as checked above).
+    #[test]
+    fn rays_match_mitsuba() {
+        let xml = r#"<float name="near_clip" value="0.5"/><float name="far_clip" value="20"/>
+            <transform name="to_world"><scale x="3" y="3"/>
+            <lookat origin="0, 0, 10" target="0, 0, 0" up="0, 1, 0"/></transform>"#;
+        let (c, offset) = orthographic(xml).unwrap();
+        for (film, origin) in [([0.0, 0.0], [-3.0, 1.5, 9.5]), ([0.25, 0.8], [-1.5, -0.9, 9.5])] {
+            let o = c.generate_ray(Vec2::new(film[0] * 200.0, film[1] * 100.0)).o + offset.as_vec3();
+            assert!((o - Vec3::from_array(origin)).length() < 1e-5, "{o}");
+        }
+    }
+
     #[test]
     fn parameters_and_their_errors() {
         let (c, _) = orthographic("").unwrap();

@@ -229,6 +229,21 @@ mod tests {
         }
     }
 
+    /// A ray of Mitsuba 3.9.1's `perspective` with a principal point offset
+    /// (scalar_rgb `sample_ray`, origin moved to the near plane).
+    #[test]
+    fn rays_with_a_principal_point_offset_match_mitsuba() {
+        let xml = r#"<float name="fov" value="50"/><float name="principal_point_offset_x" value="0.1"/>
+            <float name="principal_point_offset_y" value="-0.2"/>
+            <transform name="to_world"><lookat origin="1, 2, 3" target="0, 2, 3" up="0, 0, 1"/></transform>"#;
+        let (Sensor::Perspective(c), offset) = sensor("perspective", xml).unwrap() else { panic!() };
+        let ray = c.generate_ray(Vec2::new(0.3 * 200.0, 0.7 * 100.0));
+        let start = ray.o + ray.tmin * ray.d + offset.as_vec3();
+        assert!((start - Vec3::new(0.99, 1.9990674, 3.0)).length() < 1e-5, "{start}");
+        assert!((ray.d - Vec3::new(-0.9956792, -0.092858605, 0.0)).length() < 1e-5, "{}", ray.d);
+        assert!(((ray.tmax - ray.tmin) / 10043.386 - 1.0).abs() < 1e-5);
+    }
+
     #[test]
     fn fov_axes_convert() {
         assert!((horizontal_fov(40.0, FovAxis::X, 2.0) - 40.0).abs() < 1e-12);

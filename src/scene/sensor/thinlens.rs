@@ -206,6 +206,27 @@ mod tests {
         assert!((square / count - 0.09 / 2.0).abs() < 1e-4, "{}", square / count);
     }
 
+    /// Rays of Mitsuba 3.9.1's `thinlens` (scalar_rgb `sample_ray`, whose
+    /// origin is moved to the near plane) for the same camera:
+    /// (film position, aperture sample) → (origin, direction, maxt).
+    #[test]
+    fn rays_match_mitsuba() {
+        let xml = r#"<float name="aperture_radius" value="0.3"/><float name="focus_distance" value="4"/>
+            <float name="fov" value="50"/>
+            <transform name="to_world"><lookat origin="1, 2, 3" target="0, 2, 3" up="0, 0, 1"/></transform>"#;
+        let (Sensor::ThinLens(c), offset) = sensor("thinlens", xml).unwrap() else { panic!() };
+        for (film, aperture, origin, direction, maxt) in [
+            ([0.3, 0.7], [0.1, 0.9], [0.99, 2.1674161, 3.1683488], [-0.96636224, -0.22124813, -0.13112365], 10348.076),
+            ([0.9, 0.2], [0.6, 0.35], [0.99, 1.958843, 2.9236515], [-0.92328405, 0.35481438, 0.14715107], 10830.893),
+        ] {
+            let ray = c.generate_ray(Vec2::new(film[0] * 200.0, film[1] * 100.0), Vec2::from_array(aperture));
+            let start = ray.o + ray.tmin * ray.d + offset.as_vec3();
+            assert!((start - Vec3::from_array(origin)).length() < 1e-5, "{start}");
+            assert!((ray.d - Vec3::from_array(direction)).length() < 1e-5, "{}", ray.d);
+            assert!(((ray.tmax - ray.tmin) / maxt - 1.0).abs() < 1e-5, "{}", ray.tmax - ray.tmin);
+        }
+    }
+
     #[test]
     fn clip_distances_are_along_the_axis() {
         let c = camera();
