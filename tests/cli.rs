@@ -244,3 +244,30 @@ fn closed_stdout_is_not_a_panic() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(output.status.success(), "{:?}: {stderr}", output.status);
 }
+
+/// A scene with an `ldrfilm` and no `-o` writes SCENE.png (or SCENE.jpg)
+/// in the current directory and no EXR; `-o` naming the scene file itself
+/// is refused, and the scene is left as it was.
+#[test]
+fn an_ldrfilm_scene_writes_its_png_and_never_overwrites_an_input() {
+    let dir = temp_dir("ldrfilm");
+    let xml = small_scene().replace(r#"<film type="hdrfilm">"#, r#"<film type="ldrfilm">"#);
+    assert!(xml.contains("ldrfilm"));
+    let scene = dir.join("ldr.xml");
+    std::fs::write(&scene, &xml).unwrap();
+    let output = penumbra().current_dir(&dir).args(["render", "ldr.xml"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(dir.join("ldr.png").exists() && !dir.join("ldr.exr").exists(), "{stdout}");
+    assert!(stdout.contains("wrote       ldr.png"), "{stdout}");
+    let jpeg =
+        xml.replace(r#"<film type="ldrfilm">"#, r#"<film type="ldrfilm"><string name="file_format" value="jpeg"/>"#);
+    std::fs::write(dir.join("jpeg.xml"), &jpeg).unwrap();
+    let output = penumbra().current_dir(&dir).args(["render", "jpeg.xml", "--quiet"]).output().unwrap();
+    assert!(output.status.success() && dir.join("jpeg.jpg").exists());
+    let output = penumbra().current_dir(&dir).args(["render", "ldr.xml", "-o", "ldr.xml", "--quiet"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success() && stderr.contains("refusing to write over a file the scene reads"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), xml);
+    std::fs::remove_dir_all(&dir).ok();
+}
