@@ -261,7 +261,7 @@ impl Reinhard {
         let ratio = mapped / cy;
         let (x, z) = (ratio * cx, ratio * (1.0 - cx - cy));
         [
-            3.240479 * x - 1.537150 * mapped - 0.498535 * z,
+            3.240479 * x - 1.53715 * mapped - 0.498535 * z,
             -0.969256 * x + 1.875991 * mapped + 0.041556 * z,
             0.055648 * x - 0.204043 * mapped + 1.057311 * z,
         ]

@@ -97,7 +97,7 @@ impl Sensor {
     pub fn width(&self) -> u32 {
         match self {
             Sensor::Perspective(c) => c.width,
-            Sensor::ThinLens(c) => c.width,
+            Sensor::ThinLens(c) => c.pinhole.width,
             Sensor::Orthographic(c) => c.width,
         }
     }
@@ -107,7 +107,7 @@ impl Sensor {
     pub fn height(&self) -> u32 {
         match self {
             Sensor::Perspective(c) => c.height,
-            Sensor::ThinLens(c) => c.height,
+            Sensor::ThinLens(c) => c.pinhole.height,
             Sensor::Orthographic(c) => c.height,
         }
     }

@@ -92,14 +92,16 @@ mod tests {
         }
     }
 
+    /// A camera at (0, 0, 10) looking down −z, scaled by 3.
+    const SCALED: &str = r#"<float name="near_clip" value="0.5"/><float name="far_clip" value="20"/>
+        <transform name="to_world"><scale x="3" y="3"/>
+        <lookat origin="0, 0, 10" target="0, 0, 0" up="0, 1, 0"/></transform>"#;
+
     /// Rays are parallel, along the view direction, and their origins span
     /// the scaled extent: the film's corners map to (±s, ±s/aspect).
     #[test]
     fn rays_are_parallel_with_the_scaled_extent() {
-        let xml = r#"<float name="near_clip" value="0.5"/><float name="far_clip" value="20"/>
-            <transform name="to_world"><scale x="3" y="3"/>
-            <lookat origin="0, 0, 10" target="0, 0, 0" up="0, 1, 0"/></transform>"#;
-        let (c, offset) = orthographic(xml).unwrap();
+        let (c, offset) = orthographic(SCALED).unwrap();
         assert_eq!(offset, DVec3::new(0.0, 0.0, 10.0));
         let world = |p: Vec3| p + offset.as_vec3();
         let corners = [Vec2::ZERO, Vec2::new(200.0, 0.0), Vec2::new(0.0, 100.0), Vec2::new(200.0, 100.0)];
@@ -123,10 +125,7 @@ mod tests {
     /// 19.5 as checked above).
     #[test]
     fn rays_match_mitsuba() {
-        let xml = r#"<float name="near_clip" value="0.5"/><float name="far_clip" value="20"/>
-            <transform name="to_world"><scale x="3" y="3"/>
-            <lookat origin="0, 0, 10" target="0, 0, 0" up="0, 1, 0"/></transform>"#;
-        let (c, offset) = orthographic(xml).unwrap();
+        let (c, offset) = orthographic(SCALED).unwrap();
         for (film, origin) in [([0.0, 0.0], [-3.0, 1.5, 9.5]), ([0.25, 0.8], [-1.5, -0.9, 9.5])] {
             let o = c.generate_ray(Vec2::new(film[0] * 200.0, film[1] * 100.0)).o + offset.as_vec3();
             assert!((o - Vec3::from_array(origin)).length() < 1e-5, "{o}");

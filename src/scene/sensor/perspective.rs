@@ -97,15 +97,27 @@ impl PerspectiveCamera {
     /// camera in render space and the world position of its eye (the
     /// render-space origin). The caller reads the nested film and sampler
     /// and finishes `props`.
-    pub fn from_props(props: &Props, (width, height): (u32, u32)) -> Result<(Self, DVec3)> {
+    pub fn from_props(props: &Props, film_size: (u32, u32)) -> Result<(Self, DVec3)> {
+        let (mut camera, offset, _) = Self::pinhole_from_props(props, film_size)?;
+        camera.principal_point_offset = Vec2::new(
+            props.float("principal_point_offset_x", 0.0)? as f32,
+            props.float("principal_point_offset_y", 0.0)? as f32,
+        );
+        Ok((camera, offset))
+    }
+
+    /// What a pinhole shares with the thin lens (whose pinhole is the camera
+    /// through its lens center): `to_world`, the field of view and the
+    /// projective parameters, without a principal point offset; also returns
+    /// the world position of the eye and the projective parameters.
+    pub(super) fn pinhole_from_props(
+        props: &Props,
+        (width, height): (u32, u32),
+    ) -> Result<(Self, DVec3, ProjectiveParams)> {
         let to_world = rigid_to_world(props)?;
         let aspect = width as f64 / height as f64;
         let fov_x = field_of_view(props, aspect)?;
         let projective = ProjectiveParams::from_props(props)?;
-        let principal_point_offset = Vec2::new(
-            props.float("principal_point_offset_x", 0.0)? as f32,
-            props.float("principal_point_offset_y", 0.0)? as f32,
-        );
         let (m, offset) = to_render_space(to_world);
         let camera = PerspectiveCamera {
             width,
@@ -115,21 +127,27 @@ impl PerspectiveCamera {
             tan_half_fov_x: (fov_x.to_radians() / 2.0).tan() as f32,
             near_clip: projective.near_clip as f32,
             far_clip: projective.far_clip as f32,
-            principal_point_offset,
+            principal_point_offset: Vec2::ZERO,
         };
-        Ok((camera, offset))
+        Ok((camera, offset, projective))
     }
 
-    /// The ray through film position `film` in pixel units ([0,w) × [0,h)).
+    /// The camera-space direction with z = 1 through film position `film`
+    /// in pixel units.
     #[inline]
-    pub fn generate_ray(&self, film: Vec2) -> Ray {
+    pub fn camera_direction(&self, film: Vec2) -> Vec3 {
         let aspect = self.width as f32 / self.height as f32;
         // Adding a zero offset is exact: without one, the rays are those of a
         // camera without the parameter, bit for bit.
         let sx = film.x / self.width as f32 + self.principal_point_offset.x;
         let sy = film.y / self.height as f32 + self.principal_point_offset.y;
-        let local =
-            Vec3::new(self.tan_half_fov_x * (1.0 - 2.0 * sx), self.tan_half_fov_x * (1.0 - 2.0 * sy) / aspect, 1.0);
+        Vec3::new(self.tan_half_fov_x * (1.0 - 2.0 * sx), self.tan_half_fov_x * (1.0 - 2.0 * sy) / aspect, 1.0)
+    }
+
+    /// The ray through film position `film` in pixel units ([0,w) × [0,h)).
+    #[inline]
+    pub fn generate_ray(&self, film: Vec2) -> Ray {
+        let local = self.camera_direction(film);
         let inv_len = 1.0 / local.length();
         let cos_axis = inv_len; // local.z = 1
         let d = (self.frame * (local * inv_len)).normalize();

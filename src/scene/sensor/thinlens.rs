@@ -34,9 +34,9 @@
 //! and the parameters of every projective camera ([`super`]: `near_clip`,
 //! `far_clip`, `shutter_open`, `shutter_close`).
 
-use glam::{DMat3, DVec3, Mat3, Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
-use super::{field_of_view, rigid_to_world, to_render_space, ProjectiveParams};
+use super::PerspectiveCamera;
 use crate::diagnostic::{Diagnostic, Result};
 use crate::math::Ray;
 use crate::properties::Props;
@@ -45,20 +45,9 @@ use crate::sampling::warp::sample_concentric_disk;
 /// A thin-lens camera in render space.
 #[derive(Clone, Copy, Debug)]
 pub struct ThinLensCamera {
-    /// Film width in pixels.
-    pub width: u32,
-    /// Film height in pixels.
-    pub height: u32,
-    /// Lens center.
-    pub origin: Vec3,
-    /// Columns: camera +x (image left), +y (up), +z (forward), unit length.
-    pub frame: Mat3,
-    /// tan(fov_x / 2).
-    pub tan_half_fov_x: f32,
-    /// Near clip distance along the axis.
-    pub near_clip: f32,
-    /// Far clip distance along the axis.
-    pub far_clip: f32,
+    /// The pinhole camera through the lens center: film, frame, field of
+    /// view, clip distances (no principal point offset).
+    pub pinhole: PerspectiveCamera,
     /// Lens radius.
     pub aperture_radius: f32,
     /// Distance from the lens to the focal plane, along the axis.
@@ -69,14 +58,8 @@ impl ThinLensCamera {
     /// Reads the parameters for a film of `(width, height)` pixels (a zero
     /// aperture's warning goes to `warnings`): the camera in render space and
     /// the world position of its lens center (the render-space origin).
-    pub fn from_props(
-        props: &Props,
-        (width, height): (u32, u32),
-        warnings: &mut Vec<Diagnostic>,
-    ) -> Result<(Self, DVec3)> {
-        let to_world = rigid_to_world(props)?;
-        let fov_x = field_of_view(props, width as f64 / height as f64)?;
-        let projective = ProjectiveParams::from_props(props)?;
+    pub fn from_props(props: &Props, film_size: (u32, u32), warnings: &mut Vec<Diagnostic>) -> Result<(Self, DVec3)> {
+        let (pinhole, offset, projective) = PerspectiveCamera::pinhole_from_props(props, film_size)?;
         let mut aperture_radius = props
             .float_opt("aperture_radius")?
             .ok_or_else(|| props.error("'aperture_radius' is required (the lens radius in scene units)"))?
@@ -95,41 +78,26 @@ impl ThinLensCamera {
                 props.error(format!("'focus_distance' must be positive and finite, got {}", projective.focus_distance))
             );
         }
-        let (m, offset) = to_render_space(to_world);
-        let camera = ThinLensCamera {
-            width,
-            height,
-            origin: m.w_axis.truncate().as_vec3(),
-            frame: DMat3::from_mat4(m).as_mat3(),
-            tan_half_fov_x: (fov_x.to_radians() / 2.0).tan() as f32,
-            near_clip: projective.near_clip as f32,
-            far_clip: projective.far_clip as f32,
-            aperture_radius,
-            focus_distance: projective.focus_distance as f32,
-        };
-        Ok((camera, offset))
+        Ok((ThinLensCamera { pinhole, aperture_radius, focus_distance: projective.focus_distance as f32 }, offset))
     }
 
     /// The point on the focal plane (camera space) that film position
     /// `film` (pixel units) sees.
     #[inline]
     pub fn focus_point(&self, film: Vec2) -> Vec3 {
-        let aspect = self.width as f32 / self.height as f32;
-        let sx = film.x / self.width as f32;
-        let sy = film.y / self.height as f32;
-        let f = self.focus_distance;
-        Vec3::new(self.tan_half_fov_x * (1.0 - 2.0 * sx) * f, self.tan_half_fov_x * (1.0 - 2.0 * sy) / aspect * f, f)
+        self.pinhole.camera_direction(film) * self.focus_distance
     }
 
     /// The ray through film position `film` in pixel units ([0,w) × [0,h))
     /// and the lens point of aperture sample `aperture` ∈ [0,1]².
     #[inline]
     pub fn generate_ray(&self, film: Vec2, aperture: Vec2) -> Ray {
+        let c = &self.pinhole;
         let lens = self.aperture_radius * sample_concentric_disk(aperture);
         let lens = Vec3::new(lens.x, lens.y, 0.0);
         let local = (self.focus_point(film) - lens).normalize();
-        let d = (self.frame * local).normalize();
-        Ray { o: self.origin + self.frame * lens, d, tmin: self.near_clip / local.z, tmax: self.far_clip / local.z }
+        let d = (c.frame * local).normalize();
+        Ray { o: c.origin + c.frame * lens, d, tmin: c.near_clip / local.z, tmax: c.far_clip / local.z }
     }
 }
 
@@ -162,20 +130,20 @@ mod tests {
         let c = camera();
         let mut rng = Pcg32::new(7, 1);
         for film in [Vec2::new(100.0, 50.0), Vec2::new(3.5, 97.25), Vec2::new(180.0, 10.0)] {
-            let pinhole = c.frame * c.focus_point(film); // the focal-plane point, render space
+            let pinhole = c.pinhole.frame * c.focus_point(film); // the focal-plane point, render space
             let mut spread = 0.0f32;
             for _ in 0..64 {
                 let aperture = Vec2::new(rng.next_f32(), rng.next_f32());
                 let ray = c.generate_ray(film, aperture);
                 // The lens point lies in the lens plane, within the radius.
-                let lens = c.frame.transpose() * (ray.o - c.origin);
+                let lens = c.pinhole.frame.transpose() * (ray.o - c.pinhole.origin);
                 assert!(lens.z.abs() < 1e-6 && lens.truncate().length() <= 0.3 + 1e-6, "{lens}");
                 // The ray reaches the focal plane (camera z = 4) at the pinhole's point.
-                let t = (4.0 - lens.z) / (c.frame.transpose() * ray.d).z;
+                let t = (4.0 - lens.z) / (c.pinhole.frame.transpose() * ray.d).z;
                 let hit = ray.o + t * ray.d;
                 assert!((hit - pinhole).length() < 1e-5, "{hit} vs {pinhole}");
                 // Off the focal plane (z = 2) the rays spread out.
-                let t2 = 2.0 / (c.frame.transpose() * ray.d).z;
+                let t2 = 2.0 / (c.pinhole.frame.transpose() * ray.d).z;
                 spread = spread.max((ray.o + t2 * ray.d - 0.5 * pinhole).length());
                 assert!((ray.d.length() - 1.0).abs() < 1e-6);
             }
@@ -216,7 +184,7 @@ mod tests {
             <transform name="to_world"><lookat origin="1, 2, 3" target="0, 2, 3" up="0, 0, 1"/></transform>"#;
         let (Sensor::ThinLens(c), offset) = sensor("thinlens", xml).unwrap() else { panic!() };
         for (film, aperture, origin, direction, maxt) in [
-            ([0.3, 0.7], [0.1, 0.9], [0.99, 2.1674161, 3.1683488], [-0.96636224, -0.22124813, -0.13112365], 10348.076),
+            ([0.3, 0.7], [0.1, 0.9], [0.99, 2.167416, 3.168349], [-0.96636224, -0.22124813, -0.13112365], 10348.076),
             ([0.9, 0.2], [0.6, 0.35], [0.99, 1.958843, 2.9236515], [-0.92328405, 0.35481438, 0.14715107], 10830.893),
         ] {
             let ray = c.generate_ray(Vec2::new(film[0] * 200.0, film[1] * 100.0), Vec2::from_array(aperture));
@@ -231,14 +199,14 @@ mod tests {
     fn clip_distances_are_along_the_axis() {
         let c = camera();
         let ray = c.generate_ray(Vec2::new(0.0, 0.0), Vec2::new(0.9, 0.1));
-        let z = (c.frame.transpose() * ray.d).z;
+        let z = (c.pinhole.frame.transpose() * ray.d).z;
         assert!((ray.tmin * z - 0.01).abs() < 1e-7 && (ray.tmax * z - 1e4).abs() < 1e-1);
     }
 
     #[test]
     fn parameters_and_their_errors() {
         let c = camera();
-        assert_eq!((c.aperture_radius, c.focus_distance, c.width, c.height), (0.3, 4.0, 200, 100));
+        assert_eq!((c.aperture_radius, c.focus_distance, c.pinhole.width, c.pinhole.height), (0.3, 4.0, 200, 100));
         let (_, offset) = sensor(
             "thinlens",
             r#"<float name="aperture_radius" value="1"/>
