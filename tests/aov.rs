@@ -81,7 +81,7 @@ fn aov_at_pixel_centres_is_exact_on_a_sphere() {
     let loaded = aov_scene();
     let names = loaded.integrator.aov_names();
     let channel = |name: &str| names.iter().position(|n| n == name).unwrap();
-    let camera = &loaded.scene.camera;
+    let camera = loaded.scene.camera.as_perspective().expect("a perspective camera");
     let eye = loaded.world_offset; // the camera sits at the render-space origin
     let center = DVec3::new(10.0, 20.0, 30.0);
     let mut sampler = IndependentSampler::new(1);

@@ -52,7 +52,7 @@ fn a_scene_level_sampler_and_film_are_used_where_referenced() {
     );
     let loaded = load(&body);
     assert_eq!((loaded.spp, loaded.seed), (7, 4));
-    assert_eq!((loaded.scene.camera.width, loaded.scene.camera.height), (9, 5));
+    assert_eq!((loaded.scene.camera.width(), loaded.scene.camera.height()), (9, 5));
     assert!(loaded.warnings.iter().all(|w| !w.to_string().contains("never referenced")), "{:?}", loaded.warnings);
 }
 
@@ -62,7 +62,7 @@ fn an_unreferenced_sampler_or_film_is_ignored_with_a_warning() {
         r#"<sampler type="independent" id="s"><integer name="sample_count" value="7"/></sampler>
         <film type="hdrfilm"><integer name="width" value="9"/></film><rfilter type="box"/>{LIGHT}<shape type="sphere"/>"#
     ));
-    assert_eq!((loaded.spp, loaded.scene.camera.width), (3, 12), "the sensor's own sampler and film");
+    assert_eq!((loaded.spp, loaded.scene.camera.width()), (3, 12), "the sensor's own sampler and film");
     let ignored: Vec<String> =
         loaded.warnings.iter().map(|w| w.to_string()).filter(|w| w.contains("never referenced")).collect();
     assert_eq!(ignored.len(), 3, "{ignored:?}");

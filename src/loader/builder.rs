@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{DMat4, DVec3, Mat3, Vec3};
+use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{
@@ -19,7 +19,7 @@ use crate::bsdf::{
     MaterialMix, MaterialTextures, NullBsdf, Phong, RoughDielectric, ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
-use crate::film::HdrFilm;
+use crate::film::{FilmSettings, HdrFilm};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
@@ -29,7 +29,7 @@ use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMapLi
 use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::{SamplerKind, SamplerSettings};
-use crate::scene::{PerspectiveCamera, PerspectiveSensor, Scene};
+use crate::scene::{PerspectiveCamera, Scene, Sensor};
 use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
 
 use super::instance::{shapegroup_members, Instance};
@@ -65,6 +65,11 @@ pub struct LoadedScene<I = Integrator> {
     pub preprocess_time: Duration,
     /// World position of the render-space origin: world = render + this.
     pub world_offset: DVec3,
+    /// The sensor's film (what the output file is).
+    pub film: FilmSettings,
+    /// The files the scene reads: the scene file, its includes, and every
+    /// `filename` its objects name (which outputs must not overwrite).
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Loads a Mitsuba 3 XML scene; `overrides` are `-D name=value` definitions.
@@ -111,6 +116,8 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
         bvh_time: loaded.bvh_time,
         preprocess_time: start.elapsed(),
         world_offset: loaded.world_offset,
+        film: loaded.film,
+        inputs: loaded.inputs,
     })
 }
 
@@ -204,12 +211,14 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
             .push(Diagnostic::at(sensors[1].location.clone(), "more than one <sensor>: rendering with the first one"));
     }
     let mut sampler = SamplerSettings::default();
+    let mut film = FilmSettings::default();
     let sensor = match sensors.first() {
         Some(s) => {
-            let (settings, sampler_settings) = builder.sensor(s)?;
+            let (camera, offset, sensor_film, sampler_settings) = builder.sensor(s)?;
             sampler = sampler_settings;
-            builder.offset = settings.to_world.w_axis.truncate();
-            Some(settings)
+            builder.offset = offset;
+            film = sensor_film;
+            Some(camera)
         }
         None => None,
     };
@@ -244,7 +253,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
 
     let bounds = scene_bounds(&builder.shapes);
     let camera = match sensor {
-        Some(s) => builder.camera(&s),
+        Some(camera) => camera,
         None => {
             builder.warnings.push(Diagnostic::at(
                 root.location.clone(),
@@ -298,6 +307,8 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         bvh_time,
         preprocess_time: Duration::ZERO,
         world_offset: builder.offset,
+        film,
+        inputs: input_files(&root),
     };
     Ok((loaded, location))
 }
@@ -312,6 +323,35 @@ fn integrator(obj: &SceneObject) -> Result<IntegratorSettings> {
     let integrator = from_props(&props)?;
     props.finish()?;
     Ok(integrator)
+}
+
+/// The files a scene tree reads: the files its objects and properties are
+/// declared in, and the files its `filename` parameters resolve to.
+fn input_files(root: &Arc<SceneObject>) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut seen: std::collections::HashSet<*const SceneObject> = std::collections::HashSet::new();
+    let mut stack = vec![root];
+    while let Some(object) = stack.pop() {
+        if !seen.insert(Arc::as_ptr(object)) {
+            continue;
+        }
+        let mut add = |file: PathBuf| {
+            if !files.contains(&file) {
+                files.push(file);
+            }
+        };
+        add(object.location.file.clone());
+        for p in &object.properties {
+            add(p.location.file.clone());
+            if let (true, xml::Value::String(name)) = (p.name == "filename", &p.value) {
+                if let Some(file) = object.resolve_file(name) {
+                    add(file);
+                }
+            }
+        }
+        stack.extend(object.children.iter().map(|c| &c.object));
+    }
+    files
 }
 
 fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
@@ -347,12 +387,12 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
 
 /// Mitsuba's camera for scenes without a sensor: 45° fov, looking along +z at
 /// the bounding box from in front of its min-z face.
-fn default_camera((lo, hi): (Vec3, Vec3)) -> PerspectiveCamera {
+fn default_camera((lo, hi): (Vec3, Vec3)) -> Sensor {
     let center = (lo + hi) * 0.5;
     let extent = (hi - lo).max_element().max(1e-3);
     let distance = extent / (2.0 * (22.5f32).to_radians().tan());
     let film = HdrFilm::default();
-    PerspectiveCamera {
+    Sensor::Perspective(PerspectiveCamera {
         width: film.width,
         height: film.height,
         origin: Vec3::new(center.x, center.y, lo.z - distance),
@@ -360,7 +400,8 @@ fn default_camera((lo, hi): (Vec3, Vec3)) -> PerspectiveCamera {
         tan_half_fov_x: (22.5f32).to_radians().tan(),
         near_clip: distance / 100.0,
         far_clip: extent * 5.0 + distance,
-    }
+        principal_point_offset: Vec2::ZERO,
+    })
 }
 
 impl Builder {
@@ -373,38 +414,32 @@ impl Builder {
         DMat4::from_translation(-self.offset) * m
     }
 
-    /// The `<sensor>` (only `perspective`) with its film and sampler.
-    fn sensor(&mut self, obj: &SceneObject) -> Result<(PerspectiveSensor, SamplerSettings)> {
+    /// The `<sensor>` with its film and sampler: the camera in render space,
+    /// the world position of the render-space origin, the film, the sampler.
+    fn sensor(&mut self, obj: &SceneObject) -> Result<(Sensor, DVec3, FilmSettings, SamplerSettings)> {
         let props = Props::new(obj);
-        if obj.plugin_type != "perspective" {
-            return Err(props.error("unsupported sensor type; supported: perspective"));
-        }
-        let settings = PerspectiveSensor::from_props(&props, || {
-            let film = match props.child("film")? {
-                Some(f) => self.film(f)?,
-                None => HdrFilm::default(),
-            };
-            Ok((film.width, film.height))
-        })?;
+        let mut warnings = Vec::new();
+        let mut film = FilmSettings::default();
+        let film_size = || {
+            if let Some(f) = props.child("film")? {
+                film = self.film(f)?;
+            }
+            Ok((film.base().width, film.base().height))
+        };
+        let (camera, offset) = Sensor::from_props(&obj.plugin_type, &props, film_size, &mut warnings)?;
+        self.warnings.extend(warnings);
         let sampler = match props.child("sampler")? {
             Some(s) => self.sampler(s)?,
             None => SamplerSettings::default(),
         };
         props.finish()?;
-        Ok((settings, sampler))
+        Ok((camera, offset, film, sampler))
     }
 
-    fn camera(&self, s: &PerspectiveSensor) -> PerspectiveCamera {
-        s.camera(self.offset)
-    }
-
-    /// The `<film>` (only `hdrfilm`).
-    fn film(&mut self, obj: &SceneObject) -> Result<HdrFilm> {
+    /// The `<film>`.
+    fn film(&mut self, obj: &SceneObject) -> Result<FilmSettings> {
         let props = Props::new(obj);
-        if obj.plugin_type != "hdrfilm" {
-            return Err(props.error("unsupported film type; supported: hdrfilm"));
-        }
-        let film = HdrFilm::from_props(&props, &mut self.warnings)?;
+        let film = FilmSettings::from_props(&obj.plugin_type, &props, &mut self.warnings)?;
         props.finish()?;
         Ok(film)
     }

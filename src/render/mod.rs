@@ -196,7 +196,8 @@ fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(
                     for index in pixel.count..target {
                         sampler.start_sample(UVec2::new(image_x, image_y), first_sample + index);
                         let offset = sampler.next_2d();
-                        let ray = scene.camera.generate_ray(Vec2::new(image_x as f32, image_y as f32) + offset);
+                        let ray =
+                            scene.camera.sample_ray(Vec2::new(image_x as f32, image_y as f32) + offset, &mut sampler);
                         let mut value = match AOVS {
                             true => {
                                 let value = integrator.sample(scene, ray, &mut sampler, &mut rays, &mut aovs);
@@ -288,7 +289,7 @@ pub fn render_with(
     seed: u64,
     spp: u32,
 ) -> (Film, PassStats) {
-    let mut film = Film::new(scene.camera.width, scene.camera.height).with_aovs(integrator.aov_names());
+    let mut film = Film::new(scene.camera.width(), scene.camera.height()).with_aovs(integrator.aov_names());
     let stats = render_pass(scene, integrator, sampler, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }
