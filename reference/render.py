@@ -181,6 +181,14 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
     m2 = s2 / K
     var = np.maximum(m2 - mean * mean, 0.0) * spp / (spp - 1)
     checks = {}
+    # With a filter other than box a sample lands in several pixels with
+    # weights, so the film's mean(L^2) is a weighted second moment, not the
+    # pixel's: the variance is then the one across the K independent batch
+    # means (times batch_spp, so that var / spp is the variance of the mean).
+    box_filter = film.rfilter().is_box_filter()
+    var_method = "per-sample moments (box filter)" if box_filter else f"across the {K} batch means x batch_spp"
+    if not box_filter and K < 16:
+        raise SystemExit(f"a {film.rfilter().class_name()} reference needs K >= 16 batches for its variance, got {K}")
     if K > 1:
         var_b = np.maximum(bm_sq / K - (bm_sum / K) ** 2, 0.0) * K / (K - 1) * batch_spp
         checks["var_ratio_batches"] = float(var_b.sum() / max(var.sum(), 1e-300))
@@ -188,6 +196,10 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
         # robust version: median over pixels of the per-pixel ratio; for K
         # batches its expected value is the median of chi2(K-1)/(K-1)
         checks["var_ratio_batches_median"] = float(np.median(var_b[ok] / var[ok])) if ok.any() else None
+        if not box_filter:
+            checks["var_ratio_batches_to_weighted_moments"] = checks.pop("var_ratio_batches")
+            checks.pop("var_ratio_batches_median")
+            var = var_b
     checks["nonfinite_pixels"] = int((~np.isfinite(mean)).sum() + (~np.isfinite(var)).sum())
     checks.update(analytic_checks(stem, mean, var, spp, params))
     render_s = float(sum(render_times))
@@ -220,6 +232,8 @@ def render_reference(scene, spp=None, seed=0, variant=None, defines=None, out=No
             "loadavg_1min_before_after": [load_before, load_after],
         },
         "var_meaning": "per-pixel unbiased sample variance of one sample (divide by spp for the variance of the mean)",
+        "var_method": var_method,
+        "rfilter": str(film.rfilter()).replace("\n", " "),
         "checks": checks,
     }
     exr_meta = {"mitsuba_version": mi.__version__, "variant": v, "spp": spp, "seed": seed,

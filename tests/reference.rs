@@ -360,3 +360,120 @@ fn calibrate() {
         );
     }
 }
+
+/// Block z-scores of `scenes/filter-edges.xml` rendered with the
+/// reconstruction filter `filter` against Mitsuba's `filter-edges-FILTER`.
+///
+/// With a filter a sample reaches several pixels, so neighbouring pixels are
+/// correlated and a pixel's own samples do not give the variance of its
+/// value. The variance comes from independent renders instead (as the
+/// reference's, see reference/README.md): K renders with seeds
+/// `first_seed..first_seed + K` of `spp` samples; per 8×8 block and channel
+/// the block sum's variance is taken across the K renders (so it includes
+/// the correlations), and the reference's block variance is the sum of its
+/// pixel variances times the ratio of the two for our renders (the same
+/// filter correlates its pixels the same way). A pixel's variance is
+/// floored at (10⁻⁶·value)² on both sides: where every sample sees the same
+/// radiance, A / W is exact up to the rounding of Mitsuba's f32 film.
+/// Returns (max |z|, number of z's, var(z), whole-image z).
+fn filter_z(filter: &str, first_seed: u64, seeds: u64, spp: u32) -> (f64, usize, f64, [f64; 3]) {
+    const FILTER_BLOCK: u32 = 8;
+    let reference = Reference::load(&reference_path(&format!("filter-edges-{filter}"))).unwrap();
+    let loaded = load(&project_scene("filter-edges.xml"), &[("filter", filter)]);
+    let renders: Vec<_> = (first_seed..first_seed + seeds)
+        .map(|seed| penumbra::render::render_loaded(&loaded, SamplerKind::Independent, seed, spp).0.image())
+        .collect();
+    let (w, h) = (renders[0].width, renders[0].height);
+    let k = seeds as f64;
+    let floor = |v: f64| (1e-6 * v) * (1e-6 * v);
+    let (mut zs, mut image) = (Vec::new(), [(0.0f64, 0.0f64, 0.0f64); 3]);
+    for by in 0..h.div_ceil(FILTER_BLOCK) {
+        for bx in 0..w.div_ceil(FILTER_BLOCK) {
+            let pixels: Vec<(u32, u32)> = (by * FILTER_BLOCK..((by + 1) * FILTER_BLOCK).min(h))
+                .flat_map(|y| (bx * FILTER_BLOCK..((bx + 1) * FILTER_BLOCK).min(w)).map(move |x| (x, y)))
+                .collect();
+            for (c, image_c) in image.iter_mut().enumerate() {
+                let sums: Vec<f64> =
+                    renders.iter().map(|r| pixels.iter().map(|&(x, y)| r.get(x, y)[c] as f64).sum()).collect();
+                let ours = sums.iter().sum::<f64>() / k;
+                let block_variance = sums.iter().map(|s| (s - ours) * (s - ours)).sum::<f64>() / (k - 1.0) / k;
+                let pixel_variances: f64 = pixels
+                    .iter()
+                    .map(|&(x, y)| {
+                        let values: Vec<f64> = renders.iter().map(|r| r.get(x, y)[c] as f64).collect();
+                        let mean = values.iter().sum::<f64>() / k;
+                        values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0) / k
+                    })
+                    .sum();
+                let correlation = if pixel_variances > 0.0 { block_variance / pixel_variances } else { 1.0 };
+                let theirs: f64 = pixels.iter().map(|&(x, y)| reference.mean.get(x, y)[c] as f64).sum();
+                let reference_variance: f64 =
+                    pixels.iter().map(|&(x, y)| reference.variance.get(x, y)[c] as f64 / reference.spp).sum::<f64>()
+                        * correlation;
+                let rounding: f64 = pixels.iter().map(|&(x, y)| 2.0 * floor(reference.mean.get(x, y)[c] as f64)).sum();
+                let variance = block_variance + reference_variance + rounding;
+                image_c.0 += ours;
+                image_c.1 += theirs;
+                image_c.2 += block_variance + reference_variance;
+                if variance > 0.0 {
+                    zs.push((ours - theirs) / variance.sqrt());
+                }
+            }
+        }
+    }
+    let mean_z = zs.iter().sum::<f64>() / zs.len() as f64;
+    let var_z = zs.iter().map(|z| (z - mean_z) * (z - mean_z)).sum::<f64>() / (zs.len() - 1) as f64;
+    let max_z = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    (max_z, zs.len(), var_z, image.map(|(a, b, v)| (a - b) / v.sqrt()))
+}
+
+/// Seeds, spp per seed of the filter tests.
+const FILTER_SEEDS: (u64, u32) = (64, 16);
+
+fn assert_filter_matches(filter: &str) {
+    let (max_z, tests, var_z, image) = filter_z(filter, 1, FILTER_SEEDS.0, FILTER_SEEDS.1);
+    let critical = sidak_z(ALPHA, tests);
+    eprintln!("filter {filter}: max |z| {max_z:.2} (critical {critical:.2}, {tests} z's), var(z) {var_z:.3}, image z {image:?}");
+    assert!(max_z < critical, "{filter}: a block differs from the reference: |z| = {max_z}");
+    assert!((Z_VARIANCE_RANGE.0..=Z_VARIANCE_RANGE.1).contains(&var_z), "{filter}: var(z) = {var_z}");
+    assert!(image.iter().all(|z| z.abs() < IMAGE_Z_MAX), "{filter}: whole-image bias: {image:?}");
+}
+
+#[test]
+fn gaussian_filter_matches_mitsuba() {
+    assert_filter_matches("gaussian");
+}
+
+#[test]
+fn tent_filter_matches_mitsuba() {
+    assert_filter_matches("tent");
+}
+
+#[test]
+fn mitchell_filter_matches_mitsuba() {
+    assert_filter_matches("mitchell");
+}
+
+#[test]
+fn catmullrom_filter_matches_mitsuba() {
+    assert_filter_matches("catmullrom");
+}
+
+#[test]
+fn lanczos_filter_matches_mitsuba() {
+    assert_filter_matches("lanczos");
+}
+
+/// The filter tests have teeth: the box filter, which is what penumbra
+/// rendered for every filter before, fails against Mitsuba's Gaussian.
+#[test]
+fn box_filter_differs_from_mitsubas_gaussian() {
+    let reference = Reference::load(&reference_path("filter-edges-gaussian")).unwrap();
+    let loaded = load(&project_scene("filter-edges.xml"), &[("filter", "box")]);
+    let (film, _) = penumbra::render::render_loaded(&loaded, SamplerKind::Independent, 1, 64);
+    let (mean, variance) = (film.image(), film.variance_image());
+    let blocks =
+        block_z_test(Estimate { mean: &mean, variance: &variance, spp: 64.0 }, reference.estimate(), 8).unwrap();
+    eprintln!("box against Mitsuba's gaussian: max |z| {:.1}", blocks.max_abs_z);
+    assert!(blocks.max_abs_z > 2.0 * sidak_z(ALPHA, blocks.tests), "{}", blocks.max_abs_z);
+}

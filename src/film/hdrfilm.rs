@@ -13,15 +13,15 @@
 //! At most 2²⁸ pixels, and no more than the memory
 //! available holds (statistics, image and tile copies per pixel).
 //!
-//! Nested `<rfilter>`: `box` (`radius`, default 0.5: pixel averages; other
-//! radii are rendered as 0.5, with a warning); `gaussian`, `tent`,
-//! `mitchell`, `catmullrom`, `lanczos` (parameters `stddev`, `radius`, `B`,
-//! `C`, `lobes` accepted) are approximated by the box filter, with a warning.
+//! Nested `<rfilter>`: `box`, `tent`, `gaussian`, `mitchell`, `catmullrom`,
+//! `lanczos` with Mitsuba's parameters ([`super::rfilter`]); without one, a
+//! `gaussian` of stddev 0.5, as in Mitsuba. A filter other than `box` keeps
+//! filtered sums per pixel beside the sample statistics (more memory).
 
 use crate::diagnostic::{Diagnostic, Result};
 use crate::properties::Props;
 
-use super::PixelStats;
+use super::{PixelStats, ReconstructionFilter, SplatSums};
 
 /// Largest film accepted (pixels).
 pub(crate) const MAX_FILM_PIXELS: u64 = 1 << 28;
@@ -29,22 +29,24 @@ pub(crate) const MAX_FILM_PIXELS: u64 = 1 << 28;
 const STATISTICS_BYTES_PER_PIXEL: u64 = std::mem::size_of::<PixelStats>() as u64;
 /// Bytes of memory per pixel while rendering (statistics, image, tile copies).
 const FILM_BYTES_PER_PIXEL: u64 = 2 * STATISTICS_BYTES_PER_PIXEL + 12;
-/// The box filter's radius, the only one rendered.
-const BOX_RADIUS: f64 = 0.5;
+/// Bytes more per pixel with a filter other than `box` (filtered sums, tile copies).
+const SPLAT_BYTES_PER_PIXEL: u64 = 2 * std::mem::size_of::<SplatSums>() as u64;
 
 /// The film's settings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HdrFilm {
     /// Width in pixels.
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// The reconstruction filter.
+    pub rfilter: ReconstructionFilter,
 }
 
 impl Default for HdrFilm {
-    /// Mitsuba's 768 × 576.
+    /// Mitsuba's 768 × 576 with its Gaussian filter.
     fn default() -> Self {
-        Self { width: 768, height: 576 }
+        Self { width: 768, height: 576, rfilter: ReconstructionFilter::default() }
     }
 }
 
@@ -61,30 +63,21 @@ impl HdrFilm {
                 (width as u64 * height as u64 * STATISTICS_BYTES_PER_PIXEL) >> 30
             )));
         }
-        props.check_memory(&format!("a {width}×{height} film"), width as u64 * height as u64 * FILM_BYTES_PER_PIXEL)?;
         props.choice("pixel_format", "rgb", &["rgb", "rgba"])?;
         props.choice("component_format", "float32", &["float16", "float32"])?;
         props.choice("file_format", "openexr", &["openexr", "exr"])?;
-        if let Some(filter) = props.child("rfilter")? {
-            let fp = Props::new(filter);
-            match filter.plugin_type.as_str() {
-                "box" => {
-                    let radius = fp.float("radius", BOX_RADIUS)?;
-                    if radius != BOX_RADIUS {
-                        warnings.push(fp.error("box filters other than radius 0.5 are rendered as radius 0.5"));
-                    }
-                }
-                "gaussian" | "tent" | "mitchell" | "catmullrom" | "lanczos" => {
-                    for name in ["stddev", "radius", "B", "C", "lobes"] {
-                        fp.float_opt(name)?;
-                    }
-                    warnings.push(fp.error("this reconstruction filter is approximated by a box filter (pixel averages)"));
-                }
-                _ => return Err(fp.error("unsupported rfilter; supported: box (gaussian, tent, mitchell, catmullrom, lanczos are approximated by box)")),
+        let rfilter = match props.child("rfilter")? {
+            Some(filter) => {
+                let fp = Props::new(filter);
+                let rfilter = ReconstructionFilter::from_props(&filter.plugin_type, &fp, warnings)?;
+                fp.finish()?;
+                rfilter
             }
-            fp.finish()?;
-        }
-        Ok(Self { width, height })
+            None => defaults.rfilter,
+        };
+        let per_pixel = FILM_BYTES_PER_PIXEL + if rfilter.is_box() { 0 } else { SPLAT_BYTES_PER_PIXEL };
+        props.check_memory(&format!("a {width}×{height} film"), width as u64 * height as u64 * per_pixel)?;
+        Ok(Self { width, height, rfilter })
     }
 }
 
@@ -102,14 +95,21 @@ mod tests {
     #[test]
     fn parameters_filters_and_their_errors() {
         assert_eq!(film("").0.unwrap(), HdrFilm::default());
-        let (sized, warnings) = film(r#"<integer name="width" value="64"/><rfilter type="gaussian"/>"#);
-        assert_eq!(sized.unwrap(), HdrFilm { width: 64, height: 576 });
-        assert!(warnings[0].to_string().contains("approximated by a box filter"), "{warnings:?}");
+        let (sized, warnings) = film(r#"<integer name="width" value="64"/><rfilter type="tent"/>"#);
+        let sized = sized.unwrap();
+        assert_eq!((sized.width, sized.height, sized.rfilter.radius()), (64, 576, 1.0));
+        assert!(warnings.is_empty(), "{warnings:?}");
+        // Without <rfilter>: Mitsuba's gaussian, stddev 0.5.
+        let gaussian = film(r#"<rfilter type="gaussian"><float name="stddev" value="0.5"/></rfilter>"#).0.unwrap();
+        assert_eq!(film("").0.unwrap().rfilter, gaussian.rfilter);
+        assert!(film(r#"<rfilter type="box"/>"#).0.unwrap().rfilter.is_box());
         let (_, warnings) = film(r#"<rfilter type="box"><float name="radius" value="1"/></rfilter>"#);
         assert!(warnings[0].to_string().contains("rendered as radius 0.5"), "{warnings:?}");
         let e = film(r#"<integer name="width" value="1000000"/><integer name="height" value="1000000"/>"#).0;
         assert!(e.unwrap_err().to_string().contains("1000000×1000000 film"));
         let e = film(r#"<rfilter type="sinc"/>"#).0.unwrap_err();
         assert!(e.to_string().contains("unsupported rfilter"), "{e}");
+        let e = film(r#"<rfilter type="gaussian"><float name="radius" value="2"/></rfilter>"#).0.unwrap_err();
+        assert!(e.to_string().contains("radius"), "{e}");
     }
 }

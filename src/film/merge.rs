@@ -236,7 +236,19 @@ pub fn merge_parts(parts: &[LoadedPart], expected_spp: Option<u64>) -> Result<Me
             super::hdrfilm::MAX_FILM_PIXELS
         )));
     }
+    let filtered = first.film.is_filtered();
+    if let Some(other) = parts.iter().find(|p| p.film.is_filtered() != filtered) {
+        return Err(Diagnostic::new(format!(
+            "{} and {}: one was rendered with a reconstruction filter and the other without: parts of different \
+             renders cannot be merged",
+            first.path.display(),
+            other.path.display()
+        )));
+    }
     let mut film = Film::part(bounds, samples.start());
+    if filtered {
+        film.splats = vec![Default::default(); film.pixels.len()];
+    }
     for part in parts {
         let r = part.film.rect();
         for y in 0..r.height() {
@@ -253,6 +265,9 @@ pub fn merge_parts(parts: &[LoadedPart], expected_spp: Option<u64>) -> Result<Me
                     )));
                 }
                 merged.merge(source);
+                if filtered {
+                    film.splats[target].merge(&part.film.splats[(y * r.width() + x) as usize]);
+                }
             }
         }
         film.rejected_samples += part.film.rejected_samples;

@@ -7,6 +7,8 @@ mod image;
 mod io;
 mod merge;
 mod part;
+pub mod rfilter;
+mod splat;
 mod state;
 
 pub use hdrfilm::HdrFilm;
@@ -14,6 +16,8 @@ pub use image::RgbImage;
 pub use io::{read_exr, srgb_encode, write_exr, write_png};
 pub use merge::{merge_parts, Gap, LoadedPart, Merged};
 pub use part::{read_part, write_part, PartInfo, SampleSet};
+pub use rfilter::ReconstructionFilter;
+pub use splat::SplatSums;
 pub use state::{read_state, write_state, StateKey};
 
 use crate::math::Rgb;
@@ -193,6 +197,16 @@ pub struct Film {
     pub pixels: Vec<PixelStats>,
     /// Samples whose value was NaN or infinite, recorded as 0 instead.
     pub rejected_samples: u64,
+    /// With a reconstruction filter other than `box`: every pixel's filtered
+    /// sums (row-major like `pixels`), which make its value; `pixels` then
+    /// hold the samples taken in each pixel (their count says which sample
+    /// indices are rendered; their statistics give the variance layer).
+    /// Empty for the box filter, whose pixel values are the samples' means.
+    pub splats: Vec<SplatSums>,
+    /// The filter that renders into it: `box` (no splats), or the filter
+    /// of the splats (a film read from a file has `box` here until its
+    /// render session sets its scene's filter).
+    pub rfilter: ReconstructionFilter,
 }
 
 impl Film {
@@ -210,7 +224,24 @@ impl Film {
             first_sample,
             pixels: empty_pixels(rect.area() as usize),
             rejected_samples: 0,
+            splats: Vec::new(),
+            rfilter: ReconstructionFilter::Box,
         }
+    }
+
+    /// An empty film of the pixels `rect` for `rfilter` (with filtered sums
+    /// unless it is `box`), whose samples start at index `first_sample`.
+    pub fn filtered(rect: PixelRect, first_sample: u64, rfilter: ReconstructionFilter) -> Self {
+        let film = Self::part(rect, first_sample);
+        match rfilter.is_box() {
+            true => film,
+            false => Self { splats: vec![SplatSums::default(); rect.area() as usize], rfilter, ..film },
+        }
+    }
+
+    /// The film holds filtered sums (a filter other than `box`).
+    pub fn is_filtered(&self) -> bool {
+        !self.splats.is_empty()
     }
 
     /// The pixels of the sensor's image this film covers.
@@ -219,13 +250,21 @@ impl Film {
         PixelRect { x0, y0, x1: x0 + self.width, y1: y0 + self.height }
     }
 
-    /// The mean image.
+    /// The image: each pixel's sample mean, or with a filter its filtered
+    /// value A / W ([`SplatSums::value`]).
     pub fn image(&self) -> RgbImage {
-        RgbImage { width: self.width, height: self.height, pixels: self.pixels.iter().map(|p| p.value()).collect() }
+        let pixels = match self.is_filtered() {
+            false => self.pixels.iter().map(|p| p.value()).collect(),
+            true => self.splats.iter().map(|s| s.value()).collect(),
+        };
+        RgbImage { width: self.width, height: self.height, pixels }
     }
 
     /// Per-pixel sample variance (of a single sample; divide by the count for
-    /// the variance of the pixel mean).
+    /// the variance of the pixel mean). With a filter other than `box` it is
+    /// the variance of the samples taken in the pixel, as with `box`: the
+    /// noise of the pixel's own samples, not of its filtered value (which
+    /// mixes the samples of its neighbours with weights).
     pub fn variance_image(&self) -> RgbImage {
         RgbImage {
             width: self.width,

@@ -13,6 +13,8 @@
 //! | `penumbra.sum.R.00`–`09` (and `G`, `B`) | S₁ = Σ X, 320-bit two's complement, unit 2⁻¹⁴⁹ |
 //! | `penumbra.sumsq.R.00`–`19` (and `G`, `B`) | S₂ = Σ X², 640 bits, unit 2⁻²⁹⁸ |
 //!
+//! | `penumbra.splat.W.00`–`09`, `penumbra.splat.R.00`–`09` (and `G`, `B`) | with a reconstruction filter other than `box`: the filtered sums W and A ([`super::SplatSums`]), 320-bit two's complement, unit 2⁻¹⁴⁹ |
+//!
 //! A sum channel that is 0 at every pixel is left out (readers take it as
 //! 0): the sums of samples of ordinary size occupy a few of their words —
 //! S₁ of values in [2⁻⁶², 2⁴³) lies in words 2–5 — so a part of the Cornell
@@ -23,8 +25,9 @@
 //! integrator), `penumbra:scene` (path, for people), `penumbra:seed`,
 //! `penumbra:sampler`, `penumbra:integrator`, `penumbra:resolution` (`WxH`),
 //! `penumbra:crop` (`x0,y0,x1,y1`), `penumbra:samples` (the sample indices
-//! every pixel holds, `A..B` or `A..B,C..D` for a merged part) and
-//! `penumbra:rejected_samples`.
+//! every pixel holds, `A..B` or `A..B,C..D` for a merged part),
+//! `penumbra:rejected_samples`, and `penumbra:filtered` (`1`) when it
+//! carries filtered sums (its R, G, B are then the filtered image).
 
 use std::path::Path;
 
@@ -37,8 +40,9 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::io::atomic::write_file;
 
 use super::io::exr_text;
+use super::splat::SPLAT_WORDS;
 use super::state::{pixel_from_words, pixel_words, PIXEL_WORDS};
-use super::{Film, PixelRect};
+use super::{Film, PixelRect, SplatSums};
 
 /// How parts are compressed: RLE by scanline. Parts are written and read
 /// once per task, so their time is overhead: a 128² part takes ~25 ms with
@@ -210,19 +214,72 @@ fn statistics_channel_names() -> Vec<String> {
     names
 }
 
-/// Writes `film` (a crop of the image, see [`Film::rect`]) with `info` as a part EXR.
-pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
-    let words: Vec<[u64; PIXEL_WORDS]> = film.pixels.iter().map(pixel_words).collect();
-    let mut channels: Vec<AnyChannel<FlatSamples>> = statistics_channel_names()
+/// Names of the u32 channels holding the filtered sums, in the order of
+/// the 32-bit halves of [`SplatSums::words`] (low half first).
+fn splat_channel_names() -> Vec<String> {
+    let names: Vec<String> = ["W", "R", "G", "B"]
+        .into_iter()
+        .flat_map(|c| (0..2 * super::exact::SUM_LIMBS).map(move |k| format!("penumbra.splat.{c}.{k:02}")))
+        .collect();
+    debug_assert_eq!(names.len(), 2 * SPLAT_WORDS);
+    names
+}
+
+/// The u32 channels `names` of the 32-bit halves of `words` (low half
+/// first), leaving out those after the first `required` that are 0 everywhere.
+fn u32_channels<const N: usize>(
+    words: &[[u64; N]],
+    names: Vec<String>,
+    required: usize,
+) -> Vec<AnyChannel<FlatSamples>> {
+    names
         .into_iter()
         .enumerate()
         .filter_map(|(k, name)| {
             let (word, half) = (k / 2, 32 * (k % 2));
             let values: Vec<u32> = words.iter().map(|w| (w[word] >> half) as u32).collect();
-            let always_zero = k >= COUNT_HALVES && values.iter().all(|&v| v == 0);
+            let always_zero = k >= required && values.iter().all(|&v| v == 0);
             (!always_zero).then(|| AnyChannel::new(exr_text(&name), FlatSamples::U32(values)))
         })
-        .collect();
+        .collect()
+}
+
+/// The inverse of [`u32_channels`]: each stored channel adds its 32-bit half
+/// to its word; a left-out channel (after the first `required`) is 0 everywhere.
+fn read_u32_channels<const N: usize>(
+    layer: &Layer<AnyChannels<FlatSamples>>,
+    names: &[String],
+    pixel_count: usize,
+    required: usize,
+) -> std::result::Result<Vec<[u64; N]>, String> {
+    let mut words = vec![[0u64; N]; pixel_count];
+    for (k, name) in names.iter().enumerate() {
+        let found = layer.channel_data.list.iter().find(|c| c.name.eq(name.as_str()));
+        let values = match found.map(|c| &c.sample_data) {
+            Some(FlatSamples::U32(values)) if values.len() == pixel_count => values,
+            Some(_) => return Err(format!("channel {name} is not {pixel_count} u32 values")),
+            None if k >= required => continue,
+            None => return Err(format!("channel {name} is missing: not a complete penumbra part")),
+        };
+        let (word, shift) = (k / 2, 32 * (k % 2));
+        for (pixel_words, &v) in words.iter_mut().zip(values) {
+            pixel_words[word] |= (v as u64) << shift;
+        }
+    }
+    Ok(words)
+}
+
+/// The header attribute of a part with filtered sums.
+const FILTERED_ATTRIBUTE: &str = "penumbra:filtered";
+
+/// Writes `film` (a crop of the image, see [`Film::rect`]) with `info` as a part EXR.
+pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
+    let words: Vec<[u64; PIXEL_WORDS]> = film.pixels.iter().map(pixel_words).collect();
+    let mut channels = u32_channels(&words, statistics_channel_names(), COUNT_HALVES);
+    if film.is_filtered() {
+        let words: Vec<[u64; SPLAT_WORDS]> = film.splats.iter().map(SplatSums::words).collect();
+        channels.extend(u32_channels(&words, splat_channel_names(), 0));
+    }
     let image = film.image();
     for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
         let values = image.pixels.iter().map(|p| p[c]).collect();
@@ -230,6 +287,9 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     }
     let rect = film.rect();
     let mut attributes = LayerAttributes::named("");
+    if film.is_filtered() {
+        attributes.other.insert(exr_text(FILTERED_ATTRIBUTE), AttributeValue::Text(exr_text("1")));
+    }
     attributes.layer_position = exr::math::Vec2(rect.x0 as i32, rect.y0 as i32);
     for (key, value) in [
         ("penumbra:part", PART_VERSION.to_string()),
@@ -321,25 +381,17 @@ pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
         ))
     })?;
     let pixel_count = rect.area() as usize;
-    // Each stored channel adds its 32-bit half to its word; a left-out sum channel is 0 everywhere.
-    let mut words = vec![[0u64; PIXEL_WORDS]; pixel_count];
-    for (k, name) in statistics_channel_names().iter().enumerate() {
-        let found = layer.channel_data.list.iter().find(|c| c.name.eq(name.as_str()));
-        let values = match found.map(|c| &c.sample_data) {
-            Some(FlatSamples::U32(values)) if values.len() == pixel_count => values,
-            Some(_) => return Err(fail(format!("channel {name} is not {pixel_count} u32 values"))),
-            None if k >= COUNT_HALVES => continue,
-            None => return Err(fail(format!("channel {name} is missing: not a complete penumbra part"))),
-        };
-        let (word, shift) = (k / 2, 32 * (k % 2));
-        for (pixel_words, &v) in words.iter_mut().zip(values) {
-            pixel_words[word] |= (v as u64) << shift;
-        }
-    }
+    let words: Vec<[u64; PIXEL_WORDS]> =
+        read_u32_channels(layer, &statistics_channel_names(), pixel_count, COUNT_HALVES).map_err(fail)?;
     let mut film = Film::part(rect, info.samples.start());
     film.rejected_samples = number("penumbra:rejected_samples")?;
     for (pixel, w) in film.pixels.iter_mut().zip(&words) {
         *pixel = pixel_from_words(w);
+    }
+    if layer.attributes.other.contains_key(&exr_text(FILTERED_ATTRIBUTE)) {
+        let words: Vec<[u64; SPLAT_WORDS]> =
+            read_u32_channels(layer, &splat_channel_names(), pixel_count, 0).map_err(fail)?;
+        film.splats = words.iter().map(SplatSums::from_words).collect();
     }
     Ok((film, info))
 }

@@ -6,7 +6,9 @@
 //! height u32, origin x u32, origin y u32, first sample u64, seed u64, scene
 //! key u64 (a hash of the scene text and overrides, so a state cannot resume
 //! a different scene), rejected samples u64, then per pixel (row-major) count
-//! u64, S₁ 3×5 u64 limbs, S₂ 3×10 u64 limbs.
+//! u64, S₁ 3×5 u64 limbs, S₂ 3×10 u64 limbs; for a film with a
+//! reconstruction filter other than `box` then, per pixel, its filtered sums
+//! W 5 u64 limbs and A 3×5 limbs ([`super::SplatSums`]).
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -15,13 +17,15 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::io::atomic::write_file;
 
 use super::exact::{SQUARE_SUM_LIMBS, SUM_LIMBS};
-use super::{Film, PixelRect, PixelStats};
+use super::splat::SPLAT_WORDS;
+use super::{Film, PixelRect, PixelStats, SplatSums};
 
 const MAGIC: &[u8; 8] = b"PNBRSTAT";
 const VERSION: u32 = 2;
 /// 64-bit words per pixel: the count, then S₁ and S₂ of three channels.
 pub(crate) const PIXEL_WORDS: usize = 1 + 3 * (SUM_LIMBS + SQUARE_SUM_LIMBS);
 const PIXEL_BYTES: usize = 8 * PIXEL_WORDS;
+const SPLAT_BYTES: usize = 8 * SPLAT_WORDS;
 const HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4 + 8 + 8 + 8 + 8;
 
 /// A pixel's statistics as 64-bit words: count, S₁ limbs, S₂ limbs (the
@@ -74,6 +78,11 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
             bytes.extend_from_slice(&w.to_le_bytes());
         }
     }
+    for s in &film.splats {
+        for w in s.words() {
+            bytes.extend_from_slice(&w.to_le_bytes());
+        }
+    }
     write_file(path, |w| w.write_all(&bytes))
 }
 
@@ -106,7 +115,9 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
         return Err(fail("the state belongs to a different scene or different -D parameters".into()));
     }
     let pixels = width as usize * height as usize;
-    if bytes.len() as u128 != HEADER_BYTES as u128 + pixels as u128 * PIXEL_BYTES as u128 {
+    let box_bytes = HEADER_BYTES as u128 + pixels as u128 * PIXEL_BYTES as u128;
+    let filtered = bytes.len() as u128 == box_bytes + pixels as u128 * SPLAT_BYTES as u128 && pixels > 0;
+    if bytes.len() as u128 != box_bytes && !filtered {
         return Err(fail(format!(
             "truncated or corrupt render state: {} bytes for {width}×{height} pixels",
             bytes.len()
@@ -125,6 +136,18 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
             *w = u64_at(o + 8 * k);
         }
         *p = pixel_from_words(&words);
+    }
+    if filtered {
+        let start = HEADER_BYTES + pixels * PIXEL_BYTES;
+        film.splats = (0..pixels)
+            .map(|i| {
+                let mut words = [0u64; SPLAT_WORDS];
+                for (k, w) in words.iter_mut().enumerate() {
+                    *w = u64_at(start + i * SPLAT_BYTES + 8 * k);
+                }
+                SplatSums::from_words(&words)
+            })
+            .collect();
     }
     Ok(film)
 }
@@ -154,6 +177,25 @@ mod tests {
         assert!(read_state(&path, StateKey { seed: 5, scene: 1 }).unwrap_err().message.contains("different scene"));
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
+        assert!(read_state(&path, key).unwrap_err().message.contains("truncated"));
+        std::fs::remove_file(&path).ok();
+    }
+
+    #[test]
+    fn filtered_states_round_trip_exactly() {
+        let rect = PixelRect { x0: 0, y0: 0, x1: 3, y1: 2 };
+        let mut film = Film::filtered(rect, 0, crate::film::ReconstructionFilter::default());
+        for (i, (p, s)) in film.pixels.iter_mut().zip(film.splats.iter_mut()).enumerate() {
+            p.add(Rgb::splat(i as f32));
+            s.add(Rgb::new(0.5, i as f32, -1e-30), 0.25 * i as f32 - 0.1);
+        }
+        let key = StateKey { seed: 1, scene: 2 };
+        let path = std::env::temp_dir().join(format!("penumbra-filtered-{}.state", std::process::id()));
+        write_state(&path, &film, key).unwrap();
+        let back = read_state(&path, key).unwrap();
+        assert_eq!((back.pixels, back.splats), (film.pixels, film.splats));
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 8]).unwrap();
         assert!(read_state(&path, key).unwrap_err().message.contains("truncated"));
         std::fs::remove_file(&path).ok();
     }

@@ -16,7 +16,7 @@ use glam::{DMat4, DVec3, Mat3, Vec3};
 use crate::accel::Accel;
 use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong};
 use crate::diagnostic::{Diagnostic, Location, Result};
-use crate::film::HdrFilm;
+use crate::film::{Film, HdrFilm, PixelRect, ReconstructionFilter};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{
     estimate_ambient, DirectIntegrator, Integrator, IntegratorSettings, OpenGlIntegrator, PathIntegrator,
@@ -61,6 +61,16 @@ pub struct LoadedScene<I = Integrator> {
     pub preprocess_time: Duration,
     /// World position of the render-space origin: world = render + this.
     pub world_offset: DVec3,
+    /// The film's reconstruction filter (make films with [`LoadedScene::film`]).
+    pub rfilter: ReconstructionFilter,
+}
+
+impl<I> LoadedScene<I> {
+    /// An empty film of the pixels `rect` of the sensor image, for its
+    /// reconstruction filter, whose samples start at index `first_sample`.
+    pub fn film(&self, rect: PixelRect, first_sample: u64) -> Film {
+        Film::filtered(rect, first_sample, self.rfilter)
+    }
 }
 
 /// Loads a Mitsuba 3 XML scene; `overrides` are `-D name=value` definitions.
@@ -107,6 +117,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
         bvh_time: loaded.bvh_time,
         preprocess_time: start.elapsed(),
         world_offset: loaded.world_offset,
+        rfilter: loaded.rfilter,
     })
 }
 
@@ -140,6 +151,8 @@ struct Builder {
     emitters: Vec<Emitter>,
     environment: Option<u32>,
     gl_lights: Vec<GlLight>,
+    /// The sensor film's reconstruction filter.
+    rfilter: ReconstructionFilter,
 }
 
 /// The scene with its integrator as parsed, and where the integrator is
@@ -155,6 +168,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         textures: Vec::new(),
         texture_cache: HashMap::new(),
         default_material: [None; 2],
+        rfilter: HdrFilm::default().rfilter,
         shapes: Vec::new(),
         emitters: Vec::new(),
         environment: None,
@@ -266,6 +280,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         bvh_time,
         preprocess_time: Duration::ZERO,
         world_offset: builder.offset,
+        rfilter: builder.rfilter,
     };
     Ok((loaded, location))
 }
@@ -340,6 +355,7 @@ impl Builder {
                 Some(f) => self.film(f)?,
                 None => HdrFilm::default(),
             };
+            self.rfilter = film.rfilter;
             Ok((film.width, film.height))
         })?;
         let sampler = match props.child("sampler")? {

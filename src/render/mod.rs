@@ -19,8 +19,9 @@ pub mod radiosity_session;
 pub mod session;
 
 use crate::diagnostic::Diagnostic;
-use crate::film::{Film, PixelStats, RgbImage};
+use crate::film::{Film, PixelStats, ReconstructionFilter, RgbImage, SplatSums};
 use crate::integrator::{Integrator, RadianceEstimator};
+use crate::loader::LoadedScene;
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
 use crate::scene::Scene;
@@ -143,7 +144,8 @@ pub fn render_pass(
     }
 }
 
-/// [`render_pass`] for one sampler type (monomorphized: no dispatch per sample).
+/// [`render_pass`] for one sampler type (monomorphized: no dispatch per
+/// sample), and for the box filter or another one.
 fn render_pass_with<S: Sampler + Clone + Sync>(
     scene: &Scene,
     integrator: &Integrator,
@@ -151,6 +153,105 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
     film: &mut Film,
     target: u64,
     control: Control,
+) -> PassStats {
+    match film.rfilter.is_box() {
+        true => render_tiles(scene, integrator, sampler, film, target, control, |_| NoSplats),
+        false => {
+            let (filter, size) = (film.rfilter, (film.width, film.height));
+            render_tiles(scene, integrator, sampler, film, target, control, |tile| TileSplats::new(filter, tile, size))
+        }
+    }
+}
+
+/// Where a tile's samples go beside their own pixel's statistics.
+trait Splats {
+    /// A sample of value `value` at film position `position`.
+    fn put(&mut self, position: Vec2, value: Rgb);
+    /// Adds what the tile splatted to the film.
+    fn commit(self, film: &mut Film);
+}
+
+/// The box filter: each sample only in its own pixel.
+struct NoSplats;
+
+impl Splats for NoSplats {
+    #[inline(always)]
+    fn put(&mut self, _: Vec2, _: Rgb) {}
+    #[inline(always)]
+    fn commit(self, _: &mut Film) {}
+}
+
+/// A tile's filtered sums over the pixels its samples reach: the tile grown
+/// by the filter's reach on each side, clipped to the film. Added to the
+/// film's sums when the tile is done (exact integer sums: the film's do not
+/// depend on the order of tiles, so neither on the thread count).
+struct TileSplats {
+    filter: ReconstructionFilter,
+    /// The pixels reached, in film coordinates (x0, y0, x1, y1).
+    rect: (u32, u32, u32, u32),
+    sums: Vec<SplatSums>,
+    weights_x: Vec<f32>,
+    weights_y: Vec<f32>,
+}
+
+impl TileSplats {
+    fn new(filter: ReconstructionFilter, (x0, y0, x1, y1): (u32, u32, u32, u32), (width, height): (u32, u32)) -> Self {
+        // A sample in pixel x reaches pixels down to ⌈x − ½ − r⌉ ≥ x − ⌊r + ½⌋, up
+        // to x + ⌊r + ½⌋; one more for a position rounded up to the next pixel.
+        let reach = (filter.radius() + 0.5).floor() as u32 + 1;
+        let rect =
+            (x0.saturating_sub(reach), y0.saturating_sub(reach), (x1 + reach).min(width), (y1 + reach).min(height));
+        let area = ((rect.2 - rect.0) * (rect.3 - rect.1)) as usize;
+        let footprint = filter.max_footprint();
+        Self {
+            filter,
+            rect,
+            sums: vec![SplatSums::default(); area],
+            weights_x: vec![0.0; footprint],
+            weights_y: vec![0.0; footprint],
+        }
+    }
+}
+
+impl Splats for TileSplats {
+    #[inline]
+    fn put(&mut self, position: Vec2, value: Rgb) {
+        let (x0, y0, x1, y1) = self.rect;
+        let (first_x, weights_x) = self.filter.axis_weights(position.x, x0..x1, &mut self.weights_x);
+        let (first_y, weights_y) = self.filter.axis_weights(position.y, y0..y1, &mut self.weights_y);
+        let width = (x1 - x0) as usize;
+        for (j, &wy) in weights_y.iter().enumerate() {
+            let row = (first_y - y0) as usize + j;
+            let start = row * width + (first_x - x0) as usize;
+            for (sums, &wx) in self.sums[start..start + weights_x.len()].iter_mut().zip(weights_x) {
+                sums.add(value, wx * wy);
+            }
+        }
+    }
+
+    fn commit(self, film: &mut Film) {
+        let (x0, y0, x1, y1) = self.rect;
+        let mut sums = self.sums.iter();
+        for y in y0..y1 {
+            for x in x0..x1 {
+                if let Some(s) = sums.next() {
+                    film.splats[(y * film.width + x) as usize].merge(s);
+                }
+            }
+        }
+    }
+}
+
+/// The tiles of [`render_pass`]; `new_splats` gives each tile the place its
+/// samples are splatted to.
+fn render_tiles<S: Sampler + Clone + Sync, P: Splats>(
+    scene: &Scene,
+    integrator: &Integrator,
+    sampler: S,
+    film: &mut Film,
+    target: u64,
+    control: Control,
+    new_splats: impl Fn((u32, u32, u32, u32)) -> P + Sync,
 ) -> PassStats {
     let start = Instant::now();
     let width = film.width;
@@ -168,6 +269,7 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
                 (y0..y1).flat_map(|y| (x0..x1).map(move |x| (y * width + x) as usize)).map(|i| f.pixels[i]).collect()
             };
             let mut sampler = sampler.clone();
+            let mut splats = new_splats((x0, y0, x1, y1));
             let (mut rays, mut paths, mut rejected) = (0u64, 0u64, 0u64);
             let mut k = 0;
             for y in y0..y1 {
@@ -185,6 +287,7 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
                             rejected += 1;
                         }
                         pixel.add(value);
+                        splats.put(Vec2::new(x as f32, y as f32) + offset, value);
                         paths += 1;
                     }
                 }
@@ -198,6 +301,7 @@ fn render_pass_with<S: Sampler + Clone + Sync>(
                         }
                     }
                 }
+                splats.commit(&mut f);
                 f.rejected_samples += rejected;
                 if let Some(c) = control.checkpoint {
                     if c.due() {
@@ -241,12 +345,24 @@ pub fn check_reference_size(reference: &RgbImage, width: u32, height: u32) -> cr
     }
 }
 
-/// Renders `spp` samples per pixel into a new film with the independent sampler.
+/// Renders `spp` samples per pixel of a loaded scene with `sampler` into a
+/// new film of the scene's reconstruction filter ([`LoadedScene::film`]).
+pub fn render_loaded(loaded: &LoadedScene, sampler: SamplerKind, seed: u64, spp: u32) -> (Film, PassStats) {
+    let camera = &loaded.scene.camera;
+    let mut film = loaded.film(crate::film::PixelRect::full(camera.width, camera.height), 0);
+    let stats =
+        render_pass(&loaded.scene, &loaded.integrator, sampler, seed, &mut film, spp as u64, Control::default());
+    (film, stats)
+}
+
+/// Renders `spp` samples per pixel into a new box-filtered film
+/// ([`Film::new`]) with the independent sampler (for the scene file's
+/// reconstruction filter, see [`render_loaded`]).
 pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (Film, PassStats) {
     render_with(scene, integrator, SamplerKind::Independent, seed, spp)
 }
 
-/// Renders `spp` samples per pixel into a new film with `sampler`.
+/// Renders `spp` samples per pixel into a new box-filtered film with `sampler`.
 pub fn render_with(
     scene: &Scene,
     integrator: &Integrator,

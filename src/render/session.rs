@@ -164,6 +164,12 @@ impl RenderSession {
             }
             None => PixelRect::full(full_width, full_height),
         };
+        if options.crop.is_some() && !loaded.rfilter.is_box() {
+            return Err(Diagnostic::new(
+                "--crop needs the box filter: with another <rfilter> the samples of a crop reach pixels outside \
+                 it (render parts with --samples instead)",
+            ));
+        }
         let samples = options.samples.clone().unwrap_or(0..full_spp);
         let (width, height) = (region.width(), region.height());
         let reference = match &options.reference {
@@ -294,8 +300,15 @@ impl RenderSession {
 
     /// The film to start from: the resumed state, or an empty one.
     fn start_film(&self) -> Result<Film> {
-        let Some(path) = &self.options.resume else { return Ok(Film::part(self.region, self.first_sample)) };
-        let film = read_state(path, self.key)?;
+        let Some(path) = &self.options.resume else { return Ok(self.loaded.film(self.region, self.first_sample)) };
+        let mut film = read_state(path, self.key)?;
+        if film.is_filtered() == self.loaded.rfilter.is_box() {
+            return Err(Diagnostic::new(format!(
+                "{}: the state was rendered with another reconstruction filter than the scene's",
+                path.display()
+            )));
+        }
+        film.rfilter = self.loaded.rfilter;
         if (film.rect(), film.first_sample) != (self.region, self.first_sample) {
             return Err(Diagnostic::new(format!(
                 "{}: the state holds pixels {} from sample {}, not pixels {} from sample {} as asked (give the same \
@@ -447,7 +460,7 @@ mod tests {
     const SCENE: &str = r#"<scene version="3.0.0"><emitter type="constant"/><shape type="sphere"><bsdf type="diffuse"/></shape>
         <sensor type="perspective"><transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
         <sampler type="independent"><integer name="sample_count" value="5"/></sampler><film type="hdrfilm">
-        <integer name="width" value="12"/><integer name="height" value="8"/></film></sensor></scene>"#;
+        <integer name="width" value="12"/><integer name="height" value="8"/><rfilter type="box"/></film></sensor></scene>"#;
 
     fn loaded() -> LoadedScene {
         load_str(SCENE, Path::new("session-test.xml"), &[]).unwrap()

@@ -1,0 +1,114 @@
+//! The sums a reconstruction filter accumulates per pixel, exactly.
+//!
+//! With a filter other than `box` (see [`super::rfilter`]) a sample of
+//! radiance L at film position s adds to each pixel p it reaches
+//!
+//! ```text
+//! w = f(pₓ + ½ − sₓ)·f(p_y + ½ − s_y)   (f32),   W += w,   A += fl(w·L)   (per channel)
+//! ```
+//!
+//! and the pixel's value is A / W. Both sums are kept as exact integers in
+//! units of 2⁻¹⁴⁹, like a pixel's sample sums ([`super::exact`]): every
+//! term is an f32 fixed by the sample alone, so the sums, and the image, do
+//! not depend on the order in which tiles, threads or parts add them. A
+//! sample adds at most 1 to W (|f| ≤ 1 on every filter here), so the room of
+//! S₁ (2⁴² samples of any size) holds here too.
+
+use crate::math::Rgb;
+
+use super::exact::{self, WideInt, SUM_LIMBS, SUM_UNIT_EXPONENT};
+
+/// A pixel's filtered sums: W = Σ w and A = Σ w·L per channel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SplatSums {
+    /// W, in units of 2⁻¹⁴⁹.
+    pub weight: WideInt<SUM_LIMBS>,
+    /// A per channel, in units of 2⁻¹⁴⁹.
+    pub sum: [WideInt<SUM_LIMBS>; 3],
+}
+
+/// 64-bit words of a pixel's splat sums: W, then A of three channels.
+pub(crate) const SPLAT_WORDS: usize = 4 * SUM_LIMBS;
+
+/// Adds ±m·2^shift (an f32 decomposed by [`exact::decompose`]) to `sum`.
+#[inline(always)]
+fn add_f32(sum: &mut WideInt<SUM_LIMBS>, x: f32) {
+    let (mantissa, shift, negative) = exact::decompose(x);
+    if mantissa != 0 {
+        sum.add_shifted(mantissa as u128, shift, negative);
+    }
+}
+
+impl SplatSums {
+    /// Adds a sample of (finite) value `value` with filter weight `weight`.
+    #[inline]
+    pub fn add(&mut self, value: Rgb, weight: f32) {
+        add_f32(&mut self.weight, weight);
+        for c in 0..3 {
+            add_f32(&mut self.sum[c], value[c] * weight);
+        }
+    }
+
+    /// Adds another pixel's sums (exact: associative and commutative).
+    pub fn merge(&mut self, other: &SplatSums) {
+        self.weight.add(&other.weight);
+        for c in 0..3 {
+            self.sum[c].add(&other.sum[c]);
+        }
+    }
+
+    /// The filtered value A / W (each rounded once to f64, then divided);
+    /// 0 where W = 0, as Mitsuba's `develop`.
+    pub fn value(&self) -> Rgb {
+        let w = self.weight.to_f64(SUM_UNIT_EXPONENT);
+        if w == 0.0 {
+            return Rgb::ZERO;
+        }
+        let c = |k: usize| (self.sum[k].to_f64(SUM_UNIT_EXPONENT) / w) as f32;
+        Rgb::new(c(0), c(1), c(2))
+    }
+
+    /// The sums as 64-bit words: W's limbs, then A's (the order of state files and parts).
+    pub(crate) fn words(&self) -> [u64; SPLAT_WORDS] {
+        let mut words = [0u64; SPLAT_WORDS];
+        let limbs = self.weight.0.iter().chain(self.sum.iter().flat_map(|s| s.0.iter()));
+        for (w, &limb) in words.iter_mut().zip(limbs) {
+            *w = limb;
+        }
+        words
+    }
+
+    /// The inverse of [`words`](Self::words).
+    pub(crate) fn from_words(words: &[u64; SPLAT_WORDS]) -> Self {
+        let mut s = SplatSums::default();
+        s.weight.0.copy_from_slice(&words[..SUM_LIMBS]);
+        for c in 0..3 {
+            s.sum[c].0.copy_from_slice(&words[(c + 1) * SUM_LIMBS..(c + 2) * SUM_LIMBS]);
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_are_exact_in_any_order_and_round_trip() {
+        let samples: Vec<(Rgb, f32)> =
+            (0..50).map(|i| (Rgb::new(i as f32 * 0.37, 1e20, -3.5), ((i * 7) % 11) as f32 * 0.09 - 0.2)).collect();
+        let mut forward = SplatSums::default();
+        samples.iter().for_each(|&(v, w)| forward.add(v, w));
+        let (mut a, mut b) = (SplatSums::default(), SplatSums::default());
+        samples[..20].iter().rev().for_each(|&(v, w)| a.add(v, w));
+        samples[20..].iter().for_each(|&(v, w)| b.add(v, w));
+        b.merge(&a);
+        assert_eq!(b, forward);
+        assert_eq!(SplatSums::from_words(&forward.words()), forward);
+        // A / W against a float64 evaluation of the same f32 terms.
+        let w: f64 = samples.iter().map(|&(_, w)| w as f64).sum();
+        let a0: f64 = samples.iter().map(|&(v, w)| (v.x * w) as f64).sum();
+        assert!((forward.value().x as f64 - a0 / w).abs() <= 1e-6 * (a0 / w).abs());
+        assert_eq!(SplatSums::default().value(), Rgb::ZERO);
+    }
+}

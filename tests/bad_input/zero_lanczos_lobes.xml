@@ -1,0 +1,3 @@
+<scene version="3.0.0">
+<sensor type="perspective"><film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/><rfilter type="lanczos"><integer name="lobes" value="0"/></rfilter></film></sensor>
+</scene>
