@@ -286,6 +286,12 @@ fn ldsampler_z(light_scale: f32, seeds: u64, spp_per_seed: u32) -> (f64, usize, 
             }
         }
     }
+    z_summary(&zs, image)
+}
+
+/// (max |z|, number of z's, var(z), whole-image z) of block z's `zs` and
+/// the whole image's (ours, theirs, variance) per channel.
+fn z_summary(zs: &[f64], image: [(f64, f64, f64); 3]) -> (f64, usize, f64, [f64; 3]) {
     let mean_z = zs.iter().sum::<f64>() / zs.len() as f64;
     let var_z = zs.iter().map(|z| (z - mean_z) * (z - mean_z)).sum::<f64>() / (zs.len() - 1) as f64;
     let max_z = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
@@ -421,21 +427,27 @@ fn filter_z(filter: &str, first_seed: u64, seeds: u64, spp: u32) -> (f64, usize,
             }
         }
     }
-    let mean_z = zs.iter().sum::<f64>() / zs.len() as f64;
-    let var_z = zs.iter().map(|z| (z - mean_z) * (z - mean_z)).sum::<f64>() / (zs.len() - 1) as f64;
-    let max_z = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
-    (max_z, zs.len(), var_z, image.map(|(a, b, v)| (a - b) / v.sqrt()))
+    z_summary(&zs, image)
 }
 
 /// Seeds, spp per seed of the filter tests.
 const FILTER_SEEDS: (u64, u32) = (64, 16);
+/// Block threshold and var(z) range of the filter tests, calibrated
+/// (`calibrate_filters`, 8 seed sets × 5 filters, 2026-12-18): max |z|
+/// 1.93–4.60 (Šidák's 4.54 for 180 z's would fail 1 of the 40), var(z)
+/// 0.84–1.50 (mean 1.15: the z's are ~7% wider than normal; 3% of it is
+/// the t distribution of a variance from 64 renders), whole-image |z| ≤ 2.3.
+/// The same seed set gives similar numbers for every filter (the same
+/// samples), so the 40 runs are about 8 independent ones.
+const FILTER_BLOCK_THRESHOLD: f64 = 5.0;
+const FILTER_Z_VARIANCE_RANGE: (f64, f64) = (0.6, 1.7);
 
 fn assert_filter_matches(filter: &str) {
     let (max_z, tests, var_z, image) = filter_z(filter, 1, FILTER_SEEDS.0, FILTER_SEEDS.1);
-    let critical = sidak_z(ALPHA, tests);
+    let critical = FILTER_BLOCK_THRESHOLD.max(sidak_z(ALPHA, tests));
     eprintln!("filter {filter}: max |z| {max_z:.2} (critical {critical:.2}, {tests} z's), var(z) {var_z:.3}, image z {image:?}");
     assert!(max_z < critical, "{filter}: a block differs from the reference: |z| = {max_z}");
-    assert!((Z_VARIANCE_RANGE.0..=Z_VARIANCE_RANGE.1).contains(&var_z), "{filter}: var(z) = {var_z}");
+    assert!((FILTER_Z_VARIANCE_RANGE.0..=FILTER_Z_VARIANCE_RANGE.1).contains(&var_z), "{filter}: var(z) = {var_z}");
     assert!(image.iter().all(|z| z.abs() < IMAGE_Z_MAX), "{filter}: whole-image bias: {image:?}");
 }
 
@@ -476,4 +488,17 @@ fn box_filter_differs_from_mitsubas_gaussian() {
         block_z_test(Estimate { mean: &mean, variance: &variance, spp: 64.0 }, reference.estimate(), 8).unwrap();
     eprintln!("box against Mitsuba's gaussian: max |z| {:.1}", blocks.max_abs_z);
     assert!(blocks.max_abs_z > 2.0 * sidak_z(ALPHA, blocks.tests), "{}", blocks.max_abs_z);
+}
+
+/// Offline calibration of the filter tests over seed sets (not run in CI).
+#[test]
+#[ignore]
+fn calibrate_filters() {
+    for filter in ["gaussian", "tent", "mitchell", "catmullrom", "lanczos"] {
+        for set in 0..8 {
+            let (max_z, tests, var_z, image) =
+                filter_z(filter, 1 + set * FILTER_SEEDS.0, FILTER_SEEDS.0, FILTER_SEEDS.1);
+            eprintln!("calibrate {filter} set {set}: max |z| {max_z:.2} ({tests} z's), var(z) {var_z:.3}, image z {image:.2?}");
+        }
+    }
 }

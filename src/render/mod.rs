@@ -134,31 +134,31 @@ pub fn render_pass(
     target: u64,
     control: Control,
 ) -> PassStats {
+    let pass = Pass { scene, integrator, target, control };
     match sampler {
-        SamplerKind::Independent => {
-            render_pass_with(scene, integrator, IndependentSampler::new(seed), film, target, control)
-        }
-        SamplerKind::LowDiscrepancy => {
-            render_pass_with(scene, integrator, SobolSampler::new(seed), film, target, control)
-        }
+        SamplerKind::Independent => render_pass_with(pass, IndependentSampler::new(seed), film),
+        SamplerKind::LowDiscrepancy => render_pass_with(pass, SobolSampler::new(seed), film),
     }
+}
+
+/// What every tile of a pass needs besides its sampler and film.
+#[derive(Clone, Copy)]
+struct Pass<'a> {
+    scene: &'a Scene,
+    integrator: &'a Integrator,
+    /// Samples every pixel is to have.
+    target: u64,
+    control: Control<'a>,
 }
 
 /// [`render_pass`] for one sampler type (monomorphized: no dispatch per
 /// sample), and for the box filter or another one.
-fn render_pass_with<S: Sampler + Clone + Sync>(
-    scene: &Scene,
-    integrator: &Integrator,
-    sampler: S,
-    film: &mut Film,
-    target: u64,
-    control: Control,
-) -> PassStats {
+fn render_pass_with<S: Sampler + Clone + Sync>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
     match film.rfilter.is_box() {
-        true => render_tiles(scene, integrator, sampler, film, target, control, |_| NoSplats),
+        true => render_tiles(pass, sampler, film, |_| NoSplats),
         false => {
             let (filter, size) = (film.rfilter, (film.width, film.height));
-            render_tiles(scene, integrator, sampler, film, target, control, |tile| TileSplats::new(filter, tile, size))
+            render_tiles(pass, sampler, film, |tile| TileSplats::new(filter, tile, size))
         }
     }
 }
@@ -245,14 +245,12 @@ impl Splats for TileSplats {
 /// The tiles of [`render_pass`]; `new_splats` gives each tile the place its
 /// samples are splatted to.
 fn render_tiles<S: Sampler + Clone + Sync, P: Splats>(
-    scene: &Scene,
-    integrator: &Integrator,
+    pass: Pass,
     sampler: S,
     film: &mut Film,
-    target: u64,
-    control: Control,
     new_splats: impl Fn((u32, u32, u32, u32)) -> P + Sync,
 ) -> PassStats {
+    let Pass { scene, integrator, target, control } = pass;
     let start = Instant::now();
     let width = film.width;
     let ([origin_x, origin_y], first_sample) = (film.origin, film.first_sample);

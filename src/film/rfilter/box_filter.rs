@@ -32,11 +32,7 @@ impl BoxFilter {
     /// f(x) = 1 on [−½, ½).
     #[inline]
     pub fn eval(&self, x: f32) -> f32 {
-        if (-0.5..0.5).contains(&x) {
-            1.0
-        } else {
-            0.0
-        }
+        f32::from(u8::from((-0.5..0.5).contains(&x)))
     }
 }
 

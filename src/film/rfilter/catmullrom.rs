@@ -16,7 +16,7 @@
 use crate::diagnostic::{Diagnostic, Result};
 use crate::properties::Props;
 
-use super::mitchell::RADIUS;
+use super::mitchell::within_radius;
 use super::ReconstructionFilter;
 
 /// The Catmull–Rom filter (no parameters).
@@ -41,11 +41,7 @@ impl CatmullRomFilter {
             let cubic_and_square = (6.0 * b + 30.0 * c).mul_add(x2, (-b - 6.0 * c) * x3);
             (-12.0 * b - 48.0 * c).mul_add(x, cubic_and_square) + (8.0 * b + 24.0 * c)
         };
-        if x < RADIUS {
-            (1.0 / 6.0) * value
-        } else {
-            0.0
-        }
+        within_radius(x, value)
     }
 }
 

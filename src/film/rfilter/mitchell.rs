@@ -55,13 +55,18 @@ impl MitchellFilter {
             (-b - 6.0 * c)
                 .mul_add(x3, (6.0 * b + 30.0 * c).mul_add(x2, (-12.0 * b - 48.0 * c).mul_add(x, 8.0 * b + 24.0 * c)))
         };
-        if x < 1.0 {
-            (1.0 / 6.0) * inner()
-        } else if x < RADIUS {
-            (1.0 / 6.0) * outer()
-        } else {
-            0.0
-        }
+        within_radius(x, if x < 1.0 { inner() } else { outer() })
+    }
+}
+
+/// f(x) from 6f(x) = `six_f`: (1/6)·6f inside the radius, 0 outside (the
+/// tail both `mitchell` and `catmullrom` end with).
+#[inline]
+pub(super) fn within_radius(x: f32, six_f: f32) -> f32 {
+    if x < RADIUS {
+        (1.0 / 6.0) * six_f
+    } else {
+        0.0
     }
 }
 
