@@ -19,7 +19,7 @@ use crate::bsdf::{
     MaterialMix, MaterialTextures, NullBsdf, Phong, RoughDielectric, ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
-use crate::film::{FilmSettings, HdrFilm};
+use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
@@ -70,6 +70,16 @@ pub struct LoadedScene<I = Integrator> {
     /// The files the scene reads: the scene file, its includes, and every
     /// `filename` its objects name (which outputs must not overwrite).
     pub inputs: Vec<PathBuf>,
+    /// The film's reconstruction filter (make films with [`LoadedScene::film`]).
+    pub rfilter: ReconstructionFilter,
+}
+
+impl<I> LoadedScene<I> {
+    /// An empty film of the pixels `rect` of the sensor image, for its
+    /// reconstruction filter, whose samples start at index `first_sample`.
+    pub fn film(&self, rect: PixelRect, first_sample: u64) -> Film {
+        Film::filtered(rect, first_sample, self.rfilter)
+    }
 }
 
 /// Loads a Mitsuba 3 XML scene; `overrides` are `-D name=value` definitions.
@@ -118,6 +128,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
         world_offset: loaded.world_offset,
         film: loaded.film,
         inputs: loaded.inputs,
+        rfilter: loaded.rfilter,
     })
 }
 
@@ -307,6 +318,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         bvh_time,
         preprocess_time: Duration::ZERO,
         world_offset: builder.offset,
+        rfilter: film.base().rfilter,
         film,
         inputs: input_files(&root),
     };
