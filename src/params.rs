@@ -53,6 +53,8 @@ pub trait PluginParams {
     fn boolean(&self, name: &'static str, default: bool) -> Result<bool>;
     /// A string that must be one of `choices` (case-insensitive), lowercased.
     fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String>;
+    /// A `<string>` as given (case kept), `default` when absent.
+    fn string(&self, name: &'static str, default: &'static str) -> Result<String>;
     /// A color (`<rgb>` or a gray `<float>`) with finite channels, if given.
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>>;
     /// A constant reflectance in [0, 1] per channel, with a default.
@@ -125,6 +127,9 @@ impl PluginParams for TestParams {
         } else {
             Err(self.error(&format!("parameter '{name}' must be one of {}, got '{value}'", choices.join(", "))))
         }
+    }
+    fn string(&self, name: &'static str, default: &'static str) -> Result<String> {
+        Ok(Self::find(&self.strings, name).unwrap_or(default).to_string())
     }
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
         Ok(Self::find(&self.colors, name))

@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Diffuse, Phong};
+use super::{BsdfModel, BsdfSample, Conductor, Diffuse, Phong, RoughConductor};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +32,10 @@ pub enum Bsdf {
     Diffuse(Diffuse),
     /// Modified Phong.
     Phong(Phong),
+    /// Smooth conductor (a Dirac mirror lobe).
+    Conductor(Conductor),
+    /// Rough conductor (microfacet).
+    RoughConductor(RoughConductor),
 }
 
 macro_rules! dispatch {
@@ -39,6 +43,8 @@ macro_rules! dispatch {
         match $self {
             Bsdf::Diffuse($b) => $e,
             Bsdf::Phong($b) => $e,
+            Bsdf::Conductor($b) => $e,
+            Bsdf::RoughConductor($b) => $e,
         }
     };
 }
@@ -52,6 +58,18 @@ impl From<Diffuse> for Bsdf {
 impl From<Phong> for Bsdf {
     fn from(b: Phong) -> Self {
         Bsdf::Phong(b)
+    }
+}
+
+impl From<Conductor> for Bsdf {
+    fn from(b: Conductor) -> Self {
+        Bsdf::Conductor(b)
+    }
+}
+
+impl From<RoughConductor> for Bsdf {
+    fn from(b: RoughConductor) -> Self {
+        Bsdf::RoughConductor(b)
     }
 }
 
@@ -83,11 +101,13 @@ impl BsdfModel for Bsdf {
 }
 
 impl Bsdf {
-    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd.
+    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd; 0 for
+    /// conductors.
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
+            Bsdf::Conductor(_) | Bsdf::RoughConductor(_) => Rgb::ZERO,
         }
     }
 
@@ -98,11 +118,14 @@ impl Bsdf {
         matches!(self, Bsdf::Phong(_))
     }
 
-    /// The specular reflectance and exponent of a glossy lobe, if any.
+    /// The specular reflectance and exponent of a glossy lobe, if any: a
+    /// rough conductor gives its Phong equivalent
+    /// ([`RoughConductor::phong_equivalent`]); a smooth mirror has none.
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
-            Bsdf::Diffuse(_) => None,
+            Bsdf::Diffuse(_) | Bsdf::Conductor(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
+            Bsdf::RoughConductor(r) => Some(r.phong_equivalent()),
         }
     }
 }
@@ -229,8 +252,12 @@ impl Reflectance {
 pub struct MaterialTextures {
     /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong`.
     pub diffuse: Option<u32>,
-    /// `specular_reflectance` of `phong`.
+    /// `specular_reflectance` of `phong`, `conductor`, `roughconductor`.
     pub specular: Option<u32>,
+    /// Roughness `alpha_u` (or `alpha`) of `roughconductor`, a float texture.
+    pub alpha_u: Option<u32>,
+    /// Roughness `alpha_v` (or `alpha`) of `roughconductor`, a float texture.
+    pub alpha_v: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
 }
@@ -245,6 +272,8 @@ impl MaterialTextures {
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
+            Bsdf::Conductor(c) => c.resolve_textures(self, lookup),
+            Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, |t: u32| textures[t as usize].eval_1(uv)),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

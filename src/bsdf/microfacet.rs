@@ -48,7 +48,7 @@ use glam::{Vec2, Vec3};
 use crate::diagnostic::Result;
 use crate::math::special::{erf, erfinv};
 use crate::math::{safe_sqrt, PI};
-use crate::params::PluginParams;
+use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::warp::sample_concentric_disk;
 
 /// 1/√π.
@@ -83,6 +83,73 @@ impl MicrofacetType {
             MicrofacetType::Ggx => "ggx",
         }
     }
+}
+
+/// A roughness parameter as given: a `<float>` or a float texture (its
+/// `eval_1` values, see [`crate::texture::Texture::eval_1`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Roughness {
+    /// A constant α.
+    Constant(f32),
+    /// A texture of α.
+    Texture(TextureSlot),
+}
+
+impl Roughness {
+    /// The texture's index, if textured.
+    pub fn texture(&self) -> Option<u32> {
+        match self {
+            Roughness::Constant(_) => None,
+            Roughness::Texture(t) => Some(t.index),
+        }
+    }
+
+    /// The constant, or the mean of the texture's mean color as its stand-in.
+    pub fn value(&self) -> f32 {
+        match self {
+            Roughness::Constant(a) => *a,
+            Roughness::Texture(t) => t.mean.element_sum() / 3.0,
+        }
+    }
+}
+
+/// The roughness (α_u, α_v) of a rough BSDF as Mitsuba reads it: `alpha`
+/// (default `default_alpha`) for both, or `alpha_u` and `alpha_v` (both
+/// required, and not together with `alpha`); each a `<float>` ≥ 0 or a
+/// texture. α = 0 is clamped to [`MIN_ALPHA`] with Mitsuba's warning.
+pub fn roughness_from_props(params: &mut dyn PluginParams, default_alpha: f32) -> Result<(Roughness, Roughness)> {
+    let alpha = roughness_param(params, "alpha")?;
+    let alpha_u = roughness_param(params, "alpha_u")?;
+    let alpha_v = roughness_param(params, "alpha_v")?;
+    let (u, v) = match (alpha, alpha_u, alpha_v) {
+        (None, None, None) => (Roughness::Constant(default_alpha), Roughness::Constant(default_alpha)),
+        (Some(a), None, None) => (a.clone(), a),
+        (None, Some(u), Some(v)) => (u, v),
+        (None, _, _) => return Err(params.error("both 'alpha_u' and 'alpha_v' must be specified")),
+        (Some(_), _, _) => return Err(params.error("specify either 'alpha' or 'alpha_u'/'alpha_v', not both")),
+    };
+    if u.value() == 0.0 || v.value() == 0.0 {
+        params.warn(
+            "cannot create a microfacet distribution with alpha_u/alpha_v = 0 (clamped to 1e-4); use the \
+             corresponding smooth model for zero roughness",
+        );
+    }
+    Ok((u, v))
+}
+
+/// One roughness parameter, if given: a texture, or a finite `<float>` ≥ 0.
+fn roughness_param(params: &mut dyn PluginParams, name: &'static str) -> Result<Option<Roughness>> {
+    if let Some(slot) = params.texture(name)? {
+        return Ok(Some(Roughness::Texture(slot)));
+    }
+    if !params.has(name) {
+        return Ok(None);
+    }
+    let alpha = params.float(name, 0.0)?;
+    if !(alpha >= 0.0) || alpha as f32 == f32::INFINITY {
+        return Err(params.error(&format!("'{name}' must be finite and ≥ 0, got {alpha}")));
+    }
+    Ok(Some(Roughness::Constant(alpha as f32)))
 }
 
 /// A microfacet distribution of roughness α_u along x and α_v along y

@@ -19,21 +19,27 @@
 //! `from_props` (the one place that reads its parameters, through
 //! [`crate::params::PluginParams`]), its `Default` (the one place that knows
 //! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
-//! [`phong`], [`twosided`]. [`material`] holds the closed [`Bsdf`] enum, the
+//! [`phong`], [`twosided`], [`conductor`], [`roughconductor`] (on the
+//! microfacet distributions of [`microfacet`]). [`material`] holds the closed [`Bsdf`] enum, the
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
+pub mod conductor;
+pub mod conductor_materials;
 pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
 pub mod material;
 pub mod microfacet;
 pub mod phong;
+pub mod roughconductor;
 pub mod twosided;
 
+pub use conductor::Conductor;
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use phong::Phong;
+pub use roughconductor::RoughConductor;
 pub use twosided::check_twosided_nesting;
 
 use glam::{Vec2, Vec3};

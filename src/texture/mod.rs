@@ -14,7 +14,7 @@ pub use checkerboard::Checkerboard;
 use glam::Vec2;
 
 use crate::diagnostic::Result;
-use crate::math::Rgb;
+use crate::math::{luminance, Rgb};
 use crate::params::PluginParams;
 
 /// Mitsuba's `to_uv`: a 2D affine map applied to the surface uv before the
@@ -75,6 +75,26 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.eval(uv),
             Texture::Checkerboard(t) => t.eval(uv),
+        }
+    }
+
+    /// The value as a float texture, as Mitsuba's `eval_1` gives it (e.g.
+    /// a roughness): the luminance of an image's RGB (a one-channel image's
+    /// gray value), the channel mean of a checkerboard's color (Mitsuba's
+    /// `srgb` constants answer their mean).
+    #[inline]
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        match self {
+            Texture::Bitmap(t) => {
+                let c = t.eval(uv);
+                // A gray image (one channel) gives its value exactly.
+                if c.x == c.y && c.y == c.z {
+                    c.x
+                } else {
+                    luminance(c)
+                }
+            }
+            Texture::Checkerboard(t) => t.eval(uv).element_sum() / 3.0,
         }
     }
 
