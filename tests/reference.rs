@@ -198,6 +198,15 @@ fn textured_plane_matches_mitsuba() {
     assert!(exact > 500, "{exact}");
 }
 
+#[test]
+fn conductors_match_mitsuba() {
+    // conductor (Au) and roughconductor (Beckmann and GGX, visible and
+    // all-normals sampling, a checkerboard alpha texture, named materials)
+    // under an area light and a constant environment (the project's scene).
+    let scene = project_scene("conductors.xml");
+    assert_matches("conductors", &check(&scene, "conductors", 64, 1, 1.0));
+}
+
 /// Mitsuba gives a shape with an emitter and no BSDF a black diffuse BSDF
 /// (issue 23): with the 0.5 default of other shapes, the light's surface
 /// reflects the floor's light back and the floor reads brighter.

@@ -479,6 +479,8 @@ impl Builder {
         };
         *slot.get_or_insert_with(|| {
             self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false));
+            // One entry per material (a textured scene indexes it by material).
+            self.material_textures.push(None);
             self.materials.len() as u32 - 1
         })
     }

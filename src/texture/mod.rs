@@ -81,7 +81,7 @@ impl Texture {
     /// The value as a float texture, as Mitsuba's `eval_1` gives it (e.g.
     /// a roughness): the luminance of an image's RGB (a one-channel image's
     /// gray value), the channel mean of a checkerboard's color (Mitsuba's
-    /// `srgb` constants answer their mean).
+    /// `srgb` constants answer their mean), its squares swapped as in Mitsuba.
     #[inline]
     pub fn eval_1(&self, uv: Vec2) -> f32 {
         match self {
@@ -94,7 +94,13 @@ impl Texture {
                     luminance(c)
                 }
             }
-            Texture::Checkerboard(t) => t.eval(uv).element_sum() / 3.0,
+            Texture::Checkerboard(t) => {
+                // Mitsuba's checkerboard `eval_1` swaps the squares of its
+                // `eval` (src/textures/checkerboard.cpp: color0 where the
+                // uv halves differ); matched here.
+                let other = if t.eval(uv) == t.color0 { t.color1 } else { t.color0 };
+                other.element_sum() / 3.0
+            }
         }
     }
 
