@@ -56,15 +56,15 @@ fn unsupported_features_fail_clearly() {
     let path = dir.join("unsupported.xml");
     std::fs::write(
         &path,
-        "<scene version=\"3.0.0\">\n  <shape type=\"sphere\">\n    <bsdf type=\"roughconductor\"/>\n  </shape>\n</scene>\n",
+        "<scene version=\"3.0.0\">\n  <shape type=\"sphere\">\n    <bsdf type=\"measured\"/>\n  </shape>\n</scene>\n",
     )
     .unwrap();
     let err = match penumbra::loader::load_file(&path, &[]) {
-        Ok(_) => panic!("roughconductor is not supported"),
+        Ok(_) => panic!("measured is not supported"),
         Err(e) => e.to_string(),
     };
     assert!(err.contains("unsupported.xml:3"), "{err}");
-    assert!(err.contains("roughconductor") && err.contains("supported: diffuse, phong, twosided"), "{err}");
+    assert!(err.contains("measured") && err.contains("supported: diffuse, phong, twosided"), "{err}");
 }
 
 /// A scene of a floor and a rectangle light above it, with `light_bsdf` and
