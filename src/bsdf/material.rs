@@ -23,7 +23,10 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Dielectric, Diffuse, NullBsdf, Phong, RoughDielectric, ThinDielectric};
+use super::{
+    BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, RoughConductor, RoughDielectric,
+    ThinDielectric,
+};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,6 +43,10 @@ pub enum Bsdf {
     ThinDielectric(ThinDielectric),
     /// Rough dielectric interface (microfacet).
     RoughDielectric(RoughDielectric),
+    /// Smooth conductor (a Dirac mirror lobe).
+    Conductor(Conductor),
+    /// Rough conductor (microfacet).
+    RoughConductor(RoughConductor),
 }
 
 macro_rules! dispatch {
@@ -51,6 +58,8 @@ macro_rules! dispatch {
             Bsdf::Dielectric($b) => $e,
             Bsdf::ThinDielectric($b) => $e,
             Bsdf::RoughDielectric($b) => $e,
+            Bsdf::Conductor($b) => $e,
+            Bsdf::RoughConductor($b) => $e,
         }
     };
 }
@@ -85,6 +94,18 @@ impl From<RoughDielectric> for Bsdf {
     }
 }
 
+impl From<Conductor> for Bsdf {
+    fn from(b: Conductor) -> Self {
+        Bsdf::Conductor(b)
+    }
+}
+
+impl From<RoughConductor> for Bsdf {
+    fn from(b: RoughConductor) -> Self {
+        Bsdf::RoughConductor(b)
+    }
+}
+
 impl BsdfModel for Bsdf {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
@@ -114,13 +135,14 @@ impl BsdfModel for Bsdf {
 
 impl Bsdf {
     /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd; 0 for the
-    /// dielectrics (no diffuse lobe: black to radiosity and OpenGL).
+    /// dielectrics and conductors (no diffuse lobe: black to radiosity and OpenGL).
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
             Bsdf::Null(_) => Rgb::ZERO,
             Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_) => Rgb::ZERO,
+            Bsdf::Conductor(_) | Bsdf::RoughConductor(_) => Rgb::ZERO,
         }
     }
 
@@ -147,8 +169,10 @@ impl Bsdf {
             | Bsdf::Null(_)
             | Bsdf::Dielectric(_)
             | Bsdf::ThinDielectric(_)
-            | Bsdf::RoughDielectric(_) => None,
+            | Bsdf::RoughDielectric(_)
+            | Bsdf::Conductor(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
+            Bsdf::RoughConductor(r) => Some(r.phong_equivalent()),
         }
     }
 }
@@ -279,6 +303,10 @@ pub struct MaterialTextures {
     pub specular: Option<u32>,
     /// `specular_transmittance` of the dielectrics.
     pub transmittance: Option<u32>,
+    /// Roughness `alpha_u` (or `alpha`) of `roughconductor`, a float texture.
+    pub alpha_u: Option<u32>,
+    /// Roughness `alpha_v` (or `alpha`) of `roughconductor`, a float texture.
+    pub alpha_v: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
 }
@@ -297,6 +325,8 @@ impl MaterialTextures {
             Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::RoughDielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::Conductor(c) => c.resolve_textures(self, lookup),
+            Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, |t: u32| textures[t as usize].eval_1(uv)),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

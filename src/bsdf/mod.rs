@@ -19,12 +19,15 @@
 //! `from_props` (the one place that reads its parameters, through
 //! [`crate::params::PluginParams`]), its `Default` (the one place that knows
 //! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
-//! [`phong`], [`twosided`]. [`material`] holds the closed [`Bsdf`] enum, the
+//! [`phong`], [`twosided`], [`conductor`], [`roughconductor`] (on the
+//! microfacet distributions of [`microfacet`]). [`material`] holds the closed [`Bsdf`] enum, the
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
 pub mod blendbsdf;
 pub mod dielectric;
+pub mod conductor;
+pub mod conductor_materials;
 pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
@@ -36,8 +39,10 @@ pub mod microfacet;
 pub mod phong;
 pub mod roughdielectric;
 pub mod thindielectric;
+pub mod roughconductor;
 pub mod twosided;
 
+pub use conductor::Conductor;
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
@@ -46,6 +51,7 @@ pub use null::NullBsdf;
 pub use phong::Phong;
 pub use roughdielectric::RoughDielectric;
 pub use thindielectric::ThinDielectric;
+pub use roughconductor::RoughConductor;
 pub use twosided::{check_twosided_nesting, check_twosided_transmission};
 
 use glam::{Vec2, Vec3};

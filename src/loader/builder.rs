@@ -15,8 +15,8 @@ use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{
-    blendbsdf, check_twosided_nesting, check_twosided_transmission, mask, Bsdf, Dielectric, Diffuse, Material,
-    MaterialMix, MaterialTextures, NullBsdf, Phong, RoughDielectric, ThinDielectric,
+    blendbsdf, check_twosided_nesting, check_twosided_transmission, mask, Bsdf, Conductor, Dielectric, Diffuse,
+    Material, MaterialMix, MaterialTextures, NullBsdf, Phong, RoughConductor, RoughDielectric, ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
@@ -139,7 +139,8 @@ const ROOT_OBJECTS: &[&str] =
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
 const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shapegroup, instance";
 const BSDFS: &str =
-    "diffuse, phong, twosided, dielectric, thindielectric, roughdielectric, null, mask, blendbsdf";
+    "diffuse, phong, twosided, conductor, roughconductor, dielectric, thindielectric, roughdielectric, null, mask, \
+     blendbsdf";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -544,6 +545,8 @@ impl Builder {
         let bsdf: Bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
+            "conductor" => Conductor::from_props(&mut params, &mut textures)?.into(),
+            "roughconductor" => RoughConductor::from_props(&mut params, &mut textures)?.into(),
             "dielectric" => Dielectric::from_props(&mut params, &mut textures)?.into(),
             "thindielectric" => ThinDielectric::from_props(&mut params, &mut textures)?.into(),
             "roughdielectric" => RoughDielectric::from_props(&mut params, &mut textures)?.into(),
@@ -785,6 +788,9 @@ impl PluginParams for PluginContext<'_, '_> {
     }
     fn choice(&self, name: &'static str, default: &'static str, choices: &[&'static str]) -> Result<String> {
         self.props.choice(name, default, choices)
+    }
+    fn string(&self, name: &'static str, default: &'static str) -> Result<String> {
+        self.props.string(name, default)
     }
     fn color_opt(&self, name: &'static str) -> Result<Option<Rgb>> {
         self.props.color_opt(name)

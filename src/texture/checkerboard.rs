@@ -22,7 +22,7 @@ use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::params::PluginParams;
 
-use super::{scalar_of, UvTransform};
+use super::UvTransform;
 
 /// A checkerboard.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,12 +53,19 @@ impl Checkerboard {
     }
 
     /// The scalar value at `uv`, as Mitsuba 3.9.1's `eval_1` gives it: the
-    /// luminance of the colour of the *other* parity (module docs).
+    /// colour of the *other* parity (module docs), a grey value as it is,
+    /// else its channel mean (Mitsuba's `srgb` constants answer `eval_1`
+    /// with their mean).
     #[inline]
     pub fn eval_1(&self, uv: Vec2) -> f32 {
         let p = self.to_uv.apply(uv);
         let f = p - p.floor();
-        scalar_of(if (f.x > 0.5) == (f.y > 0.5) { self.color1 } else { self.color0 })
+        let c = if (f.x > 0.5) == (f.y > 0.5) { self.color1 } else { self.color0 };
+        if c.x == c.y && c.y == c.z {
+            c.x
+        } else {
+            c.element_sum() / 3.0
+        }
     }
 
     /// The value at `uv`.
