@@ -28,6 +28,8 @@ pub struct TextureSlot {
     pub max: Rgb,
     /// Mean over the unit uv square.
     pub mean: Rgb,
+    /// Mitsuba's scalar `Texture::mean()` ([`crate::texture::Texture::mitsuba_mean`]).
+    pub mitsuba_mean: f32,
     /// Where the texture is given.
     pub location: Location,
 }

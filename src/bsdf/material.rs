@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Diffuse, Phong};
+use super::{BsdfModel, BsdfSample, Diffuse, Phong, Plastic};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +32,8 @@ pub enum Bsdf {
     Diffuse(Diffuse),
     /// Modified Phong.
     Phong(Phong),
+    /// Smooth plastic (a mirror coating over a diffuse base).
+    Plastic(Plastic),
 }
 
 macro_rules! dispatch {
@@ -39,6 +41,7 @@ macro_rules! dispatch {
         match $self {
             Bsdf::Diffuse($b) => $e,
             Bsdf::Phong($b) => $e,
+            Bsdf::Plastic($b) => $e,
         }
     };
 }
@@ -52,6 +55,12 @@ impl From<Diffuse> for Bsdf {
 impl From<Phong> for Bsdf {
     fn from(b: Phong) -> Self {
         Bsdf::Phong(b)
+    }
+}
+
+impl From<Plastic> for Bsdf {
+    fn from(b: Plastic) -> Self {
+        Bsdf::Plastic(b)
     }
 }
 
@@ -83,25 +92,29 @@ impl BsdfModel for Bsdf {
 }
 
 impl Bsdf {
-    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd.
+    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd, or the
+    /// base ρ of a plastic (Mitsuba's `eval_diffuse_reflectance`).
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
+            Bsdf::Plastic(p) => p.coating.diffuse,
         }
     }
 
     /// True when sampling chooses between lobes with its `u_lobe` number
-    /// (Phong: diffuse or glossy); the Lambertian sampler ignores it.
+    /// (Phong: diffuse or glossy; plastic: mirror or diffuse); the
+    /// Lambertian sampler ignores it.
     #[inline]
     pub fn chooses_lobe(&self) -> bool {
-        matches!(self, Bsdf::Phong(_))
+        matches!(self, Bsdf::Phong(_) | Bsdf::Plastic(_))
     }
 
-    /// The specular reflectance and exponent of a glossy lobe, if any.
+    /// The specular reflectance and exponent of a glossy lobe, if any (a
+    /// plastic's mirror is none: the `opengl` view shows its base).
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
-            Bsdf::Diffuse(_) => None,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
         }
     }
@@ -212,6 +225,16 @@ impl Reflectance {
         }
     }
 
+    /// Mitsuba's scalar `mean()` of the parameter: a constant's
+    /// [`crate::texture::mitsuba_color_mean`], a texture's
+    /// [`TextureSlot::mitsuba_mean`].
+    pub fn mitsuba_mean(&self) -> f32 {
+        match self {
+            Reflectance::Constant(c) => crate::texture::mitsuba_color_mean(*c),
+            Reflectance::Texture(t) => t.mitsuba_mean,
+        }
+    }
+
     /// The largest value per channel.
     pub fn max(&self) -> Rgb {
         match self {
@@ -227,9 +250,10 @@ impl Reflectance {
 /// see textures.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MaterialTextures {
-    /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong`.
+    /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong` and
+    /// the plastics.
     pub diffuse: Option<u32>,
-    /// `specular_reflectance` of `phong`.
+    /// `specular_reflectance` of `phong` and the plastics.
     pub specular: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
@@ -245,6 +269,7 @@ impl MaterialTextures {
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
+            Bsdf::Plastic(p) => p.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

@@ -59,6 +59,17 @@ impl Default for UvTransform {
     }
 }
 
+/// Mitsuba's scalar `mean()` of a constant color in its RGB variants: the
+/// channel average (a gray color, Mitsuba's uniform spectrum, is its value).
+#[inline]
+pub fn mitsuba_color_mean(c: Rgb) -> f32 {
+    if c.x == c.y && c.y == c.z {
+        c.x
+    } else {
+        (c.x + c.y + c.z) / 3.0
+    }
+}
+
 /// The closed set of textures.
 #[derive(Clone, Debug)]
 pub enum Texture {
@@ -100,6 +111,17 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.mean(),
             Texture::Checkerboard(t) => (t.color0 + t.color1) * 0.5,
+        }
+    }
+
+    /// Mitsuba's scalar `Texture::mean()` in its RGB variants, which BSDFs
+    /// use to choose lobes: a bitmap's mean luminance, a checkerboard's
+    /// ½(mean(color0) + mean(color1)) with the mean of a color its channel
+    /// average.
+    pub fn mitsuba_mean(&self) -> f32 {
+        match self {
+            Texture::Bitmap(t) => crate::math::luminance(t.mean()),
+            Texture::Checkerboard(t) => 0.5 * (mitsuba_color_mean(t.color0) + mitsuba_color_mean(t.color1)),
         }
     }
 }
