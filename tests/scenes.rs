@@ -64,7 +64,10 @@ fn unsupported_features_fail_clearly() {
         Err(e) => e.to_string(),
     };
     assert!(err.contains("unsupported.xml:3"), "{err}");
-    assert!(err.contains("roughconductor") && err.contains("supported: diffuse, phong, plastic, twosided"), "{err}");
+    assert!(
+        err.contains("roughconductor") && err.contains("supported: diffuse, phong, plastic, roughplastic, twosided"),
+        "{err}"
+    );
 }
 
 /// A scene of a floor and a rectangle light above it, with `light_bsdf` and

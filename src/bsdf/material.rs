@@ -23,7 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
-use super::{BsdfModel, BsdfSample, Diffuse, Phong, Plastic};
+use super::{BsdfModel, BsdfSample, Diffuse, Phong, Plastic, RoughPlastic};
 
 /// The closed set of BSDF models (dispatch by `match`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,6 +34,8 @@ pub enum Bsdf {
     Phong(Phong),
     /// Smooth plastic (a mirror coating over a diffuse base).
     Plastic(Plastic),
+    /// Rough plastic (a microfacet coating over a diffuse base).
+    RoughPlastic(RoughPlastic),
 }
 
 macro_rules! dispatch {
@@ -42,6 +44,7 @@ macro_rules! dispatch {
             Bsdf::Diffuse($b) => $e,
             Bsdf::Phong($b) => $e,
             Bsdf::Plastic($b) => $e,
+            Bsdf::RoughPlastic($b) => $e,
         }
     };
 }
@@ -61,6 +64,12 @@ impl From<Phong> for Bsdf {
 impl From<Plastic> for Bsdf {
     fn from(b: Plastic) -> Self {
         Bsdf::Plastic(b)
+    }
+}
+
+impl From<RoughPlastic> for Bsdf {
+    fn from(b: RoughPlastic) -> Self {
+        Bsdf::RoughPlastic(b)
     }
 }
 
@@ -98,24 +107,27 @@ impl Bsdf {
         match self {
             Bsdf::Diffuse(d) => d.reflectance,
             Bsdf::Phong(p) => p.diffuse,
-            Bsdf::Plastic(p) => p.coating.diffuse,
+            Bsdf::Plastic(p) => p.diffuse,
+            Bsdf::RoughPlastic(p) => p.diffuse,
         }
     }
 
     /// True when sampling chooses between lobes with its `u_lobe` number
-    /// (Phong: diffuse or glossy; plastic: mirror or diffuse); the
+    /// (Phong: diffuse or glossy; the plastics: coating or base); the
     /// Lambertian sampler ignores it.
     #[inline]
     pub fn chooses_lobe(&self) -> bool {
-        matches!(self, Bsdf::Phong(_) | Bsdf::Plastic(_))
+        matches!(self, Bsdf::Phong(_) | Bsdf::Plastic(_) | Bsdf::RoughPlastic(_))
     }
 
     /// The specular reflectance and exponent of a glossy lobe, if any (a
-    /// plastic's mirror is none: the `opengl` view shows its base).
+    /// plastic's mirror is none: the `opengl` view shows its base; a rough
+    /// plastic's is its Phong equivalent, [`RoughPlastic::phong_lobe`]).
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
             Bsdf::Diffuse(_) | Bsdf::Plastic(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
+            Bsdf::RoughPlastic(p) => Some(p.phong_lobe()),
         }
     }
 }
@@ -270,6 +282,7 @@ impl MaterialTextures {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
             Bsdf::Phong(p) => p.resolve_textures(self, lookup),
             Bsdf::Plastic(p) => p.resolve_textures(self, lookup),
+            Bsdf::RoughPlastic(p) => p.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

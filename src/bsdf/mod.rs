@@ -19,7 +19,7 @@
 //! `from_props` (the one place that reads its parameters, through
 //! [`crate::params::PluginParams`]), its `Default` (the one place that knows
 //! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
-//! [`phong`], [`plastic`], [`twosided`]. [`material`] holds the closed [`Bsdf`] enum, the
+//! [`phong`], [`plastic`], [`roughplastic`], [`twosided`]. [`material`] holds the closed [`Bsdf`] enum, the
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
@@ -30,12 +30,14 @@ pub mod material;
 pub mod microfacet;
 pub mod phong;
 pub mod plastic;
+pub mod roughplastic;
 pub mod twosided;
 
 pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use phong::Phong;
 pub use plastic::{Plastic, PlasticCoating};
+pub use roughplastic::RoughPlastic;
 pub use twosided::check_twosided_nesting;
 
 use glam::{Vec2, Vec3};

@@ -41,7 +41,8 @@
 //! η = 1.49, so the albedo is up to 1.0011 (kept, to render as Mitsuba does).
 //!
 //! [`PlasticCoating`] holds what `plastic` and `roughplastic` share: the
-//! parameters above (but the mirror lobe) and the sampling weight w.
+//! reading of the parameters above, η, the internal-scattering form ρ′/η²
+//! and the lobe choice with its weight w.
 
 use glam::{Vec2, Vec3};
 
@@ -54,38 +55,34 @@ use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect};
 use super::ior::ior_from_props;
 use super::{BsdfModel, BsdfSample, MaterialTextures, Reflectance};
 
-/// A diffuse base under a dielectric coating: the parameters `plastic` and
-/// `roughplastic` share and Mitsuba's choice between their two lobes.
+/// The dielectric coating over a diffuse base that `plastic` and
+/// `roughplastic` share: its relative index, the internal-scattering form
+/// and Mitsuba's choice between the two lobes. (The reflectances, which may
+/// be textured, live beside it in each BSDF.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlasticCoating {
-    /// ρ of the diffuse base.
-    pub diffuse: Rgb,
-    /// ks, the factor on the coating's reflection.
-    pub specular: Rgb,
     /// η = int_ior / ext_ior.
     pub eta: f32,
     /// ρ′ = ρ/(1 − F·ρ) (true) or ρ/(1 − F) (false).
     pub nonlinear: bool,
-    /// 1/η².
-    inv_eta_2: f32,
-    /// w = s̄/(d̄ + s̄), fixed at load from the parameters' means.
+    /// w = s̄/(d̄ + s̄), fixed at load from the reflectances' means.
     specular_sampling_weight: f32,
 }
 
 impl PlasticCoating {
     /// A coating; `diffuse_mean` and `specular_mean` are Mitsuba's scalar
     /// means of the two reflectances (which steer the lobe choice).
-    pub fn new(diffuse: Rgb, specular: Rgb, eta: f32, nonlinear: bool, diffuse_mean: f32, specular_mean: f32) -> Self {
+    pub fn new(eta: f32, nonlinear: bool, diffuse_mean: f32, specular_mean: f32) -> Self {
         let total = diffuse_mean + specular_mean;
         // Both means 0: a black material, either lobe gives weight 0.
         let specular_sampling_weight = if total != 0.0 { specular_mean / total } else { 0.5 };
-        Self { diffuse, specular, eta, nonlinear, inv_eta_2: 1.0 / (eta * eta), specular_sampling_weight }
+        Self { eta, nonlinear, specular_sampling_weight }
     }
 
     /// Reads the parameters of the tables of `plastic` and `roughplastic`
-    /// (all but the microfacet ones); textured reflectances are recorded in
-    /// `textures` (their means stand in for them here).
-    pub fn from_props(params: &mut dyn PluginParams, textures: &mut MaterialTextures) -> Result<Self> {
+    /// but the microfacet ones: (ρ, ks, the coating). Textured reflectances
+    /// are recorded in `textures` (their means stand in for them here).
+    pub fn from_props(params: &mut dyn PluginParams, textures: &mut MaterialTextures) -> Result<(Rgb, Rgb, Self)> {
         let int_ior = ior_from_props(params, "int_ior", "polypropylene")?;
         let ext_ior = ior_from_props(params, "ext_ior", "air")?;
         let diffuse = Reflectance::from_props(params, "diffuse_reflectance", Rgb::splat(0.5))?;
@@ -93,37 +90,36 @@ impl PlasticCoating {
         let nonlinear = params.boolean("nonlinear", false)?;
         textures.diffuse = diffuse.texture();
         textures.specular = specular.texture();
-        Ok(Self::new(
-            diffuse.value(),
-            specular.value(),
-            int_ior / ext_ior,
-            nonlinear,
-            diffuse.mitsuba_mean(),
-            specular.mitsuba_mean(),
-        ))
+        let coating = Self::new(int_ior / ext_ior, nonlinear, diffuse.mitsuba_mean(), specular.mitsuba_mean());
+        Ok((diffuse.value(), specular.value(), coating))
     }
 
     /// ρ and ks looked up in their textures, if they have any (the lobe
     /// choice keeps the weight of the textures' means, as in Mitsuba).
     #[inline]
-    pub fn resolve_textures(&mut self, textures: &MaterialTextures, lookup: impl Fn(u32) -> Rgb) {
+    pub fn resolve_reflectances(
+        textures: &MaterialTextures,
+        lookup: impl Fn(u32) -> Rgb,
+        diffuse: &mut Rgb,
+        specular: &mut Rgb,
+    ) {
         if let Some(t) = textures.diffuse {
-            self.diffuse = lookup(t);
+            *diffuse = lookup(t);
         }
         if let Some(t) = textures.specular {
-            self.specular = lookup(t);
+            *specular = lookup(t);
         }
     }
 
     /// ρ′/η²: ρ/(1 − F·ρ) or ρ/(1 − F) for the internal reflectance F, over η².
     #[inline]
-    pub fn diffuse_factor(&self, internal_reflectance: f32) -> Rgb {
+    pub fn diffuse_factor(&self, diffuse: Rgb, internal_reflectance: f32) -> Rgb {
         let denominator = if self.nonlinear {
-            Rgb::ONE - self.diffuse * internal_reflectance
+            Rgb::ONE - diffuse * internal_reflectance
         } else {
             Rgb::splat(1.0 - internal_reflectance)
         };
-        self.diffuse / denominator * self.inv_eta_2
+        diffuse / denominator * (1.0 / (self.eta * self.eta))
     }
 
     /// The probability of choosing the coating's reflection, given the
@@ -142,37 +138,52 @@ impl PlasticCoating {
     }
 }
 
-/// Mitsuba's `plastic`: a mirror coating over a diffuse base.
+/// Mitsuba's `plastic`: a mirror coating over a diffuse base. (Kept as
+/// small as `phong`: 1/η² and F_dr,int are recomputed from η per query.)
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plastic {
-    /// The base and coating.
+    /// ρ of the diffuse base.
+    pub diffuse: Rgb,
+    /// ks, the factor on the mirror lobe.
+    pub specular: Rgb,
+    /// The coating.
     pub coating: PlasticCoating,
-    /// F_dr,int = Mitsuba's F_dr(1/η).
-    internal_reflectance: f32,
 }
 
 impl Default for Plastic {
     /// The defaults of the parameter table.
     fn default() -> Self {
-        Self::new(PlasticCoating::new(Rgb::splat(0.5), Rgb::ONE, 1.49 / 1.000277, false, 0.5, 1.0))
+        Self {
+            diffuse: Rgb::splat(0.5),
+            specular: Rgb::ONE,
+            coating: PlasticCoating::new(1.49 / 1.000277, false, 0.5, 1.0),
+        }
     }
 }
 
 impl Plastic {
-    /// A smooth plastic with `coating`.
-    pub fn new(coating: PlasticCoating) -> Self {
-        Self { coating, internal_reflectance: fresnel_diffuse_reflectance(1.0 / coating.eta) }
-    }
-
     /// Reads the parameters of the table above.
     pub fn from_props(params: &mut dyn PluginParams, textures: &mut MaterialTextures) -> Result<Self> {
-        Ok(Self::new(PlasticCoating::from_props(params, textures)?))
+        let (diffuse, specular, coating) = PlasticCoating::from_props(params, textures)?;
+        Ok(Self { diffuse, specular, coating })
     }
 
     /// ρ and ks looked up in their textures, if they have any.
     #[inline]
     pub fn resolve_textures(&mut self, textures: &MaterialTextures, lookup: impl Fn(u32) -> Rgb) {
-        self.coating.resolve_textures(textures, lookup);
+        PlasticCoating::resolve_reflectances(textures, lookup, &mut self.diffuse, &mut self.specular);
+    }
+
+    /// F_dr,int = Mitsuba's F_dr(1/η).
+    #[inline]
+    fn internal_reflectance(&self) -> f32 {
+        fresnel_diffuse_reflectance(1.0 / self.coating.eta)
+    }
+
+    /// ρ′/η².
+    #[inline]
+    fn diffuse_factor(&self) -> Rgb {
+        self.coating.diffuse_factor(self.diffuse, self.internal_reflectance())
     }
 
     /// F_i and the probability of the mirror lobe for cos θi > 0.
@@ -186,8 +197,7 @@ impl Plastic {
     #[inline]
     fn diffuse_eval(&self, f_i: f32, wo: Vec3) -> Rgb {
         let f_o = fresnel_dielectric(wo.z, self.coating.eta).reflectance;
-        self.coating.diffuse_factor(self.internal_reflectance)
-            * (warp::cosine_hemisphere_pdf(wo) * (1.0 - f_i) * (1.0 - f_o))
+        self.diffuse_factor() * (warp::cosine_hemisphere_pdf(wo) * (1.0 - f_i) * (1.0 - f_o))
     }
 
     /// T = ∫ (1 − F(cos θo)) cos θo/π dωo = 2∫₀¹ (1 − F(μ)) μ dμ, the
@@ -239,7 +249,7 @@ impl BsdfModel for Plastic {
         }
         let (f_i, p_specular) = self.lobe_choice(wi.z);
         if u_lobe < p_specular {
-            let weight = self.coating.specular * (f_i / p_specular);
+            let weight = self.specular * (f_i / p_specular);
             return Some(BsdfSample { wo: reflect(wi), pdf: p_specular, weight, delta: true });
         }
         let p_diffuse = 1.0 - p_specular;
@@ -249,7 +259,7 @@ impl BsdfModel for Plastic {
             return None;
         }
         let f_o = fresnel_dielectric(wo.z, self.coating.eta).reflectance;
-        let weight = self.coating.diffuse_factor(self.internal_reflectance) * ((1.0 - f_i) * (1.0 - f_o) / p_diffuse);
+        let weight = self.diffuse_factor() * ((1.0 - f_i) * (1.0 - f_o) / p_diffuse);
         Some(BsdfSample { wo, pdf, weight, delta: false })
     }
 
@@ -261,8 +271,7 @@ impl BsdfModel for Plastic {
         }
         let f_i = fresnel_dielectric(wi.z, self.coating.eta).reflectance;
         let transmittance = self.external_diffuse_transmittance() as f32;
-        self.coating.specular * f_i
-            + self.coating.diffuse_factor(self.internal_reflectance) * ((1.0 - f_i) * transmittance)
+        self.specular * f_i + self.diffuse_factor() * ((1.0 - f_i) * transmittance)
     }
 
     #[inline]
@@ -286,7 +295,7 @@ mod tests {
 
     fn plastic(diffuse: Rgb, nonlinear: bool) -> Plastic {
         let mean = (diffuse.x + diffuse.y + diffuse.z) / 3.0;
-        Plastic::new(PlasticCoating::new(diffuse, Rgb::ONE, 1.49 / 1.000277, nonlinear, mean, 1.0))
+        Plastic { diffuse, specular: Rgb::ONE, coating: PlasticCoating::new(1.49 / 1.000277, nonlinear, mean, 1.0) }
     }
 
     const ANGLES: [f32; 4] = [0.0, 40.0, 70.0, 88.0];
@@ -322,14 +331,11 @@ mod tests {
     fn sample_weight_is_eval_over_pdf_and_mirror_weight_is_fresnel_over_probability() {
         let mut rng = Pcg32::new(3, 4);
         for nonlinear in [false, true] {
-            let bsdf = Plastic::new(PlasticCoating::new(
-                Rgb::new(0.3, 0.6, 0.1),
-                Rgb::new(0.9, 0.8, 0.7),
-                1.7,
-                nonlinear,
-                0.3,
-                0.8,
-            ));
+            let bsdf = Plastic {
+                diffuse: Rgb::new(0.3, 0.6, 0.1),
+                specular: Rgb::new(0.9, 0.8, 0.7),
+                coating: PlasticCoating::new(1.7, nonlinear, 0.3, 0.8),
+            };
             let (mut mirrors, mut diffuse) = (0, 0);
             for theta in [0.0f32, 30.0, 60.0, 85.0, 89.9] {
                 let wi = local(theta, 50.0);
@@ -343,7 +349,7 @@ mod tests {
                         let f_i = fresnel_dielectric(wi.z, 1.7).reflectance;
                         assert_eq!(s.wo, Vec3::new(-wi.x, -wi.y, wi.z));
                         assert_eq!(s.pdf, bsdf.lobe_choice(wi.z).1);
-                        assert!((s.weight - bsdf.coating.specular * f_i / s.pdf).abs().max_element() < 1e-6);
+                        assert!((s.weight - bsdf.specular * f_i / s.pdf).abs().max_element() < 1e-6);
                         continue;
                     }
                     diffuse += 1;
@@ -434,7 +440,7 @@ mod tests {
         for nonlinear in [false, true] {
             let bsdf = plastic(Rgb::new(0.2, 0.5, 0.9), nonlinear);
             assert!((bsdf.coating.specular_sampling_weight - 0.652174).abs() < 1e-6);
-            assert!((bsdf.internal_reflectance - 0.590479).abs() < 1e-6);
+            assert!((bsdf.internal_reflectance() - 0.590479).abs() < 1e-6);
             for ((ti, pi, to, po), linear, nonlin, pdf) in cases {
                 let (wi, wo) = (local(ti, pi), local(to, po));
                 let f = bsdf.eval(wi, wo);
@@ -474,7 +480,7 @@ mod tests {
         };
         let p = Plastic::from_props(&mut params, &mut textures).unwrap();
         assert_eq!(p.coating.eta, 2.419 / 1.33);
-        assert_eq!(p.coating.specular, Rgb::splat(0.5));
+        assert_eq!((p.diffuse, p.specular), (Rgb::new(0.1, 0.2, 0.6), Rgb::splat(0.5)));
         assert!((p.coating.specular_sampling_weight - 0.5 / (0.3 + 0.5)).abs() < 1e-7);
         let mut params = TestParams { strings: vec![("int_ior", "cheese")], ..Default::default() };
         assert!(Plastic::from_props(&mut params, &mut textures).is_err());

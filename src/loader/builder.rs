@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use glam::{DMat4, DVec3, Mat3, Vec3};
 
 use crate::accel::Accel;
-use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong, Plastic};
+use crate::bsdf::{check_twosided_nesting, Bsdf, Diffuse, Material, MaterialTextures, Phong, Plastic, RoughPlastic};
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::HdrFilm;
 use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
@@ -112,7 +112,7 @@ fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> R
 
 const ROOT_OBJECTS: &[&str] = &["integrator", "sensor", "shape", "emitter", "bsdf", "texture"];
 const SHAPES: &str = "obj, ply, rectangle, cube, sphere, disk";
-const BSDFS: &str = "diffuse, phong, plastic, twosided";
+const BSDFS: &str = "diffuse, phong, plastic, roughplastic, twosided";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -418,6 +418,7 @@ impl Builder {
             "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
             "plastic" => Plastic::from_props(&mut params, &mut textures)?.into(),
+            "roughplastic" => RoughPlastic::from_props(&mut params, &mut textures)?.into(),
             _ => return Err(props.error(format!("unsupported BSDF type; supported: {BSDFS}"))),
         };
         let material = Material::from_props(&mut params, bsdf, two_sided, &mut textures)?;

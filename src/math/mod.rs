@@ -2,6 +2,7 @@
 
 mod float;
 mod frame;
+pub mod quadrature;
 mod ray;
 pub mod special;
 pub mod transform;
