@@ -224,6 +224,15 @@ fn light_with_grey_bsdf_is_brighter() {
     assert!(c.image_z.iter().all(|&z| z > 3.0 * IMAGE_Z_MAX), "not brighter: image z {:?}", c.image_z);
 }
 
+/// Mitsuba's `plastic` and `roughplastic` (issue 16), smooth and rough
+/// coatings, linear and nonlinear, a checkerboard diffuse_reflectance:
+/// scenes/plastic-spheres.xml (needs nothing from ../shared).
+#[test]
+fn plastic_spheres_match_mitsuba() {
+    let c = check(&project_scene("plastic-spheres.xml"), "plastic-spheres", 64, 1, 1.0);
+    assert_matches("plastic-spheres", &c);
+}
+
 /// The checks have teeth: the Cornell box with its light 2% too bright fails.
 #[test]
 fn biased_render_is_caught() {
@@ -316,6 +325,7 @@ fn calibrate() {
     let mut scenes = vec![
         (project_scene("cornell-box.xml"), "cornell-box"),
         (project_scene("light-without-bsdf.xml"), "light-without-bsdf"),
+        (project_scene("plastic-spheres.xml"), "plastic-spheres"),
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));

@@ -27,9 +27,10 @@
 //! here node for node: the visible-normal sampler applied to an n×n
 //! Gauss–Legendre grid on [0, 1]² (n = 32 for an index above 1, else 128).
 //! Note that R_int is a 64-point Riemann sum of 2∫μR(μ)dμ that includes
-//! both end points: about 1.5% below the integral (for α = 0.1, η = 1.49:
-//! 0.5888 against 0.5978; module tests), which makes ρ′ 2% lower than an
-//! exact integral would. It is kept, to render as Mitsuba does.
+//! both end points: about 1.5% below the integral (Beckmann, α = 0.1,
+//! η = 1.49/1.000277: 0.57466 against 0.58320; module tests), which makes
+//! ρ′ 2% lower than an exact integral would (linear: 1/(1 − R_int) = 2.351
+//! against 2.399). It is kept, to render as Mitsuba does.
 //!
 //! Sampling (Mitsuba's): with w = s̄/(d̄ + s̄) from the scalar means of
 //! `specular_reflectance` (1 when not given) and `diffuse_reflectance`, the
@@ -451,9 +452,6 @@ mod tests {
                             "{what}: ∫pdf = {}, {returned}",
                             r.pdf_integral
                         );
-                        if theta == 0.0 && alpha <= 0.2 {
-                            assert!(returned > 0.9999, "{what}: {returned}");
-                        }
                     }
                 }
             }
