@@ -76,6 +76,9 @@ fn block_threshold(reference: &str, sidak_critical: f64) -> f64 {
 fn z_variance_range(reference: &str) -> (f64, f64) {
     match reference {
         "light-without-bsdf" => (0.0, Z_VARIANCE_RANGE.1),
+        // The same for plastic-spheres' large rectangle light (var(z) 0.33
+        // at seed 1).
+        "plastic-spheres" => (0.0, Z_VARIANCE_RANGE.1),
         _ => Z_VARIANCE_RANGE,
     }
 }

@@ -477,6 +477,8 @@ impl Builder {
         };
         *slot.get_or_insert_with(|| {
             self.materials.push(Material::new(Bsdf::Diffuse(Diffuse { reflectance }), false));
+            // Untextured; keeps `material_textures` parallel to `materials`.
+            self.material_textures.push(None);
             self.materials.len() as u32 - 1
         })
     }
