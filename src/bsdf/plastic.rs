@@ -414,6 +414,7 @@ mod tests {
     /// 'nonlinear': …})`, si.wi and wo at (θ, φ) in degrees, `bsdf.eval`,
     /// `bsdf.pdf`, and `bsdf.sample(ctx, si, u, [0.3, 0.6])` at wi = (30°, 0°).
     #[test]
+    #[allow(clippy::excessive_precision, clippy::type_complexity)] // Mitsuba's values as printed (%.9g)
     fn equals_mitsuba_at_chosen_directions() {
         // (θi, φi, θo, φo), eval (linear), eval (nonlinear), pdf.
         let cases: [((f32, f32, f32, f32), [f32; 3], [f32; 3], f32); 3] = [

@@ -563,6 +563,7 @@ mod tests {
     /// = 1`, ρ = 0.5, wi = z, linear and nonlinear) reveals them, and
     /// `bsdf.sample(ctx, si, u, [0.3, 0.6])` at wi = (30°, 0°).
     #[test]
+    #[allow(clippy::excessive_precision, clippy::type_complexity)] // Mitsuba's values as printed (%.9g)
     fn equals_mitsuba_at_chosen_directions() {
         type Case = ((f32, f32, f32, f32), [f32; 3], [f32; 3], f32);
         let beckmann: [Case; 4] = [

@@ -56,7 +56,7 @@ pub fn gauss_legendre(n: usize) -> (Vec<f32>, Vec<f32>) {
         (weights[i], weights[last - i]) = (w, w);
         (nodes[i], nodes[last - i]) = (x as f32, -x as f32);
     }
-    if last % 2 == 0 {
+    if last.is_multiple_of(2) {
         let (_, dp) = legendre_pd(n, 0.0);
         weights[last / 2] = (2.0 / (dp * dp)) as f32;
         nodes[last / 2] = 0.0;
