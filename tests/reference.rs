@@ -86,6 +86,9 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
         // (src/bsdf/mix.rs) where Mitsuba evaluates both: more noise on the
         // blended sphere and the masks, smaller z's there.
         "mask-blend" => (0.2, Z_VARIANCE_RANGE.1),
+        // The same for plastic-spheres' large rectangle light (var(z) 0.33
+        // at seed 1).
+        "plastic-spheres" => (0.0, Z_VARIANCE_RANGE.1),
         _ => Z_VARIANCE_RANGE,
     }
 }
@@ -323,6 +326,15 @@ fn orthographic_matches_mitsuba() {
     assert_matches("orthographic", &c);
 }
 
+/// Mitsuba's `plastic` and `roughplastic` (issue 16), smooth and rough
+/// coatings, linear and nonlinear, a checkerboard diffuse_reflectance:
+/// scenes/plastic-spheres.xml (needs nothing from ../shared).
+#[test]
+fn plastic_spheres_match_mitsuba() {
+    let c = check(&project_scene("plastic-spheres.xml"), "plastic-spheres", 64, 1, 1.0);
+    assert_matches("plastic-spheres", &c);
+}
+
 /// The checks have teeth: the Cornell box with its light 2% too bright fails.
 #[test]
 fn biased_render_is_caught() {
@@ -437,6 +449,7 @@ fn calibrate() {
         (project_scene("light-without-bsdf.xml"), "light-without-bsdf"),
         (project_scene("thinlens.xml"), "thinlens"),
         (project_scene("orthographic.xml"), "orthographic"),
+        (project_scene("plastic-spheres.xml"), "plastic-spheres"),
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));

@@ -24,8 +24,8 @@ use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
 use super::{
-    BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, RoughConductor, RoughDielectric,
-    ThinDielectric,
+    BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric,
+    RoughPlastic, ThinDielectric,
 };
 
 /// The closed set of BSDF models (dispatch by `match`).
@@ -47,6 +47,10 @@ pub enum Bsdf {
     Conductor(Conductor),
     /// Rough conductor (microfacet).
     RoughConductor(RoughConductor),
+    /// Smooth plastic (a mirror coating over a diffuse base).
+    Plastic(Plastic),
+    /// Rough plastic (a microfacet coating over a diffuse base).
+    RoughPlastic(RoughPlastic),
 }
 
 macro_rules! dispatch {
@@ -60,6 +64,8 @@ macro_rules! dispatch {
             Bsdf::RoughDielectric($b) => $e,
             Bsdf::Conductor($b) => $e,
             Bsdf::RoughConductor($b) => $e,
+            Bsdf::Plastic($b) => $e,
+            Bsdf::RoughPlastic($b) => $e,
         }
     };
 }
@@ -106,6 +112,18 @@ impl From<RoughConductor> for Bsdf {
     }
 }
 
+impl From<Plastic> for Bsdf {
+    fn from(b: Plastic) -> Self {
+        Bsdf::Plastic(b)
+    }
+}
+
+impl From<RoughPlastic> for Bsdf {
+    fn from(b: RoughPlastic) -> Self {
+        Bsdf::RoughPlastic(b)
+    }
+}
+
 impl BsdfModel for Bsdf {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
@@ -134,7 +152,8 @@ impl BsdfModel for Bsdf {
 }
 
 impl Bsdf {
-    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd; 0 for the
+    /// The diffuse (Lambertian) reflectance: ρ, or Phong's kd, or the base ρ
+    /// of a plastic (Mitsuba's `eval_diffuse_reflectance`); 0 for the
     /// dielectrics and conductors (no diffuse lobe: black to radiosity and OpenGL).
     pub fn diffuse_reflectance(&self) -> Rgb {
         match self {
@@ -143,15 +162,25 @@ impl Bsdf {
             Bsdf::Null(_) => Rgb::ZERO,
             Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_) => Rgb::ZERO,
             Bsdf::Conductor(_) | Bsdf::RoughConductor(_) => Rgb::ZERO,
+            Bsdf::Plastic(p) => p.diffuse,
+            Bsdf::RoughPlastic(p) => p.diffuse,
         }
     }
 
     /// True when sampling chooses between lobes with its `u_lobe` number
-    /// (Phong: diffuse or glossy; dielectrics: reflection or transmission);
-    /// the Lambertian sampler ignores it.
+    /// (Phong: diffuse or glossy; dielectrics: reflection or transmission;
+    /// the plastics: coating or base); the Lambertian sampler ignores it.
     #[inline]
     pub fn chooses_lobe(&self) -> bool {
-        matches!(self, Bsdf::Phong(_) | Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
+        matches!(
+            self,
+            Bsdf::Phong(_)
+                | Bsdf::Dielectric(_)
+                | Bsdf::ThinDielectric(_)
+                | Bsdf::RoughDielectric(_)
+                | Bsdf::Plastic(_)
+                | Bsdf::RoughPlastic(_)
+        )
     }
 
     /// True for a BSDF with a transmission lobe (the dielectrics): it answers
@@ -162,7 +191,8 @@ impl Bsdf {
     }
 
     /// The specular reflectance and exponent of a glossy lobe, if any (none
-    /// for the dielectrics' Dirac lobes).
+    /// for Dirac lobes: a plastic's mirror, whose `opengl` view shows its
+    /// base; rough models give their Phong equivalent).
     pub fn specular_lobe(&self) -> Option<(Rgb, f32)> {
         match self {
             Bsdf::Diffuse(_)
@@ -170,9 +200,11 @@ impl Bsdf {
             | Bsdf::Dielectric(_)
             | Bsdf::ThinDielectric(_)
             | Bsdf::RoughDielectric(_)
-            | Bsdf::Conductor(_) => None,
+            | Bsdf::Conductor(_)
+            | Bsdf::Plastic(_) => None,
             Bsdf::Phong(p) => Some((p.specular, p.exponent)),
             Bsdf::RoughConductor(r) => Some(r.phong_equivalent()),
+            Bsdf::RoughPlastic(p) => Some(p.phong_lobe()),
         }
     }
 }
@@ -282,6 +314,16 @@ impl Reflectance {
         }
     }
 
+    /// Mitsuba's scalar `mean()` of the parameter: a constant's
+    /// [`crate::texture::mitsuba_color_mean`], a texture's
+    /// [`TextureSlot::mitsuba_mean`].
+    pub fn mitsuba_mean(&self) -> f32 {
+        match self {
+            Reflectance::Constant(c) => crate::texture::mitsuba_color_mean(*c),
+            Reflectance::Texture(t) => t.mitsuba_mean,
+        }
+    }
+
     /// The largest value per channel.
     pub fn max(&self) -> Rgb {
         match self {
@@ -297,9 +339,10 @@ impl Reflectance {
 /// see textures.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MaterialTextures {
-    /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong`.
+    /// `reflectance` of `diffuse`, `diffuse_reflectance` of `phong` and
+    /// the plastics.
     pub diffuse: Option<u32>,
-    /// `specular_reflectance` of `phong` and the dielectrics.
+    /// `specular_reflectance` of `phong`, the dielectrics and the plastics.
     pub specular: Option<u32>,
     /// `specular_transmittance` of the dielectrics.
     pub transmittance: Option<u32>,
@@ -327,6 +370,8 @@ impl MaterialTextures {
             Bsdf::RoughDielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::Conductor(c) => c.resolve_textures(self, lookup),
             Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, |t: u32| textures[t as usize].eval_1(uv)),
+            Bsdf::Plastic(p) => p.resolve_textures(self, lookup),
+            Bsdf::RoughPlastic(p) => p.resolve_textures(self, lookup),
         }
         if let Some(t) = self.ambient {
             m.ambient = lookup(t);

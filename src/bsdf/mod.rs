@@ -19,27 +19,29 @@
 //! `from_props` (the one place that reads its parameters, through
 //! [`crate::params::PluginParams`]), its `Default` (the one place that knows
 //! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
-//! [`phong`], [`twosided`], [`conductor`], [`roughconductor`] (on the
-//! microfacet distributions of [`microfacet`]). [`material`] holds the closed [`Bsdf`] enum, the
+//! [`phong`], [`plastic`], [`roughplastic`], [`twosided`], [`conductor`],
+//! [`roughconductor`] (on the microfacet distributions of [`microfacet`]). [`material`] holds the closed [`Bsdf`] enum, the
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
 pub mod blendbsdf;
-pub mod dielectric;
 pub mod conductor;
 pub mod conductor_materials;
+pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
 pub mod ior;
 pub mod mask;
 pub mod material;
+pub mod microfacet;
 pub mod mix;
 pub mod null;
-pub mod microfacet;
 pub mod phong;
-pub mod roughdielectric;
-pub mod thindielectric;
+pub mod plastic;
 pub mod roughconductor;
+pub mod roughdielectric;
+pub mod roughplastic;
+pub mod thindielectric;
 pub mod twosided;
 
 pub use conductor::Conductor;
@@ -49,9 +51,11 @@ pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use mix::{MaterialMix, MixWeight};
 pub use null::NullBsdf;
 pub use phong::Phong;
-pub use roughdielectric::RoughDielectric;
-pub use thindielectric::ThinDielectric;
+pub use plastic::{Plastic, PlasticCoating};
 pub use roughconductor::RoughConductor;
+pub use roughdielectric::RoughDielectric;
+pub use roughplastic::RoughPlastic;
+pub use thindielectric::ThinDielectric;
 pub use twosided::{check_twosided_nesting, check_twosided_transmission};
 
 use glam::{Vec2, Vec3};

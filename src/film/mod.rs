@@ -9,8 +9,8 @@ mod io;
 mod ldrfilm;
 mod merge;
 mod part;
-mod settings;
 pub mod rfilter;
+mod settings;
 mod splat;
 mod state;
 
@@ -22,8 +22,8 @@ pub use io::{read_exr, srgb_encode, write_exr, write_exr_with_channels, write_pn
 pub use ldrfilm::{LdrFileFormat, LdrFilm, Tonemap};
 pub use merge::{merge_parts, Gap, LoadedPart, Merged};
 pub use part::{read_part, write_part, PartInfo, SampleSet};
-pub use settings::FilmSettings;
 pub use rfilter::ReconstructionFilter;
+pub use settings::FilmSettings;
 pub use splat::SplatSums;
 pub use state::{read_state, write_state, StateKey};
 

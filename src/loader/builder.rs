@@ -16,7 +16,8 @@ use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
 use crate::accel::Accel;
 use crate::bsdf::{
     blendbsdf, check_twosided_nesting, check_twosided_transmission, mask, Bsdf, Conductor, Dielectric, Diffuse,
-    Material, MaterialMix, MaterialTextures, NullBsdf, Phong, RoughConductor, RoughDielectric, ThinDielectric,
+    Material, MaterialMix, MaterialTextures, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric, RoughPlastic,
+    ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
@@ -138,9 +139,8 @@ const ROOT_OBJECTS: &[&str] =
 /// (Mitsuba's scene keeps them as children and ignores them otherwise).
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
 const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shapegroup, instance";
-const BSDFS: &str =
-    "diffuse, phong, twosided, conductor, roughconductor, dielectric, thindielectric, roughdielectric, null, mask, \
-     blendbsdf";
+const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
+     thindielectric, roughdielectric, twosided, null, mask, blendbsdf";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -545,6 +545,8 @@ impl Builder {
         let bsdf: Bsdf = match obj.plugin_type.as_str() {
             "diffuse" => Diffuse::from_props(&mut params, &mut textures)?.into(),
             "phong" => Phong::from_props(&mut params, &mut textures)?.into(),
+            "plastic" => Plastic::from_props(&mut params, &mut textures)?.into(),
+            "roughplastic" => RoughPlastic::from_props(&mut params, &mut textures)?.into(),
             "conductor" => Conductor::from_props(&mut params, &mut textures)?.into(),
             "roughconductor" => RoughConductor::from_props(&mut params, &mut textures)?.into(),
             "dielectric" => Dielectric::from_props(&mut params, &mut textures)?.into(),
@@ -823,6 +825,7 @@ impl PluginParams for PluginContext<'_, '_> {
             min: texture.min_value(),
             max: texture.max_value(),
             mean: texture.mean(),
+            mitsuba_mean: texture.mitsuba_mean(),
             location: child.location.clone(),
         }))
     }

@@ -158,11 +158,7 @@ struct Pass<'a> {
 /// [`render_pass`] for one sampler type (monomorphized: no dispatch per
 /// sample), for the box filter or another one, with the film's extra
 /// channels when `AOVS`.
-fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(
-    pass: Pass,
-    sampler: S,
-    film: &mut Film,
-) -> PassStats {
+fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
     match film.rfilter.is_box() {
         true => render_tiles::<_, _, AOVS>(pass, sampler, film, |_| NoSplats),
         false => {

@@ -32,8 +32,7 @@ use std::time::Duration;
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{
     read_exr, read_state, write_exr, write_exr_with_channels, write_part, write_png, write_state, Film, LdrFileFormat,
-    LdrFilm, PartInfo,
-    PixelRect, RgbImage, SampleSet, StateKey,
+    LdrFilm, PartInfo, PixelRect, RgbImage, SampleSet, StateKey,
 };
 use crate::integrator::{AovEstimator, Integrator, IntegratorSettings};
 use crate::loader::LoadedScene;
