@@ -131,3 +131,21 @@ fn spectrum_file_errors_name_the_file_and_line() {
     assert!(err.contains("'500 oops'") && err.contains("scene.xml:3"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A `conductor`'s `eta` and `k` given as spectra (the gallery's
+/// bsdf_blendbsdf.xml gold) go through the plugin as unbounded values:
+/// Mitsuba 3.9.1 (scalar_rgb, `mi.traverse` of the loaded conductor) gives
+/// eta = (0.0452341, 0.585709, 1.33692), k = (3.38869, 2.34904, 1.87516).
+/// (Read as reflectances they would be clamped to [0, 1]: k would be 1.)
+#[test]
+fn conductor_spectra_are_unbounded_as_in_mitsuba() {
+    let xml = r#"<scene version="3.0.0"><shape type="sphere"><bsdf type="conductor">
+        <spectrum name="eta" value="300:1.8, 400:1.65, 500:0.9, 600:0.2, 700:0.16, 800:0.18"/>
+        <spectrum name="k" value="300:1.92, 400:1.95, 500:1.95, 600:2.97, 700:3.8, 800:5.12"/>
+        </bsdf></shape></scene>"#;
+    let loaded = penumbra::loader::load_str(xml, Path::new("gold.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let penumbra::bsdf::Bsdf::Conductor(c) = loaded.scene.materials[0].bsdf else { panic!("not a conductor") };
+    let close = |a: Rgb, b: [f32; 3]| (a - Rgb::from(b)).abs().max_element() <= 1e-5 * a.max_element();
+    assert!(close(c.eta, [0.0452341, 0.585709, 1.33692]), "eta {}", c.eta);
+    assert!(close(c.k, [3.38869, 2.34904, 1.87516]), "k {}", c.k);
+}

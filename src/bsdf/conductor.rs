@@ -66,8 +66,8 @@ impl Default for Conductor {
 pub fn complex_ior_from_props(params: &dyn PluginParams) -> Result<(Rgb, Rgb)> {
     let material = params.string("material", "none")?;
     if params.has("eta") || material == "none" {
-        let eta = params.color_opt("eta")?.unwrap_or(Rgb::ZERO);
-        let k = params.color_opt("k")?.unwrap_or(Rgb::ONE);
+        let eta = params.unbounded_color_opt("eta")?.unwrap_or(Rgb::ZERO);
+        let k = params.unbounded_color_opt("k")?.unwrap_or(Rgb::ONE);
         if material != "none" {
             return Err(params.error("should specify either (eta, k) or material, not both"));
         }
