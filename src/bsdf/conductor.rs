@@ -112,20 +112,8 @@ impl Conductor {
 }
 
 impl BsdfModel for Conductor {
-    /// 0: no direction other than the mirror one reflects, and that one only
-    /// with probability zero.
-    #[inline]
-    fn eval(&self, _wi: Vec3, _wo: Vec3) -> Rgb {
-        Rgb::ZERO
-    }
-    #[inline]
-    fn pdf(&self, _wi: Vec3, _wo: Vec3) -> f32 {
-        0.0
-    }
-    #[inline]
-    fn eval_pdf(&self, _wi: Vec3, _wo: Vec3) -> (Rgb, f32) {
-        (Rgb::ZERO, 0.0)
-    }
+    dirac_lobes_only!();
+
     #[inline]
     fn sample(&self, wi: Vec3, _u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
         if wi.z <= 0.0 {
@@ -138,10 +126,6 @@ impl BsdfModel for Conductor {
             return Rgb::ZERO;
         }
         self.reflectance(wi.z)
-    }
-    #[inline]
-    fn has_smooth_lobe(&self) -> bool {
-        false
     }
 }
 

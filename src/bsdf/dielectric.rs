@@ -118,18 +118,7 @@ impl Dielectric {
 }
 
 impl BsdfModel for Dielectric {
-    #[inline]
-    fn eval(&self, _wi: Vec3, _wo: Vec3) -> Rgb {
-        Rgb::ZERO
-    }
-    #[inline]
-    fn pdf(&self, _wi: Vec3, _wo: Vec3) -> f32 {
-        0.0
-    }
-    #[inline]
-    fn eval_pdf(&self, _wi: Vec3, _wo: Vec3) -> (Rgb, f32) {
-        (Rgb::ZERO, 0.0)
-    }
+    dirac_lobes_only!();
 
     #[inline]
     fn sample(&self, wi: Vec3, u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
@@ -153,10 +142,6 @@ impl BsdfModel for Dielectric {
         let f = fresnel_dielectric(wi.z, self.eta);
         self.tints.reflectance * f.reflectance
             + self.tints.transmittance * ((1.0 - f.reflectance) * f.eta_ti * f.eta_ti)
-    }
-    #[inline]
-    fn has_smooth_lobe(&self) -> bool {
-        false
     }
 }
 

@@ -18,6 +18,13 @@
 //! Dirac lobe, with MIS weight 1). Mixes nest: the number is rescaled to the
 //! chosen branch (u/w or (u − w)/(1 − w)) and used again.
 //!
+//! Where one part has a Dirac lobe (a smooth `conductor` in a `blendbsdf`),
+//! Mitsuba's own estimate differs: its `blendbsdf::sample` divides by the
+//! mixed "pdf" w·1 + (1 − w)·pdf₀(wo), a discrete probability plus a
+//! density, which is not the mixture's sampling density. On the gallery's
+//! `bsdf_blendbsdf.xml` the two renderers disagree (block z-test max |z|
+//! 12.3); with a rough conductor in its place they agree (3.18 < 4.66).
+//!
 //! This is the lecture's translucency, (1 − α)·Z₀ + α·(…), in expectation: a
 //! mask of opacity α keeps the surface with probability α and lets the ray
 //! pass with probability 1 − α.

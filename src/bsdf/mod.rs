@@ -24,6 +24,32 @@
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
+/// The [`BsdfModel`] methods every BSDF of Dirac lobes only shares: `eval`
+/// and `pdf` are 0 for every direction (each lobe sends light into one
+/// direction, chosen with probability zero by any density), and
+/// `has_smooth_lobe` is false, so next-event estimation never sees it. Used
+/// inside `impl BsdfModel for …` (conductor, dielectric, thindielectric, null).
+macro_rules! dirac_lobes_only {
+    () => {
+        #[inline]
+        fn eval(&self, _wi: glam::Vec3, _wo: glam::Vec3) -> crate::math::Rgb {
+            crate::math::Rgb::ZERO
+        }
+        #[inline]
+        fn pdf(&self, _wi: glam::Vec3, _wo: glam::Vec3) -> f32 {
+            0.0
+        }
+        #[inline]
+        fn eval_pdf(&self, _wi: glam::Vec3, _wo: glam::Vec3) -> (crate::math::Rgb, f32) {
+            (crate::math::Rgb::ZERO, 0.0)
+        }
+        #[inline]
+        fn has_smooth_lobe(&self) -> bool {
+            false
+        }
+    };
+}
+
 pub mod blendbsdf;
 pub mod conductor;
 pub mod conductor_materials;

@@ -24,18 +24,8 @@ use super::{BsdfModel, BsdfSample};
 pub struct NullBsdf;
 
 impl BsdfModel for NullBsdf {
-    #[inline]
-    fn eval(&self, _wi: Vec3, _wo: Vec3) -> Rgb {
-        Rgb::ZERO
-    }
-    #[inline]
-    fn pdf(&self, _wi: Vec3, _wo: Vec3) -> f32 {
-        0.0
-    }
-    #[inline]
-    fn eval_pdf(&self, _wi: Vec3, _wo: Vec3) -> (Rgb, f32) {
-        (Rgb::ZERO, 0.0)
-    }
+    dirac_lobes_only!();
+
     /// wo = −wi with probability 1 and throughput 1.
     #[inline]
     fn sample(&self, wi: Vec3, _u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
@@ -45,10 +35,6 @@ impl BsdfModel for NullBsdf {
     #[inline]
     fn albedo(&self, _wi: Vec3) -> Rgb {
         Rgb::ZERO
-    }
-    #[inline]
-    fn has_smooth_lobe(&self) -> bool {
-        false
     }
 }
 

@@ -69,18 +69,7 @@ impl ThinDielectric {
 }
 
 impl BsdfModel for ThinDielectric {
-    #[inline]
-    fn eval(&self, _wi: Vec3, _wo: Vec3) -> Rgb {
-        Rgb::ZERO
-    }
-    #[inline]
-    fn pdf(&self, _wi: Vec3, _wo: Vec3) -> f32 {
-        0.0
-    }
-    #[inline]
-    fn eval_pdf(&self, _wi: Vec3, _wo: Vec3) -> (Rgb, f32) {
-        (Rgb::ZERO, 0.0)
-    }
+    dirac_lobes_only!();
 
     #[inline]
     fn sample(&self, wi: Vec3, u_lobe: f32, _u: Vec2) -> Option<BsdfSample> {
@@ -96,10 +85,6 @@ impl BsdfModel for ThinDielectric {
     fn albedo(&self, wi: Vec3) -> Rgb {
         let r = self.slab_reflectance(wi.z);
         self.tints.reflectance * r + self.tints.transmittance * (1.0 - r)
-    }
-    #[inline]
-    fn has_smooth_lobe(&self) -> bool {
-        false
     }
 }
 
