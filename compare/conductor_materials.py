@@ -62,6 +62,33 @@ pub const CONDUCTOR_MATERIALS: &[(&str, Rgb, Rgb)] = &[""")
         kk = ", ".join(f32(x) for x in k)
         print(f'    ("{name}", Rgb::new({e}), Rgb::new({kk})),')
     print("];")
+    # The tests beside the table (kept when the file is generated again).
+    print(TESTS, end="")
+
+
+TESTS = '''
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The table is sorted (the error for an unknown name lists it in
+    /// order), its values are finite and non-negative, and it holds the
+    /// names Mitsuba's documentation scenes use.
+    #[test]
+    fn table_is_sorted_finite_and_has_the_documented_names() {
+        for pair in CONDUCTOR_MATERIALS.windows(2) {
+            assert!(pair[0].0 < pair[1].0, "{} before {}", pair[0].0, pair[1].0);
+        }
+        for (name, eta, k) in CONDUCTOR_MATERIALS {
+            assert!(eta.is_finite() && k.is_finite() && eta.min_element() >= 0.0 && k.min_element() >= 0.0, "{name}");
+        }
+        for name in ["Au", "Ag", "Al", "Cu", "Cr", "a-C"] {
+            assert!(CONDUCTOR_MATERIALS.iter().any(|(n, _, _)| *n == name), "{name}");
+        }
+        assert!(CONDUCTOR_MATERIALS.len() >= 40);
+    }
+}
+'''
 
 
 if __name__ == "__main__":

@@ -208,17 +208,4 @@ mod tests {
         let mut none = TestParams { strings: vec![("material", "none")], ..Default::default() };
         assert_eq!(conductor(&mut none).unwrap(), Conductor::default());
     }
-
-    /// The table is sorted (byte order) without duplicates and physical
-    /// (η, κ ≥ 0, finite).
-    #[test]
-    fn materials_table_is_sorted_and_finite() {
-        for pair in CONDUCTOR_MATERIALS.windows(2) {
-            assert!(pair[0].0 < pair[1].0, "{} before {}", pair[0].0, pair[1].0);
-        }
-        for (name, eta, k) in CONDUCTOR_MATERIALS {
-            assert!(eta.is_finite() && k.is_finite() && eta.min_element() >= 0.0 && k.min_element() >= 0.0, "{name}");
-        }
-        assert!(CONDUCTOR_MATERIALS.len() >= 40);
-    }
 }

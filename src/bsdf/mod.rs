@@ -109,6 +109,15 @@ pub struct BsdfSample {
     pub eta: f32,
 }
 
+impl BsdfSample {
+    /// The sample of a smooth lobe that chose `wo`, from `eval_pdf(wi, wo)`:
+    /// weight = f/pdf, or `None` where the density is not positive.
+    #[inline]
+    pub fn smooth(wo: Vec3, (f, pdf): (Rgb, f32)) -> Option<Self> {
+        (pdf > 0.0).then(|| BsdfSample { wo, pdf, weight: f / pdf, delta: false, eta: 1.0 })
+    }
+}
+
 /// The contract every BSDF fulfils; see the module docs for conventions.
 /// No method has a default: `sample` and `pdf` must be written as a pair.
 pub trait BsdfModel {

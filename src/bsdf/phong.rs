@@ -232,11 +232,7 @@ impl BsdfModel for Phong {
         if wo.z <= 0.0 {
             return None;
         }
-        let (f, pdf) = self.eval_pdf(wi, wo);
-        if !(pdf > 0.0) {
-            return None;
-        }
-        Some(BsdfSample { wo, pdf, weight: f / pdf, delta: false, eta: 1.0 })
+        BsdfSample::smooth(wo, self.eval_pdf(wi, wo))
     }
 
     fn albedo(&self, wi: Vec3) -> Rgb {

@@ -356,11 +356,7 @@ impl BsdfModel for RoughPlastic {
         } else {
             warp::sample_cosine_hemisphere(u)
         };
-        let (f, pdf) = self.eval_pdf(wi, wo);
-        if !(pdf > 0.0) {
-            return None;
-        }
-        Some(BsdfSample { wo, pdf, weight: f / pdf, delta: false, eta: 1.0 })
+        BsdfSample::smooth(wo, self.eval_pdf(wi, wo))
     }
 
     /// ks·R(wi) + ρ′/η²·T(cos θi)·2∫T(μ)μ dμ: the coating's lobe by

@@ -125,7 +125,15 @@ impl AovIntegrator {
     /// Prepared for `scene` with its prepared nested integrators.
     pub fn prepare(&self, scene: &Scene, nested: Vec<NestedIntegrator<Integrator>>) -> PreparedAov {
         let (shape_index, prim_offset) = mitsuba_shape_order(scene);
-        PreparedAov { aovs: self.aovs.clone(), nested, shape_index, prim_offset, world_offset: scene.world_offset }
+        let nested_channels = nested.iter().map(|n| n.integrator.aov_names().len()).collect();
+        PreparedAov {
+            aovs: self.aovs.clone(),
+            nested,
+            nested_channels,
+            shape_index,
+            prim_offset,
+            world_offset: scene.world_offset,
+        }
     }
 }
 
@@ -171,6 +179,9 @@ fn mitsuba_shape_order(scene: &Scene) -> (Vec<u32>, Vec<u32>) {
 pub struct PreparedAov {
     aovs: Vec<(String, AovKind)>,
     nested: Vec<NestedIntegrator<Integrator>>,
+    /// How many AOV channels each nested integrator writes (counted once,
+    /// not per sample).
+    nested_channels: Vec<usize>,
     /// Mitsuba's `shape_index` value of each shape.
     shape_index: Vec<u32>,
     /// What Mitsuba's `prim_index` adds to each shape's triangle indices.
@@ -203,8 +214,7 @@ impl AovEstimator for PreparedAov {
         let (rgba, rest) = aovs.split_at_mut(4 * self.nested.len());
         let mut offset = 0;
         let mut result = Rgb::ZERO;
-        for (i, n) in self.nested.iter().enumerate() {
-            let own = n.integrator.aov_names().len();
+        for (i, (n, &own)) in self.nested.iter().zip(&self.nested_channels).enumerate() {
             let value = n.integrator.sample(scene, ray, sampler, rays, &mut rest[offset..offset + own]);
             offset += own;
             let alpha = match &n.integrator {
@@ -245,5 +255,60 @@ impl PreparedAov {
             }
             AovKind::ShapeIndex => out[0] = self.shape_index.get(si.shape as usize).map_or(0.0, |&i| i as f32),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{read, scene_with};
+    use super::*;
+
+    fn parse(aovs: &str) -> Result<AovIntegrator> {
+        read("aov", &format!(r#"<string name="aovs" value="{aovs}"/>"#), |p| {
+            AovIntegrator::from_props(p, &|_| unreachable!("no nested integrator"))
+        })
+    }
+
+    /// `aovs` is split as Mitsuba's string::tokenize splits it (commas and
+    /// spaces, empty tokens dropped); a token is name:type.
+    #[test]
+    fn aovs_are_tokenized_as_mitsuba_and_bad_ones_named() {
+        let a = parse("nn:sh_normal, position:position,depth.y:depth").unwrap();
+        let expected = [("nn", AovKind::ShadingNormal), ("position", AovKind::Position), ("depth.y", AovKind::Depth)];
+        assert_eq!(a.aovs, expected.map(|(n, k)| (n.to_string(), k)));
+        for bad in ["x:dp_du", ":depth", "depth", "a:b:depth"] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(e.contains(&format!("invalid AOV '{bad}'")), "{bad}: {e}");
+        }
+        assert!(read("aov", "", |p| AovIntegrator::from_props(p, &|_| unreachable!()))
+            .unwrap_err()
+            .to_string()
+            .contains("missing required parameter 'aovs'"));
+    }
+
+    /// The test scene's rectangle (z = 0, normal +z, uv (0.5, 0.5) at its
+    /// centre) seen along −z from the camera at z = 4: depth 4, world
+    /// position 0, both normals +z, shape index 1; a ray that misses gives 0
+    /// in every channel.
+    #[test]
+    fn a_hit_and_a_miss() {
+        let loaded = scene_with(
+            r#"<integrator type="aov"><string name="aovs" value="d:depth, p:position, g:geo_normal, s:sh_normal, u:uv, i:shape_index"/></integrator>"#,
+        );
+        let Integrator::Aov(aov) = &loaded.integrator else { panic!("not an aov integrator") };
+        assert_eq!(
+            aov.aov_names(),
+            ["d.T", "p.X", "p.Y", "p.Z", "g.X", "g.Y", "g.Z", "s.X", "s.Y", "s.Z", "u.U", "u.V", "i.I"]
+        );
+        let mut sampler = crate::sampling::IndependentSampler::new(1);
+        sampler.start_sample(glam::UVec2::ZERO, 0);
+        let mut out = vec![f32::NAN; 13];
+        let down = Ray::new(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0));
+        assert_eq!(aov.sample(&loaded.scene, down, &mut sampler, &mut 0, &mut out), Rgb::ZERO);
+        let close = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
+        assert!(close(&out, &[4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.5, 0.5, 1.0]), "{out:?}");
+        let away = Ray::new(Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));
+        aov.sample(&loaded.scene, away, &mut sampler, &mut 0, &mut out);
+        assert!(out.iter().all(|&v| v == 0.0), "{out:?}");
     }
 }
