@@ -11,6 +11,15 @@
 //! | `hide_emitters`   | boolean | false   | directly visible emitters appear black |
 //!
 //! The defaults are [`DirectIntegrator::default`]'s.
+//!
+//! Each of the `emitter_samples` light samples is weighted by
+//! 1/`emitter_samples`, delta emitters (point, spot, directional) included,
+//! so the estimate is unbiased for every count. Mitsuba 3.9.1 differs here:
+//! its `direct.cpp` weights a delta emitter's sample by 1
+//! (`select(ds.delta, 1, mis_weight(..) * m_weight_lum)`), so its images of
+//! point, spot and directional lights are `emitter_samples` times too bright
+//! (its `scenes/hello.xml`, `emitter_samples` = 4, comes out 4× the analytic
+//! value; with `emitter_samples` = 1 the two renderers agree).
 
 use crate::bsdf::{BsdfModel, BsdfSample};
 use crate::diagnostic::Result;
@@ -146,5 +155,28 @@ mod tests {
         assert_eq!(split.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 0, hide_emitters: true });
         let e = read("direct", r#"<integer name="emitter_samples" value="-1"/>"#, DirectIntegrator::from_props);
         assert!(e.unwrap_err().to_string().contains("'emitter_samples' must be in [0, 65536]"));
+    }
+
+    /// A point light at height d = 2 above a diffuse plane (ρ = 0.5), seen
+    /// straight down: L = ρ/π · I/d² exactly, whatever `emitter_samples` is
+    /// (each delta sample is the same; Mitsuba 3.9.1 would give
+    /// `emitter_samples` times this, see the module comment).
+    #[test]
+    fn point_light_radiance_does_not_scale_with_emitter_samples() {
+        let xml = r#"<scene version="3.0.0">
+            <emitter type="point"><point name="position" x="0" y="0" z="2"/><float name="intensity" value="5"/></emitter>
+            <shape type="rectangle"><bsdf type="diffuse"/></shape></scene>"#;
+        let loaded = crate::loader::load_str(xml, std::path::Path::new("direct-test.xml"), &[]).unwrap();
+        let expected = 0.5 / std::f32::consts::PI * 5.0 / 4.0;
+        for emitter_samples in [1, 4, 7] {
+            let integrator = DirectIntegrator { emitter_samples, bsdf_samples: 0, hide_emitters: false };
+            let mut sampler = crate::sampling::IndependentSampler::new(3);
+            sampler.start_sample(glam::UVec2::ZERO, 0);
+            let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::NEG_Z);
+            let li = integrator.li(&loaded.scene, ray, &mut sampler, &mut 0);
+            for c in li.to_array() {
+                assert!((c - expected).abs() <= 1e-6 * expected, "{emitter_samples} samples: {li:?} != {expected}");
+            }
+        }
     }
 }

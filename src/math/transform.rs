@@ -23,15 +23,20 @@ pub fn scale(v: DVec3) -> DMat4 {
 }
 
 /// Mitsuba's `Transform::rotate`: right-handed rotation by `angle_deg`
-/// degrees about `axis` (normalised here; it must be nonzero). With `a` the
-/// unit axis, `c = cos θ`, `s = sin θ`, the 3×3 part is Rodrigues' formula
-/// `R = c I + s [a]ₓ + (1 - c) a aᵀ`, written element by element as Mitsuba
-/// does (diagonal `a_i² + (1 - a_i²) c`).
-pub fn rotate(axis: DVec3, angle_deg: f64) -> DMat4 {
-    let a = axis / axis.length();
+/// degrees about `axis`. With `c = cos θ`, `s = sin θ`, the 3×3 part is
+/// Rodrigues' formula `R = c I + s [a]ₓ + (1 - c) a aᵀ`, written element by
+/// element with the diagonal as `a_i² + (1 - a_i²) c` (equal to drjit's
+/// `a_i² (1 - c) + c`, and exactly 1 for a unit axis's unit component).
+///
+/// The axis is used **as given, not normalised**, exactly as Mitsuba 3.9.1
+/// does: a unit axis gives a rotation, any other a rotation combined with a
+/// scale and shear (`<rotate x="0" y="1" z="1" angle="15"/>` stretches y
+/// and z by about 3%), and a scene file written against Mitsuba relies on
+/// that matrix. The caller refuses a zero axis.
+pub fn rotate(a: DVec3, angle_deg: f64) -> DMat4 {
     let (s, c) = angle_deg.to_radians().sin_cos();
     let omc = 1.0 - c;
-    // Rows of the 3x3 rotation.
+    // Rows of the 3x3 matrix.
     let r0 = DVec3::new(a.x * a.x + (1.0 - a.x * a.x) * c, a.x * a.y * omc - a.z * s, a.x * a.z * omc + a.y * s);
     let r1 = DVec3::new(a.x * a.y * omc + a.z * s, a.y * a.y + (1.0 - a.y * a.y) * c, a.y * a.z * omc - a.x * s);
     let r2 = DVec3::new(a.x * a.z * omc - a.y * s, a.y * a.z * omc + a.x * s, a.z * a.z + (1.0 - a.z * a.z) * c);
@@ -136,16 +141,35 @@ mod tests {
     }
 
     #[test]
-    fn rotation_is_right_handed_and_normalises_its_axis() {
+    fn rotation_is_right_handed() {
         // About +z by 90 degrees: x -> y; about +y: x -> -z.
         assert_maps(rotate(DVec3::Z, 90.0), DVec3::X, DVec3::Y);
         assert_maps(rotate(DVec3::Y, 90.0), DVec3::X, -DVec3::Z);
-        assert_maps(rotate(DVec3::new(0.0, 0.0, 5.0), 180.0), DVec3::X, -DVec3::X);
-        // 120 degrees about (1, 1, 1) permutes the axes.
-        assert_maps(rotate(DVec3::ONE, 120.0), DVec3::X, DVec3::Y);
-        let r = rotate(DVec3::new(0.3, -0.5, 0.8), 37.0);
+        // 120 degrees about the unit (1, 1, 1) permutes the axes.
+        assert_maps(rotate(DVec3::ONE / 3f64.sqrt(), 120.0), DVec3::X, DVec3::Y);
+        let r = rotate(DVec3::new(0.3, -0.5, 0.8).normalize(), 37.0);
         assert!((r * r.transpose()).abs_diff_eq(DMat4::IDENTITY, 1e-12), "orthogonal");
         assert!((r.determinant() - 1.0).abs() < 1e-12, "proper");
+    }
+
+    #[test]
+    fn rotation_keeps_a_non_unit_axis_as_mitsuba_does() {
+        // Mitsuba 3.9.1, `mi.ScalarTransform4d().rotate([0, 1, 1], 15).matrix`
+        // (the rotation of its `hello.xml` scene's teapot).
+        let mut rows = IDENTITY_ROWS;
+        rows[0][..3].copy_from_slice(&[0.965925826, -0.258819045, 0.258819045]);
+        rows[1][..3].copy_from_slice(&[0.258819045, 1.0, 0.034074174]);
+        rows[2][..3].copy_from_slice(&[-0.258819045, 0.034074174, 1.0]);
+        let m = rotate(DVec3::new(0.0, 1.0, 1.0), 15.0);
+        for (r, row) in rows.iter().enumerate() {
+            for (c, &want) in row.iter().enumerate() {
+                assert!((m.row(r)[c] - want).abs() < 1e-9, "({r}, {c}): {} != {want}", m.row(r)[c]);
+            }
+        }
+        // `rotate([0, 0, 5], 180)`: x -> -x, and z stretched by 1 + 2·24 = 49.
+        let m = rotate(DVec3::new(0.0, 0.0, 5.0), 180.0);
+        assert!((m.transform_point3(DVec3::Z) - 49.0 * DVec3::Z).length() < 1e-12);
+        assert!((m.transform_point3(DVec3::X) + DVec3::X).length() < 1e-12);
     }
 
     #[test]

@@ -131,11 +131,13 @@ mod tests {
         // Rotation about +y by 90 degrees takes +x to -z (right-handed).
         let m = mat(r#"<rotate y="1" angle="90"/>"#);
         assert!(close(m.transform_point3(DVec3::X), DVec3::new(0.0, 0.0, -1.0)));
-        // The axis is normalised; value= works like x/y/z.
+        // value= works like x/y/z; the axis is used as given, as Mitsuba
+        // does (z stretched by 49 here, see `math::transform::rotate`).
         let m = mat(r#"<rotate value="0, 0, 5" angle="180"/>"#);
         assert!(close(m.transform_point3(DVec3::X), DVec3::new(-1.0, 0.0, 0.0)));
-        // 120 degrees about (1,1,1) permutes the axes: x -> y.
-        let m = mat(r#"<rotate x="1" y="1" z="1" angle="120"/>"#);
+        assert!(close(m.transform_point3(DVec3::Z), DVec3::new(0.0, 0.0, 49.0)));
+        // 120 degrees about the unit (1,1,1) permutes the axes: x -> y.
+        let m = mat(r#"<rotate x="0.5773502691896258" y="0.5773502691896258" z="0.5773502691896258" angle="120"/>"#);
         assert!(close(m.transform_point3(DVec3::X), DVec3::Y));
 
         assert_mat_rows(
