@@ -380,7 +380,7 @@ fn phong_exponents_up_to_1e9_in_a_furnace() {
                     p.value().max_element() <= 0.9 + 1e-3 * 0.9 + 5.0 * (p.sample_variance().x / p.count as f32).sqrt()
                 );
                 let si = scene.intersect(&cam.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5))).unwrap();
-                let albedo = scene.material_at(&si, 0.0).albedo(si.shading.to_local(si.wi));
+                let albedo = scene.material_at(&si, 0.0, &mut None).albedo(si.shading.to_local(si.wi));
                 sum += p.mean()[1];
                 var += p.sample_variance().y as f64 / p.count as f64;
                 albedo_sum += albedo.y as f64;

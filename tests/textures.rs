@@ -247,7 +247,7 @@ fn textures_by_reference_and_nested_in_twosided() {
     // x = 0.5, y = −0.5 (uv (0.75, 0.25): color1).
     for (x, expect) in [(-0.5f32, 0.8f32), (0.5, 0.1)] {
         let si = scene.intersect(&Ray::new(Vec3::new(x, -0.5, 1.0), -Vec3::Z)).unwrap();
-        let m = scene.material_at(&si, 0.0);
+        let m = *scene.material_at(&si, 0.0, &mut None);
         assert!(m.two_sided);
         assert!((m.bsdf.diffuse_reflectance() - Rgb::splat(expect)).abs().max_element() < 1e-6, "{x}");
         assert!((m.ambient - Rgb::splat(expect)).abs().max_element() < 1e-6, "ambient follows the diffuse texture");

@@ -124,22 +124,37 @@ impl From<RoughPlastic> for Bsdf {
     }
 }
 
+/// The two models of the lecture's scenes, Lambert and Phong, are matched
+/// first and inline; every other model goes through one out-of-line call
+/// (`Bsdf::other_*`). A scene of diffuse and Phong surfaces thus pays one
+/// compare per query for the other eight models, not a jump table, and the
+/// other models' code stays out of the integrators' inner loops.
+macro_rules! hot_dispatch {
+    ($self:expr, $b:ident => $e:expr, $other:expr) => {
+        match $self {
+            Bsdf::Diffuse($b) => $e,
+            Bsdf::Phong($b) => $e,
+            _ => $other,
+        }
+    };
+}
+
 impl BsdfModel for Bsdf {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
-        dispatch!(self, b => b.eval(wi, wo))
+        hot_dispatch!(self, b => b.eval(wi, wo), self.other_eval(wi, wo))
     }
     #[inline]
     fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
-        dispatch!(self, b => b.pdf(wi, wo))
+        hot_dispatch!(self, b => b.pdf(wi, wo), self.other_pdf(wi, wo))
     }
     #[inline]
     fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
-        dispatch!(self, b => b.eval_pdf(wi, wo))
+        hot_dispatch!(self, b => b.eval_pdf(wi, wo), self.other_eval_pdf(wi, wo))
     }
     #[inline]
     fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        dispatch!(self, b => b.sample(wi, u_lobe, u))
+        hot_dispatch!(self, b => b.sample(wi, u_lobe, u), self.other_sample(wi, u_lobe, u))
     }
     #[inline]
     fn albedo(&self, wi: Vec3) -> Rgb {
@@ -148,6 +163,27 @@ impl BsdfModel for Bsdf {
     #[inline]
     fn has_smooth_lobe(&self) -> bool {
         dispatch!(self, b => b.has_smooth_lobe())
+    }
+}
+
+/// The out-of-line half of [`hot_dispatch`]: the models other than Diffuse
+/// and Phong.
+impl Bsdf {
+    #[inline(never)]
+    fn other_eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
+        dispatch!(self, b => b.eval(wi, wo))
+    }
+    #[inline(never)]
+    fn other_pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
+        dispatch!(self, b => b.pdf(wi, wo))
+    }
+    #[inline(never)]
+    fn other_eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+        dispatch!(self, b => b.eval_pdf(wi, wo))
+    }
+    #[inline(never)]
+    fn other_sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        dispatch!(self, b => b.sample(wi, u_lobe, u))
     }
 }
 
@@ -225,12 +261,34 @@ pub struct Material {
     pub two_sided: bool,
     /// Ambient reflectance ambient_m.
     pub ambient: Rgb,
+    /// `bsdf.has_smooth_lobe()` and `bsdf.chooses_lobe()`, kept at
+    /// construction: properties of the model, not of its parameters (a
+    /// texture lookup keeps them), asked at every path vertex.
+    smooth_lobe: bool,
+    chooses_lobe: bool,
 }
 
 impl Material {
     /// A material whose ambient reflectance is the diffuse reflectance.
     pub fn new(bsdf: Bsdf, two_sided: bool) -> Self {
-        Self { bsdf, two_sided, ambient: bsdf.diffuse_reflectance() }
+        Self::with_ambient(bsdf, two_sided, bsdf.diffuse_reflectance())
+    }
+
+    /// A material with ambient reflectance `ambient`.
+    pub fn with_ambient(bsdf: Bsdf, two_sided: bool, ambient: Rgb) -> Self {
+        Self { bsdf, two_sided, ambient, smooth_lobe: bsdf.has_smooth_lobe(), chooses_lobe: bsdf.chooses_lobe() }
+    }
+
+    /// True when sampling reads its `u_lobe` number ([`Bsdf::chooses_lobe`]).
+    #[inline]
+    pub fn chooses_lobe(&self) -> bool {
+        self.chooses_lobe
+    }
+
+    /// [`BsdfModel::has_smooth_lobe`] of the model, without a dispatch.
+    #[inline]
+    pub(super) fn smooth_lobe(&self) -> bool {
+        self.smooth_lobe
     }
 
     /// `bsdf`, read by its plugin's `from_props` from `params` (its textured
@@ -252,7 +310,7 @@ impl Material {
                 bsdf.diffuse_reflectance()
             }
         };
-        Ok(Self { bsdf, two_sided, ambient })
+        Ok(Self::with_ambient(bsdf, two_sided, ambient))
     }
 }
 

@@ -111,7 +111,7 @@ impl BsdfModel for Material {
     }
     #[inline]
     fn has_smooth_lobe(&self) -> bool {
-        self.bsdf.has_smooth_lobe()
+        self.smooth_lobe()
     }
 }
 

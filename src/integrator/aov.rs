@@ -249,7 +249,7 @@ impl PreparedAov {
             AovKind::Uv => out.copy_from_slice(&scene.uv(si).to_array()),
             AovKind::GeometricNormal => vector(out, si.n),
             AovKind::ShadingNormal => vector(out, si.shading.n),
-            AovKind::Albedo => vector(out, scene.material_at(si, 0.5).bsdf.diffuse_reflectance()),
+            AovKind::Albedo => vector(out, scene.material_at(si, 0.5, &mut None).bsdf.diffuse_reflectance()),
             AovKind::PrimIndex => {
                 out[0] = (si.triangle + self.prim_offset.get(si.shape as usize).copied().unwrap_or(0)) as f32
             }

@@ -77,7 +77,8 @@ impl RadianceEstimator for DirectIntegrator {
             }
         }
         let u_mix = if scene.has_material_mixes() { sampler.next_1d() } else { 0.0 };
-        let material = scene.material_at(&si, u_mix);
+        let mut resolved = None;
+        let material = scene.material_at(&si, u_mix, &mut resolved);
         let wi = si.shading.to_local(si.wi);
         let total = (self.emitter_samples + self.bsdf_samples) as f32;
         let frac_light = self.emitter_samples as f32 / total;

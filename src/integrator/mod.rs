@@ -228,11 +228,21 @@ impl RadianceEstimator for Integrator {
             Integrator::Direct(i) => i.li(scene, ray, sampler, rays),
             Integrator::OpenGl(i) => i.li(scene, ray, sampler, rays),
             Integrator::Radiosity(i) => i.li(scene, ray, sampler, rays),
-            Integrator::Moment(_) | Integrator::Aov(_) => {
-                let mut aovs = vec![0.0; self.aov_names().len()];
-                self.sample(scene, ray, sampler, rays, &mut aovs)
-            }
+            Integrator::Moment(_) | Integrator::Aov(_) => self.radiance_without_aovs(scene, ray, sampler, rays),
         }
+    }
+}
+
+impl Integrator {
+    /// The radiance of an integrator that also gives AOVs, its AOVs dropped.
+    /// Out of line, so the dispatch above stays small enough to inline into
+    /// the render loop (it allocates; renders take the AOVs through
+    /// [`AovEstimator::sample`] instead).
+    #[cold]
+    #[inline(never)]
+    fn radiance_without_aovs<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+        let mut aovs = vec![0.0; self.aov_names().len()];
+        self.sample(scene, ray, sampler, rays, &mut aovs)
     }
 }
 

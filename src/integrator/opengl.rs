@@ -227,7 +227,7 @@ impl PreparedOpenGl {
     pub fn shade_hit(&self, scene: &Scene, si: &SurfaceInteraction, eye: Vec3, rays: &mut u64) -> Rgb {
         // The local model is deterministic: a mix takes the part u = ½ chooses
         // (a mask is an alpha test at opacity ½, a blend its heavier part).
-        let mut material = GlMaterial::from_material(&scene.material_at(si, 0.5));
+        let mut material = GlMaterial::from_material(scene.material_at(si, 0.5, &mut None));
         if !self.settings.hide_emitters {
             if let Some((le, _)) = scene.surface_emission(si) {
                 material.emission = le;

@@ -212,7 +212,8 @@ impl RadianceEstimator for PathIntegrator {
                 }
             }
 
-            let material = scene.material_at(&si, u_mix);
+            let mut resolved = None;
+            let material = scene.material_at(&si, u_mix, &mut resolved);
             if depth + 1 >= self.max_depth {
                 if self.ambient != Rgb::ZERO {
                     radiance += throughput * material.ambient * self.ambient;
@@ -241,7 +242,7 @@ impl RadianceEstimator for PathIntegrator {
 
             // BSDF sampling.
             let u_lobe = match u_lobe {
-                Some(deferred) if material.bsdf.chooses_lobe() => sampler.resolve_1d(deferred),
+                Some(deferred) if material.chooses_lobe() => sampler.resolve_1d(deferred),
                 _ => 0.0,
             };
             let Some(bs) = material.sample(wi, u_lobe, u_bsdf) else {

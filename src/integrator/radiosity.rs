@@ -238,7 +238,8 @@ impl PreparedRadiosity {
             return radiance;
         }
         let u_mix = if scene.has_material_mixes() { sampler.next_1d() } else { 0.0 };
-        let material = scene.material_at(si, u_mix);
+        let mut resolved = None;
+        let material = scene.material_at(si, u_mix, &mut resolved);
         let wi = si.shading.to_local(si.wi);
         // Direct light: light sampling, MIS-weighted (the path tracer's first bounce).
         if scene.emitter_count() > 0 {

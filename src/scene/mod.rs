@@ -222,23 +222,29 @@ impl Scene {
     }
 
     /// The material at a hit, with any textures looked up: a plain constant
-    /// material by value. Without textured materials in the scene this is
-    /// one copy and no uv work. Where the shape's material is a mix, the
-    /// uniform number `u_mix` chooses one of its parts
-    /// ([`crate::bsdf::mix`]); scenes without mixes ignore it.
+    /// material by reference, a textured one resolved into `resolved` (the
+    /// caller's slot, so no material is copied where none is textured).
+    /// Without textured materials in the scene this is no uv work. Where the
+    /// shape's material is a mix, the uniform number `u_mix` chooses one of
+    /// its parts ([`crate::bsdf::mix`]); scenes without mixes ignore it.
     #[inline]
-    pub fn material_at(&self, si: &SurfaceInteraction, u_mix: f32) -> Material {
+    pub fn material_at<'a>(
+        &'a self,
+        si: &SurfaceInteraction,
+        u_mix: f32,
+        resolved: &'a mut Option<Material>,
+    ) -> &'a Material {
         let mut index = self.shapes[si.shape as usize].material as usize;
         if self.has_material_mixes() {
             index = self.choose_material(index, si, u_mix);
         }
         let base = &self.materials[index];
         if self.material_textures.is_empty() {
-            return *base;
+            return base;
         }
         match &self.material_textures[index] {
-            None => *base,
-            Some(textures) => textures.resolve(base, self.uv(si), &self.textures),
+            None => base,
+            Some(textures) => resolved.insert(textures.resolve(base, self.uv(si), &self.textures)),
         }
     }
 

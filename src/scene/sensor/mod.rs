@@ -116,8 +116,19 @@ impl Sensor {
     /// drawing from `sampler` what the sensor needs beyond the film position
     /// (the thin lens: one 2D sample for the aperture, as Mitsuba's
     /// `needs_aperture_sample`; the others: nothing).
-    #[inline]
+    ///
+    /// The pinhole is inline in the render loop; the other sensors are one
+    /// out-of-line call away.
+    #[inline(always)]
     pub fn sample_ray<S: Sampler + ?Sized>(&self, film: Vec2, sampler: &mut S) -> Ray {
+        match self {
+            Sensor::Perspective(c) => c.generate_ray(film),
+            _ => self.sample_ray_other(film, sampler),
+        }
+    }
+
+    #[inline(never)]
+    fn sample_ray_other<S: Sampler + ?Sized>(&self, film: Vec2, sampler: &mut S) -> Ray {
         match self {
             Sensor::Perspective(c) => c.generate_ray(film),
             Sensor::ThinLens(c) => c.generate_ray(film, sampler.next_2d()),
