@@ -81,10 +81,11 @@ def _resolve(value, defines):
     return re.sub(r"\$(\w+)", lambda m: defines.get(m[1], m[0]), value)
 
 
-def missing_assets(scene, defines, root=None, seen=None):
+def missing_assets(scene, defines, root=None, seen=None, folders=None):
     """The files the scene names (`filename` values, following `<include>`)
     that do not exist, relative to the scene's folder as Mitsuba resolves
-    them (or, in an included file, to its own folder)."""
+    them, to the folders its `<path value=...>` elements add, or, in an
+    included file, to its own folder."""
     root = root or scene
     seen = seen if seen is not None else set()
     if scene in seen:
@@ -92,7 +93,9 @@ def missing_assets(scene, defines, root=None, seen=None):
     seen.add(scene)
     text = re.sub(r"<!--.*?-->", "", scene.read_text(errors="replace"), flags=re.S)
     defines = {**declared_defaults(scene), **defines}
-    bases = [root.parent] + ([scene.parent] if scene.parent != root.parent else [])
+    folders = (folders or []) + [scene.parent / _resolve(v, defines)
+                                 for v in re.findall(r'<path\b[^>]*\bvalue="([^"]*)"', text)]
+    bases = [root.parent] + ([scene.parent] if scene.parent != root.parent else []) + folders
     missing = []
     for tag in re.findall(r"<(?:string|include)\b[^>]*>", text):
         if tag.startswith("<string") and 'name="filename"' not in tag:
@@ -105,7 +108,7 @@ def missing_assets(scene, defines, root=None, seen=None):
         if found is None:
             missing.append(value)
         elif tag.startswith("<include"):
-            missing += missing_assets(found.resolve(), defines, root, seen)
+            missing += missing_assets(found.resolve(), defines, root, seen, folders)
     return missing
 
 

@@ -78,3 +78,16 @@ def test_shrink_film_of_an_included_file_through_its_variables(tmp_path):
         '<scene version="2.0.0"><sensor type="perspective"><film type="hdrfilm">'
         '<integer name="width" value="512"/></film></sensor></scene>')
     assert shrink_film(scene, {}, 96) == ({}, scene)
+
+
+def test_missing_assets_searches_the_path_folders(tmp_path):
+    # Mitsuba's gallery and test scenes name their meshes relative to a
+    # <path value="../../common"/> folder.
+    (tmp_path / "common" / "meshes").mkdir(parents=True)
+    (tmp_path / "common" / "meshes" / "sphere.obj").write_text("")
+    (tmp_path / "docs" / "scenes").mkdir(parents=True)
+    scene = tmp_path / "docs" / "scenes" / "s.xml"
+    scene.write_text('<scene version="3.0.0"><path value="../../common"/>'
+                     '<shape type="obj"><string name="filename" value="meshes/sphere.obj"/></shape>'
+                     '<shape type="obj"><string name="filename" value="meshes/cube.obj"/></shape></scene>')
+    assert missing_assets(scene, {}) == ["meshes/cube.obj"]
