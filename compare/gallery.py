@@ -191,6 +191,8 @@ def blocker_of(message):
     """The feature an error message names, for counting."""
     patterns = [
         (r'<(\w+) type="([^"]+)">: unsupported \w+ type', lambda m: f'{m[1]} type="{m[2]}"'),
+        (r'<(integrator|sampler) type="([^"]+)">: unsupported (?:integrator|sampler)', lambda m: f'{m[1]} type="{m[2]}"'),
+        (r'<spectrum name="[^"]*" type="([^"]+)">: unsupported spectrum plugin', lambda m: f'spectrum type="{m[1]}"'),
         (r'unsupported object <(\w+) type="([^"]+)">', lambda m: f'<{m[1]} type="{m[2]}"> (top level)'),
         (r'<(\w+) type="([^"]+)">: unknown parameter \'([^\']+)\'', lambda m: f'{m[2]}: parameter {m[3]}'),
         (r"only uniform spectra", lambda m: "spectra (wavelength:value)"),

@@ -2,7 +2,7 @@
 needed): python3 -m pytest compare/test_gallery.py"""
 from pathlib import Path
 
-from compare.gallery import missing_assets, shrink_film
+from compare.gallery import blocker_of, missing_assets, shrink_film
 
 SCENE = """<scene version="3.0.0">
     <default name="resy" value="720"/>
@@ -91,3 +91,13 @@ def test_missing_assets_searches_the_path_folders(tmp_path):
                      '<shape type="obj"><string name="filename" value="meshes/sphere.obj"/></shape>'
                      '<shape type="obj"><string name="filename" value="meshes/cube.obj"/></shape></scene>')
     assert missing_assets(scene, {}) == ["meshes/cube.obj"]
+
+
+def test_blockers_name_the_plugin():
+    assert blocker_of("error: a.xml:3:4: <integrator type=\"stokes\">: unsupported integrator; supported: path") \
+        == 'integrator type="stokes"'
+    assert blocker_of("error: a.xml:3:4: <sampler type=\"halton\">: unsupported sampler; supported: independent") \
+        == 'sampler type="halton"'
+    assert blocker_of("error: a.xml:1:2: <spectrum name=\"radiance\" type=\"d65\">: unsupported spectrum plugin 'd65'") \
+        == 'spectrum type="d65"'
+    assert blocker_of("error: a.xml:1:2: <bsdf type=\"hair\">: unsupported BSDF type; supported: diffuse") == 'bsdf type="hair"'
