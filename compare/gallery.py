@@ -7,8 +7,9 @@ what stops the rest.
                                [--out compare/results/gallery.md]
 
 Default input: ../shared/mitsuba-gallery/docs/scenes (Mitsuba's
-documentation scenes). A directory means its *.xml files (not its include/
-or fragments/ folders). Each file is rendered unchanged, with `-D spp=N`
+documentation scenes); `@LIST` reads the inputs from a file, one a line.
+A directory means its *.xml files (not its include/ or fragments/
+folders). Each file is rendered unchanged, with `-D spp=N`
 when the file declares `<default name="spp">` or needs it (an undefined
 `$spp`); both renderers get the same definitions.
 
@@ -19,8 +20,12 @@ the file written beside it (so that relative paths still resolve) and
 removed afterwards. Both renderers render the same shrunk film.
 
 A file whose meshes, textures or includes are missing (a `filename` that
-resolves to no file, relative to the scene's folder) is not rendered: it is
-listed under "Assets missing" and counted neither as tried nor as blocked.
+resolves to no file, relative to the scene's folder or a `<path>` folder)
+is not rendered: it is listed under "Assets missing" and counted neither as
+tried nor as blocked. With --mitsuba, a file that Mitsuba 3.9.1 does not
+load either (a plugin it lacks, a property it does not use, an element of
+Mitsuba 0.6) is no Mitsuba 3 scene: it is listed under "Not Mitsuba 3
+scenes", also uncounted, with Mitsuba's error.
 
 Agreement (--mitsuba): both renderers render K = --batches independent
 images of --spp samples (penumbra: seeds 0..K-1; Mitsuba: seeds
@@ -316,8 +321,9 @@ def survey_scene(scene, name, defines, args, tmp):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("inputs", nargs="*", default=[str(GALLERY)])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], fromfile_prefix_chars="@")
+    ap.add_argument("inputs", nargs="*", default=[str(GALLERY)],
+                    help="scene files or folders (@LIST reads them from a file, one a line)")
     ap.add_argument("--mitsuba", action="store_true", help="also render with Mitsuba and test agreement")
     ap.add_argument("--spp", type=int, default=16, help="samples per pixel of each batch")
     ap.add_argument("--batches", type=int, default=16)
