@@ -13,7 +13,7 @@ mod packet;
 mod wide;
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
 
-use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
+use crate::geometry::{Cylinder, Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
 use crate::math::{gamma, Ray};
 
 /// Runs `$body` with `$stack` bound to a traversal stack of at least
@@ -66,6 +66,7 @@ pub struct Hit {
 enum Analytic {
     Sphere(Sphere),
     Disk(Disk),
+    Cylinder(Cylinder),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -79,6 +80,7 @@ impl Boundable for AnalyticPrimitive {
         let (lo, hi) = match &self.geometry {
             Analytic::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
             Analytic::Disk(d) => d.bounds(),
+            Analytic::Cylinder(c) => c.bounds(),
         };
         // Pad by a few ulps so flat or rounded boxes still contain the surface.
         let pad = (hi - lo).abs().max(lo.abs().max(hi.abs())) * 1e-6;
@@ -92,6 +94,7 @@ impl AnalyticPrimitive {
         match &self.geometry {
             Analytic::Sphere(s) => s.intersect(ray),
             Analytic::Disk(d) => d.intersect(ray),
+            Analytic::Cylinder(c) => c.intersect(ray),
         }
     }
 }
@@ -154,6 +157,9 @@ impl Accel {
                 }
                 ShapeGeometry::Disk(d) => {
                     analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Disk(*d) })
+                }
+                ShapeGeometry::Cylinder(c) => {
+                    analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Cylinder(*c) })
                 }
             }
         }

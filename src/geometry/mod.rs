@@ -1,6 +1,7 @@
 //! Shapes and their intersection, surface points and area sampling.
 
 pub mod builtin_mesh;
+mod cylinder;
 mod disk;
 mod interaction;
 mod mesh;
@@ -8,6 +9,7 @@ mod sphere;
 mod spherical_rectangle;
 mod triangle;
 
+pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
 pub use mesh::TriangleMesh;
@@ -26,6 +28,8 @@ pub enum ShapeGeometry {
     Sphere(Sphere),
     /// Analytic disk.
     Disk(Disk),
+    /// Analytic open cylinder.
+    Cylinder(Cylinder),
 }
 
 /// A shape of the scene: geometry, material, and the area emitter on it.
@@ -46,6 +50,7 @@ impl Shape {
             ShapeGeometry::Mesh(m) => m.area(),
             ShapeGeometry::Sphere(s) => s.area(),
             ShapeGeometry::Disk(d) => d.area,
+            ShapeGeometry::Cylinder(c) => c.area(),
         }
     }
 
@@ -57,6 +62,7 @@ impl Shape {
             ShapeGeometry::Mesh(m) => m.sample_direction(reference, u),
             ShapeGeometry::Sphere(s) => s.sample_direction(reference, u),
             ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
+            ShapeGeometry::Cylinder(c) => c.sample_direction(reference, u),
         }
     }
 
@@ -68,6 +74,7 @@ impl Shape {
             ShapeGeometry::Mesh(m) => m.pdf_direction(reference, point),
             ShapeGeometry::Sphere(s) => s.pdf_direction(reference, point),
             ShapeGeometry::Disk(d) => d.pdf_direction(point),
+            ShapeGeometry::Cylinder(c) => c.pdf_direction(point),
         }
     }
 }

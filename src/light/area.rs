@@ -69,6 +69,10 @@ impl AreaLight {
                 let (lo, hi) = d.bounds();
                 ((lo + hi) * 0.5, d.normal * area)
             }
+            ShapeGeometry::Cylinder(c) => {
+                let (p0, p1) = c.end_points();
+                ((p0 + p1) * 0.5, Vec3::ZERO)
+            }
         };
         let radiance = self.radiance;
         if net_normal.length() > 0.99 * area {

@@ -134,6 +134,20 @@ impl Scene {
                     barycentric: Vec2::ZERO,
                 }
             }
+            ShapeGeometry::Cylinder(cylinder) => {
+                let (p, p_error, n) = cylinder.surface_point(ray, hit.t);
+                SurfaceInteraction {
+                    t: hit.t,
+                    p,
+                    p_error,
+                    n,
+                    shading: Frame::from_normal(n),
+                    wi,
+                    shape: hit.shape,
+                    triangle: 0,
+                    barycentric: Vec2::ZERO,
+                }
+            }
         }
     }
 
@@ -256,7 +270,8 @@ impl Scene {
 
     /// Mitsuba's texture coordinates of a hit: interpolated vertex uvs of a
     /// mesh (the barycentrics (b1, b2) when it has none), the sphere's
-    /// (φ/2π, θ/π) and the disk's (r, φ/2π) in their object frames.
+    /// (φ/2π, θ/π), the disk's (r, φ/2π) and the cylinder's (φ/2π, z) in
+    /// their object frames.
     #[inline]
     pub fn uv(&self, si: &SurfaceInteraction) -> Vec2 {
         match &self.shapes[si.shape as usize].geometry {
@@ -270,6 +285,7 @@ impl Scene {
             },
             ShapeGeometry::Sphere(sphere) => sphere.uv(si.p),
             ShapeGeometry::Disk(disk) => disk.uv(si.p),
+            ShapeGeometry::Cylinder(cylinder) => cylinder.uv(si.p),
         }
     }
 }
