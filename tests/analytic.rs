@@ -263,3 +263,70 @@ fn floor_beside_a_rectangular_light_matches_the_polygon_formula() {
     assert!((floor_sum - floor_expected).abs() < 5.0 * se, "{floor_sum} vs {floor_expected} (se {se})");
     assert!(worst < 5.0, "worst block |z| = {worst}");
 }
+
+/// A closed can seen from inside: an open `cylinder` (radius 1, length 2)
+/// closed by two `disk`s, all facing inward, diffuse ρ and emitting 1,
+/// scaled by `scale` and moved by `offset` (camera included).
+fn closed_can(rho: f64, depth: i32, spp: u32, scale: f64, offset: f64) -> Film {
+    let place = format!(r#"<scale value="{scale}"/><translate x="{offset}" y="{}" z="{}"/>"#, -offset, 0.5 * offset);
+    let at = |x: f64, y: f64, z: f64| {
+        format!("{}, {}, {}", x * scale + offset, y * scale - offset, z * scale + 0.5 * offset)
+    };
+    let lookat = format!(r#"origin="{}" target="{}" up="0, 0, 1""#, at(0.1, -0.2, 1.0), at(1.0, 0.3, 1.4));
+    let surface = format!(
+        r#"<bsdf type="diffuse"><rgb name="reflectance" value="{rho}"/></bsdf>
+           <emitter type="area"><rgb name="radiance" value="1"/></emitter>"#
+    );
+    let xml = format!(
+        r#"<scene version="3.0.0">
+        <integrator type="path"><integer name="max_depth" value="{depth}"/></integrator>
+        {sensor}
+        <shape type="cylinder"><point name="p1" x="0" y="0" z="2"/><boolean name="flip_normals" value="true"/>
+            <transform name="to_world">{place}</transform>{surface}</shape>
+        <shape type="disk"><transform name="to_world">{place}</transform>{surface}</shape>
+        <shape type="disk"><boolean name="flip_normals" value="true"/>
+            <transform name="to_world"><translate z="2"/>{place}</transform>{surface}</shape>
+        </scene>"#,
+        sensor = common::sensor_xml("100", &lookat, &spp.to_string(), 24, 24).replacen(
+            "<float",
+            &format!(
+                r#"<float name="near_clip" value="{}"/><float name="far_clip" value="{}"/><float"#,
+                1e-3 * scale,
+                1e2 * scale
+            ),
+            1
+        )
+    );
+    let loaded =
+        penumbra::loader::load_str(&xml, std::path::Path::new("can.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    penumbra::render::render(&loaded.scene, &loaded.integrator, 1, spp).0
+}
+
+/// The closed can (issue 19) at scales 1e−4 … 1e4 and 1e4 from the origin:
+/// with max_depth 1 every pixel is exactly the emitted 1, with no variance
+/// (a ray that leaks through the seams between the cylinder and its caps
+/// reads 0); with max_depth 3 the image mean is 1 + ρ + ρ² within 5
+/// standard errors (false-failure rate 6e-7 per case under the CLT), and 5
+/// standard errors are below 1% of it.
+#[test]
+fn closed_cylinder_can_is_exact_and_does_not_leak() {
+    for (scale, offset) in [(1.0, 0.0), (1e-4, 0.0), (1e4, 0.0), (1.0, 1e4)] {
+        let film = closed_can(0.5, 1, 16, scale, offset);
+        for (i, p) in film.pixels.iter().enumerate() {
+            let (mean, var) = (p.mean(), p.sample_variance());
+            assert!(mean.iter().all(|m| (m - 1.0).abs() < 1e-6), "scale {scale} offset {offset} pixel {i}: {mean:?}");
+            assert!(var.max_element() < 1e-10, "scale {scale} offset {offset} pixel {i}: variance {var}");
+        }
+        let rho = 0.5;
+        let film = closed_can(rho, 3, 64, scale, offset);
+        let n = (film.pixels.len() * 3) as f64;
+        let mean: f64 = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
+        let var: f64 =
+            film.pixels.iter().map(|p| p.sample_variance().element_sum() as f64 / p.count as f64).sum::<f64>();
+        let se = var.sqrt() / n;
+        let expected = 1.0 + rho + rho * rho;
+        eprintln!("closed can scale {scale} offset {offset}: mean {mean:.5} (expected {expected}), se {se:.2e}");
+        assert!((mean - expected).abs() < 5.0 * se, "scale {scale} offset {offset}: mean {mean}, se {se}");
+        assert!(5.0 * se < 0.01 * expected);
+    }
+}

@@ -99,7 +99,7 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
 /// over 50 seeds).
 fn block_size(reference: &str) -> u32 {
     match reference {
-        "thinlens" | "orthographic" => 8,
+        "thinlens" | "orthographic" | "cylinder" => 8,
         _ => BLOCK,
     }
 }
@@ -111,7 +111,7 @@ fn test_spp(reference: &str) -> u32 {
         // have heavier tails at 64 spp (coverage of an edge is binomial).
         "textured-plane" => 256,
         // 96×72: few blocks, so more samples per block.
-        "thinlens" | "orthographic" => 256,
+        "thinlens" | "orthographic" | "cylinder" => 256,
         _ => 64,
     }
 }
@@ -333,6 +333,15 @@ fn orthographic_matches_mitsuba() {
 fn plastic_spheres_match_mitsuba() {
     let c = check(&project_scene("plastic-spheres.xml"), "plastic-spheres", 64, 1, 1.0);
     assert_matches("plastic-spheres", &c);
+}
+
+/// Mitsuba's `cylinder` (issue 19): scenes/cylinder.xml, an open two-sided
+/// checkerboard cylinder (uv, inside and outside) under a rectangle light and
+/// an emitting cylinder (area sampling of a curved emitter).
+#[test]
+fn cylinder_matches_mitsuba() {
+    let c = check(&project_scene("cylinder.xml"), "cylinder", test_spp("cylinder"), 1, 1.0);
+    assert_matches("cylinder", &c);
 }
 
 /// The checks have teeth: the Cornell box with its light 2% too bright fails.

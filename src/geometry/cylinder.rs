@@ -149,7 +149,7 @@ impl Cylinder {
 
     /// The ray's origin and direction in the local frame.
     #[inline]
-    fn to_local(&self, ray: &Ray) -> (DVec3, DVec3) {
+    fn local_ray(&self, ray: &Ray) -> (DVec3, DVec3) {
         let to_local = self.axes.transpose();
         (to_local * (ray.o.as_dvec3() - self.origin), to_local * ray.d.as_dvec3())
     }
@@ -181,7 +181,7 @@ impl Cylinder {
     /// The first root in (tmin, tmax) on the finite surface, in f64.
     #[inline]
     fn hit(&self, ray: &Ray) -> Option<f64> {
-        let (o, d) = self.to_local(ray);
+        let (o, d) = self.local_ray(ray);
         let (t0, t1) = self.roots(o, d)?;
         let (tmin, tmax) = (ray.tmin as f64, ray.tmax as f64);
         // Accept t only beyond its own rounding error (relative to the
@@ -204,7 +204,7 @@ impl Cylinder {
     /// surface: (p, error bound, geometric normal).
     #[inline]
     pub fn surface_point(&self, ray: &Ray, t: f32) -> (Vec3, Vec3, Vec3) {
-        let (o, d) = self.to_local(ray);
+        let (o, d) = self.local_ray(ray);
         let t = match self.roots(o, d) {
             Some((t0, t1)) if (t0 - t as f64).abs() <= (t1 - t as f64).abs() => t0,
             Some((_, t1)) => t1,
@@ -348,7 +348,7 @@ mod tests {
                 (e, g) => {
                     // A disagreement only where the ray meets a rim or grazes.
                     let t = e.copied().or(g).unwrap();
-                    let (o, d) = cyl.to_local(&ray);
+                    let (o, d) = cyl.local_ray(&ray);
                     let p = o + d * t;
                     let rim = p.z.abs().min((p.z - cyl.length).abs());
                     assert!(rim < 1e-6, "{e:?} vs {g:?} for {ray:?}");
@@ -501,23 +501,63 @@ mod tests {
     #[test]
     fn uv_and_normal_match_mitsuba() {
         #[rustfmt::skip]
-        let mitsuba: [([f32; 3], [f32; 3], [f32; 3], [f32; 2], [f32; 3]); 6] = [
-            ([5.0, 5.0, 5.0], [-1.0, -1.0, -0.7], [2.6499250, 2.6499248, 3.3549478], [0.8824855, 0.6146467], [0.6894492, 0.1287327, 0.7128028]),
-            ([-3.0, 2.0, 3.0], [1.0, 0.1, 0.05], [0.5896005, 2.3589604, 3.1794801], [0.5477451, 0.0587364], [-0.8446219, 0.5353019, 0.0081026]),
-            ([1.0, -3.0, 3.0], [0.1, 1.0, 0.0], [1.6519122, 3.5191205, 2.9999998], [0.6662063, 0.8162163], [-0.4162809, 0.7086406, 0.5696830]),
-            ([2.0, 2.0, 0.0], [0.0, 0.05, 1.0], [2.0000000, 2.0806925, 1.6138492], [0.2511713, 0.7659539], [-0.0460583, -0.5994762, -0.7990663]),
-            ([1.9, 2.4, 2.9], [0.3, -0.8, 0.2], [2.3468368, 1.2084358, 3.1978912], [0.0458915, 0.0338685], [0.8480885, -0.5298522, 0.0015889]),
-            ([0.0, 6.0, 3.0], [0.3, -1.0, 0.0], [0.9372744, 2.8757520, 3.0000000], [0.5776391, 0.3960202], [-0.7732680, 0.6126807, 0.1633364]),
+        // (origin, direction, hit point, uv, normal).
+        type MitsubaHit = ([f64; 3], [f64; 3], [f64; 3], [f64; 2], [f64; 3]);
+        let mitsuba: [MitsubaHit; 6] = [
+            (
+                [5.0, 5.0, 5.0],
+                [-1.0, -1.0, -0.7],
+                [2.6499250, 2.6499248, 3.3549478],
+                [0.8824855, 0.6146467],
+                [0.6894492, 0.1287327, 0.7128028],
+            ),
+            (
+                [-3.0, 2.0, 3.0],
+                [1.0, 0.1, 0.05],
+                [0.5896005, 2.3589604, 3.1794801],
+                [0.5477451, 0.0587364],
+                [-0.8446219, 0.5353019, 0.0081026],
+            ),
+            (
+                [1.0, -3.0, 3.0],
+                [0.1, 1.0, 0.0],
+                [1.6519122, 3.5191205, 2.9999998],
+                [0.6662063, 0.8162163],
+                [-0.4162809, 0.7086406, 0.5696830],
+            ),
+            (
+                [2.0, 2.0, 0.0],
+                [0.0, 0.05, 1.0],
+                [2.0000000, 2.0806925, 1.6138492],
+                [0.2511713, 0.7659539],
+                [-0.0460583, -0.5994762, -0.7990663],
+            ),
+            (
+                [1.9, 2.4, 2.9],
+                [0.3, -0.8, 0.2],
+                [2.3468368, 1.2084358, 3.1978912],
+                [0.0458915, 0.0338685],
+                [0.8480885, -0.5298522, 0.0015889],
+            ),
+            (
+                [0.0, 6.0, 3.0],
+                [0.3, -1.0, 0.0],
+                [0.9372744, 2.8757520, 3.0000000],
+                [0.5776391, 0.3960202],
+                [-0.7732680, 0.6126807, 0.1633364],
+            ),
         ];
         let (cyl, _, _) = tilted();
         for (o, d, p_mi, uv_mi, n_mi) in mitsuba {
-            let ray = unit_ray(Vec3::from(o), Vec3::from(d));
+            let (p_mi, uv_mi, n_mi) =
+                (DVec3::from(p_mi).as_vec3(), glam::DVec2::from(uv_mi).as_vec2(), DVec3::from(n_mi).as_vec3());
+            let ray = unit_ray(DVec3::from(o).as_vec3(), DVec3::from(d).as_vec3());
             let t = cyl.intersect(&ray).unwrap();
             let (p, _, n) = cyl.surface_point(&ray, t);
             let uv = cyl.uv(p);
-            assert!((p - Vec3::from(p_mi)).length() < 2e-6, "p {p} vs {p_mi:?}");
-            assert!((uv - Vec2::from(uv_mi)).abs().max_element() < 2e-6, "uv {uv} vs {uv_mi:?}");
-            assert!((n - Vec3::from(n_mi)).length() < 2e-6, "n {n} vs {n_mi:?}");
+            assert!((p - p_mi).length() < 2e-6, "p {p} vs {p_mi}");
+            assert!((uv - uv_mi).abs().max_element() < 2e-6, "uv {uv} vs {uv_mi}");
+            assert!((n - n_mi).length() < 2e-6, "n {n} vs {n_mi}");
         }
     }
 
