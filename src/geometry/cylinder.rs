@@ -31,7 +31,7 @@
 //! distance, b² − a c = a (R² − |o⊥ + d⊥ b/a|²) (Haines et al., Ray Tracing
 //! Gems ch. 7: no cancellation for distant or tiny cylinders), and the roots
 //! from q = b + sign(b)·√(b² − a c) as c/q and q/a (no cancellation between
-//! b and the root). Both roots are tried in increasing order, since the ends
+//! b and the root: [`stable_quadratic_roots`], shared with the sphere). Both roots are tried in increasing order, since the ends
 //! are open: the hit is the first one in (tmin, tmax) whose ζ = o_z + t d_z
 //! lies in [0, L]. A ray parallel to the axis (a = 0) meets nothing (its
 //! tangent case has measure zero).
@@ -58,7 +58,7 @@
 use glam::{DMat3, DMat4, DVec3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
-use crate::math::{gamma, orthonormal_basis, Ray, INV_TWO_PI, PI};
+use crate::math::{gamma, orthonormal_basis, stable_quadratic_roots, Ray, INV_TWO_PI, PI};
 use crate::properties::Props;
 
 use super::sphere::PositionSample;
@@ -169,13 +169,7 @@ impl Cylinder {
         if disc < 0.0 {
             return None;
         }
-        let c = o.x * o.x + o.y * o.y - r * r;
-        let q = b + b.signum() * (a * disc).sqrt();
-        if q == 0.0 {
-            return Some((0.0, 0.0));
-        }
-        let (x, y) = (c / q, q / a);
-        Some(if x < y { (x, y) } else { (y, x) })
+        Some(stable_quadratic_roots(a, b, o.x * o.x + o.y * o.y - r * r, disc))
     }
 
     /// The first root in (tmin, tmax) on the finite surface, in f64.

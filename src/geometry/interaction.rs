@@ -34,6 +34,15 @@ pub struct SurfaceInteraction {
 }
 
 impl SurfaceInteraction {
+    /// A hit at ray parameter `t` on the analytic shape `shape` at the
+    /// surface point (p, its error bound, geometric normal n): shading frame
+    /// about n, no triangle.
+    #[inline]
+    pub fn analytic(t: f32, (p, p_error, n): (Vec3, Vec3, Vec3), wi: Vec3, shape: u32) -> Self {
+        let shading = Frame::from_normal(n);
+        Self { t, p, p_error, n, shading, wi, shape, triangle: 0, barycentric: Vec2::ZERO }
+    }
+
     /// A ray leaving the surface in direction `d`, starting outside the
     /// point's error box.
     #[inline]

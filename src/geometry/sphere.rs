@@ -11,7 +11,7 @@
 use glam::{DMat3, DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
-use crate::math::{gamma, Frame, Ray, INV_TWO_PI, PI};
+use crate::math::{gamma, stable_quadratic_roots, Frame, Ray, INV_TWO_PI, PI};
 use crate::properties::Props;
 use crate::sampling::warp;
 
@@ -111,13 +111,7 @@ impl Sphere {
         if disc < 0.0 {
             return None;
         }
-        let c_term = f.length_squared() - r * r;
-        let q = b + b.signum() * (a * disc).sqrt();
-        if q == 0.0 {
-            return Some((0.0, 0.0));
-        }
-        let (x, y) = (c_term / q, q / a);
-        Some(if x < y { (x, y) } else { (y, x) })
+        Some(stable_quadratic_roots(a, b, f.length_squared() - r * r, disc))
     }
 
     /// Nearest t in (tmin, tmax) where the ray meets the sphere.

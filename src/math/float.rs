@@ -42,6 +42,25 @@ pub fn next_float_down(v: f32) -> f32 {
     f32::from_bits(bits)
 }
 
+/// The roots t0 ≤ t1 of a·t² − 2b·t + c = 0 (a > 0) from its discriminant
+/// given as b² − a·c = a·disc with disc ≥ 0, which the caller computes
+/// without cancellation (e.g. from a ray's distance to a center or an axis):
+/// q = b + sign(b)·√(a·disc), roots c/q and q/a, neither of which subtracts
+/// nearly equal numbers (Numerical Recipes §5.6). (0, 0) when q = 0.
+#[inline]
+pub fn stable_quadratic_roots(a: f64, b: f64, c: f64, disc: f64) -> (f64, f64) {
+    let q = b + b.signum() * (a * disc).sqrt();
+    if q == 0.0 {
+        return (0.0, 0.0);
+    }
+    let (x, y) = (c / q, q / a);
+    if x < y {
+        (x, y)
+    } else {
+        (y, x)
+    }
+}
+
 /// a·b − c·d with a single rounding: the f32 products are exact in f64, so
 /// only the final subtraction and conversion round (as accurate as Kahan's
 /// FMA algorithm, and fast on CPUs without FMA, where `mul_add` is a libm call).
@@ -124,6 +143,17 @@ mod tests {
         assert!(tiny.x > 1e6);
         let zero = offset_ray_origin(Vec3::ZERO, Vec3::splat(0.0), Vec3::Z, Vec3::Z);
         assert_eq!(zero, Vec3::ZERO, "no error, no offset");
+    }
+
+    #[test]
+    fn quadratic_roots_keep_both_digits() {
+        // t² − 2e8·t + 1 = 0: roots 1e8 ± √(1e16 − 1); the naive small root
+        // (b − √(b² − ac))/a cancels to 0 or 1.49e-8, the true one is 5e-9.
+        let (small, large) = stable_quadratic_roots(1.0, 1e8, 1.0, 1e16 - 1.0);
+        assert!((small - 5e-9).abs() <= 1e-24 && (large - 2e8).abs() <= 1e-7, "{small} {large}");
+        // Sign of b negative: both roots negative, still ordered.
+        assert_eq!(stable_quadratic_roots(1.0, -3.0, 8.0, 1.0), (-4.0, -2.0));
+        assert_eq!(stable_quadratic_roots(2.0, 0.0, 0.0, 0.0), (0.0, 0.0));
     }
 
     #[test]

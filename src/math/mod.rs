@@ -7,7 +7,10 @@ mod ray;
 pub mod special;
 pub mod transform;
 
-pub use float::{difference_of_products, gamma, next_float_down, next_float_up, offset_ray_origin, round_to_f16};
+pub use float::{
+    difference_of_products, gamma, next_float_down, next_float_up, offset_ray_origin, round_to_f16,
+    stable_quadratic_roots,
+};
 pub use frame::{orthonormal_basis, BasisScalar, Frame};
 pub use ray::Ray;
 

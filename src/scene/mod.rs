@@ -136,17 +136,7 @@ impl Scene {
             }
             ShapeGeometry::Cylinder(cylinder) => {
                 let (p, p_error, n) = cylinder.surface_point(ray, hit.t);
-                SurfaceInteraction {
-                    t: hit.t,
-                    p,
-                    p_error,
-                    n,
-                    shading: Frame::from_normal(n),
-                    wi,
-                    shape: hit.shape,
-                    triangle: 0,
-                    barycentric: Vec2::ZERO,
-                }
+                SurfaceInteraction::analytic(hit.t, (p, p_error, n), wi, hit.shape)
             }
         }
     }
