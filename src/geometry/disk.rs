@@ -117,7 +117,7 @@ impl Disk {
     pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
         let (p, p_error, n) = self.world_point(warp::sample_concentric_disk(u));
         let pdf = area_to_solid_angle(1.0 / self.area, &EmitterPoint::between(reference, p, n));
-        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf })
+        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
     }
 
     /// Density per steradian of choosing `point`.

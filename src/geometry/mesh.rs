@@ -291,7 +291,7 @@ impl TriangleMesh {
         if let Some(sample) = self.rectangle.as_ref().and_then(|r| r.sample(reference, u)) {
             let pdf = (1.0 / sample.solid_angle) as f32;
             let n = self.face_normal(0);
-            return Some(PositionSample { p: sample.p, p_error: sample.p_error, n, pdf_solid_angle: pdf });
+            return Some(PositionSample { p: sample.p, p_error: sample.p_error, n, pdf_solid_angle: pdf, triangle: 0 });
         }
         let dist = self.area_distribution.as_ref()?;
         let (i, _, ux) = dist.sample(u.x);
@@ -302,7 +302,60 @@ impl TriangleMesh {
         let n = self.face_normal(i);
         let pdf = area_to_solid_angle(1.0 / self.total_area, &EmitterPoint::between(reference, p, n));
         let p_error = barycentric_point_error(b0, b.x, b.y, p0, p1, p2);
-        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf })
+        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample {
+            p,
+            p_error,
+            n,
+            pdf_solid_angle: pdf,
+            triangle: i as u32,
+        })
+    }
+
+    /// Mitsuba's texture coordinates at barycentrics b = (b1, b2) of
+    /// triangle `i`: the interpolated vertex uvs, or b itself when the mesh
+    /// has none.
+    #[inline]
+    pub fn uv(&self, i: usize, b: Vec2) -> Vec2 {
+        match &self.uvs {
+            Some(uvs) => {
+                let [i0, i1, i2] = self.triangles[i].map(|v| v as usize);
+                uvs[i0] * (1.0 - b.x - b.y) + uvs[i1] * b.x + uvs[i2] * b.y
+            }
+            None => b,
+        }
+    }
+
+    /// The triangle holding the surface point `p` and its barycentrics
+    /// (b1, b2) there: triangle `hint` when `p` lies in it, else (a
+    /// rectangle's solid-angle sample, which may lie on either triangle) the
+    /// triangle in whose plane `p` is least outside.
+    pub fn locate(&self, p: Vec3, hint: usize) -> (usize, Vec2) {
+        let inside = |b: Vec2| b.x.min(b.y).min(1.0 - b.x - b.y);
+        let b = self.barycentric(hint, p);
+        if inside(b) >= -1e-4 {
+            return (hint, b);
+        }
+        (0..self.triangles.len()).map(|i| (i, self.barycentric(i, p))).fold((hint, b), |best, c| {
+            if inside(c.1) > inside(best.1) {
+                c
+            } else {
+                best
+            }
+        })
+    }
+
+    /// Barycentrics (b1, b2) of `p` projected onto the plane of triangle `i`
+    /// (p ≈ p0 + b1·(p1 − p0) + b2·(p2 − p0)), by least squares in f64.
+    fn barycentric(&self, i: usize, p: Vec3) -> Vec2 {
+        let [p0, p1, p2] = self.vertices(i).map(|v| v.as_dvec3());
+        let (e1, e2, d) = (p1 - p0, p2 - p0, p.as_dvec3() - p0);
+        let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let (r1, r2) = (d.dot(e1), d.dot(e2));
+        let det = a * c - b * b;
+        if !(det > 0.0) {
+            return Vec2::ZERO;
+        }
+        Vec2::new(((c * r1 - b * r2) / det) as f32, ((a * r2 - b * r1) / det) as f32)
     }
 
     /// Density per steradian of [`Self::sample_direction`] from `reference`

@@ -60,6 +60,31 @@ impl Shape {
         }
     }
 
+    /// Mitsuba's texture coordinates of the surface point `p`, on triangle
+    /// `triangle` at barycentrics `b` = (b1, b2) for a mesh (interpolated
+    /// vertex uvs, or b itself without them), the sphere's (φ/2π, θ/π) and
+    /// the disk's (r, φ/2π) in their object frames.
+    #[inline]
+    pub fn uv(&self, p: Vec3, triangle: u32, b: Vec2) -> Vec2 {
+        match &self.geometry {
+            ShapeGeometry::Mesh(m) => m.uv(triangle as usize, b),
+            ShapeGeometry::Sphere(s) => s.uv(p),
+            ShapeGeometry::Disk(d) => d.uv(p),
+        }
+    }
+
+    /// [`Self::uv`] of a point that [`Self::sample_direction`] chose (a
+    /// mesh's triangle and barycentrics found from the point).
+    pub fn uv_of_sample(&self, sample: &PositionSample) -> Vec2 {
+        match &self.geometry {
+            ShapeGeometry::Mesh(m) => {
+                let (i, b) = m.locate(sample.p, sample.triangle as usize);
+                m.uv(i, b)
+            }
+            _ => self.uv(sample.p, 0, Vec2::ZERO),
+        }
+    }
+
     /// Density per steradian at `reference` of [`Self::sample_direction`]
     /// choosing `point`.
     #[inline]

@@ -43,6 +43,10 @@ pub struct PositionSample {
     pub n: Vec3,
     /// Density with respect to solid angle at the reference point.
     pub pdf_solid_angle: f32,
+    /// The mesh triangle sampled by area (0 for other shapes, and for a
+    /// rectangle's solid-angle sample, which may lie on either of its
+    /// triangles): where [`super::Shape::uv_of_sample`] starts looking.
+    pub triangle: u32,
 }
 
 impl Default for Sphere {
@@ -196,7 +200,13 @@ impl Sphere {
         let frame = Frame::from_normal((to_center / dist).as_vec3());
         let n = -(frame.s.as_dvec3() * w.x + frame.t.as_dvec3() * w.y + frame.n.as_dvec3() * w.z);
         let (p, p_error, n) = self.point_from_direction(normalize_or_z(n));
-        Some(PositionSample { p, p_error, n, pdf_solid_angle: (INV_TWO_PI as f64 / one_minus_cos_max) as f32 })
+        Some(PositionSample {
+            p,
+            p_error,
+            n,
+            pdf_solid_angle: (INV_TWO_PI as f64 / one_minus_cos_max) as f32,
+            triangle: 0,
+        })
     }
 
     /// Density per steradian at `reference` of [`Self::sample_direction`]
@@ -218,7 +228,7 @@ impl Sphere {
         let dir = warp::sample_uniform_sphere(u).as_dvec3();
         let (p, p_error, n) = self.point_from_direction(dir);
         let pdf = area_to_solid_angle(1.0 / self.area(), &EmitterPoint::between(reference, p, n));
-        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf })
+        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
     }
 }
 

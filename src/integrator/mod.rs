@@ -115,8 +115,12 @@ impl IntegratorSettings {
         Ok(match self {
             Self::Path(i) => (Integrator::Path(*i), Vec::new()),
             Self::Direct(i) => (Integrator::Direct(*i), Vec::new()),
-            Self::OpenGl(i) => (Integrator::OpenGl(i.prepare(scene, gl_lights)), Vec::new()),
+            Self::OpenGl(i) => {
+                refuse_emitter_textures(scene, self.name())?;
+                (Integrator::OpenGl(i.prepare(scene, gl_lights)), Vec::new())
+            }
             Self::Radiosity(i) => {
+                refuse_emitter_textures(scene, self.name())?;
                 let (view, warnings) = i.prepare(scene)?;
                 (Integrator::Radiosity(view), warnings)
             }
@@ -129,6 +133,22 @@ impl IntegratorSettings {
                 (Integrator::Aov(i.prepare(scene, nested)), warnings)
             }
         })
+    }
+}
+
+/// The `opengl` and `radiosity` integrators take an emitter's radiance as
+/// one constant: a textured emitter (an `area` radiance or a `spot`
+/// projection given as a `<texture>`) is an error at its texture.
+fn refuse_emitter_textures(scene: &Scene, integrator: &str) -> Result<()> {
+    match scene.emitters.iter().find_map(|e| e.texture()) {
+        Some(t) => Err(crate::diagnostic::Diagnostic::at(
+            t.location.clone(),
+            format!(
+                "the '{integrator}' integrator does not support textured emitters (an 'area' radiance or a 'spot' \
+                 texture given as a <texture>); the 'path' and 'direct' integrators do"
+            ),
+        )),
+        None => Ok(()),
     }
 }
 

@@ -1,13 +1,20 @@
-//! Mitsuba's `area` emitter: a shape's surface emits constant radiance L_e
-//! from its front side (where the normal points). Nested in a `<shape>`.
+//! Mitsuba's `area` emitter: a shape's surface emits radiance L_e(uv) from
+//! its front side (where the normal points), constant or a texture
+//! evaluated at the point's surface uv (Mitsuba's per shape:
+//! [`Shape::uv`]). Nested in a `<shape>`.
 //!
 //! Sampled through the shape ([`Shape::sample_direction`]: by solid angle
 //! where the shape can, else by area, converted to a density per steradian
-//! once, in [`crate::geometry::area_to_solid_angle`]).
+//! once, in [`crate::geometry::area_to_solid_angle`]), for a texture too:
+//! its sample's L_e is the texture at the sampled point's uv
+//! ([`Shape::uv_of_sample`]), found only for textured emitters. Mitsuba
+//! instead samples a spatially varying radiance's uv by the texture
+//! (`Texture::sample_position`) and maps it onto the shape; both estimate
+//! the same integral ∫ L_e(uv(x))·G dA, with other variances.
 //!
 //! | Parameter  | Type        | Default | Meaning                 |
 //! |------------|-------------|---------|-------------------------|
-//! | `radiance` | rgb / float | 1       | emitted radiance L_e    |
+//! | `radiance` | rgb / float / spectrum / texture | 1 | emitted radiance L_e (a texture: L_e(uv)) |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
 //!
 //! Power (for light selection): L_e·π·A. In the OpenGL model the emitter is
@@ -20,31 +27,57 @@ use crate::geometry::{EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
 use crate::math::{Rgb, PI};
 use crate::properties::Props;
 
-use super::{EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot};
+use super::{BuildTexture, EmitterHit, EmitterModel, EmitterSample, EmitterTexture};
+use super::{GlLight, GlParams, GlPosition, GlSpot};
 
 /// A diffuse area light on shape `shape`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AreaLight {
     /// Index of the emitting shape.
     pub shape: u32,
-    /// L_e.
+    /// L_e, or the factor of `texture` (1 unless scaled).
     pub radiance: Rgb,
+    /// A spatially varying radiance: L_e(uv) = radiance · texture(uv).
+    pub texture: Option<EmitterTexture>,
 }
 
 impl Default for AreaLight {
     /// Radiance 1 on shape 0.
     fn default() -> Self {
-        Self { shape: 0, radiance: Rgb::ONE }
+        Self { shape: 0, radiance: Rgb::ONE, texture: None }
     }
 }
 
 impl AreaLight {
-    /// Reads the parameters of the emitter on shape `shape`, and its OpenGL
-    /// extension parameters (for [`Self::far_field`], once the shape exists).
-    pub fn from_props(props: &Props, shape: u32) -> Result<(Self, GlParams)> {
-        let radiance = props.emission("radiance", Self::default().radiance)?;
+    /// Reads the parameters of the emitter on shape `shape` (a texture built
+    /// by `build`), and its OpenGL extension parameters (for
+    /// [`Self::far_field`], once the shape exists).
+    pub fn from_props(props: &Props, shape: u32, build: BuildTexture) -> Result<(Self, GlParams)> {
+        let texture = EmitterTexture::from_props(props, "radiance", build)?;
+        let radiance = match texture {
+            Some(_) => Rgb::ONE,
+            None => props.emission("radiance", Self::default().radiance)?,
+        };
         let gl = GlParams::from_props(props, false)?;
-        Ok((Self { shape, radiance }, gl))
+        Ok((Self { shape, radiance, texture }, gl))
+    }
+
+    /// L_e at a point whose surface uv is `uv()` (called only for a
+    /// texture).
+    #[inline]
+    fn radiance_at(&self, uv: impl FnOnce() -> Vec2) -> Rgb {
+        match &self.texture {
+            None => self.radiance,
+            Some(t) => self.radiance * t.texture.eval(uv()),
+        }
+    }
+
+    /// L_e averaged over the unit uv square (a texture's mean).
+    fn mean_radiance(&self) -> Rgb {
+        match &self.texture {
+            None => self.radiance,
+            Some(t) => self.radiance * t.texture.mean(),
+        }
     }
 
     /// The OpenGL stand-in, its far field: a flat emitter of area A is a
@@ -70,7 +103,7 @@ impl AreaLight {
                 ((lo + hi) * 0.5, d.normal * area)
             }
         };
-        let radiance = self.radiance;
+        let radiance = self.mean_radiance();
         if net_normal.length() > 0.99 * area {
             let axis = net_normal.normalize();
             gl.light(
@@ -92,7 +125,8 @@ impl EmitterModel for AreaLight {
     /// area) and returns the radiance it sends toward `si`.
     #[inline]
     fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
-        let ps = shapes[self.shape as usize].sample_direction(si.p, u)?;
+        let shape = &shapes[self.shape as usize];
+        let ps = shape.sample_direction(si.p, u)?;
         let to_light = ps.p - si.p;
         let dist = to_light.length();
         if !(dist > 0.0) {
@@ -104,7 +138,7 @@ impl EmitterModel for AreaLight {
         }
         Some(EmitterSample {
             wi,
-            radiance: self.radiance,
+            radiance: self.radiance_at(|| shape.uv_of_sample(&ps)),
             pdf: ps.pdf_solid_angle,
             delta: false,
             shadow_ray: si.spawn_ray_to(ps.p, ps.p_error, ps.n),
@@ -121,18 +155,21 @@ impl EmitterModel for AreaLight {
         shapes[self.shape as usize].pdf_direction(reference, point)
     }
 
-    /// Radiance leaving the hit point `si` toward `si.wi`: L_e on the front
-    /// side (cos θ > 0 in the shading frame, as in Mitsuba), else 0.
+    /// Radiance leaving the hit point `si` toward `si.wi`: L_e(uv) on the
+    /// front side (cos θ > 0 in the shading frame, as in Mitsuba), else 0.
     #[inline]
-    fn eval(&self, hit: &EmitterHit) -> Rgb {
+    fn eval(&self, shapes: &[Shape], hit: &EmitterHit) -> Rgb {
         match hit {
-            EmitterHit::Surface(si) if si.shading.n.dot(si.wi) > 0.0 => self.radiance,
+            EmitterHit::Surface(si) if si.shading.n.dot(si.wi) > 0.0 => {
+                self.radiance_at(|| shapes[si.shape as usize].uv(si.p, si.triangle, si.barycentric))
+            }
             _ => Rgb::ZERO,
         }
     }
 
+    /// L̄_e·π·A, L̄_e the mean radiance over uv.
     fn power(&self, shapes: &[Shape], _scene_radius: f32) -> Rgb {
-        self.radiance * (shapes[self.shape as usize].area() * PI)
+        self.mean_radiance() * (shapes[self.shape as usize].area() * PI)
     }
 }
 
@@ -140,7 +177,7 @@ impl EmitterModel for AreaLight {
 mod tests {
     use super::*;
     use crate::geometry::Sphere;
-    use crate::light::tests::interaction_at;
+    use crate::light::tests::{interaction_at, no_textures};
     use crate::properties::with_props;
 
     fn unit_sphere_shape() -> Shape {
@@ -150,12 +187,12 @@ mod tests {
 
     #[test]
     fn front_side_only() {
-        let light = AreaLight { shape: 0, radiance: Rgb::splat(2.0) };
+        let light = AreaLight { radiance: Rgb::splat(2.0), ..AreaLight::default() };
         let front = interaction_at(Vec3::Z, Vec3::Z);
-        assert_eq!(light.eval(&EmitterHit::Surface(&front)), Rgb::splat(2.0));
+        assert_eq!(light.eval(&[], &EmitterHit::Surface(&front)), Rgb::splat(2.0));
         let back = SurfaceInteraction { wi: -Vec3::Z, ..front };
-        assert_eq!(light.eval(&EmitterHit::Surface(&back)), Rgb::ZERO);
-        assert_eq!(light.eval(&EmitterHit::Escaped(Vec3::Z)), Rgb::ZERO);
+        assert_eq!(light.eval(&[], &EmitterHit::Surface(&back)), Rgb::ZERO);
+        assert_eq!(light.eval(&[], &EmitterHit::Escaped(Vec3::Z)), Rgb::ZERO);
     }
 
     #[test]
@@ -177,7 +214,7 @@ mod tests {
 
     #[test]
     fn far_field_of_a_sphere_is_a_point_light() {
-        let light = AreaLight { shape: 0, radiance: Rgb::ONE };
+        let light = AreaLight::default();
         let gl = light.far_field(&unit_sphere_shape(), &GlParams::default());
         assert_eq!(gl.position, GlPosition::Point(Vec3::ZERO));
         assert!((gl.diffuse - Rgb::splat(PI)).abs().max_element() < 1e-5, "L·πr²: {}", gl.diffuse);
@@ -186,11 +223,12 @@ mod tests {
 
     #[test]
     fn parameters_and_their_errors() {
-        let (light, gl) = with_props(r#"<emitter type="area"/>"#, |p| AreaLight::from_props(p, 3)).unwrap();
+        let (light, gl) =
+            with_props(r#"<emitter type="area"/>"#, |p| AreaLight::from_props(p, 3, &mut no_textures)).unwrap();
         assert_eq!(light, AreaLight { shape: 3, ..AreaLight::default() });
         assert_eq!(gl, GlParams::default());
         let xml = r#"<emitter type="area"><float name="constant_attenuation" value="-0.5"/></emitter>"#;
-        let e = with_props(xml, |p| AreaLight::from_props(p, 0)).unwrap_err();
+        let e = with_props(xml, |p| AreaLight::from_props(p, 0, &mut no_textures)).unwrap_err();
         assert!(e.to_string().contains("'constant_attenuation' must be non-negative"), "{e}");
     }
 }

@@ -4,7 +4,7 @@
 //!
 //! | Parameter  | Type        | Default | Meaning     |
 //! |------------|-------------|---------|-------------|
-//! | `radiance` | rgb / float | 1       | L_e         |
+//! | `radiance` | rgb / float / spectrum | 1 | L_e; not a texture (as in Mitsuba) |
 //!
 //! Power (for light selection): L_e·4π·πr², r the scene's bounding radius.
 
@@ -16,7 +16,7 @@ use crate::math::{Rgb, PI};
 use crate::properties::Props;
 use crate::sampling::warp;
 
-use super::{EmitterHit, EmitterModel, EmitterSample};
+use super::{refuse_texture, EmitterHit, EmitterModel, EmitterSample};
 
 /// A uniform environment.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,6 +35,7 @@ impl Default for ConstantLight {
 impl ConstantLight {
     /// Reads the parameters.
     pub fn from_props(props: &Props) -> Result<Self> {
+        refuse_texture(props, "radiance")?;
         Ok(Self { radiance: props.emission("radiance", Self::default().radiance)? })
     }
 }
@@ -68,7 +69,7 @@ impl EmitterModel for ConstantLight {
 
     /// L_e along every escaping ray.
     #[inline]
-    fn eval(&self, hit: &EmitterHit) -> Rgb {
+    fn eval(&self, _shapes: &[Shape], hit: &EmitterHit) -> Rgb {
         match hit {
             EmitterHit::Escaped(_) => self.radiance,
             EmitterHit::Surface(_) => Rgb::ZERO,

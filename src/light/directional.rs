@@ -4,7 +4,7 @@
 //!
 //! | Parameter    | Type        | Default  | Meaning                                   |
 //! |--------------|-------------|----------|-------------------------------------------|
-//! | `irradiance` | rgb / float | 1        | E (W/m²) on a surface facing the light    |
+//! | `irradiance` | rgb / float / spectrum | 1 | E (W/m²) on a surface facing the light; not a texture (as in Mitsuba) |
 //! | `direction`  | vector      | (0,0,1)  | direction the light travels               |
 //! | `to_world`   | transform   | identity | or: its +z is the direction               |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]; the attenuation is read and checked, a directional light has none) |
@@ -20,7 +20,8 @@ use crate::math::{Rgb, PI};
 use crate::properties::Props;
 
 use super::{
-    delta_emitter_cannot_be_hit, EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot,
+    delta_emitter_cannot_be_hit, refuse_texture, EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams,
+    GlPosition, GlSpot,
 };
 
 /// A directional light.
@@ -44,6 +45,7 @@ impl DirectionalLight {
     /// directional light toward −direction).
     pub fn from_props(props: &Props) -> Result<(Self, GlLight)> {
         let defaults = Self::default();
+        refuse_texture(props, "irradiance")?;
         let irradiance = props.emission("irradiance", defaults.irradiance)?;
         let direction = match (props.vector_opt("direction")?, props.transform_opt("to_world")?) {
             (Some(_), Some(_)) => return Err(props.error("give either 'direction' or 'to_world', not both")),

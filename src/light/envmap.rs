@@ -405,7 +405,7 @@ impl EmitterModel for EnvMapLight {
 
     /// Radiance arriving along an escaping ray, times `scale`.
     #[inline]
-    fn eval(&self, hit: &EmitterHit) -> Rgb {
+    fn eval(&self, _shapes: &[Shape], hit: &EmitterHit) -> Rgb {
         match hit {
             EmitterHit::Escaped(d) => self.map.eval(*d) * self.scale,
             EmitterHit::Surface(_) => Rgb::ZERO,
@@ -514,7 +514,7 @@ mod tests {
     #[test]
     fn light_scales_the_map_and_its_parameters_are_checked() {
         let light = EnvMapLight { map: Arc::new(map(4, 3, |_, _| Rgb::splat(2.0))), scale: 0.5 };
-        assert!((light.eval(&EmitterHit::Escaped(Vec3::X)) - Rgb::ONE).abs().max_element() < 1e-6);
+        assert!((light.eval(&[], &EmitterHit::Escaped(Vec3::X)) - Rgb::ONE).abs().max_element() < 1e-6);
         let s = light.sample(&[], &crate::light::tests::interaction_at(Vec3::ZERO, Vec3::Z), Vec2::splat(0.3)).unwrap();
         assert!((s.radiance - Rgb::ONE).abs().max_element() < 1e-6);
         let point = EmitterPoint { p: Vec3::ZERO, n: Vec3::ZERO, distance: f32::INFINITY, direction: s.wi };

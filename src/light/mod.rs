@@ -23,12 +23,66 @@ pub use directional::DirectionalLight;
 pub use envmap::{EnvMap, EnvMapError, EnvMapLight};
 pub use opengl::{GlLight, GlParams, GlPosition, GlSpot};
 pub use point::PointLight;
-pub use spot::SpotLight;
+pub use spot::{SpotCone, SpotLight, SpotProjection};
+
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
+use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
 use crate::math::{Ray, Rgb};
+use crate::properties::{Props, SceneObject};
+use crate::texture::Texture;
+
+/// The loader's builder of a `<texture>` object (nested or referenced), for
+/// an emitter's `from_props`.
+pub type BuildTexture<'a> = &'a mut dyn FnMut(&Arc<SceneObject>) -> Result<Texture>;
+
+/// A texture on an emitter (Mitsuba's spatially varying `area` radiance and
+/// `spot` projection), shared by the emitter's copies, with where the scene
+/// gives it (for the integrators that refuse it).
+#[derive(Clone, Debug)]
+pub struct EmitterTexture {
+    /// The texture, evaluated at uv as [`Texture::eval`] does.
+    pub texture: Arc<Texture>,
+    /// Where the scene gives it.
+    pub location: Location,
+}
+
+impl PartialEq for EmitterTexture {
+    /// The same texture object at the same place.
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.texture, &other.texture) && self.location == other.location
+    }
+}
+
+impl EmitterTexture {
+    /// The `<texture>` (nested or `<ref>`) in the slot `name` of an emitter,
+    /// built by `build`; None when the slot holds anything else (a value, a
+    /// `<spectrum>`), which the emitter reads as a constant.
+    pub fn from_props(props: &Props, name: &'static str, build: BuildTexture) -> Result<Option<Self>> {
+        let Some(child) = props.texture_child(name) else { return Ok(None) };
+        Ok(Some(Self { texture: Arc::new(build(&child.object)?), location: child.location.clone() }))
+    }
+}
+
+/// Mitsuba's refusal of a texture where an emitter takes a constant
+/// spectrum (`point`'s and `spot`'s `intensity`, `constant`'s `radiance`,
+/// `directional`'s `irradiance`): an error at the texture.
+pub fn refuse_texture(props: &Props, name: &'static str) -> Result<()> {
+    match props.texture_child(name) {
+        Some(child) => Err(Diagnostic::at(
+            child.location.clone(),
+            format!(
+                "{}: '{name}' cannot be spatially varying (a <texture>), as in Mitsuba: give an <rgb>, a <float> \
+                 or a <spectrum>",
+                props.describe()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
 
 /// A light sample as seen from a reference point.
 #[derive(Clone, Copy, Debug)]
@@ -83,10 +137,11 @@ pub trait EmitterModel {
     /// emitters only `point.direction` matters); 0 for delta emitters.
     fn pdf(&self, shapes: &[Shape], reference: Vec3, point: &EmitterPoint) -> f32;
 
-    /// Radiance that a ray finds: L_e leaving the surface point toward the
-    /// ray's origin, or arriving along the escaped direction; 0 where the
-    /// emitter cannot be seen this way (always for delta emitters).
-    fn eval(&self, hit: &EmitterHit) -> Rgb;
+    /// Radiance that a ray finds: L_e leaving the surface point (of
+    /// `shapes[..]`) toward the ray's origin, or arriving along the escaped
+    /// direction; 0 where the emitter cannot be seen this way (always for
+    /// delta emitters).
+    fn eval(&self, shapes: &[Shape], hit: &EmitterHit) -> Rgb;
 
     /// Total emitted power in watts (per channel), for light selection;
     /// emitters at infinity count what crosses a disk of the scene's bounding
@@ -141,7 +196,7 @@ macro_rules! delta_emitter_cannot_be_hit {
         }
 
         #[inline]
-        fn eval(&self, _hit: &EmitterHit) -> Rgb {
+        fn eval(&self, _shapes: &[Shape], _hit: &EmitterHit) -> Rgb {
             Rgb::ZERO
         }
     };
@@ -178,13 +233,23 @@ impl Emitter {
     /// (environment emitters only, else 0).
     #[inline]
     pub fn eval_environment(&self, d: Vec3) -> Rgb {
-        self.eval(&EmitterHit::Escaped(d))
+        self.eval(&[], &EmitterHit::Escaped(d))
     }
 
     /// Radiance a ray finds ([`EmitterModel::eval`]).
     #[inline]
-    pub fn eval(&self, hit: &EmitterHit) -> Rgb {
-        dispatch!(self, l, _T => l.eval(hit))
+    pub fn eval(&self, shapes: &[Shape], hit: &EmitterHit) -> Rgb {
+        dispatch!(self, l, _T => l.eval(shapes, hit))
+    }
+
+    /// The emitter's texture, if it has one (an `area` radiance, a `spot`
+    /// projection).
+    pub fn texture(&self) -> Option<&EmitterTexture> {
+        match self {
+            Emitter::Area(l) => l.texture.as_ref(),
+            Emitter::Spot(l) => l.projection.as_ref().map(|p| &p.texture),
+            _ => None,
+        }
     }
 
     /// Density per steradian with which [`Self::sample`] from `reference`
@@ -238,6 +303,11 @@ pub(crate) mod tests {
             triangle: 0,
             barycentric: Vec2::ZERO,
         }
+    }
+
+    /// A texture builder for emitters that must not ask for one.
+    pub(crate) fn no_textures(object: &Arc<SceneObject>) -> Result<Texture> {
+        Err(Diagnostic::new(format!("unexpected texture {}", object.plugin_type)))
     }
 
     /// The enum's dispatch answers what each plugin answers, and the kinds

@@ -41,7 +41,7 @@ use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::properties::Props;
 
-use super::SpotLight;
+use super::SpotCone;
 
 /// Where a light is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,7 +67,7 @@ pub enum GlSpot {
         exponent: f32,
     },
     /// Mitsuba's spot falloff (linear in angle between beam width and cutoff).
-    Mitsuba(SpotLight),
+    Mitsuba(SpotCone),
 }
 
 /// One OpenGL light.

@@ -6,7 +6,7 @@
 //!
 //! | Parameter   | Type        | Default  | Meaning                                 |
 //! |-------------|-------------|----------|-----------------------------------------|
-//! | `intensity` | rgb / float | 1        | radiant intensity I (W/sr)              |
+//! | `intensity` | rgb / float / spectrum | 1 | radiant intensity I (W/sr); not a texture (as in Mitsuba) |
 //! | `position`  | point       | (0,0,0)  | where the light is                      |
 //! | `to_world`  | transform   | identity | or: its translation is the position     |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
@@ -21,7 +21,8 @@ use crate::math::{Rgb, PI};
 use crate::properties::Props;
 
 use super::{
-    delta_emitter_cannot_be_hit, positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample,
+    delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, EmitterHit, EmitterModel,
+    EmitterSample,
 };
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
@@ -47,6 +48,7 @@ impl PointLight {
     /// returns the light's OpenGL stand-in, positional without a cone.
     pub fn from_props(props: &Props, offset: DVec3) -> Result<(Self, GlLight)> {
         let defaults = Self::default();
+        refuse_texture(props, "intensity")?;
         let intensity = props.emission("intensity", defaults.intensity)?;
         let position = match (props.point_opt("position")?, props.transform_opt("to_world")?) {
             (Some(_), Some(_)) => return Err(props.error("give either 'position' or 'to_world', not both")),

@@ -2,13 +2,23 @@
 //! local +z axis of `to_world`, with Mitsuba's linear angular falloff:
 //!
 //! falloff(θ) = 1 for θ ≤ beam_width, (cutoff − θ)/(cutoff − beam_width) for
-//! beam_width < θ < cutoff, 0 beyond. Arriving irradiance: I·falloff(θ)/d².
-//! A delta emitter: its sample has pdf 1 and the radiance-equivalent
-//! I·falloff(θ)/d²; no ray can hit it.
+//! beam_width < θ < cutoff, 0 beyond. Arriving irradiance:
+//! I·T(uv)·falloff(θ)/d², with T an optional projected texture (1 without).
+//! A delta emitter: its sample has pdf 1 and that radiance-equivalent; no
+//! ray can hit it.
+//!
+//! The projection (Mitsuba's `direction_to_uv`): the direction ω leaving the
+//! light, taken to the local frame by the inverse of `to_world` (x, y, z),
+//! lands at uv = (½ + ½·x/(z·tan cutoff), ½ + ½·y/(z·tan cutoff)): the cone's
+//! axis at the texture's centre, its edge at distance ½ from it in u or v
+//! (the texture's square is inscribed around the cone's circle; its corners
+//! lie outside the cone). The texture is looked up as on a surface
+//! ([`crate::texture::Texture::eval`]: `to_uv`, Mitsuba's bitmap v flip).
 //!
 //! | Parameter      | Type        | Default         | Meaning                    |
 //! |----------------|-------------|-----------------|----------------------------|
-//! | `intensity`    | rgb / float | 1               | intensity on the axis (W/sr) |
+//! | `intensity`    | rgb / float / spectrum | 1    | intensity on the axis (W/sr); not a texture |
+//! | `texture`      | texture     | none            | projected texture T (must be spatially varying: a `<texture>`) |
 //! | `cutoff_angle` | float       | 20              | cone half-angle (degrees), in (0, 180] |
 //! | `beam_width`   | float       | ¾·cutoff_angle  | full-intensity half-angle (degrees), in [0, cutoff_angle] |
 //! | `to_world`     | transform   | identity        | position and orientation   |
@@ -18,7 +28,7 @@
 //! Power (for light selection): I·2π(1 − cos θ̄), θ̄ the mean of beam width
 //! and cutoff (an approximation of I·2π∫ falloff(θ) sin θ dθ).
 
-use glam::{DMat4, DVec3, Vec2, Vec3};
+use glam::{DMat3, DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
@@ -26,7 +36,8 @@ use crate::math::{Rgb, PI};
 use crate::properties::Props;
 
 use super::{
-    delta_emitter_cannot_be_hit, positional_delta_sample, toward_position, EmitterHit, EmitterModel, EmitterSample,
+    delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, BuildTexture, EmitterHit,
+    EmitterModel, EmitterSample, EmitterTexture,
 };
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
@@ -36,7 +47,7 @@ const DEFAULT_CUTOFF_DEGREES: f64 = 20.0;
 const DEFAULT_BEAM_FRACTION: f64 = 0.75;
 
 /// A spot light.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SpotLight {
     /// Position.
     pub position: Vec3,
@@ -48,58 +59,22 @@ pub struct SpotLight {
     pub cutoff: f32,
     /// Full-intensity half-angle (radians), ≤ cutoff.
     pub beam_width: f32,
+    /// The projected texture, if any.
+    pub projection: Option<SpotProjection>,
 }
 
-impl Default for SpotLight {
-    /// Intensity 1 at the origin along +z, cutoff 20°, beam width 15°.
-    fn default() -> Self {
-        Self {
-            position: Vec3::ZERO,
-            axis: Vec3::Z,
-            intensity: Rgb::ONE,
-            cutoff: DEFAULT_CUTOFF_DEGREES.to_radians() as f32,
-            beam_width: (DEFAULT_CUTOFF_DEGREES * DEFAULT_BEAM_FRACTION).to_radians() as f32,
-        }
-    }
+/// A spot's cone: its axis and Mitsuba's falloff.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpotCone {
+    /// Unit axis (world).
+    pub axis: Vec3,
+    /// Cone half-angle (radians).
+    pub cutoff: f32,
+    /// Full-intensity half-angle (radians), ≤ cutoff.
+    pub beam_width: f32,
 }
 
-impl SpotLight {
-    /// Reads the parameters; `offset` is the world position of the
-    /// render-space origin. Also returns the light's OpenGL stand-in: with
-    /// `spot_exponent`, OpenGL's cone (none for a 180° cutoff), else
-    /// Mitsuba's falloff.
-    pub fn from_props(props: &Props, offset: DVec3) -> Result<(Self, GlLight)> {
-        let defaults = Self::default();
-        let intensity = props.emission("intensity", defaults.intensity)?;
-        let cutoff = props.float("cutoff_angle", DEFAULT_CUTOFF_DEGREES)?;
-        if !(cutoff > 0.0 && cutoff <= 180.0) {
-            return Err(props.error(format!("'cutoff_angle' must be in (0, 180] degrees, got {cutoff}")));
-        }
-        let beam = props.float("beam_width", cutoff * DEFAULT_BEAM_FRACTION)?;
-        if !(beam >= 0.0 && beam <= cutoff) {
-            return Err(props.error(format!("'beam_width' must be in [0, cutoff_angle = {cutoff}], got {beam}")));
-        }
-        let m = DMat4::from_translation(-offset) * props.transform("to_world")?;
-        let axis = m.transform_vector3(defaults.axis.as_dvec3());
-        if !(axis.length() > 0.0) {
-            return Err(props.error("'to_world' collapses the spot direction"));
-        }
-        let spot = Self {
-            position: m.w_axis.truncate().as_vec3(),
-            axis: axis.normalize().as_vec3(),
-            intensity,
-            cutoff: cutoff.to_radians() as f32,
-            beam_width: beam.to_radians() as f32,
-        };
-        let gl = GlParams::from_props(props, true)?;
-        let cone = match gl.spot_exponent {
-            Some(_) if cutoff >= 180.0 => GlSpot::None,
-            Some(exponent) => GlSpot::Cone { axis: spot.axis, cos_cutoff: spot.cutoff.cos(), exponent },
-            None => GlSpot::Mitsuba(spot),
-        };
-        Ok((spot, gl.light(GlPosition::Point(spot.position), intensity, cone)))
-    }
-
+impl SpotCone {
     /// Mitsuba's falloff for a direction at cos θ from the axis.
     #[inline]
     pub fn falloff(&self, cos_theta: f32) -> f32 {
@@ -114,12 +89,111 @@ impl SpotLight {
     }
 }
 
+/// A spot's projected texture and the map from directions to its uv.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpotProjection {
+    /// The texture.
+    pub texture: EmitterTexture,
+    /// The inverse of `to_world`'s linear part: world → local directions.
+    pub to_local: Mat3,
+    /// tan(cutoff): the local x/z (and y/z) of the cone's edge.
+    pub uv_factor: f32,
+}
+
+impl SpotProjection {
+    /// Mitsuba's `direction_to_uv` of the world direction `d` leaving the
+    /// light (any length).
+    #[inline]
+    pub fn uv(&self, d: Vec3) -> Vec2 {
+        let l = self.to_local * d;
+        let k = 0.5 / (l.z * self.uv_factor);
+        Vec2::new(0.5 + l.x * k, 0.5 + l.y * k)
+    }
+}
+
+impl Default for SpotLight {
+    /// Intensity 1 at the origin along +z, cutoff 20°, beam width 15°.
+    fn default() -> Self {
+        Self {
+            position: Vec3::ZERO,
+            axis: Vec3::Z,
+            intensity: Rgb::ONE,
+            cutoff: DEFAULT_CUTOFF_DEGREES.to_radians() as f32,
+            beam_width: (DEFAULT_CUTOFF_DEGREES * DEFAULT_BEAM_FRACTION).to_radians() as f32,
+            projection: None,
+        }
+    }
+}
+
+impl SpotLight {
+    /// Reads the parameters (a texture built by `build`); `offset` is the
+    /// world position of the render-space origin. Also returns the light's
+    /// OpenGL stand-in: with `spot_exponent`, OpenGL's cone (none for a 180°
+    /// cutoff), else Mitsuba's falloff.
+    pub fn from_props(props: &Props, offset: DVec3, build: BuildTexture) -> Result<(Self, GlLight)> {
+        let defaults = Self::default();
+        refuse_texture(props, "intensity")?;
+        let intensity = props.emission("intensity", defaults.intensity)?;
+        let texture = EmitterTexture::from_props(props, "texture", build)?;
+        if texture.is_none() && props.has("texture") {
+            return Err(props.error("'texture' must be spatially varying (a <texture>, e.g. a bitmap), as in Mitsuba"));
+        }
+        let cutoff = props.float("cutoff_angle", DEFAULT_CUTOFF_DEGREES)?;
+        if !(cutoff > 0.0 && cutoff <= 180.0) {
+            return Err(props.error(format!("'cutoff_angle' must be in (0, 180] degrees, got {cutoff}")));
+        }
+        let beam = props.float("beam_width", cutoff * DEFAULT_BEAM_FRACTION)?;
+        if !(beam >= 0.0 && beam <= cutoff) {
+            return Err(props.error(format!("'beam_width' must be in [0, cutoff_angle = {cutoff}], got {beam}")));
+        }
+        let m = DMat4::from_translation(-offset) * props.transform("to_world")?;
+        let axis = m.transform_vector3(defaults.axis.as_dvec3());
+        if !(axis.length() > 0.0) {
+            return Err(props.error("'to_world' collapses the spot direction"));
+        }
+        let cutoff = cutoff.to_radians() as f32;
+        let projection = texture.map(|texture| SpotProjection {
+            texture,
+            to_local: DMat3::from_mat4(m).inverse().as_mat3(),
+            uv_factor: cutoff.tan(),
+        });
+        let spot = Self {
+            position: m.w_axis.truncate().as_vec3(),
+            axis: axis.normalize().as_vec3(),
+            intensity,
+            cutoff,
+            beam_width: beam.to_radians() as f32,
+            projection,
+        };
+        let gl = GlParams::from_props(props, true)?;
+        let cone = match gl.spot_exponent {
+            Some(_) if cutoff >= 180.0 => GlSpot::None,
+            Some(exponent) => GlSpot::Cone { axis: spot.axis, cos_cutoff: spot.cutoff.cos(), exponent },
+            None => GlSpot::Mitsuba(spot.cone()),
+        };
+        let gl = gl.light(GlPosition::Point(spot.position), intensity, cone);
+        Ok((spot, gl))
+    }
+
+    /// What the OpenGL model keeps of the light: its cone.
+    pub fn cone(&self) -> SpotCone {
+        SpotCone { axis: self.axis, cutoff: self.cutoff, beam_width: self.beam_width }
+    }
+
+    /// Mitsuba's falloff for a direction at cos θ from the axis
+    /// ([`SpotCone::falloff`]).
+    #[inline]
+    pub fn falloff(&self, cos_theta: f32) -> f32 {
+        self.cone().falloff(cos_theta)
+    }
+}
+
 impl EmitterModel for SpotLight {
     const DELTA: bool = true;
     const ENVIRONMENT: bool = false;
 
-    /// The delta sample toward the light: I·falloff(θ)/d², None outside the
-    /// cone.
+    /// The delta sample toward the light: I·T(uv)·falloff(θ)/d², None
+    /// outside the cone.
     #[inline]
     fn sample(&self, _shapes: &[Shape], si: &SurfaceInteraction, _u: Vec2) -> Option<EmitterSample> {
         let (wi, dist2) = toward_position(self.position, si)?;
@@ -127,7 +201,11 @@ impl EmitterModel for SpotLight {
         if falloff <= 0.0 {
             return None;
         }
-        Some(positional_delta_sample(si, self.position, wi, self.intensity * (falloff / dist2)))
+        let intensity = match &self.projection {
+            None => self.intensity,
+            Some(p) => self.intensity * p.texture.texture.eval(p.uv(-wi)),
+        };
+        Some(positional_delta_sample(si, self.position, wi, intensity * (falloff / dist2)))
     }
 
     fn scale(&mut self, k: f32) {
@@ -145,7 +223,7 @@ impl EmitterModel for SpotLight {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::light::tests::interaction_at;
+    use crate::light::tests::{interaction_at, no_textures};
     use crate::properties::with_props;
 
     #[test]
@@ -170,13 +248,16 @@ mod tests {
 
     #[test]
     fn parameters_and_their_errors() {
-        let (spot, gl) = with_props(r#"<emitter type="spot"/>"#, |p| SpotLight::from_props(p, DVec3::ZERO)).unwrap();
+        let (spot, gl) =
+            with_props(r#"<emitter type="spot"/>"#, |p| SpotLight::from_props(p, DVec3::ZERO, &mut no_textures))
+                .unwrap();
         assert_eq!(spot, SpotLight::default());
-        assert_eq!(gl.spot, GlSpot::Mitsuba(spot));
+        assert_eq!(gl.spot, GlSpot::Mitsuba(spot.cone()));
         let xml = r#"<emitter type="spot"><float name="cutoff_angle" value="30"/>
             <float name="spot_exponent" value="4"/>
             <transform name="to_world"><translate x="3"/></transform></emitter>"#;
-        let (spot, gl) = with_props(xml, |p| SpotLight::from_props(p, DVec3::new(1.0, 0.0, 0.0))).unwrap();
+        let (spot, gl) =
+            with_props(xml, |p| SpotLight::from_props(p, DVec3::new(1.0, 0.0, 0.0), &mut no_textures)).unwrap();
         assert_eq!(spot.position, Vec3::new(2.0, 0.0, 0.0));
         assert_eq!(spot.beam_width, 22.5f64.to_radians() as f32);
         assert!(matches!(gl.spot, GlSpot::Cone { exponent, .. } if exponent == 4.0));
@@ -187,7 +268,7 @@ mod tests {
             (r#"<float name="spot_exponent" value="-1"/>"#, "'spot_exponent' must be ≥ 0"),
         ] {
             let text = format!(r#"<emitter type="spot">{xml}</emitter>"#);
-            let e = with_props(&text, |p| SpotLight::from_props(p, DVec3::ZERO)).unwrap_err();
+            let e = with_props(&text, |p| SpotLight::from_props(p, DVec3::ZERO, &mut no_textures)).unwrap_err();
             assert!(e.to_string().contains(message), "{e}");
         }
     }

@@ -585,6 +585,12 @@ impl Builder {
         Ok(index)
     }
 
+    /// A copy of the `<texture>` `obj` (built once), for an emitter.
+    fn texture_value(&mut self, obj: &Arc<SceneObject>) -> Result<Texture> {
+        let index = self.texture(obj)?;
+        Ok(self.textures[index as usize].clone())
+    }
+
     /// The required `filename` of an image, resolved along the search paths.
     fn image_file(&self, obj: &SceneObject, props: &Props) -> Result<(PathBuf, String)> {
         let filename = props
@@ -680,9 +686,9 @@ impl Builder {
                         ),
                     ));
                 }
-                let (light, gl) = AreaLight::from_props(&ep, shape_index)?;
+                let (light, gl) = AreaLight::from_props(&ep, shape_index, &mut |t| self.texture_value(t))?;
                 ep.finish()?;
-                self.emitters.push(Emitter::Area(light));
+                self.emitters.push(Emitter::Area(light.clone()));
                 area_gl = Some((light, gl));
                 Some(self.emitters.len() as u32 - 1)
             }
@@ -729,7 +735,10 @@ impl Builder {
         let (emitter, gl_light) =
             match obj.plugin_type.as_str() {
                 "point" => with_gl(Emitter::Point, PointLight::from_props(&props, self.offset)?),
-                "spot" => with_gl(Emitter::Spot, SpotLight::from_props(&props, self.offset)?),
+                "spot" => {
+                    let offset = self.offset;
+                    with_gl(Emitter::Spot, SpotLight::from_props(&props, offset, &mut |t| self.texture_value(t))?)
+                }
                 "directional" => with_gl(Emitter::Directional, DirectionalLight::from_props(&props)?),
                 "constant" => (Emitter::Constant(ConstantLight::from_props(&props)?), None),
                 "envmap" => (Emitter::EnvMap(EnvMapLight::from_props(&props, |p| self.image_file(obj, p))?), None),

@@ -329,6 +329,19 @@ impl<'a> Props<'a> {
         Some(&self.object.children[i])
     }
 
+    /// The `<texture>` (nested or referenced) in the slot called `name`,
+    /// marked as used; None (nothing marked) when the slot holds anything
+    /// else or is empty.
+    pub fn texture_child(&self, name: &'static str) -> Option<&'a Child> {
+        let is_texture =
+            self.object.children.iter().any(|c| c.name.as_deref() == Some(name) && c.object.tag == "texture");
+        if is_texture {
+            self.named_child(name)
+        } else {
+            None
+        }
+    }
+
     /// At most one nested object with tag `tag`.
     pub fn child(&self, tag: &str) -> Result<Option<&'a Arc<SceneObject>>> {
         let all = self.children(tag);

@@ -209,7 +209,7 @@ impl Scene {
     pub fn surface_emission(&self, si: &SurfaceInteraction) -> Option<(Rgb, u32)> {
         let e = self.shapes[si.shape as usize].emitter?;
         match &self.emitters[e as usize] {
-            Emitter::Area(area) => Some((area.eval(&EmitterHit::Surface(si)), e)),
+            Emitter::Area(area) => Some((area.eval(&self.shapes, &EmitterHit::Surface(si)), e)),
             _ => None,
         }
     }
@@ -259,17 +259,6 @@ impl Scene {
     /// (φ/2π, θ/π) and the disk's (r, φ/2π) in their object frames.
     #[inline]
     pub fn uv(&self, si: &SurfaceInteraction) -> Vec2 {
-        match &self.shapes[si.shape as usize].geometry {
-            ShapeGeometry::Mesh(mesh) => match &mesh.uvs {
-                Some(uvs) => {
-                    let [i0, i1, i2] = mesh.triangles[si.triangle as usize].map(|v| v as usize);
-                    let (b1, b2) = (si.barycentric.x, si.barycentric.y);
-                    uvs[i0] * (1.0 - b1 - b2) + uvs[i1] * b1 + uvs[i2] * b2
-                }
-                None => si.barycentric,
-            },
-            ShapeGeometry::Sphere(sphere) => sphere.uv(si.p),
-            ShapeGeometry::Disk(disk) => disk.uv(si.p),
-        }
+        self.shapes[si.shape as usize].uv(si.p, si.triangle, si.barycentric)
     }
 }
