@@ -335,6 +335,16 @@ fn plastic_spheres_match_mitsuba() {
     assert_matches("plastic-spheres", &c);
 }
 
+/// Textured emitters (issue 16): a checkerboard `area` radiance on a
+/// rectangle (sampled by solid angle) and, through a `<ref>`, on a sphere
+/// (sampled by its visible cone), and a `spot` projecting a checkerboard:
+/// scenes/textured-emitters.xml (needs nothing from ../shared).
+#[test]
+fn textured_emitters_match_mitsuba() {
+    let c = check(&project_scene("textured-emitters.xml"), "textured-emitters", 64, 1, 1.0);
+    assert_matches("textured-emitters", &c);
+}
+
 /// The checks have teeth: the Cornell box with its light 2% too bright fails.
 #[test]
 fn biased_render_is_caught() {
