@@ -231,4 +231,120 @@ mod tests {
         let e = with_props(xml, |p| AreaLight::from_props(p, 0, &mut no_textures)).unwrap_err();
         assert!(e.to_string().contains("'constant_attenuation' must be non-negative"), "{e}");
     }
+
+    /// A scene of emitting shapes, one of each kind of sampling: a rectangle
+    /// (solid angle), a cube (area: triangle, then barycentrics), a sphere
+    /// (its visible cone) and a disk (area), each with `radiance` (XML).
+    fn emitters_scene(radiance: &str) -> crate::loader::LoadedScene {
+        let shape = |kind: &str, to_world: &str| {
+            format!(
+                r#"<shape type="{kind}"><transform name="to_world">{to_world}</transform>
+                   <emitter type="area">{radiance}</emitter></shape>"#
+            )
+        };
+        let xml = format!(
+            r#"<scene version="3.0.0">
+                 <sensor type="perspective"><film type="hdrfilm"><integer name="width" value="16"/>
+                   <integer name="height" value="12"/><rfilter type="box"/></film>
+                   <transform name="to_world"><lookat origin="0, 0, 0" target="0, 0, -1" up="0, 1, 0"/></transform>
+                 </sensor>
+                 {}{}{}{}
+                 <shape type="rectangle"><transform name="to_world"><scale value="20"/>
+                   <translate z="-6"/></transform></shape>
+               </scene>"#,
+            shape("rectangle", r#"<scale x="1.5" y="0.8"/><rotate x="1" angle="20"/><translate x="-1.5" z="-3"/>"#),
+            shape("cube", r#"<scale value="0.4"/><rotate x="1" y="1" angle="30"/><translate x="1.2" z="-3"/>"#),
+            shape("sphere", r#"<scale value="0.5"/><rotate z="1" angle="40"/><translate y="1.3" z="-3"/>"#),
+            shape("disk", r#"<scale value="0.6"/><rotate y="1" angle="-25"/><translate y="-1.3" z="-3"/>"#),
+        );
+        crate::loader::load_str(&xml, std::path::Path::new("area-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The uv of a sampled point (as the emitter's sample evaluates its
+    /// texture) is the uv that a ray toward that point finds there, on
+    /// every kind of shape sampling.
+    #[test]
+    fn uv_of_a_sample_is_the_uv_a_ray_finds() {
+        let scene = emitters_scene("").scene;
+        let reference = Vec3::new(0.1, -0.05, 0.0);
+        let mut triangles_seen = std::collections::HashSet::new();
+        for shape_index in 0..4 {
+            let shape = &scene.shapes[shape_index];
+            for k in 0..200 {
+                let u = Vec2::new((k as f32 * 0.618034 + 0.05) % 1.0, (k as f32 * 0.414214 + 0.02) % 1.0);
+                let Some(ps) = shape.sample_direction(reference, u) else { continue };
+                let ray = crate::math::Ray::new(reference, (ps.p - reference).normalize());
+                let si = scene.intersect(&ray).unwrap();
+                if si.shape as usize != shape_index || (si.p - ps.p).length() > 1e-4 {
+                    continue; // the point is hidden (the cube's back faces)
+                }
+                let (found, sampled) = (scene.uv(&si), shape.uv_of_sample(&ps));
+                assert!(
+                    (found - sampled).abs().max_element() < 2e-4,
+                    "shape {shape_index}, u {u}: {found} vs {sampled}"
+                );
+                triangles_seen.insert((shape_index, si.triangle));
+            }
+        }
+        // Both triangles of the rectangle (sampled by solid angle), and the
+        // cube's visible faces.
+        assert!(triangles_seen.contains(&(0, 0)) && triangles_seen.contains(&(0, 1)), "{triangles_seen:?}");
+        assert!(triangles_seen.iter().filter(|(s, _)| *s == 1).count() >= 4, "{triangles_seen:?}");
+    }
+
+    /// A texture of one constant value gives the untextured emitter's
+    /// samples and hits bit for bit, and so the same image.
+    #[test]
+    fn a_constant_texture_is_the_constant_radiance() {
+        let constant = emitters_scene(r#"<rgb name="radiance" value="0.7, 0.3, 0.2"/>"#);
+        let textured = emitters_scene(
+            r#"<texture type="checkerboard" name="radiance"><rgb name="color0" value="0.7, 0.3, 0.2"/>
+               <rgb name="color1" value="0.7, 0.3, 0.2"/></texture>"#,
+        );
+        assert!(textured.scene.emitters.iter().all(|e| e.texture().is_some()));
+        let si = interaction_at(Vec3::new(0.1, -0.05, 0.0), -Vec3::Z);
+        for k in 0..64 {
+            let u = Vec2::new((k as f32 * 0.618034) % 1.0, (k as f32 * 0.414214 + 0.01) % 1.0);
+            let a = constant.scene.sample_emitter(&si, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf));
+            let b = textured.scene.sample_emitter(&si, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf));
+            assert_eq!(a, b);
+        }
+        let (a, _) = crate::render::render(&constant.scene, &constant.integrator, 3, 4);
+        let (b, _) = crate::render::render(&textured.scene, &textured.integrator, 3, 4);
+        assert!(a.image().mean().iter().all(|&m| m > 0.0));
+        assert!(a.image() == b.image(), "the images differ");
+    }
+
+    /// A checkerboard radiance: a hit and a sample at the same point see
+    /// the texture at that point's uv (a rectangle's uv: its local (x, y)
+    /// mapped to [0, 1]²).
+    #[test]
+    fn hits_and_samples_see_the_texture() {
+        let loaded = emitters_scene(
+            r#"<texture type="checkerboard" name="radiance"><rgb name="color0" value="1, 0, 0"/>
+               <rgb name="color1" value="0, 0, 1"/></texture>"#,
+        );
+        let scene = &loaded.scene;
+        let reference = Vec3::ZERO;
+        let (mut red, mut blue) = (0, 0);
+        for k in 0..100 {
+            let u = Vec2::new((k as f32 * 0.618034 + 0.05) % 1.0, (k as f32 * 0.414214 + 0.02) % 1.0);
+            let Some(s) = scene.emitters[0].sample(&scene.shapes, &interaction_at(reference, -Vec3::Z), u) else {
+                continue;
+            };
+            let si = scene.intersect(&crate::math::Ray::new(reference, s.wi)).unwrap();
+            assert_eq!(si.shape, 0);
+            let (hit, _) = scene.surface_emission(&si).unwrap();
+            let uv = scene.uv(&si);
+            let expected = if (uv.x.fract() > 0.5) == (uv.y.fract() > 0.5) { Rgb::X } else { Rgb::Z };
+            assert_eq!(hit, expected, "uv {uv}");
+            assert_eq!(s.radiance, expected, "uv {uv}");
+            if expected == Rgb::X {
+                red += 1
+            } else {
+                blue += 1
+            }
+        }
+        assert!(red > 20 && blue > 20, "{red} red, {blue} blue");
+    }
 }

@@ -272,4 +272,89 @@ mod tests {
             assert!(e.to_string().contains(message), "{e}");
         }
     }
+
+    /// A 16×16 ramp (R = x/15, G = y/15, B = ¼; bilinear, clamped): its
+    /// value gives the uv it is looked up at.
+    fn ramp() -> crate::texture::Texture {
+        use crate::texture::{Bitmap, FilterType, WrapMode};
+        let texels = (0..256).map(|i| Rgb::new((i % 16) as f32 / 15.0, (i / 16) as f32 / 15.0, 0.25)).collect();
+        crate::texture::Texture::Bitmap(Bitmap::new(16, 16, texels, FilterType::Bilinear, WrapMode::Clamp))
+    }
+
+    /// The projected texture at the axis, near the cone's edge in ±x and +y
+    /// (clamped ends of the ramp, and the falloff) and inside: I·T(uv)·
+    /// falloff/d² as Mitsuba 3.9.1's `spot.sample_direction` gives it
+    /// (scalar_rgb, `mi.load_dict` of the same spot with the same ramp as
+    /// an `mi.Bitmap`, `raw`, at points 2.5 from the light).
+    #[test]
+    fn projection_is_mitsubas() {
+        let xml = r#"<emitter type="spot"><rgb name="intensity" value="2"/>
+            <float name="cutoff_angle" value="30"/><float name="beam_width" value="20"/>
+            <texture type="bitmap" name="texture"><string name="filename" value="ramp.exr"/></texture>
+            <transform name="to_world"><lookat origin="0.5, 3, 1" target="0.3, 0, 0.8" up="1, 0, 0"/></transform>
+            </emitter>"#;
+        let (spot, _) = with_props(xml, |p| SpotLight::from_props(p, DVec3::ZERO, &mut |_| Ok(ramp()))).unwrap();
+        #[rustfmt::skip]
+        let mitsuba = [
+            ("axis", [0.334069192, 0.511037469, 0.834069192], [0.159999982, 0.159999982, 0.0799999908]),
+            ("edge +x", [0.355438769, 0.913217604, -0.369102418], [0.0192004796, 0.00960023981, 0.0048001199]),
+            ("edge +y", [1.57999206, 0.750305712, 0.850020409], [0.00960012991, 0.019200258, 0.00480006449]),
+            ("edge -x", [0.355438769, 0.749945223, 2.0799799], [0.0, 0.00960023794, 0.00480011897]),
+            ("mid", [0.755643547, 0.601161242, 0.344089597], [0.220580637, 0.211026385, 0.0800000057]),
+            ("ramp", [1.27098727, 0.636838913, 1.26655066], [0.0631384104, 0.16780448, 0.0480000973]),
+        ];
+        for (name, p, expected) in mitsuba {
+            let s = spot.sample(&[], &interaction_at(Vec3::from_array(p), Vec3::Z), Vec2::ZERO).unwrap();
+            let expected = Rgb::from_array(expected);
+            let error = (s.radiance - expected).abs().max_element();
+            // The edges' falloff, (cutoff − θ)/(cutoff − beam) at 2% of the
+            // cutoff, loses digits to cancellation in f32.
+            assert!(error < 2e-4 * expected.max_element(), "{name}: {} vs Mitsuba {expected}", s.radiance);
+        }
+        let projection = spot.projection.as_ref().unwrap();
+        assert_eq!(projection.uv(spot.axis), Vec2::splat(0.5));
+    }
+
+    /// A texture of one constant value c with intensity I gives the samples
+    /// of the untextured spot of intensity I·c bit for bit.
+    #[test]
+    fn a_constant_texture_is_the_constant_intensity() {
+        let c = Rgb::new(0.7, 0.3, 0.2);
+        let checkerboard = crate::texture::Checkerboard { color0: c, color1: c, ..Default::default() };
+        let xml = |intensity: &str, texture: &str| {
+            format!(
+                r#"<emitter type="spot"><rgb name="intensity" value="{intensity}"/>{texture}
+                <transform name="to_world"><lookat origin="0, 0, 2" target="0.1, 0, 0" up="0, 1, 0"/></transform>
+                </emitter>"#
+            )
+        };
+        let texture = r#"<texture type="checkerboard" name="texture"/>"#;
+        let build = &mut |_: &std::sync::Arc<crate::properties::SceneObject>| {
+            Ok(crate::texture::Texture::Checkerboard(checkerboard))
+        };
+        let (textured, _) = with_props(&xml("3", texture), |p| SpotLight::from_props(p, DVec3::ZERO, build)).unwrap();
+        let intensity = Rgb::splat(3.0) * c;
+        let value = format!("{}, {}, {}", intensity.x, intensity.y, intensity.z);
+        let (plain, _) =
+            with_props(&xml(&value, ""), |p| SpotLight::from_props(p, DVec3::ZERO, &mut no_textures)).unwrap();
+        assert!(plain.projection.is_none() && textured.projection.is_some());
+        for k in 0..50 {
+            let p = Vec3::new((k % 7) as f32 * 0.1 - 0.3, (k / 7) as f32 * 0.1 - 0.3, 0.0);
+            let a = plain.sample(&[], &interaction_at(p, Vec3::Z), Vec2::ZERO).map(|s| (s.wi, s.radiance));
+            let b = textured.sample(&[], &interaction_at(p, Vec3::Z), Vec2::ZERO).map(|s| (s.wi, s.radiance));
+            assert_eq!(a, b, "{p}");
+        }
+    }
+
+    #[test]
+    fn textures_where_mitsuba_refuses_them() {
+        for (xml, message) in [
+            (r#"<rgb name="texture" value="0.5"/>"#, "'texture' must be spatially varying"),
+            (r#"<texture type="checkerboard" name="intensity"/>"#, "'intensity' cannot be spatially varying"),
+        ] {
+            let text = format!(r#"<emitter type="spot">{xml}</emitter>"#);
+            let e = with_props(&text, |p| SpotLight::from_props(p, DVec3::ZERO, &mut no_textures)).unwrap_err();
+            assert!(e.to_string().contains(message), "{e}");
+        }
+    }
 }
