@@ -136,7 +136,8 @@ impl SpotLight {
         let intensity = props.emission("intensity", defaults.intensity)?;
         let texture = EmitterTexture::from_props(props, "texture", build)?;
         if texture.is_none() && props.has("texture") {
-            return Err(props.error("'texture' must be spatially varying (a <texture>, e.g. a bitmap), as in Mitsuba"));
+            return Err(props
+                .parameter_error("texture", "must be spatially varying (a <texture>, e.g. a bitmap), as in Mitsuba"));
         }
         let cutoff = props.float("cutoff_angle", DEFAULT_CUTOFF_DEGREES)?;
         if !(cutoff > 0.0 && cutoff <= 180.0) {
@@ -295,7 +296,7 @@ mod tests {
             </emitter>"#;
         let (spot, _) = with_props(xml, |p| SpotLight::from_props(p, DVec3::ZERO, &mut |_| Ok(ramp()))).unwrap();
         #[rustfmt::skip]
-        let mitsuba = [
+        let mitsuba: [(&str, [f64; 3], [f64; 3]); 6] = [
             ("axis", [0.334069192, 0.511037469, 0.834069192], [0.159999982, 0.159999982, 0.0799999908]),
             ("edge +x", [0.355438769, 0.913217604, -0.369102418], [0.0192004796, 0.00960023981, 0.0048001199]),
             ("edge +y", [1.57999206, 0.750305712, 0.850020409], [0.00960012991, 0.019200258, 0.00480006449]),
@@ -304,8 +305,8 @@ mod tests {
             ("ramp", [1.27098727, 0.636838913, 1.26655066], [0.0631384104, 0.16780448, 0.0480000973]),
         ];
         for (name, p, expected) in mitsuba {
-            let s = spot.sample(&[], &interaction_at(Vec3::from_array(p), Vec3::Z), Vec2::ZERO).unwrap();
-            let expected = Rgb::from_array(expected);
+            let s = spot.sample(&[], &interaction_at(DVec3::from_array(p).as_vec3(), Vec3::Z), Vec2::ZERO).unwrap();
+            let expected = DVec3::from_array(expected).as_vec3();
             let error = (s.radiance - expected).abs().max_element();
             // The edges' falloff, (cutoff − θ)/(cutoff − beam) at 2% of the
             // cutoff, loses digits to cancellation in f32.

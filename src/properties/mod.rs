@@ -89,6 +89,15 @@ impl<'a> Props<'a> {
         Diagnostic::at(p.location.clone(), format!("{}: parameter '{}' {}", self.describe(), p.name, message.as_ref()))
     }
 
+    /// An error at the value of parameter `name` ("parameter 'name'
+    /// message"), or at the object when it has none.
+    pub fn parameter_error(&self, name: &'static str, message: impl AsRef<str>) -> Diagnostic {
+        match self.find(name) {
+            Some(p) => self.value_error(p, message),
+            None => self.error(format!("parameter '{name}' {}", message.as_ref())),
+        }
+    }
+
     /// A float (integers accepted); must be finite.
     pub fn float_opt(&self, name: &'static str) -> Result<Option<f64>> {
         let Some(p) = self.find(name) else { return Ok(None) };
