@@ -1,13 +1,20 @@
-//! Mitsuba's `area` emitter: a shape's surface emits constant radiance L_e
-//! from its front side (where the normal points). Nested in a `<shape>`.
+//! Mitsuba's `area` emitter: a shape's surface emits radiance L_e(uv) from
+//! its front side (where the normal points), constant or a texture
+//! evaluated at the point's surface uv (Mitsuba's per shape:
+//! [`Shape::uv`]). Nested in a `<shape>`.
 //!
 //! Sampled through the shape ([`Shape::sample_direction`]: by solid angle
 //! where the shape can, else by area, converted to a density per steradian
-//! once, in [`crate::geometry::area_to_solid_angle`]).
+//! once, in [`crate::geometry::area_to_solid_angle`]), for a texture too:
+//! its sample's L_e is the texture at the sampled point's uv
+//! ([`Shape::uv_of_sample`]), found only for textured emitters. Mitsuba
+//! instead samples a spatially varying radiance's uv by the texture
+//! (`Texture::sample_position`) and maps it onto the shape; both estimate
+//! the same integral ∫ L_e(uv(x))·G dA, with other variances.
 //!
 //! | Parameter  | Type        | Default | Meaning                 |
 //! |------------|-------------|---------|-------------------------|
-//! | `radiance` | rgb / float | 1       | emitted radiance L_e    |
+//! | `radiance` | rgb / float / spectrum / texture | 1 | emitted radiance L_e (a texture: L_e(uv)) |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
 //!
 //! Power (for light selection): L_e·π·A. In the OpenGL model the emitter is
@@ -20,31 +27,57 @@ use crate::geometry::{EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
 use crate::math::{Rgb, PI};
 use crate::properties::Props;
 
-use super::{EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams, GlPosition, GlSpot};
+use super::{BuildTexture, EmitterHit, EmitterModel, EmitterSample, EmitterTexture};
+use super::{GlLight, GlParams, GlPosition, GlSpot};
 
 /// A diffuse area light on shape `shape`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AreaLight {
     /// Index of the emitting shape.
     pub shape: u32,
-    /// L_e.
+    /// L_e, or the factor of `texture` (1 unless scaled).
     pub radiance: Rgb,
+    /// A spatially varying radiance: L_e(uv) = radiance · texture(uv).
+    pub texture: Option<EmitterTexture>,
 }
 
 impl Default for AreaLight {
     /// Radiance 1 on shape 0.
     fn default() -> Self {
-        Self { shape: 0, radiance: Rgb::ONE }
+        Self { shape: 0, radiance: Rgb::ONE, texture: None }
     }
 }
 
 impl AreaLight {
-    /// Reads the parameters of the emitter on shape `shape`, and its OpenGL
-    /// extension parameters (for [`Self::far_field`], once the shape exists).
-    pub fn from_props(props: &Props, shape: u32) -> Result<(Self, GlParams)> {
-        let radiance = props.emission("radiance", Self::default().radiance)?;
+    /// Reads the parameters of the emitter on shape `shape` (a texture built
+    /// by `build`), and its OpenGL extension parameters (for
+    /// [`Self::far_field`], once the shape exists).
+    pub fn from_props(props: &Props, shape: u32, build: BuildTexture) -> Result<(Self, GlParams)> {
+        let texture = EmitterTexture::from_props(props, "radiance", build)?;
+        let radiance = match texture {
+            Some(_) => Rgb::ONE,
+            None => props.emission("radiance", Self::default().radiance)?,
+        };
         let gl = GlParams::from_props(props, false)?;
-        Ok((Self { shape, radiance }, gl))
+        Ok((Self { shape, radiance, texture }, gl))
+    }
+
+    /// L_e at a point whose surface uv is `uv()` (called only for a
+    /// texture).
+    #[inline]
+    fn radiance_at(&self, uv: impl FnOnce() -> Vec2) -> Rgb {
+        match &self.texture {
+            None => self.radiance,
+            Some(t) => self.radiance * t.texture.eval(uv()),
+        }
+    }
+
+    /// L_e averaged over the unit uv square (a texture's mean).
+    fn mean_radiance(&self) -> Rgb {
+        match &self.texture {
+            None => self.radiance,
+            Some(t) => self.radiance * t.texture.mean(),
+        }
     }
 
     /// The OpenGL stand-in, its far field: a flat emitter of area A is a
@@ -74,7 +107,7 @@ impl AreaLight {
                 ((p0 + p1) * 0.5, Vec3::ZERO)
             }
         };
-        let radiance = self.radiance;
+        let radiance = self.mean_radiance();
         if net_normal.length() > 0.99 * area {
             let axis = net_normal.normalize();
             gl.light(
@@ -96,7 +129,8 @@ impl EmitterModel for AreaLight {
     /// area) and returns the radiance it sends toward `si`.
     #[inline]
     fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
-        let ps = shapes[self.shape as usize].sample_direction(si.p, u)?;
+        let shape = &shapes[self.shape as usize];
+        let ps = shape.sample_direction(si.p, u)?;
         let to_light = ps.p - si.p;
         let dist = to_light.length();
         if !(dist > 0.0) {
@@ -108,7 +142,7 @@ impl EmitterModel for AreaLight {
         }
         Some(EmitterSample {
             wi,
-            radiance: self.radiance,
+            radiance: self.radiance_at(|| shape.uv_of_sample(&ps)),
             pdf: ps.pdf_solid_angle,
             delta: false,
             shadow_ray: si.spawn_ray_to(ps.p, ps.p_error, ps.n),
@@ -125,18 +159,21 @@ impl EmitterModel for AreaLight {
         shapes[self.shape as usize].pdf_direction(reference, point)
     }
 
-    /// Radiance leaving the hit point `si` toward `si.wi`: L_e on the front
-    /// side (cos θ > 0 in the shading frame, as in Mitsuba), else 0.
+    /// Radiance leaving the hit point `si` toward `si.wi`: L_e(uv) on the
+    /// front side (cos θ > 0 in the shading frame, as in Mitsuba), else 0.
     #[inline]
-    fn eval(&self, hit: &EmitterHit) -> Rgb {
+    fn eval(&self, shapes: &[Shape], hit: &EmitterHit) -> Rgb {
         match hit {
-            EmitterHit::Surface(si) if si.shading.n.dot(si.wi) > 0.0 => self.radiance,
+            EmitterHit::Surface(si) if si.shading.n.dot(si.wi) > 0.0 => {
+                self.radiance_at(|| shapes[si.shape as usize].uv(si.p, si.triangle, si.barycentric))
+            }
             _ => Rgb::ZERO,
         }
     }
 
+    /// L̄_e·π·A, L̄_e the mean radiance over uv.
     fn power(&self, shapes: &[Shape], _scene_radius: f32) -> Rgb {
-        self.radiance * (shapes[self.shape as usize].area() * PI)
+        self.mean_radiance() * (shapes[self.shape as usize].area() * PI)
     }
 }
 
@@ -144,7 +181,7 @@ impl EmitterModel for AreaLight {
 mod tests {
     use super::*;
     use crate::geometry::Sphere;
-    use crate::light::tests::interaction_at;
+    use crate::light::tests::{interaction_at, no_textures};
     use crate::properties::with_props;
 
     fn unit_sphere_shape() -> Shape {
@@ -154,12 +191,12 @@ mod tests {
 
     #[test]
     fn front_side_only() {
-        let light = AreaLight { shape: 0, radiance: Rgb::splat(2.0) };
+        let light = AreaLight { radiance: Rgb::splat(2.0), ..AreaLight::default() };
         let front = interaction_at(Vec3::Z, Vec3::Z);
-        assert_eq!(light.eval(&EmitterHit::Surface(&front)), Rgb::splat(2.0));
+        assert_eq!(light.eval(&[], &EmitterHit::Surface(&front)), Rgb::splat(2.0));
         let back = SurfaceInteraction { wi: -Vec3::Z, ..front };
-        assert_eq!(light.eval(&EmitterHit::Surface(&back)), Rgb::ZERO);
-        assert_eq!(light.eval(&EmitterHit::Escaped(Vec3::Z)), Rgb::ZERO);
+        assert_eq!(light.eval(&[], &EmitterHit::Surface(&back)), Rgb::ZERO);
+        assert_eq!(light.eval(&[], &EmitterHit::Escaped(Vec3::Z)), Rgb::ZERO);
     }
 
     #[test]
@@ -181,7 +218,7 @@ mod tests {
 
     #[test]
     fn far_field_of_a_sphere_is_a_point_light() {
-        let light = AreaLight { shape: 0, radiance: Rgb::ONE };
+        let light = AreaLight::default();
         let gl = light.far_field(&unit_sphere_shape(), &GlParams::default());
         assert_eq!(gl.position, GlPosition::Point(Vec3::ZERO));
         assert!((gl.diffuse - Rgb::splat(PI)).abs().max_element() < 1e-5, "L·πr²: {}", gl.diffuse);
@@ -190,11 +227,128 @@ mod tests {
 
     #[test]
     fn parameters_and_their_errors() {
-        let (light, gl) = with_props(r#"<emitter type="area"/>"#, |p| AreaLight::from_props(p, 3)).unwrap();
+        let (light, gl) =
+            with_props(r#"<emitter type="area"/>"#, |p| AreaLight::from_props(p, 3, &mut no_textures)).unwrap();
         assert_eq!(light, AreaLight { shape: 3, ..AreaLight::default() });
         assert_eq!(gl, GlParams::default());
         let xml = r#"<emitter type="area"><float name="constant_attenuation" value="-0.5"/></emitter>"#;
-        let e = with_props(xml, |p| AreaLight::from_props(p, 0)).unwrap_err();
+        let e = with_props(xml, |p| AreaLight::from_props(p, 0, &mut no_textures)).unwrap_err();
         assert!(e.to_string().contains("'constant_attenuation' must be non-negative"), "{e}");
+    }
+
+    /// A scene of emitting shapes, one of each kind of sampling: a rectangle
+    /// (solid angle), a cube (area: triangle, then barycentrics), a sphere
+    /// (its visible cone) and a disk (area), each with `radiance` (XML).
+    fn emitters_scene(radiance: &str) -> crate::loader::LoadedScene {
+        let shape = |kind: &str, to_world: &str| {
+            format!(
+                r#"<shape type="{kind}"><transform name="to_world">{to_world}</transform>
+                   <emitter type="area">{radiance}</emitter></shape>"#
+            )
+        };
+        let xml = format!(
+            r#"<scene version="3.0.0">
+                 <sensor type="perspective"><film type="hdrfilm"><integer name="width" value="16"/>
+                   <integer name="height" value="12"/><rfilter type="box"/></film>
+                   <transform name="to_world"><lookat origin="0, 0, 0" target="0, 0, -1" up="0, 1, 0"/></transform>
+                 </sensor>
+                 {}{}{}{}
+                 <shape type="rectangle"><transform name="to_world"><scale value="20"/>
+                   <translate z="-6"/></transform></shape>
+               </scene>"#,
+            shape("rectangle", r#"<scale x="1.5" y="0.8"/><rotate x="1" angle="20"/><translate x="-1.5" z="-3"/>"#),
+            shape("cube", r#"<scale value="0.4"/><rotate x="1" y="1" angle="30"/><translate x="1.2" z="-3"/>"#),
+            shape("sphere", r#"<scale value="0.5"/><rotate z="1" angle="40"/><translate y="1.3" z="-3"/>"#),
+            shape("disk", r#"<scale value="0.6"/><rotate y="1" angle="-25"/><translate y="-1.3" z="-3"/>"#),
+        );
+        crate::loader::load_str(&xml, std::path::Path::new("area-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The uv of a sampled point (as the emitter's sample evaluates its
+    /// texture) is the uv that a ray toward that point finds there, on
+    /// every kind of shape sampling.
+    #[test]
+    fn uv_of_a_sample_is_the_uv_a_ray_finds() {
+        let scene = emitters_scene("").scene;
+        let reference = Vec3::new(0.1, -0.05, 0.0);
+        let mut triangles_seen = std::collections::HashSet::new();
+        for shape_index in 0..4 {
+            let shape = &scene.shapes[shape_index];
+            for k in 0..200 {
+                let u = Vec2::new((k as f32 * 0.618034 + 0.05) % 1.0, (k as f32 * 0.414214 + 0.02) % 1.0);
+                let Some(ps) = shape.sample_direction(reference, u) else { continue };
+                let ray = crate::math::Ray::new(reference, (ps.p - reference).normalize());
+                let si = scene.intersect(&ray).unwrap();
+                if si.shape as usize != shape_index || (si.p - ps.p).length() > 1e-4 {
+                    continue; // the point is hidden (the cube's back faces)
+                }
+                let (found, sampled) = (scene.uv(&si), shape.uv_of_sample(&ps));
+                assert!(
+                    (found - sampled).abs().max_element() < 2e-4,
+                    "shape {shape_index}, u {u}: {found} vs {sampled}"
+                );
+                triangles_seen.insert((shape_index, si.triangle));
+            }
+        }
+        // Both triangles of the rectangle (sampled by solid angle), and the
+        // cube's visible faces.
+        assert!(triangles_seen.contains(&(0, 0)) && triangles_seen.contains(&(0, 1)), "{triangles_seen:?}");
+        assert!(triangles_seen.iter().filter(|(s, _)| *s == 1).count() >= 4, "{triangles_seen:?}");
+    }
+
+    /// A texture of one constant value gives the untextured emitter's
+    /// samples and hits bit for bit, and so the same image.
+    #[test]
+    fn a_constant_texture_is_the_constant_radiance() {
+        let constant = emitters_scene(r#"<rgb name="radiance" value="0.7, 0.3, 0.2"/>"#);
+        let textured = emitters_scene(
+            r#"<texture type="checkerboard" name="radiance"><rgb name="color0" value="0.7, 0.3, 0.2"/>
+               <rgb name="color1" value="0.7, 0.3, 0.2"/></texture>"#,
+        );
+        assert!(textured.scene.emitters.iter().all(|e| e.texture().is_some()));
+        let si = interaction_at(Vec3::new(0.1, -0.05, 0.0), -Vec3::Z);
+        for k in 0..64 {
+            let u = Vec2::new((k as f32 * 0.618034) % 1.0, (k as f32 * 0.414214 + 0.01) % 1.0);
+            let a = constant.scene.sample_emitter(&si, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf));
+            let b = textured.scene.sample_emitter(&si, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf));
+            assert_eq!(a, b);
+        }
+        let (a, _) = crate::render::render(&constant.scene, &constant.integrator, 3, 4);
+        let (b, _) = crate::render::render(&textured.scene, &textured.integrator, 3, 4);
+        assert!(a.image().mean().iter().all(|&m| m > 0.0));
+        assert!(a.image() == b.image(), "the images differ");
+    }
+
+    /// A checkerboard radiance: a hit and a sample at the same point see
+    /// the texture at that point's uv (a rectangle's uv: its local (x, y)
+    /// mapped to [0, 1]²).
+    #[test]
+    fn hits_and_samples_see_the_texture() {
+        let loaded = emitters_scene(
+            r#"<texture type="checkerboard" name="radiance"><rgb name="color0" value="1, 0, 0"/>
+               <rgb name="color1" value="0, 0, 1"/></texture>"#,
+        );
+        let scene = &loaded.scene;
+        let reference = Vec3::ZERO;
+        let (mut red, mut blue) = (0, 0);
+        for k in 0..100 {
+            let u = Vec2::new((k as f32 * 0.618034 + 0.05) % 1.0, (k as f32 * 0.414214 + 0.02) % 1.0);
+            let Some(s) = scene.emitters[0].sample(&scene.shapes, &interaction_at(reference, -Vec3::Z), u) else {
+                continue;
+            };
+            let si = scene.intersect(&crate::math::Ray::new(reference, s.wi)).unwrap();
+            assert_eq!(si.shape, 0);
+            let (hit, _) = scene.surface_emission(&si).unwrap();
+            let uv = scene.uv(&si);
+            let expected = if (uv.x.fract() > 0.5) == (uv.y.fract() > 0.5) { Rgb::X } else { Rgb::Z };
+            assert_eq!(hit, expected, "uv {uv}");
+            assert_eq!(s.radiance, expected, "uv {uv}");
+            if expected == Rgb::X {
+                red += 1
+            } else {
+                blue += 1
+            }
+        }
+        assert!(red > 20 && blue > 20, "{red} red, {blue} blue");
     }
 }

@@ -89,6 +89,15 @@ impl<'a> Props<'a> {
         Diagnostic::at(p.location.clone(), format!("{}: parameter '{}' {}", self.describe(), p.name, message.as_ref()))
     }
 
+    /// An error at the value of parameter `name` ("parameter 'name'
+    /// message"), or at the object when it has none.
+    pub fn parameter_error(&self, name: &'static str, message: impl AsRef<str>) -> Diagnostic {
+        match self.find(name) {
+            Some(p) => self.value_error(p, message),
+            None => self.error(format!("parameter '{name}' {}", message.as_ref())),
+        }
+    }
+
     /// A float (integers accepted); must be finite.
     pub fn float_opt(&self, name: &'static str) -> Result<Option<f64>> {
         let Some(p) = self.find(name) else { return Ok(None) };
@@ -327,6 +336,19 @@ impl<'a> Props<'a> {
         let i = self.object.children.iter().position(|c| c.name.as_deref() == Some(name))?;
         self.children_used[i].set(true);
         Some(&self.object.children[i])
+    }
+
+    /// The `<texture>` (nested or referenced) in the slot called `name`,
+    /// marked as used; None (nothing marked) when the slot holds anything
+    /// else or is empty.
+    pub fn texture_child(&self, name: &'static str) -> Option<&'a Child> {
+        let is_texture =
+            self.object.children.iter().any(|c| c.name.as_deref() == Some(name) && c.object.tag == "texture");
+        if is_texture {
+            self.named_child(name)
+        } else {
+            None
+        }
     }
 
     /// At most one nested object with tag `tag`.
