@@ -346,9 +346,11 @@ pub struct MaterialTextures {
     pub specular: Option<u32>,
     /// `specular_transmittance` of the dielectrics.
     pub transmittance: Option<u32>,
-    /// Roughness `alpha_u` (or `alpha`) of `roughconductor`, a float texture.
+    /// Roughness `alpha_u` (or `alpha`) of `roughconductor` and
+    /// `roughdielectric`, a float texture.
     pub alpha_u: Option<u32>,
-    /// Roughness `alpha_v` (or `alpha`) of `roughconductor`, a float texture.
+    /// Roughness `alpha_v` (or `alpha`) of `roughconductor` and
+    /// `roughdielectric`, a float texture.
     pub alpha_v: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
@@ -360,6 +362,7 @@ impl MaterialTextures {
     #[inline]
     pub fn resolve(&self, base: &Material, uv: Vec2, textures: &[Texture]) -> Material {
         let lookup = |t: u32| textures[t as usize].eval(uv);
+        let lookup_1 = |t: u32| textures[t as usize].eval_1(uv);
         let mut m = *base;
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
@@ -367,9 +370,9 @@ impl MaterialTextures {
             Bsdf::Null(_) => {}
             Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
-            Bsdf::RoughDielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::RoughDielectric(d) => d.resolve_textures(self, lookup, lookup_1),
             Bsdf::Conductor(c) => c.resolve_textures(self, lookup),
-            Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, |t: u32| textures[t as usize].eval_1(uv)),
+            Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, lookup_1),
             Bsdf::Plastic(p) => p.resolve_textures(self, lookup),
             Bsdf::RoughPlastic(p) => p.resolve_textures(self, lookup),
         }

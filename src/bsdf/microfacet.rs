@@ -51,6 +51,8 @@ use crate::math::{safe_sqrt, PI};
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::warp::sample_concentric_disk;
 
+use super::MaterialTextures;
+
 /// 1/√π.
 const INV_SQRT_PI: f32 = 0.564_189_6;
 
@@ -172,6 +174,18 @@ impl MicrofacetDistribution {
     #[inline]
     pub fn new(kind: MicrofacetType, alpha_u: f32, alpha_v: f32, sample_visible: bool) -> Self {
         Self { kind, alpha_u: alpha_u.max(MIN_ALPHA), alpha_v: alpha_v.max(MIN_ALPHA), sample_visible }
+    }
+
+    /// The roughness textures `textures.alpha_u` / `alpha_v` looked up by
+    /// `lookup_1` (their float values, Mitsuba's `eval_1`) and clamped as
+    /// [`Self::new`] does; unchanged without roughness textures.
+    #[inline]
+    pub fn resolve_textures(&mut self, textures: &MaterialTextures, lookup_1: impl Fn(u32) -> f32) {
+        if textures.alpha_u.is_some() || textures.alpha_v.is_some() {
+            let alpha_u = textures.alpha_u.map_or(self.alpha_u, &lookup_1);
+            let alpha_v = textures.alpha_v.map_or(self.alpha_v, &lookup_1);
+            *self = Self::new(self.kind, alpha_u, alpha_v, self.sample_visible);
+        }
     }
 
     /// α_u = α_v.

@@ -104,12 +104,7 @@ impl RoughConductor {
         if let Some(t) = textures.specular {
             self.specular = lookup(t);
         }
-        if textures.alpha_u.is_some() || textures.alpha_v.is_some() {
-            let d = self.distribution;
-            let alpha_u = textures.alpha_u.map_or(d.alpha_u, &lookup_1);
-            let alpha_v = textures.alpha_v.map_or(d.alpha_v, &lookup_1);
-            self.distribution = MicrofacetDistribution::new(d.kind, alpha_u, alpha_v, d.sample_visible);
-        }
+        self.distribution.resolve_textures(textures, lookup_1);
     }
 
     /// An OpenGL stand-in for the lobe: the normal-incidence reflectance

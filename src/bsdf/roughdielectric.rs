@@ -35,14 +35,15 @@
 //! | `specular_reflectance`   | rgb / float / texture | 1.0        | R, factor on reflection (not physical)   |
 //! | `specular_transmittance` | rgb / float / texture | 1.0        | T, factor on refraction (not physical)   |
 //! | `distribution`           | string                | "beckmann" | `beckmann` or `ggx`                      |
-//! | `alpha`                  | float                 | 0.1        | roughness α_u = α_v (Beckmann: RMS slope) |
-//! | `alpha_u`, `alpha_v`     | float                 | —          | anisotropic roughness (both, not with `alpha`) |
+//! | `alpha`                  | float / texture       | 0.1        | roughness α_u = α_v (Beckmann: RMS slope) |
+//! | `alpha_u`, `alpha_v`     | float / texture       | —          | anisotropic roughness (both, not with `alpha`) |
 //! | `sample_visible`         | boolean               | true       | sample only the visible normals          |
 //!
 //! Anisotropy follows the tangent of penumbra's shading frame, which for
 //! meshes is arbitrary (Mitsuba's is ∂p/∂u): α_u ≠ α_v agrees with Mitsuba
-//! only on shapes whose frames agree. The roughness is a constant here
-//! (Mitsuba also accepts textures).
+//! only on shapes whose frames agree. Roughness textures are float textures
+//! ([`crate::texture::Texture::eval_1`]), α clamped to at least 10⁻⁴ per
+//! lookup, as Mitsuba does.
 
 use glam::{Vec2, Vec3};
 
@@ -52,7 +53,7 @@ use crate::params::PluginParams;
 
 use super::dielectric::{relative_ior, DielectricTints};
 use super::fresnel::{fresnel_dielectric, reflect_about, refract_about};
-use super::microfacet::{MicrofacetDistribution, MicrofacetType};
+use super::microfacet::{roughness_from_props, MicrofacetDistribution, MicrofacetType};
 use super::{BsdfModel, BsdfSample, MaterialTextures};
 
 /// A rough dielectric interface of relative index η.
@@ -117,8 +118,24 @@ impl RoughDielectric {
         }
         let kind = MicrofacetType::from_props(params)?;
         let sample_visible = params.boolean("sample_visible", defaults.distribution.sample_visible)?;
-        let (alpha_u, alpha_v) = roughness(params, defaults.distribution.alpha_u)?;
-        Ok(Self::new(eta, MicrofacetDistribution::new(kind, alpha_u, alpha_v, sample_visible), tints))
+        let (alpha_u, alpha_v) = roughness_from_props(params, defaults.distribution.alpha_u)?;
+        textures.alpha_u = alpha_u.texture();
+        textures.alpha_v = alpha_v.texture();
+        let distribution = MicrofacetDistribution::new(kind, alpha_u.value(), alpha_v.value(), sample_visible);
+        Ok(Self::new(eta, distribution, tints))
+    }
+
+    /// The textured parameters looked up: `lookup` gives a texture's color
+    /// (for R and T), `lookup_1` its float value (for the roughness).
+    #[inline]
+    pub fn resolve_textures(
+        &mut self,
+        textures: &MaterialTextures,
+        lookup: impl Fn(u32) -> Rgb,
+        lookup_1: impl Fn(u32) -> f32,
+    ) {
+        self.tints.resolve_textures(textures, lookup);
+        self.distribution.resolve_textures(textures, lookup_1);
     }
 
     /// The half vector m (upper hemisphere) of (wi, wo), whether the pair
@@ -129,27 +146,6 @@ impl RoughDielectric {
         let (eta, inv_eta) = if wi.z > 0.0 { (self.eta, self.inv_eta) } else { (self.inv_eta, self.eta) };
         let m = (wi + wo * if reflect { 1.0 } else { eta }).normalize();
         (mulsign(m, m.z), reflect, eta, inv_eta)
-    }
-}
-
-/// `alpha` (default `default_alpha`) for both directions, or `alpha_u` and
-/// `alpha_v` (both, and not with `alpha`), as Mitsuba reads them.
-fn roughness(params: &dyn PluginParams, default_alpha: f32) -> Result<(f32, f32)> {
-    let read = |name: &'static str| -> Result<f32> {
-        let alpha = params.float(name, default_alpha as f64)?;
-        if !(alpha >= 0.0) || alpha as f32 == f32::INFINITY {
-            return Err(params.error(&format!("'{name}' must be finite and ≥ 0, got {alpha}")));
-        }
-        Ok(alpha as f32)
-    };
-    match (params.has("alpha"), params.has("alpha_u"), params.has("alpha_v")) {
-        (_, false, false) => {
-            let alpha = read("alpha")?;
-            Ok((alpha, alpha))
-        }
-        (false, true, true) => Ok((read("alpha_u")?, read("alpha_v")?)),
-        (false, _, _) => Err(params.error("both 'alpha_u' and 'alpha_v' must be specified")),
-        (true, _, _) => Err(params.error("specify either 'alpha' or 'alpha_u'/'alpha_v', not both")),
     }
 }
 
@@ -643,5 +639,37 @@ mod tests {
         params.floats.extend([("alpha_u", 0.2), ("alpha_v", 0.3)]);
         let a = RoughDielectric::from_props(&mut params, &mut textures).unwrap();
         assert_eq!((a.distribution.alpha_u, a.distribution.alpha_v), (0.2, 0.3));
+    }
+
+    /// A roughness texture of constant value α (resolved per hit) gives
+    /// exactly the BSDF of the constant `alpha` = α: the same eval, pdf and
+    /// samples, bit for bit, for both distributions, anisotropic too, and
+    /// the tints resolved beside it.
+    #[test]
+    fn a_constant_roughness_texture_equals_the_constant_alpha() {
+        let textures = MaterialTextures { alpha_u: Some(0), alpha_v: Some(1), specular: Some(2), ..Default::default() };
+        let mut rng = Pcg32::new(7, 1);
+        for kind in KINDS {
+            for (alpha_u, alpha_v) in [(0.3f32, 0.3f32), (0.05, 0.6), (0.0, 0.2)] {
+                let constant = RoughDielectric::new(
+                    1.5,
+                    MicrofacetDistribution::new(kind, alpha_u, alpha_v, true),
+                    DielectricTints { reflectance: Rgb::splat(0.7), ..Default::default() },
+                );
+                // The loader's stand-in α (the texture's mean) is replaced per hit.
+                let mut textured = rough(kind, 0.5, 1.5, true);
+                let alpha = [alpha_u, alpha_v];
+                textured.resolve_textures(&textures, |_| Rgb::splat(0.7), |t| alpha[t as usize]);
+                assert_eq!(textured, constant, "{kind:?} α = ({alpha_u}, {alpha_v})");
+                for _ in 0..200 {
+                    let wi = local(rng.next_f32() * 180.0, rng.next_f32() * 360.0);
+                    let wo = local(rng.next_f32() * 180.0, rng.next_f32() * 360.0);
+                    assert_eq!(textured.eval_pdf(wi, wo), constant.eval_pdf(wi, wo));
+                    let (u_lobe, u) = (rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32()));
+                    let (a, b) = (textured.sample(wi, u_lobe, u), constant.sample(wi, u_lobe, u));
+                    assert_eq!(a.map(|s| (s.wo, s.weight, s.pdf)), b.map(|s| (s.wo, s.weight, s.pdf)));
+                }
+            }
+        }
     }
 }
