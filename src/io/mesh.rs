@@ -24,6 +24,26 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// A mesh attribute as Mitsuba names and stores it (`vertex_NAME`: values
+/// per vertex; `face_NAME`: per face, here per triangle, a polygon's values
+/// repeated for each triangle of its fan): `channels` values per row.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeshAttribute {
+    /// `vertex_…` or `face_…`.
+    pub name: String,
+    /// Values per vertex or triangle.
+    pub channels: usize,
+    /// Row-major values, `channels` per row.
+    pub values: Vec<f32>,
+}
+
+impl MeshAttribute {
+    /// True for a per-vertex attribute (`vertex_…`), false for a per-face one.
+    pub fn per_vertex(&self) -> bool {
+        self.name.starts_with("vertex_")
+    }
+}
+
 fn location(path: &Path, line: usize, column: usize) -> Location {
     Location {
         file: path.to_path_buf(),

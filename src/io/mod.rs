@@ -16,4 +16,4 @@ pub mod ply;
 pub mod serialized;
 
 pub use atomic::write_atomically;
-pub use mesh::MeshData;
+pub use mesh::{MeshAttribute, MeshData};

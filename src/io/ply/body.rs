@@ -11,6 +11,7 @@ use glam::{Vec2, Vec3};
 use crate::diagnostic::{Diagnostic, Result};
 
 use super::super::mesh::{at_file, at_line, column_of};
+use super::attributes::attribute_value;
 use super::header::{PropertyKind, Scalar};
 use super::{ElementPlan, Plan, Slot};
 
@@ -230,6 +231,8 @@ pub(super) struct Decoded {
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
     pub triangles: Vec<[u32; 3]>,
+    /// The values of each planned attribute ([`Plan::attributes`]).
+    pub attributes: Vec<Vec<f32>>,
 }
 
 fn describe(error: ReadError, el: &ElementPlan<'_>, index: usize, prop: &str) -> String {
@@ -265,12 +268,17 @@ pub(super) fn decode_body<S: PlyValueReader>(
         // A triangle takes at least 4 bytes of data (a length and 3 indices),
         // however few bytes the header's face record needs.
         triangles: Vec::with_capacity(plan.face_count.min(body_len / 4)),
+        attributes: plan.attributes.iter().map(|_| Vec::new()).collect(),
     };
-    for el in &plan.elements {
+    for (e, el) in plan.elements.iter().enumerate() {
         if el.props.is_empty() {
             continue;
         }
+        // This element's attribute values (none without attributes).
+        let planned: Vec<usize> = (0..plan.attributes.len()).filter(|&a| plan.attributes[a].element == e).collect();
+        let mut attribute_values = vec![0.0f32; planned.iter().map(|&a| plan.attributes[a].channels).sum()];
         for index in 0..el.count {
+            let triangles_before = out.triangles.len();
             src.start_element().map_err(|e| src.fail(path, describe(e, el, index, "")))?;
             let mut values = [0.0f64; 8];
             for prop in &el.props {
@@ -278,8 +286,10 @@ pub(super) fn decode_body<S: PlyValueReader>(
                 match prop.kind {
                     PropertyKind::Scalar(s) => {
                         let v = src.number(s).map_err(|e| fail(src, e))?;
-                        if let Slot::Value(k) = prop.slot {
-                            values[k] = v;
+                        match prop.slot {
+                            Slot::Value(k) => values[k] = v,
+                            Slot::Attribute(k) => attribute_values[k] = attribute_value(v, s),
+                            Slot::Skip | Slot::Indices => {}
                         }
                     }
                     PropertyKind::List { len, item } => {
@@ -338,6 +348,15 @@ pub(super) fn decode_body<S: PlyValueReader>(
                 }
                 if plan.has_uvs {
                     out.uvs.push(Vec2::new(f[6], f[7]));
+                }
+            }
+            // A vertex's values once, a face's once per triangle of its fan.
+            let rows = if el.is_vertex { 1 } else { out.triangles.len() - triangles_before };
+            for &a in &planned {
+                let attribute = &plan.attributes[a];
+                let row = &attribute_values[attribute.offset..attribute.offset + attribute.channels];
+                for _ in 0..rows {
+                    out.attributes[a].extend_from_slice(row);
                 }
             }
         }

@@ -19,6 +19,12 @@
 //!   loader).
 //! * Integer-typed vertex properties are converted to `f32` by value
 //!   (Mitsuba would normalize integer fields to `[0, 1]`, meant for colours).
+//! * **Mesh attributes** (read only when asked for, [`load_ply_with_attributes`]):
+//!   the other properties of the `vertex` and `face` elements, grouped and
+//!   named as Mitsuba's `ply.cpp` does (`r, g, b` → `vertex_color`,
+//!   `foo_x` → `vertex_foo`, …; see `attributes.rs`), integer fields
+//!   converted as Mitsuba converts them. A polygon's face attributes are
+//!   repeated for each triangle of its fan.
 //!
 //! # Robustness
 //!
@@ -30,6 +36,7 @@
 //! count from 0; lines and columns from 1; binary data is located by byte
 //! offset.
 
+mod attributes;
 mod body;
 mod header;
 
@@ -37,7 +44,7 @@ use std::path::Path;
 
 use crate::diagnostic::Result;
 
-use super::mesh::{at_file, at_line, read_mesh_file, MeshData};
+use super::mesh::{at_file, at_line, read_mesh_file, MeshAttribute, MeshData};
 use body::{decode_body, AsciiValueReader, BinaryValueReader};
 pub use header::{header_text, ElementDef, Encoding, PropertyDef, PropertyKind, Scalar};
 use header::{parse_header, Header};
@@ -55,9 +62,42 @@ pub fn load_ply(path: &Path) -> Result<MeshData> {
 
 /// Parses PLY data held in memory; `path_for_messages` names it in errors.
 pub fn load_ply_from_bytes(bytes: &[u8], path_for_messages: &Path) -> Result<MeshData> {
+    Ok(load_ply_from_bytes_with_attributes(bytes, path_for_messages, &[])?.mesh)
+}
+
+/// A PLY mesh with the attributes asked for.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlyMesh {
+    /// The mesh.
+    pub mesh: MeshData,
+    /// The attributes asked for that the file has (Mitsuba's names), in the
+    /// order asked.
+    pub attributes: Vec<MeshAttribute>,
+    /// Every attribute the file has, with its channel count (empty when
+    /// none was asked for).
+    pub available: Vec<(String, usize)>,
+    /// Mitsuba's warnings about the properties it ignores (when attributes
+    /// were asked for).
+    pub warnings: Vec<String>,
+}
+
+/// Loads a PLY file as [`load_ply`] does, with the mesh attributes named
+/// `wanted` (Mitsuba's `vertex_NAME` / `face_NAME`, see the module
+/// documentation); only those are stored.
+pub fn load_ply_with_attributes(path: &Path, wanted: &[String]) -> Result<PlyMesh> {
+    let bytes = read_mesh_file(path)?;
+    load_ply_from_bytes_with_attributes(&bytes, path, wanted)
+}
+
+/// [`load_ply_with_attributes`] of PLY data held in memory.
+pub fn load_ply_from_bytes_with_attributes(
+    bytes: &[u8],
+    path_for_messages: &Path,
+    wanted: &[String],
+) -> Result<PlyMesh> {
     let path = path_for_messages;
     let header = parse_header(bytes, path)?;
-    let plan = plan_ply(&header, path)?;
+    let plan = plan_ply(&header, path, wanted)?;
     let body = &bytes[header.len..];
     let ascii = header.encoding == Encoding::Ascii;
     check_ply_counts(&plan, body.len(), ascii, path)?;
@@ -82,11 +122,22 @@ pub fn load_ply_from_bytes(bytes: &[u8], path_for_messages: &Path) -> Result<Mes
     if out.triangles.is_empty() {
         return Err(at_file(path, "mesh has no faces"));
     }
-    Ok(MeshData {
-        positions: out.positions,
-        normals: plan.has_normals.then_some(out.normals),
-        uvs: plan.has_uvs.then_some(out.uvs),
-        triangles: out.triangles,
+    let attributes = plan
+        .attributes
+        .iter()
+        .zip(out.attributes)
+        .map(|(a, values)| MeshAttribute { name: a.name.clone(), channels: a.channels, values })
+        .collect();
+    Ok(PlyMesh {
+        mesh: MeshData {
+            positions: out.positions,
+            normals: plan.has_normals.then_some(out.normals),
+            uvs: plan.has_uvs.then_some(out.uvs),
+            triangles: out.triangles,
+        },
+        attributes,
+        available: plan.available,
+        warnings: plan.warnings,
     })
 }
 
@@ -148,6 +199,20 @@ pub(super) enum Slot {
     /// Index into the per-vertex value array: x y z nx ny nz u v.
     Value(usize),
     Indices,
+    /// Index into the element's attribute values
+    /// ([`PlannedAttribute::offset`]).
+    Attribute(usize),
+}
+
+/// A mesh attribute to read: which element holds it, and where its
+/// channels go among that element's attribute values.
+pub(super) struct PlannedAttribute {
+    pub name: String,
+    /// Index into [`Plan::elements`].
+    pub element: usize,
+    pub channels: usize,
+    /// First of its channels among the element's attribute values.
+    pub offset: usize,
 }
 
 /// A property and where its values go.
@@ -174,12 +239,18 @@ pub(super) struct Plan<'a> {
     pub face_count: usize,
     pub has_normals: bool,
     pub has_uvs: bool,
+    /// The attributes asked for that the file has.
+    pub attributes: Vec<PlannedAttribute>,
+    /// Every attribute the file has and its channels (when some were asked for).
+    pub available: Vec<(String, usize)>,
+    /// Mitsuba's warnings about ignored properties.
+    pub warnings: Vec<String>,
 }
 
 /// Texture coordinate property names, in the order they are looked for.
 const UV_NAMES: [(&str, &str); 4] = [("u", "v"), ("texture_u", "texture_v"), ("s", "t"), ("texture_s", "texture_t")];
 
-fn plan_ply<'a>(header: &'a Header, path: &Path) -> Result<Plan<'a>> {
+fn plan_ply<'a>(header: &'a Header, path: &Path, wanted: &[String]) -> Result<Plan<'a>> {
     let mut elements = Vec::with_capacity(header.elements.len());
     for (def, &line) in header.elements.iter().zip(&header.element_lines) {
         let mut props = Vec::with_capacity(def.properties.len());
@@ -284,7 +355,81 @@ fn plan_ply<'a>(header: &'a Header, path: &Path) -> Result<Plan<'a>> {
     }
     let face_count = face.count;
 
-    Ok(Plan { elements, vertex_count, face_count, has_normals, has_uvs })
+    let mut plan = Plan {
+        elements,
+        vertex_count,
+        face_count,
+        has_normals,
+        has_uvs,
+        attributes: Vec::new(),
+        available: Vec::new(),
+        warnings: Vec::new(),
+    };
+    if !wanted.is_empty() {
+        plan_attributes(&mut plan, wanted, path)?;
+    }
+    Ok(plan)
+}
+
+/// Finds the mesh attributes of the `vertex` and `face` elements as
+/// Mitsuba does (its field names after its renames, its reserved names)
+/// and plans where the `wanted` ones go.
+fn plan_attributes(plan: &mut Plan<'_>, wanted: &[String], path: &Path) -> Result<()> {
+    for (kind, element_name) in [("vertex_", "vertex"), ("face_", "face")] {
+        let Some(e) = plan.elements.iter().position(|el| el.name == element_name) else { continue };
+        let el = &mut plan.elements[e];
+        let mut names: Vec<String> = el
+            .props
+            .iter()
+            .map(|p| match p.kind {
+                PropertyKind::Scalar(_) => p.name.to_owned(),
+                PropertyKind::List { .. } => format!("{}.count", p.name),
+            })
+            .collect();
+        let has = |names: &[String], n: &str| names.iter().any(|x| x == n);
+        let rename = |names: &mut [String], pairs: &[(&str, &str)]| {
+            for name in names.iter_mut() {
+                if let Some((_, to)) = pairs.iter().find(|(from, _)| from == name) {
+                    *name = (*to).to_owned();
+                }
+            }
+        };
+        let reserved: &[&str] = if kind == "vertex_" {
+            if !(has(&names, "u") && has(&names, "v")) {
+                if has(&names, "texture_u") && has(&names, "texture_v") {
+                    rename(&mut names, &[("texture_u", "u"), ("texture_v", "v")]);
+                } else if has(&names, "s") && has(&names, "t") {
+                    rename(&mut names, &[("s", "u"), ("t", "v")]);
+                }
+            }
+            &["x", "y", "z", "nx", "ny", "nz", "u", "v"]
+        } else {
+            &["vertex_index.count", "vertex_indices.count", "i0", "i1", "i2"]
+        };
+        let rgb = |names: &[String], [r, g, b]: [&str; 3]| has(names, r) && has(names, g) && has(names, b);
+        if !rgb(&names, ["r", "g", "b"]) && rgb(&names, ["red", "green", "blue"]) {
+            rename(&mut names, &[("red", "r"), ("green", "g"), ("blue", "b"), ("alpha", "a")]);
+        }
+        let groups = attributes::group_attributes(kind, &names, reserved, &mut plan.warnings);
+        let mut offset = 0;
+        for group in groups {
+            if plan.available.iter().any(|(n, _)| *n == group.name) {
+                return Err(at_line(path, el.line, 0, format!("attribute \"{}\" already exists", group.name)));
+            }
+            plan.available.push((group.name.clone(), group.fields.len()));
+            if wanted.contains(&group.name) {
+                for (k, &field) in group.fields.iter().enumerate() {
+                    el.props[field].slot = Slot::Attribute(offset + k);
+                }
+                let channels = group.fields.len();
+                plan.attributes.push(PlannedAttribute { name: group.name, element: e, channels, offset });
+                offset += channels;
+            }
+        }
+    }
+    // In the order asked.
+    plan.attributes.sort_by_key(|a| wanted.iter().position(|w| *w == a.name));
+    Ok(())
 }
 
 /// Refuses element counts that the file is too short to hold, before any
@@ -842,5 +987,68 @@ mod tests {
         fuzz(&[square_binary(), SQUARE_ASCII.as_bytes().to_vec(), big], |bytes| {
             let _ = load_ply_from_bytes(bytes, Path::new("fuzz.ply"));
         });
+    }
+
+    /// A square (one quad: two fan triangles) with colours per vertex, a
+    /// one-channel attribute, and face attributes, ASCII or binary.
+    const ATTRIBUTES_ASCII: &str = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n\
+        property float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n\
+        property float weight_0\nelement face 1\nproperty list uchar int vertex_indices\n\
+        property float k_x\nproperty float k_y\nproperty float k_z\nproperty short n_x\nend_header\n\
+        0 0 0 255 0 0 0.5\n1 0 0 0 255 0 1.5\n1 1 0 0 0 255 2.5\n0 1 0 1 2 3 3.5\n4 0 1 2 3 0.25 0.5 0.75 -3\n";
+
+    fn with_attributes(bytes: &[u8], wanted: &[&str]) -> PlyMesh {
+        let wanted: Vec<String> = wanted.iter().map(|w| w.to_string()).collect();
+        load_ply_from_bytes_with_attributes(bytes, Path::new("attributes.ply"), &wanted).unwrap()
+    }
+
+    /// Extra properties become Mitsuba's attributes (`red green blue` →
+    /// `vertex_color`, `weight_0` → `vertex_weight`, `k_x k_y k_z` →
+    /// `face_k`, `n_x` → `face_n`); a quad's face values repeat for both
+    /// triangles of its fan; only the attributes asked for are stored, in
+    /// the order asked; the mesh itself is the one `load_ply` reads.
+    #[test]
+    fn reads_the_attributes_asked_for() {
+        let ply = with_attributes(ATTRIBUTES_ASCII.as_bytes(), &["face_k", "vertex_color", "vertex_weight", "face_n"]);
+        assert_eq!(ply.mesh, load_ply_from_bytes(ATTRIBUTES_ASCII.as_bytes(), Path::new("a.ply")).unwrap());
+        let names: Vec<&str> = ply.attributes.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["face_k", "vertex_color", "vertex_weight", "face_n"]);
+        let [k, color, weight, n] = [0, 1, 2, 3].map(|i| &ply.attributes[i]);
+        assert_eq!((k.channels, &k.values[..]), (3, &[0.25, 0.5, 0.75, 0.25, 0.5, 0.75][..]));
+        assert!(!k.per_vertex() && color.per_vertex());
+        // uchar colours by value, as Mitsuba stores them.
+        assert_eq!(color.values, [255.0, 0.0, 0.0, 0.0, 255.0, 0.0, 0.0, 0.0, 255.0, 1.0, 2.0, 3.0]);
+        assert_eq!((weight.channels, &weight.values[..]), (1, &[0.5, 1.5, 2.5, 3.5][..]));
+        // A short normalized and decoded from sRGB: −3/32767/12.92.
+        assert_eq!(n.values.len(), 2);
+        assert!((n.values[0] - (-3.0 / 32767.0 / 12.92)).abs() < 1e-10, "{:?}", n.values);
+        let available: Vec<(&str, usize)> = ply.available.iter().map(|(n, c)| (n.as_str(), *c)).collect();
+        assert_eq!(available, [("vertex_color", 3), ("vertex_weight", 1), ("face_k", 3), ("face_n", 1)]);
+
+        let only = with_attributes(ATTRIBUTES_ASCII.as_bytes(), &["vertex_weight", "vertex_missing"]);
+        assert_eq!(only.attributes.len(), 1);
+        assert_eq!(only.attributes[0].values, [0.5, 1.5, 2.5, 3.5]);
+        assert!(with_attributes(ATTRIBUTES_ASCII.as_bytes(), &[]).available.is_empty());
+    }
+
+    /// The same file in binary gives the same attributes.
+    #[test]
+    fn reads_binary_attributes() {
+        let mut w = Writer::new(true);
+        for (i, (x, y)) in [(0.0f32, 0.0f32), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)].into_iter().enumerate() {
+            w.f32(x).f32(y).f32(0.0).f64(i as f64 * 0.5);
+        }
+        w.u8(3).i32(0).i32(1).i32(2).f32(7.0);
+        w.u8(3).i32(0).i32(2).i32(3).f32(9.0);
+        let bytes = binary_ply(
+            true,
+            "element vertex 4\nproperty float x\nproperty float y\nproperty float z\nproperty double t_1\n\
+             element face 2\nproperty list uchar int vertex_index\nproperty float id_0\n",
+            &w.bytes,
+        );
+        let ply = with_attributes(&bytes, &["vertex_t", "face_id"]);
+        assert_eq!(ply.attributes[0].values, [0.0, 0.5, 1.0, 1.5]);
+        assert_eq!(ply.attributes[1].values, [7.0, 9.0]);
+        assert!(ply.warnings.is_empty(), "{:?}", ply.warnings);
     }
 }
