@@ -72,6 +72,12 @@ pub trait PluginParams {
     /// the loader; `None` when the slot is empty. A slot holding anything
     /// but a texture is an error.
     fn texture(&mut self, name: &'static str) -> Result<Option<TextureSlot>>;
+    /// As [`Self::texture`], for a slot the plugin reads as a float
+    /// (Mitsuba's `eval_1`: a roughness, a weight), which the loader checks
+    /// a `mesh_attribute` against.
+    fn float_texture(&mut self, name: &'static str) -> Result<Option<TextureSlot>> {
+        self.texture(name)
+    }
     /// The required `filename` of an image, resolved along the scene's
     /// search paths: (the path found, the name as given).
     fn image_file(&self) -> Result<(PathBuf, String)>;

@@ -99,7 +99,7 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
 /// over 50 seeds).
 fn block_size(reference: &str) -> u32 {
     match reference {
-        "thinlens" | "orthographic" => 8,
+        "thinlens" | "orthographic" | "mesh-attributes" => 8,
         _ => BLOCK,
     }
 }
@@ -111,7 +111,7 @@ fn test_spp(reference: &str) -> u32 {
         // have heavier tails at 64 spp (coverage of an edge is binomial).
         "textured-plane" => 256,
         // 96×72: few blocks, so more samples per block.
-        "thinlens" | "orthographic" => 256,
+        "thinlens" | "orthographic" | "mesh-attributes" => 256,
         _ => 64,
     }
 }
@@ -440,6 +440,16 @@ fn mask_blend_matches_mitsuba() {
     assert_matches("mask-blend", &check(&project_scene("mask-blend.xml"), "mask-blend", 64, 1, 1.0));
 }
 
+/// Mitsuba's `mesh_attribute` texture (issue 16): a grid's vertex colours
+/// (interpolated), its face colours (scaled) and its per-face weights as a
+/// roughconductor's roughness, scenes/mesh-attributes.xml with the committed
+/// scenes/meshes/attribute-grid.ply (needs nothing from ../shared).
+#[test]
+fn mesh_attributes_match_mitsuba() {
+    let c = check(&project_scene("mesh-attributes.xml"), "mesh-attributes", test_spp("mesh-attributes"), 1, 1.0);
+    assert_matches("mesh-attributes", &c);
+}
+
 /// Offline calibration of the thresholds over 50 seeds (not run in CI).
 #[test]
 #[ignore]
@@ -450,6 +460,7 @@ fn calibrate() {
         (project_scene("thinlens.xml"), "thinlens"),
         (project_scene("orthographic.xml"), "orthographic"),
         (project_scene("plastic-spheres.xml"), "plastic-spheres"),
+        (project_scene("mesh-attributes.xml"), "mesh-attributes"),
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));

@@ -260,3 +260,59 @@ fn scenes_without_textures_carry_no_texture_tables() {
     assert!(loaded.scene.material_textures.is_empty() && loaded.scene.textures.is_empty());
     assert!(penumbra::radiosity::texture_warnings(&loaded.scene).is_empty());
 }
+
+/// `mesh_attribute` through the loader (scenes/meshes/attribute-grid.ply, a
+/// 5×5 grid over [−1, 1]²): each mesh keeps only the attributes its
+/// textures read; a vertex colour is the file's value at the vertex; a face
+/// colour (scaled) is the same anywhere on a triangle; a scene without the
+/// texture keeps none.
+#[test]
+fn mesh_attributes_through_the_loader() {
+    let grid = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes/attribute-grid.ply");
+    let shape = |name: &str, scale: f32| {
+        format!(
+            r#"<shape type="ply"><string name="filename" value="{}"/><bsdf type="diffuse">
+            <texture type="mesh_attribute" name="reflectance"><string name="name" value="{name}"/>
+            <float name="scale" value="{scale}"/></texture></bsdf></shape>"#,
+            grid.display()
+        )
+    };
+    let loaded = load_xml(&format!("{}{}", shape("vertex_color", 1.0), shape("face_color", 0.5)));
+    let scene = &loaded.scene;
+    let kept = |s: usize| match &scene.shapes[s].geometry {
+        penumbra::geometry::ShapeGeometry::Mesh(m) => m.attributes.iter().map(|(_, a)| a.name.clone()).collect(),
+        _ => Vec::new(),
+    };
+    assert_eq!(kept(0), ["vertex_color"]);
+    assert_eq!(kept(1), ["face_color"]);
+    let reflectance = |x: f32, y: f32| -> Vec<Rgb> {
+        let ray = Ray::new(Vec3::new(x, y, 5.0) - loaded.world_offset.as_vec3(), Vec3::NEG_Z);
+        let hit = scene.intersect(&ray).unwrap();
+        // Both shapes are the same grid: the hit is on either; look up both materials there.
+        (0..2)
+            .map(|m| {
+                let si = penumbra::geometry::SurfaceInteraction { shape: m, ..hit };
+                scene.material_at(&si, 0.5).bsdf.diffuse_reflectance()
+            })
+            .collect()
+    };
+    // Vertex 12 (the centre, (0, 0)): the file's red green blue there.
+    let text = std::fs::read_to_string(&grid).unwrap();
+    let rows: Vec<&str> = text.lines().skip_while(|l| *l != "end_header").skip(1).collect();
+    let centre: Vec<f32> = rows[12].split_whitespace().skip(3).map(|v| v.parse().unwrap()).collect();
+    let at_centre = reflectance(1e-4, 5e-5)[0];
+    assert!((at_centre - Rgb::new(centre[0], centre[1], centre[2])).abs().max_element() < 1e-3, "{at_centre}");
+    // Two points inside one triangle (the first of the cell [0, 0.5]²):
+    // the same face colour, half the file's.
+    let (a, b) = (reflectance(0.3, 0.1)[1], reflectance(0.4, 0.2)[1]);
+    assert_eq!(a, b);
+    let face = |f: usize| -> Rgb {
+        let v: Vec<f32> = rows[25 + f].split_whitespace().skip(4).take(3).map(|v| v.parse().unwrap()).collect();
+        Rgb::new(v[0], v[1], v[2]) * 0.5
+    };
+    assert!((0..32).any(|f| face(f) == a), "{a} is no face's colour × 0.5");
+
+    let plain = load_xml(&format!(r#"<shape type="ply"><string name="filename" value="{}"/></shape>"#, grid.display()));
+    assert!(matches!(&plain.scene.shapes[0].geometry,
+        penumbra::geometry::ShapeGeometry::Mesh(m) if m.attributes.is_empty()));
+}

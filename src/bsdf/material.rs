@@ -21,7 +21,7 @@ use glam::{Vec2, Vec3};
 use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
-use crate::texture::Texture;
+use crate::texture::{Texture, TextureHit};
 
 use super::{
     BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric,
@@ -357,12 +357,12 @@ pub struct MaterialTextures {
 }
 
 impl MaterialTextures {
-    /// `base` with its textured reflectances looked up at `uv`, each BSDF
+    /// `base` with its textured reflectances looked up at `hit`, each BSDF
     /// resolving its own.
     #[inline]
-    pub fn resolve(&self, base: &Material, uv: Vec2, textures: &[Texture]) -> Material {
-        let lookup = |t: u32| textures[t as usize].eval(uv);
-        let lookup_1 = |t: u32| textures[t as usize].eval_1(uv);
+    pub fn resolve(&self, base: &Material, hit: &TextureHit, textures: &[Texture]) -> Material {
+        let lookup = |t: u32| textures[t as usize].eval_at(hit);
+        let lookup_1 = |t: u32| textures[t as usize].eval_1_at(hit);
         let mut m = *base;
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),

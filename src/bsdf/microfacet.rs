@@ -141,7 +141,7 @@ pub fn roughness_from_props(params: &mut dyn PluginParams, default_alpha: f32) -
 
 /// One roughness parameter, if given: a texture, or a finite `<float>` ≥ 0.
 fn roughness_param(params: &mut dyn PluginParams, name: &'static str) -> Result<Option<Roughness>> {
-    if let Some(slot) = params.texture(name)? {
+    if let Some(slot) = params.float_texture(name)? {
         return Ok(Some(Roughness::Texture(slot)));
     }
     if !params.has(name) {

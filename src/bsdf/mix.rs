@@ -32,11 +32,9 @@
 //! A scene without mixes draws no number for them and does no work for them
 //! (its table of mixes is empty).
 
-use glam::Vec2;
-
 use crate::diagnostic::Result;
 use crate::params::PluginParams;
-use crate::texture::Texture;
+use crate::texture::{Texture, TextureHit};
 
 /// The weight w of a mix: a constant, or a texture's scalar value
 /// ([`Texture::eval_1`]).
@@ -52,7 +50,7 @@ impl MixWeight {
     /// The parameter `name`: a `<float>` in [0, 1] or a texture; `default`
     /// when absent, an error when absent without a default.
     pub fn from_props(params: &mut dyn PluginParams, name: &'static str, default: Option<f32>) -> Result<Self> {
-        if let Some(slot) = params.texture(name)? {
+        if let Some(slot) = params.float_texture(name)? {
             return Ok(MixWeight::Texture(slot.index));
         }
         if !params.has(name) {
@@ -68,12 +66,12 @@ impl MixWeight {
         Ok(MixWeight::Constant(w as f32))
     }
 
-    /// w at `uv`, in [0, 1] (Mitsuba clamps a mask's opacity the same way).
+    /// w at `hit`, in [0, 1] (Mitsuba clamps a mask's opacity the same way).
     #[inline]
-    pub fn at(&self, uv: Vec2, textures: &[Texture]) -> f32 {
+    pub fn at(&self, hit: &TextureHit, textures: &[Texture]) -> f32 {
         match *self {
             MixWeight::Constant(w) => w,
-            MixWeight::Texture(t) => textures[t as usize].eval_1(uv).clamp(0.0, 1.0),
+            MixWeight::Texture(t) => textures[t as usize].eval_1_at(hit).clamp(0.0, 1.0),
         }
     }
 
@@ -95,11 +93,11 @@ pub struct MaterialMix {
 }
 
 impl MaterialMix {
-    /// The branch `u` chooses at `uv`, and `u` rescaled to a fresh uniform
+    /// The branch `u` chooses at `hit`, and `u` rescaled to a fresh uniform
     /// number for that branch.
     #[inline]
-    pub fn choose(&self, u: f32, uv: Vec2, textures: &[Texture]) -> (u32, f32) {
-        let w = self.weight.at(uv, textures);
+    pub fn choose(&self, u: f32, hit: &TextureHit, textures: &[Texture]) -> (u32, f32) {
+        let w = self.weight.at(hit, textures);
         if u < w {
             (self.second, (u / w).min(ONE_BELOW))
         } else {
@@ -114,6 +112,7 @@ const ONE_BELOW: f32 = 1.0 - f32::EPSILON / 2.0;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec2;
 
     /// Over a stratified set of u, B is chosen in the fraction w of cases,
     /// and the rescaled numbers of each branch are again stratified in [0, 1).
@@ -125,7 +124,7 @@ mod tests {
             let mut rescaled = [Vec::new(), Vec::new()];
             for i in 0..n {
                 let u = (i as f32 + 0.5) / n as f32;
-                let (chosen, v) = mix.choose(u, Vec2::ZERO, &[]);
+                let (chosen, v) = mix.choose(u, &TextureHit::at_uv(Vec2::ZERO), &[]);
                 assert!((0.0..1.0).contains(&v));
                 rescaled[(chosen - 1) as usize].push(v);
             }

@@ -18,15 +18,27 @@
 //! vertex normals unless `face_normals`; `rectangle` and `cube` are flat.
 //! Triangles with zero area or non-finite vertices are dropped with a
 //! warning; a shape without triangles left is ignored with a warning.
+//!
+//! **Mesh attributes** (Mitsuba's `Mesh::eval_attribute`, for the
+//! `mesh_attribute` texture): a `ply` mesh keeps the attributes its
+//! textures ask for ([`AttributeRequest`]), and only those; a vertex
+//! attribute is interpolated with the hit's barycentrics,
+//! v₀·b₀ + (v₁·b₁ + v₂·b₂) (Mitsuba's order: exact at the vertices), a face
+//! attribute is constant per triangle. As in Mitsuba, a name the mesh does
+//! not have, a float parameter (`eval_attribute_1`) given an attribute of
+//! other than 1 channel, and a colour (`eval_attribute`) given one of other
+//! than 1 or 3 are errors (at load time here, naming the texture's file and
+//! line); `obj`, `serialized`, `rectangle` and `cube` have no attributes.
 
 use glam::{DMat3, DMat4, Vec2, Vec3};
 
+use crate::diagnostic::Location;
 use crate::diagnostic::{Diagnostic, Result};
 use crate::geometry::builtin_mesh::{compute_vertex_normals, cube, rectangle};
 use crate::io::obj::load_obj;
-use crate::io::ply::load_ply;
+use crate::io::ply::{load_ply, load_ply_with_attributes, PlyMesh};
 use crate::io::serialized::SerializedFile;
-use crate::io::MeshData;
+use crate::io::{MeshAttribute, MeshData};
 use crate::properties::Props;
 use crate::properties::SceneObject;
 use crate::sampling::{warp, Distribution1D};
@@ -47,6 +59,55 @@ const DEFAULT_FACE_NORMALS: bool = false;
 const DEFAULT_FLIP_TEX_COORDS: bool = true;
 /// `shape_index`'s default (`serialized`).
 const DEFAULT_SHAPE_INDEX: i64 = 0;
+
+/// A texture's request for an attribute of the mesh it is on, checked when
+/// the mesh is loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AttributeRequest {
+    /// The scene's id of the attribute's name (what the texture looks up).
+    pub id: u32,
+    /// Mitsuba's name, `vertex_…` or `face_…`.
+    pub name: String,
+    /// Read as a float (Mitsuba's `eval_attribute_1`: 1 channel), else as
+    /// a colour (`eval_attribute`: 1 or 3 channels).
+    pub scalar: bool,
+    /// Where the texture is given.
+    pub location: Location,
+}
+
+impl AttributeRequest {
+    /// Mitsuba's error for this request, `message` saying why, at the
+    /// texture's location.
+    pub fn error(&self, message: impl std::fmt::Display) -> Diagnostic {
+        Diagnostic::at(
+            self.location.clone(),
+            format!("<texture type=\"mesh_attribute\">: invalid attribute requested '{}': {message}", self.name),
+        )
+    }
+
+    /// The attribute as stored, checked against this request: its
+    /// channel count must fit the use (Mitsuba's `eval_attribute_1` and
+    /// `eval_attribute` messages).
+    fn check(&self, attribute: &MeshAttribute) -> Result<()> {
+        let channels = attribute.channels;
+        let fits = if self.scalar { channels == 1 } else { channels == 1 || channels == 3 };
+        if fits {
+            return Ok(());
+        }
+        let (call, want) = if self.scalar {
+            ("eval_attribute_1()", "a float parameter needs a 1-channel attribute")
+        } else {
+            ("eval_attribute()", "a colour needs a 1- or 3-channel attribute")
+        };
+        Err(Diagnostic::at(
+            self.location.clone(),
+            format!(
+                "<texture type=\"mesh_attribute\">: {call}: attribute \"{}\" requested but had size {channels} ({want})",
+                self.name
+            ),
+        ))
+    }
+}
 
 /// An indexed triangle mesh in world coordinates. Degenerate triangles have
 /// been removed by the scene builder, so every triangle has positive area.
@@ -69,32 +130,76 @@ pub struct TriangleMesh {
     /// For an emissive two-triangle rectangle: solid-angle sampling.
     rectangle: Option<SphericalRectangle>,
     total_area: f32,
+    /// The attributes its textures read, by the scene's attribute id (face
+    /// attributes per triangle); empty without `mesh_attribute` textures.
+    pub attributes: Vec<(u32, MeshAttribute)>,
 }
 
 impl TriangleMesh {
     /// The `obj`, `ply`, `serialized`, `rectangle` or `cube` shape (`object.plugin_type`);
     /// `to_world` is in render space. None (with a warning) when no valid
     /// triangle is left.
+    ///
+    /// It keeps the attributes `requests` ask for, each checked (the
+    /// module documentation).
     pub fn from_props(
         props: &Props,
         object: &SceneObject,
         to_world: DMat4,
         flip_normals: bool,
+        requests: &[AttributeRequest],
         warnings: &mut Vec<Diagnostic>,
     ) -> Result<Option<Self>> {
-        let (data, face_normals, compute_normals) = match object.plugin_type.as_str() {
-            "rectangle" => (rectangle(), true, false),
-            "cube" => (cube(), true, false),
+        let (data, face_normals, compute_normals, attributes) = match object.plugin_type.as_str() {
+            "rectangle" => (rectangle(), true, false, Vec::new()),
+            "cube" => (cube(), true, false, Vec::new()),
             _ => {
-                let (data, face_normals) = Self::read_file(props, object)?;
-                (data, face_normals, true)
+                let (data, face_normals, attributes) = Self::read_file(props, object, requests, warnings)?;
+                (data, face_normals, true, attributes)
             }
         };
-        Self::from_mesh_data(props, data, to_world, face_normals, compute_normals, flip_normals, warnings)
+        if let Some(r) = requests.iter().find(|r| !attributes.iter().any(|(id, _)| *id == r.id)) {
+            // Only a ply file has attributes; it reported the ones it lacks.
+            return Err(
+                r.error(format!("a <shape type=\"{}\"> has no attributes (only ply meshes do)", object.plugin_type))
+            );
+        }
+        Self::from_mesh_data(props, data, attributes, to_world, face_normals, compute_normals, flip_normals, warnings)
     }
 
-    /// The mesh data of an `obj`, `ply` or `serialized` shape and its `face_normals`.
-    fn read_file(props: &Props, object: &SceneObject) -> Result<(MeshData, bool)> {
+    /// The attributes of a `ply` file that `requests` ask for, each
+    /// checked, by id; its warnings about ignored properties to `warnings`.
+    fn requested_attributes(
+        ply: &PlyMesh,
+        path: &std::path::Path,
+        props: &Props,
+        requests: &[AttributeRequest],
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<Vec<(u32, MeshAttribute)>> {
+        warnings.extend(ply.warnings.iter().map(|w| props.error(format!("{}: {w}", path.display()))));
+        let mut attributes: Vec<(u32, MeshAttribute)> = Vec::new();
+        for r in requests {
+            let Some(attribute) = ply.attributes.iter().find(|a| a.name == r.name) else {
+                let has: Vec<String> = ply.available.iter().map(|(n, c)| format!("{n} ({c} channels)")).collect();
+                let has = if has.is_empty() { "none".to_owned() } else { has.join(", ") };
+                return Err(r.error(format!("'{}' has no such attribute (it has: {has})", path.display())));
+            };
+            r.check(attribute)?;
+            if !attributes.iter().any(|(id, _)| *id == r.id) {
+                attributes.push((r.id, attribute.clone()));
+            }
+        }
+        Ok(attributes)
+    }
+
+    /// The mesh data of an `obj`, `ply` or `serialized` shape, its
+    /// `face_normals`, and the attributes `requests` ask for (`ply` only).
+    fn read_file(
+        props: &Props,
+        object: &SceneObject,
+        requests: &[AttributeRequest],
+        warnings: &mut Vec<Diagnostic>,
+    ) -> Result<(MeshData, bool, Vec<(u32, MeshAttribute)>)> {
         let is_obj = object.plugin_type == "obj";
         let filename = props
             .string_opt("filename")?
@@ -112,7 +217,15 @@ impl TriangleMesh {
         let in_shape = |e: Diagnostic| {
             Diagnostic::new(format!("{}: {e}", props.describe())).with_location(object.location.clone())
         };
+        let mut attributes = Vec::new();
         let mut data = match object.plugin_type.as_str() {
+            "ply" if !requests.is_empty() => {
+                let mut names: Vec<String> = requests.iter().map(|r| r.name.clone()).collect();
+                names.dedup();
+                let ply = load_ply_with_attributes(&path, &names).map_err(in_shape)?;
+                attributes = Self::requested_attributes(&ply, &path, props, requests, warnings)?;
+                Ok(ply.mesh)
+            }
             "obj" => load_obj(&path),
             "serialized" => {
                 let index = props.integer_in("shape_index", DEFAULT_SHAPE_INDEX, 0, u32::MAX as i64)? as u32;
@@ -136,7 +249,7 @@ impl TriangleMesh {
                 }
             }
         }
-        Ok((data, face_normals))
+        Ok((data, face_normals, attributes))
     }
 
     /// Moves mesh data to render space, drops degenerate triangles (with a
@@ -144,9 +257,11 @@ impl TriangleMesh {
     /// file normals if present, else angle-weighted vertex normals unless
     /// `face_normals` (computed only with `compute_normals`). None when no
     /// triangle survives.
+    #[allow(clippy::too_many_arguments)]
     fn from_mesh_data(
         props: &Props,
         mut data: MeshData,
+        mut attributes: Vec<(u32, MeshAttribute)>,
         to_world: DMat4,
         face_normals: bool,
         compute_normals: bool,
@@ -160,19 +275,32 @@ impl TriangleMesh {
         let vertex_count = data.positions.len();
         let mut non_finite = 0usize;
         let mut zero_area = 0usize;
+        // Which triangles are kept, recorded only for face attributes.
+        let face_attributes = attributes.iter().any(|(_, a)| !a.per_vertex());
+        let mut kept = Vec::new();
         data.triangles.retain(|t| {
             let [a, b, c] = t.map(|i| data.positions[i as usize]);
-            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+            let keep = if !(a.is_finite() && b.is_finite() && c.is_finite()) {
                 non_finite += 1;
-                return false;
+                false
+            } else {
+                let area2 = (b - a).cross(c - a).length_squared();
+                let valid = area2 > 0.0 && area2.is_finite();
+                zero_area += usize::from(!valid);
+                valid
+            };
+            if face_attributes {
+                kept.push(keep);
             }
-            let area2 = (b - a).cross(c - a).length_squared();
-            if !(area2 > 0.0 && area2.is_finite()) {
-                zero_area += 1;
-                return false;
-            }
-            true
+            keep
         });
+        if face_attributes && kept.contains(&false) {
+            for (_, a) in attributes.iter_mut().filter(|(_, a)| !a.per_vertex()) {
+                let c = a.channels;
+                a.values =
+                    a.values.chunks_exact(c).zip(&kept).filter(|(_, &k)| k).flat_map(|(row, _)| row).copied().collect();
+            }
+        }
         if non_finite + zero_area > 0 {
             warnings.push(props.error(format!(
                 "skipped {} degenerate triangles ({zero_area} with zero area, {non_finite} with non-finite vertices)",
@@ -214,7 +342,9 @@ impl TriangleMesh {
             }
         }
         debug_assert!(data.positions.len() == vertex_count);
-        Ok(Some(Self::new(data.positions, data.normals, data.uvs, data.triangles, flip_normals)))
+        let mut mesh = Self::new(data.positions, data.normals, data.uvs, data.triangles, flip_normals);
+        mesh.attributes = attributes;
+        Ok(Some(mesh))
     }
 
     /// A mesh (area sampling is prepared separately, for emitters only).
@@ -235,6 +365,7 @@ impl TriangleMesh {
             area_distribution: None,
             rectangle: None,
             total_area: 0.0,
+            attributes: Vec::new(),
         };
         let sign = if flip_normals { -1.0 } else { 1.0 };
         mesh.face_normals = (0..mesh.triangles.len())
@@ -274,6 +405,33 @@ impl TriangleMesh {
     /// Total surface area.
     pub fn area(&self) -> f32 {
         self.total_area
+    }
+
+    /// Mitsuba's `eval_attribute` of the attribute with scene id `id` at a
+    /// hit on `triangle` with barycentrics (b₁, b₂): a vertex attribute
+    /// v₀·b₀ + (v₁·b₁ + v₂·b₂) with b₀ = 1 − b₁ − b₂, a face attribute the
+    /// triangle's value; one channel is repeated in all three, a fourth is
+    /// dropped. None when the mesh does not keep the attribute.
+    #[inline]
+    pub fn eval_attribute(&self, id: u32, triangle: u32, barycentric: Vec2) -> Option<Vec3> {
+        let (_, attribute) = self.attributes.iter().find(|(i, _)| *i == id)?;
+        let c = attribute.channels;
+        let row = |i: usize| -> Vec3 {
+            let v = &attribute.values[i * c..(i + 1) * c];
+            if c < 3 {
+                Vec3::splat(v[0])
+            } else {
+                Vec3::new(v[0], v[1], v[2])
+            }
+        };
+        Some(if attribute.per_vertex() {
+            let [i0, i1, i2] = self.triangles[triangle as usize].map(|v| row(v as usize));
+            let (b1, b2) = (barycentric.x, barycentric.y);
+            let b0 = 1.0 - b1 - b2;
+            i0 * b0 + (i1 * b1 + i2 * b2)
+        } else {
+            row(triangle as usize)
+        })
     }
 
     /// Unit geometric normal of triangle `i`, (p1−p0)×(p2−p0) normalized,
@@ -326,7 +484,7 @@ mod tests {
         let tree = crate::loader::xml::parse_str(&text, std::path::Path::new("test.xml"), &[]).unwrap();
         let object = &tree.root.children[0].object;
         let mut warnings = Vec::new();
-        (TriangleMesh::from_props(&Props::new(object), object, to_world, false, &mut warnings), warnings)
+        (TriangleMesh::from_props(&Props::new(object), object, to_world, false, &[], &mut warnings), warnings)
     }
 
     fn shape(plugin: &str, to_world: DMat4) -> (Option<TriangleMesh>, Vec<Diagnostic>) {

@@ -10,7 +10,7 @@ mod triangle;
 
 pub use disk::Disk;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
-pub use mesh::TriangleMesh;
+pub use mesh::{AttributeRequest, TriangleMesh};
 pub use sphere::{PositionSample, Sphere};
 pub use spherical_rectangle::{RectangleSample, SphericalRectangle};
 pub use triangle::{barycentric_point_error, ShearParts, TriangleHit, TriangleRay};

@@ -21,7 +21,7 @@ use crate::bsdf::{
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
-use crate::geometry::{Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
+use crate::geometry::{AttributeRequest, Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
     OpenGlIntegrator, PathIntegrator, RadiosityIntegrator,
@@ -31,7 +31,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::{SamplerKind, SamplerSettings};
 use crate::scene::{PerspectiveCamera, Scene, Sensor};
-use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
+use crate::texture::{Bitmap, Checkerboard, MeshAttributeTexture, Texture, UvTransform};
 
 use super::instance::{shapegroup_members, Instance};
 use super::xml::{self, SceneObject};
@@ -142,7 +142,7 @@ const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shape
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
      thindielectric, roughdielectric, twosided, null, mask, blendbsdf";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
-const TEXTURES: &str = "bitmap, checkerboard";
+const TEXTURES: &str = "bitmap, checkerboard, mesh_attribute";
 /// Integrator plugins: name → `from_props`.
 type IntegratorConstructor = fn(&Props) -> Result<IntegratorSettings>;
 const INTEGRATORS: &[(&str, IntegratorConstructor)] = &[
@@ -178,6 +178,15 @@ struct Builder {
     nested: HashSet<*const SceneObject>,
     /// The `area` emitters attached to a shape, and where that shape is.
     attached_area_emitters: HashMap<*const SceneObject, Location>,
+    /// The names of mesh attributes that `mesh_attribute` textures read,
+    /// by id (what meshes key their attributes by).
+    attribute_names: Vec<String>,
+    /// The attribute requests of the textures given to plugins since the
+    /// material being built began (a scratch stack).
+    attribute_requests: Vec<AttributeRequest>,
+    /// The attribute requests of each material that has some (its
+    /// `mesh_attribute` textures, its parts' too).
+    material_attribute_requests: HashMap<u32, Vec<AttributeRequest>>,
 }
 
 /// The scene with its integrator as parsed, and where the integrator is
@@ -201,6 +210,9 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         gl_lights: Vec::new(),
         nested: nested_objects(&root),
         attached_area_emitters: HashMap::new(),
+        attribute_names: Vec::new(),
+        attribute_requests: Vec::new(),
+        material_attribute_requests: HashMap::new(),
     };
     for child in &root.children {
         if !ROOT_OBJECTS.contains(&child.object.tag.as_str()) {
@@ -250,6 +262,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
     for bsdf in root_props.children("bsdf") {
         builder.material(bsdf)?;
     }
+    builder.attribute_requests.clear();
     for shape in root_props.children("shape") {
         builder.shape(shape)?;
     }
@@ -469,8 +482,22 @@ impl Builder {
     fn material(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
         let key = Arc::as_ptr(obj);
         if let Some(&index) = self.material_cache.get(&key) {
+            if let Some(requests) = self.material_attribute_requests.get(&index) {
+                self.attribute_requests.extend_from_slice(requests);
+            }
             return Ok(index);
         }
+        let first_request = self.attribute_requests.len();
+        let index = self.new_material(obj)?;
+        if self.attribute_requests.len() > first_request {
+            self.material_attribute_requests.insert(index, self.attribute_requests[first_request..].to_vec());
+        }
+        Ok(index)
+    }
+
+    /// A `<bsdf>` not built before (see [`Self::material`]).
+    fn new_material(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
+        let key = Arc::as_ptr(obj);
         if obj.plugin_type == "mask" || obj.plugin_type == "blendbsdf" {
             let index = self.material_mix(obj)?;
             self.material_cache.insert(key, index);
@@ -572,6 +599,7 @@ impl Builder {
         let texture = match obj.plugin_type.as_str() {
             "bitmap" => Texture::Bitmap(Bitmap::from_props(&mut params)?),
             "checkerboard" => Texture::Checkerboard(Checkerboard::from_props(&params)?),
+            "mesh_attribute" => Texture::MeshAttribute(MeshAttributeTexture::from_props(&params)?),
             _ => {
                 // A bad `to_uv` is reported before the unknown type, as it was.
                 UvTransform::from_props(&params)?;
@@ -579,10 +607,25 @@ impl Builder {
             }
         };
         props.finish()?;
+        let mut texture = texture;
+        if let Texture::MeshAttribute(t) = &mut texture {
+            t.attribute = self.attribute_id(&t.name);
+        }
         let index = self.textures.len() as u32;
         self.textures.push(texture);
         self.texture_cache.insert(key, index);
         Ok(index)
+    }
+
+    /// The scene's id of the mesh attribute `name`.
+    fn attribute_id(&mut self, name: &str) -> u32 {
+        match self.attribute_names.iter().position(|n| n == name) {
+            Some(id) => id as u32,
+            None => {
+                self.attribute_names.push(name.to_owned());
+                self.attribute_names.len() as u32 - 1
+            }
+        }
     }
 
     /// The required `filename` of an image, resolved along the search paths.
@@ -647,10 +690,22 @@ impl Builder {
         let own = props.transform("to_world")?;
         let to_world = self.to_render(parent.map_or(own, |p| p * own));
         let flip_normals = props.boolean("flip_normals", false)?;
+        // The material first: the mesh keeps the attributes its textures read.
+        let material = match props.child("bsdf")? {
+            Some(b) => self.material(b)?,
+            None => self.default_material(props.child("emitter")?.is_some()),
+        };
+        self.attribute_requests.clear();
+        let requests = self.material_attribute_requests.get(&material).cloned().unwrap_or_default();
         let warnings = &mut self.warnings;
         let geometry = match obj.plugin_type.as_str() {
             "obj" | "ply" | "serialized" | "rectangle" | "cube" => {
-                TriangleMesh::from_props(&props, obj, to_world, flip_normals, warnings)?.map(ShapeGeometry::Mesh)
+                TriangleMesh::from_props(&props, obj, to_world, flip_normals, &requests, warnings)?
+                    .map(ShapeGeometry::Mesh)
+            }
+            "sphere" | "disk" if !requests.is_empty() => {
+                return Err(requests[0]
+                    .error(format!("a <shape type=\"{}\"> is not a mesh and has no attributes", obj.plugin_type)))
             }
             "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
             "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
@@ -658,10 +713,6 @@ impl Builder {
         };
         let Some(geometry) = geometry else { return props.finish() };
 
-        let material = match props.child("bsdf")? {
-            Some(b) => self.material(b)?,
-            None => self.default_material(props.child("emitter")?.is_some()),
-        };
         let shape_index = self.shapes.len() as u32;
         let mut area_gl = None;
         let emitter = match props.child("emitter")? {
@@ -820,6 +871,15 @@ impl PluginParams for PluginContext<'_, '_> {
         }
         let index = self.builder.texture(&child.object)?;
         let texture = &self.builder.textures[index as usize];
+        if let Some(t) = texture.mesh_attribute() {
+            let request = AttributeRequest {
+                id: t.attribute,
+                name: t.name.clone(),
+                scalar: false,
+                location: child.location.clone(),
+            };
+            self.builder.attribute_requests.push(request);
+        }
         Ok(Some(TextureSlot {
             index,
             min: texture.min_value(),
@@ -828,6 +888,14 @@ impl PluginParams for PluginContext<'_, '_> {
             mitsuba_mean: texture.mitsuba_mean(),
             location: child.location.clone(),
         }))
+    }
+    fn float_texture(&mut self, name: &'static str) -> Result<Option<TextureSlot>> {
+        let first = self.builder.attribute_requests.len();
+        let slot = self.texture(name)?;
+        for request in &mut self.builder.attribute_requests[first..] {
+            request.scalar = true;
+        }
+        Ok(slot)
     }
     fn image_file(&self) -> Result<(PathBuf, String)> {
         self.builder.image_file(self.obj, self.props)

@@ -12,7 +12,7 @@ use crate::bsdf::{Material, MaterialMix, MaterialTextures};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
 use crate::light::{Emitter, EmitterHit, EmitterModel, EmitterSample};
 use crate::math::{Frame, Ray, Rgb};
-use crate::texture::Texture;
+use crate::texture::{Texture, TextureHit};
 
 /// Everything a render needs.
 pub struct Scene {
@@ -238,16 +238,27 @@ impl Scene {
         }
         match &self.material_textures[index] {
             None => *base,
-            Some(textures) => textures.resolve(base, self.uv(si), &self.textures),
+            Some(textures) => textures.resolve(base, &self.texture_hit(si), &self.textures),
         }
+    }
+
+    /// Where textures are looked up at a hit: its uv, and its mesh,
+    /// triangle and barycentrics (for `mesh_attribute`).
+    #[inline]
+    pub fn texture_hit(&self, si: &SurfaceInteraction) -> TextureHit<'_> {
+        let mesh = match &self.shapes[si.shape as usize].geometry {
+            ShapeGeometry::Mesh(mesh) => Some(mesh),
+            _ => None,
+        };
+        TextureHit { uv: self.uv(si), mesh, triangle: si.triangle, barycentric: si.barycentric }
     }
 
     /// The part of material `index` that `u` chooses at `si`, through nested
     /// mixes (each rescales `u` for the next).
     fn choose_material(&self, mut index: usize, si: &SurfaceInteraction, mut u: f32) -> usize {
         while let Some(mix) = &self.material_mixes[index] {
-            let uv = if mix.weight.is_textured() { self.uv(si) } else { Vec2::ZERO };
-            let (chosen, rescaled) = mix.choose(u, uv, &self.textures);
+            let hit = if mix.weight.is_textured() { self.texture_hit(si) } else { TextureHit::at_uv(Vec2::ZERO) };
+            let (chosen, rescaled) = mix.choose(u, &hit, &self.textures);
             index = chosen as usize;
             u = rescaled;
         }

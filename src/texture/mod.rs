@@ -1,5 +1,6 @@
 //! Textures: reflectances that vary over a surface, as functions of its uv
-//! coordinates (Mitsuba's `bitmap` and `checkerboard`).
+//! coordinates (Mitsuba's `bitmap` and `checkerboard`), or of the mesh hit
+//! (`mesh_attribute`: [`Texture::eval_at`] with a [`TextureHit`]).
 //!
 //! Texels are stored as linear RGB f32. A texture is evaluated only where a
 //! textured material is hit (see [`crate::bsdf::MaterialTextures`]); scenes
@@ -7,9 +8,11 @@
 
 mod bitmap;
 mod checkerboard;
+mod mesh_attribute;
 
 pub use bitmap::{Bitmap, FilterType, WrapMode};
 pub use checkerboard::Checkerboard;
+pub use mesh_attribute::{MeshAttributeTexture, TextureHit};
 
 use glam::Vec2;
 
@@ -88,15 +91,44 @@ pub enum Texture {
     Bitmap(Bitmap),
     /// Two colors in a checker pattern.
     Checkerboard(Checkerboard),
+    /// An attribute of the mesh hit.
+    MeshAttribute(MeshAttributeTexture),
 }
 
 impl Texture {
-    /// The value at surface coordinates `uv` (before `to_uv`).
+    /// The value at surface coordinates `uv` (before `to_uv`); 0 for a
+    /// `mesh_attribute`, which needs the hit ([`Self::eval_at`]).
     #[inline]
     pub fn eval(&self, uv: Vec2) -> Rgb {
+        self.eval_at(&TextureHit::at_uv(uv))
+    }
+
+    /// The value at a hit.
+    #[inline]
+    pub fn eval_at(&self, hit: &TextureHit) -> Rgb {
         match self {
-            Texture::Bitmap(t) => t.eval(uv),
-            Texture::Checkerboard(t) => t.eval(uv),
+            Texture::Bitmap(t) => t.eval(hit.uv),
+            Texture::Checkerboard(t) => t.eval(hit.uv),
+            Texture::MeshAttribute(t) => t.eval(hit),
+        }
+    }
+
+    /// As [`Self::eval_1`], at a hit.
+    #[inline]
+    pub fn eval_1_at(&self, hit: &TextureHit) -> f32 {
+        match self {
+            Texture::Bitmap(t) => scalar_of(t.eval(hit.uv)),
+            Texture::Checkerboard(t) => t.eval_1(hit.uv),
+            Texture::MeshAttribute(t) => t.eval_1(hit),
+        }
+    }
+
+    /// The `mesh_attribute` texture, if this is one (the loader asks the
+    /// mesh it is on for the attribute).
+    pub fn mesh_attribute(&self) -> Option<&MeshAttributeTexture> {
+        match self {
+            Texture::MeshAttribute(t) => Some(t),
+            _ => None,
         }
     }
 
@@ -106,34 +138,37 @@ impl Texture {
     /// colours there, as Mitsuba 3.9.1 does ([`Checkerboard::eval_1`]).
     #[inline]
     pub fn eval_1(&self, uv: Vec2) -> f32 {
-        match self {
-            Texture::Bitmap(t) => scalar_of(t.eval(uv)),
-            Texture::Checkerboard(t) => t.eval_1(uv),
-        }
+        self.eval_1_at(&TextureHit::at_uv(uv))
     }
 
-    /// Largest value of each channel anywhere.
+    /// Largest value of each channel anywhere (a `mesh_attribute`, whose
+    /// values depend on the mesh: `scale`, as for attributes in [0, 1]).
     pub fn max_value(&self) -> Rgb {
         match self {
             Texture::Bitmap(t) => t.max_value(),
             Texture::Checkerboard(t) => t.color0.max(t.color1),
+            Texture::MeshAttribute(t) => Rgb::splat(t.scale),
         }
     }
 
-    /// Smallest value of each channel anywhere.
+    /// Smallest value of each channel anywhere (a `mesh_attribute`: 0, as
+    /// for attributes in [0, 1]).
     pub fn min_value(&self) -> Rgb {
         match self {
             Texture::Bitmap(t) => t.min_value(),
             Texture::Checkerboard(t) => t.color0.min(t.color1),
+            Texture::MeshAttribute(_) => Rgb::ZERO,
         }
     }
 
     /// Mean value over the unit uv square (a stand-in where a single color is
-    /// needed, e.g. a material's summary).
+    /// needed, e.g. a material's summary; a `mesh_attribute`: scale/2, the
+    /// middle of its assumed range, as Mitsuba has no mean for it).
     pub fn mean(&self) -> Rgb {
         match self {
             Texture::Bitmap(t) => t.mean(),
             Texture::Checkerboard(t) => (t.color0 + t.color1) * 0.5,
+            Texture::MeshAttribute(t) => Rgb::splat(0.5 * t.scale),
         }
     }
 
@@ -145,6 +180,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => crate::math::luminance(t.mean()),
             Texture::Checkerboard(t) => 0.5 * (mitsuba_color_mean(t.color0) + mitsuba_color_mean(t.color1)),
+            Texture::MeshAttribute(t) => 0.5 * t.scale,
         }
     }
 }
