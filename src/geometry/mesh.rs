@@ -60,6 +60,9 @@ const DEFAULT_FLIP_TEX_COORDS: bool = true;
 /// `shape_index`'s default (`serialized`).
 const DEFAULT_SHAPE_INDEX: i64 = 0;
 
+/// The attributes a mesh keeps, by the scene's attribute id.
+type KeptAttributes = Vec<(u32, MeshAttribute)>;
+
 /// A texture's request for an attribute of the mesh it is on, checked when
 /// the mesh is loaded.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,7 +135,7 @@ pub struct TriangleMesh {
     total_area: f32,
     /// The attributes its textures read, by the scene's attribute id (face
     /// attributes per triangle); empty without `mesh_attribute` textures.
-    pub attributes: Vec<(u32, MeshAttribute)>,
+    pub attributes: KeptAttributes,
 }
 
 impl TriangleMesh {
@@ -175,12 +178,16 @@ impl TriangleMesh {
         props: &Props,
         requests: &[AttributeRequest],
         warnings: &mut Vec<Diagnostic>,
-    ) -> Result<Vec<(u32, MeshAttribute)>> {
+    ) -> Result<KeptAttributes> {
         warnings.extend(ply.warnings.iter().map(|w| props.error(format!("{}: {w}", path.display()))));
-        let mut attributes: Vec<(u32, MeshAttribute)> = Vec::new();
+        let mut attributes: KeptAttributes = Vec::new();
         for r in requests {
             let Some(attribute) = ply.attributes.iter().find(|a| a.name == r.name) else {
-                let has: Vec<String> = ply.available.iter().map(|(n, c)| format!("{n} ({c} channels)")).collect();
+                let has: Vec<String> = ply
+                    .available
+                    .iter()
+                    .map(|(n, c)| format!("{n} ({c} channel{})", if *c == 1 { "" } else { "s" }))
+                    .collect();
                 let has = if has.is_empty() { "none".to_owned() } else { has.join(", ") };
                 return Err(r.error(format!("'{}' has no such attribute (it has: {has})", path.display())));
             };
@@ -199,7 +206,7 @@ impl TriangleMesh {
         object: &SceneObject,
         requests: &[AttributeRequest],
         warnings: &mut Vec<Diagnostic>,
-    ) -> Result<(MeshData, bool, Vec<(u32, MeshAttribute)>)> {
+    ) -> Result<(MeshData, bool, KeptAttributes)> {
         let is_obj = object.plugin_type == "obj";
         let filename = props
             .string_opt("filename")?
@@ -261,7 +268,7 @@ impl TriangleMesh {
     fn from_mesh_data(
         props: &Props,
         mut data: MeshData,
-        mut attributes: Vec<(u32, MeshAttribute)>,
+        mut attributes: KeptAttributes,
         to_world: DMat4,
         face_normals: bool,
         compute_normals: bool,
