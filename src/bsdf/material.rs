@@ -370,7 +370,10 @@ impl MaterialTextures {
             Bsdf::Null(_) => {}
             Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
-            Bsdf::RoughDielectric(d) => d.resolve_textures(self, lookup, lookup_1),
+            Bsdf::RoughDielectric(d) => {
+                d.tints.resolve_textures(self, lookup);
+                d.distribution.resolve_textures(self, lookup_1);
+            }
             Bsdf::Conductor(c) => c.resolve_textures(self, lookup),
             Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, lookup_1),
             Bsdf::Plastic(p) => p.resolve_textures(self, lookup),

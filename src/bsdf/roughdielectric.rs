@@ -125,19 +125,6 @@ impl RoughDielectric {
         Ok(Self::new(eta, distribution, tints))
     }
 
-    /// The textured parameters looked up: `lookup` gives a texture's color
-    /// (for R and T), `lookup_1` its float value (for the roughness).
-    #[inline]
-    pub fn resolve_textures(
-        &mut self,
-        textures: &MaterialTextures,
-        lookup: impl Fn(u32) -> Rgb,
-        lookup_1: impl Fn(u32) -> f32,
-    ) {
-        self.tints.resolve_textures(textures, lookup);
-        self.distribution.resolve_textures(textures, lookup_1);
-    }
-
     /// The half vector m (upper hemisphere) of (wi, wo), whether the pair
     /// reflects, and the relative index η′ seen from wi.
     #[inline]
@@ -659,7 +646,8 @@ mod tests {
                 // The loader's stand-in α (the texture's mean) is replaced per hit.
                 let mut textured = rough(kind, 0.5, 1.5, true);
                 let alpha = [alpha_u, alpha_v];
-                textured.resolve_textures(&textures, |_| Rgb::splat(0.7), |t| alpha[t as usize]);
+                textured.tints.resolve_textures(&textures, |_| Rgb::splat(0.7));
+                textured.distribution.resolve_textures(&textures, |t| alpha[t as usize]);
                 assert_eq!(textured, constant, "{kind:?} α = ({alpha_u}, {alpha_v})");
                 for _ in 0..200 {
                     let wi = local(rng.next_f32() * 180.0, rng.next_f32() * 360.0);

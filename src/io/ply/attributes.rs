@@ -67,26 +67,22 @@ pub(super) fn group_attributes(
             i += 1;
             continue;
         }
-        let Some(pos) = name.rfind('_') else {
-            warnings.push(format!("attributes without postfix are not handled for now: attribute \"{name}\" ignored"));
-            if reading {
-                flush(kind, names, (prefix, category, level), &mut encountered, &mut groups, warnings);
-                (reading, level) = (false, 0);
+        let (this_prefix, ch) = match name.rfind('_') {
+            Some(pos) if name.len() == pos + 2 => (&name[..pos], name.as_bytes()[pos + 1]),
+            found => {
+                let why = match found {
+                    None => "attributes without postfix are not handled for now",
+                    Some(_) => "attribute postfix can only be one letter long",
+                };
+                warnings.push(format!("{why}: attribute \"{name}\" ignored"));
+                if reading {
+                    flush(kind, names, (prefix, category, level), &mut encountered, &mut groups, warnings);
+                    (reading, level) = (false, 0);
+                }
+                i += 1;
+                continue;
             }
-            i += 1;
-            continue;
         };
-        let postfix = &name.as_bytes()[pos + 1..];
-        if postfix.len() != 1 {
-            warnings.push(format!("attribute postfix can only be one letter long: attribute \"{name}\" ignored"));
-            if reading {
-                flush(kind, names, (prefix, category, level), &mut encountered, &mut groups, warnings);
-                (reading, level) = (false, 0);
-            }
-            i += 1;
-            continue;
-        }
-        let this_prefix = &name[..pos];
         if reading && this_prefix != prefix {
             flush(kind, names, (prefix, category, level), &mut encountered, &mut groups, warnings);
             (reading, level) = (false, 0);
@@ -100,7 +96,6 @@ pub(super) fn group_attributes(
             i += 1;
             continue;
         }
-        let ch = postfix[0];
         if !reading {
             let Some(j) = POSTFIXES[0].iter().position(|&c| c == ch) else {
                 warnings.push(format!("attribute can't start with postfix {}", ch as char));
