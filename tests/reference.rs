@@ -30,6 +30,7 @@
 //! | matpreview-serialized | 2.55, 3.48 | 0.592–1.241 | 2.97 | 1 / 50 var(z) = 0.592 (2026-12-18, critical 4.50; 144 z's; seed 1: 3.50, var(z) 1.353) |
 //! | thinlens       | 2.89, 3.69           | 0.665–1.159   | 2.67          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
 //! | orthographic   | 2.83, 4.32           | 0.717–1.308   | 2.59          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
+//! | mesh-attributes | 2.69, 3.43          | 0.704–1.306   | 2.88          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
@@ -99,7 +100,7 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
 /// over 50 seeds).
 fn block_size(reference: &str) -> u32 {
     match reference {
-        "thinlens" | "orthographic" | "cylinder" => 8,
+        "thinlens" | "orthographic" | "cylinder" | "mesh-attributes" => 8,
         _ => BLOCK,
     }
 }
@@ -111,7 +112,7 @@ fn test_spp(reference: &str) -> u32 {
         // have heavier tails at 64 spp (coverage of an edge is binomial).
         "textured-plane" => 256,
         // 96×72: few blocks, so more samples per block.
-        "thinlens" | "orthographic" | "cylinder" => 256,
+        "thinlens" | "orthographic" | "cylinder" | "mesh-attributes" => 256,
         _ => 64,
     }
 }
@@ -459,6 +460,16 @@ fn mask_blend_matches_mitsuba() {
     assert_matches("mask-blend", &check(&project_scene("mask-blend.xml"), "mask-blend", 64, 1, 1.0));
 }
 
+/// Mitsuba's `mesh_attribute` texture (issue 16): a grid's vertex colours
+/// (interpolated), its face colours (scaled) and its per-face weights as a
+/// roughconductor's roughness, scenes/mesh-attributes.xml with the committed
+/// scenes/meshes/attribute-grid.ply (needs nothing from ../shared).
+#[test]
+fn mesh_attributes_match_mitsuba() {
+    let c = check(&project_scene("mesh-attributes.xml"), "mesh-attributes", test_spp("mesh-attributes"), 1, 1.0);
+    assert_matches("mesh-attributes", &c);
+}
+
 /// Offline calibration of the thresholds over 50 seeds (not run in CI).
 #[test]
 #[ignore]
@@ -469,6 +480,7 @@ fn calibrate() {
         (project_scene("thinlens.xml"), "thinlens"),
         (project_scene("orthographic.xml"), "orthographic"),
         (project_scene("plastic-spheres.xml"), "plastic-spheres"),
+        (project_scene("mesh-attributes.xml"), "mesh-attributes"),
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));

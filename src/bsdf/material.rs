@@ -21,7 +21,7 @@ use glam::{Vec2, Vec3};
 use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
-use crate::texture::Texture;
+use crate::texture::{Texture, TextureHit};
 
 use super::{
     BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric,
@@ -404,20 +404,23 @@ pub struct MaterialTextures {
     pub specular: Option<u32>,
     /// `specular_transmittance` of the dielectrics.
     pub transmittance: Option<u32>,
-    /// Roughness `alpha_u` (or `alpha`) of `roughconductor`, a float texture.
+    /// Roughness `alpha_u` (or `alpha`) of `roughconductor` and
+    /// `roughdielectric`, a float texture.
     pub alpha_u: Option<u32>,
-    /// Roughness `alpha_v` (or `alpha`) of `roughconductor`, a float texture.
+    /// Roughness `alpha_v` (or `alpha`) of `roughconductor` and
+    /// `roughdielectric`, a float texture.
     pub alpha_v: Option<u32>,
     /// `ambient_reflectance` (by default the diffuse texture).
     pub ambient: Option<u32>,
 }
 
 impl MaterialTextures {
-    /// `base` with its textured reflectances looked up at `uv`, each BSDF
+    /// `base` with its textured reflectances looked up at `hit`, each BSDF
     /// resolving its own.
     #[inline]
-    pub fn resolve(&self, base: &Material, uv: Vec2, textures: &[Texture]) -> Material {
-        let lookup = |t: u32| textures[t as usize].eval(uv);
+    pub fn resolve(&self, base: &Material, hit: &TextureHit, textures: &[Texture]) -> Material {
+        let lookup = |t: u32| textures[t as usize].eval_at(hit);
+        let lookup_1 = |t: u32| textures[t as usize].eval_1_at(hit);
         let mut m = *base;
         match &mut m.bsdf {
             Bsdf::Diffuse(d) => d.resolve_textures(self, lookup),
@@ -425,9 +428,12 @@ impl MaterialTextures {
             Bsdf::Null(_) => {}
             Bsdf::Dielectric(d) => d.tints.resolve_textures(self, lookup),
             Bsdf::ThinDielectric(d) => d.tints.resolve_textures(self, lookup),
-            Bsdf::RoughDielectric(d) => d.tints.resolve_textures(self, lookup),
+            Bsdf::RoughDielectric(d) => {
+                d.tints.resolve_textures(self, lookup);
+                d.distribution.resolve_textures(self, lookup_1);
+            }
             Bsdf::Conductor(c) => c.resolve_textures(self, lookup),
-            Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, |t: u32| textures[t as usize].eval_1(uv)),
+            Bsdf::RoughConductor(r) => r.resolve_textures(self, lookup, lookup_1),
             Bsdf::Plastic(p) => p.resolve_textures(self, lookup),
             Bsdf::RoughPlastic(p) => p.resolve_textures(self, lookup),
         }
