@@ -23,6 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::Texture;
 
+use super::perturbed::PerturbedFrame;
 use super::{
     BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric,
     RoughPlastic, ThinDielectric,
@@ -190,6 +191,17 @@ impl Bsdf {
         matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
     }
 
+    /// True for a microfacet BSDF with α_u ≠ α_v (x along the shading
+    /// frame's s): it needs Mitsuba's tangent frame. Isotropic BSDFs are
+    /// invariant under rotations about the normal.
+    pub fn is_anisotropic(&self) -> bool {
+        match self {
+            Bsdf::RoughConductor(r) => r.distribution.alpha_u != r.distribution.alpha_v,
+            Bsdf::RoughDielectric(r) => r.distribution.alpha_u != r.distribution.alpha_v,
+            _ => false,
+        }
+    }
+
     /// The specular reflectance and exponent of a glossy lobe, if any (none
     /// for Dirac lobes: a plastic's mirror, whose `opengl` view shows its
     /// base; rough models give their Phong equivalent).
@@ -225,12 +237,16 @@ pub struct Material {
     pub two_sided: bool,
     /// Ambient reflectance ambient_m.
     pub ambient: Rgb,
+    /// The shading frame of a `normalmap` or `bumpmap` at this hit (set by
+    /// the scene at each hit; `None` otherwise): the BSDF is evaluated in it
+    /// ([`super::perturbed`]), after the two-sided mirroring.
+    pub perturbation: Option<PerturbedFrame>,
 }
 
 impl Material {
     /// A material whose ambient reflectance is the diffuse reflectance.
     pub fn new(bsdf: Bsdf, two_sided: bool) -> Self {
-        Self { bsdf, two_sided, ambient: bsdf.diffuse_reflectance() }
+        Self { bsdf, two_sided, ambient: bsdf.diffuse_reflectance(), perturbation: None }
     }
 
     /// `bsdf`, read by its plugin's `from_props` from `params` (its textured
@@ -252,7 +268,7 @@ impl Material {
                 bsdf.diffuse_reflectance()
             }
         };
-        Ok(Self { bsdf, two_sided, ambient })
+        Ok(Self { bsdf, two_sided, ambient, perturbation: None })
     }
 }
 

@@ -51,6 +51,7 @@ macro_rules! dirac_lobes_only {
 }
 
 pub mod blendbsdf;
+pub mod bumpmap;
 pub mod conductor;
 pub mod conductor_materials;
 pub mod dielectric;
@@ -61,7 +62,9 @@ pub mod mask;
 pub mod material;
 pub mod microfacet;
 pub mod mix;
+pub mod normalmap;
 pub mod null;
+pub mod perturbed;
 pub mod phong;
 pub mod plastic;
 pub mod roughconductor;
@@ -76,6 +79,7 @@ pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use mix::{MaterialMix, MixWeight};
 pub use null::NullBsdf;
+pub use perturbed::{FramePerturbation, PerturbedFrame};
 pub use phong::Phong;
 pub use plastic::{Plastic, PlasticCoating};
 pub use roughconductor::RoughConductor;

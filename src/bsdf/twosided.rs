@@ -58,14 +58,14 @@ pub fn check_twosided_transmission(params: &dyn PluginParams, nested: &super::Bs
 
 /// M(x, y, z) = (x, y, −z).
 #[inline]
-fn flip_z(v: Vec3) -> Vec3 {
+pub(crate) fn flip_z(v: Vec3) -> Vec3 {
     Vec3::new(v.x, v.y, -v.z)
 }
 
 impl Material {
     /// True when a query from `wi` is mirrored (two-sided, from below).
     #[inline]
-    fn mirrored(&self, wi: Vec3) -> bool {
+    pub(crate) fn mirrored(&self, wi: Vec3) -> bool {
         self.two_sided && wi.z < 0.0
     }
 
@@ -83,30 +83,43 @@ impl Material {
 impl BsdfModel for Material {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
-        self.query(wi, wo, |wi, wo| self.bsdf.eval(wi, wo))
+        self.query(wi, wo, |wi, wo| match &self.perturbation {
+            None => self.bsdf.eval(wi, wo),
+            Some(p) => p.eval(&self.bsdf, wi, wo),
+        })
     }
     #[inline]
     fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
-        self.query(wi, wo, |wi, wo| self.bsdf.pdf(wi, wo))
+        self.query(wi, wo, |wi, wo| match &self.perturbation {
+            None => self.bsdf.pdf(wi, wo),
+            Some(p) => p.pdf(&self.bsdf, wi, wo),
+        })
     }
     #[inline]
     fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
-        self.query(wi, wo, |wi, wo| self.bsdf.eval_pdf(wi, wo))
+        self.query(wi, wo, |wi, wo| match &self.perturbation {
+            None => self.bsdf.eval_pdf(wi, wo),
+            Some(p) => p.eval_pdf(&self.bsdf, wi, wo),
+        })
     }
     #[inline]
     fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        let sample = |wi: Vec3| match &self.perturbation {
+            None => self.bsdf.sample(wi, u_lobe, u),
+            Some(p) => p.sample(&self.bsdf, wi, u_lobe, u),
+        };
         if self.mirrored(wi) {
-            self.bsdf.sample(flip_z(wi), u_lobe, u).map(|s| BsdfSample { wo: flip_z(s.wo), ..s })
+            sample(flip_z(wi)).map(|s| BsdfSample { wo: flip_z(s.wo), ..s })
         } else {
-            self.bsdf.sample(wi, u_lobe, u)
+            sample(wi)
         }
     }
     #[inline]
     fn albedo(&self, wi: Vec3) -> Rgb {
-        if self.mirrored(wi) {
-            self.bsdf.albedo(flip_z(wi))
-        } else {
-            self.bsdf.albedo(wi)
+        let wi = if self.mirrored(wi) { flip_z(wi) } else { wi };
+        match &self.perturbation {
+            None => self.bsdf.albedo(wi),
+            Some(p) => p.albedo(&self.bsdf, wi),
         }
     }
     #[inline]

@@ -106,6 +106,20 @@ impl Disk {
         Vec2::new(l.length(), phi * crate::math::INV_TWO_PI)
     }
 
+    /// Mitsuba's surface derivatives (dp/du, dp/dv) of its uv at the
+    /// surface point `p` (`disk.cpp`): with local (x, y) = r (cos φ, sin φ)
+    /// and M the linear part of `to_world`, dp/du = M(cos φ, sin φ, 0) and
+    /// dp/dv = 2πr·M(−sin φ, cos φ, 0); both are 0 at the centre.
+    pub fn dp_duv(&self, p: Vec3) -> (Vec3, Vec3) {
+        let l = self.local_xy(p);
+        let r2 = l.length_squared();
+        let inv_r = if r2 != 0.0 { 1.0 / r2.sqrt() } else { 0.0 };
+        let (cos_phi, sin_phi) = (l.x * inv_r, l.y * inv_r);
+        let m = self.to_world.matrix3.as_mat3();
+        let r = r2 * inv_r;
+        (m * Vec3::new(cos_phi, sin_phi, 0.0), m * Vec3::new(-sin_phi, cos_phi, 0.0) * (2.0 * crate::math::PI * r))
+    }
+
     /// Local (x, y) in the unit disk of a world point on the disk.
     pub fn local_xy(&self, p: Vec3) -> Vec2 {
         let l = self.to_local.transform_point3(p.as_dvec3());

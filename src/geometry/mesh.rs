@@ -283,6 +283,30 @@ impl TriangleMesh {
         self.face_normals[i]
     }
 
+    /// Mitsuba's surface derivatives (dp/du, dp/dv) on triangle `i`
+    /// (`Mesh::compute_surface_interaction`): with vertex uvs, the solution of
+    /// dp₁ = dp/du·Δu₁ + dp/dv·Δv₁, dp₂ = dp/du·Δu₂ + dp/dv·Δv₂ over the edges
+    /// from vertex 0 (dp_k = p_k − p₀, Δuv_k = uv_k − uv₀), or Mitsuba's
+    /// `coordinate_system` of the unflipped face normal where the uvs are
+    /// degenerate (determinant 0); without uvs, the barycentric
+    /// parameterization: (p₁ − p₀, p₂ − p₀).
+    pub fn dp_duv(&self, i: usize) -> (Vec3, Vec3) {
+        let [p0, p1, p2] = self.vertices(i);
+        let (dp0, dp1) = (p1 - p0, p2 - p0);
+        let Some(uvs) = &self.uvs else { return (dp0, dp1) };
+        let [i0, i1, i2] = self.triangles[i].map(|v| v as usize);
+        let (duv0, duv1) = (uvs[i1] - uvs[i0], uvs[i2] - uvs[i0]);
+        let det = duv0.x * duv1.y - duv0.y * duv1.x;
+        if det == 0.0 {
+            let n = if self.flip_normals { -self.face_normals[i] } else { self.face_normals[i] };
+            let sign = if n.z >= 0.0 { 1.0 } else { -1.0 };
+            let (s, t) = crate::math::orthonormal_basis(n.to_array(), sign);
+            return (Vec3::from_array(s), Vec3::from_array(t));
+        }
+        let inv_det = 1.0 / det;
+        ((dp0 * duv1.y - dp1 * duv0.y) * inv_det, (dp1 * duv0.x - dp0 * duv1.x) * inv_det)
+    }
+
     /// Samples a point as seen from `reference`: uniformly in solid angle for
     /// a rectangle (where [`SphericalRectangle`] applies), else uniformly by
     /// area (triangle ∝ area, then uniform in it) with the density converted

@@ -90,6 +90,24 @@ impl Sphere {
         Vec2::new(phi * INV_TWO_PI, theta * crate::math::INV_PI)
     }
 
+    /// Mitsuba's surface derivatives (dp/du, dp/dv) of its uv at the
+    /// surface point `p` (`sphere.cpp`): with (x, y, z) the object-space
+    /// point on the unit sphere, r_d = √(x² + y²) and M the object-to-world
+    /// map (rotation times radius), dp/du = 2π·M(−y, x, 0) and
+    /// dp/dv = π·M(z cos φ, z sin φ, −r_d) (π·M(1, 0, 0) at the poles).
+    pub fn dp_duv(&self, p: Vec3) -> (Vec3, Vec3) {
+        let local = self.to_object * ((p - self.center) / self.radius);
+        let rd = (local.x * local.x + local.y * local.y).sqrt();
+        let dp_dv = if rd == 0.0 {
+            Vec3::X
+        } else {
+            let inv_rd = 1.0 / rd;
+            Vec3::new(local.z * local.x * inv_rd, local.z * local.y * inv_rd, -rd)
+        };
+        let to_world = self.to_object.transpose() * self.radius;
+        (to_world * (Vec3::new(-local.y, local.x, 0.0) * (2.0 * PI)), to_world * (dp_dv * PI))
+    }
+
     /// Surface area 4πr².
     pub fn area(&self) -> f32 {
         4.0 * PI * self.radius * self.radius

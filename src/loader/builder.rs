@@ -15,9 +15,9 @@ use glam::{DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::accel::Accel;
 use crate::bsdf::{
-    blendbsdf, check_twosided_nesting, check_twosided_transmission, mask, Bsdf, Conductor, Dielectric, Diffuse,
-    Material, MaterialMix, MaterialTextures, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric, RoughPlastic,
-    ThinDielectric,
+    blendbsdf, bumpmap::BumpMap, check_twosided_nesting, check_twosided_transmission, mask, normalmap::NormalMap, Bsdf,
+    Conductor, Dielectric, Diffuse, FramePerturbation, Material, MaterialMix, MaterialTextures, NullBsdf, Phong,
+    Plastic, RoughConductor, RoughDielectric, RoughPlastic, ThinDielectric,
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
@@ -140,7 +140,7 @@ const ROOT_OBJECTS: &[&str] =
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
 const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shapegroup, instance";
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
-     thindielectric, roughdielectric, twosided, null, mask, blendbsdf";
+     thindielectric, roughdielectric, twosided, null, mask, blendbsdf, normalmap, bumpmap";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
 const TEXTURES: &str = "bitmap, checkerboard";
 /// Integrator plugins: name → `from_props`.
@@ -163,6 +163,8 @@ struct Builder {
     material_textures: Vec<Option<MaterialTextures>>,
     /// Parallel to `materials`: the mixes (`mask`, `blendbsdf`).
     material_mixes: Vec<Option<MaterialMix>>,
+    /// Parallel to `materials`: the `normalmap` / `bumpmap` frames.
+    material_perturbations: Vec<Option<FramePerturbation>>,
     /// The shared null material of masks.
     null_material: Option<u32>,
     material_cache: HashMap<*const SceneObject, u32>,
@@ -190,6 +192,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         materials: Vec::new(),
         material_textures: Vec::new(),
         material_mixes: Vec::new(),
+        material_perturbations: Vec::new(),
         null_material: None,
         material_cache: HashMap::new(),
         textures: Vec::new(),
@@ -281,16 +284,25 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
     }
     let accel = Accel::build(&builder.shapes);
     let bvh_time = accel.stats.build_time;
+    // Only scenes with anisotropic or perturbed materials build Mitsuba's tangent frames.
+    let shape_tangent_frames = builder.shape_tangent_frames();
     // Only scenes with a textured material pay for uvs and lookups.
     let material_textures =
         if builder.material_textures.iter().any(|t| t.is_some()) { builder.material_textures } else { Vec::new() };
     let material_mixes =
         if builder.material_mixes.iter().any(|m| m.is_some()) { builder.material_mixes } else { Vec::new() };
+    let material_perturbations = if builder.material_perturbations.iter().any(|p| p.is_some()) {
+        builder.material_perturbations
+    } else {
+        Vec::new()
+    };
     let scene = Scene {
         shapes: builder.shapes,
         materials: builder.materials,
         material_textures,
         material_mixes,
+        material_perturbations,
+        shape_tangent_frames,
         textures: builder.textures,
         emitters: builder.emitters,
         environment: builder.environment,
@@ -476,6 +488,11 @@ impl Builder {
             self.material_cache.insert(key, index);
             return Ok(index);
         }
+        if obj.plugin_type == "normalmap" || obj.plugin_type == "bumpmap" {
+            let index = self.perturbed_material(obj)?;
+            self.material_cache.insert(key, index);
+            return Ok(index);
+        }
         let (material, textures) = if obj.plugin_type == "twosided" {
             let props = Props::new(obj);
             let nested = props.children("bsdf");
@@ -498,7 +515,70 @@ impl Builder {
         self.materials.push(material);
         self.material_textures.push((textures != MaterialTextures::default()).then_some(textures));
         self.material_mixes.push(mix);
+        self.material_perturbations.push(None);
         self.materials.len() as u32 - 1
+    }
+
+    /// A `normalmap` or `bumpmap`: its nested material, copied with the
+    /// frame perturbation that its plugin reads.
+    fn perturbed_material(&mut self, obj: &Arc<SceneObject>) -> Result<u32> {
+        let props = Props::new(obj);
+        let mut nested = Vec::new();
+        for child in props.children("bsdf") {
+            nested.push(self.material(child)?);
+        }
+        let mut textures = Vec::new();
+        if obj.plugin_type == "bumpmap" {
+            for child in props.children("texture") {
+                let index = self.texture(child)?;
+                textures.push((index, matches!(self.textures[index as usize], Texture::Bitmap(_))));
+            }
+        }
+        let mut params = PluginContext { obj, props: &props, builder: self };
+        let perturbation = if obj.plugin_type == "normalmap" {
+            FramePerturbation::NormalMap(NormalMap::from_props(&mut params, nested.len())?)
+        } else {
+            FramePerturbation::BumpMap(BumpMap::from_props(&mut params, nested.len(), &textures)?)
+        };
+        let inner = nested[0] as usize;
+        if self.material_mixes[inner].is_some() || self.material_perturbations[inner].is_some() {
+            return Err(props.error(format!(
+                "a nested {} is not supported here (only a plain BSDF or a twosided one)",
+                describe(props.children("bsdf")[0])
+            )));
+        }
+        props.finish()?;
+        let (material, textures) = (self.materials[inner], self.material_textures[inner].unwrap_or_default());
+        let index = self.push_material(material, textures, None);
+        self.material_perturbations[index as usize] = Some(perturbation);
+        Ok(index)
+    }
+
+    /// Per shape, whether its material (any part of a mix) needs Mitsuba's
+    /// tangent frame; empty when no shape does.
+    fn shape_tangent_frames(&self) -> Vec<bool> {
+        let needs = |mut stack: Vec<u32>| {
+            while let Some(m) = stack.pop() {
+                let m = m as usize;
+                let textures = self.material_textures[m].unwrap_or_default();
+                if self.material_perturbations[m].is_some()
+                    || self.materials[m].bsdf.is_anisotropic()
+                    || textures.alpha_u != textures.alpha_v
+                {
+                    return true;
+                }
+                if let Some(mix) = self.material_mixes[m] {
+                    stack.extend([mix.first, mix.second]);
+                }
+            }
+            false
+        };
+        let flags: Vec<bool> = self.shapes.iter().map(|s| needs(vec![s.material])).collect();
+        if flags.iter().any(|&f| f) {
+            flags
+        } else {
+            Vec::new()
+        }
     }
 
     /// A `mask` or `blendbsdf`: its nested materials, then the mix of them.

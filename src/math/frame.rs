@@ -67,6 +67,23 @@ impl Frame {
         Self { s: Vec3::from_array(s), t: Vec3::from_array(t), n }
     }
 
+    /// Mitsuba's shading frame (`SurfaceInteraction::initialize_sh_frame`):
+    /// the unit normal `n` with s = normalize(dp/du − n (n·dp/du)), the
+    /// tangent dp/du made orthogonal to `n` (Gram–Schmidt), and t = n × s;
+    /// where dp/du is zero, s is the first tangent of Mitsuba's
+    /// `coordinate_system(n)` (σ = +1 for n_z ≥ 0). Anisotropic BSDFs (x
+    /// along s) and the normal and bump maps depend on it.
+    #[inline]
+    pub fn from_normal_tangent(n: Vec3, dp_du: Vec3) -> Self {
+        let s = if dp_du == Vec3::ZERO {
+            let sign = if n.z >= 0.0 { 1.0 } else { -1.0 };
+            Vec3::from_array(orthonormal_basis(n.to_array(), sign).0)
+        } else {
+            (dp_du - n * n.dot(dp_du)).normalize()
+        };
+        Self { s, t: n.cross(s), n }
+    }
+
     /// World direction → local coordinates.
     #[inline]
     pub fn to_local(&self, v: Vec3) -> Vec3 {
@@ -96,6 +113,23 @@ mod tests {
             assert!((f.s.cross(f.t) - n).length() < 1e-5, "right-handed");
             let v = Vec3::new(0.2, 0.7, -0.1);
             assert!((f.to_world(f.to_local(v)) - v).length() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn tangent_frames_follow_dp_du_and_are_orthonormal() {
+        let n = Vec3::new(0.3, -0.5, 0.8).normalize();
+        for dp_du in [Vec3::new(2.0, 0.5, -1.0), Vec3::new(0.0, 3.0, 0.1), Vec3::ZERO] {
+            let f = Frame::from_normal_tangent(n, dp_du);
+            assert!((f.s.length() - 1.0).abs() < 1e-6 && (f.t.length() - 1.0).abs() < 1e-6);
+            assert!(f.s.dot(n).abs() < 1e-6 && f.t.dot(n).abs() < 1e-6 && f.s.dot(f.t).abs() < 1e-6);
+            assert!((f.s.cross(f.t) - n).length() < 1e-5, "right-handed");
+            if dp_du != Vec3::ZERO {
+                // s lies in the plane of n and dp/du, on dp/du's side.
+                assert!(f.s.dot(dp_du) > 0.0 && f.s.dot(n.cross(dp_du)).abs() < 1e-6);
+            } else {
+                assert_eq!(f.s, Frame::from_normal(n).s, "Mitsuba's coordinate_system for n_z > 0");
+            }
         }
     }
 

@@ -8,7 +8,8 @@ pub use sensor::{horizontal_fov, FovAxis, OrthographicCamera, PerspectiveCamera,
 use glam::{Vec2, Vec3};
 
 use crate::accel::{Accel, Hit};
-use crate::bsdf::{Material, MaterialMix, MaterialTextures};
+use crate::bsdf::bumpmap::SurfaceDifferentials;
+use crate::bsdf::{FramePerturbation, Material, MaterialMix, MaterialTextures, PerturbedFrame};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
 use crate::light::{Emitter, EmitterHit, EmitterModel, EmitterSample};
 use crate::math::{Frame, Ray, Rgb};
@@ -29,6 +30,15 @@ pub struct Scene {
     /// **empty** when the scene has none, so such scenes draw no number and
     /// do no work for them.
     pub material_mixes: Vec<Option<MaterialMix>>,
+    /// The `normalmap` / `bumpmap` of each material, indexed like
+    /// `materials`: `Some` where a material evaluates its BSDF in a
+    /// perturbed frame; **empty** when the scene has none (no work per hit).
+    pub material_perturbations: Vec<Option<FramePerturbation>>,
+    /// Per shape: true where its material needs Mitsuba's tangent frame
+    /// (s along dp/du: anisotropic roughness, normal and bump maps; an
+    /// isotropic BSDF does not see the rotation about n); **empty** when no
+    /// shape does, so other scenes keep [`Frame::from_normal`] at no cost.
+    pub shape_tangent_frames: Vec<bool>,
     /// Textures, indexed by [`MaterialTextures`].
     pub textures: Vec<Texture>,
     /// All emitters.
@@ -73,7 +83,7 @@ impl Scene {
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let shape = &self.shapes[hit.shape as usize];
         let wi = -ray.d.normalize();
-        match &shape.geometry {
+        let mut si = match &shape.geometry {
             ShapeGeometry::Mesh(mesh) => {
                 let i = hit.triangle as usize;
                 let [p0, p1, p2] = mesh.vertices(i);
@@ -134,6 +144,21 @@ impl Scene {
                     barycentric: Vec2::ZERO,
                 }
             }
+        };
+        if !self.shape_tangent_frames.is_empty() && self.shape_tangent_frames[hit.shape as usize] {
+            si.shading = Frame::from_normal_tangent(si.shading.n, self.dp_duv(&si).0);
+        }
+        si
+    }
+
+    /// Mitsuba's surface derivatives (dp/du, dp/dv) at a hit, world space
+    /// (see the shapes' `dp_duv`).
+    #[inline]
+    pub fn dp_duv(&self, si: &SurfaceInteraction) -> (Vec3, Vec3) {
+        match &self.shapes[si.shape as usize].geometry {
+            ShapeGeometry::Mesh(mesh) => mesh.dp_duv(si.triangle as usize),
+            ShapeGeometry::Sphere(sphere) => sphere.dp_duv(si.p),
+            ShapeGeometry::Disk(disk) => disk.dp_duv(si.p),
         }
     }
 
@@ -233,12 +258,38 @@ impl Scene {
             index = self.choose_material(index, si, u_mix);
         }
         let base = &self.materials[index];
-        if self.material_textures.is_empty() {
-            return *base;
+        let material = if self.material_textures.is_empty() {
+            *base
+        } else {
+            match &self.material_textures[index] {
+                None => *base,
+                Some(textures) => textures.resolve(base, self.uv(si), &self.textures),
+            }
+        };
+        if self.material_perturbations.is_empty() {
+            return material;
         }
-        match &self.material_textures[index] {
-            None => *base,
-            Some(textures) => textures.resolve(base, self.uv(si), &self.textures),
+        match &self.material_perturbations[index] {
+            None => material,
+            Some(p) => Material { perturbation: Some(self.perturbed_frame(p, si, &material)), ..material },
+        }
+    }
+
+    /// The `normalmap` / `bumpmap` frame of `material` at `si`, with the
+    /// incident direction as its BSDF sees it (mirrored when two-sided).
+    fn perturbed_frame(&self, p: &FramePerturbation, si: &SurfaceInteraction, material: &Material) -> PerturbedFrame {
+        let mut wi = si.shading.to_local(si.wi);
+        if material.mirrored(wi) {
+            wi = crate::bsdf::twosided::flip_z(wi);
+        }
+        let uv = self.uv(si);
+        match p {
+            FramePerturbation::NormalMap(map) => map.frame(self.textures[map.texture as usize].eval(uv), wi),
+            FramePerturbation::BumpMap(map) => {
+                let (dp_du, dp_dv) = self.dp_duv(si);
+                let geometry = SurfaceDifferentials { n: si.n, shading: si.shading, dp_du, dp_dv };
+                map.frame(self.textures[map.texture as usize].eval_1_grad(uv), &geometry, wi)
+            }
         }
     }
 

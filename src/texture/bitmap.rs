@@ -208,6 +208,36 @@ impl Bitmap {
         }
     }
 
+    /// Mitsuba's `eval_1_grad`: the gradient (∂f/∂u, ∂f/∂v) of the scalar
+    /// texture f (each texel a grey value as it is, else its luminance) at
+    /// surface coordinates `uv`, of the bilinear interpolant: with (s, t) =
+    /// (u′W − ½, v′H − ½), weights w₁ = frac(s, t), w₀ = 1 − w₁ and the four
+    /// texels f₀₀, f₁₀, f₀₁, f₁₁ around (s, t),
+    ///
+    /// ∂f/∂s = w₀ᵧ(f₁₀ − f₀₀) + w₁ᵧ(f₁₁ − f₀₁), ∂f/∂t = w₀ₓ(f₀₁ − f₀₀) + w₁ₓ(f₁₁ − f₁₀),
+    ///
+    /// then through `to_uv` (uv′ = A·uv + b) by the transpose, (W, H)·Aᵀ(∂f/∂s, ∂f/∂t).
+    /// A `nearest` lookup has gradient 0 (Mitsuba's convention).
+    pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
+        if self.filter == FilterType::Nearest {
+            return Vec2::ZERO;
+        }
+        let p = self.to_uv.apply(uv);
+        let (w, h) = (self.width as f32, self.height as f32);
+        let s = p.x * w - 0.5;
+        let t = p.y * h - 0.5;
+        let (s0, t0) = (s.floor(), t.floor());
+        let (w1x, w1y) = (s - s0, t - t0);
+        let (w0x, w0y) = (1.0 - w1x, 1.0 - w1y);
+        let (x, y) = (s0 as i32, t0 as i32);
+        let f = |dx: i32, dy: i32| super::scalar_of(self.fetch(x.wrapping_add(dx), y.wrapping_add(dy)));
+        let (f00, f10, f01, f11) = (f(0, 0), f(1, 0), f(0, 1), f(1, 1));
+        let df_s = w0y * (f10 - f00) + w1y * (f11 - f01);
+        let df_t = w0x * (f01 - f00) + w1x * (f11 - f10);
+        let [a, b] = self.to_uv.rows;
+        Vec2::new(w * (a[0] * df_s + b[0] * df_t), h * (a[1] * df_s + b[1] * df_t))
+    }
+
     /// Largest texel value per channel.
     pub fn max_value(&self) -> Rgb {
         self.texels.iter().fold(Rgb::splat(f32::NEG_INFINITY), |m, t| m.max(*t))

@@ -112,6 +112,18 @@ impl Texture {
         }
     }
 
+    /// The uv gradient of [`Self::eval_1`] (Mitsuba's `eval_1_grad`): a
+    /// bitmap's [`Bitmap::eval_1_grad`]; 0 for a checkerboard (piecewise
+    /// constant; Mitsuba has no gradient for it and the `bumpmap` loader
+    /// refuses it).
+    #[inline]
+    pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
+        match self {
+            Texture::Bitmap(t) => t.eval_1_grad(uv),
+            Texture::Checkerboard(_) => Vec2::ZERO,
+        }
+    }
+
     /// Largest value of each channel anywhere.
     pub fn max_value(&self) -> Rgb {
         match self {
