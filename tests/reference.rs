@@ -100,6 +100,7 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
 fn block_size(reference: &str) -> u32 {
     match reference {
         "thinlens" | "orthographic" => 8,
+        "bump-normal-maps" | "anisotropic" => 8,
         _ => BLOCK,
     }
 }
@@ -112,6 +113,7 @@ fn test_spp(reference: &str) -> u32 {
         "textured-plane" => 256,
         // 96×72: few blocks, so more samples per block.
         "thinlens" | "orthographic" => 256,
+        "bump-normal-maps" | "anisotropic" => 256,
         _ => 64,
     }
 }
@@ -440,6 +442,32 @@ fn mask_blend_matches_mitsuba() {
     assert_matches("mask-blend", &check(&project_scene("mask-blend.xml"), "mask-blend", 64, 1, 1.0));
 }
 
+/// The textures of scenes/bump-normal-maps.xml, relative to ../shared/scenes.
+const NORMAL_MAP_TEXTURE: &str = "../mitsuba-gallery/common/textures/floor_tiles_normalmap.jpg";
+
+#[test]
+fn bump_and_normal_maps_match_mitsuba() {
+    // normalmap (diffuse on a sphere, an anisotropic roughconductor on a
+    // rectangle) and bumpmap (roughplastic on a rotated sphere) with
+    // Mitsuba's floor_tiles textures: Mitsuba's tangent frames, perturbed
+    // frames, side condition and shadowing term (the project's scene).
+    if shared_scene(NORMAL_MAP_TEXTURE).is_none() {
+        return;
+    }
+    let reference = "bump-normal-maps";
+    let c = check(&project_scene("bump-normal-maps.xml"), reference, test_spp(reference), 1, 1.0);
+    assert_matches(reference, &c);
+}
+
+#[test]
+fn anisotropic_roughness_matches_mitsuba() {
+    // alpha_u ≠ alpha_v on a rotated sphere, a mesh rectangle and a disk:
+    // the anisotropy follows Mitsuba's s = dp/du (the project's scene).
+    let reference = "anisotropic";
+    let c = check(&project_scene("anisotropic.xml"), reference, test_spp(reference), 1, 1.0);
+    assert_matches(reference, &c);
+}
+
 /// Offline calibration of the thresholds over 50 seeds (not run in CI).
 #[test]
 #[ignore]
@@ -456,6 +484,10 @@ fn calibrate() {
     }
     if shared_scene(MASK_TEXTURE).is_some() {
         scenes.push((project_scene("mask-blend.xml"), "mask-blend"));
+    }
+    scenes.push((project_scene("anisotropic.xml"), "anisotropic"));
+    if shared_scene(NORMAL_MAP_TEXTURE).is_some() {
+        scenes.push((project_scene("bump-normal-maps.xml"), "bump-normal-maps"));
     }
     if shared_scene("../mitsuba-gallery/common/meshes/matpreview.serialized").is_some() {
         scenes.push((project_scene("matpreview-serialized.xml"), "matpreview-serialized"));

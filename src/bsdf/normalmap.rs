@@ -54,6 +54,7 @@ pub struct NormalMap {
 
 impl NormalMap {
     /// Reads the table above; `nested` is the number of nested BSDFs.
+    /// The loader then checks the texture's kind ([`Self::check_texture`]).
     pub fn from_props(params: &mut dyn PluginParams, nested: usize) -> Result<Self> {
         if nested != 1 {
             return Err(params.error(&format!("expected exactly one nested <bsdf>, got {nested}")));
@@ -67,6 +68,18 @@ impl NormalMap {
             flip_invalid_normals: params.boolean("flip_invalid_normals", FLIP_INVALID_NORMALS)?,
             use_shadowing_function: params.boolean("use_shadowing_function", USE_SHADOWING_FUNCTION)?,
         })
+    }
+
+    /// Refuses a texture without Mitsuba's 3-channel `eval_3`
+    /// (`has_color_value` false: a checkerboard, on which Mitsuba fails);
+    /// a bitmap and a rawconstant have one.
+    pub fn check_texture(&self, params: &dyn PluginParams, has_color_value: bool) -> Result<()> {
+        if has_color_value {
+            return Ok(());
+        }
+        Err(params.error(
+            "the 'normalmap' texture must be a 'bitmap' or a 'rawconstant' (Mitsuba has no 3-channel value for others)",
+        ))
     }
 
     /// The perturbed frame for texture value `value` and the incident
@@ -166,5 +179,8 @@ mod tests {
         let err = NormalMap::from_props(&mut params, 1).unwrap_err().to_string();
         assert!(err.contains("missing required parameter 'normalmap'"), "{err}");
         assert!(NormalMap::from_props(&mut params, 2).unwrap_err().to_string().contains("exactly one nested"));
+        assert!(map(true, true).check_texture(&params, true).is_ok());
+        let err = map(true, true).check_texture(&params, false).unwrap_err().to_string();
+        assert!(err.contains("must be a 'bitmap' or a 'rawconstant'"), "{err}");
     }
 }

@@ -31,7 +31,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::{SamplerKind, SamplerSettings};
 use crate::scene::{PerspectiveCamera, Scene, Sensor};
-use crate::texture::{Bitmap, Checkerboard, Texture, UvTransform};
+use crate::texture::{Bitmap, Checkerboard, RawConstant, Texture, UvTransform};
 
 use super::instance::{shapegroup_members, Instance};
 use super::xml::{self, SceneObject};
@@ -142,7 +142,7 @@ const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, shape
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
      thindielectric, roughdielectric, twosided, null, mask, blendbsdf, normalmap, bumpmap";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
-const TEXTURES: &str = "bitmap, checkerboard";
+const TEXTURES: &str = "bitmap, checkerboard, rawconstant";
 /// Integrator plugins: name → `from_props`.
 type IntegratorConstructor = fn(&Props) -> Result<IntegratorSettings>;
 const INTEGRATORS: &[(&str, IntegratorConstructor)] = &[
@@ -536,7 +536,10 @@ impl Builder {
         }
         let mut params = PluginContext { obj, props: &props, builder: self };
         let perturbation = if obj.plugin_type == "normalmap" {
-            FramePerturbation::NormalMap(NormalMap::from_props(&mut params, nested.len())?)
+            let map = NormalMap::from_props(&mut params, nested.len())?;
+            let texture = &params.builder.textures[map.texture as usize];
+            map.check_texture(&params, matches!(texture, Texture::Bitmap(_) | Texture::RawConstant(_)))?;
+            FramePerturbation::NormalMap(map)
         } else {
             FramePerturbation::BumpMap(BumpMap::from_props(&mut params, nested.len(), &textures)?)
         };
@@ -652,6 +655,7 @@ impl Builder {
         let texture = match obj.plugin_type.as_str() {
             "bitmap" => Texture::Bitmap(Bitmap::from_props(&mut params)?),
             "checkerboard" => Texture::Checkerboard(Checkerboard::from_props(&params)?),
+            "rawconstant" => Texture::RawConstant(RawConstant::from_props(&props)?),
             _ => {
                 // A bad `to_uv` is reported before the unknown type, as it was.
                 UvTransform::from_props(&params)?;

@@ -7,9 +7,11 @@
 
 mod bitmap;
 mod checkerboard;
+mod rawconstant;
 
 pub use bitmap::{Bitmap, FilterType, WrapMode};
 pub use checkerboard::Checkerboard;
+pub use rawconstant::RawConstant;
 
 use glam::Vec2;
 
@@ -88,6 +90,8 @@ pub enum Texture {
     Bitmap(Bitmap),
     /// Two colors in a checker pattern.
     Checkerboard(Checkerboard),
+    /// One value, used as it is.
+    RawConstant(RawConstant),
 }
 
 impl Texture {
@@ -97,6 +101,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.eval(uv),
             Texture::Checkerboard(t) => t.eval(uv),
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -109,6 +114,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => scalar_of(t.eval(uv)),
             Texture::Checkerboard(t) => t.eval_1(uv),
+            Texture::RawConstant(t) => scalar_of(t.value),
         }
     }
 
@@ -120,7 +126,7 @@ impl Texture {
     pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
         match self {
             Texture::Bitmap(t) => t.eval_1_grad(uv),
-            Texture::Checkerboard(_) => Vec2::ZERO,
+            Texture::Checkerboard(_) | Texture::RawConstant(_) => Vec2::ZERO,
         }
     }
 
@@ -129,6 +135,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.max_value(),
             Texture::Checkerboard(t) => t.color0.max(t.color1),
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -137,6 +144,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.min_value(),
             Texture::Checkerboard(t) => t.color0.min(t.color1),
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -146,6 +154,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => t.mean(),
             Texture::Checkerboard(t) => (t.color0 + t.color1) * 0.5,
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -157,6 +166,7 @@ impl Texture {
         match self {
             Texture::Bitmap(t) => crate::math::luminance(t.mean()),
             Texture::Checkerboard(t) => 0.5 * (mitsuba_color_mean(t.color0) + mitsuba_color_mean(t.color1)),
+            Texture::RawConstant(t) => (t.value.x + t.value.y + t.value.z) / 3.0,
         }
     }
 }
