@@ -163,6 +163,37 @@ mod tests {
         assert!(f.n.x < 0.0 && f.n.y.abs() < 0.5 * f.n.x.abs(), "{}", f.n);
     }
 
+    /// Mitsuba 3.9.1 (scalar_rgb): `bumpmap` (scale 0.3) of the 4×3 height
+    /// bitmap of compare/probe_bumpmap.py around `diffuse` (0.5), with
+    /// si.n = z, si.sh_frame the identity, dp/du = (2, 0, 0),
+    /// dp/dv = (0.3, 1.5, 0), uv = (0.3, 0.4): `bsdf.eval` and `bsdf.pdf`.
+    #[test]
+    fn eval_and_pdf_match_mitsuba() {
+        let texture = crate::texture::Texture::Bitmap(crate::texture::Bitmap::probe_heights());
+        let geometry = SurfaceDifferentials {
+            n: Vec3::Z,
+            shading: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
+            dp_du: Vec3::new(2.0, 0.0, 0.0),
+            dp_dv: Vec3::new(0.3, 1.5, 0.0),
+        };
+        let diffuse = Diffuse { reflectance: Rgb::splat(0.5) };
+        let gradient = texture.eval_1_grad(Vec2::new(0.3, 0.4));
+        for (wi, wo, f_mitsuba, pdf_mitsuba) in [
+            (Vec3::new(0.3, 0.2, 0.9327379), Vec3::new(-0.4, 0.1, 0.9110434), 0.14204602, 0.28414574),
+            (
+                Vec3::new(-0.6, 0.3, 0.7416198),
+                Vec3::new(0.5, -0.5, std::f32::consts::FRAC_1_SQRT_2),
+                0.10225415,
+                0.20469698,
+            ),
+            (Vec3::new(0.9, 0.0, 0.435_889_9), Vec3::new(-0.3, 0.0, 0.9539392), 0.14707498, 0.29417682),
+        ] {
+            let (f, pdf) = bump(0.3).frame(gradient, &geometry, wi).eval_pdf(&diffuse, wi, wo);
+            assert!((f.x - f_mitsuba).abs() < 2e-6, "{wi} {wo}: {} vs {f_mitsuba}", f.x);
+            assert!((pdf - pdf_mitsuba).abs() < 2e-6, "{wi} {wo}: {pdf} vs {pdf_mitsuba}");
+        }
+    }
+
     /// The sampled weight is eval/pdf (with G) at the sampled direction.
     #[test]
     fn sampled_weight_is_eval_over_pdf() {

@@ -256,6 +256,17 @@ impl Bitmap {
 }
 
 #[cfg(test)]
+impl Bitmap {
+    /// The 4×3 grey height field of compare/probe_bumpmap.py (rows top to
+    /// bottom), for tests against Mitsuba's values.
+    pub(crate) fn probe_heights() -> Self {
+        let rows = [[0.1, 0.5, 0.2, 0.9], [0.3, 0.0, 0.7, 0.4], [0.8, 0.6, 0.1, 0.2]];
+        let texels = rows.iter().flatten().map(|&h| Rgb::splat(h)).collect();
+        Bitmap::new(4, 3, texels, FilterType::Bilinear, WrapMode::Repeat)
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
@@ -276,6 +287,47 @@ mod tests {
         assert_eq!(b.eval(Vec2::new(0.0, 0.25)).x, 1.5);
         let n = ramp(FilterType::Nearest, WrapMode::Repeat);
         assert_eq!(n.eval(Vec2::new(0.49, 0.51)), Rgb::new(1.0, 1.0, 0.0));
+    }
+
+    fn heights() -> Bitmap {
+        Bitmap::probe_heights()
+    }
+
+    /// Mitsuba 3.9.1's `eval_1_grad` and `eval_1` of the same texture
+    /// (compare/probe_bumpmap.py), including wrapped texels at the edges.
+    #[test]
+    fn gradient_matches_mitsuba() {
+        let b = heights();
+        for (uv, grad, value) in [
+            ((0.3, 0.4), (-0.36, -0.87), 0.177),
+            ((0.9, 0.1), (-2.08, 1.68), 0.708),
+            ((0.05, 0.95), (0.440001, -0.84), 0.522),
+        ] {
+            let uv = Vec2::new(uv.0, uv.1);
+            let g = b.eval_1_grad(uv);
+            assert!((g - Vec2::new(grad.0, grad.1)).abs().max_element() < 1e-5, "{uv}: {g}");
+            assert!((b.eval(uv).x - value).abs() < 1e-6);
+        }
+        // Nearest lookups have no gradient (Mitsuba's convention).
+        let nearest = Bitmap { filter: FilterType::Nearest, ..heights() };
+        assert_eq!(nearest.eval_1_grad(Vec2::new(0.3, 0.4)), Vec2::ZERO);
+    }
+
+    /// The gradient is the derivative of the bilinear interpolant, through
+    /// `to_uv` too (central differences inside a texel cell).
+    #[test]
+    fn gradient_is_the_derivative_of_eval() {
+        let mut b = heights();
+        b.to_uv = UvTransform { rows: [[2.0, 0.5, 0.1], [-0.3, 1.5, 0.0]] };
+        let b = Bitmap { width: 4, height: 4, texels: [b.texels.clone(), b.texels[..4].to_vec()].concat(), ..b };
+        for uv in [Vec2::new(0.21, 0.33), Vec2::new(0.61, 0.12)] {
+            let h = 1e-3;
+            let fd = Vec2::new(
+                (b.eval(uv + Vec2::new(h, 0.0)).x - b.eval(uv - Vec2::new(h, 0.0)).x) / (2.0 * h),
+                (b.eval(uv + Vec2::new(0.0, h)).x - b.eval(uv - Vec2::new(0.0, h)).x) / (2.0 * h),
+            );
+            assert!((b.eval_1_grad(uv) - fd).abs().max_element() < 2e-2, "{uv}: {} vs {fd}", b.eval_1_grad(uv));
+        }
     }
 
     #[test]
