@@ -37,12 +37,10 @@ use crate::diagnostic::Result;
 use crate::math::Frame;
 use crate::params::PluginParams;
 
-use super::perturbed::{flip_invalid, frame_around, PerturbedFrame};
+use super::perturbed::{PerturbationOptions, PerturbedFrame};
 
-/// Mitsuba's defaults.
+/// Mitsuba's default (the others: [`PerturbationOptions`]).
 const SCALE: f64 = 1.0;
-const FLIP_INVALID_NORMALS: bool = true;
-const USE_SHADOWING_FUNCTION: bool = true;
 
 /// A `bumpmap` (its nested BSDF is the material it belongs to).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,10 +49,8 @@ pub struct BumpMap {
     pub texture: u32,
     /// `scale`.
     pub scale: f32,
-    /// `flip_invalid_normals`.
-    pub flip_invalid_normals: bool,
-    /// `use_shadowing_function`.
-    pub use_shadowing_function: bool,
+    /// `flip_invalid_normals` and `use_shadowing_function`.
+    pub options: PerturbationOptions,
 }
 
 /// The differential geometry of a hit that a bump map tilts (world space).
@@ -87,8 +83,7 @@ impl BumpMap {
         Ok(Self {
             texture,
             scale: params.float("scale", SCALE)? as f32,
-            flip_invalid_normals: params.boolean("flip_invalid_normals", FLIP_INVALID_NORMALS)?,
-            use_shadowing_function: params.boolean("use_shadowing_function", USE_SHADOWING_FUNCTION)?,
+            options: PerturbationOptions::from_props(params)?,
         })
     }
 
@@ -105,11 +100,7 @@ impl BumpMap {
         if geometry.n.dot(n) < 0.0 {
             n = -n;
         }
-        let mut n = geometry.shading.to_local(n);
-        if self.flip_invalid_normals {
-            n = flip_invalid(n, wi);
-        }
-        PerturbedFrame { frame: frame_around(n, geometry.dp_du), shadowing: self.use_shadowing_function }
+        self.options.frame(geometry.shading.to_local(n), wi, false, geometry.dp_du)
     }
 }
 
@@ -122,7 +113,7 @@ mod tests {
     use crate::params::TestParams;
 
     fn bump(scale: f32) -> BumpMap {
-        BumpMap { texture: 0, scale, flip_invalid_normals: true, use_shadowing_function: true }
+        BumpMap { texture: 0, scale, options: PerturbationOptions::default() }
     }
 
     /// A tilted patch: shading frame from dp/du (not along a world axis).
@@ -204,13 +195,7 @@ mod tests {
             for theta in [15.0, 60.0, 80.0] {
                 let wi = local(theta, 300.0);
                 let p = bump(1.0).frame(gradient, &geometry, wi);
-                for _ in 0..200 {
-                    let (ul, u) = (rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32()));
-                    let Some(s) = p.sample(&plastic, wi, ul, u) else { continue };
-                    let (f, pdf) = p.eval_pdf(&plastic, wi, s.wo);
-                    assert!((s.pdf - pdf).abs() <= 1e-3 * pdf, "pdf {} vs {pdf}", s.pdf);
-                    assert!((s.weight - f / pdf).abs().max_element() <= 1e-3 * (f / pdf).max_element() + 1e-6);
-                }
+                crate::bsdf::perturbed::assert_weight_is_eval_over_pdf(&p, &plastic, wi, &mut rng);
             }
         }
     }

@@ -35,21 +35,15 @@ use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::params::PluginParams;
 
-use super::perturbed::{flip_invalid, frame_around, PerturbedFrame};
-
-/// Mitsuba's defaults.
-const FLIP_INVALID_NORMALS: bool = true;
-const USE_SHADOWING_FUNCTION: bool = true;
+use super::perturbed::{PerturbationOptions, PerturbedFrame};
 
 /// A `normalmap` (its nested BSDF is the material it belongs to).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NormalMap {
     /// The `normalmap` texture (index into the scene's textures).
     pub texture: u32,
-    /// `flip_invalid_normals`.
-    pub flip_invalid_normals: bool,
-    /// `use_shadowing_function`.
-    pub use_shadowing_function: bool,
+    /// `flip_invalid_normals` and `use_shadowing_function`.
+    pub options: PerturbationOptions,
 }
 
 impl NormalMap {
@@ -63,11 +57,7 @@ impl NormalMap {
             .texture("normalmap")?
             .ok_or_else(|| params.error("missing required parameter 'normalmap' (<texture>)"))?
             .index;
-        Ok(Self {
-            texture,
-            flip_invalid_normals: params.boolean("flip_invalid_normals", FLIP_INVALID_NORMALS)?,
-            use_shadowing_function: params.boolean("use_shadowing_function", USE_SHADOWING_FUNCTION)?,
-        })
+        Ok(Self { texture, options: PerturbationOptions::from_props(params)? })
     }
 
     /// Refuses a texture without Mitsuba's 3-channel `eval_3`
@@ -86,11 +76,7 @@ impl NormalMap {
     /// direction `wi` (both in the unperturbed shading frame).
     #[inline]
     pub fn frame(&self, value: Rgb, wi: Vec3) -> PerturbedFrame {
-        let mut n = value * 2.0 - Vec3::ONE;
-        if self.flip_invalid_normals {
-            n = flip_invalid(n, wi);
-        }
-        PerturbedFrame { frame: frame_around(n.normalize(), Vec3::X), shadowing: self.use_shadowing_function }
+        self.options.frame(value * 2.0 - Vec3::ONE, wi, true, Vec3::X)
     }
 }
 
@@ -103,7 +89,10 @@ mod tests {
     use crate::params::TestParams;
 
     fn map(flip: bool, shadowing: bool) -> NormalMap {
-        NormalMap { texture: 0, flip_invalid_normals: flip, use_shadowing_function: shadowing }
+        NormalMap {
+            texture: 0,
+            options: PerturbationOptions { flip_invalid_normals: flip, use_shadowing_function: shadowing },
+        }
     }
 
     fn anisotropic() -> RoughConductor {
@@ -167,13 +156,7 @@ mod tests {
             for theta in [10.0, 45.0, 75.0] {
                 let wi = local(theta, 120.0);
                 let p = map(true, true).frame(value, wi);
-                for _ in 0..200 {
-                    let (ul, u) = (rng.next_f32(), glam::Vec2::new(rng.next_f32(), rng.next_f32()));
-                    let Some(s) = p.sample(&plastic, wi, ul, u) else { continue };
-                    let (f, pdf) = p.eval_pdf(&plastic, wi, s.wo);
-                    assert!((s.pdf - pdf).abs() <= 1e-3 * pdf, "pdf {} vs {pdf}", s.pdf);
-                    assert!((s.weight - f / pdf).abs().max_element() <= 1e-3 * (f / pdf).max_element() + 1e-6);
-                }
+                crate::bsdf::perturbed::assert_weight_is_eval_over_pdf(&p, &plastic, wi, &mut rng);
             }
         }
     }

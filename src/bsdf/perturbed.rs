@@ -28,7 +28,9 @@
 
 use glam::{Vec2, Vec3};
 
+use crate::diagnostic::Result;
 use crate::math::{Frame, Rgb};
+use crate::params::PluginParams;
 
 use super::bumpmap::BumpMap;
 use super::normalmap::NormalMap;
@@ -42,6 +44,52 @@ pub enum FramePerturbation {
     NormalMap(NormalMap),
     /// Mitsuba's `bumpmap`.
     BumpMap(BumpMap),
+}
+
+/// The two options `normalmap` and `bumpmap` share, with Mitsuba's defaults:
+///
+/// | Parameter                | Type    | Default | Meaning                                |
+/// |--------------------------|---------|---------|----------------------------------------|
+/// | `flip_invalid_normals`   | boolean | true    | mirror normals facing away from wi     |
+/// | `use_shadowing_function` | boolean | true    | Estevez et al.'s shadowing term G      |
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PerturbationOptions {
+    /// `flip_invalid_normals` ([`flip_invalid`]).
+    pub flip_invalid_normals: bool,
+    /// `use_shadowing_function` ([`shadow_terminator`]).
+    pub use_shadowing_function: bool,
+}
+
+impl Default for PerturbationOptions {
+    /// Mitsuba's defaults: both on.
+    fn default() -> Self {
+        Self { flip_invalid_normals: true, use_shadowing_function: true }
+    }
+}
+
+impl PerturbationOptions {
+    /// Reads the table above.
+    pub fn from_props(params: &dyn PluginParams) -> Result<Self> {
+        let defaults = Self::default();
+        Ok(Self {
+            flip_invalid_normals: params.boolean("flip_invalid_normals", defaults.flip_invalid_normals)?,
+            use_shadowing_function: params.boolean("use_shadowing_function", defaults.use_shadowing_function)?,
+        })
+    }
+
+    /// The frame around the perturbed normal `n` (unit or not for a normal
+    /// map: it is normalized after the flip) seen from `wi`, with tangent
+    /// `s` made orthogonal to it ([`frame_around`]).
+    #[inline]
+    pub fn frame(&self, mut n: Vec3, wi: Vec3, normalize: bool, s: Vec3) -> PerturbedFrame {
+        if self.flip_invalid_normals {
+            n = flip_invalid(n, wi);
+        }
+        if normalize {
+            n = n.normalize();
+        }
+        PerturbedFrame { frame: frame_around(n, s), shadowing: self.use_shadowing_function }
+    }
 }
 
 /// The frame P of one hit, relative to the surface's shading frame.
@@ -151,6 +199,24 @@ impl PerturbedFrame {
     #[inline]
     pub fn albedo(&self, bsdf: &impl BsdfModel, wi: Vec3) -> Rgb {
         bsdf.albedo(self.frame.to_local(wi))
+    }
+}
+
+/// For the tests of the plugins: at 200 sampled directions of `bsdf` in
+/// frame `p` from `wi`, the sample's pdf is `pdf` and its weight eval/pdf.
+#[cfg(test)]
+pub(crate) fn assert_weight_is_eval_over_pdf(
+    p: &PerturbedFrame,
+    bsdf: &impl BsdfModel,
+    wi: Vec3,
+    rng: &mut crate::sampling::Pcg32,
+) {
+    for _ in 0..200 {
+        let (ul, u) = (rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32()));
+        let Some(s) = p.sample(bsdf, wi, ul, u) else { continue };
+        let (f, pdf) = p.eval_pdf(bsdf, wi, s.wo);
+        assert!((s.pdf - pdf).abs() <= 1e-3 * pdf, "pdf {} vs {pdf}", s.pdf);
+        assert!((s.weight - f / pdf).abs().max_element() <= 1e-3 * (f / pdf).max_element() + 1e-6);
     }
 }
 

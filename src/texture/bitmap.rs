@@ -95,6 +95,29 @@ impl WrapMode {
     }
 }
 
+/// The texel cell of a bilinear lookup (Mitsuba's `bilinear_weights`):
+/// with (s, t) = (u′W − ½, v′H − ½), the lower texel (x, y) = (⌊s⌋, ⌊t⌋)
+/// and the weights w₁ = (s − ⌊s⌋, t − ⌊t⌋) toward the upper texels, w₀ = 1 − w₁.
+struct BilinearCell {
+    x: i32,
+    y: i32,
+    w0x: f32,
+    w1x: f32,
+    w0y: f32,
+    w1y: f32,
+}
+
+impl BilinearCell {
+    #[inline(always)]
+    fn at(p: Vec2, w: f32, h: f32) -> Self {
+        let s = p.x * w - 0.5;
+        let t = p.y * h - 0.5;
+        let (s0, t0) = (s.floor(), t.floor());
+        let (w1x, w1y) = (s - s0, t - t0);
+        Self { x: s0 as i32, y: t0 as i32, w0x: 1.0 - w1x, w1x, w0y: 1.0 - w1y, w1y }
+    }
+}
+
 /// An image texture (linear RGB texels, row 0 at the top).
 #[derive(Clone, Debug)]
 pub struct Bitmap {
@@ -194,12 +217,7 @@ impl Bitmap {
         match self.filter {
             FilterType::Nearest => self.fetch((p.x * w).floor() as i32, (p.y * h).floor() as i32),
             FilterType::Bilinear => {
-                let s = p.x * w - 0.5;
-                let t = p.y * h - 0.5;
-                let (s0, t0) = (s.floor(), t.floor());
-                let (w1x, w1y) = (s - s0, t - t0);
-                let (w0x, w0y) = (1.0 - w1x, 1.0 - w1y);
-                let (x, y) = (s0 as i32, t0 as i32);
+                let BilinearCell { x, y, w0x, w1x, w0y, w1y } = BilinearCell::at(p, w, h);
                 let v0 = self.fetch(x, y) * w0x + self.fetch(x.wrapping_add(1), y) * w1x;
                 let v1 =
                     self.fetch(x, y.wrapping_add(1)) * w0x + self.fetch(x.wrapping_add(1), y.wrapping_add(1)) * w1x;
@@ -224,12 +242,7 @@ impl Bitmap {
         }
         let p = self.to_uv.apply(uv);
         let (w, h) = (self.width as f32, self.height as f32);
-        let s = p.x * w - 0.5;
-        let t = p.y * h - 0.5;
-        let (s0, t0) = (s.floor(), t.floor());
-        let (w1x, w1y) = (s - s0, t - t0);
-        let (w0x, w0y) = (1.0 - w1x, 1.0 - w1y);
-        let (x, y) = (s0 as i32, t0 as i32);
+        let BilinearCell { x, y, w0x, w1x, w0y, w1y } = BilinearCell::at(p, w, h);
         let f = |dx: i32, dy: i32| super::scalar_of(self.fetch(x.wrapping_add(dx), y.wrapping_add(dy)));
         let (f00, f10, f01, f11) = (f(0, 0), f(1, 0), f(0, 1), f(1, 1));
         let df_s = w0y * (f10 - f00) + w1y * (f11 - f01);
