@@ -20,7 +20,8 @@
 //! [`crate::params::PluginParams`]), its `Default` (the one place that knows
 //! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
 //! [`phong`], [`plastic`], [`roughplastic`], [`twosided`], [`conductor`],
-//! [`roughconductor`] (on the microfacet distributions of [`microfacet`]). [`material`] holds the closed [`Bsdf`] enum, the
+//! [`roughconductor`] (on the microfacet distributions of [`microfacet`]). [`normalmap`] and [`bumpmap`] evaluate
+//! a nested BSDF in a perturbed shading frame ([`perturbed`]). [`material`] holds the closed [`Bsdf`] enum, the
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
