@@ -23,6 +23,7 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::texture::{Texture, TextureHit};
 
+use super::perturbed::PerturbedFrame;
 use super::{
     BsdfModel, BsdfSample, Conductor, Dielectric, Diffuse, NullBsdf, Phong, Plastic, RoughConductor, RoughDielectric,
     RoughPlastic, ThinDielectric,
@@ -226,6 +227,17 @@ impl Bsdf {
         matches!(self, Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::RoughDielectric(_))
     }
 
+    /// True for a microfacet BSDF with α_u ≠ α_v (x along the shading
+    /// frame's s): it needs Mitsuba's tangent frame. Isotropic BSDFs are
+    /// invariant under rotations about the normal.
+    pub fn is_anisotropic(&self) -> bool {
+        match self {
+            Bsdf::RoughConductor(r) => r.distribution.alpha_u != r.distribution.alpha_v,
+            Bsdf::RoughDielectric(r) => r.distribution.alpha_u != r.distribution.alpha_v,
+            _ => false,
+        }
+    }
+
     /// The specular reflectance and exponent of a glossy lobe, if any (none
     /// for Dirac lobes: a plastic's mirror, whose `opengl` view shows its
     /// base; rough models give their Phong equivalent).
@@ -266,6 +278,10 @@ pub struct Material {
     /// texture lookup keeps them), asked at every path vertex.
     smooth_lobe: bool,
     chooses_lobe: bool,
+    /// The shading frame of a `normalmap` or `bumpmap` at this hit (set by
+    /// the scene at each hit; `None` otherwise): the BSDF is evaluated in it
+    /// ([`super::perturbed`]), after the two-sided mirroring.
+    pub perturbation: Option<PerturbedFrame>,
 }
 
 impl Material {
@@ -276,7 +292,14 @@ impl Material {
 
     /// A material with ambient reflectance `ambient`.
     pub fn with_ambient(bsdf: Bsdf, two_sided: bool, ambient: Rgb) -> Self {
-        Self { bsdf, two_sided, ambient, smooth_lobe: bsdf.has_smooth_lobe(), chooses_lobe: bsdf.chooses_lobe() }
+        Self {
+            bsdf,
+            two_sided,
+            ambient,
+            smooth_lobe: bsdf.has_smooth_lobe(),
+            chooses_lobe: bsdf.chooses_lobe(),
+            perturbation: None,
+        }
     }
 
     /// True when sampling reads its `u_lobe` number ([`Bsdf::chooses_lobe`]).

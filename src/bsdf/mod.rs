@@ -20,7 +20,8 @@
 //! [`crate::params::PluginParams`]), its `Default` (the one place that knows
 //! its defaults), `sample`/`eval`/`pdf` and its unit tests: [`diffuse`],
 //! [`phong`], [`plastic`], [`roughplastic`], [`twosided`], [`conductor`],
-//! [`roughconductor`] (on the microfacet distributions of [`microfacet`]). [`material`] holds the closed [`Bsdf`] enum, the
+//! [`roughconductor`] (on the microfacet distributions of [`microfacet`]). [`normalmap`] and [`bumpmap`] evaluate
+//! a nested BSDF in a perturbed shading frame ([`perturbed`]). [`material`] holds the closed [`Bsdf`] enum, the
 //! [`Material`] a shape wears (with the `ambient_reflectance` extension) and
 //! the textured reflectances.
 
@@ -51,6 +52,7 @@ macro_rules! dirac_lobes_only {
 }
 
 pub mod blendbsdf;
+pub mod bumpmap;
 pub mod conductor;
 pub mod conductor_materials;
 pub mod dielectric;
@@ -61,7 +63,9 @@ pub mod mask;
 pub mod material;
 pub mod microfacet;
 pub mod mix;
+pub mod normalmap;
 pub mod null;
+pub mod perturbed;
 pub mod phong;
 pub mod plastic;
 pub mod roughconductor;
@@ -76,6 +80,7 @@ pub use diffuse::Diffuse;
 pub use material::{Bsdf, Material, MaterialTextures, Reflectance};
 pub use mix::{MaterialMix, MixWeight};
 pub use null::NullBsdf;
+pub use perturbed::{FramePerturbation, PerturbedFrame};
 pub use phong::Phong;
 pub use plastic::{Plastic, PlasticCoating};
 pub use roughconductor::RoughConductor;

@@ -234,6 +234,16 @@ impl Cylinder {
         Vec2::new(phi * INV_TWO_PI, (local.z / self.length) as f32)
     }
 
+    /// Mitsuba's surface derivatives at `p` (world space): with (x, y, z)
+    /// the point in the cylinder's frame, dp/du = 2π·(−y, x, 0) and
+    /// dp/dv = (0, 0, L), rotated to world (Mitsuba's `to_world` applied to
+    /// its unit cylinder's 2π·(−y, x, 0) and (0, 0, 1)).
+    pub fn dp_duv(&self, p: Vec3) -> (Vec3, Vec3) {
+        let local = self.axes.transpose() * (p.as_dvec3() - self.origin);
+        let dp_du = self.axes * (DVec3::new(-local.y, local.x, 0.0) * (2.0 * std::f64::consts::PI));
+        (dp_du.as_vec3(), (self.axes.z_axis * self.length).as_vec3())
+    }
+
     /// World bounds (Mitsuba's: the box of the two end circles, per axis
     /// c ± R·√(e_x,i² + e_y,i²)).
     pub fn bounds(&self) -> (Vec3, Vec3) {

@@ -8,7 +8,8 @@ pub use sensor::{horizontal_fov, FovAxis, OrthographicCamera, PerspectiveCamera,
 use glam::{Vec2, Vec3};
 
 use crate::accel::{Accel, Hit};
-use crate::bsdf::{Material, MaterialMix, MaterialTextures};
+use crate::bsdf::bumpmap::SurfaceDifferentials;
+use crate::bsdf::{FramePerturbation, Material, MaterialMix, MaterialTextures, PerturbedFrame};
 use crate::geometry::{barycentric_point_error, EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
 use crate::light::{Emitter, EmitterHit, EmitterModel, EmitterSample};
 use crate::math::{Frame, Ray, Rgb};
@@ -29,6 +30,15 @@ pub struct Scene {
     /// **empty** when the scene has none, so such scenes draw no number and
     /// do no work for them.
     pub material_mixes: Vec<Option<MaterialMix>>,
+    /// The `normalmap` / `bumpmap` of each material, indexed like
+    /// `materials`: `Some` where a material evaluates its BSDF in a
+    /// perturbed frame; **empty** when the scene has none (no work per hit).
+    pub material_perturbations: Vec<Option<FramePerturbation>>,
+    /// Per shape: true where its material needs Mitsuba's tangent frame
+    /// (s along dp/du: anisotropic roughness, normal and bump maps; an
+    /// isotropic BSDF does not see the rotation about n); **empty** when no
+    /// shape does, so other scenes keep [`Frame::from_normal`] at no cost.
+    pub shape_tangent_frames: Vec<bool>,
     /// Textures, indexed by [`MaterialTextures`].
     pub textures: Vec<Texture>,
     /// All emitters.
@@ -73,7 +83,7 @@ impl Scene {
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let shape = &self.shapes[hit.shape as usize];
         let wi = -ray.d.normalize();
-        match &shape.geometry {
+        let mut si = match &shape.geometry {
             ShapeGeometry::Mesh(mesh) => {
                 let i = hit.triangle as usize;
                 let [p0, p1, p2] = mesh.vertices(i);
@@ -138,6 +148,22 @@ impl Scene {
                 let (p, p_error, n) = cylinder.surface_point(ray, hit.t);
                 SurfaceInteraction::analytic(hit.t, (p, p_error, n), wi, hit.shape)
             }
+        };
+        if !self.shape_tangent_frames.is_empty() && self.shape_tangent_frames[hit.shape as usize] {
+            si.shading = Frame::from_normal_tangent(si.shading.n, self.dp_duv(&si).0);
+        }
+        si
+    }
+
+    /// Mitsuba's surface derivatives (dp/du, dp/dv) at a hit, world space
+    /// (see the shapes' `dp_duv`).
+    #[inline]
+    pub fn dp_duv(&self, si: &SurfaceInteraction) -> (Vec3, Vec3) {
+        match &self.shapes[si.shape as usize].geometry {
+            ShapeGeometry::Mesh(mesh) => mesh.dp_duv(si.triangle as usize),
+            ShapeGeometry::Sphere(sphere) => sphere.dp_duv(si.p),
+            ShapeGeometry::Disk(disk) => disk.dp_duv(si.p),
+            ShapeGeometry::Cylinder(cylinder) => cylinder.dp_duv(si.p),
         }
     }
 
@@ -243,12 +269,40 @@ impl Scene {
             index = self.choose_material(index, si, u_mix);
         }
         let base = &self.materials[index];
-        if self.material_textures.is_empty() {
-            return base;
+        let textured = match self.material_textures.get(index) {
+            Some(Some(textures)) => Some(textures.resolve(base, &self.texture_hit(si), &self.textures)),
+            _ => None,
+        };
+        let perturbation = match self.material_perturbations.get(index) {
+            Some(Some(p)) => Some(p),
+            _ => None,
+        };
+        match (textured, perturbation) {
+            (None, None) => base,
+            (Some(material), None) => resolved.insert(material),
+            (textured, Some(p)) => {
+                let mut material = textured.unwrap_or(*base);
+                material.perturbation = Some(self.perturbed_frame(p, si, &material));
+                resolved.insert(material)
+            }
         }
-        match &self.material_textures[index] {
-            None => base,
-            Some(textures) => resolved.insert(textures.resolve(base, &self.texture_hit(si), &self.textures)),
+    }
+
+    /// The `normalmap` / `bumpmap` frame of `material` at `si`, with the
+    /// incident direction as its BSDF sees it (mirrored when two-sided).
+    fn perturbed_frame(&self, p: &FramePerturbation, si: &SurfaceInteraction, material: &Material) -> PerturbedFrame {
+        let mut wi = si.shading.to_local(si.wi);
+        if material.mirrored(wi) {
+            wi = crate::bsdf::twosided::flip_z(wi);
+        }
+        let uv = self.uv(si);
+        match p {
+            FramePerturbation::NormalMap(map) => map.frame(self.textures[map.texture as usize].eval(uv), wi),
+            FramePerturbation::BumpMap(map) => {
+                let (dp_du, dp_dv) = self.dp_duv(si);
+                let geometry = SurfaceDifferentials { n: si.n, shading: si.shading, dp_du, dp_dv };
+                map.frame(self.textures[map.texture as usize].eval_1_grad(uv), &geometry, wi)
+            }
         }
     }
 

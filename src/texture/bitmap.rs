@@ -95,6 +95,29 @@ impl WrapMode {
     }
 }
 
+/// The texel cell of a bilinear lookup (Mitsuba's `bilinear_weights`):
+/// with (s, t) = (u′W − ½, v′H − ½), the lower texel (x, y) = (⌊s⌋, ⌊t⌋)
+/// and the weights w₁ = (s − ⌊s⌋, t − ⌊t⌋) toward the upper texels, w₀ = 1 − w₁.
+struct BilinearCell {
+    x: i32,
+    y: i32,
+    w0x: f32,
+    w1x: f32,
+    w0y: f32,
+    w1y: f32,
+}
+
+impl BilinearCell {
+    #[inline(always)]
+    fn at(p: Vec2, w: f32, h: f32) -> Self {
+        let s = p.x * w - 0.5;
+        let t = p.y * h - 0.5;
+        let (s0, t0) = (s.floor(), t.floor());
+        let (w1x, w1y) = (s - s0, t - t0);
+        Self { x: s0 as i32, y: t0 as i32, w0x: 1.0 - w1x, w1x, w0y: 1.0 - w1y, w1y }
+    }
+}
+
 /// An image texture (linear RGB texels, row 0 at the top).
 #[derive(Clone, Debug)]
 pub struct Bitmap {
@@ -194,18 +217,38 @@ impl Bitmap {
         match self.filter {
             FilterType::Nearest => self.fetch((p.x * w).floor() as i32, (p.y * h).floor() as i32),
             FilterType::Bilinear => {
-                let s = p.x * w - 0.5;
-                let t = p.y * h - 0.5;
-                let (s0, t0) = (s.floor(), t.floor());
-                let (w1x, w1y) = (s - s0, t - t0);
-                let (w0x, w0y) = (1.0 - w1x, 1.0 - w1y);
-                let (x, y) = (s0 as i32, t0 as i32);
+                let BilinearCell { x, y, w0x, w1x, w0y, w1y } = BilinearCell::at(p, w, h);
                 let v0 = self.fetch(x, y) * w0x + self.fetch(x.wrapping_add(1), y) * w1x;
                 let v1 =
                     self.fetch(x, y.wrapping_add(1)) * w0x + self.fetch(x.wrapping_add(1), y.wrapping_add(1)) * w1x;
                 v0 * w0y + v1 * w1y
             }
         }
+    }
+
+    /// Mitsuba's `eval_1_grad`: the gradient (∂f/∂u, ∂f/∂v) of the scalar
+    /// texture f (each texel a grey value as it is, else its luminance) at
+    /// surface coordinates `uv`, of the bilinear interpolant: with (s, t) =
+    /// (u′W − ½, v′H − ½), weights w₁ = frac(s, t), w₀ = 1 − w₁ and the four
+    /// texels f₀₀, f₁₀, f₀₁, f₁₁ around (s, t),
+    ///
+    /// ∂f/∂s = w₀ᵧ(f₁₀ − f₀₀) + w₁ᵧ(f₁₁ − f₀₁), ∂f/∂t = w₀ₓ(f₀₁ − f₀₀) + w₁ₓ(f₁₁ − f₁₀),
+    ///
+    /// then through `to_uv` (uv′ = A·uv + b) by the transpose, (W, H)·Aᵀ(∂f/∂s, ∂f/∂t).
+    /// A `nearest` lookup has gradient 0 (Mitsuba's convention).
+    pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
+        if self.filter == FilterType::Nearest {
+            return Vec2::ZERO;
+        }
+        let p = self.to_uv.apply(uv);
+        let (w, h) = (self.width as f32, self.height as f32);
+        let BilinearCell { x, y, w0x, w1x, w0y, w1y } = BilinearCell::at(p, w, h);
+        let f = |dx: i32, dy: i32| super::scalar_of(self.fetch(x.wrapping_add(dx), y.wrapping_add(dy)));
+        let (f00, f10, f01, f11) = (f(0, 0), f(1, 0), f(0, 1), f(1, 1));
+        let df_s = w0y * (f10 - f00) + w1y * (f11 - f01);
+        let df_t = w0x * (f01 - f00) + w1x * (f11 - f10);
+        let [a, b] = self.to_uv.rows;
+        Vec2::new(w * (a[0] * df_s + b[0] * df_t), h * (a[1] * df_s + b[1] * df_t))
     }
 
     /// Largest texel value per channel.
@@ -222,6 +265,17 @@ impl Bitmap {
     pub fn mean(&self) -> Rgb {
         let sum = self.texels.iter().fold(glam::DVec3::ZERO, |s, t| s + t.as_dvec3());
         (sum / self.texels.len() as f64).as_vec3()
+    }
+}
+
+#[cfg(test)]
+impl Bitmap {
+    /// The 4×3 grey height field of compare/probe_bumpmap.py (rows top to
+    /// bottom), for tests against Mitsuba's values.
+    pub(crate) fn probe_heights() -> Self {
+        let rows = [[0.1, 0.5, 0.2, 0.9], [0.3, 0.0, 0.7, 0.4], [0.8, 0.6, 0.1, 0.2]];
+        let texels = rows.iter().flatten().map(|&h| Rgb::splat(h)).collect();
+        Bitmap::new(4, 3, texels, FilterType::Bilinear, WrapMode::Repeat)
     }
 }
 
@@ -246,6 +300,47 @@ mod tests {
         assert_eq!(b.eval(Vec2::new(0.0, 0.25)).x, 1.5);
         let n = ramp(FilterType::Nearest, WrapMode::Repeat);
         assert_eq!(n.eval(Vec2::new(0.49, 0.51)), Rgb::new(1.0, 1.0, 0.0));
+    }
+
+    fn heights() -> Bitmap {
+        Bitmap::probe_heights()
+    }
+
+    /// Mitsuba 3.9.1's `eval_1_grad` and `eval_1` of the same texture
+    /// (compare/probe_bumpmap.py), including wrapped texels at the edges.
+    #[test]
+    fn gradient_matches_mitsuba() {
+        let b = heights();
+        for (uv, grad, value) in [
+            ((0.3, 0.4), (-0.36, -0.87), 0.177),
+            ((0.9, 0.1), (-2.08, 1.68), 0.708),
+            ((0.05, 0.95), (0.440001, -0.84), 0.522),
+        ] {
+            let uv = Vec2::new(uv.0, uv.1);
+            let g = b.eval_1_grad(uv);
+            assert!((g - Vec2::new(grad.0, grad.1)).abs().max_element() < 1e-5, "{uv}: {g}");
+            assert!((b.eval(uv).x - value).abs() < 1e-6);
+        }
+        // Nearest lookups have no gradient (Mitsuba's convention).
+        let nearest = Bitmap { filter: FilterType::Nearest, ..heights() };
+        assert_eq!(nearest.eval_1_grad(Vec2::new(0.3, 0.4)), Vec2::ZERO);
+    }
+
+    /// The gradient is the derivative of the bilinear interpolant, through
+    /// `to_uv` too (central differences inside a texel cell).
+    #[test]
+    fn gradient_is_the_derivative_of_eval() {
+        let mut b = heights();
+        b.to_uv = UvTransform { rows: [[2.0, 0.5, 0.1], [-0.3, 1.5, 0.0]] };
+        let b = Bitmap { width: 4, height: 4, texels: [b.texels.clone(), b.texels[..4].to_vec()].concat(), ..b };
+        for uv in [Vec2::new(0.21, 0.33), Vec2::new(0.61, 0.12)] {
+            let h = 1e-3;
+            let fd = Vec2::new(
+                (b.eval(uv + Vec2::new(h, 0.0)).x - b.eval(uv - Vec2::new(h, 0.0)).x) / (2.0 * h),
+                (b.eval(uv + Vec2::new(0.0, h)).x - b.eval(uv - Vec2::new(0.0, h)).x) / (2.0 * h),
+            );
+            assert!((b.eval_1_grad(uv) - fd).abs().max_element() < 2e-2, "{uv}: {} vs {fd}", b.eval_1_grad(uv));
+        }
     }
 
     #[test]

@@ -9,10 +9,12 @@
 mod bitmap;
 mod checkerboard;
 mod mesh_attribute;
+mod rawconstant;
 
 pub use bitmap::{Bitmap, FilterType, WrapMode};
 pub use checkerboard::Checkerboard;
 pub use mesh_attribute::{MeshAttributeTexture, TextureHit};
+pub use rawconstant::RawConstant;
 
 use glam::Vec2;
 
@@ -93,6 +95,8 @@ pub enum Texture {
     Checkerboard(Checkerboard),
     /// An attribute of the mesh hit.
     MeshAttribute(MeshAttributeTexture),
+    /// One value, used as it is.
+    RawConstant(RawConstant),
 }
 
 impl Texture {
@@ -110,6 +114,7 @@ impl Texture {
             Texture::Bitmap(t) => t.eval(hit.uv),
             Texture::Checkerboard(t) => t.eval(hit.uv),
             Texture::MeshAttribute(t) => t.eval(hit),
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -120,6 +125,7 @@ impl Texture {
             Texture::Bitmap(t) => scalar_of(t.eval(hit.uv)),
             Texture::Checkerboard(t) => t.eval_1(hit.uv),
             Texture::MeshAttribute(t) => t.eval_1(hit),
+            Texture::RawConstant(t) => scalar_of(t.value),
         }
     }
 
@@ -141,6 +147,18 @@ impl Texture {
         self.eval_1_at(&TextureHit::at_uv(uv))
     }
 
+    /// The uv gradient of [`Self::eval_1`] (Mitsuba's `eval_1_grad`): a
+    /// bitmap's [`Bitmap::eval_1_grad`]; 0 for a checkerboard (piecewise
+    /// constant; Mitsuba has no gradient for it and the `bumpmap` loader
+    /// refuses it).
+    #[inline]
+    pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
+        match self {
+            Texture::Bitmap(t) => t.eval_1_grad(uv),
+            Texture::Checkerboard(_) | Texture::RawConstant(_) | Texture::MeshAttribute(_) => Vec2::ZERO,
+        }
+    }
+
     /// Largest value of each channel anywhere (a `mesh_attribute`, whose
     /// values depend on the mesh: `scale`, as for attributes in [0, 1]).
     pub fn max_value(&self) -> Rgb {
@@ -148,6 +166,7 @@ impl Texture {
             Texture::Bitmap(t) => t.max_value(),
             Texture::Checkerboard(t) => t.color0.max(t.color1),
             Texture::MeshAttribute(t) => Rgb::splat(t.scale),
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -158,6 +177,7 @@ impl Texture {
             Texture::Bitmap(t) => t.min_value(),
             Texture::Checkerboard(t) => t.color0.min(t.color1),
             Texture::MeshAttribute(_) => Rgb::ZERO,
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -169,6 +189,7 @@ impl Texture {
             Texture::Bitmap(t) => t.mean(),
             Texture::Checkerboard(t) => (t.color0 + t.color1) * 0.5,
             Texture::MeshAttribute(t) => Rgb::splat(0.5 * t.scale),
+            Texture::RawConstant(t) => t.value,
         }
     }
 
@@ -181,6 +202,7 @@ impl Texture {
             Texture::Bitmap(t) => crate::math::luminance(t.mean()),
             Texture::Checkerboard(t) => 0.5 * (mitsuba_color_mean(t.color0) + mitsuba_color_mean(t.color1)),
             Texture::MeshAttribute(t) => 0.5 * t.scale,
+            Texture::RawConstant(t) => (t.value.x + t.value.y + t.value.z) / 3.0,
         }
     }
 }
