@@ -164,29 +164,16 @@ pub(super) fn camel_to_snake(name: &str) -> String {
     c.into_iter().collect()
 }
 
-/// An error unless the text node `node` is blank.
-pub(super) fn check_blank_text(file: &FileContext, node: Node<'_, '_>) -> Result<()> {
-    let text = node.text().unwrap_or("");
-    if text.trim().is_empty() {
-        return Ok(());
-    }
-    let parent = node.parent().map(describe).unwrap_or_else(|| "the document".to_string());
-    Err(Diagnostic::at(file.loc(node), format!("unexpected text '{}' inside {parent}", shorten(text.trim()))))
-}
-
-/// Checks that a non-object element has no element or text children.
+/// Checks that a non-object element has no element children. Text between
+/// elements is ignored anywhere, as Mitsuba's parser skips every node that is
+/// not an element (`parse_xml_node`, silently).
 pub(super) fn check_leaf(file: &FileContext, node: Node<'_, '_>) -> Result<()> {
-    for child in node.children() {
-        match child.node_type() {
-            NodeType::Element => {
-                return Err(file
-                    .err(child, format!("cannot occur inside {} (only objects have nested elements)", describe(node))))
-            }
-            NodeType::Text => check_blank_text(file, child)?,
-            _ => {}
+    match node.children().find(|child| child.node_type() == NodeType::Element) {
+        Some(child) => {
+            Err(file.err(child, format!("cannot occur inside {} (only objects have nested elements)", describe(node))))
         }
+        None => Ok(()),
     }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -214,6 +201,17 @@ mod tests {
     }
 
     #[test]
+    fn text_between_elements_is_ignored_as_in_mitsuba() {
+        let t = ok("<scene version=\"3.0.0\">\u{200b} stray words
+<shape type=\"sphere\">hello<float name=\"radius\" value=\"2\">inside a leaf</float>
+<transform name=\"to_world\">text<translate x=\"1\">op text</translate>more</transform>
+</shape>trailing</scene>");
+        assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+        let s = &t.root.children[0].object;
+        assert!(s.property("radius").is_some() && s.property("to_world").is_some());
+    }
+
+    #[test]
     fn error_xml_syntax() {
         let e = fails_at("<scene version=\"3.0.0\">\n  <shape type=\"sphere\">\n</scene>\n", 3, &["XML syntax error"]);
         assert!(!e.message.contains(" at 3:"), "{e}");
@@ -227,7 +225,6 @@ mod tests {
     #[test]
     fn error_unexpected_attribute_text_and_children() {
         scene_fails_at("<float name=\"x\" value=\"1\" units=\"cm\"/>", 2, &["unexpected attribute 'units'"]);
-        scene_fails_at("<shape type=\"s\">\n  hello\n</shape>", 2, &["unexpected text 'hello'"]);
         scene_fails_at(
             "<float name=\"x\" value=\"1\">\n<float name=\"y\" value=\"2\"/></float>",
             3,

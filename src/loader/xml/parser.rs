@@ -8,9 +8,7 @@ use roxmltree::{Node, NodeType};
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 
-use super::document::{
-    check_allowed, check_blank_text, check_leaf, parse_document, require, shorten, slot_name, Attrs, FileContext,
-};
+use super::document::{check_allowed, check_leaf, parse_document, require, shorten, slot_name, Attrs, FileContext};
 use super::includes::IncludeFrame;
 use super::references::{IdEntry, RawChild, RawObject, ReferenceResolver, Target};
 use super::transform::{parse_transform, TRANSFORM_OPS};
@@ -204,14 +202,11 @@ impl Parser {
         Ok(false)
     }
 
-    /// The children of `node` (elements, and text that must be blank).
+    /// The element children of `node`; text between them is ignored, as in
+    /// Mitsuba (its parser skips non-element nodes silently).
     fn parse_children(&mut self, file: &FileContext, node: Node<'_, '_>, contents: &mut ObjectContents) -> Result<()> {
-        for child in node.children() {
-            match child.node_type() {
-                NodeType::Element => self.parse_element(file, child, contents)?,
-                NodeType::Text => check_blank_text(file, child)?,
-                _ => {}
-            }
+        for child in node.children().filter(|child| child.node_type() == NodeType::Element) {
+            self.parse_element(file, child, contents)?;
         }
         Ok(())
     }

@@ -8,7 +8,7 @@ use roxmltree::{Node, NodeType};
 use crate::diagnostic::Result;
 use crate::math::transform;
 
-use super::document::{check_allowed, check_blank_text, check_leaf, require, Attrs, FileContext};
+use super::document::{check_allowed, check_leaf, require, Attrs, FileContext};
 use super::values::{exactly3, number, numbers, xyz};
 use super::variables::Variables;
 
@@ -21,11 +21,7 @@ pub(super) fn parse_transform(variables: &mut Variables, file: &FileContext, nod
     for op in node.children() {
         match op.node_type() {
             NodeType::Element => {}
-            NodeType::Text => {
-                check_blank_text(file, op)?;
-                continue;
-            }
-            _ => continue,
+            _ => continue, // text is ignored, as in Mitsuba
         }
         let tag = file.tag(op);
         if !TRANSFORM_OPS.contains(&tag.as_str()) {
