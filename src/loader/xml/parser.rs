@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+use glam::{DMat4, DVec3};
 use roxmltree::{Node, NodeType};
 
 use crate::diagnostic::{Diagnostic, Location, Result};
@@ -56,10 +57,7 @@ impl ObjectContents {
     /// Records `name` as taken in this object; a second use is an error.
     fn claim_name(&mut self, file: &FileContext, node: Node<'_, '_>, name: &str) -> Result<Location> {
         let loc = file.loc(node);
-        if let Some(previous) = self.names.get(name) {
-            return Err(file.err(node, format!("property '{name}' was specified multiple times (first at {previous})")));
-        }
-        self.names.insert(name.to_string(), loc.clone());
+        self.claim_name_at(file, node, name, loc.clone())?;
         Ok(loc)
     }
 
@@ -83,6 +81,76 @@ impl ObjectContents {
             None => file.loc(node),
         };
         self.children.push(RawChild { name, target, location });
+        Ok(())
+    }
+
+    /// Mitsuba's `upgrade_from_v1` (parser.cpp) after the camelCase names
+    /// (done by [`slot_name`]), for an object of a file older than 2.0:
+    /// `diffuse_reflectance` becomes `reflectance` on a `diffuse`, and
+    /// `uoffset`, `voffset`, `uscale`, `vscale` (defaults 0, 0, 1, 1) become
+    /// `to_uv = scale(uscale, vscale, 1) · translate(uoffset, voffset, 0)`.
+    fn upgrade_from_v1(&mut self, file: &FileContext, node: Node<'_, '_>, plugin_type: &str) -> Result<()> {
+        if plugin_type == "diffuse" {
+            if let Some(location) = self.names.remove("diffuse_reflectance") {
+                self.rename(file, node, "diffuse_reflectance", "reflectance", location)?;
+            }
+        }
+        let mut offset = DVec3::ZERO;
+        let mut scale = DVec3::ONE;
+        let mut first: Option<Location> = None;
+        for (name, target) in
+            [("uoffset", &mut offset.x), ("voffset", &mut offset.y), ("uscale", &mut scale.x), ("vscale", &mut scale.y)]
+        {
+            let Some(i) = self.properties.iter().position(|p| p.name == name) else { continue };
+            let property = self.properties.remove(i);
+            self.names.remove(name);
+            *target = match property.value {
+                Value::Float(v) => v,
+                Value::Integer(v) => v as f64,
+                other => {
+                    return Err(Diagnostic::at(
+                        property.location,
+                        format!("'{name}' must be a <float>, got <{}>", other.type_name()),
+                    ))
+                }
+            };
+            first = first.or(Some(property.location));
+        }
+        if let Some(location) = first {
+            let to_uv = DMat4::from_scale(scale) * DMat4::from_translation(offset);
+            self.claim_name_at(file, node, "to_uv", location.clone())?;
+            self.properties.push(Property { name: "to_uv".to_string(), value: Value::Transform(to_uv), location });
+        }
+        Ok(())
+    }
+
+    /// Renames the property or child `from` (its name already released) to
+    /// `to`, which must be free.
+    fn rename(
+        &mut self,
+        file: &FileContext,
+        node: Node<'_, '_>,
+        from: &str,
+        to: &str,
+        location: Location,
+    ) -> Result<()> {
+        self.claim_name_at(file, node, to, location)?;
+        for property in self.properties.iter_mut().filter(|p| p.name == from) {
+            property.name = to.to_string();
+        }
+        for child in self.children.iter_mut().filter(|c| c.name.as_deref() == Some(from)) {
+            child.name = Some(to.to_string());
+        }
+        Ok(())
+    }
+
+    /// Records `name`, given at `location` (by the element `node`), as taken
+    /// in this object; a second use is an error.
+    fn claim_name_at(&mut self, file: &FileContext, node: Node<'_, '_>, name: &str, location: Location) -> Result<()> {
+        if let Some(previous) = self.names.get(name) {
+            return Err(file.err(node, format!("property '{name}' was specified multiple times (first at {previous})")));
+        }
+        self.names.insert(name.to_string(), location);
         Ok(())
     }
 }
@@ -286,6 +354,9 @@ impl Parser {
         }
         let mut contents = ObjectContents::new(false, depth + 1);
         self.parse_children(file, node, &mut contents)?;
+        if file.upgrade {
+            contents.upgrade_from_v1(file, node, &plugin_type)?;
+        }
         let dirs = self.current_dirs();
         self.finish_object(
             index,
@@ -447,6 +518,48 @@ mod tests {
         for (text, line, message) in cases {
             fails_at(text, line, &[message]);
         }
+    }
+
+    /// A pre-2.0 scene with `body` inside its only object.
+    fn old_object(body: &str) -> crate::diagnostic::Result<SceneTree> {
+        parse(&format!("<scene version=\"0.6.0\">\n{body}\n</scene>"))
+    }
+
+    #[test]
+    fn pre_2_diffuse_reflectance_becomes_reflectance() {
+        let t = old_object(r#"<bsdf type="diffuse"><rgb name="diffuseReflectance" value="0.5"/></bsdf>"#).unwrap();
+        assert_eq!(prop(&t.root.children[0].object, "reflectance"), &Value::Rgb([0.5; 3]));
+        let t =
+            old_object(r#"<bsdf type="diffuse"><texture name="diffuse_reflectance" type="bitmap"/></bsdf>"#).unwrap();
+        assert!(t.root.children[0].object.child("reflectance").is_some());
+        // Only on a diffuse, and only before 2.0.
+        let t = old_object(r#"<bsdf type="plastic"><rgb name="diffuseReflectance" value="0.5"/></bsdf>"#).unwrap();
+        assert!(t.root.children[0].object.property("diffuse_reflectance").is_some());
+        let t = ok(
+            r#"<scene version="2.0.0"><bsdf type="diffuse"><rgb name="diffuse_reflectance" value="0.5"/></bsdf></scene>"#,
+        );
+        assert!(t.root.children[0].object.property("diffuse_reflectance").is_some());
+        let both = r#"<bsdf type="diffuse"><rgb name="reflectance" value="1"/><rgb name="diffuseReflectance" value="1"/></bsdf>"#;
+        assert!(old_object(both).unwrap_err().message.contains("'reflectance' was specified multiple times"));
+    }
+
+    #[test]
+    fn pre_2_uv_offsets_and_scales_become_to_uv() {
+        let t = old_object(
+            r#"<texture type="bitmap"><float name="uoffset" value="0.25"/><float name="uscale" value="2"/><integer name="vscale" value="4"/></texture>"#,
+        )
+        .unwrap();
+        let texture = &t.root.children[0].object;
+        let Some(Value::Transform(m)) = texture.property("to_uv").map(|p| &p.value) else { panic!("no to_uv") };
+        // scale · translate: u' = 2 (u + 0.25), v' = 4 v.
+        let p = m.transform_point3(DVec3::new(1.0, 1.0, 0.0));
+        assert_eq!((p.x, p.y, p.z), (2.5, 4.0, 0.0));
+        assert!(texture.property("uoffset").is_none() && texture.property("uscale").is_none());
+        let t =
+            ok(r#"<scene version="3.0.0"><texture type="bitmap"><float name="uscale" value="2"/></texture></scene>"#);
+        assert!(t.root.children[0].object.property("uscale").is_some());
+        let bad = old_object(r#"<texture type="bitmap"><string name="voffset" value="a"/></texture>"#).unwrap_err();
+        assert!(bad.message.contains("'voffset' must be a <float>, got <string>"), "{bad}");
     }
 
     #[test]
