@@ -119,6 +119,22 @@ fn blackbody_matches_mitsubas_spectral_render() {
     }
 }
 
+/// `<spectrum type="d65">` as an emitter's radiance: Mitsuba 3.9.1
+/// (scalar_rgb, `mi.traverse` of an `area` emitter) expands it into a
+/// uniform spectrum of value `scale` (10, and 1 without `scale`) or, with a
+/// `color`, into the colour times `scale` ((0.6, 1.2, 2.4)); not the
+/// equal-energy colour of `<spectrum value="10"/>`.
+#[test]
+fn d65_emission_is_mitsubas_rgb_expansion() {
+    let scaled = r#"<spectrum name="radiance" type="d65"><float name="scale" value="10"/></spectrum>"#;
+    assert_eq!(penumbra_rgb("emission", scaled), Rgb::splat(10.0));
+    assert_eq!(penumbra_rgb("emission", r#"<spectrum name="radiance" type="d65"/>"#), Rgb::ONE);
+    let colored = r#"<spectrum name="radiance" type="d65"><rgb name="color" value="0.2, 0.4, 0.8"/>
+        <float name="scale" value="3"/></spectrum>"#;
+    let c = penumbra_rgb("emission", colored);
+    assert!((c - Rgb::new(0.6, 1.2, 2.4)).abs().max_element() < 1e-6, "{c:?}");
+}
+
 #[test]
 fn spectrum_file_errors_name_the_file_and_line() {
     let dir = std::env::temp_dir().join(format!("penumbra-spd-{}", std::process::id()));

@@ -16,7 +16,7 @@ use glam::{DMat4, DVec3};
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::math::Rgb;
-use crate::spectrum::{uniform_to_srgb, Blackbody, SpectrumRole};
+use crate::spectrum::{uniform_to_srgb, Blackbody, SpectrumRole, D65};
 
 pub mod tree;
 
@@ -183,13 +183,18 @@ impl<'a> Props<'a> {
     /// An emitted color (radiance, intensity, irradiance) with a default:
     /// `<rgb>`, a gray `<float>`, a `<spectrum>` integrated as emission
     /// (a uniform one is an equal-energy light, not gray), or a nested
-    /// `<spectrum type="blackbody">` (see [`crate::spectrum`]). Must be
+    /// `<spectrum type="blackbody">` or `<spectrum type="d65">` (see
+    /// [`crate::spectrum`]). Must be
     /// finite and non-negative.
     pub fn emission(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
         let color = match self.object.child(name) {
             Some(child) if child.object.tag == "spectrum" && !self.has(name) => {
                 self.named_child(name);
-                Some(blackbody_from_props(Props::new(&child.object))?)
+                let props = Props::new(&child.object);
+                Some(match child.object.plugin_type.as_str() {
+                    "d65" => d65_from_props(props)?,
+                    _ => blackbody_from_props(props)?,
+                })
             }
             _ => self.color_as_opt(name, SpectrumRole::Emission)?,
         };
@@ -381,6 +386,18 @@ impl<'a> Props<'a> {
         }
         Ok(())
     }
+}
+
+/// The value of a `<spectrum type="d65">` object as linear sRGB: its
+/// parameters (Mitsuba's `d65` plugin, table in [`crate::spectrum::D65`])
+/// read, expanded as Mitsuba's RGB variants do.
+fn d65_from_props(props: Props<'_>) -> Result<Rgb> {
+    let d65 = D65 {
+        color: props.unbounded_color_opt("color")?.unwrap_or(Rgb::ONE),
+        scale: props.float("scale", 1.0)? as f32,
+    };
+    props.finish()?;
+    Ok(d65.to_srgb())
 }
 
 /// The radiance of a `<spectrum type="blackbody">` object as linear sRGB:

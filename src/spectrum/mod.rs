@@ -58,6 +58,9 @@
 //! Agreement with a scalar_spectral render is tested in tests/spectra.rs.
 
 pub mod cie;
+mod d65;
+
+pub use d65::D65;
 
 use crate::math::Rgb;
 

@@ -424,16 +424,16 @@ impl Parser {
         Ok((name, parse_value(file, node, tag, attrs)?))
     }
 
-    /// `<spectrum type="...">`: only Mitsuba's `blackbody` plugin is
-    /// supported (the other spectrum plugins are what `value` and `filename`
-    /// already give, or spectral-only).
+    /// `<spectrum type="...">`: only Mitsuba's `blackbody` and `d65` plugins
+    /// are supported (the other spectrum plugins are what `value` and
+    /// `filename` already give, or spectral-only).
     fn check_spectrum_plugin(&self, file: &FileContext, node: Node<'_, '_>, attrs: &Attrs) -> Result<()> {
         match attrs.get("type") {
-            Some("blackbody") => Ok(()),
+            Some("blackbody" | "d65") => Ok(()),
             other => Err(file.err(
                 node,
                 format!(
-                    "unsupported spectrum plugin '{}'; supported: blackbody (and the properties \
+                    "unsupported spectrum plugin '{}'; supported: blackbody, d65 (and the properties \
                      <spectrum name=\"...\" value=\"...\"/> or filename=\"...\")",
                     shorten(other.unwrap_or(""))
                 ),

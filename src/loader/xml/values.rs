@@ -318,7 +318,11 @@ mod tests {
         scene_fails_at("<spectrum name=\"r\" value=\"0.1 0.2\"/>", 2, &["a single number", "got 2"]);
         scene_fails_at("<spectrum name=\"r\" filename=\"x.spd\"/>", 2, &["spectrum file 'x.spd' not found"]);
         scene_fails_at("<spectrum name=\"r\" value=\"1\" filename=\"x.spd\"/>", 2, &["exactly one of"]);
-        scene_fails_at("<spectrum name=\"r\" type=\"d65\"/>", 2, &["unsupported spectrum plugin 'd65'", "blackbody"]);
+        scene_fails_at(
+            "<spectrum name=\"r\" type=\"srgb\"/>",
+            2,
+            &["unsupported spectrum plugin 'srgb'", "blackbody, d65"],
+        );
     }
 
     #[test]
