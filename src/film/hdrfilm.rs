@@ -11,6 +11,16 @@
 //! | `file_format`      | string  | `openexr` | `openexr` or `exr`                       |
 //! | `banner`           | boolean | —         | accepted and ignored (as in Mitsuba 3, which has no banner) |
 //! | `compensate`       | boolean | —         | accepted and ignored with a warning (as in Mitsuba 3) |
+//! | `sample_border`    | boolean | `false`   | also sample the filter's border outside the film (see below) |
+//!
+//! `sample_border` (Mitsuba's `Film` base, `src/render/integrator.cpp`):
+//! Mitsuba then renders a film grown by the filter's border b = ⌈r − ½⌉
+//! on each side, so that the outermost b rows and columns of pixels also
+//! receive the splats of samples taken outside the film. With a `box`
+//! filter b = 0 and the image is the same, so the flag changes nothing. With
+//! a wider filter penumbra does not yet sample outside the film: it renders
+//! as with `false` and warns that those b pixels at the edges differ in
+//! expectation from Mitsuba's (every other pixel is the same).
 //!
 //! At most 2²⁸ pixels, and no more than the memory
 //! available holds (statistics, image and tile copies per pixel).
@@ -89,6 +99,14 @@ impl HdrFilm {
             }
             None => defaults.rfilter,
         };
+        if props.boolean("sample_border", false)? && rfilter.border() > 0 {
+            warnings.push(props.error(format!(
+                "'sample_border' is not supported with a filter reaching beyond its pixel: the outermost {} \
+                 pixel(s) of each edge lack the samples Mitsuba takes outside the film (the rest of the image \
+                 is the same)",
+                rfilter.border()
+            )));
+        }
         let per_pixel = FILM_BYTES_PER_PIXEL + if rfilter.is_box() { 0 } else { SPLAT_BYTES_PER_PIXEL };
         props.check_memory(&format!("a {width}×{height} film"), width as u64 * height as u64 * per_pixel)?;
         Ok(Self { width, height, rfilter })
@@ -129,5 +147,19 @@ mod tests {
         assert!(e.to_string().contains("unsupported rfilter"), "{e}");
         let e = film(r#"<rfilter type="gaussian"><float name="radius" value="2"/></rfilter>"#).0.unwrap_err();
         assert!(e.to_string().contains("radius"), "{e}");
+    }
+
+    #[test]
+    fn sample_border_is_exact_with_a_box_and_warns_with_a_wider_filter() {
+        let (boxed, warnings) = film(r#"<boolean name="sample_border" value="true"/><rfilter type="box"/>"#);
+        assert!(boxed.unwrap().rfilter.is_box() && warnings.is_empty(), "{warnings:?}");
+        let (_, warnings) = film(r#"<boolean name="sample_border" value="false"/>"#);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        // The default gaussian reaches ⌈2 − ½⌉ = 2 pixels, a tent ⌈1 − ½⌉ = 1.
+        let (_, warnings) = film(r#"<boolean name="sample_border" value="true"/>"#);
+        assert!(warnings[0].to_string().contains("outermost 2 pixel(s)"), "{warnings:?}");
+        let (_, warnings) = film(r#"<boolean name="sample_border" value="true"/><rfilter type="tent"/>"#);
+        assert!(warnings[0].to_string().contains("outermost 1 pixel(s)"), "{warnings:?}");
+        assert!(film(r#"<string name="sample_border" value="yes"/>"#).0.is_err());
     }
 }
