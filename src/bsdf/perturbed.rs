@@ -154,7 +154,7 @@ impl PerturbedFrame {
     }
 
     /// f_P(wi, wo)·cos θ′o and the pdf, from the nested `bsdf`.
-    #[inline]
+    #[inline(never)]
     pub fn eval_pdf(&self, bsdf: &impl BsdfModel, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
         let perturbed_wo = self.frame.to_local(wo);
         if !Self::same_side(wo, perturbed_wo) {
@@ -165,7 +165,7 @@ impl PerturbedFrame {
     }
 
     /// f_P(wi, wo)·cos θ′o.
-    #[inline]
+    #[inline(never)]
     pub fn eval(&self, bsdf: &impl BsdfModel, wi: Vec3, wo: Vec3) -> Rgb {
         let perturbed_wo = self.frame.to_local(wo);
         if !Self::same_side(wo, perturbed_wo) {
@@ -175,7 +175,7 @@ impl PerturbedFrame {
     }
 
     /// The nested pdf of the mapped directions (per steradian of `wo`).
-    #[inline]
+    #[inline(never)]
     pub fn pdf(&self, bsdf: &impl BsdfModel, wi: Vec3, wo: Vec3) -> f32 {
         let perturbed_wo = self.frame.to_local(wo);
         if !Self::same_side(wo, perturbed_wo) {
@@ -185,7 +185,7 @@ impl PerturbedFrame {
     }
 
     /// The nested sample at P⁻¹wi, mapped back to the unperturbed frame.
-    #[inline]
+    #[inline(never)]
     pub fn sample(&self, bsdf: &impl BsdfModel, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
         let s = bsdf.sample(self.frame.to_local(wi), u_lobe, u)?;
         let wo = self.frame.to_world(s.wo);
@@ -196,7 +196,7 @@ impl PerturbedFrame {
     }
 
     /// The nested albedo at P⁻¹wi (G left out: a summary for deterministic views).
-    #[inline]
+    #[inline(never)]
     pub fn albedo(&self, bsdf: &impl BsdfModel, wi: Vec3) -> Rgb {
         bsdf.albedo(self.frame.to_local(wi))
     }

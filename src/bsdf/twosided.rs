@@ -80,38 +80,36 @@ impl Material {
     }
 }
 
+/// The perturbation (a `normalmap` or `bumpmap` frame) is matched once,
+/// outside the mirroring, so a material without one runs the plain two-sided
+/// code; the perturbed queries are out of line ([`super::perturbed`]).
 impl BsdfModel for Material {
     #[inline]
     fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
-        self.query(wi, wo, |wi, wo| match &self.perturbation {
-            None => self.bsdf.eval(wi, wo),
-            Some(p) => p.eval(&self.bsdf, wi, wo),
-        })
+        match &self.perturbation {
+            None => self.query(wi, wo, |wi, wo| self.bsdf.eval(wi, wo)),
+            Some(p) => self.query(wi, wo, |wi, wo| p.eval(&self.bsdf, wi, wo)),
+        }
     }
     #[inline]
     fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
-        self.query(wi, wo, |wi, wo| match &self.perturbation {
-            None => self.bsdf.pdf(wi, wo),
-            Some(p) => p.pdf(&self.bsdf, wi, wo),
-        })
+        match &self.perturbation {
+            None => self.query(wi, wo, |wi, wo| self.bsdf.pdf(wi, wo)),
+            Some(p) => self.query(wi, wo, |wi, wo| p.pdf(&self.bsdf, wi, wo)),
+        }
     }
     #[inline]
     fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
-        self.query(wi, wo, |wi, wo| match &self.perturbation {
-            None => self.bsdf.eval_pdf(wi, wo),
-            Some(p) => p.eval_pdf(&self.bsdf, wi, wo),
-        })
+        match &self.perturbation {
+            None => self.query(wi, wo, |wi, wo| self.bsdf.eval_pdf(wi, wo)),
+            Some(p) => self.query(wi, wo, |wi, wo| p.eval_pdf(&self.bsdf, wi, wo)),
+        }
     }
     #[inline]
     fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
-        let sample = |wi: Vec3| match &self.perturbation {
-            None => self.bsdf.sample(wi, u_lobe, u),
-            Some(p) => p.sample(&self.bsdf, wi, u_lobe, u),
-        };
-        if self.mirrored(wi) {
-            sample(flip_z(wi)).map(|s| BsdfSample { wo: flip_z(s.wo), ..s })
-        } else {
-            sample(wi)
+        match &self.perturbation {
+            None => self.sample_mirrored(wi, |wi| self.bsdf.sample(wi, u_lobe, u)),
+            Some(p) => self.sample_mirrored(wi, |wi| p.sample(&self.bsdf, wi, u_lobe, u)),
         }
     }
     #[inline]
@@ -125,6 +123,19 @@ impl BsdfModel for Material {
     #[inline]
     fn has_smooth_lobe(&self) -> bool {
         self.smooth_lobe()
+    }
+}
+
+impl Material {
+    /// `sample(wi)` of the inner BSDF, on the mirrored `wi` when mirrored
+    /// (and the sampled direction mirrored back).
+    #[inline]
+    fn sample_mirrored(&self, wi: Vec3, sample: impl FnOnce(Vec3) -> Option<BsdfSample>) -> Option<BsdfSample> {
+        if self.mirrored(wi) {
+            sample(flip_z(wi)).map(|s| BsdfSample { wo: flip_z(s.wo), ..s })
+        } else {
+            sample(wi)
+        }
     }
 }
 

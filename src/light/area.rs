@@ -68,8 +68,15 @@ impl AreaLight {
     fn radiance_at(&self, uv: impl FnOnce() -> Vec2) -> Rgb {
         match &self.texture {
             None => self.radiance,
-            Some(t) => self.radiance * t.texture.eval(uv()),
+            Some(t) => self.textured_radiance(t, uv),
         }
+    }
+
+    /// The textured case of [`Self::radiance_at`], out of line: constant
+    /// emitters keep a small inlined path.
+    #[inline(never)]
+    fn textured_radiance(&self, t: &EmitterTexture, uv: impl FnOnce() -> Vec2) -> Rgb {
+        self.radiance * t.texture.eval(uv())
     }
 
     /// L_e averaged over the unit uv square (a texture's mean).

@@ -149,10 +149,20 @@ impl Scene {
                 SurfaceInteraction::analytic(hit.t, (p, p_error, n), wi, hit.shape)
             }
         };
-        if !self.shape_tangent_frames.is_empty() && self.shape_tangent_frames[hit.shape as usize] {
-            si.shading = Frame::from_normal_tangent(si.shading.n, self.dp_duv(&si).0);
+        if !self.shape_tangent_frames.is_empty() {
+            self.use_tangent_frame(&mut si);
         }
         si
+    }
+
+    /// Mitsuba's shading frame (s along dp/du) where the shape's material
+    /// needs it; out of line, as only scenes with anisotropic or perturbed
+    /// materials call it.
+    #[inline(never)]
+    fn use_tangent_frame(&self, si: &mut SurfaceInteraction) {
+        if self.shape_tangent_frames[si.shape as usize] {
+            si.shading = Frame::from_normal_tangent(si.shading.n, self.dp_duv(si).0);
+        }
     }
 
     /// Mitsuba's surface derivatives (dp/du, dp/dv) at a hit, world space
@@ -269,6 +279,9 @@ impl Scene {
             index = self.choose_material(index, si, u_mix);
         }
         let base = &self.materials[index];
+        if self.material_textures.is_empty() && self.material_perturbations.is_empty() {
+            return base;
+        }
         let textured = match self.material_textures.get(index) {
             Some(Some(textures)) => Some(textures.resolve(base, &self.texture_hit(si), &self.textures)),
             _ => None,
