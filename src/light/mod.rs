@@ -63,7 +63,18 @@ impl EmitterTexture {
     /// `<spectrum>`), which the emitter reads as a constant.
     pub fn from_props(props: &Props, name: &'static str, build: BuildTexture) -> Result<Option<Self>> {
         let Some(child) = props.texture_child(name) else { return Ok(None) };
-        Ok(Some(Self { texture: Arc::new(build(&child.object)?), location: child.location.clone() }))
+        let texture = build(&child.object)?;
+        // Emitters look textures up by uv alone, and meshes load only the
+        // attributes their materials ask for: refused rather than black.
+        if texture.mesh_attribute().is_some() {
+            return Err(Diagnostic::at(
+                child.location.clone(),
+                format!(
+                    "a 'mesh_attribute' texture as '{name}' of an emitter is not supported (only in BSDF parameters)"
+                ),
+            ));
+        }
+        Ok(Some(Self { texture: Arc::new(texture), location: child.location.clone() }))
     }
 }
 
