@@ -1,0 +1,4 @@
+//! See tests/robustness.rs.
+
+#[allow(unused_imports)]
+use super::common_cli;
