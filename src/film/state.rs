@@ -2,13 +2,19 @@
 //! pixel's sample count and exact sums (see [`super::exact`]), so a resumed
 //! render equals the uninterrupted one bit for bit.
 //!
-//! Format (little endian): magic `PNBRSTAT`, version u32 = 2, width u32,
+//! Format (little endian): magic `PNBRSTAT`, version u32 = 3, width u32,
 //! height u32, origin x u32, origin y u32, first sample u64, seed u64, scene
-//! key u64 (a hash of the scene text and overrides, so a state cannot resume
-//! a different scene), rejected samples u64, then per pixel (row-major) count
-//! u64, S₁ 3×5 u64 limbs, S₂ 3×10 u64 limbs; for a film with a
-//! reconstruction filter other than `box` then, per pixel, its filtered sums
-//! W 5 u64 limbs and A 3×5 limbs ([`super::SplatSums`]).
+//! key u64 (a content hash of the scene, its includes and assets and the
+//! `-D` values, so a state cannot resume a different scene), rejected
+//! samples u64, the sampler's and the integrator's names (each a u8 length
+//! and that many bytes), then the header's CRC-32 (u32, of every byte
+//! before it); then per pixel (row-major) count u64, S₁ 3×5 u64 limbs, S₂
+//! 3×10 u64 limbs; for a film with a reconstruction filter other than `box`
+//! then, per pixel, its filtered sums W 5 u64 limbs and A 3×5 limbs
+//! ([`super::SplatSums`]); last the pixel data's CRC-32 (u32, of every byte
+//! after the header's). A state whose checksums fail is refused as damaged;
+//! states of version 2 (before checksums) are refused: nothing proves them
+//! intact, and rendering again is always possible.
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -21,12 +27,17 @@ use super::splat::SPLAT_WORDS;
 use super::{Film, PixelRect, PixelStats, SplatSums};
 
 const MAGIC: &[u8; 8] = b"PNBRSTAT";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+/// The last version without checksums.
+const UNCHECKED_VERSION: u32 = 2;
 /// 64-bit words per pixel: the count, then S₁ and S₂ of three channels.
 pub(crate) const PIXEL_WORDS: usize = 1 + 3 * (SUM_LIMBS + SQUARE_SUM_LIMBS);
 const PIXEL_BYTES: usize = 8 * PIXEL_WORDS;
 const SPLAT_BYTES: usize = 8 * SPLAT_WORDS;
-const HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4 + 8 + 8 + 8 + 8;
+/// Bytes of the header's fixed fields (the names and the checksum follow).
+const FIXED_HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4 + 8 + 8 + 8 + 8;
+/// Bytes of a checksum.
+const CHECKSUM_BYTES: usize = 4;
 
 /// A pixel's statistics as 64-bit words: count, S₁ limbs, S₂ limbs (the
 /// order of the state file and of the part EXR's channels).
@@ -51,18 +62,31 @@ pub(crate) fn pixel_from_words(words: &[u64; PIXEL_WORDS]) -> PixelStats {
     p
 }
 
-/// Identifies what a state belongs to.
+/// Identifies what a state belongs to: a state resumes only a render with
+/// the same key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StateKey {
     /// Sampler seed.
     pub seed: u64,
-    /// Hash of the scene description.
+    /// Content hash of the scene (see `render::session::scene_key`).
     pub scene: u64,
+    /// Sampler name (`independent`, `ldsampler`).
+    pub sampler: &'static str,
+    /// Integrator name.
+    pub integrator: &'static str,
+}
+
+/// Appends `name` as a u8 length and its bytes (names longer than 255
+/// bytes are cut: plugin names are short).
+fn push_name(bytes: &mut Vec<u8>, name: &str) {
+    let name = &name.as_bytes()[..name.len().min(u8::MAX as usize)];
+    bytes.push(name.len() as u8);
+    bytes.extend_from_slice(name);
 }
 
 /// Writes the film's exact state to `path` (atomically, see [`crate::io::atomic`]).
 pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
-    let mut bytes = Vec::with_capacity(HEADER_BYTES + film.pixels.len() * PIXEL_BYTES);
+    let mut bytes = Vec::with_capacity(FIXED_HEADER_BYTES + 64 + film.pixels.len() * (PIXEL_BYTES + SPLAT_BYTES));
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&film.width.to_le_bytes());
@@ -73,6 +97,10 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
     bytes.extend_from_slice(&key.seed.to_le_bytes());
     bytes.extend_from_slice(&key.scene.to_le_bytes());
     bytes.extend_from_slice(&film.rejected_samples.to_le_bytes());
+    push_name(&mut bytes, key.sampler);
+    push_name(&mut bytes, key.integrator);
+    bytes.extend_from_slice(&crc32fast::hash(&bytes).to_le_bytes());
+    let header_bytes = bytes.len();
     for p in &film.pixels {
         for w in pixel_words(p) {
             bytes.extend_from_slice(&w.to_le_bytes());
@@ -83,17 +111,22 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
             bytes.extend_from_slice(&w.to_le_bytes());
         }
     }
+    let data_checksum = crc32fast::hash(&bytes[header_bytes..]);
+    bytes.extend_from_slice(&data_checksum.to_le_bytes());
     write_file(path, |w| w.write_all(&bytes))
 }
 
-/// Reads a state written by [`write_state`], checking it belongs to `key`.
+/// Reads a state written by [`write_state`], checking that it is intact
+/// (its checksums) and belongs to `key`; every error names the file and
+/// what is wrong.
 pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
     let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
+    let damaged = |what: &str| fail(format!("{what} fails its checksum: the render state is damaged (render again)"));
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|mut f| f.read_to_end(&mut bytes))
         .map_err(|e| fail(format!("cannot read the render state: {e}")))?;
-    if bytes.len() < HEADER_BYTES || &bytes[..8] != MAGIC {
+    if bytes.len() < FIXED_HEADER_BYTES || &bytes[..8] != MAGIC {
         return Err(fail("not a penumbra render state (write one with --checkpoint)".into()));
     }
     let u32_at = |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
@@ -102,26 +135,69 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
         b.copy_from_slice(&bytes[o..o + 8]);
         u64::from_le_bytes(b)
     };
-    if u32_at(8) != VERSION {
-        return Err(fail(format!("render state version {} is not supported (expected {VERSION})", u32_at(8))));
+    match u32_at(8) {
+        VERSION => {}
+        UNCHECKED_VERSION => {
+            return Err(fail(format!(
+                "render state version {UNCHECKED_VERSION} has no checksums (an older penumbra wrote it), so it \
+                 cannot be proved intact: render again"
+            )))
+        }
+        version => return Err(fail(format!("render state version {version} is not supported (expected {VERSION})"))),
     }
+    // The two names, then the header's checksum.
+    let name_at = |o: usize| -> Option<(&[u8], usize)> {
+        let len = *bytes.get(o)? as usize;
+        Some((bytes.get(o + 1..o + 1 + len)?, o + 1 + len))
+    };
+    let header = name_at(FIXED_HEADER_BYTES)
+        .and_then(|(sampler, o)| name_at(o).map(|(integrator, o)| (sampler, integrator, o)))
+        .filter(|&(_, _, o)| o + CHECKSUM_BYTES <= bytes.len());
+    let Some((sampler, integrator, header_bytes)) = header else {
+        return Err(fail(format!("truncated or corrupt render state: {} bytes", bytes.len())));
+    };
+    if crc32fast::hash(&bytes[..header_bytes]) != u32_at(header_bytes) {
+        return Err(damaged("its header"));
+    }
+    let data_start = header_bytes + CHECKSUM_BYTES;
     let (width, height) = (u32_at(12), u32_at(16));
     let (origin, first_sample) = ([u32_at(20), u32_at(24)], u64_at(28));
     let (seed, scene) = (u64_at(36), u64_at(44));
+    let (sampler, integrator) = (String::from_utf8_lossy(sampler), String::from_utf8_lossy(integrator));
     if seed != key.seed {
         return Err(fail(format!("the state was rendered with seed {seed}, not {}", key.seed)));
     }
     if scene != key.scene {
-        return Err(fail("the state belongs to a different scene or different -D parameters".into()));
+        return Err(fail(
+            "the state belongs to a different scene or different -D parameters (the scene file, its includes, \
+             meshes or textures changed)"
+                .into(),
+        ));
+    }
+    if sampler != key.sampler {
+        return Err(fail(format!(
+            "the state was rendered with sampler {sampler}, not {} (give --sampler {sampler})",
+            key.sampler
+        )));
+    }
+    if integrator != key.integrator {
+        return Err(fail(format!(
+            "the state was rendered with integrator {integrator}, not {} (give --integrator {integrator})",
+            key.integrator
+        )));
     }
     let pixels = width as usize * height as usize;
-    let box_bytes = HEADER_BYTES as u128 + pixels as u128 * PIXEL_BYTES as u128;
+    let box_bytes = (data_start + CHECKSUM_BYTES) as u128 + pixels as u128 * PIXEL_BYTES as u128;
     let filtered = bytes.len() as u128 == box_bytes + pixels as u128 * SPLAT_BYTES as u128 && pixels > 0;
     if bytes.len() as u128 != box_bytes && !filtered {
         return Err(fail(format!(
             "truncated or corrupt render state: {} bytes for {width}×{height} pixels",
             bytes.len()
         )));
+    }
+    let data_end = bytes.len() - CHECKSUM_BYTES;
+    if crc32fast::hash(&bytes[data_start..data_end]) != u32_at(data_end) {
+        return Err(damaged("its pixel data"));
     }
     let (Some(x1), Some(y1)) = (origin[0].checked_add(width), origin[1].checked_add(height)) else {
         return Err(fail(format!("corrupt render state: origin {origin:?} and size {width}×{height}")));
@@ -130,7 +206,7 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
     let mut film = Film::part(rect, first_sample);
     film.rejected_samples = u64_at(52);
     for (i, p) in film.pixels.iter_mut().enumerate() {
-        let o = HEADER_BYTES + i * PIXEL_BYTES;
+        let o = data_start + i * PIXEL_BYTES;
         let mut words = [0u64; PIXEL_WORDS];
         for (k, w) in words.iter_mut().enumerate() {
             *w = u64_at(o + 8 * k);
@@ -138,7 +214,7 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
         *p = pixel_from_words(&words);
     }
     if filtered {
-        let start = HEADER_BYTES + pixels * PIXEL_BYTES;
+        let start = data_start + pixels * PIXEL_BYTES;
         film.splats = (0..pixels)
             .map(|i| {
                 let mut words = [0u64; SPLAT_WORDS];
@@ -166,15 +242,18 @@ mod tests {
             }
         }
         film.rejected_samples = 7;
-        let key = StateKey { seed: 5, scene: 99 };
+        let key = StateKey { seed: 5, scene: 99, sampler: "independent", integrator: "path" };
         let path = std::env::temp_dir().join(format!("penumbra-state-{}.state", std::process::id()));
         write_state(&path, &film, key).unwrap();
         let back = read_state(&path, key).unwrap();
         assert_eq!(back.pixels, film.pixels);
         assert_eq!((back.rect(), back.first_sample), (film.rect(), 96));
         assert_eq!(back.rejected_samples, 7);
-        assert!(read_state(&path, StateKey { seed: 6, scene: 99 }).unwrap_err().message.contains("seed"));
-        assert!(read_state(&path, StateKey { seed: 5, scene: 1 }).unwrap_err().message.contains("different scene"));
+        let refused = |other: StateKey| read_state(&path, other).unwrap_err().message;
+        assert!(refused(StateKey { seed: 6, ..key }).contains("seed 5, not 6"));
+        assert!(refused(StateKey { scene: 1, ..key }).contains("different scene"));
+        assert!(refused(StateKey { sampler: "ldsampler", ..key }).contains("sampler independent, not ldsampler"));
+        assert!(refused(StateKey { integrator: "direct", ..key }).contains("integrator path, not direct"));
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() - 3]).unwrap();
         assert!(read_state(&path, key).unwrap_err().message.contains("truncated"));
@@ -189,7 +268,7 @@ mod tests {
             p.add(Rgb::splat(i as f32));
             s.add(Rgb::new(0.5, i as f32, -1e-30), 0.25 * i as f32 - 0.1);
         }
-        let key = StateKey { seed: 1, scene: 2 };
+        let key = StateKey { seed: 1, scene: 2, sampler: "ldsampler", integrator: "direct" };
         let path = std::env::temp_dir().join(format!("penumbra-filtered-{}.state", std::process::id()));
         write_state(&path, &film, key).unwrap();
         let back = read_state(&path, key).unwrap();
@@ -197,6 +276,44 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() - 8]).unwrap();
         assert!(read_state(&path, key).unwrap_err().message.contains("truncated"));
+        std::fs::remove_file(&path).ok();
+    }
+
+    /// Every single-bit flip of a small state's header and data is refused
+    /// as damaged (or, in the magic, version and sizes, as not a state of
+    /// this format), naming the file.
+    #[test]
+    fn every_flipped_bit_is_refused() {
+        let mut film = Film::part(PixelRect { x0: 0, y0: 0, x1: 2, y1: 1 }, 0);
+        film.pixels[1].add(Rgb::new(0.25, 2.0, 1e-3));
+        let key = StateKey { seed: 3, scene: 4, sampler: "independent", integrator: "path" };
+        let path = std::env::temp_dir().join(format!("penumbra-flips-{}.state", std::process::id()));
+        write_state(&path, &film, key).unwrap();
+        let good = std::fs::read(&path).unwrap();
+        assert_eq!(read_state(&path, key).unwrap().pixels, film.pixels);
+        let header_end = FIXED_HEADER_BYTES + 2 + "independent".len() + "path".len();
+        for bit in 0..8 * good.len() {
+            let mut bytes = good.clone();
+            bytes[bit / 8] ^= 1 << (bit % 8);
+            std::fs::write(&path, &bytes).unwrap();
+            let message = read_state(&path, key).unwrap_err().to_string();
+            assert!(message.starts_with(&path.display().to_string()), "bit {bit}: {message}");
+            let byte = bit / 8;
+            if (FIXED_HEADER_BYTES..header_end).contains(&byte) || byte >= header_end + CHECKSUM_BYTES {
+                assert!(
+                    message.contains("fails its checksum") || message.contains("truncated"),
+                    "bit {bit}: {message}"
+                );
+            }
+            if byte >= header_end + CHECKSUM_BYTES {
+                assert!(message.contains("pixel data fails its checksum"), "bit {bit}: {message}");
+            }
+        }
+        // A version 2 state (no checksums) is refused with a reason.
+        let mut old = good.clone();
+        old[8..12].copy_from_slice(&2u32.to_le_bytes());
+        std::fs::write(&path, &old).unwrap();
+        assert!(read_state(&path, key).unwrap_err().message.contains("has no checksums"));
         std::fs::remove_file(&path).ok();
     }
 }

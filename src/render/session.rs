@@ -45,10 +45,10 @@ use crate::sampling::{hash_combine, SamplerKind};
 /// What a session renders and how; `None` fields take the scene's values.
 #[derive(Clone, Debug, Default)]
 pub struct SessionOptions {
-    /// The scene file the scene was loaded from: named in the outputs, and
-    /// its bytes are part of the state key (see [`scene_key`]).
+    /// The scene file the scene was loaded from (named in the outputs).
     pub scene_file: PathBuf,
-    /// The `-D` overrides the scene was loaded with (part of the state key).
+    /// The `-D` overrides the scene was loaded with (part of the scene hash,
+    /// see [`scene_key`]).
     pub overrides: Vec<(String, String)>,
     /// Samples per pixel of the whole render (default: the scene's
     /// `sample_count`, or unlimited under a time budget).
@@ -114,7 +114,8 @@ pub struct RenderSession {
     options: SessionOptions,
     seed: u64,
     sampler: SamplerKind,
-    key: StateKey,
+    /// Made on first use (it reads the scene's files again).
+    key: std::sync::OnceLock<StateKey>,
     /// The pixels rendered.
     region: PixelRect,
     /// The first sample index rendered and how many from there.
@@ -195,8 +196,6 @@ impl RenderSession {
             )));
         }
         let pool = crate::render::thread_pool(options.threads)?;
-        let key =
-            StateKey { seed, scene: scene_key(&options.scene_file, &options.overrides, loaded.integrator.name()) };
         Ok(RenderSession {
             is_part: options.samples.is_some() || options.crop.is_some(),
             first_sample: samples.start,
@@ -205,7 +204,7 @@ impl RenderSession {
             options,
             seed,
             sampler,
-            key,
+            key: std::sync::OnceLock::new(),
             region,
             reference,
             pool,
@@ -250,7 +249,12 @@ impl RenderSession {
     /// The key its state files carry: a state resumes only the render that
     /// wrote it.
     pub fn key(&self) -> StateKey {
-        self.key
+        *self.key.get_or_init(|| StateKey {
+            seed: self.seed,
+            scene: scene_key(&self.loaded.inputs, &self.options.overrides),
+            sampler: self.sampler.name(),
+            integrator: self.loaded.integrator.name(),
+        })
     }
 
     /// Pixel samples of the whole session (pixels × samples per pixel).
@@ -279,7 +283,7 @@ impl RenderSession {
     pub fn part_info(&self, film: &Film) -> PartInfo {
         let camera = &self.loaded.scene.camera;
         PartInfo {
-            scene_hash: self.key.scene,
+            scene_hash: self.key().scene,
             scene: self.options.scene_file.display().to_string(),
             seed: self.seed,
             sampler: self.sampler.name().to_string(),
@@ -373,7 +377,7 @@ impl RenderSession {
         let Some(path) = &self.options.resume else {
             return Ok(self.loaded.film(self.region, self.first_sample).with_aovs(self.loaded.integrator.aov_names()));
         };
-        let mut film = read_state(path, self.key)?;
+        let mut film = read_state(path, self.key())?;
         if film.is_filtered() == self.loaded.rfilter.is_box() {
             return Err(Diagnostic::new(format!(
                 "{}: the state was rendered with another reconstruction filter than the scene's",
@@ -390,6 +394,21 @@ impl RenderSession {
                 film.first_sample,
                 self.region.span(),
                 self.first_sample
+            )));
+        }
+        let held = film.max_samples();
+        if held > self.max_spp {
+            let (first, end) = (self.first_sample, self.first_sample + self.max_spp);
+            let asked = match self.options.samples {
+                Some(_) => format!("--samples {first}..{end}"),
+                None => format!("--spp {end}"),
+            };
+            return Err(Diagnostic::new(format!(
+                "{}: the state already holds {held} samples per pixel (samples {first}..{}), more than the {} of \
+                 {asked}: resume with at least as many",
+                path.display(),
+                first + held,
+                self.max_spp
             )));
         }
         Ok(film)
@@ -411,7 +430,7 @@ impl RenderSession {
         let state = output.map(state_path);
         let write_snapshot = |film: &Film| {
             let (Some(exr), Some(state)) = (output, &state) else { return };
-            let written = self.write_image(exr, film).and_then(|_| write_state(state, film, self.key));
+            let written = self.write_image(exr, film).and_then(|_| write_state(state, film, self.key()));
             if let Err(e) = written {
                 observer.checkpoint_failed(&e);
             }
@@ -450,7 +469,7 @@ impl RenderSession {
         if let (Some(exr), Some(state)) = (output, &state) {
             self.write_image(exr, &film)?;
             if interrupted || self.options.checkpoint.is_some() {
-                write_state(state, &film, self.key)?;
+                write_state(state, &film, self.key())?;
             } else if self.options.resume.as_deref() == Some(state.as_path()) {
                 // The render is complete: its state file is no longer needed.
                 let _ = std::fs::remove_file(state);
@@ -504,23 +523,39 @@ pub fn aov_path(exr: &Path, name: &str) -> PathBuf {
     exr.with_file_name(format!("{stem}.{name}.exr"))
 }
 
-/// A hash of what determines a render besides the seed: the scene file's
-/// bytes, the -D overrides (in name order: `-D a=1 -D b=2` is `-D b=2 -D
-/// a=1`) and the integrator.
-pub fn scene_key(scene: &Path, overrides: &[(String, String)], integrator: &str) -> u64 {
-    let mut h = 0x5ce7e_u64;
-    for b in std::fs::read(scene).unwrap_or_default() {
-        h = hash_combine(h, b as u64);
+/// A hash of what determines a render's scene, the same on every machine:
+/// the contents (not the paths) of the scene's input files in the order the
+/// loader lists them (the scene file, its includes, meshes, textures; see
+/// `LoadedScene::inputs`) and the -D overrides (in name order: `-D a=1 -D
+/// b=2` is `-D b=2 -D a=1`). A CRC-32 (it runs at GB/s), with the total
+/// length mixed in. Files that are not regular files (or cannot be read)
+/// count as a marker, never read to their end.
+pub fn scene_key(inputs: &[PathBuf], overrides: &[(String, String)]) -> u64 {
+    use std::io::Read as _;
+    let mut crc = crc32fast::Hasher::new();
+    let mut length = 0u64;
+    let mut buffer = vec![0u8; 1 << 16];
+    for file in inputs {
+        let regular = std::fs::metadata(file).ok().filter(|m| m.is_file());
+        let opened = regular.and_then(|m| std::fs::File::open(file).ok().map(|f| f.take(m.len())));
+        let Some(mut reader) = opened else {
+            crc.update(b"\0unreadable\0");
+            continue;
+        };
+        let mut file_length = 0u64;
+        while let Ok(n @ 1..) = reader.read(&mut buffer) {
+            crc.update(&buffer[..n]);
+            file_length += n as u64;
+        }
+        crc.update(&file_length.to_le_bytes());
+        length += file_length;
     }
     let mut by_name: Vec<&(String, String)> = overrides.iter().collect();
     by_name.sort_by(|a, b| a.0.cmp(&b.0)); // stable: repeats of one name keep their order
-    let integrator = ("integrator".to_string(), integrator.to_string());
-    for (k, v) in by_name.into_iter().chain(std::iter::once(&integrator)) {
-        for b in k.bytes().chain([b'=']).chain(v.bytes()).chain([0]) {
-            h = hash_combine(h, b as u64);
-        }
+    for (k, v) in by_name {
+        crc.update(format!("-D {k}={v}\0").as_bytes());
     }
-    h
+    hash_combine(crc.finalize() as u64, length)
 }
 
 #[cfg(test)]
