@@ -114,8 +114,8 @@ fn check_same_render(first: &LoadedPart, part: &LoadedPart) -> Result<()> {
     }
     if a.scene_hash != b.scene_hash {
         return Err(Diagnostic::new(format!(
-            "{}: rendered from a different scene than {} (scene hash {:016x} vs {:016x}: the scene file or its -D \
-             values differ; scene paths {} and {}): parts of different renders cannot be merged",
+            "{}: rendered from a different scene than {} (scene hash {:016x} vs {:016x}: the scene file, its \
+             includes, meshes, textures or -D values differ; scene paths {} and {}): parts of different renders cannot be merged",
             part.path.display(),
             first.path.display(),
             b.scene_hash,

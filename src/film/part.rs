@@ -21,13 +21,25 @@
 //! box stores 20 of the 92, and writes and merges that much faster.
 //!
 //! and in its header the text attributes `penumbra:part` (format version,
-//! 1), `penumbra:scene_hash` (hex; the scene file's bytes, `-D` values and
-//! integrator), `penumbra:scene` (path, for people), `penumbra:seed`,
+//! 2), `penumbra:scene_hash` (hex; a content hash of the scene file, its
+//! includes, meshes and textures and the `-D` values, the same on every
+//! machine), `penumbra:scene` (path, for people), `penumbra:seed`,
 //! `penumbra:sampler`, `penumbra:integrator`, `penumbra:resolution` (`WxH`),
 //! `penumbra:crop` (`x0,y0,x1,y1`), `penumbra:samples` (the sample indices
 //! every pixel holds, `A..B` or `A..B,C..D` for a merged part),
 //! `penumbra:rejected_samples`, and `penumbra:filtered` (`1`) when it
 //! carries filtered sums (its R, G, B are then the filtered image).
+//!
+//! Checksums (CRC-32, hex) make damage an error, never a wrong image:
+//! `penumbra:checksum.header` of the other `penumbra:` attributes and the
+//! data window, and for each statistic — `count`, `S1.R` (the `sum.R`
+//! channels), …, `S2.B` (`sumsq`), `splat.W`, …, `splat.B` — and for `R`,
+//! `G`, `B`, an attribute `penumbra:checksum.NAME` listing one checksum per
+//! block of [`CHECKSUM_ROWS`] rows of the data window (over the values'
+//! little-endian bytes, left-out channels as 0). A part failing one is
+//! refused, naming the statistic and block; parts of version 1 (before
+//! checksums) are refused too: nothing proves them intact, and rendering
+//! again is always possible.
 
 use std::path::Path;
 
@@ -52,7 +64,14 @@ const PART_ENCODING: Encoding =
     Encoding { compression: Compression::RLE, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
 
 /// Version of the part format, `penumbra:part`.
-const PART_VERSION: &str = "1";
+const PART_VERSION: &str = "2";
+/// The last version without checksums.
+const UNCHECKED_PART_VERSION: &str = "1";
+
+/// Rows of the data window per checksum block.
+pub const CHECKSUM_ROWS: usize = 16;
+/// The prefix of the checksum attributes.
+const CHECKSUM_PREFIX: &str = "penumbra:checksum.";
 
 /// A set of sample indices: sorted, disjoint, non-adjacent half-open ranges.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -269,6 +288,79 @@ fn read_u32_channels<const N: usize>(
     Ok(words)
 }
 
+/// The checksums of `words`' words `range` per block of [`CHECKSUM_ROWS`]
+/// rows of `width` pixels.
+fn block_checksums<const N: usize>(words: &[[u64; N]], width: usize, range: std::ops::Range<usize>) -> Vec<u32> {
+    words
+        .chunks(width.max(1) * CHECKSUM_ROWS)
+        .map(|block| {
+            let mut crc = crc32fast::Hasher::new();
+            for w in block {
+                for v in &w[range.clone()] {
+                    crc.update(&v.to_le_bytes());
+                }
+            }
+            crc.finalize()
+        })
+        .collect()
+}
+
+/// Each statistic's name and checksums per block: the count, S₁ and S₂ of
+/// R, G, B, the filtered sums (when `splats` is not empty) and the mean's
+/// R, G, B (`rgb`, as f32 bits).
+fn statistics_checksums(
+    words: &[[u64; PIXEL_WORDS]],
+    splats: &[[u64; SPLAT_WORDS]],
+    rgb: &[Vec<f32>; 3],
+    width: usize,
+) -> Vec<(String, Vec<u32>)> {
+    use super::exact::{SQUARE_SUM_LIMBS, SUM_LIMBS};
+    let mut groups = vec![("count".to_string(), block_checksums(words, width, 0..1))];
+    for (kind, start, limbs) in [("S1", 1, SUM_LIMBS), ("S2", 1 + 3 * SUM_LIMBS, SQUARE_SUM_LIMBS)] {
+        for (c, channel) in ["R", "G", "B"].into_iter().enumerate() {
+            let first = start + c * limbs;
+            groups.push((format!("{kind}.{channel}"), block_checksums(words, width, first..first + limbs)));
+        }
+    }
+    if !splats.is_empty() {
+        for (c, channel) in ["W", "R", "G", "B"].into_iter().enumerate() {
+            let range = c * SUM_LIMBS..(c + 1) * SUM_LIMBS;
+            groups.push((format!("splat.{channel}"), block_checksums(splats, width, range)));
+        }
+    }
+    for (channel, values) in ["R", "G", "B"].into_iter().zip(rgb) {
+        let bits: Vec<[u64; 1]> = values.iter().map(|v| [v.to_bits() as u64]).collect();
+        groups.push((channel.to_string(), block_checksums(&bits, width, 0..1)));
+    }
+    groups
+}
+
+/// The checksum of a part's header: its `penumbra:` attributes other than
+/// the checksums (in name order) and its data window.
+fn header_checksum(
+    attributes: &std::collections::HashMap<exr::prelude::Text, AttributeValue>,
+    position: exr::math::Vec2<i32>,
+    size: exr::math::Vec2<usize>,
+) -> u32 {
+    let mut fields: Vec<String> = attributes
+        .iter()
+        .map(|(key, value)| (key.to_string(), value))
+        .filter(|(key, _)| key.starts_with("penumbra:") && !key.starts_with(CHECKSUM_PREFIX))
+        .map(|(key, value)| match value {
+            AttributeValue::Text(t) => format!("{key}={t}"),
+            other => format!("{key}:{other:?}"),
+        })
+        .collect();
+    fields.sort_unstable();
+    fields.push(format!("window={},{},{},{}", position.0, position.1, size.0, size.1));
+    let mut crc = crc32fast::Hasher::new();
+    for field in fields {
+        crc.update(field.as_bytes());
+        crc.update(&[0]);
+    }
+    crc.finalize()
+}
+
 /// The header attribute of a part with filtered sums.
 const FILTERED_ATTRIBUTE: &str = "penumbra:filtered";
 
@@ -276,13 +368,17 @@ const FILTERED_ATTRIBUTE: &str = "penumbra:filtered";
 pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     let words: Vec<[u64; PIXEL_WORDS]> = film.pixels.iter().map(pixel_words).collect();
     let mut channels = u32_channels(&words, statistics_channel_names(), COUNT_HALVES);
+    let splats: Vec<[u64; SPLAT_WORDS]> = match film.is_filtered() {
+        true => film.splats.iter().map(SplatSums::words).collect(),
+        false => Vec::new(),
+    };
     if film.is_filtered() {
-        let words: Vec<[u64; SPLAT_WORDS]> = film.splats.iter().map(SplatSums::words).collect();
-        channels.extend(u32_channels(&words, splat_channel_names(), 0));
+        channels.extend(u32_channels(&splats, splat_channel_names(), 0));
     }
     let image = film.image();
-    for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
-        let values = image.pixels.iter().map(|p| p[c]).collect();
+    let rgb: [Vec<f32>; 3] = std::array::from_fn(|c| image.pixels.iter().map(|p| p[c]).collect());
+    let checksums = statistics_checksums(&words, &splats, &rgb, film.width as usize);
+    for (name, values) in ["R", "G", "B"].into_iter().zip(rgb) {
         channels.push(AnyChannel::new(exr_text(name), FlatSamples::F32(values)));
     }
     let rect = film.rect();
@@ -306,6 +402,14 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
         attributes.other.insert(exr_text(key), AttributeValue::Text(exr_text(&value)));
     }
     let size = (film.width as usize, film.height as usize);
+    let header = header_checksum(&attributes.other, attributes.layer_position, exr::math::Vec2(size.0, size.1));
+    let checksum_lists = checksums.into_iter().map(|(name, blocks)| {
+        let list: Vec<String> = blocks.iter().map(|c| format!("{c:08x}")).collect();
+        (name, list.join(","))
+    });
+    for (name, value) in checksum_lists.chain([("header".to_string(), format!("{header:08x}"))]) {
+        attributes.other.insert(exr_text(&format!("{CHECKSUM_PREFIX}{name}")), AttributeValue::Text(exr_text(&value)));
+    }
     let layer = Layer::new(size, attributes, PART_ENCODING, AnyChannels::sort(channels.into()));
     let display = IntegerBounds::from_dimensions((info.resolution.0 as usize, info.resolution.1 as usize));
     let image = ExrImage::new(ImageAttributes::new(display), layer);
@@ -338,6 +442,12 @@ pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
     };
     match layer.attributes.other.get(&exr_text("penumbra:part")) {
         Some(AttributeValue::Text(t)) if *t == exr_text(PART_VERSION) => {}
+        Some(AttributeValue::Text(t)) if *t == exr_text(UNCHECKED_PART_VERSION) => {
+            return Err(fail(format!(
+                "part format version {t} has no checksums (an older penumbra wrote it), so it cannot be proved \
+                 intact: render the part again"
+            )))
+        }
         Some(AttributeValue::Text(t)) => {
             return Err(fail(format!("part format version {t} is not supported (expected {PART_VERSION})")))
         }
@@ -347,6 +457,18 @@ pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
                     .into(),
             ))
         }
+    }
+    let damaged = |what: String| fail(format!("{what} fails its checksum: the file is damaged"));
+    let checksums = |name: &str| -> Result<Vec<u32>> {
+        let text = attribute(&format!("{CHECKSUM_PREFIX}{name}"))?;
+        text.split(',')
+            .map(|c| u32::from_str_radix(c, 16))
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| damaged(format!("the header attribute {CHECKSUM_PREFIX}{name}")))
+    };
+    let header = header_checksum(&layer.attributes.other, layer.attributes.layer_position, layer.size);
+    if checksums("header")? != [header] {
+        return Err(damaged("its header".into()));
     }
     let scene_hash_text = attribute("penumbra:scene_hash")?;
     let scene_hash = u64::from_str_radix(&scene_hash_text, 16)
@@ -383,15 +505,36 @@ pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
     let pixel_count = rect.area() as usize;
     let words: Vec<[u64; PIXEL_WORDS]> =
         read_u32_channels(layer, &statistics_channel_names(), pixel_count, COUNT_HALVES).map_err(fail)?;
+    let splats: Vec<[u64; SPLAT_WORDS]> = match layer.attributes.other.contains_key(&exr_text(FILTERED_ATTRIBUTE)) {
+        true => read_u32_channels(layer, &splat_channel_names(), pixel_count, 0).map_err(fail)?,
+        false => Vec::new(),
+    };
+    let mut rgb: [Vec<f32>; 3] = Default::default();
+    for (values, name) in rgb.iter_mut().zip(["R", "G", "B"]) {
+        let found = layer.channel_data.list.iter().find(|c| c.name.eq(name));
+        *values = match found.map(|c| &c.sample_data) {
+            Some(FlatSamples::F32(values)) if values.len() == pixel_count => values.clone(),
+            _ => return Err(fail(format!("channel {name} is missing or not {pixel_count} f32 values"))),
+        };
+    }
+    for (name, sums) in statistics_checksums(&words, &splats, &rgb, rect.width() as usize) {
+        let stored = checksums(&name)?;
+        if stored.len() != sums.len() {
+            return Err(damaged(format!("the header attribute {CHECKSUM_PREFIX}{name}")));
+        }
+        if let Some(block) = (0..sums.len()).find(|&b| stored[b] != sums[b]) {
+            let rows = rect.y0 as usize + block * CHECKSUM_ROWS;
+            let last = (rows + CHECKSUM_ROWS).min(rect.y1 as usize) - 1;
+            return Err(damaged(format!("channel {name} block {block} (rows {rows}–{last})")));
+        }
+    }
     let mut film = Film::part(rect, info.samples.start());
     film.rejected_samples = number("penumbra:rejected_samples")?;
     for (pixel, w) in film.pixels.iter_mut().zip(&words) {
         *pixel = pixel_from_words(w);
     }
-    if layer.attributes.other.contains_key(&exr_text(FILTERED_ATTRIBUTE)) {
-        let words: Vec<[u64; SPLAT_WORDS]> =
-            read_u32_channels(layer, &splat_channel_names(), pixel_count, 0).map_err(fail)?;
-        film.splats = words.iter().map(SplatSums::from_words).collect();
+    if !splats.is_empty() {
+        film.splats = splats.iter().map(SplatSums::from_words).collect();
     }
     Ok((film, info))
 }
@@ -450,6 +593,94 @@ mod tests {
         // A plain image is not a part.
         super::super::write_exr(&path, &film.image(), &[]).unwrap();
         assert!(read_part(&path).unwrap_err().message.contains("not a penumbra part"));
+        std::fs::remove_file(&path).ok();
+    }
+
+    /// Rewrites the part at `path` with `change` applied to its layer.
+    fn rewrite(path: &Path, change: impl FnOnce(&mut Layer<AnyChannels<FlatSamples>>)) {
+        let mut image = exr::prelude::read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_file(path)
+            .unwrap();
+        change(&mut image.layer_data);
+        image.write().to_file(path).unwrap();
+    }
+
+    /// A changed value is refused naming its statistic and block, a changed
+    /// header attribute or data window as a damaged header; parts of
+    /// version 1 (no checksums) are refused.
+    #[test]
+    fn damaged_parts_are_refused_saying_what_is_damaged() {
+        let rect = PixelRect { x0: 1, y0: 2, x1: 4, y1: 40 };
+        let mut film = Film::part(rect, 0);
+        for (i, p) in film.pixels.iter_mut().enumerate() {
+            p.add(Rgb::new(i as f32, 0.5, 2.0));
+        }
+        let info = PartInfo {
+            scene_hash: 5,
+            scene: "a.xml".into(),
+            seed: 0,
+            sampler: "independent".into(),
+            integrator: "path".into(),
+            resolution: (8, 48),
+            samples: SampleSet::range(0, 1),
+        };
+        let path = std::env::temp_dir().join(format!("penumbra-damaged-{}.exr", std::process::id()));
+        let error = |change: &dyn Fn(&mut Layer<AnyChannels<FlatSamples>>)| {
+            write_part(&path, &film, &info).unwrap();
+            assert!(read_part(&path).is_ok());
+            rewrite(&path, change);
+            read_part(&path).unwrap_err().to_string()
+        };
+        let set_u32 = |name: &'static str, index: usize, value: u32| {
+            move |layer: &mut Layer<AnyChannels<FlatSamples>>| {
+                let channel = layer.channel_data.list.iter_mut().find(|c| c.name.eq(name)).unwrap();
+                match &mut channel.sample_data {
+                    FlatSamples::U32(values) => values[index] = value,
+                    FlatSamples::F32(values) => values[index] = f32::from_bits(value),
+                    _ => unreachable!(),
+                }
+            }
+        };
+        // Pixel 3·17 is in row 2 + 17 = 19, the second block (rows 18–33).
+        let message = error(&set_u32("penumbra.sum.R.04", 3 * 17, 7));
+        assert!(
+            message.contains("channel S1.R block 1 (rows 18–33) fails its checksum: the file is damaged"),
+            "{message}"
+        );
+        assert!(message.starts_with(&path.display().to_string()), "{message}");
+        let message = error(&set_u32("penumbra.count.00", 3 * 37, 2));
+        assert!(message.contains("channel count block 2 (rows 34–39)"), "{message}");
+        let message = error(&set_u32("G", 0, 0));
+        assert!(message.contains("channel G block 0 (rows 2–17)"), "{message}");
+        // A left-out (zero) sum channel that appears is a change too.
+        let message = error(&|layer: &mut Layer<AnyChannels<FlatSamples>>| {
+            let zeros = FlatSamples::U32(vec![0; rect.area() as usize]);
+            let mut list = layer.channel_data.list.to_vec();
+            list.push(AnyChannel::new(exr_text("penumbra.sumsq.B.19"), zeros));
+            list.last_mut().unwrap().sample_data = FlatSamples::U32(vec![1; rect.area() as usize]);
+            layer.channel_data = AnyChannels::sort(list.into());
+        });
+        assert!(message.contains("channel S2.B block 0"), "{message}");
+        let text = |key: &str, value: &str| {
+            let (key, value) = (exr_text(key), AttributeValue::Text(exr_text(value)));
+            move |layer: &mut Layer<AnyChannels<FlatSamples>>| {
+                layer.attributes.other.insert(key.clone(), value.clone());
+            }
+        };
+        for change in [text("penumbra:scene", "b.xml"), text("penumbra:samples", "0..2"), text("penumbra:seed", "1")] {
+            assert!(error(&change).contains("its header fails its checksum: the file is damaged"));
+        }
+        let moved = error(&|layer: &mut Layer<AnyChannels<FlatSamples>>| layer.attributes.layer_position.0 = 0);
+        assert!(moved.contains("its header fails its checksum"), "{moved}");
+        let message = error(&text("penumbra:checksum.S1.R", "0"));
+        assert!(message.contains("penumbra:checksum.S1.R fails its checksum"), "{message}");
+        let message = error(&text("penumbra:part", "1"));
+        assert!(message.contains("part format version 1 has no checksums"), "{message}");
         std::fs::remove_file(&path).ok();
     }
 }
