@@ -201,7 +201,8 @@ impl std::fmt::Display for SampleSet {
 /// must agree on to be merged, and the samples it has.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PartInfo {
-    /// Hash of the scene file's bytes, the `-D` values and the integrator.
+    /// Content hash of the scene file, its includes and assets and the `-D`
+    /// values (`render::session::scene_key`).
     pub scene_hash: u64,
     /// The scene's path when it was rendered (informative: machines differ).
     pub scene: String,
@@ -659,10 +660,9 @@ mod tests {
         assert!(message.contains("channel G block 0 (rows 2–17)"), "{message}");
         // A left-out (zero) sum channel that appears is a change too.
         let message = error(&|layer: &mut Layer<AnyChannels<FlatSamples>>| {
-            let zeros = FlatSamples::U32(vec![0; rect.area() as usize]);
+            let ones = FlatSamples::U32(vec![1; rect.area() as usize]);
             let mut list = layer.channel_data.list.to_vec();
-            list.push(AnyChannel::new(exr_text("penumbra.sumsq.B.19"), zeros));
-            list.last_mut().unwrap().sample_data = FlatSamples::U32(vec![1; rect.area() as usize]);
+            list.push(AnyChannel::new(exr_text("penumbra.sumsq.B.19"), ones));
             layer.channel_data = AnyChannels::sort(list.into());
         });
         assert!(message.contains("channel S2.B block 0"), "{message}");

@@ -114,7 +114,8 @@ pub struct RenderSession {
     options: SessionOptions,
     seed: u64,
     sampler: SamplerKind,
-    /// Made on first use (it reads the scene's files again).
+    /// Made on first use (it reads the scene's files again): before the
+    /// render when it writes a part or states, else if it is interrupted.
     key: std::sync::OnceLock<StateKey>,
     /// The pixels rendered.
     region: PixelRect,
@@ -425,6 +426,10 @@ impl RenderSession {
         cancel: &AtomicBool,
     ) -> Result<SessionOutcome> {
         self.check_outputs(output)?;
+        if self.is_part || self.options.checkpoint.is_some() || self.options.resume.is_some() {
+            // The key of the scene as loaded, not as it may be edited during the render.
+            self.key();
+        }
         let mut film = self.start_film()?;
         observer.advance(film.pixels.iter().map(|p| p.count.min(self.max_spp)).sum());
         let state = output.map(state_path);
