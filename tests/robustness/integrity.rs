@@ -245,7 +245,7 @@ impl XorShift {
 fn mutate(good: &[u8], i: usize, rng: &mut XorShift) -> (Vec<u8>, String) {
     let mut bytes = good.to_vec();
     let offset = rng.below(bytes.len());
-    let description = if i % 2 == 0 {
+    let description = if i.is_multiple_of(2) {
         let bit = rng.below(8);
         bytes[offset] ^= 1 << bit;
         format!("bit {bit} of byte {offset} flipped")
