@@ -37,6 +37,12 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Memory budget for what input asks to allocate (films, images, meshes,
+    /// radiosity): bytes, or a size like 512M or 2G. Default: the smallest of
+    /// the available memory, the address-space limit (ulimit -v) and the
+    /// cgroup memory limit. Input beyond it is refused before allocating.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = penumbra::io::limits::parse_size)]
+    memory_limit: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -62,6 +68,7 @@ static CANCEL: AtomicBool = AtomicBool::new(false);
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    penumbra::io::limits::set_memory_limit(cli.memory_limit);
     // First Ctrl-C: finish the tiles in flight, write the image and state.
     // Second: leave at once.
     let _ = ctrlc::set_handler(|| {

@@ -138,6 +138,9 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
+    if let Some(w) = penumbra::render::thread_cap_warning(args.threads) {
+        eprintln!("warning: {w}");
+    }
     let options = RadiosityOptions {
         scene_file: args.scene.clone(),
         save: args.save.clone(),

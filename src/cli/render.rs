@@ -212,6 +212,9 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
+    if let Some(w) = penumbra::render::thread_cap_warning(args.threads) {
+        eprintln!("warning: {w}");
+    }
     let options = SessionOptions {
         scene_file: args.scene.clone(),
         overrides,

@@ -40,7 +40,7 @@ pub(crate) const MAX_FILM_PIXELS: u64 = 1 << 28;
 /// Bytes of exact sample statistics per pixel (see [`super::exact`]).
 const STATISTICS_BYTES_PER_PIXEL: u64 = std::mem::size_of::<PixelStats>() as u64;
 /// Bytes of memory per pixel while rendering (statistics, image, tile copies).
-const FILM_BYTES_PER_PIXEL: u64 = 2 * STATISTICS_BYTES_PER_PIXEL + 12;
+pub(crate) const FILM_BYTES_PER_PIXEL: u64 = 2 * STATISTICS_BYTES_PER_PIXEL + 12;
 /// Bytes more per pixel with a filter other than `box` (filtered sums, tile copies).
 const SPLAT_BYTES_PER_PIXEL: u64 = 2 * std::mem::size_of::<SplatSums>() as u64;
 

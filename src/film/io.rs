@@ -74,6 +74,9 @@ pub fn write_exr_with_channels(
 
 /// Reads the first RGB(A) layer of an EXR file as linear RGB.
 pub fn read_exr(path: &Path) -> Result<RgbImage> {
+    let pixel_bytes = std::mem::size_of::<Rgb>() as u64;
+    crate::io::image::check_exr_file(path, pixel_bytes)
+        .map_err(|e| Diagnostic::new(format!("{}: cannot read EXR: {e}", path.display())))?;
     let result = exr::prelude::read_first_rgba_layer_from_file(
         path,
         |resolution, _| RgbImage::new(resolution.width() as u32, resolution.height() as u32),

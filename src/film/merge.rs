@@ -236,6 +236,9 @@ pub fn merge_parts(parts: &[LoadedPart], expected_spp: Option<u64>) -> Result<Me
             super::hdrfilm::MAX_FILM_PIXELS
         )));
     }
+    let film_bytes = bounds.area().saturating_mul(super::hdrfilm::FILM_BYTES_PER_PIXEL);
+    crate::io::limits::check_memory(&format!("merging parts that span {}", bounds.span()), film_bytes)
+        .map_err(Diagnostic::new)?;
     let filtered = first.film.is_filtered();
     if let Some(other) = parts.iter().find(|p| p.film.is_filtered() != filtered) {
         return Err(Diagnostic::new(format!(

@@ -316,6 +316,8 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
 /// origin and size, and `first_sample` the smallest sample index) and info.
 pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
     let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
+    crate::io::image::check_exr_file(path, super::hdrfilm::FILM_BYTES_PER_PIXEL)
+        .map_err(|e| fail(format!("cannot read EXR: {e}")))?;
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()

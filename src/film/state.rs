@@ -10,7 +10,7 @@
 //! reconstruction filter other than `box` then, per pixel, its filtered sums
 //! W 5 u64 limbs and A 3×5 limbs ([`super::SplatSums`]).
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::Path;
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -89,9 +89,7 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
 /// Reads a state written by [`write_state`], checking it belongs to `key`.
 pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
     let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_to_end(&mut bytes))
+    let bytes = crate::io::limits::read_input(path, None)
         .map_err(|e| fail(format!("cannot read the render state: {e}")))?;
     if bytes.len() < HEADER_BYTES || &bytes[..8] != MAGIC {
         return Err(fail("not a penumbra render state (write one with --checkpoint)".into()));

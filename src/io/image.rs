@@ -12,6 +12,14 @@ use exr::prelude::{ReadChannels, ReadLayers};
 
 use crate::math::Rgb;
 
+use super::limits;
+
+/// Bytes per pixel that reading a texture or environment map holds at its
+/// peak: the decoder's buffer (up to 16: RGBA float), [`Image::pixels`] (24)
+/// and the caller's f32 RGB copy (12). Checked against the memory budget
+/// from the dimensions in the header, before decoding.
+const IMAGE_BYTES_PER_PIXEL: u64 = 16 + 24 + 12;
+
 /// What the file stored per channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SampleFormat {
@@ -72,7 +80,7 @@ fn sniff(head: &[u8]) -> Option<Container> {
 /// (else only normalised to [0, 1]). Errors are messages without the path
 /// (the caller knows the file and the scene line).
 pub fn read_image(path: &Path, decode_srgb: bool) -> Result<Image, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    let bytes = super::limits::read_input(path, None).map_err(|e| format!("cannot read the file: {e}"))?;
     if bytes.is_empty() {
         return Err("the file is empty".into());
     }
@@ -88,15 +96,27 @@ pub fn read_image(path: &Path, decode_srgb: bool) -> Result<Image, String> {
         }
     }
     let image = match container {
-        Container::Exr => read_exr(&bytes)?,
+        Container::Exr => {
+            check_exr_header(std::io::Cursor::new(&bytes), IMAGE_BYTES_PER_PIXEL)?;
+            read_exr(&bytes)?
+        }
         Container::Png | Container::Jpeg | Container::Hdr => {
             let (format, name) = match container {
                 Container::Png => (image::ImageFormat::Png, "PNG"),
                 Container::Jpeg => (image::ImageFormat::Jpeg, "JPEG"),
                 _ => (image::ImageFormat::Hdr, "Radiance HDR"),
             };
-            let decoded = image::load_from_memory_with_format(&bytes, format)
-                .map_err(|e| format!("cannot decode the {name} image: {e}"))?;
+            let reader = || image::ImageReader::with_format(std::io::Cursor::new(&bytes), format);
+            let (width, height) =
+                reader().into_dimensions().map_err(|e| format!("cannot decode the {name} image: {e}"))?;
+            check_dimensions(width as u64, height as u64, IMAGE_BYTES_PER_PIXEL)?;
+            // The decoder's own allocation limit is the budget too (its
+            // default, 512 MiB, is not this machine's).
+            let mut decoder = reader();
+            let mut decoder_limits = image::Limits::no_limits();
+            decoder_limits.max_alloc = limits::memory_budget().map(|b| b.bytes);
+            decoder.limits(decoder_limits);
+            let decoded = decoder.decode().map_err(|e| format!("cannot decode the {name} image: {e}"))?;
             from_dynamic(decoded, decode_srgb)
         }
     };
@@ -104,6 +124,41 @@ pub fn read_image(path: &Path, decode_srgb: bool) -> Result<Image, String> {
         return Err(format!("the image has zero size ({}×{} pixels)", image.width, image.height));
     }
     Ok(image)
+}
+
+/// Refuses a `width`×`height` image at `bytes_per_pixel` beyond the memory
+/// budget.
+fn check_dimensions(width: u64, height: u64, bytes_per_pixel: u64) -> Result<(), String> {
+    let bytes = width.saturating_mul(height).saturating_mul(bytes_per_pixel);
+    limits::check_memory(&format!("the {width}×{height} image"), bytes)
+}
+
+/// Reads the header of the EXR in `reader` alone and refuses an image
+/// whose largest layer's data window exceeds the memory budget at its
+/// channels' bytes plus `bytes_per_pixel` (the reader's own copy) per pixel:
+/// a 300-byte file may declare 100000×100000 pixels.
+fn check_exr_header(reader: impl std::io::Read, bytes_per_pixel: u64) -> Result<(), String> {
+    let meta = exr::meta::MetaData::read_from_buffered(reader, false)
+        .map_err(|e| format!("cannot read the OpenEXR header: {e}"))?;
+    let cost = |h: &exr::meta::header::Header| {
+        (h.layer_size.area() as u64).saturating_mul(bytes_per_pixel + h.channels.bytes_per_pixel as u64)
+    };
+    match meta.headers.iter().max_by_key(|h| cost(h)) {
+        Some(h) => check_dimensions(
+            h.layer_size.width() as u64,
+            h.layer_size.height() as u64,
+            bytes_per_pixel + h.channels.bytes_per_pixel as u64,
+        ),
+        None => Ok(()),
+    }
+}
+
+/// [`check_exr_header`] of the file `path`, which must be a regular file:
+/// for the readers of whole EXR images (references, `compare`, `merge`
+/// parts) before they read the pixels.
+pub fn check_exr_file(path: &Path, bytes_per_pixel: u64) -> Result<(), String> {
+    let (file, _) = limits::open_input(path)?;
+    check_exr_header(std::io::BufReader::new(file), bytes_per_pixel)
 }
 
 fn read_exr(bytes: &[u8]) -> Result<Image, String> {

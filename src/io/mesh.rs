@@ -62,9 +62,10 @@ pub(super) fn at_line(path: &Path, line: usize, column: usize, message: impl Int
     Diagnostic::at(location(path, line, column), message)
 }
 
-/// The bytes of a mesh file.
+/// The bytes of a mesh file (a regular file, within the memory budget:
+/// [`super::limits::read_input`]).
 pub(super) fn read_mesh_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| at_file(path, format!("cannot open mesh file: {e}")))
+    super::limits::read_input(path, None).map_err(|e| at_file(path, format!("cannot open mesh file: {e}")))
 }
 
 /// 1-based column of `part` within `line`, 0 if it is not a subslice of it.

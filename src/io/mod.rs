@@ -1,7 +1,8 @@
 //! Files in and out, in one place: meshes ([`ply`] read and written,
 //! [`obj`] and Mitsuba's [`serialized`] read, into [`MeshData`]), texture
-//! images ([`image`]) and the one atomic file writer every writer of the
-//! library uses ([`write_atomically`]).
+//! images ([`image`]), the one atomic file writer every writer of the
+//! library uses ([`write_atomically`]), and the memory budget and bounded
+//! input files every reader uses ([`limits`]).
 //!
 //! This layer sits low: it uses only `math` and `diagnostic`, and knows
 //! nothing of scenes; the loader, the film and radiosity call it. (The
@@ -10,6 +11,7 @@
 
 pub mod atomic;
 pub mod image;
+pub mod limits;
 pub(crate) mod mesh;
 pub mod obj;
 pub mod ply;

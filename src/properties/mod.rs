@@ -368,17 +368,11 @@ impl<'a> Props<'a> {
         Ok(all.first().copied())
     }
 
-    /// Refuses up front what would not fit in memory (`bytes` for `what`),
-    /// instead of aborting later.
+    /// Refuses up front what would not fit in the memory budget (`bytes`
+    /// for `what`; [`crate::io::limits::check_memory`]), instead of
+    /// aborting later.
     pub fn check_memory(&self, what: &str, bytes: u64) -> Result<()> {
-        match available_memory() {
-            Some(available) if bytes > available => Err(self.error(format!(
-                "{what} needs about {:.1} GiB of memory, but only {:.1} GiB are available",
-                bytes as f64 / (1u64 << 30) as f64,
-                available as f64 / (1u64 << 30) as f64
-            ))),
-            _ => Ok(()),
-        }
+        crate::io::limits::check_memory(what, bytes).map_err(|m| self.error(m))
     }
 
     /// Fails on any parameter or nested object that was never asked for.
@@ -435,14 +429,6 @@ fn blackbody_from_props(props: Props<'_>) -> Result<Rgb> {
     let blackbody = Blackbody::new(temperature, wavelength_min, wavelength_max).map_err(|msg| props.error(msg))?;
     props.finish()?;
     Ok(blackbody.to_srgb())
-}
-
-/// Memory the system can give us (Linux's MemAvailable), if known.
-fn available_memory() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
 }
 
 /// For plugins' unit tests: `f` applied to the parameters of the first

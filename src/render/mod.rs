@@ -354,12 +354,38 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
     pass
 }
 
-/// A pool of `threads` worker threads (default: one per core). Images do not
-/// depend on the count.
+/// Worker threads per core at most: [`thread_pool`] caps a requested count
+/// at this many times the cores. Rendering is compute-bound and its tiles
+/// are balanced across the threads, so threads beyond the cores add only
+/// switching; a few times the cores still lets a user oversubscribe (to
+/// hide stalls, or where the reported cores undercount a CPU quota). Every
+/// thread costs a stack and its tile buffers and is started before the
+/// first sample: `--threads 10000` on a 32² image took over a minute. The
+/// image does not depend on the count, so the cap changes only the time.
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+/// The most worker threads a pool gets ([`MAX_THREADS_PER_CORE`] × cores).
+pub fn max_threads() -> usize {
+    MAX_THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The warning for a requested thread count that [`thread_pool`] caps.
+pub fn thread_cap_warning(threads: Option<usize>) -> Option<String> {
+    let (requested, max) = (threads?, max_threads());
+    (requested > max).then(|| {
+        format!(
+            "--threads {requested}: using {max} threads ({MAX_THREADS_PER_CORE} per core; more only add overhead, \
+             and the image does not depend on the count)"
+        )
+    })
+}
+
+/// A pool of `threads` worker threads (default: one per core; at most
+/// [`max_threads`]). Images do not depend on the count.
 pub fn thread_pool(threads: Option<usize>) -> crate::diagnostic::Result<rayon::ThreadPool> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        builder = builder.num_threads(n.max(1));
+        builder = builder.num_threads(n.clamp(1, max_threads()));
     }
     builder.build().map_err(|e| Diagnostic::new(format!("cannot start worker threads: {e}")))
 }

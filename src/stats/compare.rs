@@ -238,7 +238,8 @@ impl Reference {
         let json_path = mean_exr.with_file_name(format!("{stem}.json"));
         let mean = crate::film::read_exr(mean_exr)?;
         let variance = crate::film::read_exr(&var_path)?;
-        let json = std::fs::read_to_string(&json_path)
+        let json = crate::io::limits::read_input(&json_path, Some(MAX_JSON_BYTES))
+            .map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
             .map_err(|e| Diagnostic::new(format!("cannot read {}: {e}", json_path.display())))?;
         let spp = json_number(&json, "spp")
             .ok_or_else(|| Diagnostic::new(format!("{}: no \"spp\" number", json_path.display())))?;
@@ -250,6 +251,9 @@ impl Reference {
         Estimate { mean: &self.mean, variance: &self.variance, spp: self.spp }
     }
 }
+
+/// Largest reference JSON read (they are a few hundred bytes).
+const MAX_JSON_BYTES: u64 = 1 << 20;
 
 /// The number after `"key":` in a flat JSON text.
 fn json_number(json: &str, key: &str) -> Option<f64> {

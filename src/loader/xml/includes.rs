@@ -97,7 +97,7 @@ impl Parser {
             return Err(file.err(node, format!("includes are nested too deeply (limit {MAX_INCLUDE_DEPTH})")));
         }
         let dirs = self.lookup_dirs();
-        let Some(resolved) = resolve_in(filename, &dirs, |p| p.is_file()) else {
+        let Some(resolved) = resolve_in(filename, &dirs, |p| p.exists()) else {
             return Err(file.err(
                 node,
                 format!("included file '{}' not found (searched: {})", shorten(filename), list_dirs(&dirs)),
@@ -168,21 +168,7 @@ fn parent_dir(file: &Path) -> PathBuf {
 /// The text of a scene file: at most [`MAX_FILE_BYTES`], UTF-8, without a
 /// byte-order mark. The error is a message without location.
 pub(super) fn read_text_file(path: &Path) -> std::result::Result<String, String> {
-    let meta = fs::metadata(path).map_err(|e| e.to_string())?;
-    if meta.is_dir() {
-        return Err("it is a directory".to_string());
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(format!(
-            "the file is too large ({} bytes; the limit is {} MiB)",
-            meta.len(),
-            MAX_FILE_BYTES / (1024 * 1024)
-        ));
-    }
-    let bytes = fs::read(path).map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(format!("the file is too large (the limit is {} MiB)", MAX_FILE_BYTES / (1024 * 1024)));
-    }
+    let bytes = crate::io::limits::read_input(path, Some(MAX_FILE_BYTES))?;
     let mut text = String::from_utf8(bytes)
         .map_err(|e| format!("the file is not valid UTF-8 (at byte {})", e.utf8_error().valid_up_to()))?;
     if text.starts_with('\u{feff}') {

@@ -179,7 +179,7 @@ pub(super) fn parse_spectrum(file: &FileContext, node: Node<'_, '_>, attrs: &Att
 /// A spectrum read from the `.spd` file `filename`; an error is at the
 /// element and names the file and its line.
 fn spectrum_file(file: &FileContext, node: Node<'_, '_>, filename: &str, dirs: &[PathBuf]) -> Result<Value> {
-    let Some(path) = resolve_in(filename, dirs, |p| p.is_file()) else {
+    let Some(path) = resolve_in(filename, dirs, |p| p.exists()) else {
         return Err(
             file.err(node, format!("spectrum file '{}' not found (searched: {})", shorten(filename), list_dirs(dirs)))
         );
