@@ -24,11 +24,11 @@
 //! | Parameter            | Type    | Default      | Meaning |
 //! |----------------------|---------|--------------|---------|
 //! | `patch_size`         | float   | —            | longest patch edge (scene units); excludes `patch_count` |
-//! | `patch_count`        | integer | 1000         | about this many patches |
+//! | `patch_count`        | integer | 1000         | about this many patches, 1 to 50 000 000 |
 //! | `subdivision`        | integer | 1            | elements per patch edge (m² elements per patch: patches shoot, elements receive) |
 //! | `form_factors`       | string  | hemicube     | `hemicube` or `rays` |
-//! | `hemicube_resolution`| integer | 128          | cells per hemicube edge (even) |
-//! | `rays`               | integer | 16           | visibility rays per (element, patch) pair (`rays` method; 0 = no occlusion) |
+//! | `hemicube_resolution`| integer | 128          | cells per hemicube edge, 2 to 8192 (rounded down to even) |
+//! | `rays`               | integer | 16           | visibility rays per (element, patch) pair (`rays` method; 1 to 65536) |
 //! | `adaptive_rays`      | boolean | true         | 4 pilot rays decide a pair when they agree (all `rays` otherwise) |
 //! | `solver`             | string  | progressive  | `progressive`, `jacobi` (generations) or `gauss_seidel` (assembled matrix, small scenes) |
 //! | `tolerance`          | float   | 0.001        | stop when unshot power / emitted power is below this (Gauss–Seidel: the last sweep's change) |
@@ -53,7 +53,7 @@ use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb, INV_PI};
 use crate::properties::Props;
 use crate::radiosity::{
-    bounce_limit, solve, FormFactorMethod, RadiositySettings, Resolution, Solution, SolverKind, StopCriteria,
+    bounce_limit, parameters, solve, FormFactorMethod, RadiositySettings, Resolution, Solution, SolverKind, StopCriteria,
     DEFAULT_ADAPTIVE_RAYS, DEFAULT_HEMICUBE_RESOLUTION, DEFAULT_PATCH_COUNT, DEFAULT_RAYS,
 };
 use crate::sampling::Sampler;
@@ -118,6 +118,13 @@ impl Default for RadiosityIntegrator {
     }
 }
 
+/// The integer parameter `range.name` (or `default`), checked against its
+/// range ([`parameters`]: the flags are checked by the same ranges).
+fn checked(props: &Props, range: &parameters::IntegerRange, default: u32) -> Result<u32> {
+    let value = props.integer(range.name, default as i64)?;
+    Ok(range.check(value).map_err(|m| props.parameter_error(range.name, m))? as u32)
+}
+
 impl RadiosityIntegrator {
     /// Reads `<integrator type="radiosity">`'s parameters (table above).
     pub fn from_props(props: &Props) -> Result<Self> {
@@ -125,22 +132,14 @@ impl RadiosityIntegrator {
         let d = &defaults.settings;
         let resolution = match (props.float_opt("patch_size")?, props.has("patch_count")) {
             (Some(_), true) => return Err(props.error("give either 'patch_size' or 'patch_count', not both")),
-            (Some(size), false) => {
-                if !(size > 0.0 && size.is_finite()) {
-                    return Err(props.error(format!("'patch_size' must be positive, got {size}")));
-                }
-                Resolution::PatchSize(size as f32)
-            }
-            (None, _) => {
-                Resolution::PatchCount(
-                    props.integer_in("patch_count", DEFAULT_PATCH_COUNT as i64, 1, 50_000_000)? as u32
-                )
-            }
+            (Some(size), false) => Resolution::PatchSize(
+                parameters::check_patch_size(size).map_err(|m| props.parameter_error("patch_size", m))?,
+            ),
+            (None, _) => Resolution::PatchCount(checked(props, &parameters::PATCH_COUNT, DEFAULT_PATCH_COUNT)?),
         };
-        let subdivision = props.integer_in("subdivision", d.subdivision as i64, 1, 64)? as u32;
-        let resolution_cells =
-            props.integer_in("hemicube_resolution", DEFAULT_HEMICUBE_RESOLUTION as i64, 2, 8192)? as u32;
-        let rays = props.integer_in("rays", DEFAULT_RAYS as i64, 0, 1 << 16)? as u32;
+        let subdivision = checked(props, &parameters::SUBDIVISION, d.subdivision)?;
+        let resolution_cells = checked(props, &parameters::HEMICUBE_RESOLUTION, DEFAULT_HEMICUBE_RESOLUTION)?;
+        let rays = checked(props, &parameters::RAYS, DEFAULT_RAYS)?;
         let adaptive = props.boolean("adaptive_rays", DEFAULT_ADAPTIVE_RAYS)?;
         let default_method = match d.form_factors {
             FormFactorMethod::Hemicube { .. } => "hemicube",
@@ -153,10 +152,8 @@ impl RadiosityIntegrator {
         let default_solver = SOLVERS.iter().find(|(_, kind)| *kind == d.solver).map_or(SOLVERS[0].0, |(name, _)| name);
         let solver_name = props.choice("solver", default_solver, &SOLVERS.map(|(name, _)| name))?;
         let solver = SOLVERS.iter().find(|(name, _)| *name == solver_name).map_or(d.solver, |(_, kind)| *kind);
-        let tolerance = props.float("tolerance", d.stop.tolerance)?;
-        if !(tolerance >= 0.0) {
-            return Err(props.error(format!("'tolerance' must be ≥ 0, got {tolerance}")));
-        }
+        let tolerance = parameters::check_tolerance(props.float("tolerance", d.stop.tolerance)?)
+            .map_err(|m| props.parameter_error("tolerance", m))?;
         let max_iterations =
             props.has("max_iterations").then(|| props.integer_in("max_iterations", 0, 0, i64::MAX)).transpose()?;
         let time_budget = match props.float_opt("time_budget")? {

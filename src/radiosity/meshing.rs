@@ -440,7 +440,42 @@ fn size_for_count(specs: &[BaseSpec], target: u32) -> f32 {
     lo
 }
 
+/// The size of the mesh [`RadiosityMesh::build`] makes, known from the base
+/// triangles before anything is allocated per patch or element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshSize {
+    /// The patch size used.
+    pub patch_size: f32,
+    /// Patches.
+    pub patches: u64,
+    /// Elements (m² per patch).
+    pub elements: u64,
+}
+
+/// The patch size of `resolution` on these bases.
+fn resolved_patch_size(specs: &[BaseSpec], resolution: Resolution) -> f32 {
+    match resolution {
+        Resolution::PatchSize(s) => s,
+        Resolution::PatchCount(n) => size_for_count(specs, n.max(1)),
+    }
+}
+
 impl RadiosityMesh {
+    /// The size [`Self::build`] would mesh the shapes to, without meshing.
+    pub fn planned_size(
+        shapes: &[Shape],
+        materials: &[Material],
+        emitters: &[Emitter],
+        resolution: Resolution,
+        subdivision: u32,
+    ) -> MeshSize {
+        let specs = describe(shapes, materials, emitters).specs;
+        let patch_size = resolved_patch_size(&specs, resolution);
+        let patches = patch_count(&specs, patch_size);
+        let m = subdivision.max(1) as u64;
+        MeshSize { patch_size, patches, elements: patches.saturating_mul(m * m) }
+    }
+
     /// Meshes every shape. `subdivision` m ≥ 1 splits each patch into m²
     /// elements.
     pub fn build(
@@ -451,10 +486,7 @@ impl RadiosityMesh {
         subdivision: u32,
     ) -> Self {
         let description = describe(shapes, materials, emitters);
-        let patch_size = match resolution {
-            Resolution::PatchSize(s) => s,
-            Resolution::PatchCount(n) => size_for_count(&description.specs, n.max(1)),
-        };
+        let patch_size = resolved_patch_size(&description.specs, resolution);
         let m = subdivision.max(1);
         let mut mesh = RadiosityMesh {
             positions: Vec::new(),

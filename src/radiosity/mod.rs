@@ -23,6 +23,7 @@
 
 pub mod form_factor;
 pub mod meshing;
+pub mod parameters;
 pub mod ply;
 pub mod solver;
 
@@ -30,7 +31,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 pub use form_factor::{FormFactorMethod, FormFactors};
-pub use meshing::{RadiosityMesh, Resolution};
+pub use meshing::{MeshSize, RadiosityMesh, Resolution};
 pub use solver::{ProgressPoint, RadiosityState, SolverKind, StopCriteria};
 
 use crate::bsdf::Material;
@@ -233,6 +234,9 @@ pub fn solve(
     checkpoint: &mut dyn FnMut(&Solution),
 ) -> Result<Solution> {
     let start = Instant::now();
+    let workers = rayon::current_num_threads();
+    parameters::check_memory(shapes, materials, emitters, settings, workers, &|name| format!("'{name}'"))
+        .map_err(|m| crate::diagnostic::Diagnostic::new(format!("radiosity: {m}")))?;
     let mesh = Arc::new(RadiosityMesh::build(shapes, materials, emitters, settings.resolution, settings.subdivision));
     let meshing = start.elapsed();
     let setup_start = Instant::now();

@@ -18,7 +18,7 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::film::{write_exr, write_png, RgbImage};
 use crate::integrator::{Integrator, IntegratorSettings, RadiosityDisplay, RadiosityIntegrator};
 use crate::loader::LoadedScene;
-use crate::radiosity::{solve, FormFactorMethod, Resolution, Solution, SolverKind};
+use crate::radiosity::{parameters, solve, FormFactorMethod, Resolution, Solution, SolverKind};
 use crate::render::render_with;
 use crate::sampling::SamplerKind;
 use crate::stats::compare::{metrics, ImageMetrics};
@@ -147,14 +147,21 @@ impl RadiositySession {
             _ => RadiosityIntegrator::default(),
         };
         let s = &mut integrator.settings;
+        // The flags are checked as the scene's parameters are (one table:
+        // `radiosity::parameters`), the message naming the flag.
+        let flag_error = |name: &str, m: String| Diagnostic::new(format!("{} {m}", parameters::flag(name)));
+        let integer = |range: &parameters::IntegerRange, value: u32| {
+            range.check(value as i64).map(|v| v as u32).map_err(|m| flag_error(range.name, m))
+        };
         if let Some(size) = options.patch_size {
+            let size = parameters::check_patch_size(size as f64).map_err(|m| flag_error("patch_size", m))?;
             s.resolution = Resolution::PatchSize(size);
         }
         if let Some(count) = options.patch_count {
-            s.resolution = Resolution::PatchCount(count.max(1));
+            s.resolution = Resolution::PatchCount(integer(&parameters::PATCH_COUNT, count)?);
         }
         if let Some(m) = options.subdivision {
-            s.subdivision = m.max(1);
+            s.subdivision = integer(&parameters::SUBDIVISION, m)?;
         }
         let (mut resolution, mut rays, mut adaptive) = match s.form_factors {
             FormFactorMethod::Hemicube { resolution } => (resolution, 16, true),
@@ -163,8 +170,12 @@ impl RadiositySession {
         if options.no_adaptive_rays {
             adaptive = false;
         }
-        resolution = options.hemicube_resolution.map_or(resolution, |r| r.max(2) & !1);
-        rays = options.rays.unwrap_or(rays);
+        if let Some(r) = options.hemicube_resolution {
+            resolution = integer(&parameters::HEMICUBE_RESOLUTION, r)? & !1;
+        }
+        if let Some(r) = options.rays {
+            rays = integer(&parameters::RAYS, r)?;
+        }
         let method = options.form_factors.unwrap_or(match s.form_factors {
             FormFactorMethod::Hemicube { .. } => FormFactorKind::Hemicube,
             FormFactorMethod::Rays { .. } => FormFactorKind::Rays,
@@ -177,7 +188,7 @@ impl RadiositySession {
             s.solver = solver;
         }
         if let Some(t) = options.tolerance {
-            s.stop.tolerance = t.max(0.0);
+            s.stop.tolerance = parameters::check_tolerance(t).map_err(|m| flag_error("tolerance", m))?;
         }
         if let Some(m) = options.max_iterations {
             s.stop.max_iterations = Some(m);
@@ -213,6 +224,27 @@ impl RadiositySession {
             }
         }
         let pool = crate::render::thread_pool(options.threads)?;
+        // The memory of the solve, before meshing: a setting the flags gave
+        // is named as a flag, else as the scene's parameter.
+        let given = |name: &'static str| match name {
+            "patch_size" => options.patch_size.is_some(),
+            "patch_count" => options.patch_count.is_some(),
+            "subdivision" => options.subdivision.is_some(),
+            "hemicube_resolution" => options.hemicube_resolution.is_some(),
+            "solver" => options.solver.is_some(),
+            _ => false,
+        };
+        let name = |n: &'static str| if given(n) { parameters::flag(n) } else { format!("the scene's '{n}'") };
+        let scene = &loaded.scene;
+        parameters::check_memory(
+            &scene.shapes,
+            &scene.materials,
+            &scene.emitters,
+            &integrator.settings,
+            pool.current_num_threads(),
+            &name,
+        )
+        .map_err(|m| Diagnostic::new(format!("radiosity: {m}")))?;
         let camera = &loaded.scene.camera;
         let reference = match &options.reference {
             Some(path) => {
