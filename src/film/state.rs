@@ -89,8 +89,8 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
 /// Reads a state written by [`write_state`], checking it belongs to `key`.
 pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
     let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
-    let bytes = crate::io::limits::read_input(path, None)
-        .map_err(|e| fail(format!("cannot read the render state: {e}")))?;
+    let bytes =
+        crate::io::limits::read_input(path, None).map_err(|e| fail(format!("cannot read the render state: {e}")))?;
     if bytes.len() < HEADER_BYTES || &bytes[..8] != MAGIC {
         return Err(fail("not a penumbra render state (write one with --checkpoint)".into()));
     }

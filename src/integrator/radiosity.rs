@@ -53,8 +53,8 @@ use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb, INV_PI};
 use crate::properties::Props;
 use crate::radiosity::{
-    bounce_limit, parameters, solve, FormFactorMethod, RadiositySettings, Resolution, Solution, SolverKind, StopCriteria,
-    DEFAULT_ADAPTIVE_RAYS, DEFAULT_HEMICUBE_RESOLUTION, DEFAULT_PATCH_COUNT, DEFAULT_RAYS,
+    bounce_limit, parameters, solve, FormFactorMethod, RadiositySettings, Resolution, Solution, SolverKind,
+    StopCriteria, DEFAULT_ADAPTIVE_RAYS, DEFAULT_HEMICUBE_RESOLUTION, DEFAULT_PATCH_COUNT, DEFAULT_RAYS,
 };
 use crate::sampling::Sampler;
 use crate::scene::Scene;

@@ -109,10 +109,7 @@ pub fn memory_budget() -> Option<Budget> {
 
 /// The smallest of the known limits.
 fn smallest(limits: &[(Option<u64>, BudgetSource)]) -> Option<Budget> {
-    limits
-        .iter()
-        .filter_map(|&(bytes, source)| bytes.map(|bytes| Budget { bytes, source }))
-        .min_by_key(|b| b.bytes)
+    limits.iter().filter_map(|&(bytes, source)| bytes.map(|bytes| Budget { bytes, source })).min_by_key(|b| b.bytes)
 }
 
 /// Refuses `bytes` for `what` when they exceed the budget: "WHAT needs

@@ -108,7 +108,12 @@ pub fn check_memory(
     };
     let meshing = match settings.subdivision {
         1 => format!("{resolution} ({} patches)", size.patches),
-        m => format!("{resolution} with {} {m} ({} patches, {} elements)", name("subdivision"), size.patches, size.elements),
+        m => format!(
+            "{resolution} with {} {m} ({} patches, {} elements)",
+            name("subdivision"),
+            size.patches,
+            size.elements
+        ),
     };
     let workers = workers.max(1) as u64;
     // Every worker's accumulator has one value per element.

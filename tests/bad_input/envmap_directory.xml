@@ -1,0 +1,3 @@
+<scene version="3.0.0">
+<emitter type="envmap"><string name="filename" value="."/></emitter>
+</scene>

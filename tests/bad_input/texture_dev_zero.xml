@@ -1,0 +1,3 @@
+<scene version="3.0.0">
+<bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="/dev/zero"/></texture></bsdf>
+</scene>
