@@ -63,6 +63,14 @@ fn scene(dir: &Path, name: &str, width: u32, height: u32, extra: &str) -> PathBu
     path
 }
 
+/// Renders a [`scene`] of `size`² pixels with `extra` to DIR/o.exr, quietly,
+/// with the further `args`, under the guard limit.
+fn render(dir: &Path, size: u32, extra: &str, args: &[&str]) -> Output {
+    let file = scene(dir, "s.xml", size, size, extra);
+    let out = dir.join("o.exr");
+    run(&[&["render", s(&file), "-o", s(&out), "--quiet"][..], args].concat())
+}
+
 /// An uncompressed scan-line EXR header declaring a `width`×`height` RGB
 /// half data window, and no pixels: about 300 bytes.
 fn huge_exr(path: &Path, width: i32, height: i32) {
@@ -189,9 +197,8 @@ fn inputs_named_by_the_scene_that_are_not_regular_files_are_refused() {
             ),
         ];
         for (extra, what) in cases {
-            let file = scene(dir.path(), "s.xml", 8, 8, &extra);
             let start = Instant::now();
-            let output = run(&["render", s(&file), "-o", s(&dir.path().join("o.exr")), "--quiet"]);
+            let output = render(dir.path(), 8, &extra, &[]);
             assert_refused(&output, &[what, target, kind, "not a regular file"]);
             assert!(start.elapsed() < Duration::from_secs(5), "{extra}");
         }
@@ -202,11 +209,9 @@ fn inputs_named_by_the_scene_that_are_not_regular_files_are_refused() {
 #[test]
 fn a_state_or_reference_that_is_not_a_regular_file_is_refused() {
     let dir = scratch();
-    let file = scene(dir.path(), "s.xml", 8, 8, "");
-    let out = dir.path().join("o.exr");
-    let output = run(&["render", s(&file), "-o", s(&out), "--quiet", "--resume", "/dev/zero"]);
+    let output = render(dir.path(), 8, "", &["--resume", "/dev/zero"]);
     assert_refused(&output, &["/dev/zero", "not a regular file"]);
-    let output = run(&["render", s(&file), "-o", s(&out), "--quiet", "--reference", s(dir.path())]);
+    let output = render(dir.path(), 8, "", &["--reference", s(dir.path())]);
     assert_refused(&output, &["a directory"]);
     let output = run(&["compare", "/dev/zero", "/dev/zero"]);
     assert_refused(&output, &["/dev/zero", "not a regular file"]);
@@ -232,12 +237,10 @@ fn a_film_beyond_the_address_space_limit_is_refused() {
 #[test]
 fn memory_limit_is_a_size_and_a_small_scene_fits_a_small_budget() {
     let dir = scratch();
-    let file = scene(dir.path(), "s.xml", 16, 16, "");
-    let out = dir.path().join("o.exr");
-    let output = run(&["render", s(&file), "-o", s(&out), "--quiet", "--memory-limit", "64M"]);
+    let output = render(dir.path(), 16, "", &["--memory-limit", "64M"]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     for bad in ["0", "2X", "-1G", "lots"] {
-        let output = run(&["render", s(&file), "-o", s(&out), &format!("--memory-limit={bad}")]);
+        let output = render(dir.path(), 16, "", &[&format!("--memory-limit={bad}")]);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "{bad}: {stderr}");
         assert!(stderr.contains("--memory-limit"), "{bad}: {stderr}");
@@ -266,12 +269,10 @@ fn an_exr_declaring_a_huge_data_window_is_refused_from_its_header() {
     );
     let envmap = format!(r#"<emitter type="envmap"><string name="filename" value="{}"/></emitter>"#, s(&huge));
     for (extra, what) in [(texture, "texture file"), (envmap, "environment map")] {
-        let file = scene(dir.path(), "s.xml", 8, 8, &extra);
-        let output = run(&[&["render", s(&file), "-o", s(&out), "--quiet"][..], &limit].concat());
+        let output = render(dir.path(), 8, &extra, &limit);
         assert_refused(&output, &[what, "huge.exr", "100000×100000 image", "memory budget is 512.0 MiB"]);
     }
-    let file = scene(dir.path(), "s.xml", 8, 8, "");
-    let output = run(&[&["render", s(&file), "-o", s(&out), "--quiet", "--reference", s(&huge)][..], &limit].concat());
+    let output = render(dir.path(), 8, "", &[&["--reference", s(&huge)][..], &limit].concat());
     assert_refused(&output, &["huge.exr", "100000×100000 image"]);
     let output = run(&[&["compare", s(&huge), s(&huge)][..], &limit].concat());
     assert_refused(&output, &["huge.exr", "100000×100000 image"]);
@@ -293,10 +294,8 @@ fn a_png_declaring_a_huge_image_is_refused_by_the_budget() {
         r#"<shape type="sphere"><bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="{}"/></texture></bsdf></shape>"#,
         s(&png)
     );
-    let file = scene(dir.path(), "s.xml", 8, 8, &texture);
-    let out = dir.path().join("o.exr");
-    let args = ["render", s(&file), "-o", s(&out), "--quiet", "--memory-limit", "256M"];
-    assert_refused(&run(&args), &["huge.png", "60000×60000 image", "256.0 MiB (--memory-limit)"]);
+    let output = render(dir.path(), 8, &texture, &["--memory-limit", "256M"]);
+    assert_refused(&output, &["huge.png", "60000×60000 image", "256.0 MiB (--memory-limit)"]);
 }
 
 /// Row 17: radiosity flags that make no sense are refused naming the flag
@@ -371,18 +370,14 @@ fn gauss_seidel_beyond_its_matrix_is_refused_before_work() {
 #[test]
 fn the_scenes_radiosity_parameters_are_checked_like_the_flags() {
     let dir = scratch();
-    let out = dir.path().join("o.exr");
-    let with = |params: &str| {
-        scene(dir.path(), "c.xml", 8, 8, &format!(r#"<integrator type="radiosity">{params}</integrator>"#))
-    };
-    let file = with(r#"<integer name="hemicube_resolution" value="0"/>"#);
-    let output = run(&["render", s(&file), "-o", s(&out), "--quiet"]);
-    assert_refused(&output, &["c.xml:7:", "parameter 'hemicube_resolution' must be in [2, 8192], got 0"]);
-    let file = with(r#"<float name="patch_size" value="1e-6"/>"#);
-    let output = run(&["radiosity", s(&file), "--quiet", "--memory-limit", "1G"]);
-    assert_refused(&output, &["the scene's 'patch_size' 0.000001", "needs about"]);
-    let output = run(&["render", s(&file), "-o", s(&out), "--quiet", "--memory-limit", "1G"]);
+    let radiosity = |params: &str| format!(r#"<integrator type="radiosity">{params}</integrator>"#);
+    let output = render(dir.path(), 8, &radiosity(r#"<integer name="hemicube_resolution" value="0"/>"#), &[]);
+    assert_refused(&output, &["s.xml:7:", "parameter 'hemicube_resolution' must be in [2, 8192], got 0"]);
+    let tiny = radiosity(r#"<float name="patch_size" value="1e-6"/>"#);
+    let output = render(dir.path(), 8, &tiny, &["--memory-limit", "1G"]);
     assert_refused(&output, &["radiosity: 'patch_size' 0.000001", "needs about"]);
+    let output = run(&["radiosity", s(&dir.path().join("s.xml")), "--quiet", "--memory-limit", "1G"]);
+    assert_refused(&output, &["the scene's 'patch_size' 0.000001", "needs about"]);
 }
 
 /// Row 16: `--threads 10000` on 32², 2 spp took over 60 s; capped with a
