@@ -113,8 +113,10 @@ pub fn read_image(path: &Path, decode_srgb: bool) -> Result<Image, String> {
             // The decoder's own allocation limit is the budget too (its
             // default, 512 MiB, is not this machine's).
             let mut decoder = reader();
-            let mut decoder_limits = image::Limits::no_limits();
-            decoder_limits.max_alloc = limits::memory_budget().map(|b| b.bytes);
+            let mut decoder_limits = image::Limits::default();
+            if let Some(budget) = limits::memory_budget() {
+                decoder_limits.max_alloc = Some(budget.bytes);
+            }
             decoder.limits(decoder_limits);
             let decoded = decoder.decode().map_err(|e| format!("cannot decode the {name} image: {e}"))?;
             from_dynamic(decoded, decode_srgb)

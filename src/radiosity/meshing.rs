@@ -811,6 +811,23 @@ mod tests {
     }
 
     #[test]
+    fn planned_size_is_the_built_size() {
+        for (resolution, m) in
+            [(Resolution::PatchSize(1.0), 3), (Resolution::PatchCount(500), 2), (Resolution::PatchSize(0.1), 1)]
+        {
+            let (shapes, materials) = ([square(false)], white(false));
+            let planned = RadiosityMesh::planned_size(&shapes, &materials, &[], resolution, m);
+            let mesh = RadiosityMesh::build(&shapes, &materials, &[], resolution, m);
+            let built = MeshSize {
+                patch_size: mesh.patch_size,
+                patches: mesh.patches.len() as u64,
+                elements: mesh.elements.len() as u64,
+            };
+            assert_eq!(planned, built, "{resolution:?}, subdivision {m}");
+        }
+    }
+
+    #[test]
     fn patch_count_is_reached() {
         for target in [100, 1000, 5000] {
             let mesh = RadiosityMesh::build(&[square(false)], &white(false), &[], Resolution::PatchCount(target), 1);

@@ -140,3 +140,34 @@ pub fn check_memory(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_and_values_are_checked_with_their_range_in_the_message() {
+        assert_eq!(RAYS.check(1), Ok(1));
+        assert_eq!(RAYS.check(0), Err("must be in [1, 65536], got 0".to_string()));
+        assert_eq!(PATCH_COUNT.check(50_000_001), Err("must be in [1, 50000000], got 50000001".to_string()));
+        assert!(SUBDIVISION.check(64).is_ok() && SUBDIVISION.check(65).is_err());
+        assert!(HEMICUBE_RESOLUTION.check(2).is_ok() && HEMICUBE_RESOLUTION.check(1).is_err());
+        assert_eq!(flag(HEMICUBE_RESOLUTION.name), "--hemicube-resolution");
+        assert_eq!(check_patch_size(0.25), Ok(0.25));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300] {
+            assert!(check_patch_size(bad).is_err(), "{bad}");
+        }
+        assert_eq!(check_tolerance(0.0), Ok(0.0));
+        assert!(check_tolerance(f64::NAN).is_err() && check_tolerance(-1e-9).is_err());
+    }
+
+    #[test]
+    fn every_default_is_valid() {
+        let d = RadiositySettings::default();
+        assert!(SUBDIVISION.check(d.subdivision as i64).is_ok());
+        assert!(PATCH_COUNT.check(super::super::DEFAULT_PATCH_COUNT as i64).is_ok());
+        assert!(HEMICUBE_RESOLUTION.check(super::super::DEFAULT_HEMICUBE_RESOLUTION as i64).is_ok());
+        assert!(RAYS.check(super::super::DEFAULT_RAYS as i64).is_ok());
+        assert!(check_tolerance(d.stop.tolerance).is_ok());
+    }
+}
