@@ -16,7 +16,7 @@
 //! states of version 2 (before checksums) are refused: nothing proves them
 //! intact, and rendering again is always possible.
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::Path;
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -122,10 +122,8 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
 pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
     let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
     let damaged = |what: &str| fail(format!("{what} fails its checksum: the render state is damaged (render again)"));
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_to_end(&mut bytes))
-        .map_err(|e| fail(format!("cannot read the render state: {e}")))?;
+    let bytes =
+        crate::io::limits::read_input(path, None).map_err(|e| fail(format!("cannot read the render state: {e}")))?;
     if bytes.len() < FIXED_HEADER_BYTES || &bytes[..8] != MAGIC {
         return Err(fail("not a penumbra render state (write one with --checkpoint)".into()));
     }
