@@ -83,6 +83,22 @@ pub trait PluginParams {
     fn image_file(&self) -> Result<(PathBuf, String)>;
 }
 
+/// A duration given in seconds (a time budget, a checkpoint interval): a
+/// positive number, else `None`. Finite values too large for a `Duration`
+/// (`1e20`, `1e300`: about 3·10¹² years and more) saturate at
+/// `Duration::MAX`, a request for no limit in practice, rather than being
+/// refused: the user's meaning is plain. Every duration read from a flag or
+/// a parameter goes through here (`Duration::from_secs_f64` panics on them).
+pub fn positive_duration(seconds: f64) -> Option<std::time::Duration> {
+    match seconds > 0.0 {
+        // NaN is not > 0; +∞ is refused too: not a number of seconds.
+        true if seconds.is_finite() => {
+            Some(std::time::Duration::try_from_secs_f64(seconds).unwrap_or(std::time::Duration::MAX))
+        }
+        _ => None,
+    }
+}
+
 /// Parameters given in code, for the plugins' unit tests: floats and colors
 /// by name, everything else at its default; warnings are collected.
 #[cfg(test)]
@@ -161,5 +177,24 @@ impl PluginParams for TestParams {
     }
     fn image_file(&self) -> Result<(PathBuf, String)> {
         Err(self.error("no files in unit tests"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Duration;
+
+    use super::*;
+
+    #[test]
+    fn durations_saturate_and_refuse_what_is_no_positive_number() {
+        assert_eq!(positive_duration(1.5), Some(Duration::from_millis(1500)));
+        assert_eq!(positive_duration(1e20), Some(Duration::MAX));
+        assert_eq!(positive_duration(1e300), Some(Duration::MAX));
+        assert_eq!(positive_duration(f64::MAX), Some(Duration::MAX));
+        assert_eq!(positive_duration(1e-300), Some(Duration::ZERO), "rounds down to 0 ns: no panic");
+        for bad in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(positive_duration(bad), None, "{bad}");
+        }
     }
 }

@@ -27,13 +27,11 @@ pub fn parse_defines(defines: &[String]) -> Result<Vec<(String, String)>, Diagno
         .collect()
 }
 
-/// A positive, finite number of seconds; else `complaint, got TEXT`.
+/// A positive, finite number of seconds (saturating: see
+/// [`penumbra::params::positive_duration`]); else `complaint, got TEXT`.
 pub fn positive_seconds(text: &str, complaint: &str) -> Result<Duration, String> {
     let t: f64 = text.parse().map_err(|e| format!("{e}"))?;
-    match t.is_finite() && t > 0.0 {
-        true => Ok(Duration::from_secs_f64(t)),
-        false => Err(format!("{complaint}, got {t}")),
-    }
+    penumbra::params::positive_duration(t).ok_or_else(|| format!("{complaint}, got {t}"))
 }
 
 /// Warns about samples that were NaN or infinite (recorded as 0).

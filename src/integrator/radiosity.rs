@@ -46,7 +46,6 @@
 //! [`crate::radiosity`] for the form-factor methods not chosen).
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use crate::bsdf::BsdfModel;
 use crate::diagnostic::Result;
@@ -160,8 +159,9 @@ impl RadiosityIntegrator {
         let max_iterations =
             props.has("max_iterations").then(|| props.integer_in("max_iterations", 0, 0, i64::MAX)).transpose()?;
         let time_budget = match props.float_opt("time_budget")? {
-            Some(t) if t > 0.0 && t.is_finite() => Some(Duration::from_secs_f64(t)),
-            Some(t) => return Err(props.error(format!("'time_budget' must be a positive number of seconds, got {t}"))),
+            Some(t) => Some(crate::params::positive_duration(t).ok_or_else(|| {
+                props.error(format!("'time_budget' must be a positive number of seconds, got {t}"))
+            })?),
             None => d.stop.time_budget,
         };
         let default_depth = d.max_depth.map_or(-1, |depth| depth as i64);

@@ -1,7 +1,8 @@
 //! Files in and out, in one place: meshes ([`ply`] read and written,
 //! [`obj`] and Mitsuba's [`serialized`] read, into [`MeshData`]), texture
-//! images ([`image`]) and the one atomic file writer every writer of the
-//! library uses ([`write_atomically`]).
+//! images ([`image`]), the one atomic file writer every writer of the
+//! library uses ([`write_atomically`]) and the check of a command's output
+//! paths before it starts ([`output_plan`]).
 //!
 //! This layer sits low: it uses only `math` and `diagnostic`, and knows
 //! nothing of scenes; the loader, the film and radiosity call it. (The
@@ -12,6 +13,7 @@ pub mod atomic;
 pub mod image;
 pub(crate) mod mesh;
 pub mod obj;
+pub mod output_plan;
 pub mod ply;
 pub mod serialized;
 
