@@ -66,6 +66,7 @@ fn main() -> ExitCode {
     // Second: leave at once.
     let _ = ctrlc::set_handler(|| {
         if CANCEL.swap(true, Ordering::SeqCst) {
+            penumbra::io::atomic::remove_partial_files(); // exit runs no destructors
             std::process::exit(130);
         }
         eprintln!("\ninterrupt: finishing the tiles in flight and writing the image (Ctrl-C again to abort)");

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use penumbra::diagnostic::Diagnostic;
 use penumbra::film::write_png;
+use penumbra::io::output_plan::{FileKind, OutputPlan};
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
@@ -34,6 +35,14 @@ pub struct CompareArgs {
 
 pub fn run(args: CompareArgs) -> Result<(), Diagnostic> {
     use penumbra::stats::compare::{block_z_test, image_z, metrics, sidak_z, Estimate, Reference};
+    if let Some(spp) = args.test_spp {
+        if !(spp.is_finite() && spp >= 1.0) {
+            return Err(Diagnostic::new(format!("--test-spp must be at least 1, got {spp}")));
+        }
+    }
+    for note in output_plan(&args).check()? {
+        eprintln!("note: {note}");
+    }
     let test = penumbra::film::read_exr(&args.test)?;
     let reference_mean = penumbra::film::read_exr(&args.reference)?;
     let m = metrics(&test, &reference_mean)?;
@@ -43,13 +52,27 @@ pub fn run(args: CompareArgs) -> Result<(), Diagnostic> {
     outln!("max |Δ|     {:.6e}", m.max_abs);
     outln!("mean test   {:.6} {:.6} {:.6}", m.mean_a[0], m.mean_a[1], m.mean_a[2]);
     outln!("mean ref    {:.6} {:.6} {:.6}", m.mean_b[0], m.mean_b[1], m.mean_b[2]);
+    if !m.all_finite() {
+        outln!(
+            "non-finite  test {}, reference {} of {} values are NaN or ±inf (left out of the metrics above)",
+            m.non_finite_a,
+            m.non_finite_b,
+            test.pixels.len() * 3
+        );
+    }
     let differing = penumbra::stats::compare::differing_values(&test, &reference_mean)?;
     let values = test.pixels.len() * 3;
     match differing {
         0 => outln!("identical   yes, bit for bit ({values} values)"),
         n => outln!("identical   no: {n} of {values} values differ in their bits"),
     }
-    let reference = Reference::load(&args.reference).ok();
+    // Without its NAME.json the reference has no variance: no z-test. With
+    // it, a broken one (an "spp" of 0) is an error, not a skipped test.
+    let reference = match Reference::load(&args.reference) {
+        Ok(r) => Some(r),
+        Err(e) if Reference::sidecars(&args.reference)[1].exists() => return Err(e),
+        Err(_) => None,
+    };
     let verdict = match (&args.test_variance, args.test_spp, &reference) {
         (Some(var_path), Some(spp), Some(reference)) => {
             let variance = penumbra::film::read_exr(var_path)?;
@@ -85,8 +108,31 @@ pub fn run(args: CompareArgs) -> Result<(), Diagnostic> {
             args.reference.display()
         )));
     }
+    if !m.all_finite() {
+        let mut which = Vec::new();
+        for (count, path) in [(m.non_finite_a, &args.test), (m.non_finite_b, &args.reference)] {
+            if count > 0 {
+                which.push(format!("{} holds {count} NaN or infinite values", path.display()));
+            }
+        }
+        return Err(Diagnostic::new(format!("{}: the comparison is not valid", which.join("; "))));
+    }
     match verdict {
         Some(false) => Err(Diagnostic::new("the images differ beyond their noise")),
         _ => Ok(()),
     }
+}
+
+/// What `compare` writes (`--diff`) and reads (the images, the variances,
+/// the reference's JSON).
+fn output_plan(args: &CompareArgs) -> OutputPlan {
+    let mut plan = OutputPlan::new();
+    if let Some(path) = &args.diff {
+        plan.output(path, "--diff", FileKind::Png);
+    }
+    plan.input(&args.test, "the image under test");
+    plan.input(&args.reference, "the reference");
+    plan.inputs(args.test_variance.as_slice(), "the test variance (--test-variance)");
+    plan.inputs(&penumbra::stats::compare::Reference::sidecars(&args.reference), "the reference's variance or JSON");
+    plan
 }

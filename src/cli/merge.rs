@@ -49,6 +49,9 @@ pub fn run(args: MergeArgs) -> Result<(), Diagnostic> {
         part: args.part,
     };
     let outcome = merge_files(&args.parts, &args.output, &options)?;
+    for note in &outcome.notes {
+        eprintln!("note: {note}");
+    }
     if let Some(gaps) = &outcome.gaps {
         eprintln!("warning: {gaps}");
     }

@@ -8,7 +8,7 @@ use penumbra::diagnostic::Diagnostic;
 use penumbra::integrator::RadiosityDisplay;
 use penumbra::loader::load_file_unprepared;
 use penumbra::radiosity::SolverKind;
-use penumbra::render::radiosity_session::{FormFactorKind, RadiosityOptions, RadiositySession};
+use penumbra::render::radiosity_session::{output_plan, FormFactorKind, RadiosityOptions, RadiositySession};
 
 use super::{parse_defines, positive_seconds, print_radiosity_summary};
 
@@ -134,10 +134,6 @@ fn solve_seconds(text: &str) -> Result<Duration, String> {
 pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
     let process_start = Instant::now();
     let overrides = parse_defines(&args.define)?;
-    let loaded = load_file_unprepared(&args.scene, &overrides)?;
-    for w in &loaded.warnings {
-        eprintln!("warning: {w}");
-    }
     let options = RadiosityOptions {
         scene_file: args.scene.clone(),
         save: args.save.clone(),
@@ -176,7 +172,18 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
         reference: args.reference.clone(),
         convergence: args.convergence.clone(),
         convergence_spp: args.convergence_spp,
+        summary: args.summary.clone(),
     };
+    // The outputs named on the command line, before the scene is loaded
+    // (the session checks them all again with the scene's files and views).
+    let views: Vec<PathBuf> = args.render.iter().cloned().collect();
+    for note in output_plan(&options, &views, &[]).check()? {
+        eprintln!("note: {note}");
+    }
+    let loaded = load_file_unprepared(&args.scene, &overrides)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
     let session = RadiositySession::new(loaded, options)?;
     let mut solved = session.solve()?;
     for w in &solved.warnings {

@@ -13,7 +13,7 @@ use penumbra::film::{PixelRect, SampleSet};
 use penumbra::integrator::Integrator;
 use penumbra::loader::load_file;
 use penumbra::render::session::{
-    state_path, switch_integrator, RenderSession, SessionObserver, SessionOptions, SessionOutcome,
+    output_plan, state_path, switch_integrator, RenderSession, SessionObserver, SessionOptions, SessionOutcome,
 };
 use penumbra::render::Progress;
 use penumbra::sampling::SamplerKind;
@@ -200,21 +200,18 @@ impl SessionObserver for ProgressDisplay {
     fn passes_done(&self) {
         self.0.finish_and_clear();
     }
+
+    fn note(&self, note: &str) {
+        self.0.suspend(|| eprintln!("note: {note}"));
+    }
 }
 
 pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
     let process_start = Instant::now();
     let overrides = parse_defines(&args.define)?;
-    let mut loaded = load_file(&args.scene, &overrides)?;
-    if let Some(integrator) = args.integrator {
-        switch_integrator(&mut loaded, integrator.name())?;
-    }
-    for w in &loaded.warnings {
-        eprintln!("warning: {w}");
-    }
     let options = SessionOptions {
         scene_file: args.scene.clone(),
-        overrides,
+        overrides: overrides.clone(),
         spp: args.spp,
         seed: args.seed,
         sampler: args.sampler.map(SamplerKind::from),
@@ -229,6 +226,18 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
         variance: args.aov.contains(&AovArg::Variance),
         side_by_side: args.side_by_side.clone(),
     };
+    // The outputs named on the command line, before the scene is loaded
+    // (the session checks them all again with the scene's files).
+    for note in output_plan(&options, args.output.as_deref(), None, &[]).check()? {
+        eprintln!("note: {note}");
+    }
+    let mut loaded = load_file(&args.scene, &overrides)?;
+    if let Some(integrator) = args.integrator {
+        switch_integrator(&mut loaded, integrator.name())?;
+    }
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
     let session = RenderSession::new(loaded, options)?;
     let exr = args.output.clone().unwrap_or_else(|| session.default_output());
     let visible = !args.quiet && std::io::stderr().is_terminal();

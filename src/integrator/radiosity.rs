@@ -158,12 +158,13 @@ impl RadiosityIntegrator {
         }
         let max_iterations =
             props.has("max_iterations").then(|| props.integer_in("max_iterations", 0, 0, i64::MAX)).transpose()?;
-        let time_budget = match props.float_opt("time_budget")? {
-            Some(t) => Some(crate::params::positive_duration(t).ok_or_else(|| {
-                props.error(format!("'time_budget' must be a positive number of seconds, got {t}"))
-            })?),
-            None => d.stop.time_budget,
-        };
+        let time_budget =
+            match props.float_opt("time_budget")? {
+                Some(t) => Some(crate::params::positive_duration(t).ok_or_else(|| {
+                    props.error(format!("'time_budget' must be a positive number of seconds, got {t}"))
+                })?),
+                None => d.stop.time_budget,
+            };
         let default_depth = d.max_depth.map_or(-1, |depth| depth as i64);
         let max_depth = props.integer_in("max_depth", default_depth, -1, u32::MAX as i64 - 1)?;
         let display_name = props.choice("display", defaults.display.name(), &["flat", "gouraud", "final_gather"])?;

@@ -159,7 +159,51 @@ fn from_dynamic(decoded: image::DynamicImage, decode_srgb: bool) -> Image {
     }
 }
 
+/// How many channel values of an image [`Image::clamp_invalid`] set to 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct InvalidValues {
+    /// Values below 0.
+    pub negative: usize,
+    /// NaN and ±∞.
+    pub non_finite: usize,
+    /// All channel values of the image.
+    pub total: usize,
+}
+
+impl InvalidValues {
+    /// "N negative and M non-finite (NaN, ±inf) values of T set to 0"
+    /// (what was found), or `None` when nothing was changed.
+    pub fn describe(&self) -> Option<String> {
+        let mut found = Vec::new();
+        if self.negative > 0 {
+            found.push(format!("{} negative", self.negative));
+        }
+        if self.non_finite > 0 {
+            found.push(format!("{} non-finite (NaN, ±inf)", self.non_finite));
+        }
+        (!found.is_empty()).then(|| format!("{} values of {} set to 0", found.join(" and "), self.total))
+    }
+}
+
 impl Image {
+    /// Sets the values that are no light or color to 0: NaN and ±∞, and
+    /// negative values when `negative` (filtered EXRs hold tiny negative
+    /// values: clamping them is what they mean, refusing the file would
+    /// refuse real maps). Returns how many were changed.
+    pub fn clamp_invalid(&mut self, negative: bool) -> InvalidValues {
+        let mut found = InvalidValues { total: self.pixels.len() * 3, ..InvalidValues::default() };
+        for v in self.pixels.iter_mut().flatten() {
+            if !v.is_finite() {
+                found.non_finite += 1;
+                *v = 0.0;
+            } else if negative && *v < 0.0 {
+                found.negative += 1;
+                *v = 0.0;
+            }
+        }
+        found
+    }
+
     /// The pixels as f32 linear RGB.
     pub fn to_rgb(&self) -> Vec<Rgb> {
         self.pixels.iter().map(|p| Rgb::new(p[0] as f32, p[1] as f32, p[2] as f32)).collect()
@@ -176,6 +220,19 @@ mod tests {
         assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-15);
         assert!((srgb_to_linear(0.5) - 0.214041140482).abs() < 1e-10);
         assert!((srgb_to_linear(0.04) - 0.04 / 12.92).abs() < 1e-15);
+    }
+
+    #[test]
+    fn invalid_values_are_counted_and_cleared() {
+        let pixels = vec![[-1.0, f64::NAN, 0.5], [f64::INFINITY, -1e-9, 2.0]];
+        let mut image = Image { width: 2, height: 1, pixels, format: SampleFormat::Float };
+        let found = image.clone().clamp_invalid(false);
+        assert_eq!(found, InvalidValues { negative: 0, non_finite: 2, total: 6 });
+        let found = image.clamp_invalid(true);
+        assert_eq!(found, InvalidValues { negative: 2, non_finite: 2, total: 6 });
+        assert_eq!(image.pixels, [[0.0, 0.0, 0.5], [0.0, 0.0, 2.0]]);
+        assert_eq!(found.describe().unwrap(), "2 negative and 2 non-finite (NaN, ±inf) values of 6 set to 0");
+        assert_eq!(image.clamp_invalid(true).describe(), None);
     }
 
     #[test]

@@ -292,14 +292,14 @@ impl OutputPlan {
             }
         }
         let mut checked: Vec<PathBuf> = Vec::new();
-        let wanted = self.outputs.iter().map(|o| (&o.path, &o.flag)).chain(self.directories.iter().map(|(p, f)| (p, f)));
+        let wanted =
+            self.outputs.iter().map(|o| (&o.path, &o.flag)).chain(self.directories.iter().map(|(p, f)| (p, f)));
         for (path, flag) in wanted {
             let dir = directory_of(path).to_path_buf();
             if checked.contains(&dir) {
                 continue;
             }
-            check_directory(&dir)
-                .map_err(|reason| Diagnostic::new(format!("{flag} {}: {reason}", path.display())))?;
+            check_directory(&dir).map_err(|reason| Diagnostic::new(format!("{flag} {}: {reason}", path.display())))?;
             checked.push(dir);
         }
         Ok(self.outputs.iter().flat_map(|o| remove_stale_partial_files(&o.path)).collect())
@@ -347,7 +347,10 @@ mod tests {
             error(&plan)
         };
         let e = check(scene.clone());
-        assert!(e.contains("scene.xml: refusing to write over a file the scene reads (choose another output with -o)"), "{e}");
+        assert!(
+            e.contains("scene.xml: refusing to write over a file the scene reads (choose another output with -o)"),
+            "{e}"
+        );
         // Through `..`, a symlink and a hard link.
         std::fs::create_dir(dir.join("sub")).unwrap();
         assert!(check(dir.join("sub/../scene.xml")).contains("refusing"));

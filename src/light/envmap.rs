@@ -8,6 +8,10 @@
 //! | `to_world`         | transform | identity | rotation from map space to the world      |
 //! | `mis_compensation` | boolean   | false    | sample ∝ max(lum − mean lum, 0) (Karlík et al. 2019) |
 //!
+//! Negative and non-finite values in the file are set to 0 with a warning
+//! naming the file and the count (a negative `rgb` radiance is an error; a
+//! filtered EXR's tiny negative values are not worth refusing the map).
+//!
 //! In the OpenGL model the map's mean radiance is the global ambient.
 //! Power (for light selection): scale · mean radiance · 4π·πr², r the
 //! scene's bounding radius.
@@ -350,11 +354,14 @@ pub struct EnvMapLight {
 impl EnvMapLight {
     /// Reads the parameters and the map. `image_file` resolves the required
     /// `filename` parameter to (path, filename as given), with the loader's
-    /// search paths and messages.
+    /// search paths and messages. Negative and non-finite values of the map
+    /// are radiance no emitter has (a negative `rgb` radiance is refused):
+    /// they are set to 0, with the warning returned, naming the file and
+    /// the count (filtered EXRs hold tiny negative values).
     pub fn from_props(
         props: &Props,
         image_file: impl FnOnce(&Props) -> LoadResult<(PathBuf, String)>,
-    ) -> LoadResult<Self> {
+    ) -> LoadResult<(Self, Option<crate::diagnostic::Diagnostic>)> {
         let scale = props.float("scale", DEFAULT_SCALE)?;
         if !(scale >= 0.0) {
             return Err(props.error(format!("'scale' must be non-negative, got {scale}")));
@@ -368,11 +375,14 @@ impl EnvMapLight {
         }
         let mis_compensation = props.boolean("mis_compensation", DEFAULT_MIS_COMPENSATION)?;
         let (path, filename) = image_file(props)?;
-        let image = read_image(&path, true)
+        let mut image = read_image(&path, true)
             .map_err(|e| props.error(format!("environment map '{filename}' ({}): {e}", path.display())))?;
+        let warning = image.clamp_invalid(true).describe().map(|found| {
+            props.error(format!("environment map '{filename}' ({}): {found} (radiance is ≥ 0)", path.display()))
+        });
         let map = EnvMap::new(image.width, image.height, &image.to_rgb(), m3.as_mat3(), mis_compensation)
             .map_err(|e| props.error(format!("environment map '{filename}': {e}")))?;
-        Ok(Self { map: Arc::new(map), scale: scale as f32 })
+        Ok((Self { map: Arc::new(map), scale: scale as f32 }, warning))
     }
 }
 
@@ -525,7 +535,8 @@ mod tests {
             (r#"<transform name="to_world"><scale value="2"/></transform>"#, "must be a rotation"),
         ] {
             let text = format!(r#"<emitter type="envmap">{xml}</emitter>"#);
-            let e = crate::properties::with_props(&text, |p| EnvMapLight::from_props(p, unreachable)).unwrap_err();
+            let e = crate::properties::with_props(&text, |p| EnvMapLight::from_props(p, unreachable).map(|_| ()))
+                .unwrap_err();
             assert!(e.to_string().contains(message), "{e}");
         }
     }

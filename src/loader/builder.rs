@@ -882,7 +882,11 @@ impl Builder {
                 }
                 "directional" => with_gl(Emitter::Directional, DirectionalLight::from_props(&props)?),
                 "constant" => (Emitter::Constant(ConstantLight::from_props(&props)?), None),
-                "envmap" => (Emitter::EnvMap(EnvMapLight::from_props(&props, |p| self.image_file(obj, p))?), None),
+                "envmap" => {
+                    let (light, warning) = EnvMapLight::from_props(&props, |p| self.image_file(obj, p))?;
+                    self.warnings.extend(warning);
+                    (Emitter::EnvMap(light), None)
+                }
                 // Built by the shape that nests or references it.
                 "area" if self.nested.contains(&(obj as *const SceneObject)) => return Ok(()),
                 "area" => return Err(props.error(

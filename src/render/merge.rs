@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 
 use crate::diagnostic::{Diagnostic, Result};
 use crate::film::{merge_parts, read_part, write_exr, write_part, write_png, LoadedPart, Merged};
-use crate::render::session::{aov_path, preview_path};
+use crate::io::output_plan::{FileKind, OutputPlan};
+use crate::render::session::{aov_path, preview_path, FinalWrites};
 
 /// How to merge.
 #[derive(Clone, Debug, Default)]
@@ -32,6 +33,8 @@ pub struct MergeOutcome {
     pub parts: usize,
     /// What is missing, when gaps were allowed and there are some.
     pub gaps: Option<String>,
+    /// Notes of the output check (stale temporary files removed).
+    pub notes: Vec<String>,
 }
 
 /// Gaps listed in a message before "and N more".
@@ -43,6 +46,7 @@ pub fn merge_files(parts: &[PathBuf], output: &Path, options: &MergeOptions) -> 
     if options.spp == Some(0) {
         return Err(Diagnostic::new("--spp must be at least 1"));
     }
+    let notes = output_plan(parts, output, options).check()?;
     let parts = parts
         .iter()
         .map(|path| read_part(path).map(|(film, info)| LoadedPart { path: path.clone(), film, info }))
@@ -80,13 +84,38 @@ pub fn merge_files(parts: &[PathBuf], output: &Path, options: &MergeOptions) -> 
         ("penumbra:crop", film.rect().to_string()),
         ("penumbra:parts", parts.len().to_string()),
     ];
-    write_exr(output, &image, &attributes)?;
-    write_png(&preview_path(output), &image)?;
+    let mut writes = FinalWrites::default();
+    writes.attempt(vec![output.to_path_buf()], write_exr(output, &image, &attributes));
+    writes.attempt(vec![preview_path(output)], write_png(&preview_path(output), &image));
     if options.variance {
-        write_exr(&aov_path(output, "variance"), &film.variance_image(), &attributes)?;
+        let variance = aov_path(output, "variance");
+        writes.attempt(vec![variance.clone()], write_exr(&variance, &film.variance_image(), &attributes));
     }
     if let Some(path) = &options.part {
-        write_part(path, film, &merged.info)?;
+        writes.attempt(vec![path.clone()], write_part(path, film, &merged.info));
     }
-    Ok(MergeOutcome { parts: parts.len(), merged, gaps })
+    writes.finish()?;
+    Ok(MergeOutcome { parts: parts.len(), merged, gaps, notes })
+}
+
+/// The files a merge of `parts` to `output` writes (the image, its PNG
+/// preview, `OUT.variance.exr`, `--part`) and reads (the parts; `--part`
+/// may replace one of them, the merged part holding it).
+pub fn output_plan(parts: &[PathBuf], output: &Path, options: &MergeOptions) -> OutputPlan {
+    let mut plan = OutputPlan::new();
+    plan.output(output, "-o", FileKind::Exr);
+    plan.derived_output(preview_path(output), "-o", FileKind::Png, "the preview");
+    if options.variance {
+        plan.derived_output(aov_path(output, "variance"), "-o", FileKind::Exr, "the variance image");
+    }
+    if let Some(part) = &options.part {
+        plan.output(part, "--part", FileKind::Exr);
+    }
+    for path in parts {
+        match &options.part {
+            Some(part) => plan.replaceable_input(path, "a part to merge", part),
+            None => plan.input(path, "a part to merge"),
+        };
+    }
+    plan
 }

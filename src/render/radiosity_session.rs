@@ -17,9 +17,11 @@ use std::time::Duration;
 use crate::diagnostic::{Diagnostic, Result};
 use crate::film::{write_exr, write_png, RgbImage};
 use crate::integrator::{Integrator, IntegratorSettings, RadiosityDisplay, RadiosityIntegrator};
+use crate::io::output_plan::{FileKind, OutputPlan};
 use crate::loader::LoadedScene;
 use crate::radiosity::{solve, FormFactorMethod, Resolution, Solution, SolverKind};
 use crate::render::render_with;
+use crate::render::session::FinalWrites;
 use crate::sampling::SamplerKind;
 use crate::stats::compare::{metrics, ImageMetrics};
 
@@ -88,6 +90,9 @@ pub struct RadiosityOptions {
     pub convergence: Option<PathBuf>,
     /// Samples per pixel of the convergence renders.
     pub convergence_spp: u32,
+    /// Where the JSON summary will be written (by the caller, with
+    /// [`RadiositySession::write_summary`]): checked with the other outputs.
+    pub summary: Option<PathBuf>,
 }
 
 /// A scene with its radiosity settings decided.
@@ -240,9 +245,25 @@ impl RadiositySession {
         &self.integrator
     }
 
+    /// The files the study writes and reads (see [`output_plan`]), with
+    /// the views of [`Self::jobs`].
+    pub fn output_plan(&self) -> OutputPlan {
+        let views: Vec<PathBuf> = (self.options.render.iter())
+            .flat_map(|base| self.jobs().into_iter().map(move |job| self.view_path(base, job)))
+            .collect();
+        output_plan(&self.options, &views, &self.loaded.inputs)
+    }
+
+    /// The EXR of the render `job` with output `base`.
+    fn view_path(&self, base: &Path, job: ViewJob) -> PathBuf {
+        view_path(base, job.display, self.displays.len() > 1, job.spp_in_name.then_some(job.spp))
+    }
+
     /// Solves (rendering the convergence log if asked), writes the CSV and
-    /// the PLY export.
+    /// the PLY export. Checks the outputs first ([`Self::output_plan`]):
+    /// its notes are among the warnings.
     pub fn solve(&self) -> Result<Solved> {
+        let notes = self.output_plan().check()?;
         let (scene, integrator, options) = (&self.loaded.scene, &self.integrator, &self.options);
         let mut curve = String::from("shots,seconds,unshot_fraction,rel_mse,mse,smape\n");
         let mut checkpoints = 0usize;
@@ -282,15 +303,21 @@ impl RadiositySession {
                 &mut checkpoint,
             )
         })?;
-        let mut warnings = solution.mesh.warnings.clone();
+        let mut warnings = notes;
+        warnings.extend(solution.mesh.warnings.iter().cloned());
         warnings.extend(crate::radiosity::texture_warnings(scene));
+        // Both files are tried: one that cannot be written loses not the other.
+        let mut writes = FinalWrites::default();
         if let Some(path) = &options.convergence {
-            crate::io::atomic::write_file(path, |w| w.write_all(curve.as_bytes()))?;
+            let written = crate::io::atomic::write_file(path, |w| w.write_all(curve.as_bytes()));
+            writes.attempt(vec![path.clone()], written);
         }
         let solution = Arc::new(solution);
         if let Some(path) = &options.save {
-            crate::radiosity::ply::write_ply(path, &solution, self.loaded.world_offset)?;
+            let written = crate::radiosity::ply::write_ply(path, &solution, self.loaded.world_offset);
+            writes.attempt(vec![path.clone()], written);
         }
+        writes.finish()?;
         let stats = &solution.stats;
         let json = format!(
             "{{\n  \"scene\": {:?},\n  \"patches\": {},\n  \"elements\": {},\n  \"vertices\": {},\n  \"patch_size\": {},\n  \
@@ -346,13 +373,13 @@ impl RadiositySession {
     /// to the summary.
     pub fn render_view(&self, solved: &mut Solved, job: ViewJob) -> Result<ViewRender> {
         let Some(base) = &self.options.render else { return Err(Diagnostic::new("no render output given")) };
-        let ViewJob { display, spp, spp_in_name } = job;
+        let ViewJob { display, spp, .. } = job;
         let mut view = self.integrator.with_solution(solved.solution.clone());
         view.settings.display = display;
         let view = Integrator::Radiosity(view);
         let (film, pass) = self.pool.install(|| render_with(&self.loaded.scene, &view, self.sampler, self.seed, spp));
         let image: RgbImage = film.image();
-        let path = view_path(base, display, self.displays.len() > 1, spp_in_name.then_some(spp));
+        let path = self.view_path(base, job);
         let attributes = [
             ("penumbra:spp", spp.to_string()),
             ("penumbra:seed", self.seed.to_string()),
@@ -383,6 +410,31 @@ impl RadiositySession {
         let json = solved.json + "\n  ]\n}\n";
         crate::io::atomic::write_file(path, |w| w.write_all(json.as_bytes()))
     }
+}
+
+/// The files a radiosity study with `options` writes, its render views
+/// being `views` (EXRs, each with a PNG preview; before the scene is
+/// loaded, give `--render` itself), and reads (`scene_inputs`: the files
+/// the scene reads, once loaded).
+pub fn output_plan(options: &RadiosityOptions, views: &[PathBuf], scene_inputs: &[PathBuf]) -> OutputPlan {
+    let mut plan = OutputPlan::new();
+    if let Some(path) = &options.save {
+        plan.output(path, "--save", FileKind::Ply);
+    }
+    for view in views {
+        plan.output(view, "--render", FileKind::Exr);
+        plan.derived_output(view.with_extension("png"), "--render", FileKind::Png, "the preview");
+    }
+    if let Some(path) = &options.convergence {
+        plan.output(path, "--convergence", FileKind::Csv);
+    }
+    if let Some(path) = &options.summary {
+        plan.output(path, "--summary", FileKind::Json);
+    }
+    plan.input(&options.scene_file, "a file the scene reads");
+    plan.inputs(scene_inputs, "a file the scene reads");
+    plan.inputs(options.reference.as_slice(), "the reference (--reference)");
+    plan
 }
 
 /// The EXR of a view: `base`, or with several displays BASE.DISPLAY.exr,

@@ -35,6 +35,7 @@ use crate::film::{
     LdrFilm, PartInfo, PixelRect, RgbImage, SampleSet, StateKey,
 };
 use crate::integrator::{AovEstimator, Integrator, IntegratorSettings};
+use crate::io::output_plan::{FileKind, OutputPlan};
 use crate::loader::LoadedScene;
 use crate::render::{
     check_reference_size, render_progressive, render_with, Checkpoint, Control, ConvergencePoint, PassStats, Progress,
@@ -88,6 +89,9 @@ pub trait SessionObserver: Progress {
     /// The passes are over (finished, out of time or cancelled); the files
     /// are written next.
     fn passes_done(&self);
+    /// Something worth knowing that is no problem (a stale temporary file
+    /// removed).
+    fn note(&self, _note: &str) {}
 }
 
 impl SessionObserver for () {
@@ -343,29 +347,19 @@ impl RenderSession {
         self.ldr_film().write(&path, &image, format)
     }
 
-    /// Every file a session with output `output` may write.
-    fn output_files(&self, output: &Path) -> Vec<PathBuf> {
-        vec![output.to_path_buf(), self.ldr_output(output).0, state_path(output), aov_path(output, "variance")]
+    /// The files the session writes for output `output` and reads, for
+    /// [`OutputPlan::check`] (see [`output_plan`]).
+    pub fn output_plan(&self, output: Option<&Path>) -> OutputPlan {
+        output_plan(&self.options, output, Some(self.ldr_film().file_format), &self.loaded.inputs)
     }
 
-    /// Refuses outputs that are inputs of the scene (its file, includes,
-    /// meshes, textures): a render never overwrites what it reads.
-    fn check_outputs(&self, output: Option<&Path>) -> Result<()> {
-        let inputs: Vec<PathBuf> = self.loaded.inputs.iter().filter_map(|p| std::fs::canonicalize(p).ok()).collect();
-        let mut files = output.map(|o| self.output_files(o)).unwrap_or_default();
-        files.extend(self.options.convergence.clone());
-        files.extend(self.options.side_by_side.clone());
-        for file in files {
-            if let Ok(canonical) = std::fs::canonicalize(&file) {
-                if inputs.contains(&canonical) {
-                    return Err(Diagnostic::new(format!(
-                        "{}: refusing to write over a file the scene reads (choose another output with -o)",
-                        file.display()
-                    )));
-                }
-            }
+    /// The image files [`Self::write_image`] writes for `output`.
+    fn written_images(&self, output: &Path) -> Vec<PathBuf> {
+        let ldr = self.ldr_output(output).0;
+        match self.writes_exr(output) {
+            true => vec![output.to_path_buf(), ldr],
+            false => vec![ldr],
         }
-        Ok(())
     }
 
     /// The film to start from: the resumed state, or an empty one.
@@ -405,7 +399,9 @@ impl RenderSession {
         observer: &dyn SessionObserver,
         cancel: &AtomicBool,
     ) -> Result<SessionOutcome> {
-        self.check_outputs(output)?;
+        for note in self.output_plan(output).check()? {
+            observer.note(&note);
+        }
         let mut film = self.start_film()?;
         observer.advance(film.pixels.iter().map(|p| p.count.min(self.max_spp)).sum());
         let state = output.map(state_path);
@@ -438,6 +434,23 @@ impl RenderSession {
         });
         observer.passes_done();
         let interrupted = cancel.load(Ordering::SeqCst);
+        // Every file is tried, the image first: one that cannot be written
+        // (a full disk) loses no other, and the error says what was kept.
+        let mut writes = FinalWrites::default();
+        if let (Some(exr), Some(state)) = (output, &state) {
+            writes.attempt(self.written_images(exr), self.write_image(exr, &film));
+            if interrupted || self.options.checkpoint.is_some() {
+                writes.attempt(vec![state.clone()], write_state(state, &film, self.key));
+            } else if self.options.resume.as_deref() == Some(state.as_path()) {
+                // The render is complete: its state file is no longer needed.
+                let _ = std::fs::remove_file(state);
+            }
+            if !interrupted && self.options.variance {
+                let variance = aov_path(exr, "variance");
+                let written = write_exr(&variance, &film.variance_image(), &self.attributes(&film));
+                writes.attempt(vec![variance], written);
+            }
+        }
         if let Some(path) = &self.options.convergence {
             let mut csv = String::from("spp,seconds,mse,rel_mse,smape\n");
             for p in &curve {
@@ -445,23 +458,13 @@ impl RenderSession {
                     csv += &format!("{},{:.6},{:.9e},{:.9e},{:.9e}\n", p.spp, p.seconds, m.mse, m.rel_mse, m.smape);
                 }
             }
-            crate::io::atomic::write_file(path, |w| w.write_all(csv.as_bytes()))?;
-        }
-        if let (Some(exr), Some(state)) = (output, &state) {
-            self.write_image(exr, &film)?;
-            if interrupted || self.options.checkpoint.is_some() {
-                write_state(state, &film, self.key)?;
-            } else if self.options.resume.as_deref() == Some(state.as_path()) {
-                // The render is complete: its state file is no longer needed.
-                let _ = std::fs::remove_file(state);
-            }
-            if !interrupted && self.options.variance {
-                write_exr(&aov_path(exr, "variance"), &film.variance_image(), &self.attributes(&film))?;
-            }
+            let written = crate::io::atomic::write_file(path, |w| w.write_all(csv.as_bytes()));
+            writes.attempt(vec![path.clone()], written);
         }
         if let (false, Some(path)) = (interrupted, &self.options.side_by_side) {
-            self.write_side_by_side(path, film.min_samples())?;
+            writes.attempt(vec![path.clone()], self.write_side_by_side(path, film.min_samples()));
         }
+        writes.finish()?;
         Ok(SessionOutcome { film, stats, curve, interrupted })
     }
 
@@ -483,6 +486,94 @@ impl RenderSession {
         let (gl, pt) = (gl.image(), pt.image());
         let difference = crate::stats::compare::false_color_difference(&pt, &gl)?;
         write_png(path, &RgbImage::side_by_side(&[&gl, &pt, &difference]))
+    }
+}
+
+/// The files a render with `options` to `output` writes and the files it
+/// reads: `preview` is the format of the 8-bit image beside an EXR output
+/// and `scene_inputs` the files the scene reads, once the scene is loaded
+/// (before, only the files named by the options are known: their
+/// directories and names are checked before loading, the rest after).
+///
+/// Outputs: `-o` (an EXR; a `.png`/`.jpg`/`.jpeg` 8-bit image alone for a
+/// whole render), its preview, `OUT.variance.exr`, the state `OUT.state`
+/// (written by checkpoints and by an interruption, so always planned),
+/// `--convergence` (CSV), `--side-by-side` (PNG); without `-o`, the current
+/// directory. Inputs: the scene and its files, `--reference`, `--resume`
+/// (which the new state may replace: it is read whole first).
+pub fn output_plan(
+    options: &SessionOptions,
+    output: Option<&Path>,
+    preview: Option<LdrFileFormat>,
+    scene_inputs: &[PathBuf],
+) -> OutputPlan {
+    let mut plan = OutputPlan::new();
+    let is_part = options.samples.is_some() || options.crop.is_some();
+    match output {
+        Some(out) => {
+            match LdrFileFormat::of_path(out) {
+                Some(_) if !is_part => plan.output(out, "-o", FileKind::Ldr),
+                _ => plan.output(out, "-o", FileKind::Exr),
+            };
+            if let (true, Some(format)) = (is_part || LdrFileFormat::of_path(out).is_none(), preview) {
+                plan.derived_output(out.with_extension(format.extension()), "-o", FileKind::Ldr, "the preview");
+            }
+            if options.variance {
+                plan.derived_output(aov_path(out, "variance"), "-o", FileKind::Exr, "the variance image");
+            }
+            plan.derived_output(state_path(out), "-o", FileKind::State, "the render state");
+            if let Some(resume) = &options.resume {
+                plan.replaceable_input(resume, "the state to resume (--resume)", &state_path(out));
+            }
+        }
+        None => {
+            plan.directory_of_output("render.exr", "-o");
+            plan.inputs(options.resume.as_slice(), "the state to resume (--resume)");
+        }
+    }
+    if let Some(path) = &options.convergence {
+        plan.output(path, "--convergence", FileKind::Csv);
+    }
+    if let Some(path) = &options.side_by_side {
+        plan.output(path, "--side-by-side", FileKind::Png);
+    }
+    plan.input(&options.scene_file, "a file the scene reads");
+    plan.inputs(scene_inputs, "a file the scene reads");
+    plan.inputs(options.reference.as_slice(), "the reference (--reference)");
+    plan
+}
+
+/// The files written at the end of a command and the writes that failed.
+#[derive(Default)]
+pub(crate) struct FinalWrites {
+    written: Vec<PathBuf>,
+    failed: Vec<Diagnostic>,
+}
+
+impl FinalWrites {
+    /// Records the result of writing `files`.
+    pub(crate) fn attempt(&mut self, files: Vec<PathBuf>, result: Result<()>) {
+        match result {
+            Ok(()) => self.written.extend(files),
+            Err(e) => self.failed.push(e),
+        }
+    }
+
+    /// An error naming every failed write and the files kept, if a write
+    /// failed.
+    pub(crate) fn finish(self) -> Result<()> {
+        if self.failed.is_empty() {
+            return Ok(());
+        }
+        let failures: Vec<String> = self.failed.iter().map(|e| e.to_string()).collect();
+        let kept = match self.written.is_empty() {
+            true => "no file was written".to_string(),
+            false => {
+                let names: Vec<String> = self.written.iter().map(|p| p.display().to_string()).collect();
+                format!("written: {}", names.join(", "))
+            }
+        };
+        Err(Diagnostic::new(format!("{}\n({kept})", failures.join("\n"))))
     }
 }
 

@@ -32,6 +32,17 @@ pub struct ImageMetrics {
     pub mean_a: [f64; 3],
     /// Mean per channel of `b`.
     pub mean_b: [f64; 3],
+    /// Channel values of `a` that are NaN or ±∞ (left out of the metrics).
+    pub non_finite_a: usize,
+    /// Channel values of `b` that are NaN or ±∞ (left out of the metrics).
+    pub non_finite_b: usize,
+}
+
+impl ImageMetrics {
+    /// Both images hold only finite values: the metrics cover every value.
+    pub fn all_finite(&self) -> bool {
+        self.non_finite_a == 0 && self.non_finite_b == 0
+    }
 }
 
 fn same_size(a: &RgbImage, b: &RgbImage) -> Result<()> {
@@ -44,13 +55,22 @@ fn same_size(a: &RgbImage, b: &RgbImage) -> Result<()> {
     Ok(())
 }
 
-/// Metrics of `a` against the reference `b`.
+/// Metrics of `a` against the reference `b`, over the channel values that
+/// are finite in both (NaN and ±∞ are counted in `non_finite_a` and
+/// `non_finite_b`, never silently lost in a NaN or a max that skips them).
 pub fn metrics(a: &RgbImage, b: &RgbImage) -> Result<ImageMetrics> {
     same_size(a, b)?;
     let (mut se, mut rel, mut smape, mut max_abs) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut non_finite_a, mut non_finite_b, mut skipped) = (0usize, 0usize, 0usize);
     for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
         for c in 0..3 {
             let (x, r) = (pa[c] as f64, pb[c] as f64);
+            if !(x.is_finite() && r.is_finite()) {
+                non_finite_a += !x.is_finite() as usize;
+                non_finite_b += !r.is_finite() as usize;
+                skipped += 1;
+                continue;
+            }
             let d = x - r;
             se += d * d;
             rel += d * d / (r * r + REL_MSE_EPSILON);
@@ -61,8 +81,17 @@ pub fn metrics(a: &RgbImage, b: &RgbImage) -> Result<ImageMetrics> {
             max_abs = max_abs.max(d.abs());
         }
     }
-    let n = (a.pixels.len() * 3).max(1) as f64;
-    Ok(ImageMetrics { mse: se / n, rel_mse: rel / n, smape: smape / n, max_abs, mean_a: a.mean(), mean_b: b.mean() })
+    let n = (a.pixels.len() * 3 - skipped).max(1) as f64;
+    Ok(ImageMetrics {
+        mse: se / n,
+        rel_mse: rel / n,
+        smape: smape / n,
+        max_abs,
+        mean_a: a.mean(),
+        mean_b: b.mean(),
+        non_finite_a,
+        non_finite_b,
+    })
 }
 
 /// How many channel values of `a` and `b` differ in their bits (0: the
@@ -114,6 +143,17 @@ pub struct Estimate<'a> {
     pub spp: f64,
 }
 
+impl Estimate<'_> {
+    /// A mean of fewer than one sample is no estimate: with spp 0 (or NaN)
+    /// the noise would be infinite and every image "consistent".
+    fn check_spp(&self) -> Result<()> {
+        match self.spp.is_finite() && self.spp >= 1.0 {
+            true => Ok(()),
+            false => Err(Diagnostic::new(format!("samples per pixel must be at least 1, got {}", self.spp))),
+        }
+    }
+}
+
 /// Result of the block z-test.
 #[derive(Clone, Debug)]
 pub struct BlockZTest {
@@ -137,6 +177,8 @@ pub struct BlockZTest {
 /// (edge blocks are smaller). Blocks whose combined variance is 0 are
 /// compared exactly: any difference beyond 1e-6 relative counts as |z| = ∞.
 pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> {
+    a.check_spp()?;
+    b.check_spp()?;
     same_size(a.mean, b.mean)?;
     same_size(a.mean, a.variance)?;
     same_size(b.mean, b.variance)?;
@@ -199,6 +241,8 @@ pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> 
 /// z-score per channel of the difference of the two whole-image means:
 /// sensitive to a global bias far below what any single block can detect.
 pub fn image_z(a: Estimate, b: Estimate) -> Result<[f64; 3]> {
+    a.check_spp()?;
+    b.check_spp()?;
     same_size(a.mean, b.mean)?;
     let n = a.mean.pixels.len() as f64;
     let mut z = [0.0; 3];
@@ -233,16 +277,23 @@ pub struct Reference {
 impl Reference {
     /// Loads the reference whose mean is `mean_exr` (NAME.exr).
     pub fn load(mean_exr: &std::path::Path) -> Result<Self> {
-        let stem = mean_exr.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let var_path = mean_exr.with_file_name(format!("{stem}.var.exr"));
-        let json_path = mean_exr.with_file_name(format!("{stem}.json"));
+        let [var_path, json_path] = Self::sidecars(mean_exr);
         let mean = crate::film::read_exr(mean_exr)?;
         let variance = crate::film::read_exr(&var_path)?;
         let json = std::fs::read_to_string(&json_path)
             .map_err(|e| Diagnostic::new(format!("cannot read {}: {e}", json_path.display())))?;
         let spp = json_number(&json, "spp")
             .ok_or_else(|| Diagnostic::new(format!("{}: no \"spp\" number", json_path.display())))?;
+        if !(spp.is_finite() && spp >= 1.0) {
+            return Err(Diagnostic::new(format!("{}: \"spp\" must be at least 1, got {spp}", json_path.display())));
+        }
         Ok(Self { mean, variance, spp })
+    }
+
+    /// The files beside the mean NAME.exr: NAME.var.exr and NAME.json.
+    pub fn sidecars(mean_exr: &std::path::Path) -> [std::path::PathBuf; 2] {
+        let stem = mean_exr.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        ["var.exr", "json"].map(|extension| mean_exr.with_file_name(format!("{stem}.{extension}")))
     }
 
     /// This reference as one side of a comparison.
@@ -348,6 +399,32 @@ mod tests {
         assert_eq!(json_number("{\n \"spp\": 4096,\n \"x\": 1}", "spp"), Some(4096.0));
         assert_eq!(json_number("{\"batch_spp\": 2, \"spp\" : 3.5e1}", "spp"), Some(35.0));
         assert_eq!(json_number("{}", "spp"), None);
+    }
+
+    /// NaN and ±∞ are counted and left out, not hidden in a max of 0.
+    #[test]
+    fn metrics_count_non_finite_values() {
+        let mut a = RgbImage::new(2, 1);
+        let b = RgbImage::new(2, 1);
+        a.pixels[0] = crate::math::Rgb::new(f32::NAN, f32::INFINITY, 0.5);
+        let m = metrics(&a, &b).unwrap();
+        assert_eq!((m.non_finite_a, m.non_finite_b), (2, 0));
+        assert!(!m.all_finite());
+        assert_eq!(m.max_abs, 0.5);
+        assert!(m.mse.is_finite() && (m.mse - 0.25 / 4.0).abs() < 1e-12, "{}", m.mse);
+        assert!(metrics(&b, &b).unwrap().all_finite());
+    }
+
+    #[test]
+    fn an_estimate_of_fewer_than_one_sample_is_refused() {
+        let img = RgbImage::new(4, 4);
+        for spp in [0.0, 0.5, -1.0, f64::NAN, f64::INFINITY] {
+            let bad = Estimate { mean: &img, variance: &img, spp };
+            let good = Estimate { mean: &img, variance: &img, spp: 4.0 };
+            let e = block_z_test(bad, good, 2).unwrap_err().to_string();
+            assert!(e.contains("samples per pixel must be at least 1"), "{e}");
+            assert!(image_z(good, bad).is_err());
+        }
     }
 
     #[test]

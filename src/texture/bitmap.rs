@@ -14,7 +14,9 @@
 //!   `clamp` to [0, n−1]; `mirror` with p = i mod 2n, p < n ? p : 2n − 1 − p.
 //!
 //! Values are linear RGB: 8- and 16-bit images are sRGB-decoded at load
-//! unless `raw`. Mitsuba stores 16-bit images in half precision (`format`
+//! unless `raw`. NaN and ±∞ texels are set to 0, and negative ones unless
+//! `raw` (a color is ≥ 0; a `raw` bitmap may hold signed data, a bump
+//! map's heights), with a warning naming the file and the count. Mitsuba stores 16-bit images in half precision (`format`
 //! `auto`, measured: 8-bit files keep f32) or all images with `fp16`, and so
 //! does [`Bitmap::from_props`]. Images narrower or lower than 2 texels are
 //! up-sampled to 2 with Mitsuba's tent filter, which for a single row or
@@ -155,8 +157,12 @@ impl Bitmap {
         let format = params.choice("format", FORMAT, &["auto", "variant", "fp16"])?;
         params.boolean("accel", ACCEL)?;
         let (path, filename) = params.image_file()?;
-        let image = read_image(&path, !raw)
+        let mut image = read_image(&path, !raw)
             .map_err(|e| params.error(&format!("texture file '{filename}' ({}): {e}", path.display())))?;
+        if let Some(found) = image.clamp_invalid(!raw).describe() {
+            let kind = if raw { "" } else { " (a color is ≥ 0; signed data needs raw=true)" };
+            params.warn(&format!("texture file '{filename}' ({}): {found}{kind}", path.display()));
+        }
         let half = format == "fp16" || (format == "auto" && image.format == SampleFormat::U16);
         let mut texels: Vec<Rgb> = image
             .pixels
