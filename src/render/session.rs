@@ -308,7 +308,7 @@ impl RenderSession {
     /// Whether the output `output` is an EXR (a part always is; otherwise
     /// unless it is named `.png`, `.jpg` or `.jpeg`).
     pub fn writes_exr(&self, output: &Path) -> bool {
-        self.is_part || LdrFileFormat::of_path(output).is_none()
+        writes_exr(self.is_part, output)
     }
 
     /// The 8-bit image written for output `output` and its format: `output`
@@ -496,7 +496,7 @@ impl RenderSession {
 /// directories and names are checked before loading, the rest after).
 ///
 /// Outputs: `-o` (an EXR; a `.png`/`.jpg`/`.jpeg` 8-bit image alone for a
-/// whole render), its preview, `OUT.variance.exr`, the state `OUT.state`
+/// whole render), its preview, `OUT.variance.exr`, the state `OUT.exr.state`
 /// (written by checkpoints and by an interruption, so always planned),
 /// `--convergence` (CSV), `--side-by-side` (PNG); without `-o`, the current
 /// directory. Inputs: the scene and its files, `--reference`, `--resume`
@@ -511,11 +511,11 @@ pub fn output_plan(
     let is_part = options.samples.is_some() || options.crop.is_some();
     match output {
         Some(out) => {
-            match LdrFileFormat::of_path(out) {
-                Some(_) if !is_part => plan.output(out, "-o", FileKind::Ldr),
-                _ => plan.output(out, "-o", FileKind::Exr),
+            match writes_exr(is_part, out) {
+                true => plan.output(out, "-o", FileKind::Exr),
+                false => plan.output(out, "-o", FileKind::Ldr),
             };
-            if let (true, Some(format)) = (is_part || LdrFileFormat::of_path(out).is_none(), preview) {
+            if let (true, Some(format)) = (writes_exr(is_part, out), preview) {
                 plan.derived_output(out.with_extension(format.extension()), "-o", FileKind::Ldr, "the preview");
             }
             if options.variance {
@@ -541,6 +541,12 @@ pub fn output_plan(
     plan.inputs(scene_inputs, "a file the scene reads");
     plan.inputs(options.reference.as_slice(), "the reference (--reference)");
     plan
+}
+
+/// Whether the output `output` of a session is an EXR: a part always is;
+/// a whole render unless it is named `.png`, `.jpg` or `.jpeg`.
+fn writes_exr(is_part: bool, output: &Path) -> bool {
+    is_part || LdrFileFormat::of_path(output).is_none()
 }
 
 /// The files written at the end of a command and the writes that failed.
