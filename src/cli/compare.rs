@@ -127,9 +127,7 @@ pub fn run(args: CompareArgs) -> Result<(), Diagnostic> {
 /// the reference's JSON).
 fn output_plan(args: &CompareArgs) -> OutputPlan {
     let mut plan = OutputPlan::new();
-    if let Some(path) = &args.diff {
-        plan.output(path, "--diff", FileKind::Png);
-    }
+    plan.output_opt(args.diff.as_ref(), "--diff", FileKind::Png);
     plan.input(&args.test, "the image under test");
     plan.input(&args.reference, "the reference");
     plan.inputs(args.test_variance.as_slice(), "the test variance (--test-variance)");

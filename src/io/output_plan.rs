@@ -196,6 +196,21 @@ impl OutputPlan {
         self
     }
 
+    /// [`Self::output`] if `path` is given.
+    pub fn output_opt(&mut self, path: Option<&PathBuf>, flag: &str, kind: FileKind) -> &mut Self {
+        if let Some(path) = path {
+            self.output(path.clone(), flag, kind);
+        }
+        self
+    }
+
+    /// The inputs of a rendered scene: its file, the files it reads
+    /// (`files`: includes, meshes, textures) and `--reference`.
+    pub fn scene_inputs(&mut self, scene_file: &Path, files: &[PathBuf], reference: Option<&PathBuf>) -> &mut Self {
+        self.input(scene_file, "a file the scene reads").inputs(files, "a file the scene reads");
+        self.inputs(reference.map(std::slice::from_ref).unwrap_or_default(), "the reference (--reference)")
+    }
+
     /// An output derived from the file of `flag` (`role`: "the preview").
     pub fn derived_output(&mut self, path: impl Into<PathBuf>, flag: &str, kind: FileKind, role: &str) -> &mut Self {
         let role = Some(role.to_string());

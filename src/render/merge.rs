@@ -108,9 +108,7 @@ pub fn output_plan(parts: &[PathBuf], output: &Path, options: &MergeOptions) -> 
     if options.variance {
         plan.derived_output(aov_path(output, "variance"), "-o", FileKind::Exr, "the variance image");
     }
-    if let Some(part) = &options.part {
-        plan.output(part, "--part", FileKind::Exr);
-    }
+    plan.output_opt(options.part.as_ref(), "--part", FileKind::Exr);
     for path in parts {
         match &options.part {
             Some(part) => plan.replaceable_input(path, "a part to merge", part),

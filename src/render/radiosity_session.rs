@@ -418,22 +418,14 @@ impl RadiositySession {
 /// the scene reads, once loaded).
 pub fn output_plan(options: &RadiosityOptions, views: &[PathBuf], scene_inputs: &[PathBuf]) -> OutputPlan {
     let mut plan = OutputPlan::new();
-    if let Some(path) = &options.save {
-        plan.output(path, "--save", FileKind::Ply);
-    }
+    plan.output_opt(options.save.as_ref(), "--save", FileKind::Ply);
     for view in views {
         plan.output(view, "--render", FileKind::Exr);
         plan.derived_output(view.with_extension("png"), "--render", FileKind::Png, "the preview");
     }
-    if let Some(path) = &options.convergence {
-        plan.output(path, "--convergence", FileKind::Csv);
-    }
-    if let Some(path) = &options.summary {
-        plan.output(path, "--summary", FileKind::Json);
-    }
-    plan.input(&options.scene_file, "a file the scene reads");
-    plan.inputs(scene_inputs, "a file the scene reads");
-    plan.inputs(options.reference.as_slice(), "the reference (--reference)");
+    plan.output_opt(options.convergence.as_ref(), "--convergence", FileKind::Csv)
+        .output_opt(options.summary.as_ref(), "--summary", FileKind::Json)
+        .scene_inputs(&options.scene_file, scene_inputs, options.reference.as_ref());
     plan
 }
 

@@ -531,15 +531,9 @@ pub fn output_plan(
             plan.inputs(options.resume.as_slice(), "the state to resume (--resume)");
         }
     }
-    if let Some(path) = &options.convergence {
-        plan.output(path, "--convergence", FileKind::Csv);
-    }
-    if let Some(path) = &options.side_by_side {
-        plan.output(path, "--side-by-side", FileKind::Png);
-    }
-    plan.input(&options.scene_file, "a file the scene reads");
-    plan.inputs(scene_inputs, "a file the scene reads");
-    plan.inputs(options.reference.as_slice(), "the reference (--reference)");
+    plan.output_opt(options.convergence.as_ref(), "--convergence", FileKind::Csv)
+        .output_opt(options.side_by_side.as_ref(), "--side-by-side", FileKind::Png)
+        .scene_inputs(&options.scene_file, scene_inputs, options.reference.as_ref());
     plan
 }
 
