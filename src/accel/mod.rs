@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
 
+mod coincident;
 mod packet;
 mod wide;
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
@@ -124,6 +125,11 @@ pub struct AccelStats {
     /// Bytes held by the acceleration structures (nodes, BVH-ordered
     /// primitive copies and ids), not counting the meshes themselves.
     pub memory_bytes: usize,
+    /// Levels of the triangle BVH (0 = none built): O(log n), also for
+    /// duplicated triangles.
+    pub triangle_depth: usize,
+    /// Most triangles in one leaf of the triangle BVH.
+    pub largest_leaf: usize,
 }
 
 /// The scene's ray-query structure.
@@ -183,7 +189,7 @@ impl Accel {
             // absolute 1e-4 (cwbvh/node.rs EPSILON), which misses whole scenes
             // at small scales (tests/stiff.rs fails with it), although it
             // needed 30% fewer instructions on the Cornell box.
-            let binary = obvhs::bvh2::builder::build_bvh2(&boxes, params, &mut Duration::default());
+            let binary = coincident::build_binary(&boxes, params);
             let bvh = wide::WideBvh::from_binary(&binary);
             let order = &binary.primitive_indices;
             let vertices: Vec<[Vec3; 3]> = order
@@ -203,6 +209,9 @@ impl Accel {
             let primitives = bvh.primitive_indices.iter().map(|&i| analytic[i as usize]).collect();
             AnalyticAccel { bvh, primitives }
         });
+        if let Some(t) = &triangles {
+            (stats.triangle_depth, stats.largest_leaf) = (t.bvh.depth(), t.bvh.largest_leaf());
+        }
         stats.build_time = start.elapsed();
         stats.memory_bytes = triangles.as_ref().map_or(0, |t| {
             t.bvh.memory_bytes() + t.soa.memory_bytes() + t.ids.len() * std::mem::size_of::<TriangleId>()

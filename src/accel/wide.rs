@@ -219,6 +219,16 @@ impl WideBvh {
         self.nodes.len() * std::mem::size_of::<Node>()
     }
 
+    /// Depth of the deepest node (root = 1).
+    pub fn depth(&self) -> usize {
+        self.depth
+    }
+
+    /// Most primitives in one leaf.
+    pub fn largest_leaf(&self) -> usize {
+        self.nodes.iter().flat_map(|n| n.count).max().unwrap_or(0) as usize
+    }
+
     /// Entries the traversal stack may need.
     pub fn stack_size(&self) -> usize {
         (WIDTH - 1) * self.depth + 1
