@@ -23,6 +23,7 @@ pub mod diagnostic;
 pub mod film;
 pub mod geometry;
 pub mod integrator;
+pub mod interrupt;
 pub mod io;
 pub mod light;
 pub mod loader;

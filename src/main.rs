@@ -27,7 +27,8 @@ macro_rules! out {
 mod cli;
 
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+
+use penumbra::interrupt;
 
 use clap::{Parser, Subcommand};
 
@@ -56,29 +57,37 @@ enum Command {
     Merge(cli::merge::MergeArgs),
 }
 
-/// Set by Ctrl-C (SIGINT): the render stops after the tiles in flight and
-/// writes what it has.
-static CANCEL: AtomicBool = AtomicBool::new(false);
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // First Ctrl-C: finish the tiles in flight, write the image and state.
-    // Second: leave at once.
+    // Ctrl-C while loading: leave at once (nothing to keep). While solving
+    // or rendering: stop after the work in flight and write what was done
+    // (`penumbra::interrupt`). Ctrl-C again: leave at once.
     let _ = ctrlc::set_handler(|| {
-        if CANCEL.swap(true, Ordering::SeqCst) {
+        let phase = interrupt::phase();
+        if phase == interrupt::Phase::Loading {
+            eprintln!("\ninterrupted before anything was rendered: nothing written");
             std::process::exit(130);
         }
-        eprintln!("\ninterrupt: finishing the tiles in flight and writing the image (Ctrl-C again to abort)");
+        if interrupt::request() {
+            std::process::exit(130);
+        }
+        match phase {
+            interrupt::Phase::Solving => eprintln!(
+                "\ninterrupt: stopping the radiosity solve; its solution so far is displayed (Ctrl-C again to abort)"
+            ),
+            _ => eprintln!("\ninterrupt: finishing the tiles in flight and writing the image (Ctrl-C again to abort)"),
+        }
     });
     let result = match cli.command {
-        Command::Render(args) => cli::render::run(args, &CANCEL),
+        Command::Render(args) => cli::render::run(args, interrupt::flag()),
         Command::Compare(args) => cli::compare::run(args),
         Command::Radiosity(args) => cli::radiosity::run(args),
         Command::Merge(args) => cli::merge::run(args),
     };
     match result {
+        Ok(()) if interrupt::happened() => ExitCode::from(130),
         Ok(()) => ExitCode::SUCCESS,
-        Err(_) if CANCEL.load(Ordering::SeqCst) => ExitCode::from(130),
+        Err(_) if interrupt::happened() => ExitCode::from(130),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

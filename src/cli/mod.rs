@@ -44,6 +44,19 @@ pub fn warn_rejected(film: &penumbra::film::Film) {
 }
 
 /// The radiosity summary lines of `render` and `radiosity`.
+/// Says on stderr that Ctrl-C stopped the radiosity solve early (the
+/// process then ends with status 130 after writing what it shows).
+pub fn report_interrupted_solve(solution: &penumbra::radiosity::Solution) {
+    let s = &solution.stats;
+    if s.interrupted {
+        eprintln!(
+            "interrupted: the radiosity solve stopped after {} shots, {} sweeps (unshot fraction {:.3e}); the solution \
+             so far is displayed",
+            s.shots, s.sweeps, s.unshot_fraction
+        );
+    }
+}
+
 pub fn print_radiosity_summary(solution: &penumbra::radiosity::Solution, seconds: f64) {
     let s = &solution.stats;
     outln!(

@@ -179,6 +179,7 @@ pub fn run(args: RadiosityArgs) -> Result<(), Diagnostic> {
     };
     let session = RadiositySession::new(loaded, options)?;
     let mut solved = session.solve()?;
+    super::report_interrupted_solve(&solved.solution);
     for w in &solved.warnings {
         eprintln!("warning: {w}");
     }

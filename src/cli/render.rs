@@ -212,6 +212,9 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
+    if let Integrator::Radiosity(r) = &loaded.integrator {
+        super::report_interrupted_solve(r.solution());
+    }
     let options = SessionOptions {
         scene_file: args.scene.clone(),
         overrides,
@@ -233,7 +236,9 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
     let exr = args.output.clone().unwrap_or_else(|| session.default_output());
     let visible = !args.quiet && std::io::stderr().is_terminal();
     let progress = ProgressDisplay::new(visible, args.time_budget.is_none().then_some(session.pixel_samples()));
+    let rendering = penumbra::interrupt::enter(penumbra::interrupt::Phase::Rendering);
     let outcome = session.run(Some(&exr), &progress, cancel)?;
+    drop(rendering);
     let film = &outcome.film;
     if outcome.interrupted {
         let (lo, hi) = (film.min_samples(), film.max_samples());

@@ -153,12 +153,12 @@ impl TriangleMesh {
         requests: &[AttributeRequest],
         warnings: &mut Vec<Diagnostic>,
     ) -> Result<Option<Self>> {
-        let (data, face_normals, compute_normals, attributes) = match object.plugin_type.as_str() {
-            "rectangle" => (rectangle(), true, false, Vec::new()),
-            "cube" => (cube(), true, false, Vec::new()),
+        let (data, face_normals, compute_normals, attributes, file) = match object.plugin_type.as_str() {
+            "rectangle" => (rectangle(), true, false, Vec::new(), None),
+            "cube" => (cube(), true, false, Vec::new(), None),
             _ => {
-                let (data, face_normals, attributes) = Self::read_file(props, object, requests, warnings)?;
-                (data, face_normals, true, attributes)
+                let (data, face_normals, attributes, path) = Self::read_file(props, object, requests, warnings)?;
+                (data, face_normals, true, attributes, Some(path))
             }
         };
         if let Some(r) = requests.iter().find(|r| !attributes.iter().any(|(id, _)| *id == r.id)) {
@@ -167,7 +167,8 @@ impl TriangleMesh {
                 r.error(format!("a <shape type=\"{}\"> has no attributes (only ply meshes do)", object.plugin_type))
             );
         }
-        Self::from_mesh_data(props, data, attributes, to_world, face_normals, compute_normals, flip_normals, warnings)
+        let normals = (face_normals, compute_normals, flip_normals);
+        Self::from_mesh_data(props, file.as_deref(), data, attributes, to_world, normals, warnings)
     }
 
     /// The attributes of a `ply` file that `requests` ask for, each
@@ -206,7 +207,7 @@ impl TriangleMesh {
         object: &SceneObject,
         requests: &[AttributeRequest],
         warnings: &mut Vec<Diagnostic>,
-    ) -> Result<(MeshData, bool, KeptAttributes)> {
+    ) -> Result<(MeshData, bool, KeptAttributes, std::path::PathBuf)> {
         let is_obj = object.plugin_type == "obj";
         let filename = props
             .string_opt("filename")?
@@ -256,7 +257,7 @@ impl TriangleMesh {
                 }
             }
         }
-        Ok((data, face_normals, attributes))
+        Ok((data, face_normals, attributes, path))
     }
 
     /// Moves mesh data to render space, drops degenerate triangles (with a
@@ -264,15 +265,15 @@ impl TriangleMesh {
     /// file normals if present, else angle-weighted vertex normals unless
     /// `face_normals` (computed only with `compute_normals`). None when no
     /// triangle survives.
-    #[allow(clippy::too_many_arguments)]
+    /// `file` is the mesh file, named in the warning that the shape is
+    /// ignored; `normals` are (face_normals, compute_normals, flip_normals).
     fn from_mesh_data(
         props: &Props,
+        file: Option<&std::path::Path>,
         mut data: MeshData,
         mut attributes: KeptAttributes,
         to_world: DMat4,
-        face_normals: bool,
-        compute_normals: bool,
-        flip_normals: bool,
+        (face_normals, compute_normals, flip_normals): (bool, bool, bool),
         warnings: &mut Vec<Diagnostic>,
     ) -> Result<Option<Self>> {
         for p in data.positions.iter_mut() {
@@ -315,7 +316,9 @@ impl TriangleMesh {
             )));
         }
         if data.triangles.is_empty() {
-            warnings.push(props.error("no valid triangles left: the shape is ignored"));
+            let why = if non_finite + zero_area > 0 { "no valid triangles left" } else { "the mesh has no faces" };
+            let file = file.map(|f| format!("{}: ", f.display())).unwrap_or_default();
+            warnings.push(props.error(format!("{file}{why}: the shape is ignored")));
             return Ok(None);
         }
         if face_normals {

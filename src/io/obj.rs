@@ -102,9 +102,7 @@ pub fn load_obj_from_str(text: &str, path_for_messages: &Path) -> Result<MeshDat
         }
     }
 
-    if triangles.is_empty() {
-        return Err(at_file(path, "mesh has no faces"));
-    }
+    // No faces: an empty mesh, which the shape skips with a warning.
     Ok(MeshData { positions, normals: all_normals.then_some(normals), uvs: any_uvs.then_some(uvs), triangles })
 }
 
@@ -319,8 +317,9 @@ mod tests {
     fn missing_empty_and_faceless_files() {
         let err = load_obj(Path::new("/nonexistent/dir/missing.obj"));
         assert_err(err, "missing.obj", &["cannot open mesh file"]);
-        assert_err(obj(""), "test.obj", &["mesh has no faces"]);
-        assert_err(obj("v 0 0 0\nv 1 0 0\nl 1 2\n"), "test.obj", &["mesh has no faces"]);
+        // Faceless files are empty meshes (the shape skips them with a warning).
+        assert!(obj("").unwrap().triangles.is_empty());
+        assert!(obj("v 0 0 0\nv 1 0 0\nl 1 2\n").unwrap().triangles.is_empty());
     }
 
     /// Errors tobj finds (it parses the numbers) are located by the check

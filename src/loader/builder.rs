@@ -807,7 +807,12 @@ impl Builder {
             "cylinder" => Some(ShapeGeometry::Cylinder(Cylinder::from_props(&props, to_world, flip_normals)?)),
             _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
         };
-        let Some(geometry) = geometry else { return props.finish() };
+        let Some(geometry) = geometry else {
+            // A mesh with no valid triangles is skipped (with its warning)
+            // with its nested BSDF and emitter, as Mitsuba loads it.
+            props.child("emitter")?;
+            return props.finish();
+        };
 
         let shape_index = self.shapes.len() as u32;
         let mut area_gl = None;

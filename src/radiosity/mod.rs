@@ -124,6 +124,8 @@ pub struct SolveStats {
     pub total: Duration,
     /// Unshot fraction against shots and time.
     pub history: Vec<ProgressPoint>,
+    /// Stopped by Ctrl-C ([`crate::interrupt`]): the solution so far.
+    pub interrupted: bool,
 }
 
 /// A radiosity solution: per-element and per-vertex radiosity.
@@ -232,6 +234,7 @@ pub fn solve(
     bounce_limit: Option<u64>,
     checkpoint: &mut dyn FnMut(&Solution),
 ) -> Result<Solution> {
+    let _solving = crate::interrupt::enter(crate::interrupt::Phase::Solving);
     let start = Instant::now();
     let mesh = Arc::new(RadiosityMesh::build(shapes, materials, emitters, settings.resolution, settings.subdivision));
     let meshing = start.elapsed();
@@ -258,6 +261,7 @@ pub fn solve(
         solve: Duration::from_secs_f64(state.seconds),
         total: meshing + setup + Duration::from_secs_f64(state.seconds),
         history: history.to_vec(),
+        interrupted: crate::interrupt::requested(),
     };
     let mut state = RadiosityState::initial(&mesh);
     match (bounce_limit, settings.solver) {
@@ -294,15 +298,19 @@ pub fn solve(
                 }
                 SolverKind::GaussSeidel => {
                     let clock = Instant::now();
-                    let matrix = solver::GatherMatrix::assemble(&mesh, &ff)?;
-                    state.shots = mesh.patches.len() as u64;
-                    state.seconds = clock.elapsed().as_secs_f64();
-                    let source = state.radiosity.clone();
-                    solver::gauss_seidel(&mesh, &matrix, &mut state, &source, &settings.stop, &mut history);
+                    if let Some(matrix) = solver::GatherMatrix::assemble(&mesh, &ff)? {
+                        state.shots = mesh.patches.len() as u64;
+                        state.seconds = clock.elapsed().as_secs_f64();
+                        let source = state.radiosity.clone();
+                        solver::gauss_seidel(&mesh, &matrix, &mut state, &source, &settings.stop, &mut history);
+                    }
                 }
             }
         }
     }
-    let stats = stats_of(&state, &history);
+    let mut stats = stats_of(&state, &history);
+    // The request is honoured by stopping here: what follows (the views,
+    // the render) displays the solution so far.
+    stats.interrupted = crate::interrupt::take();
     Ok(Solution::from_state(mesh.clone(), &state, settings.ambient && bounce_limit.is_none(), stats))
 }

@@ -218,8 +218,12 @@ impl SolveClock {
     }
 }
 
+/// Whether to stop: iterations or time spent, or Ctrl-C
+/// ([`crate::interrupt`]: the solution so far is kept).
 fn out_of_budget(stop: &StopCriteria, clock: &SolveClock, iterations: u64) -> bool {
-    stop.max_iterations.is_some_and(|m| iterations >= m) || stop.time_budget.is_some_and(|b| clock.elapsed() >= b)
+    stop.max_iterations.is_some_and(|m| iterations >= m)
+        || stop.time_budget.is_some_and(|b| clock.elapsed() >= b)
+        || crate::interrupt::requested()
 }
 
 /// Progressive refinement. `checkpoint` is called after 1, 2, 4, … shots
@@ -304,11 +308,21 @@ pub fn jacobi(
         }
         let current = std::mem::replace(&mut state.unshot, vec![Rgb::ZERO; mesh.patches.len()]);
         let mut next = std::mem::take(&mut state.unshot);
+        let mut reached = 0;
         for chunk in shooters.chunks(batch * 4) {
+            if crate::interrupt::requested() {
+                break;
+            }
             let computed = rows(ff, chunk);
             for (&p, row) in chunk.iter().zip(&computed) {
                 state.shoot(mesh, p, current[p as usize], row, &mut next);
             }
+            reached += chunk.len();
+        }
+        // Interrupted within the sweep: the patches not reached keep their
+        // unshot radiosity (the solution so far conserves energy).
+        for &p in &shooters[reached..] {
+            next[p as usize] += current[p as usize];
         }
         state.unshot = next;
         done += 1;
@@ -332,11 +346,15 @@ pub struct GatherMatrix {
 
 impl GatherMatrix {
     /// Computes every patch row (in parallel) and transposes.
-    pub fn assemble(mesh: &RadiosityMesh, ff: &FormFactors) -> Result<Self> {
+    /// None when interrupted ([`crate::interrupt`]).
+    pub fn assemble(mesh: &RadiosityMesh, ff: &FormFactors) -> Result<Option<Self>> {
         let all: Vec<u32> = (0..mesh.patches.len() as u32).collect();
         let mut rows = vec![Vec::new(); mesh.elements.len()];
         let mut entries = 0usize;
         for chunk in all.chunks(256) {
+            if crate::interrupt::requested() {
+                return Ok(None);
+            }
             for (&p, row) in chunk.iter().zip(self::rows(ff, chunk)) {
                 entries += row.len();
                 if entries > MAX_MATRIX_ENTRIES {
@@ -350,7 +368,7 @@ impl GatherMatrix {
                 }
             }
         }
-        Ok(Self { rows })
+        Ok(Some(Self { rows }))
     }
 }
 

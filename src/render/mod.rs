@@ -29,6 +29,11 @@ use crate::scene::Scene;
 /// Edge length of a square tile in pixels.
 pub const TILE_SIZE: u32 = 16;
 
+/// Samples a tile renders between two looks at the cancel flag (at least one
+/// per pixel): a few milliseconds of work in ordinary scenes, so Ctrl-C is
+/// honoured well within a second even on a one-tile film at 65536 spp.
+pub const ROUND_SAMPLES: u64 = 1024;
+
 /// What a pass did.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PassStats {
@@ -122,9 +127,10 @@ fn tiles(width: u32, height: u32) -> Vec<(u32, u32, u32, u32)> {
 /// indices `film.first_sample + count` on, at the film's pixels of the
 /// sensor image). Each
 /// finished tile is written into the film at once, so a cancelled pass keeps
-/// every finished tile, and checkpoints see the progress. Tiles not yet
-/// started when `control.cancel` becomes true are skipped; their pixels keep
-/// fewer samples, and the film's per-pixel counts say so.
+/// every finished tile, and checkpoints see the progress. When
+/// `control.cancel` becomes true, tiles not yet started are skipped and
+/// started ones stop after their round of [`ROUND_SAMPLES`] in flight; their
+/// pixels keep fewer samples, and the film's per-pixel counts say so.
 pub fn render_pass(
     scene: &Scene,
     integrator: &Integrator,
@@ -284,37 +290,50 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
             let mut sampler = sampler.clone();
             let mut splats = new_splats((x0, y0, x1, y1));
             let (mut rays, mut paths, mut rejected) = (0u64, 0u64, 0u64);
-            let mut k = 0;
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    let pixel = &mut pixels[k];
-                    k += 1;
-                    let (image_x, image_y) = (origin_x + x, origin_y + y);
-                    for index in pixel.count..target {
-                        sampler.start_sample(UVec2::new(image_x, image_y), first_sample + index);
-                        let offset = sampler.next_2d();
-                        let ray =
-                            scene.camera.sample_ray(Vec2::new(image_x as f32, image_y as f32) + offset, &mut sampler);
-                        let mut value = match AOVS {
-                            true => {
-                                let value = integrator.sample(scene, ray, &mut sampler, &mut rays, &mut aovs);
-                                let sums = &mut aov_sums[(k - 1) * channels..k * channels];
-                                for (sum, &v) in sums.iter_mut().zip(&aovs) {
-                                    *sum += if v.is_finite() { v as f64 } else { 0.0 };
+            // Rounds of about ROUND_SAMPLES samples, each pixel's samples in
+            // index order: a cancel is seen after the round in flight, and a
+            // cancelled tile keeps its rounds (the pixel counts say how many).
+            let per_round = (ROUND_SAMPLES / pixels.len().max(1) as u64).max(1);
+            let mut round_end = pixels.iter().map(|p| p.count).min().unwrap_or(target);
+            let mut cancelled = false;
+            while round_end < target && !cancelled {
+                round_end = round_end.saturating_add(per_round).min(target);
+                let round_start_paths = paths;
+                let mut k = 0;
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        let pixel = &mut pixels[k];
+                        k += 1;
+                        let (image_x, image_y) = (origin_x + x, origin_y + y);
+                        for index in pixel.count..round_end {
+                            sampler.start_sample(UVec2::new(image_x, image_y), first_sample + index);
+                            let offset = sampler.next_2d();
+                            let ray = scene
+                                .camera
+                                .sample_ray(Vec2::new(image_x as f32, image_y as f32) + offset, &mut sampler);
+                            let mut value = match AOVS {
+                                true => {
+                                    let value = integrator.sample(scene, ray, &mut sampler, &mut rays, &mut aovs);
+                                    let sums = &mut aov_sums[(k - 1) * channels..k * channels];
+                                    for (sum, &v) in sums.iter_mut().zip(&aovs) {
+                                        *sum += if v.is_finite() { v as f64 } else { 0.0 };
+                                    }
+                                    value
                                 }
-                                value
+                                false => integrator.li(scene, ray, &mut sampler, &mut rays),
+                            };
+                            if !is_finite_rgb(value) {
+                                value = Rgb::ZERO;
+                                rejected += 1;
                             }
-                            false => integrator.li(scene, ray, &mut sampler, &mut rays),
-                        };
-                        if !is_finite_rgb(value) {
-                            value = Rgb::ZERO;
-                            rejected += 1;
+                            pixel.add(value);
+                            splats.put(Vec2::new(x as f32, y as f32) + offset, value);
+                            paths += 1;
                         }
-                        pixel.add(value);
-                        splats.put(Vec2::new(x as f32, y as f32) + offset, value);
-                        paths += 1;
                     }
                 }
+                control.progress.advance(paths - round_start_paths);
+                cancelled = round_end < target && control.cancel.load(Ordering::Relaxed);
             }
             if let Ok(mut f) = shared.lock() {
                 if AOVS {
@@ -339,8 +358,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                     }
                 }
             }
-            control.progress.advance(paths);
-            (rays, paths, false)
+            (rays, paths, cancelled)
         })
         .collect();
     *film = shared.into_inner().unwrap_or_else(|poisoned| poisoned.into_inner());

@@ -119,9 +119,6 @@ pub fn load_ply_from_bytes_with_attributes(
         decode_body(&mut BinaryValueReader::new(body, big_endian, header.len), &plan, body.len(), path)?
     };
 
-    if out.triangles.is_empty() {
-        return Err(at_file(path, "mesh has no faces"));
-    }
     let attributes = plan
         .attributes
         .iter()
@@ -350,9 +347,8 @@ fn plan_ply<'a>(header: &'a Header, path: &Path, wanted: &[String]) -> Result<Pl
         }
         PropertyKind::List { .. } => face.props[i].slot = Slot::Indices,
     }
-    if face.count == 0 {
-        return Err(at_line(path, face.line, 0, "mesh has no faces (the PLY 'face' element has count 0)"));
-    }
+    // A 'face' element of count 0 is an empty mesh, which the shape skips
+    // with a warning (Mitsuba 3.9.1 loads it with a warning).
     let face_count = face.count;
 
     let mut plan = Plan {
@@ -875,7 +871,7 @@ mod tests {
     #[test]
     fn no_faces() {
         let text = SQUARE_ASCII.replace("element face 1", "element face 0").replace("4 0 1 2 3\n", "");
-        assert_err(ply(&text), "test.ply", &["mesh has no faces"]);
+        assert!(ply(&text).unwrap().triangles.is_empty());
         let text = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
             property float z\nend_header\n0 0 0\n";
         assert_err(ply(text), "test.ply", &["mesh has no faces"]);
