@@ -245,10 +245,11 @@ fn ctrl_c_while_loading_exits_at_once() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
     // On a fast machine the load may be over: then the render keeps its samples.
-    if stderr.contains("before anything was rendered") {
+    let while_loading = stderr.contains("before anything was rendered");
+    if while_loading {
         assert!(!exr.exists());
     } else {
         assert!(stderr.contains("pixel samples done"), "{stderr}");
     }
-    eprintln!("loading: exited {waited:?} after SIGINT");
+    eprintln!("loading: exited {waited:?} after SIGINT (while loading: {while_loading})");
 }
