@@ -30,9 +30,11 @@ use crate::scene::Scene;
 pub const TILE_SIZE: u32 = 16;
 
 /// Samples a tile renders between two looks at the cancel flag (at least one
-/// per pixel): a few milliseconds of work in ordinary scenes, so Ctrl-C is
-/// honoured well within a second even on a one-tile film at 65536 spp.
-pub const ROUND_SAMPLES: u64 = 1024;
+/// per pixel; a full 16×16 tile: 16 spp per round, so renders of up to
+/// 16 spp run one round as before): tens of milliseconds of work in ordinary
+/// scenes, so Ctrl-C is honoured well within a second even on a one-tile
+/// film at 65536 spp.
+pub const ROUND_SAMPLES: u64 = 4096;
 
 /// What a pass did.
 #[derive(Clone, Copy, Debug, Default)]

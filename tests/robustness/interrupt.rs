@@ -148,13 +148,13 @@ fn interrupt_and_wait(child: Child, bound: Duration) -> (Output, Duration) {
     (child.wait_with_output().unwrap(), waited)
 }
 
-/// Runs `command`, interrupts it `delay` after it started and returns what
+/// Runs penumbra with `args`, interrupts it `delay` after it started and returns what
 /// it said. Until the command has got past loading (which a loaded machine
 /// may slow down: "interrupted before anything was rendered"), retries with
 /// twice the delay, up to 4 times.
-fn interrupted(mut command: impl FnMut() -> Command, mut delay: Duration) -> (Output, Duration) {
+fn interrupted(args: &[&str], mut delay: Duration) -> (Output, Duration) {
     for _ in 0..4 {
-        let child = command().stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        let child = penumbra().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
         std::thread::sleep(delay);
         let (output, waited) = interrupt_and_wait(child, Duration::from_secs(5));
         if !String::from_utf8_lossy(&output.stderr).contains("before anything was rendered") {
@@ -174,6 +174,24 @@ fn exr_attribute(path: &Path, name: &str) -> Option<String> {
     String::from_utf8(bytes.get(at + 4..at + 4 + size)?.to_vec()).ok()
 }
 
+/// Runs `penumbra COMMAND scenes/SCENE OUTPUT_FLAG DIR/OUTPUT REST…`,
+/// interrupts it after `delay` ([`interrupted`]) and checks that it ended
+/// with status 130; returns its stderr, the output path and how long it
+/// took to exit after SIGINT.
+fn interrupted_with_130(
+    dir: &Path,
+    [command, scene, output_flag, output]: [&str; 4],
+    rest: &[&str],
+    delay: Duration,
+) -> (String, PathBuf, Duration) {
+    let (scene, output) = (scenes_dir().join(scene), dir.join(output));
+    let head = [command, scene.to_str().unwrap(), output_flag, output.to_str().unwrap()];
+    let (out, waited) = interrupted(&[head.as_slice(), rest].concat(), delay);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    (stderr, output, waited)
+}
+
 /// Row 14: SIGINT 0.5 s into a 65536-spp render of 16² (one tile; before,
 /// the tile ran to its end, 27.7 s) ends it within 5 s with status 130; the
 /// image written has the samples done (penumbra:spp > 0, not black) and a
@@ -181,16 +199,9 @@ fn exr_attribute(path: &Path, name: &str) -> Option<String> {
 #[test]
 fn ctrl_c_stops_a_long_render_promptly_and_keeps_its_samples() {
     let dir = scratch();
-    let exr = dir.path().join("long.exr");
-    let command = || {
-        let mut c = penumbra();
-        c.arg("render").arg(scenes_dir().join("cornell-box.xml")).arg("-o").arg(&exr);
-        c.args(["-D", "res=16", "--spp", "65536", "--quiet"]);
-        c
-    };
-    let (output, waited) = interrupted(command, Duration::from_millis(500));
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    let what = ["render", "cornell-box.xml", "-o", "long.exr"];
+    let rest = ["-D", "res=16", "--spp", "65536", "--quiet"];
+    let (stderr, exr, waited) = interrupted_with_130(dir.path(), what, &rest, Duration::from_millis(500));
     assert!(stderr.contains("pixel samples done"), "{stderr}");
     let spp: u64 = exr_attribute(&exr, "penumbra:spp").expect("penumbra:spp").parse().unwrap();
     assert!((1..65536).contains(&spp), "spp {spp}");
@@ -205,17 +216,9 @@ fn ctrl_c_stops_a_long_render_promptly_and_keeps_its_samples() {
 #[test]
 fn ctrl_c_stops_a_radiosity_solve_and_displays_the_solution_so_far() {
     let dir = scratch();
-    let exr = dir.path().join("view.exr");
-    let command = || {
-        let mut c = penumbra();
-        c.arg("radiosity").arg(scenes_dir().join("cornell-box-radiosity.xml")).arg("--render").arg(&exr);
-        c.args(["-D", "res=16", "--patch-count", "3000", "--tolerance", "0", "--time-budget", "60"]);
-        c.args(["--display", "flat", "--spp", "1", "--quiet"]);
-        c
-    };
-    let (output, waited) = interrupted(command, Duration::from_millis(1500));
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    let what = ["radiosity", "cornell-box-radiosity.xml", "--render", "view.exr"];
+    let rest = ["-D", "res=16", "--patch-count", "3000", "--tolerance", "0", "--time-budget", "60", "--spp", "1", "-q"];
+    let (stderr, exr, waited) = interrupted_with_130(dir.path(), what, &rest, Duration::from_millis(1500));
     assert!(stderr.contains("the radiosity solve stopped after"), "{stderr}");
     assert!(mean(&exr) > 0.0, "a black view");
     eprintln!("radiosity: exited {waited:?} after SIGINT");
