@@ -125,6 +125,8 @@ pub struct SolveStats {
     pub total: Duration,
     /// Unshot fraction against shots and time.
     pub history: Vec<ProgressPoint>,
+    /// Stopped by Ctrl-C ([`crate::interrupt`]): the solution so far.
+    pub interrupted: bool,
 }
 
 /// A radiosity solution: per-element and per-vertex radiosity.
@@ -233,6 +235,7 @@ pub fn solve(
     bounce_limit: Option<u64>,
     checkpoint: &mut dyn FnMut(&Solution),
 ) -> Result<Solution> {
+    let _solving = crate::interrupt::enter(crate::interrupt::Phase::Solving);
     let start = Instant::now();
     let workers = rayon::current_num_threads();
     parameters::check_memory(shapes, materials, emitters, settings, workers, &|name| format!("'{name}'"))
@@ -262,6 +265,7 @@ pub fn solve(
         solve: Duration::from_secs_f64(state.seconds),
         total: meshing + setup + Duration::from_secs_f64(state.seconds),
         history: history.to_vec(),
+        interrupted: crate::interrupt::requested(),
     };
     let mut state = RadiosityState::initial(&mesh);
     match (bounce_limit, settings.solver) {
@@ -298,15 +302,19 @@ pub fn solve(
                 }
                 SolverKind::GaussSeidel => {
                     let clock = Instant::now();
-                    let matrix = solver::GatherMatrix::assemble(&mesh, &ff)?;
-                    state.shots = mesh.patches.len() as u64;
-                    state.seconds = clock.elapsed().as_secs_f64();
-                    let source = state.radiosity.clone();
-                    solver::gauss_seidel(&mesh, &matrix, &mut state, &source, &settings.stop, &mut history);
+                    if let Some(matrix) = solver::GatherMatrix::assemble(&mesh, &ff)? {
+                        state.shots = mesh.patches.len() as u64;
+                        state.seconds = clock.elapsed().as_secs_f64();
+                        let source = state.radiosity.clone();
+                        solver::gauss_seidel(&mesh, &matrix, &mut state, &source, &settings.stop, &mut history);
+                    }
                 }
             }
         }
     }
-    let stats = stats_of(&state, &history);
+    let mut stats = stats_of(&state, &history);
+    // The request is honoured by stopping here: what follows (the views,
+    // the render) displays the solution so far.
+    stats.interrupted = crate::interrupt::take();
     Ok(Solution::from_state(mesh.clone(), &state, settings.ambient && bounce_limit.is_none(), stats))
 }
