@@ -85,6 +85,12 @@ pub fn check_tolerance(value: f64) -> Result<f64, String> {
 /// BVH node (about 100), and slack for the transient cell list (20).
 const ELEMENT_BYTES: u64 = 256;
 /// Bytes per patch: the patch (64), its unshot power (12), slack.
+///
+/// Measured (peak resident memory of `radiosity` on
+/// scenes/cornell-box-radiosity.xml, 2 threads, one shot and a flat render):
+/// 202 394 patches peak at 71 MB (estimate 73 MB), with `--subdivision 3`
+/// (1.8 M elements) at 238 MB (estimate 505 MB): the estimate is not below
+/// what a solve holds.
 const PATCH_BYTES: u64 = 96;
 /// Bytes per hemicube cell of a worker's buffers (depth and item, 4 each).
 const HEMICUBE_CELL_BYTES: u64 = 8;
