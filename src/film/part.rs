@@ -417,18 +417,22 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     write_file(path, |w| image.write().to_buffered(w).map_err(std::io::Error::other))
 }
 
-/// Reads a part written by [`write_part`]: its film (with its crop as
-/// origin and size, and `first_sample` the smallest sample index) and info.
-pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
-    let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
-    let image = exr::prelude::read()
+/// The first layer of the EXR at `path`, all its channels and attributes.
+fn read_layer(path: &Path) -> exr::error::Result<ExrImage<Layer<AnyChannels<FlatSamples>>>> {
+    exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| fail(format!("cannot read EXR: {e}")))?;
+}
+
+/// Reads a part written by [`write_part`]: its film (with its crop as
+/// origin and size, and `first_sample` the smallest sample index) and info.
+pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
+    let fail = |m: String| Diagnostic::new(format!("{}: {m}", path.display()));
+    let image = read_layer(path).map_err(|e| fail(format!("cannot read EXR: {e}")))?;
     let layer = &image.layer_data;
     let attribute = |key: &str| -> Result<String> {
         match layer.attributes.other.get(&exr_text(key)) {
@@ -560,6 +564,12 @@ mod tests {
         assert_eq!(SampleSet::default().to_string(), "none");
     }
 
+    /// A path-traced part of `resolution` holding `samples`.
+    fn info(resolution: (u32, u32), samples: SampleSet) -> PartInfo {
+        let (sampler, integrator) = ("independent".into(), "path".into());
+        PartInfo { scene_hash: 5, scene: "a.xml".into(), seed: 0, sampler, integrator, resolution, samples }
+    }
+
     #[test]
     fn parts_round_trip_exactly() {
         let rect = PixelRect { x0: 3, y0: 2, x1: 8, y1: 5 };
@@ -575,9 +585,7 @@ mod tests {
             scene: "/tmp/日本/scene.xml".into(),
             seed: 7,
             sampler: "ldsampler".into(),
-            integrator: "path".into(),
-            resolution: (10, 6),
-            samples: SampleSet::range(16, 64),
+            ..info((10, 6), SampleSet::range(16, 64))
         };
         let path = std::env::temp_dir().join(format!("penumbra-part-{}.exr", std::process::id()));
         write_part(&path, &film, &info).unwrap();
@@ -599,14 +607,7 @@ mod tests {
 
     /// Rewrites the part at `path` with `change` applied to its layer.
     fn rewrite(path: &Path, change: impl FnOnce(&mut Layer<AnyChannels<FlatSamples>>)) {
-        let mut image = exr::prelude::read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .all_channels()
-            .first_valid_layer()
-            .all_attributes()
-            .from_file(path)
-            .unwrap();
+        let mut image = read_layer(path).unwrap();
         change(&mut image.layer_data);
         image.write().to_file(path).unwrap();
     }
@@ -621,15 +622,7 @@ mod tests {
         for (i, p) in film.pixels.iter_mut().enumerate() {
             p.add(Rgb::new(i as f32, 0.5, 2.0));
         }
-        let info = PartInfo {
-            scene_hash: 5,
-            scene: "a.xml".into(),
-            seed: 0,
-            sampler: "independent".into(),
-            integrator: "path".into(),
-            resolution: (8, 48),
-            samples: SampleSet::range(0, 1),
-        };
+        let info = info((8, 48), SampleSet::range(0, 1));
         let path = std::env::temp_dir().join(format!("penumbra-damaged-{}.exr", std::process::id()));
         let error = |change: &dyn Fn(&mut Layer<AnyChannels<FlatSamples>>)| {
             write_part(&path, &film, &info).unwrap();

@@ -49,6 +49,25 @@ impl Fixture {
         checked(command.output().unwrap())
     }
 
+    /// Parts a.exr (samples 0..2) and b.exr (2..4), and their merged image.
+    fn two_parts(&self) -> (PathBuf, PathBuf, Vec<[u32; 3]>) {
+        let (a, b) = (self.path("a.exr"), self.path("b.exr"));
+        self.render_ok(&a, &["--samples", "0..2"]);
+        self.render_ok(&b, &["--samples", "2..4"]);
+        let intact = self.path("intact.exr");
+        assert!(merge(&[&a, &b], &intact).status.success());
+        (a, b, pixel_bits(&intact))
+    }
+
+    /// The state of a render to `spp` samples (written by `--checkpoint`),
+    /// moved to saved.state.
+    fn state(&self, spp: &str) -> PathBuf {
+        self.render_ok(&self.path("out.exr"), &["--spp", spp, "--checkpoint", "1000"]);
+        let state = self.path("saved.state");
+        std::fs::rename(self.path("out.exr.state"), &state).unwrap();
+        state
+    }
+
     /// Like [`Self::render`], asserting success.
     fn render_ok(&self, out: &Path, args: &[&str]) {
         let output = self.render(out, args);
@@ -109,9 +128,7 @@ fn refused_or_harmless(output: &Output, target: &Path, result: &Path, expected: 
 #[test]
 fn row_2_a_state_with_a_flipped_bit_is_refused() {
     let fixture = Fixture::new();
-    let out = fixture.path("out.exr");
-    fixture.render_ok(&out, &["--spp", "2", "--checkpoint", "1000"]);
-    let state = fixture.path("out.exr.state");
+    let state = fixture.state("2");
     let mut bytes = std::fs::read(&state).unwrap();
     let last = bytes.len() - 40; // a sum word of the last pixel
     bytes[last] ^= 0x40;
@@ -128,16 +145,11 @@ fn row_2_a_state_with_a_flipped_bit_is_refused() {
 #[test]
 fn row_3_a_part_with_a_changed_byte_is_refused() {
     let fixture = Fixture::new();
-    let (a, b) = (fixture.path("a.exr"), fixture.path("b.exr"));
-    fixture.render_ok(&a, &["--samples", "0..2"]);
-    fixture.render_ok(&b, &["--samples", "2..4"]);
-    let intact = fixture.path("intact.exr");
-    assert!(merge(&[&a, &b], &intact).status.success());
+    let (a, b, expected) = fixture.two_parts();
     let good = std::fs::read(&b).unwrap();
     // Sixteen bytes spread over the second half of the file (the pixel data).
     let merged = fixture.path("merged.exr");
     let mut refused = 0;
-    let expected = pixel_bits(&intact);
     for offset in (0..16).map(|k| good.len() / 2 + k * (good.len() / 2 - 1) / 15) {
         let mut bytes = good.clone();
         bytes[offset] = bytes[offset].wrapping_add(1);
@@ -161,10 +173,7 @@ fn row_3_a_part_with_a_changed_byte_is_refused() {
 #[test]
 fn row_11_a_resume_must_continue_the_same_render() {
     let fixture = Fixture::new();
-    let out = fixture.path("out.exr");
-    fixture.render_ok(&out, &["--spp", "4", "--checkpoint", "1000"]);
-    let state = fixture.path("state");
-    std::fs::rename(fixture.path("out.exr.state"), &state).unwrap();
+    let state = fixture.state("4");
     let resumed = fixture.path("resumed.exr");
     let refusals: &[(&[&str], &str)] = &[
         (&["--sampler", "ldsampler"], "the state was rendered with sampler independent, not ldsampler"),
@@ -191,6 +200,7 @@ fn row_11_a_resume_must_continue_the_same_render() {
     let output = fixture.render(&resumed, &["--resume", s(&state), "--spp", "6"]);
     assert_refused(&output, &state, "the state belongs to a different scene");
     // A part's state: another sample range is refused.
+    let out = fixture.path("out.exr");
     fixture.render_ok(&out, &["--samples", "4..8", "--checkpoint", "1000"]);
     let output = fixture.render(&resumed, &["--samples", "8..12", "--resume", s(&fixture.path("out.exr.state"))]);
     assert_refused(&output, &fixture.path("out.exr.state"), "give the same --crop and --samples");
@@ -284,9 +294,7 @@ fn fuzz(target: &Path, seed: u64, expected: &[[u32; 3]], attempt: impl Fn(&Path)
 #[test]
 fn fuzzed_states_are_refused_or_harmless() {
     let fixture = Fixture::new();
-    fixture.render_ok(&fixture.path("out.exr"), &["--spp", "2", "--checkpoint", "1000"]);
-    let state = fixture.path("saved.state");
-    std::fs::rename(fixture.path("out.exr.state"), &state).unwrap();
+    let state = fixture.state("2");
     let resume = |out: &Path| fixture.render(out, &["--resume", s(&state), "--spp", "3"]);
     let intact = fixture.path("intact.exr");
     assert!(resume(&intact).status.success());
@@ -301,12 +309,8 @@ fn fuzzed_states_are_refused_or_harmless() {
 #[test]
 fn fuzzed_parts_are_refused_or_harmless() {
     let fixture = Fixture::new();
-    let (a, b) = (fixture.path("a.exr"), fixture.path("b.exr"));
-    fixture.render_ok(&a, &["--samples", "0..2"]);
-    fixture.render_ok(&b, &["--samples", "2..4"]);
-    let intact = fixture.path("intact.exr");
-    assert!(merge(&[&a, &b], &intact).status.success());
-    let refused = fuzz(&b, 0x5eed_0003, &pixel_bits(&intact), |out| merge(&[&a, &b], out));
+    let (a, b, expected) = fixture.two_parts();
+    let refused = fuzz(&b, 0x5eed_0003, &expected, |out| merge(&[&a, &b], out));
     // Only bytes no reader looks at (some of the EXR header's) may change harmlessly.
     assert!(refused >= MUTATIONS * 3 / 4, "{refused} of {MUTATIONS} refused");
 }
