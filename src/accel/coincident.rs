@@ -21,6 +21,8 @@
 //! centres within 2⁻²¹ of the scene's extent of each other is degenerate
 //! data), is built exactly as before.
 
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::time::Duration;
 
 use obvhs::{aabb::Aabb, bvh2::node::Bvh2Node, bvh2::Bvh2, BvhBuildParams};
@@ -73,7 +75,9 @@ pub fn build_binary(boxes: &[Aabb], params: BvhBuildParams) -> Bvh2 {
 }
 
 /// The groups of more than [`MAX_COINCIDENT`] primitives whose box centres
-/// share a grid cell, each in increasing index order; O(n log n).
+/// share a grid cell, each in increasing index order: a screening pass over
+/// hashed counters (exact: no group is missed), then, only when it finds an
+/// over-full counter, exact counts per cell and the groups.
 fn coincident_groups(boxes: &[Aabb]) -> Vec<Vec<u32>> {
     const CELLS: f32 = (1u32 << 21) as f32;
     let mut bounds = Aabb::empty();
@@ -87,12 +91,66 @@ fn coincident_groups(boxes: &[Aabb]) -> Vec<Vec<u32>> {
         let q = ((b.center() - bounds.min) * scale).min(glam::Vec3A::splat(CELLS - 1.0));
         ((q.x as u64) << 42) | ((q.y as u64) << 21) | q.z as u64
     };
-    let mut keys: Vec<(u64, u32)> = boxes.iter().enumerate().map(|(i, b)| (cell(b), i as u32)).collect();
-    keys.sort_unstable();
-    keys.chunk_by(|a, b| a.0 == b.0)
-        .filter(|run| run.len() > MAX_COINCIDENT)
-        .map(|run| run.iter().map(|&(_, i)| i).collect())
-        .collect()
+    // Exact screen: a cell's count is at most its counter's (cells may
+    // share a counter, never split one), so no counter above the limit
+    // means no group; a table of 4n counters makes a false alarm (which
+    // only costs the exact pass below) vanishingly rare.
+    let mask = (4 * boxes.len()).next_power_of_two() - 1;
+    let mut screen = vec![0u8; mask + 1];
+    let mut overfull = false;
+    for b in boxes {
+        let counter = &mut screen[mix(cell(b)) as usize & mask];
+        *counter = counter.saturating_add(1);
+        overfull |= *counter as usize > MAX_COINCIDENT;
+    }
+    if !overfull {
+        return Vec::new();
+    }
+    let mut counts: HashMap<u64, u32, BuildHasherDefault<CellHasher>> =
+        HashMap::with_capacity_and_hasher(boxes.len(), Default::default());
+    for b in boxes {
+        *counts.entry(cell(b)).or_insert(0) += 1;
+    }
+    // Group index per over-full cell, in order of first appearance.
+    let mut group_of: HashMap<u64, usize, BuildHasherDefault<CellHasher>> = HashMap::default();
+    let mut groups: Vec<Vec<u32>> = Vec::new();
+    for (i, b) in boxes.iter().enumerate() {
+        let key = cell(b);
+        if counts[&key] as usize > MAX_COINCIDENT {
+            let g = *group_of.entry(key).or_insert_with(|| {
+                groups.push(Vec::new());
+                groups.len() - 1
+            });
+            groups[g].push(i as u32);
+        }
+    }
+    groups
+}
+
+/// Both halves of a 64×64→128-bit product: every key bit reaches the low
+/// bits (a table index) and the high bits.
+fn mix(key: u64) -> u64 {
+    let product = key as u128 * 0x9E37_79B9_7F4A_7C15;
+    product as u64 ^ (product >> 64) as u64
+}
+
+/// Hashes a cell key by [`mix`] (the keys are grid cells, not secrets:
+/// SipHash's strength buys nothing here).
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, key: u64) {
+        self.0 = mix(self.0 ^ key);
+    }
 }
 
 fn union(boxes: &[Aabb], members: &[u32]) -> Aabb {
