@@ -27,6 +27,7 @@ use std::io::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
@@ -110,7 +111,7 @@ pub struct SessionOutcome {
 
 /// A loaded scene with everything decided about how to render it.
 pub struct RenderSession {
-    loaded: LoadedScene,
+    loaded: Arc<LoadedScene>,
     options: SessionOptions,
     seed: u64,
     sampler: SamplerKind,
@@ -148,6 +149,13 @@ impl RenderSession {
     /// render, reads the reference and starts the worker threads. Errors
     /// name the option at fault.
     pub fn new(loaded: LoadedScene, options: SessionOptions) -> Result<Self> {
+        Self::shared(Arc::new(loaded), options)
+    }
+
+    /// [`Self::new`] for a scene shared with other sessions: a scene loaded
+    /// once renders many times (other seeds, sample counts, parts, at the
+    /// same time from several threads) without loading it again.
+    pub fn shared(loaded: Arc<LoadedScene>, options: SessionOptions) -> Result<Self> {
         let full_spp: u64 = match (options.spp, options.time_budget) {
             (Some(n), _) => n as u64,
             (None, Some(_)) => u32::MAX as u64,
