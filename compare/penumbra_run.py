@@ -9,7 +9,18 @@ write, exit); seconds_load, seconds_bvh, seconds_render are parsed from its
 summary line `time load X s | BVH Y s | render Z s | total T s`, the spp it
 really used from its `resolution ... N spp` line. snapshot_penumbra() copies
 the binary once per process so that a rebuild by someone else during a
-comparison does not change it half-way.
+comparison does not change it half-way. The equal-time comparisons time
+these whole processes, so they always run the binary.
+
+    render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False)
+        -> H x W x 3 float32 image (with variance: (image, variance))
+
+is the image alone, for scripts that do not time penumbra: in this process
+through the `penumbra` Python module where it is installed (python/: no
+process, no EXR files, each scene loaded once; the binary's image bit for bit,
+tests/python/test_module.py), else one `penumbra render` process.
+PENUMBRA_IN_PROCESS=0 makes it run the binary anyway (e.g. when the installed
+module is older than the binary).
 """
 import atexit
 import os
@@ -17,6 +28,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import tempfile
 import time
 
 from compare import common
@@ -52,9 +64,10 @@ def penumbra_exe():
 
 
 def penumbra_cmd(scene, spp, seed, params, out_exr, threads=None, sampler=None):
-    """sampler None: the scene's own sampler (no --sampler flag)."""
-    cmd = [penumbra_exe(), "render", os.path.abspath(scene), "-o", out_exr, "--spp", str(int(spp)),
-           "--seed", str(int(seed))]
+    """sampler None: the scene's own sampler (no --sampler flag); seed None: the scene's seed."""
+    cmd = [penumbra_exe(), "render", os.path.abspath(scene), "-o", out_exr, "--spp", str(int(spp))]
+    if seed is not None:
+        cmd += ["--seed", str(int(seed))]
     if sampler:
         cmd += ["--sampler", sampler]
     for k, v in (params or {}).items():
@@ -99,3 +112,53 @@ def run_penumbra(scene, spp, seed, params, out_exr, threads=None, sampler=None):
                  "spp": int(ms.group(1)) if ms else int(spp),
                  "jit_s": "", "kernels_compiled": "", "command": shlex.join(cmd)}
 
+
+
+def penumbra_module():
+    """The `penumbra` Python module, or None where it is not installed or
+    PENUMBRA_IN_PROCESS=0."""
+    if os.environ.get("PENUMBRA_IN_PROCESS") == "0":
+        return None
+    try:
+        import penumbra
+    except ImportError:
+        return None
+    return penumbra
+
+
+_scenes = {}
+
+
+def _loaded(module, scene, params):
+    """The scene loaded once per process with `params` (as -D text)."""
+    defines = {k: str(v) for k, v in (params or {}).items()}
+    key = (os.path.abspath(scene), tuple(sorted(defines.items())))
+    if key not in _scenes:
+        _scenes[key] = module.load_file(key[0], **defines)
+    return _scenes[key]
+
+
+def render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False, in_process=None):
+    """The image `penumbra render` makes (with variance: (image, the per-pixel
+    variance of one sample as --aov variance writes it)), not timed.
+    in_process None: through the module where it is installed, else the
+    binary; True: the module (ImportError without it); False: the binary."""
+    module = penumbra_module() if in_process is None else (__import__("penumbra") if in_process else None)
+    if module is not None:
+        try:
+            return module.render(_loaded(module, scene, params), spp=int(spp), seed=None if seed is None else int(seed),
+                                 sampler=sampler or None, threads=threads or None, variance=variance)
+        except module.SceneError as e:
+            raise PenumbraError(f"penumbra failed: {e}") from e
+    with tempfile.TemporaryDirectory(prefix="penumbra-render-") as tmp:
+        out = os.path.join(tmp, "render.exr")
+        cmd = penumbra_cmd(scene, spp, seed, params, out, threads, sampler) + ["-q"]
+        if variance:
+            cmd += ["--aov", "variance"]
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        if p.returncode != 0:
+            raise PenumbraError(f"penumbra failed (exit {p.returncode}): {(p.stderr or p.stdout).strip()}")
+        image = common.read_exr(out)[..., :3]
+        if not variance:
+            return image
+        return image, common.read_exr(os.path.join(tmp, "render.variance.exr"))[..., :3]

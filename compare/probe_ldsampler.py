@@ -23,13 +23,13 @@ z-test).
 """
 import argparse
 import os
-import subprocess
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from compare import common
+from compare.penumbra_run import render_penumbra
 
 SCENE = """<scene version="3.0.0">
   <default name="sampler" value="ldsampler"/>
@@ -74,11 +74,9 @@ def blocks(img):
     return img[: h * BLOCK, : w * BLOCK, :3].reshape(h, BLOCK, w, BLOCK, 3).mean(axis=(1, 3))
 
 
-def penumbra_render(scene, sampler, spp, seed, out):
-    cmd = [common.default_penumbra(), "render", str(scene), "-D", f"sampler={sampler}", "--spp", str(spp),
-           "--seed", str(seed), "-q", "-o", str(out)]
-    subprocess.run(cmd, check=True, capture_output=True)
-    return common.read_exr(out)[..., :3]
+def penumbra_render(scene, sampler, spp, seed):
+    """In this process where the penumbra module is installed (compare.penumbra_run.render_penumbra)."""
+    return render_penumbra(scene, spp, seed, {"sampler": sampler})
 
 
 def mitsuba_renders(scene, sampler, spp, seeds):
@@ -112,10 +110,10 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         scene = Path(tmp) / "ldsampler-probe.xml"
         scene.write_text(SCENE)
-        reference = blocks(penumbra_render(scene, "independent", args.reference_spp, 0, Path(tmp) / "ref.exr"))
+        reference = blocks(penumbra_render(scene, "independent", args.reference_spp, 0))
         rows = []
         for label, first in [("seeds 0..K-1", 0), ("seeds 5000..", 5000)]:
-            pen = [penumbra_render(scene, "ldsampler", args.spp, first + i, Path(tmp) / f"p{i}.exr") for i in range(k)]
+            pen = [penumbra_render(scene, "ldsampler", args.spp, first + i) for i in range(k)]
             rows.append(summary(f"penumbra ldsampler, {label}", pen, reference))
             rows.append(summary(f"Mitsuba ldsampler, {label}",
                                 mitsuba_renders(scene, "ldsampler", args.spp, range(first, first + k)), reference))

@@ -31,42 +31,32 @@ references in reference/, not Mitsuba. About 1 minute on 2 cores.
 """
 import argparse
 import os
-import subprocess
 import sys
-import tempfile
 
 import numpy as np
 
 from compare import common
 from compare.common import read_exr
 from compare.metrics import relmse
+from compare.penumbra_run import render_penumbra
 
 REPO = str(common.REPO)
 SCENES = str(common.SHARED_SCENES)
 
 
-def render(scene, out, spp, depth=None, sampler="independent", seed=None, variance=False):
-    cmd = [common.default_penumbra(), "render", os.path.join(SCENES, scene + ".xml"), "--spp", str(spp),
-           "--sampler", sampler, "-o", out, "--quiet"]
-    if depth is not None:
-        cmd += ["-D", f"max_depth={depth}"]
-    if seed is not None:
-        cmd += ["--seed", str(seed)]
-    if variance:
-        cmd += ["--aov", "variance"]
-    subprocess.run(cmd, check=True)
-    return read_exr(out)[..., :3]
+def render(scene, spp, depth=None, sampler="independent", seed=None, variance=False):
+    """In this process where the penumbra module is installed (compare.penumbra_run.render_penumbra)."""
+    params = {} if depth is None else {"max_depth": depth}
+    return render_penumbra(os.path.join(SCENES, scene + ".xml"), spp, seed, params, sampler=sampler, variance=variance)
 
 
-def budget(scene, spp, seeds, tmp):
+def budget(scene, spp, seeds):
     ref = read_exr(os.path.join(REPO, "reference", scene + ".exr"))[..., :3].astype(np.float64)
     weight = 1.0 / (ref * ref + 0.01)
     relvar = {}
     pixel_share = None
     for depth in (2, 3, None):
-        out = os.path.join(tmp, f"{scene}-{depth}.exr")
-        render(scene, out, spp, depth=depth, variance=True)
-        var = read_exr(out[:-4] + ".variance.exr")[..., :3].astype(np.float64)
+        var = render(scene, spp, depth=depth, variance=True)[1].astype(np.float64)
         m = np.mean(var * weight, axis=2)
         relvar[depth] = float(m.mean())
         if depth is None:
@@ -74,9 +64,9 @@ def budget(scene, spp, seeds, tmp):
     pixel_share.sort()
     top10 = float(pixel_share[-len(pixel_share) // 10:].sum() / pixel_share.sum())
     adaptive = float(pixel_share.mean() / np.mean(np.sqrt(pixel_share)) ** 2)
-    direct = [render(scene, os.path.join(tmp, f"{scene}-ld2-{s}.exr"), spp, depth=2, sampler="ldsampler", seed=s)
+    direct = [render(scene, spp, depth=2, sampler="ldsampler", seed=s)
               for s in range(1, seeds + 1)]
-    full = [render(scene, os.path.join(tmp, f"{scene}-ld-{s}.exr"), spp, sampler="ldsampler", seed=s)
+    full = [render(scene, spp, sampler="ldsampler", seed=s)
             for s in range(1, seeds + 1)]
     direct_mean = np.mean(direct, axis=0)
     # The direct part's error in a full render: its spread across seeds (times
@@ -100,11 +90,10 @@ def main():
     if not os.path.isdir(SCENES):
         sys.exit(f"variance_budget.py: {SCENES} not found (the benchmark scenes live in ../shared)")
     rows = []
-    with tempfile.TemporaryDirectory(prefix="penumbra-budget-") as tmp:
-        for scene in args.scenes.split(","):
-            b = budget(scene, args.spp, args.seeds, tmp)
-            rows.append((scene, b))
-            print(scene, " ".join(f"{k}={v:.4g}" for k, v in b.items()), flush=True)
+    for scene in args.scenes.split(","):
+        b = budget(scene, args.spp, args.seeds)
+        rows.append((scene, b))
+        print(scene, " ".join(f"{k}={v:.4g}" for k, v in b.items()), flush=True)
     lines = [
         "# Where the error comes from (compare/variance_budget.py)",
         "",

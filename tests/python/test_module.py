@@ -251,3 +251,17 @@ def test_exr_files_round_trip_bit_for_bit_and_read_as_openexr_does(tmp_path):
         penumbra.write_exr(path, np.zeros((4, 4)))
     with pytest.raises(penumbra.SceneError, match="cannot read EXR"):
         penumbra.read_exr(tmp_path / "missing.exr")
+
+
+def test_compare_renders_in_process_with_the_binarys_images(cli):
+    """compare.penumbra_run.render_penumbra: the module's image and variance
+    are what the binary path (a `penumbra render` process) gives."""
+    from compare.penumbra_run import render_penumbra
+
+    params = {"res": 24, "max_depth": 3}
+    ours = render_penumbra(CORNELL, 4, 6, params, sampler="ldsampler", variance=True, in_process=True)
+    theirs = render_penumbra(CORNELL, 4, 6, params, sampler="ldsampler", variance=True, in_process=False)
+    for a, b in zip(ours, theirs):
+        assert same_bits(a, np.ascontiguousarray(b, dtype=np.float32))
+    assert same_bits(render_penumbra(CORNELL, 2, None, params, in_process=True),
+                     np.ascontiguousarray(render_penumbra(CORNELL, 2, None, params, in_process=False)))
