@@ -178,6 +178,27 @@ fn warn_rejected(py: Python<'_>, film: &Film) -> PyResult<()> {
     }
 }
 
+/// The `RenderInterrupted` of a render stopped by `signal` with `film`'s
+/// samples done (and them as `part`, for a part).
+fn interrupted(
+    py: Python<'_>,
+    message: String,
+    film: &Film,
+    part: Option<Bound<'_, PyAny>>,
+    signal: Option<PyErr>,
+) -> PyResult<PyErr> {
+    let error = RenderInterrupted::new_err(message);
+    let value = error.value(py);
+    value.setattr("image", image_array(py, &film.image())?)?;
+    value.setattr("variance", image_array(py, &film.variance_image())?)?;
+    value.setattr("spp", counts_array(py, film)?)?;
+    value.setattr("part", part)?;
+    if let Some(signal) = signal {
+        error.set_cause(py, Some(signal));
+    }
+    Ok(error)
+}
+
 /// `"independent"` or `"ldsampler"` as the library's sampler.
 fn sampler_kind(name: &str) -> PyResult<SamplerKind> {
     [SamplerKind::Independent, SamplerKind::LowDiscrepancy]
@@ -479,16 +500,8 @@ fn render<'py>(
         let done: u64 = film.pixels.iter().map(|p| p.count).sum();
         let message =
             format!("render interrupted: {done} of {} pixel samples done (kept in .image)", session.pixel_samples());
-        let error = RenderInterrupted::new_err(message);
-        let value = error.value(py);
-        value.setattr("image", image_array(py, &film.image())?)?;
-        value.setattr("variance", image_array(py, &film.variance_image())?)?;
-        value.setattr("spp", counts_array(py, &film)?)?;
-        value.setattr("part", session.is_part().then(part))?;
-        if let Some(signal) = signal {
-            error.set_cause(py, Some(signal));
-        }
-        return Err(error);
+        let part = session.is_part().then(part).map(|p| Bound::new(py, p)).transpose()?;
+        return Err(interrupted(py, message, &film, part.map(Bound::into_any), signal)?);
     }
     if let Some(signal) = signal {
         // A signal handler raised after the last tile had started: the
@@ -543,16 +556,10 @@ impl ProgressiveRender {
         warn_rejected(py, &self.film)?;
         if let Some(signal) = signal {
             if stats.cancelled {
-                let error = RenderInterrupted::new_err(format!(
+                let message = format!(
                     "render interrupted on the way from {done} to {target} spp (the samples done are in .image)"
-                ));
-                let value = error.value(py);
-                value.setattr("image", image_array(py, &self.film.image())?)?;
-                value.setattr("variance", image_array(py, &self.film.variance_image())?)?;
-                value.setattr("spp", counts_array(py, &self.film)?)?;
-                value.setattr("part", py.None())?;
-                error.set_cause(py, Some(signal));
-                return Err(error);
+                );
+                return Err(interrupted(py, message, &self.film, None, Some(signal))?);
             }
             return Err(signal);
         }
