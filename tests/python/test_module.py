@@ -125,10 +125,11 @@ def interrupt_after(seconds):
 
 
 def test_ctrl_c_stops_the_render_within_a_second_and_keeps_the_samples_done():
-    # 256 tiles of 16×16 pixels at 1024 spp: a tile takes a fraction of a
-    # second, the whole render tens of seconds.
-    scene = penumbra.load_file(CORNELL, res=256, max_depth=4)
-    spp = 1024
+    # 1024 tiles of 16×16 pixels at 256 spp: a tile (the work left after
+    # Ctrl-C, per thread) takes a few hundredths of a second, the whole
+    # render tens of seconds.
+    scene = penumbra.load_file(CORNELL, res=512, max_depth=4)
+    spp = 256
     timer = interrupt_after(1.0)
     start = time.perf_counter()
     with pytest.raises(KeyboardInterrupt) as caught:
@@ -139,7 +140,7 @@ def test_ctrl_c_stops_the_render_within_a_second_and_keeps_the_samples_done():
     assert stopped - start < 2.0, f"the render went on {stopped - start - 1.0:.2f} s after Ctrl-C"
     e = caught.value
     counts = e.spp
-    assert e.image.shape == (256, 256, 3) and counts.shape == (256, 256) and e.part is None
+    assert e.image.shape == (512, 512, 3) and counts.shape == (512, 512) and e.part is None
     done = counts == spp
     assert done.any(), "some tiles were finished"
     assert counts.min() < spp, "the render stopped early"
