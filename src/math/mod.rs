@@ -1,7 +1,10 @@
 //! The bottom layer: vectors, frames, transforms, rays, colors and robust floating point helpers.
 
+pub mod dual;
+pub mod expression;
 mod float;
 mod frame;
+pub mod interval;
 pub mod quadrature;
 mod ray;
 pub mod special;
