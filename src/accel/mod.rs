@@ -13,7 +13,9 @@ mod packet;
 mod wide;
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
 
-use crate::geometry::{Cylinder, Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
+use std::sync::Arc;
+
+use crate::geometry::{Cylinder, Disk, ImplicitSurface, Shape, ShapeGeometry, Sphere, TriangleRay};
 use crate::math::{gamma, Ray};
 
 /// Runs `$body` with `$stack` bound to a traversal stack of at least
@@ -62,14 +64,15 @@ pub struct Hit {
     pub b2: f32,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 enum Analytic {
     Sphere(Sphere),
     Disk(Disk),
     Cylinder(Cylinder),
+    Implicit(Arc<ImplicitSurface>),
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct AnalyticPrimitive {
     shape: u32,
     geometry: Analytic,
@@ -81,6 +84,7 @@ impl Boundable for AnalyticPrimitive {
             Analytic::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
             Analytic::Disk(d) => d.bounds(),
             Analytic::Cylinder(c) => c.bounds(),
+            Analytic::Implicit(s) => s.bounds(),
         };
         // Pad by a few ulps so flat or rounded boxes still contain the surface.
         let pad = (hi - lo).abs().max(lo.abs().max(hi.abs())) * 1e-6;
@@ -95,6 +99,7 @@ impl AnalyticPrimitive {
             Analytic::Sphere(s) => s.intersect(ray),
             Analytic::Disk(d) => d.intersect(ray),
             Analytic::Cylinder(c) => c.intersect(ray),
+            Analytic::Implicit(s) => s.intersect(ray),
         }
     }
 }
@@ -161,6 +166,9 @@ impl Accel {
                 ShapeGeometry::Cylinder(c) => {
                     analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Cylinder(*c) })
                 }
+                ShapeGeometry::Implicit(s) => {
+                    analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Implicit(Arc::clone(s)) })
+                }
             }
         }
         let mut stats = AccelStats { triangles: tris.len(), analytic: analytic.len(), ..Default::default() };
@@ -200,7 +208,7 @@ impl Accel {
         let analytic = (!analytic.is_empty()).then(|| {
             let bvh =
                 obvhs::bvh2::builder::build_bvh2(&analytic, BvhBuildParams::medium_build(), &mut Duration::default());
-            let primitives = bvh.primitive_indices.iter().map(|&i| analytic[i as usize]).collect();
+            let primitives = bvh.primitive_indices.iter().map(|&i| analytic[i as usize].clone()).collect();
             AnalyticAccel { bvh, primitives }
         });
         stats.build_time = start.elapsed();

@@ -3,6 +3,7 @@
 pub mod builtin_mesh;
 mod cylinder;
 mod disk;
+mod implicit;
 mod interaction;
 mod mesh;
 mod sphere;
@@ -11,11 +12,14 @@ mod triangle;
 
 pub use cylinder::Cylinder;
 pub use disk::Disk;
+pub use implicit::ImplicitSurface;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
 pub use mesh::{AttributeRequest, TriangleMesh};
 pub use sphere::{PositionSample, Sphere};
 pub use spherical_rectangle::{RectangleSample, SphericalRectangle};
 pub use triangle::{barycentric_point_error, ShearParts, TriangleHit, TriangleRay};
+
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
@@ -30,6 +34,8 @@ pub enum ShapeGeometry {
     Disk(Disk),
     /// Analytic open cylinder.
     Cylinder(Cylinder),
+    /// The zero set of an expression in a box (never light-sampled).
+    Implicit(Arc<ImplicitSurface>),
 }
 
 /// A shape of the scene: geometry, material, and the area emitter on it.
@@ -51,6 +57,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.area(),
             ShapeGeometry::Disk(d) => d.area,
             ShapeGeometry::Cylinder(c) => c.area(),
+            ShapeGeometry::Implicit(s) => s.area(),
         }
     }
 
@@ -63,6 +70,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.sample_direction(reference, u),
             ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
             ShapeGeometry::Cylinder(c) => c.sample_direction(reference, u),
+            ShapeGeometry::Implicit(_) => None,
         }
     }
 
@@ -77,6 +85,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.uv(p),
             ShapeGeometry::Disk(d) => d.uv(p),
             ShapeGeometry::Cylinder(c) => c.uv(p),
+            ShapeGeometry::Implicit(s) => s.uv(p),
         }
     }
 
@@ -101,6 +110,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.pdf_direction(reference, point),
             ShapeGeometry::Disk(d) => d.pdf_direction(point),
             ShapeGeometry::Cylinder(c) => c.pdf_direction(point),
+            ShapeGeometry::Implicit(_) => 0.0,
         }
     }
 }
