@@ -19,14 +19,15 @@ fn render(xml: &str, seed: u64, spp: u32) -> Film {
 }
 
 /// The white sphere: the camera inside `shape` (an opening `<shape …>` tag
-/// and its parameters, closed here), diffuse ρ, emitting 1, normals inward.
+/// and its parameters, with normals inward; closed here), diffuse ρ,
+/// emitting 1.
 fn white_sphere(shape: &str, rho: f64, depth: i32, spp: u32) -> Film {
     let sensor = common::sensor_xml("90", r#"origin="0.3, -0.2, 0.1" target="1, 0.5, 0" up="0, 0, 1""#, "4", 16, 16);
     let xml = format!(
         r#"<scene version="3.0.0">
         <integrator type="path"><integer name="max_depth" value="{depth}"/><integer name="rr_depth" value="1000"/></integrator>
         {sensor}
-        {shape}<boolean name="flip_normals" value="true"/>
+        {shape}
             <bsdf type="diffuse"><rgb name="reflectance" value="{rho}"/></bsdf>
             <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>
         </scene>"#
@@ -56,9 +57,23 @@ fn assert_white_sphere_exact(shape: &str) {
     }
 }
 
+const FLIP: &str = r#"<boolean name="flip_normals" value="true"/>"#;
+
+/// The lecture's parametrization; ∂x/∂u × ∂x/∂v = −cos u · x points inward.
+const PARAMETRIC_SPHERE: &str = r#"<shape type="parametric">
+    <string name="x" value="cos(u) * cos(v)"/><string name="y" value="cos(u) * sin(v)"/>
+    <string name="z" value="sin(u)"/>
+    <float name="u_min" value="-1.5707963267948966"/><float name="u_max" value="1.5707963267948966"/>
+    <float name="v_min" value="0"/><float name="v_max" value="6.283185307179586"/>"#;
+
 #[test]
 fn implicit_white_sphere_is_exact() {
-    assert_white_sphere_exact(IMPLICIT_SPHERE);
+    assert_white_sphere_exact(&format!("{IMPLICIT_SPHERE}{FLIP}"));
+}
+
+#[test]
+fn parametric_white_sphere_is_exact() {
+    assert_white_sphere_exact(PARAMETRIC_SPHERE);
 }
 
 /// A lit scene: `shape` (diffuse 0.7) on a diffuse floor under a uniform
@@ -125,4 +140,13 @@ fn assert_same_image_as_the_sphere(shape: &str, bigger: &str) {
 #[test]
 fn implicit_sphere_renders_the_analytic_sphere() {
     assert_same_image_as_the_sphere(IMPLICIT_SPHERE, &IMPLICIT_SPHERE.replace("- 1\"", "- 1.1236\""));
+}
+
+#[test]
+fn parametric_sphere_renders_the_analytic_sphere() {
+    let bigger = PARAMETRIC_SPHERE
+        .replace("cos(u) * cos(v)", "1.06 * cos(u) * cos(v)")
+        .replace("cos(u) * sin(v)", "1.06 * cos(u) * sin(v)")
+        .replace("\"sin(u)\"", "\"1.06 * sin(u)\"");
+    assert_same_image_as_the_sphere(&format!("{PARAMETRIC_SPHERE}{FLIP}"), &format!("{bigger}{FLIP}"));
 }

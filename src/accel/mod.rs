@@ -15,7 +15,7 @@ use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boun
 
 use std::sync::Arc;
 
-use crate::geometry::{Cylinder, Disk, ImplicitSurface, Shape, ShapeGeometry, Sphere, TriangleRay};
+use crate::geometry::{Cylinder, Disk, ImplicitSurface, ParametricSurface, Shape, ShapeGeometry, Sphere, TriangleRay};
 use crate::math::{gamma, Ray};
 
 /// Runs `$body` with `$stack` bound to a traversal stack of at least
@@ -70,6 +70,7 @@ enum Analytic {
     Disk(Disk),
     Cylinder(Cylinder),
     Implicit(Arc<ImplicitSurface>),
+    Parametric(Arc<ParametricSurface>),
 }
 
 #[derive(Clone, Debug)]
@@ -85,6 +86,7 @@ impl Boundable for AnalyticPrimitive {
             Analytic::Disk(d) => d.bounds(),
             Analytic::Cylinder(c) => c.bounds(),
             Analytic::Implicit(s) => s.bounds(),
+            Analytic::Parametric(s) => s.bounds(),
         };
         // Pad by a few ulps so flat or rounded boxes still contain the surface.
         let pad = (hi - lo).abs().max(lo.abs().max(hi.abs())) * 1e-6;
@@ -100,6 +102,7 @@ impl AnalyticPrimitive {
             Analytic::Disk(d) => d.intersect(ray),
             Analytic::Cylinder(c) => c.intersect(ray),
             Analytic::Implicit(s) => s.intersect(ray),
+            Analytic::Parametric(s) => s.intersect(ray),
         }
     }
 }
@@ -169,6 +172,8 @@ impl Accel {
                 ShapeGeometry::Implicit(s) => {
                     analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Implicit(Arc::clone(s)) })
                 }
+                ShapeGeometry::Parametric(s) => analytic
+                    .push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Parametric(Arc::clone(s)) }),
             }
         }
         let mut stats = AccelStats { triangles: tris.len(), analytic: analytic.len(), ..Default::default() };

@@ -6,6 +6,7 @@ mod disk;
 mod implicit;
 mod interaction;
 mod mesh;
+mod parametric;
 mod sphere;
 mod spherical_rectangle;
 mod triangle;
@@ -15,6 +16,7 @@ pub use disk::Disk;
 pub use implicit::ImplicitSurface;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
 pub use mesh::{AttributeRequest, TriangleMesh};
+pub use parametric::ParametricSurface;
 pub use sphere::{PositionSample, Sphere};
 pub use spherical_rectangle::{RectangleSample, SphericalRectangle};
 pub use triangle::{barycentric_point_error, ShearParts, TriangleHit, TriangleRay};
@@ -36,6 +38,8 @@ pub enum ShapeGeometry {
     Cylinder(Cylinder),
     /// The zero set of an expression in a box (never light-sampled).
     Implicit(Arc<ImplicitSurface>),
+    /// x(u, v) through a polished tessellation (never light-sampled).
+    Parametric(Arc<ParametricSurface>),
 }
 
 /// A shape of the scene: geometry, material, and the area emitter on it.
@@ -58,6 +62,7 @@ impl Shape {
             ShapeGeometry::Disk(d) => d.area,
             ShapeGeometry::Cylinder(c) => c.area(),
             ShapeGeometry::Implicit(s) => s.area(),
+            ShapeGeometry::Parametric(s) => s.area(),
         }
     }
 
@@ -70,7 +75,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.sample_direction(reference, u),
             ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
             ShapeGeometry::Cylinder(c) => c.sample_direction(reference, u),
-            ShapeGeometry::Implicit(_) => None,
+            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => None,
         }
     }
 
@@ -86,6 +91,7 @@ impl Shape {
             ShapeGeometry::Disk(d) => d.uv(p),
             ShapeGeometry::Cylinder(c) => c.uv(p),
             ShapeGeometry::Implicit(s) => s.uv(p),
+            ShapeGeometry::Parametric(_) => b,
         }
     }
 
@@ -110,7 +116,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.pdf_direction(reference, point),
             ShapeGeometry::Disk(d) => d.pdf_direction(point),
             ShapeGeometry::Cylinder(c) => c.pdf_direction(point),
-            ShapeGeometry::Implicit(_) => 0.0,
+            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => 0.0,
         }
     }
 }

@@ -113,6 +113,10 @@ impl AreaLight {
                 let (p0, p1) = c.end_points();
                 ((p0 + p1) * 0.5, Vec3::ZERO)
             }
+            ShapeGeometry::Parametric(s) => {
+                let (lo, hi) = s.bounds();
+                ((lo + hi) * 0.5, Vec3::ZERO)
+            }
             ShapeGeometry::Implicit(s) => {
                 let (lo, hi) = s.bounds();
                 ((lo + hi) * 0.5, Vec3::ZERO)

@@ -21,7 +21,9 @@ use crate::bsdf::{
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
-use crate::geometry::{AttributeRequest, Cylinder, Disk, ImplicitSurface, Shape, ShapeGeometry, Sphere, TriangleMesh};
+use crate::geometry::{
+    AttributeRequest, Cylinder, Disk, ImplicitSurface, ParametricSurface, Shape, ShapeGeometry, Sphere, TriangleMesh,
+};
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
     OpenGlIntegrator, PathIntegrator, RadiosityIntegrator,
@@ -138,7 +140,8 @@ const ROOT_OBJECTS: &[&str] =
 /// Scene-level objects that only take effect where a `<ref>` uses them
 /// (Mitsuba's scene keeps them as children and ignores them otherwise).
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
-const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, implicit, shapegroup, instance";
+const SHAPES: &str =
+    "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, implicit, parametric, shapegroup, instance";
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
      thindielectric, roughdielectric, twosided, null, mask, blendbsdf, normalmap, bumpmap";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
@@ -416,6 +419,11 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
             }
             ShapeGeometry::Cylinder(c) => {
                 let (a, b) = c.bounds();
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            ShapeGeometry::Parametric(s) => {
+                let (a, b) = s.bounds();
                 lo = lo.min(a);
                 hi = hi.max(b);
             }
@@ -803,13 +811,18 @@ impl Builder {
                 TriangleMesh::from_props(&props, obj, to_world, flip_normals, &requests, warnings)?
                     .map(ShapeGeometry::Mesh)
             }
-            "sphere" | "disk" | "implicit" if !requests.is_empty() => {
+            "sphere" | "disk" | "implicit" | "parametric" if !requests.is_empty() => {
                 return Err(requests[0]
                     .error(format!("a <shape type=\"{}\"> is not a mesh and has no attributes", obj.plugin_type)))
             }
             "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
             "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
             "cylinder" => Some(ShapeGeometry::Cylinder(Cylinder::from_props(&props, to_world, flip_normals)?)),
+            "parametric" => Some(ShapeGeometry::Parametric(std::sync::Arc::new(ParametricSurface::from_props(
+                &props,
+                to_world,
+                flip_normals,
+            )?))),
             "implicit" => Some(ShapeGeometry::Implicit(std::sync::Arc::new(ImplicitSurface::from_props(
                 &props,
                 to_world,

@@ -363,9 +363,9 @@ fn describe(shapes: &[Shape], materials: &[Material], emitters: &[Emitter]) -> D
                 ));
                 ShapeKind::Mesh
             }
-            ShapeGeometry::Implicit(_) => {
+            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => {
                 warnings.push(format!(
-                    "radiosity: shape {s} is an implicit surface, which radiosity does not mesh; it is left out (it \
+                    "radiosity: shape {s} is an implicit or parametric surface, which radiosity does not mesh; it is left out (it \
                      neither reflects, emits nor occludes)"
                 ));
                 ShapeKind::Mesh

@@ -151,6 +151,11 @@ impl Scene {
             ShapeGeometry::Implicit(surface) => {
                 SurfaceInteraction::analytic(hit.t, surface.surface_point(ray, hit.t), wi, hit.shape)
             }
+            ShapeGeometry::Parametric(surface) => {
+                // The normalized (u, v) ride in the barycentric slot.
+                let (point, uv) = surface.surface_point(ray);
+                SurfaceInteraction { barycentric: uv, ..SurfaceInteraction::analytic(hit.t, point, wi, hit.shape) }
+            }
         };
         if !self.shape_tangent_frames.is_empty() {
             self.use_tangent_frame(&mut si);
@@ -178,6 +183,7 @@ impl Scene {
             ShapeGeometry::Disk(disk) => disk.dp_duv(si.p),
             ShapeGeometry::Cylinder(cylinder) => cylinder.dp_duv(si.p),
             ShapeGeometry::Implicit(surface) => surface.dp_duv(si.p),
+            ShapeGeometry::Parametric(surface) => surface.dp_duv(si.barycentric),
         }
     }
 

@@ -1,0 +1,590 @@
+//! The `parametric` shape: the surface x(u, v) = (x(u, v), y(u, v), z(u, v))
+//! over a parameter rectangle, three expressions in u and v; intersected
+//! through an adaptive tessellation, each hit polished by Newton's method
+//! onto the surface itself.
+//!
+//! | Parameter      | Type      | Default  | Meaning                                                  |
+//! |----------------|-----------|----------|----------------------------------------------------------|
+//! | `x`, `y`, `z`  | string    | required | the coordinates as expressions in u, v ([`crate::math::expression`]) |
+//! | `u_min`, `u_max` | float   | 0, 1     | the range of u (u_min < u_max)                           |
+//! | `v_min`, `v_max` | float   | 0, 1     | the range of v (v_min < v_max)                           |
+//! | `tolerance`    | float     | 1e-4     | the tessellation's distance to the surface, a fraction of the object-space bounding box diagonal |
+//! | `flip_normals` | boolean   | false    | normals point along −∂x/∂u × ∂x/∂v                       |
+//! | `to_world`     | transform | identity | object → world (any invertible affine map)               |
+//!
+//! **Tessellation.** A tensor grid of parameter breaks u₀ < … < u_m,
+//! v₀ < … < v_n (no T-junctions, so no cracks), refined adaptively: a u
+//! interval is halved while, on some v line of the grid (breaks and
+//! midpoints), the surface point at its midpoint lies farther than the
+//! tolerance ε from the chord of its end points; the same for v; and both
+//! where a cell's centre lies farther than ε from the midpoint of the
+//! diagonal that splits it into two triangles. The test is sampled at those
+//! midpoints (a bound for the quadratic part of the error, not a proof for
+//! arbitrary functions); refinement stops at 4096 breaks per direction.
+//! Grid points that coincide (a closed seam, a pole where ∂x/∂v = 0) to
+//! 10⁻⁹ of the diagonal are welded to one position, so a closed surface
+//! gives a watertight mesh.
+//!
+//! **Intersection.** The world-space triangles are in a BVH of their own.
+//! For each triangle a ray crosses at t_Δ, with (u, v) interpolated from
+//! its vertices' parameters, Newton's method solves
+//! F(u, v, t) = x(u, v) − (o + t d) = 0 in the object frame, the 3 × 3
+//! system [x_u x_v −d] (Δu, Δv, Δt)ᵀ = −F (Cramer's rule, x_u, x_v by dual
+//! numbers), for at most 8 steps. A converged root whose (u, v) stays
+//! within a cell of the triangle's is the hit, at its own t; one that does
+//! not converge falls back to the triangle's point (so a ray that enters the
+//! closed mesh is never lost). The closest accepted t wins. The hit's error
+//! bound includes twice its distance to the triangle's plane: rays spawned
+//! there start beyond the tessellation too (from the thin band between
+//! the surface and its chords a grazing ray would slip past every
+//! triangle). Rays that meet
+//! the surface but not its tessellation (a band of width ≤ ε at the
+//! silhouettes) miss it.
+//!
+//! **Normal** (the lecture's formula): n = ∂x/∂u × ∂x/∂v, normalized, with
+//! the world tangents L∂x/∂u, L∂x/∂v (L the linear part of `to_world`);
+//! −n with `flip_normals`. (The lecture's sphere x = (cos u cos v,
+//! cos u sin v, sin u) has ∂x/∂u × ∂x/∂v = −cos u · x: inward.)
+//!
+//! **uv** are the parameters normalized to [0, 1]²:
+//! ((u − u_min)/(u_max − u_min), (v − v_min)/(v_max − v_min)); dp/du and
+//! dp/dv are L∂x/∂u·(u_max − u_min) and L∂x/∂v·(v_max − v_min).
+//!
+//! **Emission.** As for `implicit`, a `parametric` emitter is not light
+//! sampled (its density is 0; rays that hit it count fully): uniform-area
+//! sampling of x(u, v) needs the area density |x_u × x_v| inverted, which
+//! is not exact, and sampling the tessellation would choose points on a
+//! surface that rays do not hit. Its area is the tessellation's.
+
+use glam::{DMat3, DMat4, DVec2, DVec3, Vec2, Vec3, Vec3A};
+use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, BvhBuildParams};
+
+use crate::diagnostic::Result;
+use crate::math::dual::Dual;
+use crate::math::expression::Expression;
+use crate::math::{gamma, Ray};
+use crate::properties::Props;
+
+use super::TriangleRay;
+
+/// The most breaks per parameter direction.
+const MAX_BREAKS: usize = 4096;
+/// Newton steps per polished hit.
+const NEWTON_STEPS: usize = 8;
+
+/// A tessellated parametric surface.
+pub struct ParametricSurface {
+    coordinates: [Expression; 3],
+    /// (u_min, v_min) and the extents (u_max − u_min, v_max − v_min).
+    origin: DVec2,
+    extent: DVec2,
+    to_world: DMat4,
+    /// The linear part of `to_world`.
+    linear: DMat3,
+    flip_normals: bool,
+    /// The grid's breaks.
+    us: Vec<f64>,
+    vs: Vec<f64>,
+    /// World vertices, row-major over (u index, v index).
+    vertices: Vec<Vec3>,
+    /// Triangles in BVH order: (cell u index, cell v index, upper half).
+    triangles: Vec<(u32, u32, bool)>,
+    bvh: Bvh2,
+    area: f32,
+    /// World tolerance pad of the bounds.
+    pad: f32,
+}
+
+impl ParametricSurface {
+    /// The `parametric` shape from its parameters, placed by `to_world`.
+    pub fn from_props(props: &Props, to_world: DMat4, flip_normals: bool) -> Result<Self> {
+        let mut coordinates = Vec::new();
+        for name in ["x", "y", "z"] {
+            let Some(text) = props.string_opt(name)? else {
+                return Err(props.error(format!("needs <string name=\"{name}\"> as an expression in u, v")));
+            };
+            coordinates.push(Expression::parse(&text, &["u", "v"]).map_err(|e| {
+                props.parameter_error(name, format!("at column {}: {} in \"{text}\"", e.column, e.message))
+            })?);
+        }
+        let (u0, u1) = (props.float("u_min", 0.0)?, props.float("u_max", 1.0)?);
+        let (v0, v1) = (props.float("v_min", 0.0)?, props.float("v_max", 1.0)?);
+        if !(u0 < u1 && v0 < v1) {
+            return Err(props.error(format!("the parameter range u in [{u0}, {u1}], v in [{v0}, {v1}] is empty")));
+        }
+        let tolerance = props.float("tolerance", 1e-4)?;
+        if !(tolerance > 0.0) {
+            return Err(props.parameter_error("tolerance", format!("must be positive, got {tolerance}")));
+        }
+        if to_world.determinant() == 0.0 || !to_world.is_finite() {
+            return Err(props.error("'to_world' must be invertible"));
+        }
+        let coordinates: [Expression; 3] = [coordinates.remove(0), coordinates.remove(0), coordinates.remove(0)];
+        Self::new(coordinates, (DVec2::new(u0, v0), DVec2::new(u1, v1)), tolerance, to_world, flip_normals)
+            .map_err(|m| props.error(m))
+    }
+
+    /// Tessellates x(u, v) over [lo, hi] to `tolerance` × the bounding box
+    /// diagonal.
+    fn new(
+        coordinates: [Expression; 3],
+        (lo, hi): (DVec2, DVec2),
+        tolerance: f64,
+        to_world: DMat4,
+        flip_normals: bool,
+    ) -> std::result::Result<Self, String> {
+        let point = |u: f64, v: f64| DVec3::from_array([0, 1, 2].map(|i| coordinates[i].eval(&[u, v])));
+        // The diagonal of a 33 × 33 sample's box sets the absolute tolerance.
+        let (mut bmin, mut bmax) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for i in 0..=32 {
+            for j in 0..=32 {
+                let p = point(lo.x + (hi.x - lo.x) * i as f64 / 32.0, lo.y + (hi.y - lo.y) * j as f64 / 32.0);
+                if !p.is_finite() {
+                    return Err(format!("the surface is not finite at some (u, v) (e.g. {p})"));
+                }
+                bmin = bmin.min(p);
+                bmax = bmax.max(p);
+            }
+        }
+        let diagonal = (bmax - bmin).length();
+        if !(diagonal > 0.0) {
+            return Err("the surface is a single point".into());
+        }
+        let eps = tolerance * diagonal;
+        let mut us: Vec<f64> = (0..=8).map(|i| lo.x + (hi.x - lo.x) * i as f64 / 8.0).collect();
+        let mut vs: Vec<f64> = (0..=8).map(|j| lo.y + (hi.y - lo.y) * j as f64 / 8.0).collect();
+        loop {
+            let lines = |breaks: &[f64]| -> Vec<f64> {
+                let mut l = breaks.to_vec();
+                l.extend(breaks.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+                l
+            };
+            let (v_lines, u_lines) = (lines(&vs), lines(&us));
+            let chord = |a: DVec3, m: DVec3, b: DVec3| (m - (a + b) * 0.5).length();
+            let mut split_u: Vec<bool> = us
+                .windows(2)
+                .map(|w| {
+                    let m = 0.5 * (w[0] + w[1]);
+                    v_lines.iter().any(|&v| chord(point(w[0], v), point(m, v), point(w[1], v)) > eps)
+                })
+                .collect();
+            let mut split_v: Vec<bool> = vs
+                .windows(2)
+                .map(|w| {
+                    let m = 0.5 * (w[0] + w[1]);
+                    u_lines.iter().any(|&u| chord(point(u, w[0]), point(u, m), point(u, w[1])) > eps)
+                })
+                .collect();
+            for i in 0..us.len() - 1 {
+                for j in 0..vs.len() - 1 {
+                    let (a, b) = (point(us[i], vs[j]), point(us[i + 1], vs[j + 1]));
+                    let c = point(0.5 * (us[i] + us[i + 1]), 0.5 * (vs[j] + vs[j + 1]));
+                    if chord(a, c, b) > eps {
+                        split_u[i] = true;
+                        split_v[j] = true;
+                    }
+                }
+            }
+            let refine = |breaks: &[f64], split: &[bool]| -> Vec<f64> {
+                let mut out = vec![breaks[0]];
+                for (k, w) in breaks.windows(2).enumerate() {
+                    if split[k] {
+                        out.push(0.5 * (w[0] + w[1]));
+                    }
+                    out.push(w[1]);
+                }
+                out
+            };
+            let more = split_u.iter().any(|&s| s) || split_v.iter().any(|&s| s);
+            if !more {
+                break;
+            }
+            let (nu, nv) = (refine(&us, &split_u), refine(&vs, &split_v));
+            if nu.len() > MAX_BREAKS || nv.len() > MAX_BREAKS {
+                break;
+            }
+            us = nu;
+            vs = nv;
+        }
+        // World vertices, welded where grid points coincide.
+        let nv = vs.len();
+        let mut world: Vec<DVec3> = us
+            .iter()
+            .flat_map(|&u| vs.iter().map(move |&v| (u, v)))
+            .map(|(u, v)| to_world.transform_point3(point(u, v)))
+            .collect();
+        weld(
+            &mut world,
+            us.len(),
+            nv,
+            1e-9 * diagonal * to_world.abs().to_cols_array().iter().fold(1.0f64, |m, x| m.max(*x)),
+        );
+        let vertices: Vec<Vec3> = world.iter().map(|p| p.as_vec3()).collect();
+        let mut triangles = Vec::new();
+        let mut boxes = Vec::new();
+        let mut area = 0.0f64;
+        for i in 0..us.len() - 1 {
+            for j in 0..nv - 1 {
+                for upper in [false, true] {
+                    let [a, b, c] = corner_indices(i, j, nv, upper).map(|k| vertices[k]);
+                    let pad = Vec3A::splat(a.abs().max(b.abs()).max(c.abs()).max_element() * gamma(8));
+                    let (a, b, c) = (Vec3A::from(a), Vec3A::from(b), Vec3A::from(c));
+                    boxes.push(Aabb::new(a.min(b).min(c) - pad, a.max(b).max(c) + pad));
+                    triangles.push((i as u32, j as u32, upper));
+                    area += 0.5 * (b - a).cross(c - a).length() as f64;
+                }
+            }
+        }
+        let bvh = obvhs::bvh2::builder::build_bvh2(&boxes, BvhBuildParams::medium_build(), &mut Default::default());
+        let triangles = bvh.primitive_indices.iter().map(|&k| triangles[k as usize]).collect();
+        let linear = DMat3::from_mat4(to_world);
+        let pad = (eps * linear.to_cols_array().iter().fold(0.0f64, |m, x| m.max(x.abs())) * 3.0) as f32;
+        Ok(Self {
+            coordinates,
+            origin: lo,
+            extent: hi - lo,
+            to_world,
+            linear,
+            flip_normals,
+            us,
+            vs,
+            vertices,
+            triangles,
+            bvh,
+            area: area as f32,
+            pad,
+        })
+    }
+
+    /// x(u, v) and its partial derivatives (object frame).
+    #[inline]
+    fn point_and_tangents(&self, u: f64, v: f64) -> (DVec3, DVec3, DVec3) {
+        let args = [Dual::<f64, 2>::variable(u, 0), Dual::variable(v, 1)];
+        let [x, y, z] = [0, 1, 2].map(|i| self.coordinates[i].eval(&args));
+        (DVec3::new(x.v, y.v, z.v), DVec3::new(x.d[0], y.d[0], z.d[0]), DVec3::new(x.d[1], y.d[1], z.d[1]))
+    }
+
+    /// The vertices' parameters of triangle `k` (BVH order).
+    fn triangle_params(&self, k: usize) -> [DVec2; 3] {
+        let (i, j, upper) = self.triangles[k];
+        let (i, j) = (i as usize, j as usize);
+        let at = |a: usize, b: usize| DVec2::new(self.us[a], self.vs[b]);
+        if upper {
+            [at(i, j), at(i + 1, j + 1), at(i, j + 1)]
+        } else {
+            [at(i, j), at(i + 1, j), at(i + 1, j + 1)]
+        }
+    }
+
+    /// The hit of triangle `k` polished onto the surface: (t, u, v).
+    fn polish(&self, k: usize, ray: &Ray, tri_ray: &TriangleRay, tmax: f32) -> Option<PolishedHit> {
+        let (i, j, upper) = self.triangles[k];
+        let [a, b, c] = corner_indices(i as usize, j as usize, self.vs.len(), upper).map(|q| self.vertices[q]);
+        let hit = tri_ray.intersect(a, b, c, tmax)?;
+        let [pa, pb, pc] = self.triangle_params(k);
+        let mut uv = pa * hit.b0 as f64 + pb * hit.b1 as f64 + pc * hit.b2 as f64;
+        let fallback = PolishedHit { t: hit.t as f64, uv, gap: 0.0 };
+        // Newton on x(u, v) − (o + t d) in the world frame (L x_u, L x_v).
+        let (o, d) = (ray.o.as_dvec3(), ray.d.as_dvec3());
+        let mut t = hit.t as f64;
+        let (du, dv) = (self.us[i as usize + 1] - self.us[i as usize], self.vs[j as usize + 1] - self.vs[j as usize]);
+        let scale = o.abs().max_element() + (self.vertices[0].abs().max_element() as f64) + 1.0;
+        for _ in 0..NEWTON_STEPS {
+            let (x, xu, xv) = self.point_and_tangents(uv.x, uv.y);
+            let (p, wu, wv) = (self.to_world.transform_point3(x), self.linear * xu, self.linear * xv);
+            let f = p - (o + d * t);
+            let m = DMat3::from_cols(wu, wv, -d);
+            let det = m.determinant();
+            if !(det.abs() > 0.0) || !det.is_finite() {
+                break;
+            }
+            let step = m.inverse() * -f;
+            uv += DVec2::new(step.x, step.y);
+            t += step.z;
+            if f.length() <= 1e-13 * scale && step.length() <= 1e-12 * (1.0 + t.abs()) {
+                break;
+            }
+        }
+        let (x, _, _) = self.point_and_tangents(uv.x, uv.y);
+        let residual = (self.to_world.transform_point3(x) - (o + d * t)).length();
+        let [pa, pb, pc] = self.triangle_params(k);
+        let near = |q: DVec2| {
+            let lo = pa.min(pb).min(pc) - DVec2::new(du, dv);
+            let hi = pa.max(pb).max(pc) + DVec2::new(du, dv);
+            q.cmpge(lo).all() && q.cmple(hi).all()
+        };
+        let inside = uv.cmpge(self.origin).all() && uv.cmple(self.origin + self.extent).all();
+        if residual <= 1e-9 * scale && near(uv) && inside && t.is_finite() {
+            let normal = (b - a).cross(c - a).normalize_or_zero().as_dvec3();
+            let gap = normal.dot(o + d * t - a.as_dvec3()).abs();
+            (t > ray.tmin as f64 && t < ray.tmax as f64).then_some(PolishedHit { t, uv, gap })
+        } else {
+            (fallback.t > ray.tmin as f64).then_some(fallback)
+        }
+    }
+
+    /// The closest polished hit.
+    fn hit(&self, ray: &Ray) -> Option<PolishedHit> {
+        let tri_ray = TriangleRay::new(ray.o, ray.d);
+        let mut best: Option<PolishedHit> = None;
+        let mut hit = obvhs::ray::RayHit::none();
+        let bvh_ray = BvhRay::new(Vec3A::from(ray.o), Vec3A::from(ray.d), ray.tmin, ray.tmax);
+        self.bvh.ray_traverse(bvh_ray, &mut hit, |r, k| {
+            // The traversal's tmax may have shrunk to a polished t closer than
+            // a triangle: triangles up to the pad beyond still compete.
+            match self.polish(k, ray, &tri_ray, (r.tmax + self.pad).min(ray.tmax)) {
+                Some(h) if best.is_none_or(|b| h.t < b.t) => {
+                    best = Some(h);
+                    h.t as f32
+                }
+                _ => f32::INFINITY,
+            }
+        });
+        best
+    }
+
+    /// Nearest t in (tmin, tmax) where the ray meets the surface.
+    pub fn intersect(&self, ray: &Ray) -> Option<f32> {
+        self.hit(ray).map(|h| h.t as f32)
+    }
+
+    /// The hit again in f64: (p, error bound, oriented normal) and the
+    /// normalized uv.
+    pub fn surface_point(&self, ray: &Ray) -> ((Vec3, Vec3, Vec3), Vec2) {
+        let Some(PolishedHit { t, uv, gap }) = self.hit(ray) else {
+            let p = ray.o + ray.d * ray.tmax;
+            return ((p, p.abs() * gamma(4), -ray.d.normalize()), Vec2::ZERO);
+        };
+        let (x, xu, xv) = self.point_and_tangents(uv.x, uv.y);
+        let p = self.to_world.transform_point3(x).as_vec3();
+        let n = (self.linear * xu).cross(self.linear * xv);
+        let n = if n.length_squared() > 0.0 && n.is_finite() { n.normalize().as_vec3() } else { -ray.d.normalize() };
+        // Spawned rays must also clear the tessellation, which lies `gap` off
+        // the surface here: from the band between them a ray could slip
+        // past every triangle.
+        let p_error =
+            p.abs() * gamma(4) + (ray.o.abs() + (ray.d * t as f32).abs()) * gamma(4) + Vec3::splat(2.0 * gap as f32);
+        let uv_normalized = ((uv - self.origin) / self.extent).as_vec2();
+        ((p, p_error, if self.flip_normals { -n } else { n }), uv_normalized)
+    }
+
+    /// dp/du and dp/dv at normalized parameters `uv` (world space).
+    pub fn dp_duv(&self, uv: Vec2) -> (Vec3, Vec3) {
+        let q = self.origin + uv.as_dvec2() * self.extent;
+        let (_, xu, xv) = self.point_and_tangents(q.x, q.y);
+        ((self.linear * xu * self.extent.x).as_vec3(), (self.linear * xv * self.extent.y).as_vec3())
+    }
+
+    /// World bounds of the tessellation, padded by three tolerances.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for p in &self.vertices {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        (lo - Vec3::splat(self.pad), hi + Vec3::splat(self.pad))
+    }
+
+    /// The tessellation's area.
+    pub fn area(&self) -> f32 {
+        self.area
+    }
+
+    /// Triangles in the tessellation.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+}
+
+impl std::fmt::Debug for ParametricSurface {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParametricSurface").field("triangles", &self.triangles.len()).finish_non_exhaustive()
+    }
+}
+
+/// A triangle's hit polished onto the surface: its t, its (u, v) and the
+/// distance from the surface point to the triangle's plane.
+#[derive(Clone, Copy, Debug)]
+struct PolishedHit {
+    t: f64,
+    uv: DVec2,
+    gap: f64,
+}
+
+/// Vertex indices of the lower (i, j)–(i+1, j)–(i+1, j+1) or upper
+/// (i, j)–(i+1, j+1)–(i, j+1) triangle of cell (i, j), `nv` v breaks.
+#[inline]
+fn corner_indices(i: usize, j: usize, nv: usize, upper: bool) -> [usize; 3] {
+    let at = |a: usize, b: usize| a * nv + b;
+    if upper {
+        [at(i, j), at(i + 1, j + 1), at(i, j + 1)]
+    } else {
+        [at(i, j), at(i + 1, j), at(i + 1, j + 1)]
+    }
+}
+
+/// Gives the grid points on the boundary of the parameter rectangle that
+/// lie within `eps` of each other one position (the first's), so closed
+/// seams and poles get identical f32 vertices.
+fn weld(points: &mut [DVec3], nu: usize, nv: usize, eps: f64) {
+    let mut boundary: Vec<usize> = (0..nu)
+        .flat_map(|i| (0..nv).map(move |j| (i, j)))
+        .filter(|&(i, j)| i == 0 || j == 0 || i == nu - 1 || j == nv - 1)
+        .map(|(i, j)| i * nv + j)
+        .collect();
+    boundary.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x).then(a.cmp(&b)));
+    let mut representative: Vec<usize> = boundary.clone();
+    for a in 0..boundary.len() {
+        if representative[a] != boundary[a] {
+            continue;
+        }
+        let pa = points[boundary[a]];
+        for b in a + 1..boundary.len() {
+            let pb = points[boundary[b]];
+            if pb.x - pa.x > eps {
+                break;
+            }
+            if (pb - pa).abs().max_element() <= eps {
+                representative[b] = boundary[a];
+            }
+        }
+    }
+    for (k, &r) in boundary.iter().zip(&representative) {
+        points[*k] = points[r];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::properties::with_props;
+    use crate::sampling::Pcg32;
+
+    fn sphere(extra: &str, to_world: DMat4) -> Result<ParametricSurface> {
+        let xml = format!(
+            r#"<shape type="parametric">
+            <string name="x" value="cos(u)*cos(v)"/><string name="y" value="cos(u)*sin(v)"/><string name="z" value="sin(u)"/>
+            <float name="u_min" value="-pi/2"/><float name="u_max" value="{}"/>
+            <float name="v_min" value="0"/><float name="v_max" value="{}"/>{extra}</shape>"#,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::TAU
+        )
+        .replace("-pi/2", &(-std::f64::consts::FRAC_PI_2).to_string());
+        with_props(&xml, |p| ParametricSurface::from_props(p, to_world, false))
+    }
+
+    /// Rays from inside and outside the parametric unit sphere against the
+    /// closed form: roots to 1e-9, normals −p (the parametrization's
+    /// orientation), uv the normalized angles; from inside none is lost.
+    #[test]
+    fn sphere_hits_match_the_closed_form() {
+        let start = std::time::Instant::now();
+        let s = sphere("", DMat4::IDENTITY).unwrap();
+        eprintln!("{} triangles, {} x {} breaks in {:?}", s.triangle_count(), s.us.len(), s.vs.len(), start.elapsed());
+        let mut rng = Pcg32::new(3, 3);
+        for k in 0..3000 {
+            let inside = k % 2 == 0;
+            let o = if inside { Vec3::new(0.3, -0.2, 0.1) } else { Vec3::new(2.5, 0.4, -0.3) };
+            let target = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 0.9 - 0.45;
+            let ray = Ray::new(o, (target - o).normalize());
+            let (od, dd) = (ray.o.as_dvec3(), ray.d.as_dvec3());
+            let (a, b) = (dd.dot(dd), od.dot(dd));
+            let disc = b * b - a * (od.length_squared() - 1.0);
+            let exact = (disc >= 0.0)
+                .then(|| (-b - disc.sqrt()) / a)
+                .filter(|&t| t > 0.0)
+                .or_else(|| Some((-b + disc.sqrt()) / a));
+            let got = s.hit(&ray).expect("every such ray meets the sphere");
+            let e = exact.unwrap();
+            assert!((got.t - e).abs() < 1e-9, "ray {k}: {} vs {e}", got.t);
+            let ((p, _, n), uv) = s.surface_point(&ray);
+            assert!((n + p.normalize()).length() < 1e-5, "n {n} at {p}");
+            let (lat, lon) = ((p.z as f64).asin(), (p.y as f64).atan2(p.x as f64).rem_euclid(std::f64::consts::TAU));
+            assert!((uv.x as f64 - (lat / std::f64::consts::PI + 0.5)).abs() < 1e-5, "{uv} {p}");
+            if p.x.abs() + p.y.abs() > 1e-3 && lon > 1e-3 && lon < std::f64::consts::TAU - 1e-3 {
+                assert!((uv.y as f64 - lon / std::f64::consts::TAU).abs() < 1e-5, "{uv} {p}");
+            }
+        }
+        let (lo, hi) = s.bounds();
+        assert!(lo.cmple(Vec3::splat(-1.0)).all() && hi.cmpge(Vec3::splat(1.0)).all());
+        assert!((s.area() as f64 / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-3, "area {}", s.area());
+    }
+
+    /// The tessellation meets its tolerance: the surface at random (u, v) is
+    /// within 2ε of the triangle containing (u, v) in parameter space
+    /// (measured along the normal), ε = 1e-4 of the diagonal; and a coarser
+    /// tolerance gives fewer triangles.
+    #[test]
+    fn tessellation_meets_the_tolerance() {
+        let fine = sphere("", DMat4::IDENTITY).unwrap();
+        let coarse = sphere(r#"<float name="tolerance" value="1e-2"/>"#, DMat4::IDENTITY).unwrap();
+        assert!(
+            coarse.triangle_count() * 10 < fine.triangle_count(),
+            "{} vs {}",
+            coarse.triangle_count(),
+            fine.triangle_count()
+        );
+        let eps = 1e-4 * 2.0 * 3f64.sqrt();
+        let mut rng = Pcg32::new(8, 1);
+        for _ in 0..2000 {
+            // A ray from the centre: it meets the tessellation at a chord.
+            let d = crate::sampling::warp::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+            let ray = Ray::new(Vec3::ZERO, d);
+            let tri_ray = TriangleRay::new(ray.o, ray.d);
+            let mut nearest = f32::INFINITY;
+            for k in 0..fine.triangles.len() {
+                let (i, j, upper) = fine.triangles[k];
+                let [a, b, c] = corner_indices(i as usize, j as usize, fine.vs.len(), upper).map(|q| fine.vertices[q]);
+                if let Some(h) = tri_ray.intersect(a, b, c, f32::INFINITY) {
+                    nearest = nearest.min(h.t);
+                }
+            }
+            assert!(nearest.is_finite(), "the tessellation is closed");
+            assert!((1.0 - nearest as f64) <= 2.0 * eps, "chord gap {}", 1.0 - nearest as f64);
+        }
+    }
+
+    #[test]
+    fn newton_polish_under_a_transform_and_spawned_rays() {
+        let m = DMat4::from_translation(DVec3::new(3.0, -1.0, 2.0)) * DMat4::from_scale(DVec3::new(2.0, 1.0, 0.5));
+        let s = sphere("", m).unwrap();
+        let inverse = m.inverse();
+        let mut rng = Pcg32::new(4, 4);
+        for _ in 0..500 {
+            let o = m.transform_point3(DVec3::new(0.1, 0.2, -0.1)).as_vec3();
+            let d = crate::sampling::warp::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+            let ray = Ray::new(o, d);
+            let t = s.intersect(&ray).expect("from inside");
+            let ((p, p_error, n), _) = s.surface_point(&ray);
+            assert!((p - (ray.o + ray.d * t)).length() < 1e-5);
+            let local = inverse.transform_point3(p.as_dvec3());
+            assert!((local.length() - 1.0).abs() < 1e-6, "{local}");
+            // n ∝ M⁻ᵀ(−local): the inward normal of the ellipsoid.
+            let expected = inverse.transpose().transform_vector3(-local).normalize().as_vec3();
+            assert!((n - expected).length() < 1e-4, "{n} vs {expected}");
+            let back = Ray::new(crate::math::offset_ray_origin(p, p_error, n, -d), -d);
+            assert!(s.intersect(&back).unwrap() > 1e-3, "self-intersection");
+        }
+    }
+
+    #[test]
+    fn parameter_errors() {
+        let read = |xml: &str| {
+            with_props(&format!(r#"<shape type="parametric">{xml}</shape>"#), |p| {
+                ParametricSurface::from_props(p, DMat4::IDENTITY, false)
+            })
+            .unwrap_err()
+            .to_string()
+        };
+        let e = read(r#"<string name="x" value="u"/><string name="y" value="v + w"/><string name="z" value="0"/>"#);
+        assert!(e.contains("parameter 'y' at column 5: unknown name 'w'"), "{e}");
+        let e = read(r#"<string name="x" value="u"/><string name="y" value="v"/>"#);
+        assert!(e.contains("needs <string name=\"z\">"), "{e}");
+        let e = read(
+            r#"<string name="x" value="u"/><string name="y" value="v"/><string name="z" value="0"/><float name="u_max" value="0"/>"#,
+        );
+        assert!(e.contains("is empty"), "{e}");
+        let e = read(r#"<string name="x" value="0"/><string name="y" value="0"/><string name="z" value="0"/>"#);
+        assert!(e.contains("a single point"), "{e}");
+    }
+}
