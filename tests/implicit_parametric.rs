@@ -150,3 +150,81 @@ fn parametric_sphere_renders_the_analytic_sphere() {
         .replace("\"sin(u)\"", "\"1.06 * sin(u)\"");
     assert_same_image_as_the_sphere(&format!("{PARAMETRIC_SPHERE}{FLIP}"), &format!("{bigger}{FLIP}"));
 }
+
+/// The lecture's question, "given a unit sphere, where is the highlight?":
+/// where the normal bisects the directions to the light and to the eye,
+/// n = (l̂ + v̂)/|l̂ + v̂| with n = p on the unit sphere (found by the
+/// fixed-point iteration p ← normalize(l̂(p) + v̂(p)), a contraction here).
+/// The `opengl` integrator with a point light and a Phong sphere (specular
+/// only, exponent 2000, so the 1/d² falloff moves the peak by far less than
+/// a pixel) puts its brightest pixel within one pixel of that point's
+/// projection, found by searching the film plane for the camera ray
+/// through it.
+#[test]
+fn the_highlight_is_where_the_normal_bisects_light_and_eye() {
+    use penumbra::math::Vec2;
+    let (eye, light) = (glam::DVec3::new(0.4, 0.5, 4.0), glam::DVec3::new(3.0, 2.5, 1.5));
+    let xml = format!(
+        r#"<scene version="3.0.0">
+        <integrator type="opengl"/>
+        {sensor}
+        <emitter type="point"><point name="position" x="{}" y="{}" z="{}"/><float name="intensity" value="10"/></emitter>
+        <shape type="sphere"><bsdf type="phong"><rgb name="diffuse_reflectance" value="0"/>
+            <rgb name="specular_reflectance" value="0.9"/><float name="exponent" value="2000"/></bsdf></shape>
+        </scene>"#,
+        light.x,
+        light.y,
+        light.z,
+        sensor = common::sensor_xml(
+            "30",
+            &format!(r#"origin="{}, {}, {}" target="0, 0, 0" up="0, 1, 0""#, eye.x, eye.y, eye.z),
+            "16",
+            64,
+            64
+        )
+    );
+    let loaded =
+        penumbra::loader::load_str(&xml, std::path::Path::new("highlight.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let film = penumbra::render::render(&loaded.scene, &loaded.integrator, 1, 16).0;
+    // The analytic highlight.
+    let mut p = (eye + light).normalize();
+    for _ in 0..200 {
+        p = ((light - p).normalize() + (eye - p).normalize()).normalize();
+    }
+    let bisector = ((light - p).normalize() + (eye - p).normalize()).normalize();
+    assert!((bisector - p).length() < 1e-12, "the iteration converged");
+    // Its position on the film: the continuous pixel coordinate whose camera
+    // ray points at it (render space has the camera at the origin).
+    let camera = loaded.scene.camera.as_perspective().expect("a perspective camera");
+    let target = (p - loaded.world_offset).as_vec3();
+    let origin = camera.generate_ray(Vec2::new(32.0, 32.0)).o;
+    let toward = (target - origin).normalize();
+    let misalignment = |x: Vec2| 1.0 - camera.generate_ray(x).d.normalize().dot(toward);
+    let mut best = Vec2::new(32.0, 32.0);
+    let mut step = 16.0;
+    while step > 1e-3 {
+        let mut improved = true;
+        while improved {
+            improved = false;
+            for d in [Vec2::X, -Vec2::X, Vec2::Y, -Vec2::Y] {
+                let c = best + d * step;
+                if misalignment(c) < misalignment(best) {
+                    best = c;
+                    improved = true;
+                }
+            }
+        }
+        step *= 0.5;
+    }
+    assert!(misalignment(best) < 1e-6, "the highlight is in view: {best}");
+    let w = film.width as usize;
+    let (brightest, _) = film
+        .pixels
+        .iter()
+        .enumerate()
+        .map(|(i, px)| (i, px.mean()[0] + px.mean()[1] + px.mean()[2]))
+        .fold((0, f64::NEG_INFINITY), |b, (i, v)| if v > b.1 { (i, v) } else { b });
+    let centre = Vec2::new((brightest % w) as f32 + 0.5, (brightest / w) as f32 + 0.5);
+    eprintln!("highlight at {p} projects to {best}; brightest pixel centre {centre}");
+    assert!((centre - best).abs().max_element() <= 1.0, "brightest pixel {centre}, analytic highlight {best}");
+}
