@@ -98,10 +98,11 @@ fn main() -> ExitCode {
     match result {
         Ok(()) if interrupt::happened() => ExitCode::from(130),
         Ok(()) => ExitCode::SUCCESS,
-        Err(_) if interrupt::happened() => ExitCode::from(130),
+        // An error is reported even after a Ctrl-C (a state that could not
+        // be written must say so), with the interruption's status.
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(if interrupt::happened() { 130 } else { 1 })
         }
     }
 }

@@ -261,7 +261,8 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
             written(&session, &exr),
             state_path(&exr).display()
         );
-        return Err(Diagnostic::new("render interrupted"));
+        // The exit status says it (130, `main`); the message above says what was kept.
+        return Ok(());
     }
     warn_rejected(film);
     if !args.quiet {
