@@ -13,7 +13,7 @@ mod packet;
 mod wide;
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boundable, BvhBuildParams};
 
-use crate::geometry::{Cylinder, Disk, Shape, ShapeGeometry, Sphere, TriangleRay};
+use crate::geometry::{Cylinder, Disk, Shape, ShapeGeometry, Sphere, SurfaceOfRevolution, TriangleRay};
 use crate::math::{gamma, Ray};
 
 /// Runs `$body` with `$stack` bound to a traversal stack of at least
@@ -67,6 +67,7 @@ enum Analytic {
     Sphere(Sphere),
     Disk(Disk),
     Cylinder(Cylinder),
+    Revolved(SurfaceOfRevolution),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -81,6 +82,7 @@ impl Boundable for AnalyticPrimitive {
             Analytic::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
             Analytic::Disk(d) => d.bounds(),
             Analytic::Cylinder(c) => c.bounds(),
+            Analytic::Revolved(s) => s.bounds(),
         };
         // Pad by a few ulps so flat or rounded boxes still contain the surface.
         let pad = (hi - lo).abs().max(lo.abs().max(hi.abs())) * 1e-6;
@@ -95,6 +97,7 @@ impl AnalyticPrimitive {
             Analytic::Sphere(s) => s.intersect(ray),
             Analytic::Disk(d) => d.intersect(ray),
             Analytic::Cylinder(c) => c.intersect(ray),
+            Analytic::Revolved(s) => s.intersect(ray),
         }
     }
 }
@@ -160,6 +163,9 @@ impl Accel {
                 }
                 ShapeGeometry::Cylinder(c) => {
                     analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Cylinder(*c) })
+                }
+                ShapeGeometry::Revolved(s) => {
+                    analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Revolved(*s) })
                 }
             }
         }

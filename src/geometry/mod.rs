@@ -5,16 +5,20 @@ mod cylinder;
 mod disk;
 mod interaction;
 mod mesh;
+mod revolved;
 mod sphere;
 mod spherical_rectangle;
+mod torus;
 mod triangle;
 
 pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
 pub use mesh::{AttributeRequest, TriangleMesh};
+pub use revolved::{Profile, SurfaceOfRevolution};
 pub use sphere::{PositionSample, Sphere};
 pub use spherical_rectangle::{RectangleSample, SphericalRectangle};
+pub use torus::Torus;
 pub use triangle::{barycentric_point_error, ShearParts, TriangleHit, TriangleRay};
 
 use glam::{Vec2, Vec3};
@@ -30,6 +34,8 @@ pub enum ShapeGeometry {
     Disk(Disk),
     /// Analytic open cylinder.
     Cylinder(Cylinder),
+    /// Analytic surface of revolution (torus, cone, paraboloid, hyperboloid).
+    Revolved(SurfaceOfRevolution),
 }
 
 /// A shape of the scene: geometry, material, and the area emitter on it.
@@ -51,6 +57,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.area(),
             ShapeGeometry::Disk(d) => d.area,
             ShapeGeometry::Cylinder(c) => c.area(),
+            ShapeGeometry::Revolved(s) => s.area(),
         }
     }
 
@@ -63,6 +70,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.sample_direction(reference, u),
             ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
             ShapeGeometry::Cylinder(c) => c.sample_direction(reference, u),
+            ShapeGeometry::Revolved(s) => s.sample_direction(reference, u),
         }
     }
 
@@ -77,6 +85,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.uv(p),
             ShapeGeometry::Disk(d) => d.uv(p),
             ShapeGeometry::Cylinder(c) => c.uv(p),
+            ShapeGeometry::Revolved(s) => s.uv(p),
         }
     }
 
@@ -101,6 +110,7 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.pdf_direction(reference, point),
             ShapeGeometry::Disk(d) => d.pdf_direction(point),
             ShapeGeometry::Cylinder(c) => c.pdf_direction(point),
+            ShapeGeometry::Revolved(s) => s.pdf_direction(point),
         }
     }
 }

@@ -113,6 +113,10 @@ impl AreaLight {
                 let (p0, p1) = c.end_points();
                 ((p0 + p1) * 0.5, Vec3::ZERO)
             }
+            ShapeGeometry::Revolved(s) => {
+                let (lo, hi) = s.bounds();
+                ((lo + hi) * 0.5, Vec3::ZERO)
+            }
         };
         let radiance = self.mean_radiance();
         if net_normal.length() > 0.99 * area {

@@ -21,7 +21,7 @@ use crate::bsdf::{
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
-use crate::geometry::{AttributeRequest, Cylinder, Disk, Shape, ShapeGeometry, Sphere, TriangleMesh};
+use crate::geometry::{AttributeRequest, Cylinder, Disk, Shape, ShapeGeometry, Sphere, Torus, TriangleMesh};
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
     OpenGlIntegrator, PathIntegrator, RadiosityIntegrator,
@@ -138,7 +138,7 @@ const ROOT_OBJECTS: &[&str] =
 /// Scene-level objects that only take effect where a `<ref>` uses them
 /// (Mitsuba's scene keeps them as children and ignores them otherwise).
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
-const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, shapegroup, instance";
+const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, torus, shapegroup, instance";
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
      thindielectric, roughdielectric, twosided, null, mask, blendbsdf, normalmap, bumpmap";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
@@ -416,6 +416,11 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
             }
             ShapeGeometry::Cylinder(c) => {
                 let (a, b) = c.bounds();
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            ShapeGeometry::Revolved(s) => {
+                let (a, b) = s.bounds();
                 lo = lo.min(a);
                 hi = hi.max(b);
             }
@@ -805,6 +810,7 @@ impl Builder {
             "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
             "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
             "cylinder" => Some(ShapeGeometry::Cylinder(Cylinder::from_props(&props, to_world, flip_normals)?)),
+            "torus" => Some(ShapeGeometry::Revolved(Torus::from_props(&props, to_world, flip_normals)?)),
             _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
         };
         let Some(geometry) = geometry else { return props.finish() };

@@ -3,6 +3,7 @@
 mod float;
 mod frame;
 pub mod quadrature;
+pub mod quartic;
 mod ray;
 pub mod special;
 pub mod transform;

@@ -363,6 +363,13 @@ fn describe(shapes: &[Shape], materials: &[Material], emitters: &[Emitter]) -> D
                 ));
                 ShapeKind::Mesh
             }
+            ShapeGeometry::Revolved(_) => {
+                warnings.push(format!(
+                    "radiosity: shape {s} is a surface of revolution, which radiosity does not mesh; it is left out \
+                     (it neither reflects, emits nor occludes)"
+                ));
+                ShapeKind::Mesh
+            }
         };
         let first_spec = specs.len();
         let mut entry = ShapePatches { kind, front: None, back: None };

@@ -148,6 +148,9 @@ impl Scene {
                 let (p, p_error, n) = cylinder.surface_point(ray, hit.t);
                 SurfaceInteraction::analytic(hit.t, (p, p_error, n), wi, hit.shape)
             }
+            ShapeGeometry::Revolved(surface) => {
+                SurfaceInteraction::analytic(hit.t, surface.surface_point(ray, hit.t), wi, hit.shape)
+            }
         };
         if !self.shape_tangent_frames.is_empty() {
             self.use_tangent_frame(&mut si);
@@ -174,6 +177,7 @@ impl Scene {
             ShapeGeometry::Sphere(sphere) => sphere.dp_duv(si.p),
             ShapeGeometry::Disk(disk) => disk.dp_duv(si.p),
             ShapeGeometry::Cylinder(cylinder) => cylinder.dp_duv(si.p),
+            ShapeGeometry::Revolved(surface) => surface.dp_duv(si.p),
         }
     }
 
