@@ -330,3 +330,78 @@ fn closed_cylinder_can_is_exact_and_does_not_leak() {
         assert!(5.0 * se < 0.01 * expected);
     }
 }
+
+/// A closed torus seen from inside its tube: a `torus` (R = 1, r = `ratio`)
+/// facing inward, diffuse ρ and emitting 1, scaled by `scale` and moved by
+/// `offset` (camera included), the camera on the tube's centre circle
+/// looking along it.
+fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: f64) -> Film {
+    let place = format!(r#"<scale value="{scale}"/><translate x="{offset}" y="{}" z="{}"/>"#, -offset, 0.5 * offset);
+    let at = |x: f64, y: f64, z: f64| {
+        format!("{}, {}, {}", x * scale + offset, y * scale - offset, z * scale + 0.5 * offset)
+    };
+    let lookat = format!(
+        r#"origin="{}" target="{}" up="0, 0, 1""#,
+        at(1.0 + 0.2 * ratio, 0.0, 0.1 * ratio),
+        at(1.0 + 0.3 * ratio, 3.0 * ratio, 0.5 * ratio)
+    );
+    let xml = format!(
+        r#"<scene version="3.0.0">
+        <integrator type="path"><integer name="max_depth" value="{depth}"/></integrator>
+        {sensor}
+        <shape type="torus"><float name="minor_radius" value="{ratio}"/><boolean name="flip_normals" value="true"/>
+            <transform name="to_world">{place}</transform>
+            <bsdf type="diffuse"><rgb name="reflectance" value="{rho}"/></bsdf>
+            <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>
+        </scene>"#,
+        sensor = common::sensor_xml("100", &lookat, &spp.to_string(), 24, 24).replacen(
+            "<float",
+            &format!(
+                r#"<float name="near_clip" value="{}"/><float name="far_clip" value="{}"/><float"#,
+                1e-3 * ratio * scale,
+                1e2 * scale
+            ),
+            1
+        )
+    );
+    let loaded =
+        penumbra::loader::load_str(&xml, std::path::Path::new("torus.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    penumbra::render::render(&loaded.scene, &loaded.integrator, 1, spp).0
+}
+
+/// The closed torus (issue 19) at r/R = 0.3 and 1e−3, scales 1e−4 … 1e4 and
+/// 1e4 from the origin: with max_depth 1 every pixel is exactly the emitted
+/// 1 to 1e−6, with no variance (a ray that leaks through the tube reads 0);
+/// with max_depth 3 the image mean is 1 + ρ + ρ² = (1 − ρ³)/(1 − ρ) within 5
+/// standard errors (false-failure rate 6e−7 per case under the CLT; light
+/// and BSDF sampling with MIS are not each exact here as they are in a
+/// sphere), and 5 standard errors are below 1% of it.
+#[test]
+fn closed_torus_is_exact_and_does_not_leak() {
+    for (ratio, scale, offset) in
+        [(0.3, 1.0, 0.0), (1e-3, 1.0, 0.0), (0.3, 1e-4, 0.0), (0.3, 1e4, 0.0), (0.3, 1.0, 1e4)]
+    {
+        let film = closed_torus(0.5, 1, 16, ratio, scale, offset);
+        for (i, p) in film.pixels.iter().enumerate() {
+            let (mean, var) = (p.mean(), p.sample_variance());
+            assert!(
+                mean.iter().all(|m| (m - 1.0).abs() < 1e-6),
+                "r/R {ratio} scale {scale} offset {offset} pixel {i}: {mean:?}"
+            );
+            assert!(var.max_element() < 1e-10, "r/R {ratio} scale {scale} offset {offset} pixel {i}: variance {var}");
+        }
+        let rho = 0.5;
+        let film = closed_torus(rho, 3, 64, ratio, scale, offset);
+        let n = (film.pixels.len() * 3) as f64;
+        let mean: f64 = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
+        let var: f64 =
+            film.pixels.iter().map(|p| p.sample_variance().element_sum() as f64 / p.count as f64).sum::<f64>();
+        let se = var.sqrt() / n;
+        let expected = 1.0 + rho + rho * rho;
+        eprintln!(
+            "closed torus r/R {ratio} scale {scale} offset {offset}: mean {mean:.5} (expected {expected}), se {se:.2e}"
+        );
+        assert!((mean - expected).abs() < 5.0 * se, "r/R {ratio} scale {scale} offset {offset}: mean {mean}, se {se}");
+        assert!(5.0 * se < 0.01 * expected);
+    }
+}

@@ -145,13 +145,13 @@ impl SurfaceOfRevolution {
     }
 
     #[inline]
-    fn local_ray(&self, ray: &Ray) -> (DVec3, DVec3) {
+    pub(super) fn local_ray(&self, ray: &Ray) -> (DVec3, DVec3) {
         let to_local = self.axes.transpose();
         (to_local * (ray.o.as_dvec3() - self.origin), to_local * ray.d.as_dvec3())
     }
 
     #[inline]
-    fn local_point(&self, p: Vec3) -> DVec3 {
+    pub(super) fn local_point(&self, p: Vec3) -> DVec3 {
         self.axes.transpose() * (p.as_dvec3() - self.origin)
     }
 

@@ -235,3 +235,318 @@ impl Torus {
         (DVec3::new(rho * cos_phi, rho * sin_phi, self.minor * sin_theta), n)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::EmitterPoint;
+    use crate::math::Ray;
+    use crate::properties::with_props;
+    use crate::sampling::Pcg32;
+    use crate::stats::chi2::{chi2_survival, chi2_test_directions, pooled_statistic, sidak};
+    use glam::{DQuat, Vec3};
+
+    fn read(xml: &str, to_world: DMat4) -> Result<SurfaceOfRevolution> {
+        with_props(&format!(r#"<shape type="torus">{xml}</shape>"#), |p| Torus::from_props(p, to_world, false))
+    }
+
+    fn torus_of(s: &SurfaceOfRevolution) -> Torus {
+        match s.profile() {
+            Profile::Torus(t) => *t,
+        }
+    }
+
+    /// Signed distance to the tube, √((ρ − R)² + z²) − r (1-Lipschitz).
+    fn distance(big: f64, small: f64, p: DVec3) -> f64 {
+        ((p.x * p.x + p.y * p.y).sqrt() - big).hypot(p.z) - small
+    }
+
+    /// The first hit by sphere tracing on the signed distance (never steps
+    /// over the surface: each step is at most the distance to it), converged
+    /// to 1e−13·R; also the least |distance| met (a ray passing closer than
+    /// the solvers' resolution is ambiguous).
+    fn sphere_trace(big: f64, small: f64, o: DVec3, d: DVec3) -> (Option<f64>, f64) {
+        let (mut t, mut closest) = (0.0, f64::INFINITY);
+        let start = distance(big, small, o).signum();
+        for _ in 0..2_000_000 {
+            let dist = distance(big, small, o + d * t);
+            if dist.signum() != start || dist.abs() < 1e-13 * big {
+                return (Some(t), closest);
+            }
+            closest = closest.min(dist.abs());
+            t += dist.abs();
+            if t > 100.0 * (big + o.length()) {
+                break;
+            }
+        }
+        (None, closest)
+    }
+
+    /// First hits against sphere tracing for r/R = 0.25 … 1e−4: rays from
+    /// anywhere around the torus aimed at points within ±2r of the tube
+    /// (hits, grazing rays, misses, rays through the hole), and from points
+    /// inside the tube. Every hit lies on the tube to 1e−12·R, agrees with
+    /// the tracer to 1e−9·R, and a hit is missed (or invented) only where the
+    /// ray passes within 1e−9·R of the surface.
+    #[test]
+    fn first_hits_match_sphere_tracing() {
+        let mut rng = Pcg32::new(7, 1);
+        let mut u = || rng.next_f32() as f64;
+        for ratio in [0.25, 1e-2, 1e-3, 1e-4] {
+            let (big, small) = (1.0, ratio);
+            let torus = Torus::new(big, small).unwrap();
+            let (mut hits, mut ambiguous) = (0, 0);
+            for k in 0..3000 {
+                let phi = TWO_PI * u();
+                let target = DVec3::new(phi.cos(), phi.sin(), 0.0) * big
+                    + DVec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * (4.0 * small);
+                let o = if k % 3 == 0 {
+                    let (a, b) = (TWO_PI * u(), TWO_PI * u());
+                    DVec3::new(a.cos(), a.sin(), 0.0) * (big + 0.9 * small * b.cos())
+                        + DVec3::Z * (0.9 * small * b.sin())
+                } else {
+                    DVec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 6.0
+                };
+                let d = (target - o).normalize();
+                let found = torus.hit(o, d, 0.0, f64::INFINITY);
+                let (reference, closest) = sphere_trace(big, small, o, d);
+                match (found, reference) {
+                    (Some(t), Some(e)) => {
+                        hits += 1;
+                        let residual = distance(big, small, o + d * t);
+                        assert!(residual.abs() <= 1e-12, "r/R {ratio}: residual {residual} at t {t}");
+                        if (t - e).abs() > 1e-9 {
+                            // The tracer converged on a near miss before the true hit.
+                            assert!(closest < 1e-9 || t < e, "r/R {ratio}: t {t} vs traced {e} (closest {closest})");
+                            ambiguous += 1;
+                        }
+                    }
+                    (None, None) => {}
+                    _ => {
+                        assert!(closest < 1e-9, "r/R {ratio}: {found:?} vs traced {reference:?}, closest {closest}");
+                        ambiguous += 1;
+                    }
+                }
+            }
+            assert!(hits > 1000 && ambiguous < 10, "r/R {ratio}: {hits} hits, {ambiguous} ambiguous");
+        }
+    }
+
+    /// Rays along the axis pass through the hole; rays in the equatorial
+    /// plane through the centre hit the inner equator at R − r; rays tangent
+    /// to the top circle z = r (double roots) and rays skimming it by ±1e−6r.
+    #[test]
+    fn hole_equator_and_tangent_rays() {
+        for ratio in [0.5, 1e-4] {
+            let torus = Torus::new(1.0, ratio).unwrap();
+            assert!(torus.hit(DVec3::new(0.0, 0.0, 5.0), -DVec3::Z, 0.0, f64::INFINITY).is_none());
+            let t = torus.hit(DVec3::new(-3.0, 0.0, 0.0), DVec3::X, 0.0, f64::INFINITY).unwrap();
+            assert!((t - (2.0 - ratio)).abs() < 1e-14, "{t}");
+            let t = torus.hit(DVec3::ZERO, DVec3::new(0.6, 0.8, 0.0), 0.0, f64::INFINITY).unwrap();
+            assert!((t - (1.0 - ratio)).abs() < 1e-14, "through the hole: {t}");
+            // Tangent to the top of the tube along x at y = 1: a double root at x = 0.
+            for (dz, expect_hit) in [(-1e-6, true), (1e-6, false)] {
+                let o = DVec3::new(-2.0, 1.0, ratio * (1.0 + dz));
+                let hit = torus.hit(o, DVec3::X, 0.0, f64::INFINITY);
+                assert_eq!(hit.is_some(), expect_hit, "r/R {ratio} dz {dz}: {hit:?}");
+                if let Some(t) = hit {
+                    // ρ − R = r·√(1 − (1 + dz)²) where the ray enters, ρ² = x² + 1.
+                    let e = ratio * (1.0 - (1.0 + dz) * (1.0 + dz)).sqrt();
+                    let expected = 2.0 - ((1.0 + e) * (1.0 + e) - 1.0).sqrt();
+                    assert!((t - expected).abs() < 1e-10, "{t} vs {expected}");
+                }
+            }
+        }
+    }
+
+    /// From inside the tube at scales 1e−4 … 1e4 and 1e4 from the origin
+    /// (r/R = 0.3 and 1e−3): every ray hits, the hit point lies within its
+    /// error bound of the tube, the normal faces the ray, and the ray spawned
+    /// onward does not hit the same point again, while the ray spawned back
+    /// into the tube finds the wall again.
+    #[test]
+    fn rays_from_inside_at_every_scale_and_offset() {
+        for (scale, offset, ratio) in
+            [(1.0, 0.0, 0.3), (1e-4, 0.0, 0.3), (1e4, 0.0, 0.3), (1.0, 1e4, 0.3), (1.0, 0.0, 1e-3), (1e3, 0.0, 1e-3)]
+        {
+            let to_world = DMat4::from_scale_rotation_translation(
+                DVec3::splat(scale),
+                DQuat::from_axis_angle(DVec3::new(0.3, -1.0, 0.2).normalize(), 0.7),
+                DVec3::new(offset, -offset, 0.5 * offset),
+            );
+            let xml = format!(r#"<float name="minor_radius" value="{ratio}"/>"#);
+            let surface = read(&xml, to_world).unwrap();
+            let torus = torus_of(&surface);
+            let (big, small) = torus.radii();
+            let mut rng = Pcg32::new(3, 9);
+            for _ in 0..400 {
+                let (a, b, c) = (rng.next_f32() as f64, rng.next_f32() as f64, rng.next_f32() as f64);
+                let local = DVec3::new(
+                    (1.0 + 0.5 * ratio * (TWO_PI * b).cos()) * (TWO_PI * a).cos(),
+                    (1.0 + 0.5 * ratio * (TWO_PI * b).cos()) * (TWO_PI * a).sin(),
+                    0.5 * ratio * (TWO_PI * b).sin() * c,
+                );
+                let o = to_world.transform_point3(local).as_vec3();
+                let d = crate::sampling::warp::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
+                let ray = Ray::new(o, d);
+                let t = surface.intersect(&ray).expect("a ray from inside the tube hits it");
+                let (p, p_error, n) = surface.surface_point(&ray, t);
+                let q = surface.local_point(p);
+                let off = distance(big, small, q);
+                let bound = p_error.as_dvec3().length();
+                assert!(off.abs() <= bound, "scale {scale} offset {offset}: off by {off}, bound {bound}");
+                assert!(n.dot(d) > 0.0, "outward normal seen from inside");
+                let spawn = |dir: Vec3| Ray::new(crate::math::offset_ray_origin(p, p_error, n, dir), dir);
+                if let Some(t2) = surface.intersect(&spawn(d)) {
+                    assert!(t2 as f64 > 1e-3 * small, "scale {scale} offset {offset} r/R {ratio}: re-hit at {t2}");
+                }
+                let back = spawn(-d);
+                let t_back = surface.intersect(&back).expect("back into the tube: hits the wall");
+                assert!(t_back as f64 > 1e-3 * small, "scale {scale}: self-hit {t_back}");
+            }
+        }
+    }
+
+    #[test]
+    fn normal_is_the_normalized_gradient_and_uv_derivatives_match() {
+        let to_world = DMat4::from_translation(DVec3::new(1.0, 2.0, 3.0))
+            * DMat4::from_axis_angle(DVec3::new(1.0, 1.0, 0.0).normalize(), 0.5)
+            * DMat4::from_scale(DVec3::splat(1.5));
+        let xml = r#"<float name="major_radius" value="2"/><float name="minor_radius" value="0.5"/>"#;
+        let surface = read(xml, to_world).unwrap();
+        let mirror = to_world * DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
+        let mirrored = read(xml, mirror).unwrap();
+        let flipped =
+            with_props(&format!(r#"<shape type="torus">{xml}</shape>"#), |p| Torus::from_props(p, to_world, true))
+                .unwrap();
+        // ∇F of the object torus F = (|p|² + R² − r²)² − 4R²ρ², mapped by M⁻ᵀ.
+        let gradient_normal = |m: DMat4, p: Vec3| {
+            let inverse = m.inverse();
+            let l = inverse.transform_point3(p.as_dvec3());
+            let k = l.length_squared() + 4.0 - 0.25;
+            let g = DVec3::new(4.0 * k * l.x - 32.0 * l.x, 4.0 * k * l.y - 32.0 * l.y, 4.0 * k * l.z);
+            inverse.transpose().transform_vector3(g).normalize().as_vec3()
+        };
+        for k in 0..32 {
+            let u = Vec2::new((k as f32 + 0.5) / 32.0, ((k * 7) % 32) as f32 / 32.0 + 0.01);
+            let ps = surface.sample_direction(Vec3::splat(9.0), u).unwrap();
+            let expected = gradient_normal(to_world, ps.p);
+            assert!((ps.n - expected).length() < 1e-5, "{} vs {expected}", ps.n);
+            assert!((flipped.sample_direction(Vec3::splat(9.0), u).unwrap().n + expected).length() < 1e-5);
+            let m = mirrored.sample_direction(Vec3::splat(9.0), u).unwrap();
+            assert!((m.n - gradient_normal(mirror, m.p)).length() < 1e-5, "a mirror keeps normals outward");
+            // dp/du × dp/dv is outward; finite differences of uv along dp/du, dp/dv.
+            let (du, dv) = surface.dp_duv(ps.p);
+            assert!(du.cross(dv).normalize().dot(expected) > 0.999, "dp/du × dp/dv outward");
+            let uv = surface.uv(ps.p);
+            let h = 1e-4f32;
+            let step = |v: Vec3| {
+                let ray = Ray::new(ps.p + v * h + expected * 0.1, -expected);
+                let t = surface.intersect(&ray).unwrap();
+                surface.uv(surface.surface_point(&ray, t).0)
+            };
+            let (a, b) = (step(du) - uv, step(dv) - uv);
+            let wrap = |x: f32| x - x.round();
+            assert!((wrap(a.x) - h).abs() < 2e-5 && wrap(a.y).abs() < 2e-5, "du: {a}");
+            assert!(wrap(b.x).abs() < 2e-5 && (wrap(b.y) - h).abs() < 2e-5, "dv: {b}");
+        }
+    }
+
+    /// Area sampling against uniform density by area: the samples' uv on a
+    /// 24 × 20 grid, whose cells hold (1/24)·ΔCDF(θ) of the area, and the
+    /// solid-angle density from a point inside the tube, summed over every
+    /// hit along each direction. Two tests at α = 1e−3 overall (Šidák): a
+    /// correct sampler fails with probability 0.1%.
+    #[test]
+    fn area_sampling_is_uniform_chi_square() {
+        let xml = r#"<float name="major_radius" value="1"/><float name="minor_radius" value="0.6"/>"#;
+        let to_world = DMat4::from_axis_angle(DVec3::X, 0.4);
+        let surface = read(xml, to_world).unwrap();
+        let torus = torus_of(&surface);
+        let alpha = sidak(1e-3, 2);
+        let (nu, nv) = (24, 20);
+        let n = 200_000;
+        let mut observed = vec![0.0; nu * nv];
+        let mut rng = Pcg32::new(11, 5);
+        for _ in 0..n {
+            let ps = surface.sample_direction(Vec3::splat(9.0), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+            let uv = surface.uv(ps.p);
+            let i = ((uv.x * nu as f32) as usize).min(nu - 1);
+            let j = ((uv.y * nv as f32) as usize).min(nv - 1);
+            observed[i * nv + j] += 1.0;
+        }
+        let cdf = |v: f64| (TWO_PI * v + 0.6 * (TWO_PI * v).sin()) / TWO_PI;
+        let expected: Vec<f64> = (0..nu * nv)
+            .map(|k| {
+                let j = k % nv;
+                n as f64 / nu as f64 * (cdf((j + 1) as f64 / nv as f64) - cdf(j as f64 / nv as f64))
+            })
+            .collect();
+        let (statistic, dof) = pooled_statistic(&observed, &expected);
+        let p = chi2_survival(statistic, dof as f64);
+        assert!(p > alpha, "uv histogram: statistic {statistic}, dof {dof}, p {p}");
+
+        let pdf_a = 1.0 / torus.area();
+        let reference = to_world.transform_point3(DVec3::new(0.9, 0.3, 0.1));
+        let result = chi2_test_directions(
+            |u| {
+                surface
+                    .sample_direction(reference.as_vec3(), u)
+                    .map(|ps| (ps.p.as_dvec3() - reference).normalize().as_vec3())
+            },
+            |w| {
+                let (o, d) = surface.local_ray(&Ray::new(reference.as_vec3(), w));
+                let (mut total, mut tmin) = (0.0, 0.0);
+                while let Some(t) = torus.hit(o, d, tmin, f64::INFINITY) {
+                    let (_, n) = torus.project(o + d * t);
+                    total += pdf_a * t * t / n.dot(d).abs();
+                    tmin = t * (1.0 + 1e-9);
+                }
+                total
+            },
+            200_000,
+            (41, 80),
+            16,
+            17,
+        );
+        assert!(result.p_value > alpha, "{result:?}");
+        assert!((result.pdf_integral - 1.0).abs() < 0.01, "{result:?}");
+    }
+
+    #[test]
+    fn area_bounds_and_pdf() {
+        let to_world = DMat4::from_translation(DVec3::new(0.0, 1.0, 0.0)) * DMat4::from_scale(DVec3::splat(2.0));
+        let surface = read(r#"<float name="minor_radius" value="0.5"/>"#, to_world).unwrap();
+        assert!((surface.area() as f64 - 4.0 * std::f64::consts::PI.powi(2) * 2.0 * 1.0).abs() < 1e-4);
+        let (lo, hi) = surface.bounds();
+        assert!((lo - Vec3::new(-3.0, -2.0, -1.0)).length() < 1e-5 && (hi - Vec3::new(3.0, 4.0, 1.0)).length() < 1e-5);
+        let reference = Vec3::new(4.0, -1.0, 2.0);
+        let mut rng = Pcg32::new(1, 1);
+        for _ in 0..1000 {
+            let ps = surface.sample_direction(reference, Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+            assert!(ps.p.cmpge(lo - 1e-5).all() && ps.p.cmple(hi + 1e-5).all());
+            let pdf = surface.pdf_direction(&EmitterPoint::between(reference, ps.p, ps.n));
+            assert!((pdf - ps.pdf_solid_angle).abs() <= 1e-5 * pdf);
+        }
+    }
+
+    #[test]
+    fn parameters_and_their_errors() {
+        let unit = torus_of(&read("", DMat4::IDENTITY).unwrap());
+        assert_eq!(unit.radii(), (1.0, 0.25));
+        let scaled = torus_of(&read("", DMat4::from_scale(DVec3::splat(3.0))).unwrap());
+        assert_eq!(scaled.radii(), (3.0, 0.75));
+        let e = read(r#"<float name="major_radius" value="0"/>"#, DMat4::IDENTITY).unwrap_err();
+        assert!(e.to_string().contains("'major_radius' must be positive, got 0"), "{e}");
+        let e = read(r#"<float name="minor_radius" value="1"/>"#, DMat4::IDENTITY).unwrap_err();
+        assert!(e.to_string().contains("'minor_radius' must be positive and less than 'major_radius'"), "{e}");
+        let e = read("", DMat4::from_scale(DVec3::new(1.0, 2.0, 1.0))).unwrap_err();
+        assert!(e.to_string().contains("a torus's 'to_world' must not shear it or scale it unequally"), "{e}");
+        let e = read(
+            r#"<float name="major_radius" value="1e-50"/><float name="minor_radius" value="1e-51"/>"#,
+            DMat4::IDENTITY,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("not representable in single precision"), "{e}");
+    }
+}
