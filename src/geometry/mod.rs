@@ -1,20 +1,26 @@
 //! Shapes and their intersection, surface points and area sampling.
 
 pub mod builtin_mesh;
+mod cone;
 mod cylinder;
 mod disk;
+mod hyperboloid;
 mod interaction;
 mod mesh;
+mod paraboloid;
 mod revolved;
 mod sphere;
 mod spherical_rectangle;
 mod torus;
 mod triangle;
 
+pub use cone::Cone;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
+pub use hyperboloid::Hyperboloid;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
 pub use mesh::{AttributeRequest, TriangleMesh};
+pub use paraboloid::Paraboloid;
 pub use revolved::{Profile, SurfaceOfRevolution};
 pub use sphere::{PositionSample, Sphere};
 pub use spherical_rectangle::{RectangleSample, SphericalRectangle};

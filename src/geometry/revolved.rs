@@ -27,6 +27,8 @@ use glam::{DMat3, DMat4, DVec3, Vec2, Vec3};
 
 use crate::math::{gamma, Ray};
 
+use super::hyperboloid::Hyperboloid;
+use super::paraboloid::Paraboloid;
 use super::sphere::PositionSample;
 use super::torus::Torus;
 use super::{area_to_solid_angle, EmitterPoint};
@@ -57,12 +59,18 @@ pub(super) trait RevolvedProfile {
 pub enum Profile {
     /// A ring torus.
     Torus(Torus),
+    /// A swept segment: pbrt-v3's hyperboloid and cone.
+    Hyperboloid(Hyperboloid),
+    /// pbrt-v3's paraboloid.
+    Paraboloid(Paraboloid),
 }
 
 macro_rules! dispatch {
     ($self:expr, $p:ident => $e:expr) => {
         match $self {
             Profile::Torus($p) => $e,
+            Profile::Hyperboloid($p) => $e,
+            Profile::Paraboloid($p) => $e,
         }
     };
 }
@@ -91,6 +99,37 @@ impl Profile {
     fn extent(&self) -> (f64, f64, f64) {
         dispatch!(self, p => p.extent())
     }
+}
+
+/// The unit ray d̂ = d/|d| moved to its point nearest `centre`:
+/// (d̂, |d|, t_c, o + t_c d̂), so that p(s) = o' + s d̂ is at ray parameter
+/// t = (t_c + s)/|d| (the quadrics' roots lose no digits to a distant origin).
+#[inline]
+pub(super) fn ray_near(o: DVec3, d: DVec3, centre: DVec3) -> (DVec3, f64, f64, DVec3) {
+    let length = d.length();
+    let dh = d / length;
+    let tc = (centre - o).dot(dh);
+    (dh, length, tc, o + dh * tc)
+}
+
+/// The roots s0 ≤ s1 of a s² + 2b s + c = 0 for either sign of a (the
+/// linear root twice when a is negligible against `scale`, the size of the
+/// terms that make a), by [`stable_quadratic_roots`](crate::math::stable_quadratic_roots).
+#[inline]
+pub(super) fn quadratic_roots(a: f64, b: f64, c: f64, scale: f64) -> Option<(f64, f64)> {
+    if a.abs() <= 1e-15 * scale {
+        if b == 0.0 {
+            return None;
+        }
+        let s = -c / (2.0 * b);
+        return Some((s, s));
+    }
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    // a s² + 2b s + c = 0 is |a| s² − 2(−b·sign a) s + c·sign a = 0.
+    Some(crate::math::stable_quadratic_roots(a.abs(), -b * a.signum(), c * a.signum(), disc / a.abs()))
 }
 
 /// The similarity `to_world` = T·Q·s split into (c, Q, s), or the error
@@ -230,5 +269,157 @@ impl SurfaceOfRevolution {
     /// Density per steradian of [`Self::sample_direction`] choosing `point`.
     pub fn pdf_direction(&self, point: &EmitterPoint) -> f32 {
         area_to_solid_angle(1.0 / self.area(), point)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::properties::with_props;
+    use crate::sampling::Pcg32;
+    use crate::stats::chi2::{chi2_survival, pooled_statistic};
+    use glam::DVec2;
+
+    /// The quadrics (and the torus) of the tests, under a rotation, uniform
+    /// scale and translation.
+    fn shapes() -> Vec<(&'static str, SurfaceOfRevolution)> {
+        let to_world = DMat4::from_translation(DVec3::new(0.5, -1.0, 2.0))
+            * DMat4::from_axis_angle(DVec3::new(1.0, 2.0, 0.5).normalize(), 0.8)
+            * DMat4::from_scale(DVec3::splat(1.5));
+        let read = |name: &str, xml: &str| {
+            let shape = format!(r#"<shape type="{name}">{xml}</shape>"#);
+            with_props(&shape, |p| match name {
+                "cone" => super::super::Cone::from_props(p, to_world, false),
+                "paraboloid" => Paraboloid::from_props(p, to_world, false),
+                "hyperboloid" => Hyperboloid::from_props(p, to_world, false),
+                _ => Torus::from_props(p, to_world, false),
+            })
+            .unwrap()
+        };
+        vec![
+            (
+                "cone",
+                read(
+                    "cone",
+                    r#"<float name="radius" value="0.8"/><float name="height" value="1.3"/><float name="phimax" value="300"/>"#,
+                ),
+            ),
+            (
+                "paraboloid",
+                read(
+                    "paraboloid",
+                    r#"<float name="radius" value="0.9"/><float name="zmin" value="0.2"/><float name="zmax" value="1.1"/><float name="phimax" value="270"/>"#,
+                ),
+            ),
+            (
+                "hyperboloid",
+                read(
+                    "hyperboloid",
+                    r#"<point name="p1" x="1" y="0" z="-0.5"/><point name="p2" x="0.3" y="0.9" z="0.7"/><float name="phimax" value="330"/>"#,
+                ),
+            ),
+            (
+                "hyperboloid, p2 below p1",
+                read(
+                    "hyperboloid",
+                    r#"<point name="p1" x="0.4" y="0.2" z="0.6"/><point name="p2" x="-0.9" y="0.5" z="-0.3"/>"#,
+                ),
+            ),
+            (
+                "torus",
+                read("torus", r#"<float name="major_radius" value="1"/><float name="minor_radius" value="0.3"/>"#),
+            ),
+        ]
+    }
+
+    fn at_uv(s: &SurfaceOfRevolution, uv: DVec2) -> DVec3 {
+        match s.profile() {
+            Profile::Torus(t) => t.at_uv(uv),
+            Profile::Hyperboloid(h) => h.at_uv(uv),
+            Profile::Paraboloid(p) => p.at_uv(uv),
+        }
+    }
+
+    /// Exactness against the parametrization p(u, v) itself: at 400 points
+    /// of each shape, a ray from just outside (along the normal) hits the
+    /// point to 1e−9 of the shape's size, the uv found are (u, v), the
+    /// normal is dp/du × dp/dv normalized (pbrt's orientation), and dp/du,
+    /// dp/dv match finite differences of p; the same through the world
+    /// frame (hit within its error bound).
+    #[test]
+    fn hits_uv_normals_and_derivatives_match_the_parametrization() {
+        for (name, s) in shapes() {
+            let mut rng = Pcg32::new(2, 4);
+            for _ in 0..400 {
+                let uv = DVec2::new(0.02 + 0.96 * rng.next_f32() as f64, 0.02 + 0.96 * rng.next_f32() as f64);
+                let q = at_uv(&s, uv);
+                let (du, dv) = s.profile.dp_duv(q);
+                let (_, n) = s.profile.project(q);
+                assert!(du.cross(dv).normalize().dot(n) > 1.0 - 1e-9, "{name}: normal vs dp/du × dp/dv at {uv}");
+                let h = 1e-5;
+                let fd_u = (at_uv(&s, uv + DVec2::new(h, 0.0)) - at_uv(&s, uv - DVec2::new(h, 0.0))) / (2.0 * h);
+                let fd_v = (at_uv(&s, uv + DVec2::new(0.0, h)) - at_uv(&s, uv - DVec2::new(0.0, h))) / (2.0 * h);
+                assert!((fd_u - du).length() < 1e-6 * du.length().max(1.0), "{name}: dp/du {du} vs {fd_u}");
+                assert!((fd_v - dv).length() < 1e-6 * dv.length().max(1.0), "{name}: dp/dv {dv} vs {fd_v}");
+                let uv_found = s.profile.uv(q);
+                assert!((uv_found.as_dvec2() - uv).abs().max_element() < 1e-6, "{name}: uv {uv_found} vs {uv}");
+                for side in [1.0, -1.0] {
+                    let o = q + n * (side * 1e-3);
+                    let t = s.profile.hit(o, -n * side, 0.0, f64::INFINITY).expect("hits");
+                    assert!((o - n * side * t - q).length() < 1e-9, "{name}: hit {t} vs 1e-3");
+                }
+                // World: the same point through the frame.
+                let p = (s.origin + s.axes * q).as_vec3();
+                let nw = (s.axes * n).as_vec3();
+                let ray = Ray::new(p + nw * 1e-2, -nw);
+                let t = s.intersect(&ray).expect("hits in world");
+                let (hit, error, normal) = s.surface_point(&ray, t);
+                assert!((hit - p).abs().cmple(error * 4.0 + 1e-6).all(), "{name}: {hit} vs {p}");
+                assert!((normal - nw).length() < 1e-5);
+                assert!((s.uv(hit).as_dvec2() - uv).abs().max_element() < 1e-4);
+            }
+        }
+    }
+
+    /// Area sampling: the samples' uv on a 16 × 16 grid against each cell's
+    /// share of the area, the integral of |dp/du × dp/dv| by a 16 × 16
+    /// midpoint rule per cell (relative error < 1e−4, far below the test's
+    /// resolution at 100k samples); area() against the same integral. α =
+    /// 1e−3 per shape (5 shapes: false-failure rate 0.5%).
+    #[test]
+    fn area_sampling_is_uniform_chi_square() {
+        for (name, s) in shapes() {
+            let (nu, nv, sub) = (16, 16, 16);
+            let mut expected = vec![0.0; nu * nv];
+            for (k, cell) in expected.iter_mut().enumerate() {
+                let (i, j) = (k / nv, k % nv);
+                for a in 0..sub {
+                    for b in 0..sub {
+                        let uv = DVec2::new(
+                            (i as f64 + (a as f64 + 0.5) / sub as f64) / nu as f64,
+                            (j as f64 + (b as f64 + 0.5) / sub as f64) / nv as f64,
+                        );
+                        let (du, dv) = s.profile.dp_duv(at_uv(&s, uv));
+                        *cell += du.cross(dv).length() / (nu * nv * sub * sub) as f64;
+                    }
+                }
+            }
+            let area: f64 = expected.iter().sum();
+            assert!((area / s.profile.area() - 1.0).abs() < 1e-4, "{name}: area {} vs {area}", s.profile.area());
+            let n = 100_000;
+            let mut observed = vec![0.0; nu * nv];
+            let mut rng = Pcg32::new(11, 5);
+            for _ in 0..n {
+                let ps = s.sample_direction(Vec3::splat(9.0), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+                let uv = s.uv(ps.p);
+                let i = ((uv.x * nu as f32) as usize).min(nu - 1);
+                let j = ((uv.y * nv as f32) as usize).min(nv - 1);
+                observed[i * nv + j] += 1.0;
+            }
+            let expected: Vec<f64> = expected.iter().map(|e| e / area * n as f64).collect();
+            let (statistic, dof) = pooled_statistic(&observed, &expected);
+            let p = chi2_survival(statistic, dof as f64);
+            assert!(p > 1e-3, "{name}: statistic {statistic}, dof {dof}, p {p}");
+        }
     }
 }

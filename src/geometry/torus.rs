@@ -226,6 +226,13 @@ impl RevolvedProfile for Torus {
 }
 
 impl Torus {
+    /// The point at texture coordinates uv (tests).
+    #[cfg(test)]
+    pub(super) fn at_uv(&self, uv: glam::DVec2) -> DVec3 {
+        let (phi, theta) = (uv.x * TWO_PI, uv.y * TWO_PI);
+        self.point(phi.cos(), phi.sin(), theta.cos(), theta.sin()).0
+    }
+
     /// The point at angles φ (around z) and θ (around the tube), and its
     /// outward normal.
     #[inline]
@@ -253,6 +260,7 @@ mod tests {
     fn torus_of(s: &SurfaceOfRevolution) -> Torus {
         match s.profile() {
             Profile::Torus(t) => *t,
+            _ => unreachable!("a torus"),
         }
     }
 

@@ -21,7 +21,9 @@ use crate::bsdf::{
 };
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
-use crate::geometry::{AttributeRequest, Cylinder, Disk, Shape, ShapeGeometry, Sphere, Torus, TriangleMesh};
+use crate::geometry::{
+    AttributeRequest, Cone, Cylinder, Disk, Hyperboloid, Paraboloid, Shape, ShapeGeometry, Sphere, Torus, TriangleMesh,
+};
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
     OpenGlIntegrator, PathIntegrator, RadiosityIntegrator,
@@ -138,7 +140,7 @@ const ROOT_OBJECTS: &[&str] =
 /// Scene-level objects that only take effect where a `<ref>` uses them
 /// (Mitsuba's scene keeps them as children and ignores them otherwise).
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
-const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, torus, shapegroup, instance";
+const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, torus, cone, paraboloid, hyperboloid, shapegroup, instance";
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
      thindielectric, roughdielectric, twosided, null, mask, blendbsdf, normalmap, bumpmap";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
@@ -811,6 +813,9 @@ impl Builder {
             "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
             "cylinder" => Some(ShapeGeometry::Cylinder(Cylinder::from_props(&props, to_world, flip_normals)?)),
             "torus" => Some(ShapeGeometry::Revolved(Torus::from_props(&props, to_world, flip_normals)?)),
+            "cone" => Some(ShapeGeometry::Revolved(Cone::from_props(&props, to_world, flip_normals)?)),
+            "paraboloid" => Some(ShapeGeometry::Revolved(Paraboloid::from_props(&props, to_world, flip_normals)?)),
+            "hyperboloid" => Some(ShapeGeometry::Revolved(Hyperboloid::from_props(&props, to_world, flip_normals)?)),
             _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
         };
         let Some(geometry) = geometry else { return props.finish() };
