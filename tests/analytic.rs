@@ -287,18 +287,31 @@ fn closed_can(rho: f64, depth: i32, spp: u32, scale: f64, offset: f64) -> Film {
         <shape type="disk"><boolean name="flip_normals" value="true"/>
             <transform name="to_world"><translate z="2"/>{place}</transform>{surface}</shape>
         </scene>"#,
-        sensor = common::sensor_xml("100", &lookat, &spp.to_string(), 24, 24).replacen(
-            "<float",
-            &format!(
-                r#"<float name="near_clip" value="{}"/><float name="far_clip" value="{}"/><float"#,
-                1e-3 * scale,
-                1e2 * scale
-            ),
-            1
-        )
+        sensor = enclosure_sensor(&lookat, spp, 1e-3 * scale, 1e2 * scale)
     );
-    let loaded =
-        penumbra::loader::load_str(&xml, std::path::Path::new("can.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+    render_enclosure(&xml, "can.xml", spp)
+}
+
+/// The mean of all pixels and channels, and its standard error.
+fn image_mean_and_standard_error(film: &Film) -> (f64, f64) {
+    let n = (film.pixels.len() * 3) as f64;
+    let mean: f64 = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
+    let var: f64 = film.pixels.iter().map(|p| p.sample_variance().element_sum() as f64 / p.count as f64).sum::<f64>();
+    (mean, var.sqrt() / n)
+}
+
+/// A 24 × 24 sensor of fov 100° for an enclosure's inside, with its clip
+/// distances.
+fn enclosure_sensor(lookat: &str, spp: u32, near: f64, far: f64) -> String {
+    common::sensor_xml("100", lookat, &spp.to_string(), 24, 24).replacen(
+        "<float",
+        &format!(r#"<float name="near_clip" value="{near}"/><float name="far_clip" value="{far}"/><float"#),
+        1,
+    )
+}
+
+fn render_enclosure(xml: &str, name: &str, spp: u32) -> Film {
+    let loaded = penumbra::loader::load_str(xml, std::path::Path::new(name), &[]).unwrap_or_else(|e| panic!("{e}"));
     penumbra::render::render(&loaded.scene, &loaded.integrator, 1, spp).0
 }
 
@@ -319,11 +332,7 @@ fn closed_cylinder_can_is_exact_and_does_not_leak() {
         }
         let rho = 0.5;
         let film = closed_can(rho, 3, 64, scale, offset);
-        let n = (film.pixels.len() * 3) as f64;
-        let mean: f64 = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
-        let var: f64 =
-            film.pixels.iter().map(|p| p.sample_variance().element_sum() as f64 / p.count as f64).sum::<f64>();
-        let se = var.sqrt() / n;
+        let (mean, se) = image_mean_and_standard_error(&film);
         let expected = 1.0 + rho + rho * rho;
         eprintln!("closed can scale {scale} offset {offset}: mean {mean:.5} (expected {expected}), se {se:.2e}");
         assert!((mean - expected).abs() < 5.0 * se, "scale {scale} offset {offset}: mean {mean}, se {se}");
@@ -354,19 +363,9 @@ fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: 
             <bsdf type="diffuse"><rgb name="reflectance" value="{rho}"/></bsdf>
             <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>
         </scene>"#,
-        sensor = common::sensor_xml("100", &lookat, &spp.to_string(), 24, 24).replacen(
-            "<float",
-            &format!(
-                r#"<float name="near_clip" value="{}"/><float name="far_clip" value="{}"/><float"#,
-                1e-3 * ratio * scale,
-                1e2 * scale
-            ),
-            1
-        )
+        sensor = enclosure_sensor(&lookat, spp, 1e-3 * ratio * scale, 1e2 * scale)
     );
-    let loaded =
-        penumbra::loader::load_str(&xml, std::path::Path::new("torus.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
-    penumbra::render::render(&loaded.scene, &loaded.integrator, 1, spp).0
+    render_enclosure(&xml, "torus.xml", spp)
 }
 
 /// The closed torus (issue 19) at r/R = 0.3 and 1e−3, scales 1e−4 … 1e4 and
@@ -392,11 +391,7 @@ fn closed_torus_is_exact_and_does_not_leak() {
         }
         let rho = 0.5;
         let film = closed_torus(rho, 3, 64, ratio, scale, offset);
-        let n = (film.pixels.len() * 3) as f64;
-        let mean: f64 = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
-        let var: f64 =
-            film.pixels.iter().map(|p| p.sample_variance().element_sum() as f64 / p.count as f64).sum::<f64>();
-        let se = var.sqrt() / n;
+        let (mean, se) = image_mean_and_standard_error(&film);
         let expected = 1.0 + rho + rho * rho;
         eprintln!(
             "closed torus r/R {ratio} scale {scale} offset {offset}: mean {mean:.5} (expected {expected}), se {se:.2e}"

@@ -257,9 +257,11 @@ impl Cylinder {
     /// `reference`.
     pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
         let phi = 2.0 * std::f64::consts::PI * u.y as f64;
-        let (p, p_error, n) = self.point(phi.cos(), phi.sin(), self.length * u.x as f64);
-        let pdf = area_to_solid_angle(1.0 / self.area(), &EmitterPoint::between(reference, p, n));
-        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
+        PositionSample::uniform_by_area(
+            reference,
+            self.point(phi.cos(), phi.sin(), self.length * u.x as f64),
+            self.area(),
+        )
     }
 
     /// Density per steradian of [`Self::sample_direction`] choosing `point`.

@@ -152,6 +152,17 @@ impl EmitterPoint {
     }
 }
 
+impl PositionSample {
+    /// The point (p, its error bound, normal n) chosen uniformly by area on
+    /// a surface of area `area`, with its density per steradian at
+    /// `reference`; None where that density is 0 or infinite.
+    #[inline]
+    pub fn uniform_by_area(reference: Vec3, (p, p_error, n): (Vec3, Vec3, Vec3), area: f32) -> Option<Self> {
+        let pdf = area_to_solid_angle(1.0 / area, &EmitterPoint::between(reference, p, n));
+        (pdf > 0.0 && pdf.is_finite()).then_some(Self { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
+    }
+}
+
 /// Converts a density per unit area at `point` to a density per steradian
 /// at the reference point: pdf_A · d² / |cos θ|, with θ between the
 /// emitter's normal and the direction. This is the one place where area

@@ -201,15 +201,14 @@ impl SurfaceOfRevolution {
         self.profile.hit(o, d, ray.tmin as f64, ray.tmax as f64)
     }
 
-    /// Nearest t in (tmin, tmax) where the ray meets the surface.
+    /// The first ray parameter in (tmin, tmax) on the surface, as f32.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f32> {
-        self.hit(ray).map(|t| t as f32)
+        Some(self.hit(ray)? as f32)
     }
 
-    /// The surface point of a hit at ray parameter t: the root solved again
-    /// in f64 (t itself is only f32) and re-projected onto the surface:
-    /// (p, error bound, geometric normal).
+    /// (p, its error bound, geometric normal) of the hit at ray parameter
+    /// t, from the root found again in f64 (t is only f32), re-projected.
     #[inline]
     pub fn surface_point(&self, ray: &Ray, t: f32) -> (Vec3, Vec3, Vec3) {
         let (o, d) = self.local_ray(ray);
@@ -261,9 +260,7 @@ impl SurfaceOfRevolution {
     /// at `reference`.
     pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
         let (q, n) = self.profile.sample(u);
-        let (p, p_error, n) = self.world_point(q, n);
-        let pdf = area_to_solid_angle(1.0 / self.area(), &EmitterPoint::between(reference, p, n));
-        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
+        PositionSample::uniform_by_area(reference, self.world_point(q, n), self.area())
     }
 
     /// Density per steradian of [`Self::sample_direction`] choosing `point`.

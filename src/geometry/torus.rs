@@ -250,7 +250,7 @@ mod tests {
     use crate::math::Ray;
     use crate::properties::with_props;
     use crate::sampling::Pcg32;
-    use crate::stats::chi2::{chi2_survival, chi2_test_directions, pooled_statistic, sidak};
+    use crate::stats::chi2::chi2_test_directions;
     use glam::{DQuat, Vec3};
 
     fn read(xml: &str, to_world: DMat4) -> Result<SurfaceOfRevolution> {
@@ -466,40 +466,16 @@ mod tests {
         }
     }
 
-    /// Area sampling against uniform density by area: the samples' uv on a
-    /// 24 × 20 grid, whose cells hold (1/24)·ΔCDF(θ) of the area, and the
-    /// solid-angle density from a point inside the tube, summed over every
-    /// hit along each direction. Two tests at α = 1e−3 overall (Šidák): a
-    /// correct sampler fails with probability 0.1%.
+    /// Area sampling as seen from a point inside the tube: the solid-angle
+    /// density summed over every hit along each direction, α = 1e−3 (the
+    /// samples' uv histogram is `revolved::tests::area_sampling_is_uniform_chi_square`).
     #[test]
-    fn area_sampling_is_uniform_chi_square() {
+    fn area_sampling_from_inside_chi_square() {
         let xml = r#"<float name="major_radius" value="1"/><float name="minor_radius" value="0.6"/>"#;
         let to_world = DMat4::from_axis_angle(DVec3::X, 0.4);
         let surface = read(xml, to_world).unwrap();
         let torus = torus_of(&surface);
-        let alpha = sidak(1e-3, 2);
-        let (nu, nv) = (24, 20);
-        let n = 200_000;
-        let mut observed = vec![0.0; nu * nv];
-        let mut rng = Pcg32::new(11, 5);
-        for _ in 0..n {
-            let ps = surface.sample_direction(Vec3::splat(9.0), Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
-            let uv = surface.uv(ps.p);
-            let i = ((uv.x * nu as f32) as usize).min(nu - 1);
-            let j = ((uv.y * nv as f32) as usize).min(nv - 1);
-            observed[i * nv + j] += 1.0;
-        }
-        let cdf = |v: f64| (TWO_PI * v + 0.6 * (TWO_PI * v).sin()) / TWO_PI;
-        let expected: Vec<f64> = (0..nu * nv)
-            .map(|k| {
-                let j = k % nv;
-                n as f64 / nu as f64 * (cdf((j + 1) as f64 / nv as f64) - cdf(j as f64 / nv as f64))
-            })
-            .collect();
-        let (statistic, dof) = pooled_statistic(&observed, &expected);
-        let p = chi2_survival(statistic, dof as f64);
-        assert!(p > alpha, "uv histogram: statistic {statistic}, dof {dof}, p {p}");
-
+        let alpha = 1e-3;
         let pdf_a = 1.0 / torus.area();
         let reference = to_world.transform_point3(DVec3::new(0.9, 0.3, 0.1));
         let result = chi2_test_directions(
