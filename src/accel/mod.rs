@@ -16,7 +16,9 @@ use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, triangle::Triangle, Boun
 
 use std::sync::Arc;
 
-use crate::geometry::{Cylinder, Disk, ImplicitSurface, ParametricSurface, Shape, ShapeGeometry, Sphere, TriangleRay};
+use crate::geometry::{
+    Cylinder, Disk, ImplicitSurface, ParametricSurface, Shape, ShapeGeometry, Sphere, SurfaceOfRevolution, TriangleRay,
+};
 use crate::math::{gamma, Ray};
 
 /// Runs `$body` with `$stack` bound to a traversal stack of at least
@@ -72,6 +74,7 @@ enum Analytic {
     Cylinder(Cylinder),
     Implicit(Arc<ImplicitSurface>),
     Parametric(Arc<ParametricSurface>),
+    Revolved(SurfaceOfRevolution),
 }
 
 #[derive(Clone, Debug)]
@@ -88,6 +91,7 @@ impl Boundable for AnalyticPrimitive {
             Analytic::Cylinder(c) => c.bounds(),
             Analytic::Implicit(s) => s.bounds(),
             Analytic::Parametric(s) => s.bounds(),
+            Analytic::Revolved(s) => s.bounds(),
         };
         // Pad by a few ulps so flat or rounded boxes still contain the surface.
         let pad = (hi - lo).abs().max(lo.abs().max(hi.abs())) * 1e-6;
@@ -104,6 +108,7 @@ impl AnalyticPrimitive {
             Analytic::Cylinder(c) => c.intersect(ray),
             Analytic::Implicit(s) => s.intersect(ray),
             Analytic::Parametric(s) => s.intersect(ray),
+            Analytic::Revolved(s) => s.intersect(ray),
         }
     }
 }
@@ -180,6 +185,9 @@ impl Accel {
                 }
                 ShapeGeometry::Parametric(s) => analytic
                     .push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Parametric(Arc::clone(s)) }),
+                ShapeGeometry::Revolved(s) => {
+                    analytic.push(AnalyticPrimitive { shape: shape_index, geometry: Analytic::Revolved(*s) })
+                }
             }
         }
         let mut stats = AccelStats { triangles: tris.len(), analytic: analytic.len(), ..Default::default() };

@@ -1,24 +1,34 @@
 //! Shapes and their intersection, surface points and area sampling.
 
 pub mod builtin_mesh;
+mod cone;
 mod cylinder;
 mod disk;
+mod hyperboloid;
 mod implicit;
 mod interaction;
 mod mesh;
+mod paraboloid;
 mod parametric;
+mod revolved;
 mod sphere;
 mod spherical_rectangle;
+mod torus;
 mod triangle;
 
+pub use cone::Cone;
 pub use cylinder::Cylinder;
 pub use disk::Disk;
+pub use hyperboloid::Hyperboloid;
 pub use implicit::ImplicitSurface;
 pub use interaction::{SurfaceInteraction, SHADOW_EPSILON};
 pub use mesh::{AttributeRequest, TriangleMesh};
+pub use paraboloid::Paraboloid;
 pub use parametric::ParametricSurface;
+pub use revolved::{Profile, SurfaceOfRevolution};
 pub use sphere::{PositionSample, Sphere};
 pub use spherical_rectangle::{RectangleSample, SphericalRectangle};
+pub use torus::Torus;
 pub use triangle::{barycentric_point_error, ShearParts, TriangleHit, TriangleRay};
 
 use std::sync::Arc;
@@ -40,6 +50,8 @@ pub enum ShapeGeometry {
     Implicit(Arc<ImplicitSurface>),
     /// x(u, v) through a polished tessellation (never light-sampled).
     Parametric(Arc<ParametricSurface>),
+    /// Analytic surface of revolution (torus, cone, paraboloid, hyperboloid).
+    Revolved(SurfaceOfRevolution),
 }
 
 /// A shape of the scene: geometry, material, and the area emitter on it.
@@ -63,6 +75,7 @@ impl Shape {
             ShapeGeometry::Cylinder(c) => c.area(),
             ShapeGeometry::Implicit(s) => s.area(),
             ShapeGeometry::Parametric(s) => s.area(),
+            ShapeGeometry::Revolved(s) => s.area(),
         }
     }
 
@@ -76,6 +89,7 @@ impl Shape {
             ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
             ShapeGeometry::Cylinder(c) => c.sample_direction(reference, u),
             ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => None,
+            ShapeGeometry::Revolved(s) => s.sample_direction(reference, u),
         }
     }
 
@@ -92,6 +106,7 @@ impl Shape {
             ShapeGeometry::Cylinder(c) => c.uv(p),
             ShapeGeometry::Implicit(s) => s.uv(p),
             ShapeGeometry::Parametric(_) => b,
+            ShapeGeometry::Revolved(s) => s.uv(p),
         }
     }
 
@@ -117,6 +132,7 @@ impl Shape {
             ShapeGeometry::Disk(d) => d.pdf_direction(point),
             ShapeGeometry::Cylinder(c) => c.pdf_direction(point),
             ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => 0.0,
+            ShapeGeometry::Revolved(s) => s.pdf_direction(point),
         }
     }
 }
@@ -149,6 +165,17 @@ impl EmitterPoint {
     #[inline]
     pub fn hit(p: Vec3, n: Vec3, t: f32, direction: Vec3) -> Self {
         Self { p, n, distance: t, direction }
+    }
+}
+
+impl PositionSample {
+    /// The point (p, its error bound, normal n) chosen uniformly by area on
+    /// a surface of area `area`, with its density per steradian at
+    /// `reference`; None where that density is 0 or infinite.
+    #[inline]
+    pub fn uniform_by_area(reference: Vec3, (p, p_error, n): (Vec3, Vec3, Vec3), area: f32) -> Option<Self> {
+        let pdf = area_to_solid_angle(1.0 / area, &EmitterPoint::between(reference, p, n));
+        (pdf > 0.0 && pdf.is_finite()).then_some(Self { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
     }
 }
 

@@ -22,7 +22,8 @@ use crate::bsdf::{
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{Film, FilmSettings, HdrFilm, PixelRect, ReconstructionFilter};
 use crate::geometry::{
-    AttributeRequest, Cylinder, Disk, ImplicitSurface, ParametricSurface, Shape, ShapeGeometry, Sphere, TriangleMesh,
+    AttributeRequest, Cone, Cylinder, Disk, Hyperboloid, ImplicitSurface, Paraboloid, ParametricSurface, Shape,
+    ShapeGeometry, Sphere, Torus, TriangleMesh,
 };
 use crate::integrator::{
     estimate_ambient, AovIntegrator, DirectIntegrator, Integrator, IntegratorSettings, MomentIntegrator,
@@ -140,8 +141,8 @@ const ROOT_OBJECTS: &[&str] =
 /// Scene-level objects that only take effect where a `<ref>` uses them
 /// (Mitsuba's scene keeps them as children and ignores them otherwise).
 const USED_BY_REFERENCE: &[&str] = &["sampler", "film", "rfilter"];
-const SHAPES: &str =
-    "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, implicit, parametric, shapegroup, instance";
+const SHAPES: &str = "obj, ply, serialized, rectangle, cube, sphere, disk, cylinder, torus, cone, paraboloid, \
+     hyperboloid, implicit, parametric, shapegroup, instance";
 const BSDFS: &str = "diffuse, phong, plastic, roughplastic, conductor, roughconductor, dielectric, \
      thindielectric, roughdielectric, twosided, null, mask, blendbsdf, normalmap, bumpmap";
 const EMITTERS: &str = "area (nested in a shape), point, spot, directional, constant, envmap";
@@ -428,6 +429,11 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
                 hi = hi.max(b);
             }
             ShapeGeometry::Implicit(s) => {
+                let (a, b) = s.bounds();
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            ShapeGeometry::Revolved(s) => {
                 let (a, b) = s.bounds();
                 lo = lo.min(a);
                 hi = hi.max(b);
@@ -828,6 +834,10 @@ impl Builder {
                 to_world,
                 flip_normals,
             )?))),
+            "torus" => Some(ShapeGeometry::Revolved(Torus::from_props(&props, to_world, flip_normals)?)),
+            "cone" => Some(ShapeGeometry::Revolved(Cone::from_props(&props, to_world, flip_normals)?)),
+            "paraboloid" => Some(ShapeGeometry::Revolved(Paraboloid::from_props(&props, to_world, flip_normals)?)),
+            "hyperboloid" => Some(ShapeGeometry::Revolved(Hyperboloid::from_props(&props, to_world, flip_normals)?)),
             _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
         };
         let Some(geometry) = geometry else {

@@ -6,6 +6,7 @@ mod float;
 mod frame;
 pub mod interval;
 pub mod quadrature;
+pub mod quartic;
 mod ray;
 pub mod special;
 pub mod transform;

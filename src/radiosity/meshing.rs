@@ -363,10 +363,10 @@ fn describe(shapes: &[Shape], materials: &[Material], emitters: &[Emitter]) -> D
                 ));
                 ShapeKind::Mesh
             }
-            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => {
+            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) | ShapeGeometry::Revolved(_) => {
                 warnings.push(format!(
-                    "radiosity: shape {s} is an implicit or parametric surface, which radiosity does not mesh; it is left out (it \
-                     neither reflects, emits nor occludes)"
+                    "radiosity: shape {s} is an implicit, parametric or revolved surface, which radiosity does not mesh; \
+                     it is left out (it neither reflects, emits nor occludes)"
                 ));
                 ShapeKind::Mesh
             }

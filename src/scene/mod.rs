@@ -156,6 +156,9 @@ impl Scene {
                 let (point, uv) = surface.surface_point(ray);
                 SurfaceInteraction { barycentric: uv, ..SurfaceInteraction::analytic(hit.t, point, wi, hit.shape) }
             }
+            ShapeGeometry::Revolved(surface) => {
+                SurfaceInteraction::analytic(hit.t, surface.surface_point(ray, hit.t), wi, hit.shape)
+            }
         };
         if !self.shape_tangent_frames.is_empty() {
             self.use_tangent_frame(&mut si);
@@ -184,6 +187,7 @@ impl Scene {
             ShapeGeometry::Cylinder(cylinder) => cylinder.dp_duv(si.p),
             ShapeGeometry::Implicit(surface) => surface.dp_duv(si.p),
             ShapeGeometry::Parametric(surface) => surface.dp_duv(si.barycentric),
+            ShapeGeometry::Revolved(surface) => surface.dp_duv(si.p),
         }
     }
 
