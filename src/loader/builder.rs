@@ -400,45 +400,21 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
     let mut lo = Vec3::splat(f32::INFINITY);
     let mut hi = Vec3::splat(f32::NEG_INFINITY);
     for shape in shapes {
-        match &shape.geometry {
-            ShapeGeometry::Mesh(m) => {
-                for p in &m.positions {
-                    if p.is_finite() {
-                        lo = lo.min(*p);
-                        hi = hi.max(*p);
-                    }
-                }
-            }
-            ShapeGeometry::Sphere(s) => {
-                lo = lo.min(s.center - Vec3::splat(s.radius));
-                hi = hi.max(s.center + Vec3::splat(s.radius));
-            }
-            ShapeGeometry::Disk(d) => {
-                let (a, b) = d.bounds();
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-            ShapeGeometry::Cylinder(c) => {
-                let (a, b) = c.bounds();
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-            ShapeGeometry::Parametric(s) => {
-                let (a, b) = s.bounds();
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-            ShapeGeometry::Implicit(s) => {
-                let (a, b) = s.bounds();
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-            ShapeGeometry::Revolved(s) => {
-                let (a, b) = s.bounds();
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-        }
+        let (a, b) = match &shape.geometry {
+            ShapeGeometry::Mesh(m) => m
+                .positions
+                .iter()
+                .filter(|p| p.is_finite())
+                .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(a, b), p| (a.min(*p), b.max(*p))),
+            ShapeGeometry::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
+            ShapeGeometry::Disk(d) => d.bounds(),
+            ShapeGeometry::Cylinder(c) => c.bounds(),
+            ShapeGeometry::Parametric(s) => s.bounds(),
+            ShapeGeometry::Implicit(s) => s.bounds(),
+            ShapeGeometry::Revolved(s) => s.bounds(),
+        };
+        lo = lo.min(a);
+        hi = hi.max(b);
     }
     if lo.x > hi.x {
         (Vec3::ZERO, Vec3::ZERO)
