@@ -102,6 +102,7 @@ fn block_size(reference: &str) -> u32 {
     match reference {
         "thinlens" | "orthographic" | "cylinder" | "mesh-attributes" => 8,
         "bump-normal-maps" | "anisotropic" => 8,
+        "revolved-tessellated" => 8,
         _ => BLOCK,
     }
 }
@@ -115,6 +116,7 @@ fn test_spp(reference: &str) -> u32 {
         // 96×72: few blocks, so more samples per block.
         "thinlens" | "orthographic" | "cylinder" | "mesh-attributes" => 256,
         "bump-normal-maps" | "anisotropic" => 256,
+        "revolved-tessellated" => 256,
         _ => 64,
     }
 }
@@ -347,6 +349,47 @@ fn cylinder_matches_mitsuba() {
     assert_matches("cylinder", &c);
 }
 
+/// penumbra's analytic `torus`, `cone`, `paraboloid` and `hyperboloid`
+/// (issue 19), which Mitsuba lacks, against Mitsuba's render of fine meshes
+/// of the same surfaces: scenes/revolved-analytic.xml (rendered here) and
+/// scenes/revolved-tessellated.xml (the reference; meshes from
+/// reference/tessellate_revolved.py, chord error ≤ 3e-4 of the shapes' size,
+/// < 1% of a pixel). One-sided diffuse shapes test the orientation (the
+/// flipped paraboloid's outside is black), the checkered torus its uv, the
+/// emitting thin torus its area sampling.
+#[test]
+fn revolved_shapes_match_mitsuba_on_meshes() {
+    let name = "revolved-tessellated";
+    let c = check(&project_scene("revolved-analytic.xml"), name, test_spp(name), 1, 1.0);
+    assert_matches(name, &c);
+}
+
+/// The first test of the meshes themselves: penumbra renders the analytic
+/// scene and the meshed one alike (seeds 1 and 2, 256 spp, 8×8 blocks,
+/// Šidák critical value for a false-failure rate of 1e-3), so the meshes'
+/// orientation, uv and discretization are right before Mitsuba sees them.
+#[test]
+fn revolved_shapes_match_their_meshes() {
+    let render_estimate = |file: &str, seed: u64| {
+        let loaded = load(&project_scene(file), &[]);
+        let (film, _) = render(&loaded.scene, &loaded.integrator, seed, 256);
+        (film.image(), film.variance_image())
+    };
+    let (analytic, analytic_var) = render_estimate("revolved-analytic.xml", 1);
+    let (meshed, meshed_var) = render_estimate("revolved-tessellated.xml", 2);
+    let a = Estimate { mean: &analytic, variance: &analytic_var, spp: 256.0 };
+    let m = Estimate { mean: &meshed, variance: &meshed_var, spp: 256.0 };
+    let blocks = block_z_test(a, m, 8).unwrap();
+    let c = Check {
+        max_abs_z: blocks.max_abs_z,
+        critical: sidak_z(ALPHA, blocks.tests),
+        z_variance: blocks.z_variance,
+        z_mean: blocks.z_mean,
+        image_z: image_z(a, m).unwrap(),
+    };
+    assert_matches("revolved analytic vs meshed", &c);
+}
+
 /// Textured emitters (issue 16): a checkerboard `area` radiance on a
 /// rectangle (sampled by solid angle) and, through a `<ref>`, on a sphere
 /// (sampled by its visible cone), and a `spot` projecting a checkerboard:
@@ -509,6 +552,7 @@ fn calibrate() {
         (project_scene("orthographic.xml"), "orthographic"),
         (project_scene("plastic-spheres.xml"), "plastic-spheres"),
         (project_scene("mesh-attributes.xml"), "mesh-attributes"),
+        (project_scene("revolved-analytic.xml"), "revolved-tessellated"),
     ];
     if shared_scene("../textures/carrot.png").is_some() {
         scenes.push((project_scene("textured-plane.xml"), "textured-plane"));
