@@ -31,6 +31,7 @@
 //! | thinlens       | 2.89, 3.69           | 0.665–1.159   | 2.67          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
 //! | orthographic   | 2.83, 4.32           | 0.717–1.308   | 2.59          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
 //! | mesh-attributes | 2.69, 3.43          | 0.704–1.306   | 2.88          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
+//! | revolved-tessellated | 2.75, 3.65     | 0.593–1.214   | 2.92          | 1 / 50 var(z) = 0.593 at 256 spp, 8×8 blocks (2026-12-18, critical 4.64; seed 1: 2.87, var(z) 0.996) |
 //!
 //! (textured-plane is rendered at 256 spp, see `test_spp`; its var(z) comes
 //! from the few blocks with texel or shadow edges, the others are exact.)
