@@ -361,8 +361,7 @@ fn cylinder_matches_mitsuba() {
 #[test]
 fn revolved_shapes_match_mitsuba_on_meshes() {
     let name = "revolved-tessellated";
-    let c = check(&project_scene("revolved-analytic.xml"), name, test_spp(name), 1, 1.0);
-    assert_matches(name, &c);
+    assert_matches(name, &check(&project_scene("revolved-analytic.xml"), name, test_spp(name), 1, 1.0));
 }
 
 /// The first test of the meshes themselves: penumbra renders the analytic
