@@ -124,7 +124,18 @@ def interrupt_after(seconds):
     return timer
 
 
-def test_ctrl_c_stops_the_render_within_a_second_and_keeps_the_samples_done():
+@pytest.fixture
+def ctrl_c_raises():
+    """Python's own Ctrl-C handler for the test: a process started in the
+    background by a non-interactive shell (as CI may run) inherits SIGINT
+    ignored, and Python then installs no handler, so the signal would be
+    lost before the module could see it."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_stops_the_render_within_a_second_and_keeps_the_samples_done(ctrl_c_raises):
     # 1024 tiles of 16×16 pixels at 256 spp: a tile (the work left after
     # Ctrl-C, per thread) takes a few hundredths of a second, the whole
     # render tens of seconds.
