@@ -45,3 +45,43 @@ impl Cone {
         place(props, segment, to_world, flip_normals, "cone")
     }
 }
+
+/// The cone's own parameters; its intersection, uv, derivatives and the
+/// chi-square of its area sampling are tested with the other swept shapes in
+/// [`super::revolved`]'s tests.
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::properties::with_props;
+
+    fn read(xml: &str) -> Result<SurfaceOfRevolution> {
+        with_props(&format!(r#"<shape type="cone">{xml}</shape>"#), |p| Cone::from_props(p, DMat4::IDENTITY, false))
+    }
+
+    #[test]
+    fn defaults_are_pbrts_and_the_area_is_the_closed_form() {
+        // r = h = 1, φ_max = 2π: area φ_max·r·√(r² + h²)/2 = π√2.
+        let unit = read("").unwrap();
+        let expected = std::f64::consts::PI * 2f64.sqrt();
+        assert!((unit.area() as f64 - expected).abs() < 1e-5 * expected, "{}", unit.area());
+        // A half cone of radius 2, height 3: φ_max·2·√13/2.
+        let half = read(
+            r#"<float name="radius" value="2"/><float name="height" value="3"/><float name="phimax" value="180"/>"#,
+        )
+        .unwrap();
+        let expected = std::f64::consts::PI * 13f64.sqrt();
+        assert!((half.area() as f64 - expected).abs() < 1e-5 * expected, "{}", half.area());
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        for (xml, needle) in [
+            (r#"<float name="radius" value="0"/>"#, "'radius' must be positive, got 0"),
+            (r#"<float name="radius" value="-1"/>"#, "'radius' must be positive"),
+            (r#"<float name="height" value="0"/>"#, "'height' must be nonzero, got 0"),
+        ] {
+            let e = read(xml).err().unwrap_or_else(|| panic!("{xml} is accepted"));
+            assert!(e.to_string().contains(needle), "{xml}: {e}");
+        }
+    }
+}
