@@ -69,6 +69,7 @@ use crate::diagnostic::Result;
 use crate::math::dual::{Dual, IntervalDual};
 use crate::math::expression::Expression;
 use crate::math::interval::Interval;
+use crate::math::quartic::{bracketed_root, Evaluation};
 use crate::math::{gamma, Ray};
 use crate::properties::Props;
 
@@ -242,29 +243,14 @@ impl ImplicitSurface {
     }
 
     /// The root of f(o + t d) in [a, b], where f(a) has the sign of `fa` and
-    /// f(b) the other (or 0): Newton steps kept inside the bracket, which
-    /// bisection shrinks when a step leaves it.
-    fn polish(&self, o: DVec3, d: DVec3, mut a: f64, mut b: f64, fa: f64) -> f64 {
-        let below = fa < 0.0;
-        let mut t = 0.5 * (a + b);
-        for _ in 0..100 {
+    /// f(b) the other (or 0): the safeguarded Newton–bisection of
+    /// [`bracketed_root`] on f and its derivative along the ray.
+    fn polish(&self, o: DVec3, d: DVec3, a: f64, b: f64, fa: f64) -> f64 {
+        let along = |t: f64| {
             let g = self.along(o, d, t);
-            if g.v == 0.0 {
-                return t;
-            }
-            if (g.v < 0.0) == below {
-                a = t;
-            } else {
-                b = t;
-            }
-            let newton = t - g.v / g.d[0];
-            let next = if newton > a && newton < b { newton } else { 0.5 * (a + b) };
-            if next == t || b - a <= 4.0 * f64::EPSILON * t.abs().max(a.abs()).max(b.abs()) {
-                return next;
-            }
-            t = next;
-        }
-        t
+            Evaluation { value: g.v, slope: g.d[0], error: 0.0 }
+        };
+        bracketed_root(&along, a, b, fa < 0.0)
     }
 
     /// The object-space ray of a world ray.
