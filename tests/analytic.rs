@@ -343,8 +343,8 @@ fn closed_cylinder_can_is_exact_and_does_not_leak() {
 /// A closed torus seen from inside its tube: a `torus` (R = 1, r = `ratio`)
 /// facing inward, diffuse ρ and emitting 1, scaled by `scale` and moved by
 /// `offset` (camera included), the camera on the tube's centre circle
-/// looking along it.
-fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: f64) -> Film {
+/// looking along it; `integrator` holds the path tracer's extra parameters.
+fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: f64, integrator: &str) -> Film {
     let place = format!(r#"<scale value="{scale}"/><translate x="{offset}" y="{}" z="{}"/>"#, -offset, 0.5 * offset);
     let at = |x: f64, y: f64, z: f64| {
         format!("{}, {}, {}", x * scale + offset, y * scale - offset, z * scale + 0.5 * offset)
@@ -356,7 +356,7 @@ fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: 
     );
     let xml = format!(
         r#"<scene version="3.0.0">
-        <integrator type="path"><integer name="max_depth" value="{depth}"/></integrator>
+        <integrator type="path"><integer name="max_depth" value="{depth}"/>{integrator}</integrator>
         {sensor}
         <shape type="torus"><float name="minor_radius" value="{ratio}"/><boolean name="flip_normals" value="true"/>
             <transform name="to_world">{place}</transform>
@@ -369,28 +369,41 @@ fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: 
 }
 
 /// The closed torus (issue 19) at r/R = 0.3 and 1e−3, scales 1e−4 … 1e4 and
-/// 1e4 from the origin: with max_depth 1 every pixel is exactly the emitted
-/// 1 to 1e−6, with no variance (a ray that leaks through the tube reads 0);
-/// with max_depth 3 the image mean is 1 + ρ + ρ² = (1 − ρ³)/(1 − ρ) within 5
-/// standard errors (false-failure rate 6e−7 per case under the CLT; light
-/// and BSDF sampling with MIS are not each exact here as they are in a
-/// sphere), and 5 standard errors are below 1% of it.
+/// 1e4 from the origin. By BSDF sampling alone (`sample_emitters` false, no
+/// Russian roulette) every path gives exactly Σ_{k<D} ρᵏ where no ray leaks
+/// (cosine sampling has the weight ρ exactly), so at max depth D = 1, 2, 5
+/// and 12, ρ = 0.5 and 0.9, every pixel is (1 − ρ^D)/(1 − ρ) to a relative
+/// 1e−5 (f32 sums of ≤ 12 terms) with a relative variance below 1e−10: a
+/// ray that leaks reads a shorter sum, a wrong normal 0. With next-event
+/// estimation and MIS (not zero-variance on a torus, unlike a sphere: light
+/// and BSDF densities differ), at max depth 3 the image mean is 1 + ρ + ρ²
+/// within 5 standard errors (false-failure rate 6e−7 per case under the
+/// CLT), and 5 standard errors are below 1% of it.
 #[test]
 fn closed_torus_is_exact_and_does_not_leak() {
+    const BSDF_ONLY: &str = r#"<boolean name="sample_emitters" value="false"/><integer name="rr_depth" value="1000"/>"#;
     for (ratio, scale, offset) in
-        [(0.3, 1.0, 0.0), (1e-3, 1.0, 0.0), (0.3, 1e-4, 0.0), (0.3, 1e4, 0.0), (0.3, 1.0, 1e4)]
+        [(0.3, 1.0, 0.0), (1e-3, 1.0, 0.0), (0.3, 1e-4, 0.0), (0.3, 1e4, 0.0), (0.3, 1.0, 1e4), (1e-3, 1e4, 1e4)]
     {
-        let film = closed_torus(0.5, 1, 16, ratio, scale, offset);
-        for (i, p) in film.pixels.iter().enumerate() {
-            let (mean, var) = (p.mean(), p.sample_variance());
-            assert!(
-                mean.iter().all(|m| (m - 1.0).abs() < 1e-6),
-                "r/R {ratio} scale {scale} offset {offset} pixel {i}: {mean:?}"
-            );
-            assert!(var.max_element() < 1e-10, "r/R {ratio} scale {scale} offset {offset} pixel {i}: variance {var}");
+        for rho in [0.5f64, 0.9] {
+            for depth in [1, 2, 5, 12] {
+                let film = closed_torus(rho, depth, 8, ratio, scale, offset, BSDF_ONLY);
+                let expected = (1.0 - rho.powi(depth)) / (1.0 - rho);
+                for (i, p) in film.pixels.iter().enumerate() {
+                    let (mean, var) = (p.mean(), p.sample_variance());
+                    assert!(
+                        mean.iter().all(|&m| (m as f64 / expected - 1.0).abs() < 1e-5),
+                        "r/R {ratio} scale {scale} offset {offset} rho {rho} depth {depth} pixel {i}: {mean:?} vs {expected}"
+                    );
+                    assert!(
+                        (var.max_element() as f64) < 1e-10 * expected * expected,
+                        "r/R {ratio} scale {scale} offset {offset} rho {rho} depth {depth} pixel {i}: variance {var}"
+                    );
+                }
+            }
         }
         let rho = 0.5;
-        let film = closed_torus(rho, 3, 64, ratio, scale, offset);
+        let film = closed_torus(rho, 3, 64, ratio, scale, offset, "");
         let (mean, se) = image_mean_and_standard_error(&film);
         let expected = 1.0 + rho + rho * rho;
         eprintln!(

@@ -12,6 +12,7 @@
 //! | `rr_depth`      | integer | 5       | depth from which Russian roulette may end paths (survival probability min(max throughput·η², 0.9999)) |
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
+//! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
 //!
 //! The defaults are [`PathIntegrator::default`]'s.
 //!
@@ -23,6 +24,21 @@
 //! `ambient = "auto"`, L_ambient is the mean radiance arriving at the
 //! surfaces the camera sees, estimated by a short unbiased pre-pass
 //! ([`estimate_ambient`]). The default 0 leaves the estimator untouched.
+//!
+//! **BSDF sampling only** (`sample_emitters = false`, pbrt-v4's
+//! `simplepath` with `samplelights false`; Mitsuba's `path` has no such
+//! switch): no shadow rays, and every emitter a BSDF-sampled ray hits counts
+//! with weight 1. Unbiased, usually noisier, but the one estimator whose
+//! every path is exact where each BSDF sample weight f·cos/p is exact: in a
+//! closed diffuse enclosure of albedo ρ emitting 1 (cosine sampling gives
+//! the weight ρ exactly) every path of max depth D gives Σ_{k<D} ρᵏ =
+//! (1 − ρ^D)/(1 − ρ), whatever the shape, so a per-pixel check of a torus,
+//! an implicit or a parametric surface from inside tests intersection alone
+//! (a leaking ray reads less), while next-event estimation with MIS is
+//! zero-variance only where light and BSDF densities coincide (a sphere).
+//! A parameter of `path` rather than a second integrator: one loop, and the
+//! switch is a const generic of it, so the default instance's per-bounce
+//! code is the one it always was.
 
 use glam::Vec2;
 
@@ -50,11 +66,20 @@ pub struct PathIntegrator {
     /// `ambient = "auto"`: the loader sets `ambient` to [`estimate_ambient`]
     /// of the scene.
     pub ambient_auto: bool,
+    /// Next-event estimation (false: BSDF sampling only).
+    pub sample_emitters: bool,
 }
 
 impl Default for PathIntegrator {
     fn default() -> Self {
-        Self { max_depth: u32::MAX, rr_depth: 5, hide_emitters: false, ambient: Rgb::ZERO, ambient_auto: false }
+        Self {
+            max_depth: u32::MAX,
+            rr_depth: 5,
+            hide_emitters: false,
+            ambient: Rgb::ZERO,
+            ambient_auto: false,
+            sample_emitters: true,
+        }
     }
 }
 
@@ -66,6 +91,7 @@ impl PathIntegrator {
         let max_depth = props.integer_in("max_depth", default_depth, -1, u32::MAX as i64 - 1)?;
         let rr_depth = props.integer_in("rr_depth", defaults.rr_depth as i64, 1, u32::MAX as i64)? as u32;
         let hide_emitters = props.boolean("hide_emitters", defaults.hide_emitters)?;
+        let sample_emitters = props.boolean("sample_emitters", defaults.sample_emitters)?;
         let (ambient, ambient_auto) = if props.is_string("ambient") {
             props.choice("ambient", "auto", &["auto"])?;
             (defaults.ambient, true)
@@ -78,6 +104,7 @@ impl PathIntegrator {
             hide_emitters,
             ambient,
             ambient_auto,
+            sample_emitters,
         })
     }
 }
@@ -146,7 +173,27 @@ const RR_MAX_PROBABILITY: f32 = 0.9999;
 
 impl RadianceEstimator for PathIntegrator {
     /// Radiance along `ray`.
-    fn li<S: Sampler>(&self, scene: &Scene, mut ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+    fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+        if self.sample_emitters {
+            self.trace::<S, true>(scene, ray, sampler, rays)
+        } else {
+            self.trace::<S, false>(scene, ray, sampler, rays)
+        }
+    }
+}
+
+impl PathIntegrator {
+    /// The path tracer, with next-event estimation and MIS when
+    /// `NEXT_EVENT`, by BSDF sampling alone otherwise (the module's
+    /// documentation).
+    #[inline(always)]
+    fn trace<S: Sampler, const NEXT_EVENT: bool>(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+    ) -> Rgb {
         if self.max_depth == 0 {
             return Rgb::ZERO;
         }
@@ -159,7 +206,7 @@ impl RadianceEstimator for PathIntegrator {
         let mut depth: u32 = 0;
         // Product of the relative indices of refraction along the path.
         let mut eta: f32 = 1.0;
-        let has_emitters = scene.emitter_count() > 0;
+        let has_emitters = NEXT_EVENT && scene.emitter_count() > 0;
         let has_mixes = scene.has_material_mixes();
         loop {
             // The choice within a mix of materials (only scenes with mixes draw it).
@@ -252,7 +299,7 @@ impl RadianceEstimator for PathIntegrator {
             eta *= bs.eta;
             let d = si.shading.to_world(bs.wo);
             ray = si.spawn_ray(d);
-            previous = (!bs.delta).then_some((si.p, bs.pdf));
+            previous = (NEXT_EVENT && !bs.delta).then_some((si.p, bs.pdf));
             depth += 1;
 
             let throughput_max = throughput.max_element();
@@ -307,9 +354,12 @@ mod tests {
                 rr_depth: 2,
                 hide_emitters: true,
                 ambient: Rgb::splat(0.5),
-                ambient_auto: false
+                ambient_auto: false,
+                sample_emitters: true
             }
         );
+        let bsdf_only = read("path", r#"<boolean name="sample_emitters" value="false"/>"#, PathIntegrator::from_props);
+        assert_eq!(bsdf_only.unwrap(), PathIntegrator { sample_emitters: false, ..PathIntegrator::default() });
         let auto = read("path", r#"<string name="ambient" value="auto"/>"#, PathIntegrator::from_props).unwrap();
         assert!(auto.ambient_auto && auto.ambient == Rgb::ZERO);
         let e = read("path", r#"<integer name="max_depth" value="-2"/>"#, PathIntegrator::from_props).unwrap_err();
