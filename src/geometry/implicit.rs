@@ -51,15 +51,29 @@
 //! ∂x/∂φ = r (ŝ_φ − ŝ (∇f·ŝ_φ)/(∇f·ŝ)) (and the same with θ), times 2π
 //! and π.
 //!
-//! **Emission.** An implicit surface has no exact uniform-area sampler (no
-//! parametrization to warp), so an `implicit` emitter is never chosen by
-//! light sampling: [`super::Shape::sample_direction`] returns nothing and its
-//! density is 0, so rays that hit it (BSDF sampling) count its radiance with
-//! full MIS weight. That is unbiased; in a closed emitting surface (the white
-//! sphere) every sample is exact. Its area, which only the OpenGL far field
-//! and light power use, is a Cauchy–Crofton estimate (4096 random lines,
-//! ~1% error): A = 2πR²·E[N], N the crossings of an isotropic random line
-//! through the bounding sphere of radius R.
+//! **Light sampling** (an `implicit` emitter). An implicit surface has no
+//! parametrization to warp, so no uniform-area sampler; instead a direction
+//! is sampled from the reference point x and the ray cast: ω uniform in the
+//! cone of directions x sees the world bounding sphere (centre c, radius ρ)
+//! under (all directions when x is inside it), the sample is the surface's
+//! first root along x + tω beyond τ = 10⁻³ρ, and its density per steradian
+//! is 1/(2π(1 − cos θ_max)), cos θ_max = √(1 − ρ²/|c − x|²) (1/(4π)
+//! inside). Exact, and exactly the density of the hit a ray from x finds
+//! in direction ω (which is what MIS needs), for every point farther than
+//! τ (closer ones have density 0: the sampler skips them so it never
+//! returns x's own surface, and rays that hit them count with full weight).
+//! Directions that miss the surface give no sample. Why this and not
+//! another: uniform area needs the area measure of a surface known only by
+//! f; sampling an enclosing parametric shape and projecting needs the
+//! projection's Jacobian and every crossing; the cone needs only the ray
+//! cast the shape already has. Its cost is one guaranteed root search per
+//! light sample, and its variance is that of uniform solid angle (not
+//! cosine-weighted).
+//!
+//! **Area** (only the OpenGL far field and light power use it): a
+//! Cauchy–Crofton estimate (4096 random lines, ~1% error):
+//! A = 2πR²·E[N], N the crossings of an isotropic random line through the
+//! bounding sphere of radius R.
 
 use std::sync::OnceLock;
 
@@ -72,6 +86,8 @@ use crate::math::interval::Interval;
 use crate::math::quartic::{bracketed_root, Evaluation};
 use crate::math::{gamma, Ray};
 use crate::properties::Props;
+
+use super::{EmitterPoint, PositionSample};
 
 /// Bisection stops at this fraction of the clipped segment's length.
 const MIN_WIDTH: f64 = 1e-12;
@@ -93,6 +109,9 @@ pub struct ImplicitSurface {
     flip_normals: bool,
     /// The Crofton estimate of the area, computed when first asked.
     area: OnceLock<f32>,
+    /// The world box's bounding sphere: centre and radius.
+    center: DVec3,
+    radius: f64,
 }
 
 /// A point value of f and its derivative along the ray, in f64.
@@ -119,8 +138,19 @@ impl ImplicitSurface {
         if to_world.determinant() == 0.0 || !to_world.is_finite() {
             return Err(props.error("'to_world' must be invertible"));
         }
-        let surface =
-            Self { function, lo, hi, to_world, to_object: to_world.inverse(), flip_normals, area: OnceLock::new() };
+        let mut surface = Self {
+            function,
+            lo,
+            hi,
+            to_world,
+            to_object: to_world.inverse(),
+            flip_normals,
+            area: OnceLock::new(),
+            center: DVec3::ZERO,
+            radius: 0.0,
+        };
+        let (world_lo, world_hi) = surface.world_box();
+        (surface.center, surface.radius) = ((world_lo + world_hi) * 0.5, (world_hi - world_lo).length() * 0.5);
         if !surface.may_vanish(lo, hi, CHECK_DEPTH) {
             return Err(props.parameter_error(
                 "function",
@@ -343,6 +373,12 @@ impl ImplicitSurface {
 
     /// World bounds: the box of the transformed object box's corners.
     pub fn bounds(&self) -> (Vec3, Vec3) {
+        let (lo, hi) = self.world_box();
+        (lo.as_vec3(), hi.as_vec3())
+    }
+
+    /// [`Self::bounds`] in f64.
+    fn world_box(&self) -> (DVec3, DVec3) {
         let mut lo = DVec3::splat(f64::INFINITY);
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
         for k in 0..8 {
@@ -355,7 +391,52 @@ impl ImplicitSurface {
             lo = lo.min(w);
             hi = hi.max(w);
         }
-        (lo.as_vec3(), hi.as_vec3())
+        (lo, hi)
+    }
+
+    /// 1 − cos θ_max of the cone in which `reference` sees the bounding
+    /// sphere (2, the whole sphere of directions, from inside) and the
+    /// cone's axis.
+    fn cone(&self, reference: Vec3) -> (f64, DVec3) {
+        let to_center = self.center - reference.as_dvec3();
+        let d2 = to_center.length_squared();
+        let r2 = self.radius * self.radius;
+        if d2 <= r2 {
+            return (2.0, DVec3::Z);
+        }
+        // 1 − √(1 − s) = s/(1 + √(1 − s)), s = ρ²/d², accurate for small cones.
+        let s = r2 / d2;
+        (s / (1.0 + (1.0 - s).sqrt()), to_center / d2.sqrt())
+    }
+
+    /// A light sample seen from `reference` (module documentation): a
+    /// direction uniform in the bounding sphere's cone and the surface's
+    /// first root along it beyond τ; density per steradian.
+    pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
+        let (one_minus_cos, axis) = self.cone(reference);
+        let local = crate::sampling::warp::sample_uniform_cone(u, one_minus_cos as f32);
+        let (a, b) = crate::math::orthonormal_basis(axis.to_array(), 1.0);
+        let d = DVec3::from(a) * local.x as f64 + DVec3::from(b) * local.y as f64 + axis * local.z as f64;
+        let ray = Ray { tmin: self.skip_distance(), ..Ray::new(reference, d.normalize().as_vec3()) };
+        let t = self.intersect(&ray)?;
+        let (p, p_error, n) = self.surface_point(&ray, t);
+        // t > tmin = τ: the density of pdf_direction.
+        let pdf = crate::sampling::warp::uniform_cone_pdf(one_minus_cos as f32);
+        (pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
+    }
+
+    /// Density per steradian of [`Self::sample_direction`] from `reference`
+    /// choosing `point` (0 nearer than τ).
+    pub fn pdf_direction(&self, reference: Vec3, point: &EmitterPoint) -> f32 {
+        if !(point.distance > self.skip_distance()) {
+            return 0.0;
+        }
+        crate::sampling::warp::uniform_cone_pdf(self.cone(reference).0 as f32)
+    }
+
+    /// τ = 10⁻³ of the bounding sphere's radius.
+    fn skip_distance(&self) -> f32 {
+        (1e-3 * self.radius) as f32
     }
 
     /// Estimated world-space area (see the module documentation).

@@ -46,9 +46,9 @@ pub enum ShapeGeometry {
     Disk(Disk),
     /// Analytic open cylinder.
     Cylinder(Cylinder),
-    /// The zero set of an expression in a box (never light-sampled).
+    /// The zero set of an expression in a box.
     Implicit(Arc<ImplicitSurface>),
-    /// x(u, v) through a polished tessellation (never light-sampled).
+    /// x(u, v) through a polished tessellation.
     Parametric(Arc<ParametricSurface>),
     /// Analytic surface of revolution (torus, cone, paraboloid, hyperboloid).
     Revolved(SurfaceOfRevolution),
@@ -88,7 +88,8 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.sample_direction(reference, u),
             ShapeGeometry::Disk(d) => d.sample_direction(reference, u),
             ShapeGeometry::Cylinder(c) => c.sample_direction(reference, u),
-            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => None,
+            ShapeGeometry::Implicit(s) => s.sample_direction(reference, u),
+            ShapeGeometry::Parametric(s) => s.sample_direction(reference, u),
             ShapeGeometry::Revolved(s) => s.sample_direction(reference, u),
         }
     }
@@ -118,6 +119,7 @@ impl Shape {
                 let (i, b) = m.locate(sample.p, sample.triangle as usize);
                 m.uv(i, b)
             }
+            ShapeGeometry::Parametric(s) => s.uv_of_sample(sample),
             _ => self.uv(sample.p, 0, Vec2::ZERO),
         }
     }
@@ -131,7 +133,8 @@ impl Shape {
             ShapeGeometry::Sphere(s) => s.pdf_direction(reference, point),
             ShapeGeometry::Disk(d) => d.pdf_direction(point),
             ShapeGeometry::Cylinder(c) => c.pdf_direction(point),
-            ShapeGeometry::Implicit(_) | ShapeGeometry::Parametric(_) => 0.0,
+            ShapeGeometry::Implicit(s) => s.pdf_direction(reference, point),
+            ShapeGeometry::Parametric(s) => s.pdf_direction(point),
             ShapeGeometry::Revolved(s) => s.pdf_direction(point),
         }
     }
@@ -148,6 +151,10 @@ pub struct EmitterPoint {
     pub distance: f32,
     /// Unit direction from the reference point to `p`.
     pub direction: Vec3,
+    /// The hit's [`SurfaceInteraction::barycentric`] (a `parametric`
+    /// surface's normalized (u, v), which its density needs); zero for a
+    /// point no ray found.
+    pub barycentric: Vec2,
 }
 
 impl EmitterPoint {
@@ -156,15 +163,16 @@ impl EmitterPoint {
     pub fn between(reference: Vec3, p: Vec3, n: Vec3) -> Self {
         let d = p - reference;
         let distance = d.length();
-        Self { p, n, distance, direction: d / distance }
+        Self { p, n, distance, direction: d / distance, barycentric: Vec2::ZERO }
     }
 
-    /// The point a unit-direction ray found at distance `t`, normal `n`:
-    /// distance and direction come from the ray itself, not from differences
-    /// of rounded positions, which lose precision for nearby points.
+    /// The point `si` that a unit-direction ray found (at distance `si.t`,
+    /// in direction −`si.wi`): distance and direction come from the ray
+    /// itself, not from differences of rounded positions, which lose
+    /// precision for nearby points.
     #[inline]
-    pub fn hit(p: Vec3, n: Vec3, t: f32, direction: Vec3) -> Self {
-        Self { p, n, distance: t, direction }
+    pub fn hit(si: &SurfaceInteraction) -> Self {
+        Self { p: si.p, n: si.n, distance: si.t, direction: -si.wi, barycentric: si.barycentric }
     }
 }
 

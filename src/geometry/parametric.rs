@@ -62,10 +62,12 @@ use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, BvhBuildParams};
 use crate::diagnostic::Result;
 use crate::math::dual::Dual;
 use crate::math::expression::Expression;
+use crate::math::interval::Interval;
 use crate::math::{gamma, Ray};
 use crate::properties::Props;
+use crate::sampling::Distribution1D;
 
-use super::TriangleRay;
+use super::{area_to_solid_angle, EmitterPoint, PositionSample, TriangleRay};
 
 /// The most breaks per parameter direction.
 const MAX_BREAKS: usize = 4096;
@@ -90,6 +92,9 @@ pub struct ParametricSurface {
     /// Triangles in BVH order: (cell u index, cell v index, upper half).
     triangles: Vec<(u32, u32, bool)>,
     bvh: Bvh2,
+    /// The grid's cells (row-major over (u index, v index)) by area.
+    cells: Distribution1D,
+    /// Σ of the cells' quadrature areas.
     area: f32,
     /// World tolerance pad of the bounds.
     pad: f32,
@@ -153,56 +158,67 @@ impl ParametricSurface {
         let eps = tolerance * diagonal;
         let mut us: Vec<f64> = (0..=8).map(|i| lo.x + (hi.x - lo.x) * i as f64 / 8.0).collect();
         let mut vs: Vec<f64> = (0..=8).map(|j| lo.y + (hi.y - lo.y) * j as f64 / 8.0).collect();
+        // Cells proved within ε; a part of a proved cell is proved too (its
+        // enclosures are subsets, its widths smaller).
+        let mut proved = vec![false; (us.len() - 1) * (vs.len() - 1)];
         loop {
-            let lines = |breaks: &[f64]| -> Vec<f64> {
-                let mut l = breaks.to_vec();
-                l.extend(breaks.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-                l
-            };
-            let (v_lines, u_lines) = (lines(&vs), lines(&us));
-            let chord = |a: DVec3, m: DVec3, b: DVec3| (m - (a + b) * 0.5).length();
-            let mut split_u: Vec<bool> = us
-                .windows(2)
-                .map(|w| {
-                    let m = 0.5 * (w[0] + w[1]);
-                    v_lines.iter().any(|&v| chord(point(w[0], v), point(m, v), point(w[1], v)) > eps)
-                })
-                .collect();
-            let mut split_v: Vec<bool> = vs
-                .windows(2)
-                .map(|w| {
-                    let m = 0.5 * (w[0] + w[1]);
-                    u_lines.iter().any(|&u| chord(point(u, w[0]), point(u, m), point(u, w[1])) > eps)
-                })
-                .collect();
-            for i in 0..us.len() - 1 {
-                for j in 0..vs.len() - 1 {
-                    let (a, b) = (point(us[i], vs[j]), point(us[i + 1], vs[j + 1]));
-                    let c = point(0.5 * (us[i] + us[i + 1]), 0.5 * (vs[j] + vs[j + 1]));
-                    if chord(a, c, b) > eps {
-                        split_u[i] = true;
-                        split_v[j] = true;
+            let (mut split_u, mut split_v) = (vec![false; us.len() - 1], vec![false; vs.len() - 1]);
+            let mut worst: Option<(f64, DVec2)> = None;
+            let columns = vs.len() - 1;
+            for (i, wu) in us.windows(2).enumerate() {
+                for (j, wv) in vs.windows(2).enumerate() {
+                    if proved[i * columns + j] {
+                        continue;
+                    }
+                    let (hu, hv) = (wu[1] - wu[0], wv[1] - wv[0]);
+                    let [muu, muv, mvv] = second_derivative_bounds(
+                        &coordinates,
+                        Interval::new(wu[0], wu[1]),
+                        Interval::new(wv[0], wv[1]),
+                    );
+                    let (a, b, c) = (muu * hu * hu, 2.0 * muv * hu * hv, mvv * hv * hv);
+                    let (total, cell_bound) = (a + b + c, (a + b + c) / 8.0);
+                    if cell_bound <= eps {
+                        proved[i * columns + j] = true;
+                        continue;
+                    }
+                    // Halve the direction(s) holding at least a quarter of the bound.
+                    let finite = total.is_finite();
+                    split_u[i] |= !finite || a + 0.5 * b >= 0.25 * total;
+                    split_v[j] |= !finite || c + 0.5 * b >= 0.25 * total;
+                    if worst.is_none_or(|(w, _)| !(cell_bound <= w)) {
+                        worst = Some((cell_bound, DVec2::new(0.5 * (wu[0] + wu[1]), 0.5 * (wv[0] + wv[1]))));
                     }
                 }
             }
-            let refine = |breaks: &[f64], split: &[bool]| -> Vec<f64> {
-                let mut out = vec![breaks[0]];
+            let Some((bound, at)) = worst else { break };
+            // The refined breaks and, for each new interval, the old one holding it.
+            let refine = |breaks: &[f64], split: &[bool]| -> (Vec<f64>, Vec<usize>) {
+                let (mut out, mut parent) = (vec![breaks[0]], Vec::new());
                 for (k, w) in breaks.windows(2).enumerate() {
                     if split[k] {
                         out.push(0.5 * (w[0] + w[1]));
+                        parent.push(k);
                     }
                     out.push(w[1]);
+                    parent.push(k);
                 }
-                out
+                (out, parent)
             };
-            let more = split_u.iter().any(|&s| s) || split_v.iter().any(|&s| s);
-            if !more {
-                break;
-            }
-            let (nu, nv) = (refine(&us, &split_u), refine(&vs, &split_v));
+            let ((nu, u_parent), (nv, v_parent)) = (refine(&us, &split_u), refine(&vs, &split_v));
             if nu.len() > MAX_BREAKS || nv.len() > MAX_BREAKS {
-                break;
+                return Err(format!(
+                    "the tolerance {eps:e} cannot be guaranteed with {MAX_BREAKS} parameter breaks per direction: \
+                     near (u, v) = ({}, {}) the bound of the second derivatives gives {bound:e} (raise 'tolerance', \
+                     or give the surface bounded second derivatives)",
+                    at.x, at.y
+                ));
             }
+            proved = u_parent
+                .iter()
+                .flat_map(|&pi| v_parent.iter().map(move |&pj| (pi, pj)))
+                .map(|(pi, pj)| proved[pi * columns + pj])
+                .collect();
             us = nu;
             vs = nv;
         }
@@ -222,7 +238,6 @@ impl ParametricSurface {
         let vertices: Vec<Vec3> = world.iter().map(|p| p.as_vec3()).collect();
         let mut triangles = Vec::new();
         let mut boxes = Vec::new();
-        let mut area = 0.0f64;
         for i in 0..us.len() - 1 {
             for j in 0..nv - 1 {
                 for upper in [false, true] {
@@ -231,13 +246,33 @@ impl ParametricSurface {
                     let (a, b, c) = (Vec3A::from(a), Vec3A::from(b), Vec3A::from(c));
                     boxes.push(Aabb::new(a.min(b).min(c) - pad, a.max(b).max(c) + pad));
                     triangles.push((i as u32, j as u32, upper));
-                    area += 0.5 * (b - a).cross(c - a).length() as f64;
                 }
             }
         }
+        // Each cell's world area by the 2 × 2 Gauss–Legendre rule on
+        // |L x_u × L x_v| (exact for bicubic integrands): the sampling
+        // weights, and their sum the area.
+        let linear = DMat3::from_mat4(to_world);
+        let gauss = [0.5 - 0.5 / 3f64.sqrt(), 0.5 + 0.5 / 3f64.sqrt()];
+        let jacobian = |u: f64, v: f64| {
+            let args = [Dual::<f64, 2>::variable(u, 0), Dual::variable(v, 1)];
+            let [x, y, z] = [0, 1, 2].map(|k| coordinates[k].eval(&args));
+            (linear * DVec3::new(x.d[0], y.d[0], z.d[0])).cross(linear * DVec3::new(x.d[1], y.d[1], z.d[1])).length()
+        };
+        let cell_areas: Vec<f64> = us
+            .windows(2)
+            .flat_map(|wu| vs.windows(2).map(move |wv| (wu, wv)))
+            .map(|(wu, wv)| {
+                let (hu, hv) = (wu[1] - wu[0], wv[1] - wv[0]);
+                let nodes = gauss.iter().flat_map(|&a| gauss.iter().map(move |&b| (a, b)));
+                nodes.map(|(a, b)| jacobian(wu[0] + a * hu, wv[0] + b * hv)).sum::<f64>() * 0.25 * hu * hv
+            })
+            .collect();
+        let area: f64 = cell_areas.iter().filter(|a| a.is_finite()).sum();
+        let weights: Vec<f32> = cell_areas.iter().map(|&a| a as f32).collect();
+        let cells = Distribution1D::new(&weights).ok_or("the surface has no area")?;
         let bvh = obvhs::bvh2::builder::build_bvh2(&boxes, BvhBuildParams::medium_build(), &mut Default::default());
         let triangles = bvh.primitive_indices.iter().map(|&k| triangles[k as usize]).collect();
-        let linear = DMat3::from_mat4(to_world);
         let pad = (eps * linear.to_cols_array().iter().fold(0.0f64, |m, x| m.max(x.abs())) * 3.0) as f32;
         Ok(Self {
             coordinates,
@@ -251,6 +286,7 @@ impl ParametricSurface {
             vertices,
             triangles,
             bvh,
+            cells,
             area: area as f32,
             pad,
         })
@@ -375,6 +411,81 @@ impl ParametricSurface {
         ((self.linear * xu * self.extent.x).as_vec3(), (self.linear * xv * self.extent.y).as_vec3())
     }
 
+    /// A point of the exact surface for light sampling: a cell chosen by
+    /// its area (`u.x`, reused), (u, v) uniform in it, x(u, v) placed by
+    /// `to_world`; its density converted to solid angle at `reference`. The
+    /// sample's `triangle` is the cell's index, where
+    /// [`Self::uv_of_sample`] starts.
+    pub fn sample_direction(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
+        let (cell, _, ux) = self.cells.sample(u.x);
+        let (i, j) = (cell / (self.vs.len() - 1), cell % (self.vs.len() - 1));
+        let q = DVec2::new(
+            self.us[i] + (self.us[i + 1] - self.us[i]) * ux as f64,
+            self.vs[j] + (self.vs[j + 1] - self.vs[j]) * u.y as f64,
+        );
+        let (x, xu, xv) = self.point_and_tangents(q.x, q.y);
+        let normal = (self.linear * xu).cross(self.linear * xv);
+        let jacobian = normal.length();
+        let pdf_area = self.cell_density(i, j) / jacobian;
+        let p = self.to_world.transform_point3(x).as_vec3();
+        let n = (normal / jacobian).as_vec3();
+        let n = if self.flip_normals { -n } else { n };
+        let pdf = area_to_solid_angle(pdf_area as f32, &EmitterPoint::between(reference, p, n));
+        (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample {
+            p,
+            p_error: p.abs() * gamma(2),
+            n,
+            pdf_solid_angle: pdf,
+            triangle: cell as u32,
+        })
+    }
+
+    /// Density per steradian of [`Self::sample_direction`] choosing `point`,
+    /// a hit whose `barycentric` holds its normalized (u, v):
+    /// p_cell/(Δu Δv |L x_u × L x_v|) per unit area at (u, v).
+    pub fn pdf_direction(&self, point: &EmitterPoint) -> f32 {
+        let q = self.origin + point.barycentric.as_dvec2() * self.extent;
+        let locate = |breaks: &[f64], x: f64| breaks.partition_point(|&b| b <= x).clamp(1, breaks.len() - 1) - 1;
+        let (i, j) = (locate(&self.us, q.x), locate(&self.vs, q.y));
+        let (_, xu, xv) = self.point_and_tangents(q.x, q.y);
+        let jacobian = (self.linear * xu).cross(self.linear * xv).length();
+        let pdf_area = self.cell_density(i, j) / jacobian;
+        if !pdf_area.is_finite() {
+            return 0.0;
+        }
+        area_to_solid_angle(pdf_area as f32, point)
+    }
+
+    /// The density in (u, v) of the sampler on cell (i, j): its probability
+    /// over its parameter area.
+    fn cell_density(&self, i: usize, j: usize) -> f64 {
+        let probability = self.cells.pmf(i * (self.vs.len() - 1) + j) as f64;
+        probability / ((self.us[i + 1] - self.us[i]) * (self.vs[j + 1] - self.vs[j]))
+    }
+
+    /// The normalized (u, v) of a point that [`Self::sample_direction`]
+    /// chose in cell `sample.triangle`: Gauss–Newton on |x(u, v) − p|² from
+    /// the cell's centre, kept in the cell (p is x(u, v) rounded to f32).
+    pub fn uv_of_sample(&self, sample: &PositionSample) -> Vec2 {
+        let cell = sample.triangle as usize;
+        let (i, j) = (cell / (self.vs.len() - 1), cell % (self.vs.len() - 1));
+        let (lo, hi) = (DVec2::new(self.us[i], self.vs[j]), DVec2::new(self.us[i + 1], self.vs[j + 1]));
+        let mut q = (lo + hi) * 0.5;
+        for _ in 0..NEWTON_STEPS {
+            let (x, xu, xv) = self.point_and_tangents(q.x, q.y);
+            let f = self.to_world.transform_point3(x) - sample.p.as_dvec3();
+            let (wu, wv) = (self.linear * xu, self.linear * xv);
+            let (a, b, c) = (wu.dot(wu), wu.dot(wv), wv.dot(wv));
+            let det = a * c - b * b;
+            if !(det > 0.0) {
+                break;
+            }
+            let (gu, gv) = (wu.dot(f), wv.dot(f));
+            q = (q - DVec2::new(c * gu - b * gv, a * gv - b * gu) / det).clamp(lo, hi);
+        }
+        ((q - self.origin) / self.extent).as_vec2()
+    }
+
     /// World bounds of the tessellation, padded by three tolerances.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
@@ -385,7 +496,7 @@ impl ParametricSurface {
         (lo - Vec3::splat(self.pad), hi + Vec3::splat(self.pad))
     }
 
-    /// The tessellation's area.
+    /// The surface's area (the cells' Gauss–Legendre sum).
     pub fn area(&self) -> f32 {
         self.area
     }
@@ -409,6 +520,29 @@ struct PolishedHit {
     t: f64,
     uv: DVec2,
     gap: f64,
+}
+
+/// Upper bounds of |x_uu|, |x_uv| and |x_vv| (Euclidean norms, object
+/// frame) over the cell U × V: interval enclosures of the second partials by
+/// nested dual numbers (the outer derivative of the inner one), ∞ where an
+/// enclosure is empty or unbounded.
+fn second_derivative_bounds(coordinates: &[Expression; 3], u: Interval, v: Interval) -> [f64; 3] {
+    type Second = Dual<Dual<Interval, 2>, 2>;
+    let variable = |x: Interval, i: usize| {
+        let mut d = [Dual::constant(Interval::point(0.0)); 2];
+        d[i] = Dual::constant(Interval::point(1.0));
+        Second { v: Dual::variable(x, i), d }
+    };
+    let args = [variable(u, 0), variable(v, 1)];
+    let mut squares = [0.0f64; 3];
+    for coordinate in coordinates {
+        let r = coordinate.eval(&args);
+        for (square, (i, j)) in squares.iter_mut().zip([(0, 0), (0, 1), (1, 1)]) {
+            let m = r.d[i].d[j].magnitude();
+            *square += m * m;
+        }
+    }
+    squares.map(|q| if q.is_nan() { f64::INFINITY } else { q.sqrt() })
 }
 
 /// Vertex indices of the lower (i, j)–(i+1, j)–(i+1, j+1) or upper
@@ -507,7 +641,9 @@ mod tests {
         }
         let (lo, hi) = s.bounds();
         assert!(lo.cmple(Vec3::splat(-1.0)).all() && hi.cmpge(Vec3::splat(1.0)).all());
-        assert!((s.area() as f64 / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-3, "area {}", s.area());
+        // The cells' Gauss–Legendre areas: exact to f32 (the tessellation's
+        // chords alone would be ~1e-4 short).
+        assert!((s.area() as f64 / (4.0 * std::f64::consts::PI) - 1.0).abs() < 1e-6, "area {}", s.area());
     }
 
     /// The tessellation meets its tolerance: the surface at random (u, v) is
@@ -564,6 +700,53 @@ mod tests {
             assert!((n - expected).length() < 1e-4, "{n} vs {expected}");
             let back = Ray::new(crate::math::offset_ray_origin(p, p_error, n, -d), -d);
             assert!(s.intersect(&back).unwrap() > 1e-3, "self-intersection");
+        }
+    }
+
+    /// Light sampling of an ellipsoid (the parametric sphere under a
+    /// rotation, non-uniform scale and offset) from a point inside, where
+    /// each direction meets the surface once: the sampled directions'
+    /// histogram against `pdf_direction` of the hit a ray finds (its uv),
+    /// chi-square at α = 1e-3 (a correct sampler fails with probability
+    /// 0.1%) and the density's integral 1 to 1%; the sample's own density
+    /// equals `pdf_direction` there, and `uv_of_sample` recovers its (u, v).
+    #[test]
+    fn light_sampling_chi_square_and_density() {
+        let m = DMat4::from_translation(DVec3::new(1.0, -2.0, 0.5))
+            * DMat4::from_axis_angle(DVec3::new(1.0, 0.3, -0.4).normalize(), 0.7)
+            * DMat4::from_scale(DVec3::new(1.5, 0.8, 1.1));
+        let s = sphere(r#"<float name="tolerance" value="1e-3"/>"#, m).unwrap();
+        let reference = m.transform_point3(DVec3::new(0.3, -0.2, 0.4)).as_vec3();
+        let hit_density = |w: Vec3| {
+            let ray = Ray::new(reference, w);
+            let Some(_) = s.hit(&ray) else { return 0.0 };
+            let ((p, _, n), uv) = s.surface_point(&ray);
+            s.pdf_direction(&EmitterPoint { barycentric: uv, ..EmitterPoint::between(reference, p, n) }) as f64
+        };
+        let result = crate::stats::chi2::chi2_test_directions(
+            |u| s.sample_direction(reference, u).map(|ps| (ps.p - reference).normalize()),
+            hit_density,
+            200_000,
+            (40, 80),
+            8,
+            23,
+        );
+        assert!(result.p_value > 1e-3, "{result:?}");
+        assert!((result.pdf_integral - 1.0).abs() < 0.01, "{result:?}");
+        let mut rng = Pcg32::new(6, 2);
+        for _ in 0..500 {
+            let ps = s.sample_direction(reference, Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+            let w = (ps.p - reference).normalize();
+            let density = hit_density(w);
+            assert!((density / ps.pdf_solid_angle as f64 - 1.0).abs() < 1e-3, "{density} vs {}", ps.pdf_solid_angle);
+            let uv = s.uv_of_sample(&ps);
+            let q = s.origin + uv.as_dvec2() * s.extent;
+            let (x, _, _) = s.point_and_tangents(q.x, q.y);
+            assert!((m.transform_point3(x) - ps.p.as_dvec3()).length() < 1e-5, "uv {uv} of {}", ps.p);
+            // The normal is the surface's, oriented as hits see it.
+            let ray = Ray::new(reference, w);
+            let ((_, _, n), _) = s.surface_point(&ray);
+            assert!((n - ps.n).length() < 1e-4, "{n} vs {}", ps.n);
         }
     }
 

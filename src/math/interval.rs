@@ -78,6 +78,16 @@ impl Interval {
         0.5 * self.lo + 0.5 * self.hi
     }
 
+    /// max |x| over the interval (∞ when empty: nothing is proved there).
+    #[inline]
+    pub fn magnitude(self) -> f64 {
+        if self.is_empty() {
+            f64::INFINITY
+        } else {
+            self.lo.abs().max(self.hi.abs())
+        }
+    }
+
     /// The smallest interval holding both.
     #[inline]
     pub fn hull(self, o: Self) -> Self {

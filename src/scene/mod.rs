@@ -231,7 +231,7 @@ impl Scene {
     /// leaving `reference` (its distance and direction are the ray's).
     #[inline]
     pub fn emitter_pdf(&self, emitter: u32, reference: Vec3, light: &SurfaceInteraction) -> f32 {
-        let point = EmitterPoint::hit(light.p, light.n, light.t, -light.wi);
+        let point = EmitterPoint::hit(light);
         self.emitters[emitter as usize].pdf_direction(&self.shapes, reference, &point)
             * self.emitter_selection_pdf(emitter)
     }
@@ -242,7 +242,13 @@ impl Scene {
     pub fn environment_pdf(&self, reference: Vec3, d: Vec3) -> f32 {
         match self.environment {
             Some(e) => {
-                let point = EmitterPoint { p: Vec3::ZERO, n: Vec3::ZERO, distance: f32::INFINITY, direction: d };
+                let point = EmitterPoint {
+                    p: Vec3::ZERO,
+                    n: Vec3::ZERO,
+                    distance: f32::INFINITY,
+                    direction: d,
+                    barycentric: Vec2::ZERO,
+                };
                 self.emitters[e as usize].pdf_direction(&self.shapes, reference, &point) * self.emitter_selection_pdf(e)
             }
             None => 0.0,
