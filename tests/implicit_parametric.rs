@@ -20,12 +20,12 @@ fn render(xml: &str, seed: u64, spp: u32) -> Film {
 
 /// The white sphere: the camera inside `shape` (an opening `<shape …>` tag
 /// and its parameters, with normals inward; closed here), diffuse ρ,
-/// emitting 1.
-fn white_sphere(shape: &str, rho: f64, depth: i32, spp: u32) -> Film {
+/// emitting 1; `integrator` holds the path tracer's extra parameters.
+fn white_sphere(shape: &str, rho: f64, depth: i32, spp: u32, integrator: &str) -> Film {
     let sensor = common::sensor_xml("90", r#"origin="0.3, -0.2, 0.1" target="1, 0.5, 0" up="0, 0, 1""#, "4", 16, 16);
     let xml = format!(
         r#"<scene version="3.0.0">
-        <integrator type="path"><integer name="max_depth" value="{depth}"/><integer name="rr_depth" value="1000"/></integrator>
+        <integrator type="path"><integer name="max_depth" value="{depth}"/><integer name="rr_depth" value="1000"/>{integrator}</integrator>
         {sensor}
         {shape}
             <bsdf type="diffuse"><rgb name="reflectance" value="{rho}"/></bsdf>
@@ -35,15 +35,19 @@ fn white_sphere(shape: &str, rho: f64, depth: i32, spp: u32) -> Film {
     render(&xml, 1, spp)
 }
 
-/// Every pixel is (1 − ρ^D)/(1 − ρ) to a relative 1e-4 with a relative
-/// sample variance below 1e-6: every ray from inside hits the surface (a
-/// leak reads 0), the normal faces the camera (a wrong one reads 0 too),
-/// and since light sampling skips these shapes, each sample is exactly the
-/// sum of ρᵏ (cosine-weighted BSDF sampling of a diffuse surface returns ρ).
+/// By BSDF sampling alone (`sample_emitters` false) every pixel is
+/// (1 − ρ^D)/(1 − ρ) to a relative 1e-4 with a relative sample variance
+/// below 1e-6: every ray from inside hits the surface (a leak reads 0), the
+/// normal faces the camera (a wrong one reads 0 too), and each sample is
+/// exactly the sum of ρᵏ (cosine-weighted BSDF sampling of a diffuse
+/// surface returns ρ). With light sampling and MIS (the default; not
+/// zero-variance for these shapes' samplers) the image mean at depth 3 is
+/// 1 + ρ + ρ² within 5 standard errors (false-failure rate 6e−7 under the
+/// CLT), and 5 standard errors are below 1% of it.
 fn assert_white_sphere_exact(shape: &str) {
     for rho in [0.5f64, 0.9] {
         for depth in [1, 2, 3, 16] {
-            let film = white_sphere(shape, rho, depth, 4);
+            let film = white_sphere(shape, rho, depth, 4, r#"<boolean name="sample_emitters" value="false"/>"#);
             let expected = (1.0 - rho.powi(depth)) / (1.0 - rho);
             for (i, p) in film.pixels.iter().enumerate() {
                 for c in 0..3 {
@@ -55,6 +59,15 @@ fn assert_white_sphere_exact(shape: &str) {
             }
         }
     }
+    let rho = 0.5;
+    let film = white_sphere(shape, rho, 3, 32, "");
+    let n = film.pixels.len() as f64;
+    let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
+    let se = (film.pixels.iter().map(|p| p.sample_variance().x as f64 / p.count as f64).sum::<f64>()).sqrt() / n;
+    let expected = 1.0 + rho + rho * rho;
+    eprintln!("light sampling with MIS: mean {mean:.5} (expected {expected}), se {se:.2e}");
+    assert!((mean - expected).abs() < 5.0 * se, "mean {mean}, se {se}");
+    assert!(5.0 * se < 0.01 * expected, "se {se}");
 }
 
 const FLIP: &str = r#"<boolean name="flip_normals" value="true"/>"#;

@@ -599,6 +599,59 @@ mod tests {
         }
     }
 
+    /// Light sampling of a transformed tangle cube (a quartic of genus 5,
+    /// non-convex: directions meet it up to 8 times) from inside its solid
+    /// (all directions, each meets it) and from outside its bounding sphere
+    /// (the cone, where 0 and the cone's density alternate): the sampled
+    /// directions' histogram against `pdf_direction` of the hit a ray
+    /// beyond τ finds (0 where it finds none), chi-square at α = 1e-3
+    /// overall (Šidák over 2 tests: a correct sampler fails with
+    /// probability 0.1%; 16² points per cell integrate the expected counts
+    /// where the density jumps); each sample is that hit and its density
+    /// is `pdf_direction`'s.
+    #[test]
+    fn light_sampling_chi_square_and_density() {
+        let m = DMat4::from_translation(DVec3::new(3.0, 1.0, -2.0))
+            * DMat4::from_axis_angle(DVec3::new(0.2, 1.0, 0.4).normalize(), 0.6)
+            * DMat4::from_scale(DVec3::new(0.5, 0.4, 0.6));
+        let tangle = read("x^4 + y^4 + z^4 - 5*(x^2 + y^2 + z^2) + 11.8", -2.5, 2.5, m).unwrap();
+        let alpha = crate::stats::chi2::sidak(1e-3, 2);
+        for (k, reference) in [DVec3::splat(1.6), DVec3::new(4.0, 3.0, -1.0)].into_iter().enumerate() {
+            let reference = m.transform_point3(reference).as_vec3();
+            let hit_density = |w: Vec3| {
+                let ray = Ray { tmin: tangle.skip_distance(), ..Ray::new(reference, w) };
+                let Some(t) = tangle.intersect(&ray) else { return 0.0 };
+                let (p, _, n) = tangle.surface_point(&ray, t);
+                tangle.pdf_direction(reference, &EmitterPoint::between(reference, p, n)) as f64
+            };
+            let result = crate::stats::chi2::chi2_test_directions(
+                |u| tangle.sample_direction(reference, u).map(|ps| (ps.p - reference).normalize()),
+                hit_density,
+                100_000,
+                (20, 40),
+                16,
+                29 + k as u64,
+            );
+            assert!(result.p_value > alpha, "from {reference}: {result:?}");
+            let mut rng = Pcg32::new(3, k as u64);
+            let mut samples = 0;
+            for _ in 0..400 {
+                let Some(ps) = tangle.sample_direction(reference, Vec2::new(rng.next_f32(), rng.next_f32())) else {
+                    continue;
+                };
+                samples += 1;
+                let w = (ps.p - reference).normalize();
+                let ray = Ray { tmin: tangle.skip_distance(), ..Ray::new(reference, w) };
+                let t = tangle.intersect(&ray).expect("the sampled point's direction hits");
+                let (p, _, n) = tangle.surface_point(&ray, t);
+                assert!((p - ps.p).length() < 1e-4 && (n - ps.n).length() < 1e-4, "{p} {n} vs {} {}", ps.p, ps.n);
+                let pdf = tangle.pdf_direction(reference, &EmitterPoint::between(reference, ps.p, ps.n));
+                assert_eq!(pdf, ps.pdf_solid_angle);
+            }
+            assert!(samples > 20, "{samples}");
+        }
+    }
+
     #[test]
     fn crofton_area_of_the_unit_sphere() {
         let area = sphere().area() as f64;
