@@ -8,19 +8,29 @@
 //! | `x`, `y`, `z`  | string    | required | the coordinates as expressions in u, v ([`crate::math::expression`]) |
 //! | `u_min`, `u_max` | float   | 0, 1     | the range of u (u_min < u_max)                           |
 //! | `v_min`, `v_max` | float   | 0, 1     | the range of v (v_min < v_max)                           |
-//! | `tolerance`    | float     | 1e-4     | the tessellation's distance to the surface, a fraction of the object-space bounding box diagonal |
+//! | `tolerance`    | float     | 1e-4     | the guaranteed bound of the tessellation's distance to the surface, a fraction of the object-space bounding box diagonal |
 //! | `flip_normals` | boolean   | false    | normals point along −∂x/∂u × ∂x/∂v                       |
 //! | `to_world`     | transform | identity | object → world (any invertible affine map)               |
 //!
-//! **Tessellation.** A tensor grid of parameter breaks u₀ < … < u_m,
-//! v₀ < … < v_n (no T-junctions, so no cracks), refined adaptively: a u
-//! interval is halved while, on some v line of the grid (breaks and
-//! midpoints), the surface point at its midpoint lies farther than the
-//! tolerance ε from the chord of its end points; the same for v; and both
-//! where a cell's centre lies farther than ε from the midpoint of the
-//! diagonal that splits it into two triangles. The test is sampled at those
-//! midpoints (a bound for the quadratic part of the error, not a proof for
-//! arbitrary functions); refinement stops at 4096 breaks per direction.
+//! **Tessellation**, to a guaranteed tolerance. A tensor grid of parameter
+//! breaks u₀ < … < u_m, v₀ < … < v_n (no T-junctions, so no cracks), each
+//! cell split by its diagonal into two triangles. On a triangle T with
+//! vertices aᵢ in a cell of widths h_u × h_v, the linear interpolant L of
+//! x satisfies, at p = Σλᵢaᵢ, x(p) − L(p) = −½ Σλᵢ D²x(ξᵢ)[aᵢ − p]²
+//! (Taylor about p; the gradient terms cancel as Σλᵢ(aᵢ − p) = 0), and
+//! Σλᵢ(aᵢ − p)_u² ≤ h_u²/4 (a variance on an interval of width h_u), so
+//! |x − L| ≤ ⅛ (M_uu h_u² + 2 M_uv h_u h_v + M_vv h_v²) with M the
+//! maxima of |x_uu|, |x_uv|, |x_vv| over the cell. M comes from interval
+//! enclosures of the second partials over the cell (nested dual numbers
+//! over [`Interval`]s), so the bound is proved, not sampled: cells are
+//! halved (in the direction(s) holding at least a quarter of the bound,
+//! the whole grid line) until every cell's bound is ≤ ε, ε = `tolerance`
+//! × the diagonal of the object-space box of a 33 × 33 sample of x. (Where
+//! `abs`, `min` or `max` switch branch inside a cell the enclosure covers
+//! each branch's second derivative but not the kink.) A surface whose
+//! bound needs more than 4096 breaks per direction (second derivatives
+//! unbounded, e.g. √u at u = 0) is an error naming where. The vertices
+//! are x rounded to f32, which adds |x|·2⁻²⁴ per axis to ε.
 //! Grid points that coincide (a closed seam, a pole where ∂x/∂v = 0) to
 //! 10⁻⁹ of the diagonal are welded to one position, so a closed surface
 //! gives a watertight mesh.
@@ -37,9 +47,11 @@
 //! bound includes twice its distance to the triangle's plane: rays spawned
 //! there start beyond the tessellation too (from the thin band between
 //! the surface and its chords a grazing ray would slip past every
-//! triangle). Rays that meet
-//! the surface but not its tessellation (a band of width ≤ ε at the
-//! silhouettes) miss it.
+//! triangle). As the tessellation lies within ε of the surface, a ray
+//! that meets the surface but not its tessellation passes within ε of
+//! both: for a closed surface, every ray that comes deeper than ε inside
+//! it crosses the closed tessellation and hits (only a band of width ≤ ε
+//! at the silhouettes can be missed, and is).
 //!
 //! **Normal** (the lecture's formula): n = ∂x/∂u × ∂x/∂v, normalized, with
 //! the world tangents L∂x/∂u, L∂x/∂v (L the linear part of `to_world`);
@@ -50,11 +62,18 @@
 //! ((u − u_min)/(u_max − u_min), (v − v_min)/(v_max − v_min)); dp/du and
 //! dp/dv are L∂x/∂u·(u_max − u_min) and L∂x/∂v·(v_max − v_min).
 //!
-//! **Emission.** As for `implicit`, a `parametric` emitter is not light
-//! sampled (its density is 0; rays that hit it count fully): uniform-area
-//! sampling of x(u, v) needs the area density |x_u × x_v| inverted, which
-//! is not exact, and sampling the tessellation would choose points on a
-//! surface that rays do not hit. Its area is the tessellation's.
+//! **Light sampling** (a `parametric` emitter), on the exact surface: a
+//! cell chosen with probability P_c ∝ its area (2 × 2 Gauss–Legendre of
+//! |L x_u × L x_v| over it), (u, v) uniform in it, the point L x(u, v):
+//! density p(u, v) = P_c/(Δu_c Δv_c) in the parameters and
+//! p(u, v)/|L x_u × L x_v| per unit area, which any hit evaluates from its
+//! (u, v) (the hit's barycentric slot). Exact where x is injective (a
+//! point reached from two (u, v), a self-intersection, would need the sum
+//! of both; a closed seam or a pole is a set of measure zero). The
+//! density per area is near-uniform (within a cell it varies as
+//! |x_u × x_v|). The area, for light power and the OpenGL far field, is the
+//! cells' Gauss sum: exact to f32 for the sphere (the chords' area is
+//! ~1e-4 short).
 
 use glam::{DMat3, DMat4, DVec2, DVec3, Vec2, Vec3, Vec3A};
 use obvhs::{aabb::Aabb, bvh2::Bvh2, ray::Ray as BvhRay, BvhBuildParams};
@@ -158,28 +177,37 @@ impl ParametricSurface {
         let eps = tolerance * diagonal;
         let mut us: Vec<f64> = (0..=8).map(|i| lo.x + (hi.x - lo.x) * i as f64 / 8.0).collect();
         let mut vs: Vec<f64> = (0..=8).map(|j| lo.y + (hi.y - lo.y) * j as f64 / 8.0).collect();
-        // Cells proved within ε; a part of a proved cell is proved too (its
-        // enclosures are subsets, its widths smaller).
+        // Per cell: proved within ε, and the second-derivative bounds of the
+        // cell it was split from (valid for its parts: their enclosures are
+        // subsets), tried before evaluating its own.
         let mut proved = vec![false; (us.len() - 1) * (vs.len() - 1)];
+        let mut inherited = vec![[f64::INFINITY; 3]; proved.len()];
         loop {
             let (mut split_u, mut split_v) = (vec![false; us.len() - 1], vec![false; vs.len() - 1]);
             let mut worst: Option<(f64, DVec2)> = None;
             let columns = vs.len() - 1;
             for (i, wu) in us.windows(2).enumerate() {
                 for (j, wv) in vs.windows(2).enumerate() {
-                    if proved[i * columns + j] {
+                    let cell = i * columns + j;
+                    if proved[cell] {
                         continue;
                     }
                     let (hu, hv) = (wu[1] - wu[0], wv[1] - wv[0]);
-                    let [muu, muv, mvv] = second_derivative_bounds(
+                    let terms = |[muu, muv, mvv]: [f64; 3]| (muu * hu * hu, 2.0 * muv * hu * hv, mvv * hv * hv);
+                    let (a, b, c) = terms(inherited[cell]);
+                    if (a + b + c) / 8.0 <= eps {
+                        proved[cell] = true;
+                        continue;
+                    }
+                    inherited[cell] = second_derivative_bounds(
                         &coordinates,
                         Interval::new(wu[0], wu[1]),
                         Interval::new(wv[0], wv[1]),
                     );
-                    let (a, b, c) = (muu * hu * hu, 2.0 * muv * hu * hv, mvv * hv * hv);
+                    let (a, b, c) = terms(inherited[cell]);
                     let (total, cell_bound) = (a + b + c, (a + b + c) / 8.0);
                     if cell_bound <= eps {
-                        proved[i * columns + j] = true;
+                        proved[cell] = true;
                         continue;
                     }
                     // Halve the direction(s) holding at least a quarter of the bound.
@@ -214,11 +242,9 @@ impl ParametricSurface {
                     at.x, at.y
                 ));
             }
-            proved = u_parent
-                .iter()
-                .flat_map(|&pi| v_parent.iter().map(move |&pj| (pi, pj)))
-                .map(|(pi, pj)| proved[pi * columns + pj])
-                .collect();
+            let parents = || u_parent.iter().flat_map(|&pi| v_parent.iter().map(move |&pj| pi * columns + pj));
+            inherited = parents().map(|k| inherited[k]).collect();
+            proved = parents().map(|k| proved[k]).collect();
             us = nu;
             vs = nv;
         }
@@ -677,6 +703,83 @@ mod tests {
             }
             assert!(nearest.is_finite(), "the tessellation is closed");
             assert!((1.0 - nearest as f64) <= 2.0 * eps, "chord gap {}", 1.0 - nearest as f64);
+        }
+    }
+
+    /// The guarantee on a wavy sheet z = 0.3 sin(5u) cos(4v): at 20000
+    /// random (u, v) the tessellation's piecewise-linear interpolant (its
+    /// f32 vertices, the triangle holding (u, v) in parameter space) lies
+    /// within ε of x(u, v) (plus f32 rounding), for ε = 1e-3 and 1e-4 of
+    /// the diagonal; a bound that was not a bound fails here.
+    #[test]
+    fn tolerance_is_guaranteed_on_a_wavy_sheet() {
+        for tolerance in [1e-3, 1e-4] {
+            let xml = format!(
+                r#"<shape type="parametric"><string name="x" value="u"/><string name="y" value="v"/>
+                <string name="z" value="0.3*sin(5*u)*cos(4*v)"/><float name="u_max" value="2"/><float name="v_max" value="2"/>
+                <float name="tolerance" value="{tolerance}"/></shape>"#
+            );
+            let s = with_props(&xml, |p| ParametricSurface::from_props(p, DMat4::IDENTITY, false)).unwrap();
+            let (lo, hi) = s.bounds();
+            let eps = tolerance * ((hi - lo).length() as f64);
+            let mut rng = Pcg32::new(12, 7);
+            let mut worst = 0.0f64;
+            for _ in 0..20000 {
+                let q = DVec2::new(2.0 * rng.next_f32() as f64, 2.0 * rng.next_f32() as f64);
+                let i = s.us.partition_point(|&b| b <= q.x).clamp(1, s.us.len() - 1) - 1;
+                let j = s.vs.partition_point(|&b| b <= q.y).clamp(1, s.vs.len() - 1) - 1;
+                let a = (q.x - s.us[i]) / (s.us[i + 1] - s.us[i]);
+                let b = (q.y - s.vs[j]) / (s.vs[j + 1] - s.vs[j]);
+                let vertex = |di: usize, dj: usize| s.vertices[(i + di) * s.vs.len() + j + dj].as_dvec3();
+                // Lower (i, j)–(i+1, j)–(i+1, j+1) where b ≤ a, else upper.
+                let interpolant = if b <= a {
+                    vertex(0, 0) * (1.0 - a) + vertex(1, 0) * (a - b) + vertex(1, 1) * b
+                } else {
+                    vertex(0, 0) * (1.0 - b) + vertex(0, 1) * (b - a) + vertex(1, 1) * a
+                };
+                let (x, _, _) = s.point_and_tangents(q.x, q.y);
+                worst = worst.max((interpolant - x).length());
+            }
+            eprintln!(
+                "tolerance {tolerance}: worst deviation {worst:e} of eps {eps:e}, {} triangles",
+                s.triangle_count()
+            );
+            assert!(worst <= eps + 4.0 * f32::EPSILON as f64, "{worst} > {eps}");
+        }
+    }
+
+    /// Near the silhouettes of the parametric unit sphere (ε = 1e-2 and
+    /// 1e-4 of the diagonal 2√3): every ray whose distance b to the centre
+    /// is at most 1 − ε, which crosses the shell [1 − ε, 1 + ε] holding the
+    /// closed (welded) tessellation, hits it, at a point within ε of the
+    /// sphere; no ray with b > 1 hits (the triangles lie inside the ball).
+    #[test]
+    fn rays_through_the_surface_are_never_missed_near_silhouettes() {
+        for tolerance in [1e-2, 1e-4] {
+            let s = sphere(&format!(r#"<float name="tolerance" value="{tolerance}"/>"#), DMat4::IDENTITY).unwrap();
+            let eps = tolerance * 2.0 * 3f64.sqrt();
+            let mut rng = Pcg32::new(21, 4);
+            for k in 0..20000 {
+                let d =
+                    crate::sampling::warp::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32())).as_dvec3();
+                let (a, c) = crate::math::orthonormal_basis(d.to_array(), 1.0);
+                let phi = std::f64::consts::TAU * rng.next_f32() as f64;
+                let offset = DVec3::from(a) * phi.cos() + DVec3::from(c) * phi.sin();
+                // b in [1 − 3ε, 1 − ε) for even k, in (1, 1 + ε] for odd k.
+                let x = rng.next_f32() as f64;
+                let b = if k % 2 == 0 { 1.0 - eps * (1.0 + 2.0 * x) } else { 1.0 + eps * x.max(1e-3) };
+                let ray = Ray::new((offset * b - d * 3.0).as_vec3(), d.as_vec3());
+                match s.hit(&ray) {
+                    Some(_) if k % 2 == 1 => panic!("tolerance {tolerance}: a ray at b = {b} > 1 hits"),
+                    Some(_) => {
+                        let ((p, _, _), _) = s.surface_point(&ray);
+                        let r = p.as_dvec3().length();
+                        assert!((r - 1.0).abs() <= eps + 1e-6, "tolerance {tolerance}: hit at radius {r}");
+                    }
+                    None if k % 2 == 0 => panic!("tolerance {tolerance}: a ray at b = {b} < 1 − ε is missed"),
+                    None => {}
+                }
+            }
         }
     }
 
