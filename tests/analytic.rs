@@ -392,7 +392,7 @@ fn closed_torus_is_exact_and_does_not_leak() {
                 for (i, p) in film.pixels.iter().enumerate() {
                     let (mean, var) = (p.mean(), p.sample_variance());
                     assert!(
-                        mean.iter().all(|&m| (m as f64 / expected - 1.0).abs() < 1e-5),
+                        mean.iter().all(|&m| (m / expected - 1.0).abs() < 1e-5),
                         "r/R {ratio} scale {scale} offset {offset} rho {rho} depth {depth} pixel {i}: {mean:?} vs {expected}"
                     );
                     assert!(

@@ -166,6 +166,12 @@ impl EmitterPoint {
         Self { p, n, distance, direction: d / distance, barycentric: Vec2::ZERO }
     }
 
+    /// A direction to infinity (an environment emitter's point).
+    #[inline]
+    pub fn escaped(direction: Vec3) -> Self {
+        Self { p: Vec3::ZERO, n: Vec3::ZERO, distance: f32::INFINITY, direction, barycentric: Vec2::ZERO }
+    }
+
     /// The point `si` that a unit-direction ray found (at distance `si.t`,
     /// in direction −`si.wi`): distance and direction come from the ray
     /// itself, not from differences of rounded positions, which lose

@@ -28,7 +28,8 @@
 //! × the diagonal of the object-space box of a 33 × 33 sample of x. (Where
 //! `abs`, `min` or `max` switch branch inside a cell the enclosure covers
 //! each branch's second derivative but not the kink.) A surface whose
-//! bound needs more than 4096 breaks per direction (second derivatives
+//! bound needs more than 4096 breaks per direction or 40 halvings of a
+//! cell (second derivatives
 //! unbounded, e.g. √u at u = 0) is an error naming where. The vertices
 //! are x rounded to f32, which adds |x|·2⁻²⁴ per axis to ε.
 //! Grid points that coincide (a closed seam, a pole where ∂x/∂v = 0) to
@@ -90,6 +91,8 @@ use super::{area_to_solid_angle, EmitterPoint, PositionSample, TriangleRay};
 
 /// The most breaks per parameter direction.
 const MAX_BREAKS: usize = 4096;
+/// The most halvings of a parameter interval.
+const MAX_ROUNDS: usize = 40;
 /// Newton steps per polished hit.
 const NEWTON_STEPS: usize = 8;
 
@@ -182,7 +185,7 @@ impl ParametricSurface {
         // subsets), tried before evaluating its own.
         let mut proved = vec![false; (us.len() - 1) * (vs.len() - 1)];
         let mut inherited = vec![[f64::INFINITY; 3]; proved.len()];
-        loop {
+        for round in 0.. {
             let (mut split_u, mut split_v) = (vec![false; us.len() - 1], vec![false; vs.len() - 1]);
             let mut worst: Option<(f64, DVec2)> = None;
             let columns = vs.len() - 1;
@@ -234,9 +237,10 @@ impl ParametricSurface {
                 (out, parent)
             };
             let ((nu, u_parent), (nv, v_parent)) = (refine(&us, &split_u), refine(&vs, &split_v));
-            if nu.len() > MAX_BREAKS || nv.len() > MAX_BREAKS {
+            if nu.len() > MAX_BREAKS || nv.len() > MAX_BREAKS || round >= MAX_ROUNDS {
                 return Err(format!(
-                    "the tolerance {eps:e} cannot be guaranteed with {MAX_BREAKS} parameter breaks per direction: \
+                    "the tolerance {eps:e} cannot be guaranteed with {MAX_BREAKS} parameter breaks per direction \
+                     and {MAX_ROUNDS} halvings: \
                      near (u, v) = ({}, {}) the bound of the second derivatives gives {bound:e} (raise 'tolerance', \
                      or give the surface bounded second derivatives)",
                     at.x, at.y

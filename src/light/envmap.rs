@@ -527,13 +527,7 @@ mod tests {
         assert!((light.eval(&[], &EmitterHit::Escaped(Vec3::X)) - Rgb::ONE).abs().max_element() < 1e-6);
         let s = light.sample(&[], &crate::light::tests::interaction_at(Vec3::ZERO, Vec3::Z), Vec2::splat(0.3)).unwrap();
         assert!((s.radiance - Rgb::ONE).abs().max_element() < 1e-6);
-        let point = EmitterPoint {
-            p: Vec3::ZERO,
-            n: Vec3::ZERO,
-            distance: f32::INFINITY,
-            direction: s.wi,
-            barycentric: Vec2::ZERO,
-        };
+        let point = EmitterPoint::escaped(s.wi);
         assert!((light.pdf(&[], Vec3::ZERO, &point) / s.pdf - 1.0).abs() < 1e-4);
         let unreachable = |_: &Props| -> LoadResult<(PathBuf, String)> { panic!("read after the checks") };
         for (xml, message) in [

@@ -335,13 +335,7 @@ pub(crate) mod tests {
         for e in &emitters {
             let s = e.sample(&[], &si, Vec2::new(0.3, 0.6)).unwrap();
             assert_eq!(s.delta, e.is_delta(), "{e:?}");
-            let point = EmitterPoint {
-                p: Vec3::ZERO,
-                n: Vec3::ZERO,
-                distance: f32::INFINITY,
-                direction: s.wi,
-                barycentric: Vec2::ZERO,
-            };
+            let point = EmitterPoint::escaped(s.wi);
             let pdf = e.pdf_direction(&[], Vec3::ZERO, &point);
             if e.is_delta() {
                 assert_eq!(pdf, 0.0);

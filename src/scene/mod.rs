@@ -242,13 +242,7 @@ impl Scene {
     pub fn environment_pdf(&self, reference: Vec3, d: Vec3) -> f32 {
         match self.environment {
             Some(e) => {
-                let point = EmitterPoint {
-                    p: Vec3::ZERO,
-                    n: Vec3::ZERO,
-                    distance: f32::INFINITY,
-                    direction: d,
-                    barycentric: Vec2::ZERO,
-                };
+                let point = EmitterPoint::escaped(d);
                 self.emitters[e as usize].pdf_direction(&self.shapes, reference, &point) * self.emitter_selection_pdf(e)
             }
             None => 0.0,
