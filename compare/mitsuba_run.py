@@ -87,6 +87,8 @@ def register_rgb_moment():
     if v in _registered_moment:
         return
 
+    spectral = "spectral" in v
+
     class RGBMoment(mi.SamplingIntegrator):
         def __init__(self, props):
             mi.SamplingIntegrator.__init__(self, props)
@@ -100,7 +102,8 @@ def register_rgb_moment():
 
         def sample(self, scene, sampler, ray, medium=None, active=True):
             L, valid, aovs = self.inner.sample(scene, sampler, ray, medium, active)
-            return L, valid, list(aovs) + [L[0] * L[0], L[1] * L[1], L[2] * L[2]]
+            rgb = spectral_sample_srgb(L, ray.wavelengths) if spectral else L
+            return L, valid, list(aovs) + [rgb[0] * rgb[0], rgb[1] * rgb[1], rgb[2] * rgb[2]]
 
         def aov_names(self):
             return list(self.inner.aov_names()) + ["m2.R", "m2.G", "m2.B"]
@@ -110,6 +113,17 @@ def register_rgb_moment():
 
     mi.register_integrator("rgb_moment", lambda props: RGBMoment(props))
     _registered_moment.add(v)
+
+
+def spectral_sample_srgb(L, wavelengths):
+    """The linear sRGB value a spectral variant's film accumulates for one
+    sample of radiance L at the sample's wavelengths: Mitsuba's
+    `ImageBlock::put` converts `spec = L * ray_weight` with
+    `spectrum_to_srgb(spec, wavelengths)`, and a sensor without a
+    `srf` has the ray weight of `sample_rgb_spectrum`, 253.82 cosh^2(0.0072
+    (lambda - 538)) (include/mitsuba/core/spectrum.h), recomputed here."""
+    tmp = dr.cosh(0.0072 * (wavelengths - 538.0))
+    return mi.spectrum_to_srgb(L * (253.82 * tmp * tmp), wavelengths)
 
 
 def scene_xml(scene_path, sampler=None, wrap_integrator=None):
