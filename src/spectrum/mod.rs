@@ -56,11 +56,92 @@
 //! sum's 1000 wavelengths. (The RGB-mode sum itself would be 0.1 % low: it
 //! weights N points by 470/N, i.e. it is the integral times 999/1000.)
 //! Agreement with a scalar_spectral render is tested in tests/spectra.rs.
+//!
+//! # Spectral rendering (issue 20): the pieces, and the refactor still to do
+//!
+//! The foundation, each in its own file:
+//!
+//! | file | what |
+//! |---|---|
+//! | [`wavelengths`] | Mitsuba's sech² wavelength density on [360, 830] nm, its inverse CDF, hero sets of 4 (rotated in sample space) |
+//! | [`tristimulus`] | a sample's XYZ estimate Y_n · ¼ Σ L(λ_i) c̄(λ_i)/p(λ_i); XYZ → linear sRGB balanced so D65 ↦ (1, 1, 1) exactly (proof there) |
+//! | [`upsampling`] | Jakob–Hanika sigmoid polynomials: the committed table, trilinear `fetch`, emission = f · shape · D65 |
+//! | [`upsampling_fit`] | the paper's Gauss–Newton fit in CIELAB and the table generator (`examples/srgb_upsampling_table.rs`) |
+//! | `irregular.rs`, `blackbody.rs`, `d65.rs`, `srgb.rs` | the spectrum plugins as [`SpectralFunction`]s (`eval(λ)`), each with Mitsuba's parameter table |
+//!
+//! **Who carries colour today** (`grep Rgb`, this tree): the BSDFs (18 files,
+//! ~300 uses: `BsdfModel::eval`/`eval_pdf`/`albedo` return `Rgb`,
+//! `BsdfSample::weight`), the lights (8 files: `EmitterModel::eval`/`power`,
+//! `EmitterSample::radiance`, `Emitter::eval_environment`), the textures (5:
+//! `Texture::eval`/`eval_at` → `Rgb`; `eval_1` stays scalar), the
+//! integrators (7: `li`/`sample` → `Rgb`, throughput β), the film (9:
+//! `PixelStats::add(Rgb)`, moments, AOVs) and the render/session code that
+//! moves film values (3). Scene assembly converts spectra to `Rgb` once
+//! (`properties`, this module's `to_srgb`).
+//!
+//! **The colour trait.** A `Color` type parameter with what the hot path
+//! does to an `Rgb` now: `Copy + Add + Mul + Mul<f32> + Div<f32>`, `ZERO`,
+//! `ONE`, `splat`, `max_element` (Russian roulette), `is_black`, `average`
+//! / `luminance` (roulette and MIS of colour throughput), `is_finite`, and a
+//! per-path `Wavelengths` associated type (`()` for RGB, [`wavelengths::HeroWavelengths`]
+//! for spectral) with `sample_wavelengths(u) -> (Wavelengths, ...)`. Scene
+//! data that is colour (reflectance, radiance, η, k) becomes a
+//! `C::Param` resolved per hit: `Rgb` itself in RGB mode, and the
+//! spectrum's representation in spectral mode (a [`upsampling::SigmoidPolynomial`] per
+//! RGB texel or constant, a [`SampledSpectrum`], a [`Blackbody`]), with
+//! `C::eval_param(&param, &wavelengths) -> C`. The film gets
+//! `C::to_film(value, &wavelengths) -> [f64; 3]`: identity for RGB,
+//! [`tristimulus::sample_xyz`] then [`tristimulus::xyz_to_linear_srgb`] for
+//! spectral (a 4-lane `[f32; 4]` type, as Mitsuba's `Spectrum<Float, 4>`).
+//!
+//! **RGB stays bit-identical and as fast.** Every generic function is
+//! monomorphized per colour type (`Integrator::li::<Rgb>` is today's code
+//! with `Rgb` substituted: the same operations in the same order, so the
+//! same floats); the mode is chosen once, at the top (`render --mode`), by
+//! calling `render::<Rgb>` or `render::<Spectral4>`: no run-time branch and
+//! no enum per sample. `Rgb`'s `Param` is `Rgb`, its `eval_param` the
+//! identity and its `Wavelengths` `()`, which compile away. Checks:
+//! `tools/check.sh` (bit identity of today's images) and instruction counts
+//! (`tools/icount.sh`) before and after each step.
+//!
+//! **Steps**, each its own commit with check.sh identical: (1) the trait and
+//! its `Rgb` impl, no user; (2) textures and the `Param` type (scene
+//! assembly keeps both the `Rgb` and the spectral form of each colour);
+//! (3) BSDFs generic over `C` (the enum dispatch stays; `BsdfSample<C>`);
+//! (4) emitters; (5) integrators, with wavelength sampling at the camera ray
+//! and `Wavelengths` carried beside the throughput; (6) the film's
+//! `to_film` and XYZ output; (7) `--mode spectral` in the CLI, parts and
+//! states recording the mode; (8) wavelength-dependent η/k once dielectrics
+//! and conductors take spectra (dispersion: a wavelength-dependent
+//! refraction terminates the other three hero wavelengths, as Mitsuba does,
+//! or weights them by Wilkie's spectral MIS). Then the issue's tests:
+//! furnace/white sphere against RGB within the standard error, the
+//! references `reference/cornell-box-spectral` and `reference/blackbody`
+//! (Mitsuba `llvm_ad_spectral`, 32768 spp) with the block z-test, and the
+//! metamerism test.
 
+mod blackbody;
 pub mod cie;
 mod d65;
+mod irregular;
+mod srgb;
+pub mod tristimulus;
+pub mod upsampling;
+pub mod upsampling_fit;
+pub mod wavelengths;
 
+pub use blackbody::{blackbody_radiance, Blackbody};
 pub use d65::D65;
+pub use irregular::{SampledSpectrum, SpdError};
+pub use srgb::SrgbSpectrum;
+
+/// A spectrum as a function of wavelength, what a spectral render evaluates
+/// at each path's wavelengths (each plugin's file gives its formula and
+/// Mitsuba's parameter table).
+pub trait SpectralFunction {
+    /// The value at `wavelength` (nm); 0 where the spectrum is not defined.
+    fn eval(&self, wavelength: f64) -> f64;
+}
 
 use crate::math::Rgb;
 
@@ -74,7 +155,7 @@ pub const INTEGRATION_STEPS: usize = 1000;
 /// Mitsuba's XYZ → linear sRGB matrix (rows), `xyz_to_srgb` in
 /// `include/mitsuba/core/spectrum.h`, entries as the `f32` literals there.
 #[allow(clippy::excessive_precision)] // Mitsuba's digits, as written there
-const XYZ_TO_SRGB: [[f32; 3]; 3] =
+pub(crate) const XYZ_TO_SRGB: [[f32; 3]; 3] =
     [[3.240479, -1.537150, -0.498535], [-0.969256, 1.875991, 0.041556], [0.055648, -0.204043, 1.057311]];
 
 /// What a spectrum describes, which decides how it becomes RGB (the table in
@@ -134,7 +215,7 @@ pub fn spectrum_to_srgb(spectrum: impl Fn(f64) -> Option<f64>, role: SpectrumRol
 
 /// How the N wavelengths λ_i of the conversion are weighted.
 #[derive(Clone, Copy, PartialEq)]
-enum Quadrature {
+pub(crate) enum Quadrature {
     /// Mitsuba's RGB-mode sum: 470/N each (its integral times (N−1)/N).
     MitsubaSum,
     /// The trapezoid rule on the same points: 470/(N−1), halved at the
@@ -142,7 +223,11 @@ enum Quadrature {
     Trapezoid,
 }
 
-fn integrate_to_srgb(spectrum: impl Fn(f64) -> Option<f64>, role: SpectrumRole, quadrature: Quadrature) -> Rgb {
+pub(crate) fn integrate_to_srgb(
+    spectrum: impl Fn(f64) -> Option<f64>,
+    role: SpectrumRole,
+    quadrature: Quadrature,
+) -> Rgb {
     let mut xyz = [0.0f64; 3];
     let last = INTEGRATION_STEPS - 1;
     for i in 0..INTEGRATION_STEPS {
@@ -180,214 +265,6 @@ pub fn uniform_to_srgb(value: f64, role: SpectrumRole) -> Rgb {
             Rgb::from_array(white) * value
         }
     }
-}
-
-/// A spectrum tabulated at increasing wavelengths (nm), read by linear
-/// interpolation and zero outside its range: Mitsuba's `irregular` (and
-/// `regular`) spectrum, or a `<spectrum value="λ:v, …"/>` /
-/// `<spectrum filename="….spd"/>` property. At least two finite pairs,
-/// wavelengths strictly increasing.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SampledSpectrum {
-    wavelengths: Vec<f64>,
-    values: Vec<f64>,
-}
-
-/// An error in an `.spd` file: its 1-based line and what is wrong (line 0:
-/// the file as a whole).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SpdError {
-    /// 1-based line number, 0 for the whole file.
-    pub line: usize,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl SampledSpectrum {
-    /// The spectrum with `values` at `wavelengths` (nm). Errors: fewer than
-    /// two pairs, different lengths, non-finite numbers, wavelengths not
-    /// strictly increasing (Mitsuba's checks, and finiteness).
-    pub fn new(wavelengths: Vec<f64>, values: Vec<f64>) -> Result<Self, String> {
-        if wavelengths.len() != values.len() {
-            return Err(format!("{} wavelengths but {} values; they must be as many", wavelengths.len(), values.len()));
-        }
-        if wavelengths.len() < 2 {
-            return Err(format!("a spectrum needs at least two wavelength:value pairs, got {}", wavelengths.len()));
-        }
-        if let Some(bad) = wavelengths.iter().chain(&values).find(|v| !v.is_finite()) {
-            return Err(format!("wavelengths and values must be finite, got {bad}"));
-        }
-        if let Some(i) = (1..wavelengths.len()).find(|&i| wavelengths[i] <= wavelengths[i - 1]) {
-            return Err(format!(
-                "wavelengths must increase strictly, but {} (pair {}) follows {}",
-                wavelengths[i],
-                i + 1,
-                wavelengths[i - 1]
-            ));
-        }
-        Ok(Self { wavelengths, values })
-    }
-
-    /// Parses `"λ:v, λ:v, …"` (pairs separated by commas and/or whitespace,
-    /// as Mitsuba's `Properties::Spectrum(std::string_view)`).
-    pub fn parse_pairs(text: &str) -> Result<Self, String> {
-        let mut wavelengths = Vec::new();
-        let mut values = Vec::new();
-        for token in text.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()) {
-            let parts: Vec<&str> = token.split(':').collect();
-            let [wavelength, value] = parts.as_slice() else {
-                return Err(format!("expected wavelength:value pairs, got '{token}'"));
-            };
-            match (parse_number(wavelength), parse_number(value)) {
-                (Some(w), Some(v)) => {
-                    wavelengths.push(w);
-                    values.push(v);
-                }
-                _ => return Err(format!("cannot read the wavelength:value pair '{token}' as two numbers")),
-            }
-        }
-        Self::new(wavelengths, values)
-    }
-
-    /// Parses Mitsuba's `.spd` text format: one `wavelength value` pair per
-    /// line (separated by whitespace); empty lines and lines starting with
-    /// `#` are skipped, and a `#` after the pair starts a comment. A third
-    /// number on a line is an error (Mitsuba 3.9.1 ignores what follows the
-    /// pair; its earlier reader refused more than two numbers).
-    pub fn parse_spd(text: &str) -> Result<Self, SpdError> {
-        let mut wavelengths = Vec::new();
-        let mut values = Vec::new();
-        for (index, raw) in text.lines().enumerate() {
-            let line = index + 1;
-            let content = raw.split('#').next().unwrap_or("").trim();
-            if content.is_empty() {
-                continue;
-            }
-            let fields: Vec<&str> = content.split_whitespace().collect();
-            let [wavelength, value] = fields.as_slice() else {
-                return Err(SpdError {
-                    line,
-                    message: format!("expected 'wavelength value' (two numbers), got '{content}'"),
-                });
-            };
-            let (Some(w), Some(v)) = (parse_number(wavelength), parse_number(value)) else {
-                return Err(SpdError { line, message: format!("cannot read '{content}' as two numbers") });
-            };
-            if let Some(&previous) = wavelengths.last() {
-                if w <= previous {
-                    return Err(SpdError {
-                        line,
-                        message: format!("wavelengths must increase strictly, but {w} follows {previous}"),
-                    });
-                }
-            }
-            wavelengths.push(w);
-            values.push(v);
-        }
-        Self::new(wavelengths, values).map_err(|message| SpdError { line: 0, message })
-    }
-
-    /// The wavelengths (nm), strictly increasing.
-    pub fn wavelengths(&self) -> &[f64] {
-        &self.wavelengths
-    }
-
-    /// The values at [`Self::wavelengths`].
-    pub fn values(&self) -> &[f64] {
-        &self.values
-    }
-
-    /// The linear interpolant at `wavelength` (nm); `None` outside
-    /// [λ_first, λ_last]. Mitsuba's formula: v = ((λ − λ₁) v₀ + (λ₀ − λ) v₁)
-    /// / (λ₀ − λ₁) on the interval [λ₀, λ₁] holding λ.
-    pub fn eval(&self, wavelength: f64) -> Option<f64> {
-        let (first, last) = (self.wavelengths[0], self.wavelengths[self.wavelengths.len() - 1]);
-        if !(first..=last).contains(&wavelength) {
-            return None;
-        }
-        let below = self.wavelengths.partition_point(|&w| w <= wavelength);
-        let i = below.saturating_sub(1).min(self.wavelengths.len() - 2);
-        let (w0, w1) = (self.wavelengths[i], self.wavelengths[i + 1]);
-        let (v0, v1) = (self.values[i], self.values[i + 1]);
-        Some(((wavelength - w1) * v0 + (w0 - wavelength) * v1) / (w0 - w1))
-    }
-
-    /// The linear sRGB colour as Mitsuba's RGB variants give it for `role`.
-    pub fn to_srgb(&self, role: SpectrumRole) -> Rgb {
-        spectrum_to_srgb(|wavelength| self.eval(wavelength), role)
-    }
-}
-
-/// Planck's law: the spectral radiance of a black body at `temperature` (K)
-/// at `wavelength` (nm), in W m⁻² sr⁻¹ nm⁻¹, with Mitsuba's constants
-/// (`src/spectra/blackbody.cpp`):
-///
-/// B(λ, T) = 10⁻⁹ · 2hc² / (λ⁵ (exp(hc / (λ k T)) − 1)),  λ in metres.
-pub fn blackbody_radiance(wavelength: f64, temperature: f64) -> f64 {
-    const C: f64 = 2.99792458e+8; // speed of light, m/s
-    const H: f64 = 6.62607004e-34; // Planck constant, J s
-    const K: f64 = 1.38064852e-23; // Boltzmann constant, J/K
-    let lambda = wavelength * 1e-9;
-    let lambda5 = lambda.powi(5);
-    1e-9 * (2.0 * H * C * C) / (lambda5 * ((H * C / K / (lambda * temperature)).exp_m1()))
-}
-
-/// Mitsuba's `blackbody` spectrum: Planck radiance at `temperature` (K),
-/// zero outside [`wavelength_min`, `wavelength_max`] (nm).
-///
-/// | name | type | default | meaning |
-/// |---|---|---|---|
-/// | temperature | float | (required) | the black body's temperature in K |
-/// | wavelength_min | float | 360 | shortest wavelength emitted, nm |
-/// | wavelength_max | float | 830 | longest wavelength emitted, nm |
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Blackbody {
-    /// Temperature in kelvin, > 0.
-    pub temperature: f64,
-    /// Shortest wavelength emitted (nm).
-    pub wavelength_min: f64,
-    /// Longest wavelength emitted (nm).
-    pub wavelength_max: f64,
-}
-
-impl Blackbody {
-    /// A black body; errors unless the temperature is positive and finite
-    /// and 0 ≤ `wavelength_min` < `wavelength_max`, both finite.
-    pub fn new(temperature: f64, wavelength_min: f64, wavelength_max: f64) -> Result<Self, String> {
-        if !(temperature.is_finite() && temperature > 0.0) {
-            return Err(format!("'temperature' must be positive (kelvin), got {temperature}"));
-        }
-        if !(wavelength_min.is_finite() && wavelength_max.is_finite() && 0.0 <= wavelength_min)
-            || wavelength_min >= wavelength_max
-        {
-            return Err(format!(
-                "'wavelength_min' and 'wavelength_max' must satisfy 0 <= min < max, got {wavelength_min} and \
-                 {wavelength_max}"
-            ));
-        }
-        Ok(Self { temperature, wavelength_min, wavelength_max })
-    }
-
-    /// The spectral radiance (W m⁻² sr⁻¹ nm⁻¹) at `wavelength` (nm); `None`
-    /// outside the wavelength range.
-    pub fn eval(&self, wavelength: f64) -> Option<f64> {
-        (self.wavelength_min..=self.wavelength_max)
-            .contains(&wavelength)
-            .then(|| blackbody_radiance(wavelength, self.temperature))
-    }
-
-    /// The emitted radiance as linear sRGB, as Mitsuba's spectral variants
-    /// render it: ∫ B (r̄, ḡ, b̄) dλ · Y_n by the trapezoid rule on the
-    /// conversion's 1000 wavelengths (see the [module documentation](self)).
-    pub fn to_srgb(&self) -> Rgb {
-        integrate_to_srgb(|wavelength| self.eval(wavelength), SpectrumRole::Emission, Quadrature::Trapezoid)
-    }
-}
-
-/// A finite number as Mitsuba's `stof` reads it (surrounding whitespace
-/// allowed, NaN and infinities refused).
-fn parse_number(text: &str) -> Option<f64> {
-    text.trim().parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
 #[cfg(test)]
@@ -450,77 +327,5 @@ mod tests {
             assert_eq!((c.x, c.z), (0.0, 0.0), "{role:?}");
             assert!(c.y > 0.1);
         }
-    }
-
-    #[test]
-    fn interpolation_is_mitsubas() {
-        let s = SampledSpectrum::new(vec![400.0, 500.0, 700.0], vec![1.0, 3.0, -1.0]).unwrap();
-        assert_eq!(s.eval(400.0), Some(1.0));
-        assert_eq!(s.eval(450.0), Some(2.0));
-        assert_eq!(s.eval(500.0), Some(3.0));
-        assert_eq!(s.eval(600.0), Some(1.0));
-        assert_eq!(s.eval(700.0), Some(-1.0));
-        assert_eq!(s.eval(399.0), None);
-        assert_eq!(s.eval(700.5), None);
-    }
-
-    #[test]
-    fn pairs_and_spd_text_parse() {
-        let pairs = SampledSpectrum::parse_pairs(" 400:0.5,500:1e-1\n 600 : 1").unwrap_err();
-        assert!(pairs.contains("got '600'"), "{pairs}");
-        let s = SampledSpectrum::parse_pairs(" 400:0.5,500:1e-1\t600:+1 ").unwrap();
-        assert_eq!((s.wavelengths(), s.values()), (&[400.0, 500.0, 600.0][..], &[0.5, 0.1, 1.0][..]));
-        let spd = SampledSpectrum::parse_spd("# header\n\n400 0.5\r\n  500\t0.25 # note\n600 1\n").unwrap();
-        assert_eq!((spd.wavelengths(), spd.values()), (&[400.0, 500.0, 600.0][..], &[0.5, 0.25, 1.0][..]));
-    }
-
-    #[test]
-    fn spd_errors_name_their_line() {
-        let err = |text: &str| SampledSpectrum::parse_spd(text).unwrap_err();
-        assert_eq!(err("400 0.5\n500\n").line, 2);
-        assert!(err("400 0.5\n500\n").message.contains("two numbers"));
-        assert_eq!(err("# c\n400 0.5\n500 0.1 7\n").line, 3);
-        assert_eq!(err("400 0.5\n500 x\n").line, 2);
-        let order = err("400 0.5\n500 0.1\n450 0.2\n");
-        assert_eq!(order.line, 3);
-        assert!(order.message.contains("450 follows 500"), "{}", order.message);
-        let one = err("# only\n400 0.5\n");
-        assert_eq!(one.line, 0);
-        assert!(one.message.contains("at least two"));
-        assert_eq!(err("").line, 0);
-    }
-
-    #[test]
-    fn blackbody_obeys_wien_and_stefan_boltzmann() {
-        let t = 5000.0;
-        // Wien: the peak is at b / T (b = 2.897772e-3 m K).
-        let peak = (1000..=1_000_000).map(|i| i as f64 * 1e-3).fold((0.0, 0.0), |best, w| {
-            let b = blackbody_radiance(w, t);
-            if b > best.1 {
-                (w, b)
-            } else {
-                best
-            }
-        });
-        assert!((peak.0 - 2.897772e-3 / t * 1e9).abs() < 0.01, "peak at {} nm", peak.0);
-        // Stefan–Boltzmann: ∫B dλ = σT⁴/π (trapezoid in log λ from 50 nm to 1 mm).
-        let n = 200_000;
-        let (a, b) = (50.0f64.ln(), 1e6f64.ln());
-        let h = (b - a) / n as f64;
-        let f = |u: f64| blackbody_radiance(u.exp(), t) * u.exp();
-        let integral = h * ((1..n).map(|i| f(a + i as f64 * h)).sum::<f64>() + 0.5 * (f(a) + f(b)));
-        let sigma = 5.670374419e-8;
-        assert!(close(integral, sigma * t.powi(4) / std::f64::consts::PI, 1e-4), "{integral}");
-    }
-
-    #[test]
-    fn blackbody_parameters_are_checked() {
-        assert!(Blackbody::new(0.0, 360.0, 830.0).is_err());
-        assert!(Blackbody::new(f64::NAN, 360.0, 830.0).is_err());
-        assert!(Blackbody::new(3000.0, 500.0, 500.0).is_err());
-        assert!(Blackbody::new(3000.0, -1.0, 500.0).is_err());
-        let narrow = Blackbody::new(3000.0, 500.0, 600.0).unwrap();
-        assert_eq!(narrow.eval(499.0), None);
-        assert_eq!(narrow.eval(550.0), Some(blackbody_radiance(550.0, 3000.0)));
     }
 }
