@@ -19,7 +19,7 @@
 use std::time::Instant;
 
 use penumbra::spectrum::upsampling::RgbUpsamplingTable;
-use penumbra::spectrum::upsampling_fit::{fit_table, round_trip_error, FitStatistics, Observer};
+use penumbra::spectrum::upsampling_fit::{fit_table, round_trip_errors, FitStatistics};
 
 fn threads() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
@@ -34,25 +34,12 @@ fn fit(resolution: usize) -> Result<(RgbUpsamplingTable, FitStatistics, f64), St
 /// Round-trip errors over the grid {0, 1/steps, …, 1}³: (max, 99th
 /// percentile, mean, the worst colour).
 fn round_trip(table: &RgbUpsamplingTable, steps: usize) -> (f64, f64, f64, [f32; 3]) {
-    let fine = Observer::with_subdivision(4);
-    let mut errors = Vec::new();
-    let mut worst = (0.0, [0.0f32; 3]);
-    for r in 0..=steps {
-        for g in 0..=steps {
-            for b in 0..=steps {
-                let rgb = [r, g, b].map(|v| v as f32 / steps as f32);
-                let e = round_trip_error(table, &fine, rgb);
-                if e > worst.0 {
-                    worst = (e, rgb);
-                }
-                errors.push(e);
-            }
-        }
-    }
-    errors.sort_by(f64::total_cmp);
-    let p99 = errors[(errors.len() * 99) / 100];
-    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
-    (worst.0, p99, mean, worst.1)
+    let mut errors = round_trip_errors(table, steps);
+    errors.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (max, worst) = errors[errors.len() - 1];
+    let p99 = errors[(errors.len() * 99) / 100].0;
+    let mean = errors.iter().map(|e| e.0).sum::<f64>() / errors.len() as f64;
+    (max, p99, mean, worst)
 }
 
 fn run(args: &[String]) -> Result<(), String> {

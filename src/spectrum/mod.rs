@@ -135,6 +135,20 @@ pub use d65::D65;
 pub use irregular::{SampledSpectrum, SpdError};
 pub use srgb::SrgbSpectrum;
 
+/// ∫ f dλ over [360, 830] nm by composite Simpson on `panels` panels (each
+/// h/6 · (f(a) + 4 f(mid) + f(b))): exact for a piecewise quadratic whose
+/// pieces are unions of panels. For tests.
+#[cfg(test)]
+pub(crate) fn simpson_over_cie_range(f: impl Fn(f64) -> f64, panels: usize) -> f64 {
+    let h = (CIE_MAX - CIE_MIN) / panels as f64;
+    (0..panels)
+        .map(|p| {
+            let a = CIE_MIN + p as f64 * h;
+            h / 6.0 * (f(a) + 4.0 * f(a + 0.5 * h) + f(a + h))
+        })
+        .sum()
+}
+
 /// A spectrum as a function of wavelength, what a spectral render evaluates
 /// at each path's wavelengths (each plugin's file gives its formula and
 /// Mitsuba's parameter table).

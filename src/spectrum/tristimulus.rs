@@ -143,29 +143,13 @@ mod tests {
     use crate::sampling::Pcg32;
     use crate::spectrum::cie_d65;
 
-    /// ∫ f over [360, 830] by composite Simpson on `n` (even) intervals.
-    fn simpson(f: impl Fn(f64) -> f64, n: usize) -> f64 {
-        let h = (CIE_MAX - CIE_MIN) / n as f64;
-        let sum: f64 = (0..=n)
-            .map(|i| {
-                let w = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                w * f(CIE_MIN + i as f64 * h)
-            })
-            .sum();
-        sum * h / 3.0
-    }
+    use crate::spectrum::simpson_over_cie_range as simpson;
 
     #[test]
     fn the_exact_integrals_agree_with_quadrature() {
-        // Simpson with 3 nodes per 5 nm interval is exact for the piecewise
-        // quadratic products; computed independently of product_integral.
-        let n = 94 * 2;
+        // Simpson with one panel per 5 nm interval is exact for the
+        // piecewise quadratic products; independent of product_integral.
+        let n = 94;
         let y = simpson(|l| cie1931_xyz(l)[1], n);
         assert!((Y_NORMALIZATION * y - 1.0).abs() < 1e-13, "{}", Y_NORMALIZATION * y);
         for (k, exact) in D65_XYZ.iter().enumerate() {
@@ -193,6 +177,26 @@ mod tests {
         assert!(mitsuba.iter().any(|c| (c - 1.0).abs() > 2e-4), "{mitsuba:?}");
     }
 
+    /// The mean linear sRGB of `n` sample estimates of a radiance spectrum
+    /// `radiance(λ)` (hero sets from a fixed seed), with its standard error,
+    /// per channel.
+    fn spectral_mean(radiance: impl Fn(f64) -> f64, n: usize, seed: u64) -> [(f64, f64); 3] {
+        let mut rng = Pcg32::new(seed, 2);
+        let (mut sum, mut sum2) = ([0.0f64; 3], [0.0f64; 3]);
+        for _ in 0..n {
+            let hero = HeroWavelengths::sample(f64::from(rng.next_f32()));
+            let rgb = xyz_to_linear_srgb(sample_xyz(&hero.wavelengths.map(&radiance), &hero));
+            for k in 0..3 {
+                sum[k] += rgb[k];
+                sum2[k] += rgb[k] * rgb[k];
+            }
+        }
+        std::array::from_fn(|k| {
+            let mean = sum[k] / n as f64;
+            (mean, ((sum2[k] / n as f64 - mean * mean) / (n - 1) as f64).sqrt())
+        })
+    }
+
     /// D65 light through a wavelength-independent throughput T = 0.37: the
     /// mean of 2·10⁵ sample estimates equals T·(1, 1, 1) within 4 standard
     /// errors per channel (false-failure rate ≤ 3 · 6·10⁻⁵ = 2·10⁻⁴; fixed
@@ -200,25 +204,37 @@ mod tests {
     #[test]
     fn a_d65_sample_estimator_gives_rgb_white_within_its_standard_error() {
         let throughput = 0.37;
-        let n = 200_000;
-        let mut rng = Pcg32::new(65, 2);
-        let mut sum = [0.0f64; 3];
-        let mut sum2 = [0.0f64; 3];
-        for _ in 0..n {
-            let hero = HeroWavelengths::sample(f64::from(rng.next_f32()));
-            let radiance = hero.wavelengths.map(|l| throughput * cie_d65(l));
-            let rgb = xyz_to_linear_srgb(sample_xyz(&radiance, &hero));
-            for k in 0..3 {
-                sum[k] += rgb[k];
-                sum2[k] += rgb[k] * rgb[k];
-            }
-        }
-        for k in 0..3 {
-            let mean = sum[k] / n as f64;
-            let se = ((sum2[k] / n as f64 - mean * mean) / (n - 1) as f64).sqrt();
+        for (k, (mean, se)) in spectral_mean(|l| throughput * cie_d65(l), 200_000, 65).into_iter().enumerate() {
             assert!((mean - throughput).abs() < 4.0 * se, "channel {k}: {mean} ± {se}");
             // and the noise is small: the hero set is stratified
             assert!(se < 2e-3 * throughput, "channel {k}: se {se}");
+        }
+    }
+
+    /// Issue 20's white sphere in spectral mode, as far as the colour
+    /// pipeline decides it: the RGB emission (1, 1, 1) upsampled (Mitsuba's
+    /// `d65` convention) and the grey reflectance 0.9 upsampled give, at
+    /// every wavelength, L(λ) = D65(λ) · Σ_{k<16} 0.9^k, so the spectral
+    /// estimate's mean must be the RGB value (1 − 0.9¹⁶)/(1 − 0.9) in each
+    /// channel within 4 standard errors (false-failure rate ≤ 2·10⁻⁴, fixed
+    /// seed), where Mitsuba's `llvm_ad_spectral` reads 0.16–0.34 % high.
+    #[test]
+    fn the_white_sphere_in_spectral_mode_has_the_rgb_value() {
+        use crate::spectrum::upsampling::{srgb_table, upsampled_emission};
+        let emission = upsampled_emission([1.0; 3]);
+        let albedo = srgb_table().fetch([0.9; 3]);
+        let depth = 16;
+        let rgb_value = (1.0 - 0.9f64.powi(depth)) / (1.0 - 0.9);
+        let radiance = |l: f64| {
+            let rho = f64::from(albedo.eval(l as f32));
+            let series: f64 = (0..depth).map(|k| rho.powi(k)).sum();
+            f64::from(emission.eval(l as f32)) * series
+        };
+        for (k, (mean, se)) in spectral_mean(radiance, 100_000, 16).into_iter().enumerate() {
+            // f32 evaluation of D65 and the sigmoid: ≤ 1e-6 relative
+            let bias_allowance = 1e-6 * rgb_value;
+            assert!((mean - rgb_value).abs() < 4.0 * se + bias_allowance, "channel {k}: {mean} ± {se} vs {rgb_value}");
+            assert!(se < 2e-3 * rgb_value, "se {se}");
         }
     }
 

@@ -409,9 +409,21 @@ pub fn round_trip_error(table: &RgbUpsamplingTable, fine: &Observer, rgb: [f32; 
     (0..3).map(|k| (back[k] - f64::from(rgb[k])).abs()).fold(0.0, f64::max)
 }
 
+/// [`round_trip_error`] of every colour of the grid {0, 1/steps, …, 1}³
+/// (the whole of [0, 1]³ is inside the sRGB gamut), with the colour.
+pub fn round_trip_errors(table: &RgbUpsamplingTable, steps: usize) -> Vec<(f64, [f32; 3])> {
+    let fine = Observer::with_subdivision(4);
+    let grid = |v: usize| v as f32 / steps as f32;
+    (0..=steps)
+        .flat_map(|r| (0..=steps).flat_map(move |g| (0..=steps).map(move |b| [grid(r), grid(g), grid(b)])))
+        .map(|rgb| (round_trip_error(table, &fine, rgb), rgb))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spectrum::tristimulus::xyz_to_linear_srgb;
     use crate::spectrum::upsampling::srgb_table;
 
     #[test]
@@ -498,27 +510,68 @@ mod tests {
         }
     }
 
+    /// Metamerism: two reflectances with the same RGB under D65 — an
+    /// upsampled grey s₁ = 0.5 and s₂ = s₁ + ε b, b a "metameric black"
+    /// (b(x) = sin(12πx) minus the quadratic with the same D65 colour, so
+    /// rgb(b) = 0) — look different under a narrow-band light (a 10 nm box
+    /// at 615 nm) when rendered spectrally, while RGB mode, which only knows
+    /// their equal RGB, renders them alike.
+    #[test]
+    fn metamers_match_under_d65_and_differ_under_a_narrow_band_light() {
+        let observer = Observer::with_subdivision(4);
+        let basis = [|x: f64| x * x, |x: f64| x, |_: f64| 1.0];
+        let wave = |x: f64| (12.0 * std::f64::consts::PI * x).sin();
+        let columns = basis.map(|u| observer.project(u));
+        let target = observer.project(wave);
+        let matrix = std::array::from_fn(|k| std::array::from_fn(|q| columns[q][k]));
+        let alpha = solve3(matrix, target).unwrap();
+        let black = |x: f64| wave(x) - (0..3).map(|q| alpha[q] * basis[q](x)).sum::<f64>();
+        assert!(observer.project(black).iter().all(|c| c.abs() < 1e-12));
+        let first = srgb_table().fetch([0.5; 3]);
+        let s1 = |x: f64| f64::from(first.eval((CIE_MIN + x * (CIE_MAX - CIE_MIN)) as f32));
+        let epsilon = 0.1;
+        let s2 = |x: f64| s1(x) + epsilon * black(x);
+        for i in 0..=1000 {
+            let v = s2(i as f64 / 1000.0);
+            assert!((0.0..=1.0).contains(&v), "s2 must be a reflectance: {v}");
+        }
+        // Same colour under D65 (RGB mode's view of both).
+        let (rgb1, rgb2) = (observer.project(s1), observer.project(s2));
+        for k in 0..3 {
+            assert!((rgb1[k] - rgb2[k]).abs() < 1e-12, "{rgb1:?} {rgb2:?}");
+        }
+        // Under the narrow-band light: the film's Y_n ∫ s L M̃c̄ dλ with L a
+        // unit box on [610, 620] nm (where b peaks), by the midpoint rule on
+        // 0.01 nm steps.
+        let under_light = |s: &dyn Fn(f64) -> f64| -> [f64; 3] {
+            let mut xyz = [0.0; 3];
+            for i in 0..1000 {
+                let lambda = 610.0 + (i as f64 + 0.5) * 0.01;
+                let value = s((lambda - CIE_MIN) / (CIE_MAX - CIE_MIN)) * 0.01;
+                for (sum, c) in xyz.iter_mut().zip(crate::spectrum::cie1931_xyz(lambda)) {
+                    *sum += value * c;
+                }
+            }
+            xyz_to_linear_srgb(xyz.map(|v| v * Y_NORMALIZATION))
+        };
+        let (spectral1, spectral2) = (under_light(&s1), under_light(&s2));
+        let relative = (spectral2[0] - spectral1[0]).abs() / spectral1[0];
+        assert!(relative > 0.1, "spectral: {spectral1:?} vs {spectral2:?}");
+        // RGB mode: the light's RGB times the (equal) reflectance RGBs.
+        let light_rgb = under_light(&|_| 1.0);
+        let rgb_mode = |rgb: [f64; 3]| std::array::from_fn::<f32, 3, _>(|k| (light_rgb[k] * rgb[k]) as f32);
+        assert_eq!(rgb_mode(rgb1), rgb_mode(rgb2));
+    }
+
     /// RGB → spectrum → RGB within 1e-3 over a grid of the sRGB gamut: every
     /// colour (r, g, b) with components in {0, 1/15, …, 1} (4096 colours,
     /// all of [0, 1]³ is inside the gamut), projected by the film's integral
     /// (a quadrature 4 times finer than the fit's).
     #[test]
     fn the_round_trip_is_within_1e_3_over_the_gamut() {
-        let table = srgb_table();
-        let fine = Observer::with_subdivision(4);
-        let steps = 15;
-        let mut worst = (0.0, [0.0f32; 3]);
-        for r in 0..=steps {
-            for g in 0..=steps {
-                for b in 0..=steps {
-                    let rgb = [r, g, b].map(|v| v as f32 / steps as f32);
-                    let error = round_trip_error(table, &fine, rgb);
-                    if error > worst.0 {
-                        worst = (error, rgb);
-                    }
-                }
-            }
-        }
+        let errors = round_trip_errors(srgb_table(), 15);
+        assert_eq!(errors.len(), 4096);
+        let worst = errors.iter().fold((0.0, [0.0f32; 3]), |w, e| if e.0 > w.0 { *e } else { w });
         assert!(worst.0 < 1e-3, "largest error {} at {:?}", worst.0, worst.1);
     }
 }

@@ -140,22 +140,9 @@ mod tests {
 
     #[test]
     fn the_density_integrates_to_one() {
-        // Composite Simpson over [360, 830] nm, 4700 intervals.
-        let n = 4700;
-        let h = (CIE_MAX - CIE_MIN) / n as f64;
-        let sum: f64 = (0..=n)
-            .map(|i| {
-                let w = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                w * pdf_rgb_spectrum(CIE_MIN + i as f64 * h)
-            })
-            .sum();
-        assert!((sum * h / 3.0 - 1.0).abs() < 1e-12, "{}", sum * h / 3.0);
+        // Composite Simpson over [360, 830] nm, 2350 panels.
+        let integral = super::super::simpson_over_cie_range(pdf_rgb_spectrum, 2350);
+        assert!((integral - 1.0).abs() < 1e-12, "{integral}");
     }
 
     /// Pearson's chi-square of 4·10⁵ hero sets (1.6·10⁶ wavelengths, each set
