@@ -5,6 +5,7 @@ pub mod compare;
 pub mod merge;
 pub mod radiosity;
 pub mod render;
+pub mod sequence;
 
 use std::time::Duration;
 

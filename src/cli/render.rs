@@ -15,6 +15,7 @@ use penumbra::loader::load_file;
 use penumbra::render::session::{
     output_plan, state_path, switch_integrator, RenderSession, SessionObserver, SessionOptions, SessionOutcome,
 };
+use penumbra::render::sequence::{RadiosityUpdate, Sequence, SequenceOptions};
 use penumbra::render::Progress;
 use penumbra::sampling::SamplerKind;
 
@@ -131,6 +132,47 @@ pub struct RenderArgs {
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
+    /// Render N frames: each `-D name=A:B` goes from A (frame 0) to B
+    /// (frame N−1), other -D values hold; writes OUT.0000.exr … and the
+    /// animated preview OUT.gif, reusing meshes, textures, the BVH and the
+    /// radiosity solution where the frames leave them unchanged.
+    #[arg(long, value_name = "N", value_parser = parse_frames, conflicts_with_all = ["convergence", "side_by_side", "reference"])]
+    frames: Option<u32>,
+    /// With --frames: render only the frames A to B−1 (no preview unless
+    /// all), e.g. one frame per machine.
+    #[arg(long, value_name = "A..B", requires = "frames", value_parser = parse_frame_range)]
+    frame_range: Option<Range<u32>>,
+    /// With --frames and the radiosity integrator: `incremental` (default)
+    /// updates the solution of the frame before where only the lights
+    /// changed (within the solver's tolerance); `fresh` solves every frame
+    /// anew (each frame bit for bit its single render).
+    #[arg(long, value_enum, requires = "frames")]
+    radiosity_update: Option<RadiosityUpdateArg>,
+}
+
+/// `--radiosity-update`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum RadiosityUpdateArg {
+    Incremental,
+    Fresh,
+}
+
+/// `--frames N`: N ≥ 1.
+fn parse_frames(text: &str) -> Result<u32, String> {
+    match text.trim().parse::<i64>() {
+        Ok(n) if (1..=u32::MAX as i64).contains(&n) => Ok(n as u32),
+        Ok(n) => Err(format!("--frames must be at least 1, got {n}")),
+        Err(_) => Err(format!("--frames expects a number of frames (at least 1), got '{text}'")),
+    }
+}
+
+/// `--frame-range A..B`: frames A to B−1.
+fn parse_frame_range(text: &str) -> Result<Range<u32>, String> {
+    let bounds = text.split_once("..").map(|(a, b)| (a.trim().parse::<u32>(), b.trim().parse::<u32>()));
+    match bounds {
+        Some((Ok(a), Ok(b))) if a < b => Ok(a..b),
+        _ => Err(format!("--frame-range expects A..B with A < B (frames A to B−1), got '{text}'")),
+    }
 }
 
 /// `--samples A..B`: one non-empty range of at most
@@ -165,11 +207,11 @@ fn checkpoint_seconds(text: &str) -> Result<Duration, String> {
 }
 
 /// The progress bar on stderr (hidden when quiet or not a terminal).
-struct ProgressDisplay(indicatif::ProgressBar);
+pub(super) struct ProgressDisplay(pub(super) indicatif::ProgressBar);
 
 impl ProgressDisplay {
     /// A bar over `total` pixel samples, or a spinner counting them.
-    fn new(visible: bool, total: Option<u64>) -> Self {
+    pub(super) fn new(visible: bool, total: Option<u64>) -> Self {
         let target = match visible {
             true => indicatif::ProgressDrawTarget::stderr(),
             false => indicatif::ProgressDrawTarget::hidden(),
@@ -206,26 +248,58 @@ impl SessionObserver for ProgressDisplay {
     }
 }
 
+impl RenderArgs {
+    /// The options of the session(s) these flags ask for.
+    fn session_options(&self, overrides: Vec<(String, String)>) -> SessionOptions {
+        let args = self;
+        SessionOptions {
+            scene_file: args.scene.clone(),
+            overrides,
+            spp: args.spp,
+            seed: args.seed,
+            sampler: args.sampler.map(SamplerKind::from),
+            threads: args.threads,
+            time_budget: args.time_budget,
+            checkpoint: args.checkpoint,
+            resume: args.resume.clone(),
+            samples: args.samples.clone(),
+            crop: args.crop,
+            reference: args.reference.clone(),
+            convergence: args.convergence.clone(),
+            variance: args.aov.contains(&AovArg::Variance),
+            side_by_side: args.side_by_side.clone(),
+        }
+    }
+}
+
+/// `render --frames N`: the sequence (`penumbra::render::sequence`) and
+/// its printing (`super::sequence`).
+fn run_sequence(args: RenderArgs, frames: u32, cancel: &AtomicBool) -> Result<(), Diagnostic> {
+    let defines = parse_defines(&args.define)?;
+    let sequence = Sequence::new(frames, &defines)?;
+    let options = SequenceOptions {
+        session: args.session_options(defines),
+        integrator: args.integrator.map(|i| i.name().to_string()),
+        frames: args.frame_range.clone().unwrap_or(0..frames),
+        radiosity: match args.radiosity_update {
+            Some(RadiosityUpdateArg::Fresh) => RadiosityUpdate::Fresh,
+            _ => RadiosityUpdate::Incremental,
+        },
+    };
+    if let Some(w) = penumbra::render::thread_cap_warning(args.threads) {
+        eprintln!("warning: {w}");
+    }
+    let printer = super::sequence::Printer::new(args.quiet, !args.quiet && std::io::stderr().is_terminal());
+    super::sequence::run(&sequence, &options, args.output.as_deref(), &printer, cancel)
+}
+
 pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
+    if let Some(frames) = args.frames {
+        return run_sequence(args, frames, cancel);
+    }
     let process_start = Instant::now();
     let overrides = parse_defines(&args.define)?;
-    let options = SessionOptions {
-        scene_file: args.scene.clone(),
-        overrides: overrides.clone(),
-        spp: args.spp,
-        seed: args.seed,
-        sampler: args.sampler.map(SamplerKind::from),
-        threads: args.threads,
-        time_budget: args.time_budget,
-        checkpoint: args.checkpoint,
-        resume: args.resume.clone(),
-        samples: args.samples.clone(),
-        crop: args.crop,
-        reference: args.reference.clone(),
-        convergence: args.convergence.clone(),
-        variance: args.aov.contains(&AovArg::Variance),
-        side_by_side: args.side_by_side.clone(),
-    };
+    let options = args.session_options(overrides.clone());
     // The outputs named on the command line, before the scene is loaded
     // (the session checks them all again with the scene's files).
     for note in output_plan(&options, args.output.as_deref(), None, &[]).check()? {

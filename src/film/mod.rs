@@ -1,6 +1,7 @@
 //! The film: per-pixel sample statistics (exact, so parts of a render merge
 //! bit for bit), image files, render states and parts.
 
+pub mod animation;
 mod aov;
 pub mod exact;
 mod hdrfilm;

@@ -45,6 +45,8 @@ pub enum FileKind {
     Json,
     /// A render state (`.state`).
     State,
+    /// An animated GIF (`.gif`).
+    Gif,
 }
 
 impl FileKind {
@@ -58,6 +60,7 @@ impl FileKind {
             FileKind::Ply => &["ply"],
             FileKind::Json => &["json"],
             FileKind::State => &["state"],
+            FileKind::Gif => &["gif"],
         }
     }
 
@@ -71,6 +74,7 @@ impl FileKind {
             FileKind::Ply => "a PLY mesh",
             FileKind::Json => "a JSON summary",
             FileKind::State => "a render state",
+            FileKind::Gif => "an animated GIF",
         }
     }
 
@@ -244,6 +248,15 @@ impl OutputPlan {
     pub fn replaceable_input(&mut self, path: impl Into<PathBuf>, what: &str, by: &Path) -> &mut Self {
         let replaced_by = Some(by.to_path_buf());
         self.inputs.push(PlannedInput { path: path.into(), what: what.to_string(), replaced_by });
+        self
+    }
+
+    /// Adds every output and input of `other` (the plans of the frames of
+    /// a sequence, checked as one before any of them is rendered).
+    pub fn extend(&mut self, other: OutputPlan) -> &mut Self {
+        self.outputs.extend(other.outputs);
+        self.directories.extend(other.directories);
+        self.inputs.extend(other.inputs);
         self
     }
 

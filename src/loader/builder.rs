@@ -4,7 +4,13 @@
 //!
 //! All world-space data is moved into *render space*, the world translated so
 //! the camera sits at the origin (computed in f64), so a scene far from the
-//! origin keeps the precision of one at the origin.
+//! origin keeps the precision of one at the origin. The camera is the one
+//! of the scene file as written (its `<default>` values): `-D` values that
+//! move the camera move it within that render space (`render_origin`), so
+//! the frames of a sequence that moves the camera share one render space,
+//! and with it their shapes, BVH and radiosity mesh
+//! ([`crate::render::sequence`]); without `-D` values, or when they leave
+//! the camera in place, the camera sits at the origin as before.
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -36,6 +42,7 @@ use crate::sampling::{SamplerKind, SamplerSettings};
 use crate::scene::{PerspectiveCamera, Scene, Sensor};
 use crate::texture::{Bitmap, Checkerboard, MeshAttributeTexture, RawConstant, Texture, UvTransform};
 
+use super::cache::SceneCache;
 use super::instance::{shapegroup_members, Instance};
 use super::xml::{self, SceneObject};
 use crate::properties::{describe, Props};
@@ -90,7 +97,42 @@ impl<I> LoadedScene<I> {
 pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
     let start = Instant::now();
     let tree = xml::parse_file(path, overrides)?;
-    prepare(build(tree, path, start)?)
+    let origin = render_origin(overrides, || xml::parse_file(path, &[]));
+    prepare(build(tree, path, start, origin, None)?)
+}
+
+/// Loads frame after frame of one scene with other `-D` values (a
+/// sequence), reusing through `cache` what did not change (see
+/// [`SceneCache`]); the integrator is left unprepared, with where its
+/// preparation's warnings point.
+pub fn load_frame(
+    path: &Path,
+    overrides: &[(String, String)],
+    cache: &mut SceneCache,
+) -> Result<(LoadedScene<IntegratorSettings>, Location)> {
+    let start = Instant::now();
+    let tree = xml::parse_file(path, overrides)?;
+    let origin = render_origin(overrides, || xml::parse_file(path, &[]));
+    build(tree, path, start, origin, Some(cache))
+}
+
+/// The render-space origin of a scene loaded with `overrides`: the position
+/// of its first sensor in the file as written (`parse_as_written` parses it
+/// without overrides), so that `-D` values do not move render space. `None`
+/// (the loaded camera's own position) without overrides, without a sensor,
+/// or when the file does not parse without its overrides.
+fn render_origin(overrides: &[(String, String)], parse_as_written: impl FnOnce() -> Result<xml::SceneTree>) -> Option<DVec3> {
+    if overrides.is_empty() {
+        return None;
+    }
+    let tree = parse_as_written().ok()?;
+    let sensor = tree.root.children.iter().find(|c| c.object.tag == "sensor")?;
+    let to_world = sensor.object.properties.iter().find(|p| p.name == "to_world").map(|p| &p.value);
+    match to_world {
+        Some(xml::Value::Transform(m)) => Some(m.w_axis.truncate()),
+        Some(_) => None,
+        None => Some(DVec3::ZERO),
+    }
 }
 
 /// Like [`load_file`], but leaves the integrator unprepared (call
@@ -99,7 +141,8 @@ pub fn load_file(path: &Path, overrides: &[(String, String)]) -> Result<LoadedSc
 pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene<IntegratorSettings>> {
     let start = Instant::now();
     let tree = xml::parse_file(path, overrides)?;
-    Ok(build(tree, path, start)?.0)
+    let origin = render_origin(overrides, || xml::parse_file(path, &[]));
+    Ok(build(tree, path, start, origin, None)?.0)
 }
 
 /// Loads a scene from a string; relative paths resolve against
@@ -107,7 +150,8 @@ pub fn load_file_unprepared(path: &Path, overrides: &[(String, String)]) -> Resu
 pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)]) -> Result<LoadedScene> {
     let start = Instant::now();
     let tree = xml::parse_str(text, virtual_path, overrides)?;
-    prepare(build(tree, virtual_path, start)?)
+    let origin = render_origin(overrides, || xml::parse_str(text, virtual_path, &[]));
+    prepare(build(tree, virtual_path, start, origin, None)?)
 }
 
 /// Prepares a built scene's integrator; its warnings point at `location`
@@ -115,25 +159,39 @@ pub fn load_str(text: &str, virtual_path: &Path, overrides: &[(String, String)])
 fn prepare((loaded, location): (LoadedScene<IntegratorSettings>, Location)) -> Result<LoadedScene> {
     let start = Instant::now();
     let (integrator, warnings) = loaded.integrator.prepare(&loaded.scene, &loaded.gl_lights)?;
-    let mut all_warnings = loaded.warnings;
-    all_warnings.extend(warnings.into_iter().map(|w| Diagnostic::at(location.clone(), w)));
-    Ok(LoadedScene {
-        scene: loaded.scene,
-        integrator,
-        gl_lights: loaded.gl_lights,
-        spp: loaded.spp,
-        seed: loaded.seed,
-        sampler: loaded.sampler,
-        warnings: all_warnings,
-        source: loaded.source,
-        load_time: loaded.load_time,
-        bvh_time: loaded.bvh_time,
-        preprocess_time: start.elapsed(),
-        world_offset: loaded.world_offset,
-        film: loaded.film,
-        inputs: loaded.inputs,
-        rfilter: loaded.rfilter,
-    })
+    let warnings = warnings.into_iter().map(|w| Diagnostic::at(location.clone(), w)).collect();
+    Ok(loaded.with_integrator(integrator, warnings, start.elapsed()))
+}
+
+impl LoadedScene<IntegratorSettings> {
+    /// The scene with its integrator prepared (by the caller, in
+    /// `preprocess_time`, with `warnings`).
+    pub fn with_integrator(
+        self,
+        integrator: Integrator,
+        warnings: Vec<Diagnostic>,
+        preprocess_time: Duration,
+    ) -> LoadedScene {
+        let mut all_warnings = self.warnings;
+        all_warnings.extend(warnings);
+        LoadedScene {
+            scene: self.scene,
+            integrator,
+            gl_lights: self.gl_lights,
+            spp: self.spp,
+            seed: self.seed,
+            sampler: self.sampler,
+            warnings: all_warnings,
+            source: self.source,
+            load_time: self.load_time,
+            bvh_time: self.bvh_time,
+            preprocess_time,
+            world_offset: self.world_offset,
+            film: self.film,
+            inputs: self.inputs,
+            rfilter: self.rfilter,
+        }
+    }
 }
 
 const ROOT_OBJECTS: &[&str] =
@@ -193,12 +251,25 @@ struct Builder {
     /// The attribute requests of each material that has some (its
     /// `mesh_attribute` textures, its parts' too).
     material_attribute_requests: HashMap<u32, Vec<AttributeRequest>>,
+    /// What a sequence of loads reuses ([`load_frame`]; none for a single
+    /// load).
+    cache: Option<SceneCache>,
 }
 
 /// The scene with its integrator as parsed, and where the integrator is
 /// declared (for its preparation's warnings).
-fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedScene<IntegratorSettings>, Location)> {
+fn build(
+    tree: xml::SceneTree,
+    path: &Path,
+    start: Instant,
+    origin: Option<DVec3>,
+    mut cache: Option<&mut SceneCache>,
+) -> Result<(LoadedScene<IntegratorSettings>, Location)> {
     let root = tree.root.clone();
+    let mut owned_cache = cache.as_deref_mut().map(std::mem::take);
+    if let Some(c) = &mut owned_cache {
+        c.begin();
+    }
     let mut builder = Builder {
         warnings: tree.warnings,
         offset: DVec3::ZERO,
@@ -220,6 +291,7 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         attribute_names: Vec::new(),
         attribute_requests: Vec::new(),
         material_attribute_requests: HashMap::new(),
+        cache: owned_cache,
     };
     for child in &root.children {
         if !ROOT_OBJECTS.contains(&child.object.tag.as_str()) {
@@ -247,9 +319,17 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
         Some(s) => {
             let (camera, offset, sensor_film, sampler_settings) = builder.sensor(s)?;
             sampler = sampler_settings;
-            builder.offset = offset;
             film = sensor_film;
-            Some(camera)
+            match origin {
+                Some(origin) if origin != offset => {
+                    builder.offset = origin;
+                    Some(camera.placed_at((offset - origin).as_vec3()))
+                }
+                _ => {
+                    builder.offset = offset;
+                    Some(camera)
+                }
+            }
         }
         None => None,
     };
@@ -299,7 +379,13 @@ fn build(tree: xml::SceneTree, path: &Path, start: Instant) -> Result<(LoadedSce
             .warnings
             .push(Diagnostic::at(root.location.clone(), "the scene has no emitters: the image will be black"));
     }
-    let accel = Accel::build(&builder.shapes);
+    let accel = match &mut builder.cache {
+        Some(c) => c.finish(&builder.shapes),
+        None => Accel::build(&builder.shapes),
+    };
+    if let (Some(given), Some(kept)) = (cache, builder.cache.take()) {
+        *given = kept;
+    }
     let bvh_time = accel.stats.build_time;
     // Only scenes with anisotropic or perturbed materials build Mitsuba's tangent frames.
     let shape_tangent_frames = builder.shape_tangent_frames();
@@ -678,19 +764,26 @@ impl Builder {
             return Ok(index);
         }
         let props = Props::new(obj);
-        let mut params = PluginContext { obj, props: &props, builder: self };
-        let texture = match obj.plugin_type.as_str() {
-            "bitmap" => Texture::Bitmap(Bitmap::from_props(&mut params)?),
-            "checkerboard" => Texture::Checkerboard(Checkerboard::from_props(&params)?),
-            "mesh_attribute" => Texture::MeshAttribute(MeshAttributeTexture::from_props(&params)?),
-            "rawconstant" => Texture::RawConstant(RawConstant::from_props(&props)?),
-            _ => {
-                // A bad `to_uv` is reported before the unknown type, as it was.
-                UvTransform::from_props(&params)?;
-                return Err(props.error(format!("unsupported texture type; supported: {TEXTURES}")));
+        // A sequence reads a bitmap once (see `SceneCache`).
+        let cache_key = (self.cache.is_some() && obj.plugin_type == "bitmap" && obj.children.is_empty())
+            .then(|| format!("{}|{:?}|{:?}", obj.plugin_type, obj.properties, obj.search_paths));
+        let cached = match (&cache_key, self.cache.as_mut()) {
+            (Some(key), Some(cache)) => cache.cached_texture(key, &mut self.warnings),
+            _ => None,
+        };
+        let first_warning = self.warnings.len();
+        let reused = cached.is_some();
+        let texture = match cached {
+            Some(texture) => {
+                props.mark_properties_used();
+                texture
             }
+            None => self.new_texture(obj, &props)?,
         };
         props.finish()?;
+        if let (Some(key), Some(cache), false) = (cache_key, self.cache.as_mut(), reused) {
+            cache.keep_texture(key, &texture, &self.warnings[first_warning..]);
+        }
         let mut texture = texture;
         if let Texture::MeshAttribute(t) = &mut texture {
             t.attribute = self.attribute_id(&t.name);
@@ -699,6 +792,22 @@ impl Builder {
         self.textures.push(texture);
         self.texture_cache.insert(key, index);
         Ok(index)
+    }
+
+    /// A texture plugin (the table from names to `from_props`).
+    fn new_texture(&mut self, obj: &Arc<SceneObject>, props: &Props) -> Result<Texture> {
+        let mut params = PluginContext { obj, props, builder: self };
+        Ok(match obj.plugin_type.as_str() {
+            "bitmap" => Texture::Bitmap(Bitmap::from_props(&mut params)?),
+            "checkerboard" => Texture::Checkerboard(Checkerboard::from_props(&params)?),
+            "mesh_attribute" => Texture::MeshAttribute(MeshAttributeTexture::from_props(&params)?),
+            "rawconstant" => Texture::RawConstant(RawConstant::from_props(props)?),
+            _ => {
+                // A bad `to_uv` is reported before the unknown type, as it was.
+                UvTransform::from_props(&params)?;
+                return Err(props.error(format!("unsupported texture type; supported: {TEXTURES}")));
+            }
+        })
     }
 
     /// A copy of the `<texture>` `obj` (built once), for an emitter.
@@ -787,34 +896,49 @@ impl Builder {
         };
         self.attribute_requests.clear();
         let requests = self.material_attribute_requests.get(&material).cloned().unwrap_or_default();
-        let warnings = &mut self.warnings;
-        let geometry = match obj.plugin_type.as_str() {
-            "obj" | "ply" | "serialized" | "rectangle" | "cube" => {
-                TriangleMesh::from_props(&props, obj, to_world, flip_normals, &requests, warnings)?
-                    .map(ShapeGeometry::Mesh)
+        let shape_geometry = |warnings: &mut Vec<Diagnostic>| -> Result<Option<ShapeGeometry>> {
+            Ok(match obj.plugin_type.as_str() {
+                "obj" | "ply" | "serialized" | "rectangle" | "cube" => {
+                    TriangleMesh::from_props(&props, obj, to_world, flip_normals, &requests, warnings)?
+                        .map(ShapeGeometry::Mesh)
+                }
+                "sphere" | "disk" | "implicit" | "parametric" if !requests.is_empty() => {
+                    return Err(requests[0]
+                        .error(format!("a <shape type=\"{}\"> is not a mesh and has no attributes", obj.plugin_type)))
+                }
+                "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
+                "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
+                "cylinder" => Some(ShapeGeometry::Cylinder(Cylinder::from_props(&props, to_world, flip_normals)?)),
+                "parametric" => Some(ShapeGeometry::Parametric(std::sync::Arc::new(ParametricSurface::from_props(
+                    &props,
+                    to_world,
+                    flip_normals,
+                )?))),
+                "implicit" => Some(ShapeGeometry::Implicit(std::sync::Arc::new(ImplicitSurface::from_props(
+                    &props,
+                    to_world,
+                    flip_normals,
+                )?))),
+                "torus" => Some(ShapeGeometry::Revolved(Torus::from_props(&props, to_world, flip_normals)?)),
+                "cone" => Some(ShapeGeometry::Revolved(Cone::from_props(&props, to_world, flip_normals)?)),
+                "paraboloid" => Some(ShapeGeometry::Revolved(Paraboloid::from_props(&props, to_world, flip_normals)?)),
+                "hyperboloid" => Some(ShapeGeometry::Revolved(Hyperboloid::from_props(&props, to_world, flip_normals)?)),
+                _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
+            })
+        };
+        let geometry = match self.cache.as_mut() {
+            Some(cache) => {
+                let key = format!(
+                    "{}|{:?}|{:?}|{:?}|{:?}",
+                    obj.plugin_type, obj.properties, obj.search_paths, to_world, requests
+                );
+                let (geometry, reused) = cache.shape(key, &mut self.warnings, shape_geometry)?;
+                if reused {
+                    props.mark_properties_used();
+                }
+                geometry
             }
-            "sphere" | "disk" | "implicit" | "parametric" if !requests.is_empty() => {
-                return Err(requests[0]
-                    .error(format!("a <shape type=\"{}\"> is not a mesh and has no attributes", obj.plugin_type)))
-            }
-            "sphere" => Some(ShapeGeometry::Sphere(Sphere::from_props(&props, to_world, flip_normals)?)),
-            "disk" => Some(ShapeGeometry::Disk(Disk::from_props(&props, to_world, flip_normals)?)),
-            "cylinder" => Some(ShapeGeometry::Cylinder(Cylinder::from_props(&props, to_world, flip_normals)?)),
-            "parametric" => Some(ShapeGeometry::Parametric(std::sync::Arc::new(ParametricSurface::from_props(
-                &props,
-                to_world,
-                flip_normals,
-            )?))),
-            "implicit" => Some(ShapeGeometry::Implicit(std::sync::Arc::new(ImplicitSurface::from_props(
-                &props,
-                to_world,
-                flip_normals,
-            )?))),
-            "torus" => Some(ShapeGeometry::Revolved(Torus::from_props(&props, to_world, flip_normals)?)),
-            "cone" => Some(ShapeGeometry::Revolved(Cone::from_props(&props, to_world, flip_normals)?)),
-            "paraboloid" => Some(ShapeGeometry::Revolved(Paraboloid::from_props(&props, to_world, flip_normals)?)),
-            "hyperboloid" => Some(ShapeGeometry::Revolved(Hyperboloid::from_props(&props, to_world, flip_normals)?)),
-            _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
+            None => shape_geometry(&mut self.warnings)?,
         };
         let Some(geometry) = geometry else {
             // A mesh with no valid triangles is skipped (with its warning)

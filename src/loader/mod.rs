@@ -7,8 +7,10 @@
 //! meshes, and light sampling is skipped when there is nothing to sample.
 
 mod builder;
+mod cache;
 mod instance;
 pub mod xml;
 
 pub use crate::sampling::SamplerKind;
-pub use builder::{load_file, load_file_unprepared, load_str, LoadedScene};
+pub use builder::{load_file, load_file_unprepared, load_frame, load_str, LoadedScene};
+pub use cache::{CacheCounters, SceneCache};

@@ -41,6 +41,13 @@ impl<'a> Props<'a> {
         }
     }
 
+    /// Marks every property as used: for an object whose plugin was built
+    /// from these very properties before and is reused as built (the
+    /// loader's [`crate::loader::SceneCache`]).
+    pub fn mark_properties_used(&self) {
+        self.used.iter().for_each(|u| u.set(true));
+    }
+
     /// Where the object is declared.
     pub fn location(&self) -> &Location {
         &self.object.location

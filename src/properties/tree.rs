@@ -17,6 +17,20 @@ pub struct SceneTree {
     pub root: Arc<SceneObject>,
     /// Non-fatal problems found while parsing, in the order found.
     pub warnings: Vec<Diagnostic>,
+    /// Every `<default name=.. value=..>` element, in document order: the
+    /// name, the value as written (before any override) and where it is.
+    pub defaults: Vec<DeclaredDefault>,
+}
+
+/// A `<default>` element of a scene (see [`SceneTree::defaults`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeclaredDefault {
+    /// The variable's name.
+    pub name: String,
+    /// The value the file gives it.
+    pub value: String,
+    /// Where the element is.
+    pub location: Location,
 }
 
 /// One object of the scene (`<shape>`, `<bsdf>`, ... or the root `<scene>`).

@@ -22,6 +22,7 @@
 //! as L_e/(1 − ρ) (the path tracer's value at max_depth = −1).
 
 pub mod form_factor;
+pub mod incremental;
 pub mod meshing;
 pub mod parameters;
 pub mod ply;

@@ -175,11 +175,13 @@ impl RadiosityState {
 }
 
 /// Patches to shoot next: the `batch` ones with the most unshot power
-/// (descending; ties by index), skipping those with none.
+/// |ΔB_p| A_p (descending; ties by index), skipping those with none. The
+/// absolute value matters only to an incremental update
+/// ([`super::incremental`]), whose unshot radiosity can be negative.
 fn pick(mesh: &RadiosityMesh, unshot: &[Rgb], batch: usize) -> Vec<u32> {
     let mut best: Vec<(f32, u32)> = Vec::with_capacity(batch + 1);
     for (p, (u, patch)) in unshot.iter().zip(&mesh.patches).enumerate() {
-        let power = u.element_sum() * patch.area;
+        let power = u.abs().element_sum() * patch.area;
         if !(power > 0.0) {
             continue;
         }

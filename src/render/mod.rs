@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 pub mod merge;
 pub mod radiosity_session;
+pub mod sequence;
 pub mod session;
 
 use crate::diagnostic::Diagnostic;

@@ -99,7 +99,7 @@ use std::path::Path;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 
-pub use crate::properties::tree::{Child, Property, SceneObject, SceneTree, Value};
+pub use crate::properties::tree::{Child, DeclaredDefault, Property, SceneObject, SceneTree, Value};
 use includes::{absolute, read_text_file};
 use parser::Parser;
 

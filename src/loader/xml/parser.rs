@@ -224,7 +224,7 @@ impl Parser {
 
         let mut resolver = ReferenceResolver::new(self.objects, self.ids, self.path_dirs);
         let (root, _) = resolver.build(index, 0)?;
-        Ok(SceneTree { root, warnings: self.warnings })
+        Ok(SceneTree { root, warnings: self.warnings, defaults: std::mem::take(&mut self.variables.declared) })
     }
 
     /// A slot for an object whose element is being parsed.

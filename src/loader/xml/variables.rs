@@ -4,6 +4,7 @@
 use roxmltree::Node;
 
 use crate::diagnostic::{Diagnostic, Result};
+use crate::properties::tree::DeclaredDefault;
 
 use super::document::{check_allowed, check_leaf, require, shorten, Attrs, FileContext};
 use super::MAX_ATTRIBUTE_BYTES;
@@ -20,6 +21,8 @@ struct Variable {
 /// document order (an override wins over a `<default>` of the same name).
 pub(super) struct Variables {
     defined: Vec<Variable>,
+    /// Every `<default>` element seen, overridden or not.
+    pub(super) declared: Vec<DeclaredDefault>,
 }
 
 impl Variables {
@@ -44,7 +47,7 @@ impl Variables {
                 }),
             }
         }
-        Ok(Variables { defined })
+        Ok(Variables { defined, declared: Vec::new() })
     }
 
     /// `<default name=".." value=".."/>`: defines `$name` unless it is
@@ -60,6 +63,7 @@ impl Variables {
         if name.contains(',') {
             return Err(file.err(node, format!("invalid character ',' in variable name '{name}'")));
         }
+        self.declared.push(DeclaredDefault { name: name.to_string(), value: value.to_string(), location: file.loc(node) });
         if !self.defined.iter().any(|p| p.name == name) {
             self.defined.push(Variable {
                 name: name.to_string(),

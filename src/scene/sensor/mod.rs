@@ -29,7 +29,7 @@ pub use orthographic::OrthographicCamera;
 pub use perspective::{horizontal_fov, FovAxis, PerspectiveCamera};
 pub use thinlens::ThinLensCamera;
 
-use glam::{DMat3, DMat4, DVec3, Vec2};
+use glam::{DMat3, DMat4, DVec3, Vec2, Vec3};
 
 use crate::diagnostic::{Diagnostic, Result};
 use crate::math::Ray;
@@ -82,6 +82,22 @@ impl Sensor {
             return Err(props.error(format!("unsupported sensor type; supported: {}", names.join(", "))));
         };
         from_props(props, film_size()?, warnings)
+    }
+
+    /// The camera moved to `position` in render space: the sensor built by
+    /// [`Self::from_props`] sits at the origin of its own render space, and
+    /// one whose render space has another origin (the scene file's camera,
+    /// for `-D` values that move the camera) sits at its offset from it.
+    /// Only the position changes: the frame and the projection do not
+    /// depend on the origin.
+    pub fn placed_at(self, position: Vec3) -> Self {
+        match self {
+            Sensor::Perspective(c) => Sensor::Perspective(PerspectiveCamera { origin: position, ..c }),
+            Sensor::ThinLens(c) => {
+                Sensor::ThinLens(ThinLensCamera { pinhole: PerspectiveCamera { origin: position, ..c.pinhole }, ..c })
+            }
+            Sensor::Orthographic(c) => Sensor::Orthographic(OrthographicCamera { origin: position, ..c }),
+        }
     }
 
     /// The pinhole camera, if the sensor is one.
