@@ -1,0 +1,46 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!-- A stationary light: the box's own ceiling light; the viewpoint moves (-D cam_x=A:B ...).
+     Animate with penumbra render with frames N and -D name=A:B (README: "Moving lights");
+     as written (the <default> values) it is a still Cornell box, also for Mitsuba. -->
+<scene version="3.0.0">
+    <default name="spp" value="32"/>
+    <default name="res" value="96"/>
+    <default name="max_depth" value="8"/>
+    <default name="cam_x" value="0"/>
+    <default name="cam_y" value="0"/>
+    <default name="cam_z" value="3.9"/>
+
+    <integrator type="path">
+        <integer name="max_depth" value="$max_depth"/>
+    </integrator>
+
+    <sensor type="perspective">
+        <string name="fov_axis" value="smaller"/>
+        <float name="near_clip" value="0.001"/>
+        <float name="far_clip" value="100.0"/>
+        <float name="fov" value="39.3077"/>
+        <transform name="to_world">
+            <lookat origin="$cam_x, $cam_y, $cam_z" target="0, 0, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="$res"/>
+            <integer name="height" value="$res"/>
+            <rfilter type="box"/>
+            <string name="pixel_format" value="rgb"/>
+        </film>
+    </sensor>
+
+    <include filename="box.xml"/>
+    <shape type="rectangle" id="light">
+        <transform name="to_world">
+            <matrix value="0.23 0 0 0  0 0 -0.19 0.99  0 0.19 0 0.01  0 0 0 1"/>
+        </transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.885809, 0.698859, 0.666422"/></bsdf>
+        <emitter type="area">
+            <rgb name="radiance" value="18.387, 13.9873, 6.75357"/>
+        </emitter>
+    </shape>
+</scene>
