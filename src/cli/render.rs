@@ -12,10 +12,10 @@ use penumbra::film::exact::MAX_SAMPLES_PER_PIXEL;
 use penumbra::film::{PixelRect, SampleSet};
 use penumbra::integrator::Integrator;
 use penumbra::loader::load_file;
+use penumbra::render::sequence::{RadiosityUpdate, Sequence, SequenceOptions};
 use penumbra::render::session::{
     output_plan, state_path, switch_integrator, RenderSession, SessionObserver, SessionOptions, SessionOutcome,
 };
-use penumbra::render::sequence::{RadiosityUpdate, Sequence, SequenceOptions};
 use penumbra::render::Progress;
 use penumbra::sampling::SamplerKind;
 
@@ -136,7 +136,7 @@ pub struct RenderArgs {
     /// (frame N−1), other -D values hold; writes OUT.0000.exr … and the
     /// animated preview OUT.gif, reusing meshes, textures, the BVH and the
     /// radiosity solution where the frames leave them unchanged.
-    #[arg(long, value_name = "N", value_parser = parse_frames, conflicts_with_all = ["convergence", "side_by_side", "reference"])]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_frames, conflicts_with_all = ["convergence", "side_by_side", "reference"])]
     frames: Option<u32>,
     /// With --frames: render only the frames A to B−1 (no preview unless
     /// all), e.g. one frame per machine.

@@ -51,8 +51,9 @@ mod tests {
         let path = dir.path().join("a.gif");
         let frame = |v: f32| RgbImage { width: 4, height: 2, pixels: vec![glam::Vec3::splat(v); 8] };
         write_gif(&path, &LdrFilm::default(), &[frame(0.0), frame(1.0)], 100).unwrap();
-        let decoder = ::image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()))
-            .unwrap();
+        let decoder =
+            ::image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()))
+                .unwrap();
         let frames = decoder.into_frames().collect_frames().unwrap();
         assert_eq!(frames.len(), 2);
         assert_eq!(frames[0].buffer().dimensions(), (4, 2));

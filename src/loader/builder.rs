@@ -121,7 +121,10 @@ pub fn load_frame(
 /// without overrides), so that `-D` values do not move render space. `None`
 /// (the loaded camera's own position) without overrides, without a sensor,
 /// or when the file does not parse without its overrides.
-fn render_origin(overrides: &[(String, String)], parse_as_written: impl FnOnce() -> Result<xml::SceneTree>) -> Option<DVec3> {
+fn render_origin(
+    overrides: &[(String, String)],
+    parse_as_written: impl FnOnce() -> Result<xml::SceneTree>,
+) -> Option<DVec3> {
     if overrides.is_empty() {
         return None;
     }
@@ -922,7 +925,9 @@ impl Builder {
                 "torus" => Some(ShapeGeometry::Revolved(Torus::from_props(&props, to_world, flip_normals)?)),
                 "cone" => Some(ShapeGeometry::Revolved(Cone::from_props(&props, to_world, flip_normals)?)),
                 "paraboloid" => Some(ShapeGeometry::Revolved(Paraboloid::from_props(&props, to_world, flip_normals)?)),
-                "hyperboloid" => Some(ShapeGeometry::Revolved(Hyperboloid::from_props(&props, to_world, flip_normals)?)),
+                "hyperboloid" => {
+                    Some(ShapeGeometry::Revolved(Hyperboloid::from_props(&props, to_world, flip_normals)?))
+                }
                 _ => return Err(props.error(format!("unsupported shape type; supported: {SHAPES}"))),
             })
         };

@@ -50,7 +50,7 @@ use crate::math::Rgb;
 
 use super::meshing::RadiosityMesh;
 use super::solver::{self, RadiosityState, SolverKind};
-use super::{FormFactors, RadiositySettings, SolveStats, Solution};
+use super::{FormFactors, RadiositySettings, Solution, SolveStats};
 
 /// A solve and what the next frame's update needs from it.
 pub struct SolvedFrame {
@@ -67,7 +67,12 @@ impl SolvedFrame {
     /// A solve made elsewhere (a fresh [`super::solve`]) on `shapes` lit by
     /// `emitters`: its direct light is computed again (deterministically,
     /// as the solve did) when an update needs it.
-    pub fn fresh(solution: Arc<Solution>, shapes: &[Shape], emitters: &[Emitter], settings: &RadiositySettings) -> Self {
+    pub fn fresh(
+        solution: Arc<Solution>,
+        shapes: &[Shape],
+        emitters: &[Emitter],
+        settings: &RadiositySettings,
+    ) -> Self {
         let (direct, visibility) = direct_light(&solution.mesh, shapes, emitters, settings, None);
         Self { solution, direct, visibility }
     }
@@ -186,8 +191,8 @@ pub fn update(
         state.add_direct(&mesh, &change);
         // The denominator is the power emitted under E_new (add_direct
         // added the change's).
-        state.emitted_power = emitted
-            + d.iter().zip(&mesh.elements).map(|(x, el)| (x.element_sum() * el.area) as f64).sum::<f64>();
+        state.emitted_power =
+            emitted + d.iter().zip(&mesh.elements).map(|(x, el)| (x.element_sum() * el.area) as f64).sum::<f64>();
     } else if let Some(before) = &previous.direct {
         let change: Vec<Rgb> = before.iter().map(|o| -*o).collect();
         let emitted = state.emitted_power;
@@ -216,4 +221,97 @@ pub fn update(
     let shots = state.shots;
     let solution = Arc::new(Solution::from_state(Arc::new(mesh), &state, settings.ambient, stats));
     Some((SolvedFrame { solution, direct, visibility }, UpdateKind::Incremental { shots }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::Integrator;
+
+    /// A Cornell-like closed box of 6 walls lit by a point light at x.
+    fn scene(x: f64) -> String {
+        let wall = |m: &str| {
+            format!(
+                r#"<shape type="rectangle"><transform name="to_world"><matrix value="{m}"/></transform>
+                <bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.6, 0.5"/></bsdf></shape>"#
+            )
+        };
+        let walls: String = [
+            "1 0 0 0  0 0 1 -1  0 -1 0 0  0 0 0 1",
+            "1 0 0 0  0 0 -1 1  0 1 0 0  0 0 0 1",
+            "1 0 0 0  0 1 0 0  0 0 1 -1  0 0 0 1",
+            "-1 0 0 0  0 1 0 0  0 0 -1 1  0 0 0 1",
+            "0 0 -1 1  0 1 0 0  1 0 0 0  0 0 0 1",
+            "0 0 1 -1  0 1 0 0  -1 0 0 0  0 0 0 1",
+        ]
+        .iter()
+        .map(|m| wall(m))
+        .collect();
+        format!(
+            r#"<scene version="3.0.0"><integrator type="radiosity"><integer name="patch_count" value="150"/>
+            <float name="tolerance" value="0.001"/></integrator>
+            <sensor type="perspective"><transform name="to_world"><lookat origin="0,0,0.5" target="0,0,0" up="0,1,0"/></transform>
+            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
+            <emitter type="point"><point name="position" x="{x}" y="0.3" z="0"/><rgb name="intensity" value="1, 1, 1"/></emitter>
+            {walls}</scene>"#
+        )
+    }
+
+    fn solved(x: f64) -> (crate::loader::LoadedScene, Arc<Solution>) {
+        let loaded = crate::loader::load_str(&scene(x), std::path::Path::new("box.xml"), &[]).unwrap();
+        let Integrator::Radiosity(r) = &loaded.integrator else { panic!("not radiosity") };
+        let solution = r.solution().clone();
+        (loaded, solution)
+    }
+
+    /// The light moves from x = −0.5 to 0.3: the update of the old solution
+    /// matches the fresh solve of the new scene to the tolerance (the total
+    /// power and every element within a few tolerances of the emitted
+    /// power's scale) in fewer shots. Deterministic (no random numbers but
+    /// the fixed-seed direct light).
+    #[test]
+    fn incremental_update_matches_a_fresh_solve_in_fewer_shots() {
+        let (old_scene, old) = solved(-0.5);
+        let (new_scene, fresh) = solved(0.3);
+        let Integrator::Radiosity(r) = &new_scene.integrator else { panic!("not radiosity") };
+        let settings = r.settings.settings;
+        let s = &old_scene.scene;
+        let previous = SolvedFrame::fresh(old.clone(), &s.shapes, &s.emitters, &settings);
+        let s = &new_scene.scene;
+        let (updated, kind) =
+            update(previous, &s.shapes, &s.materials, &s.emitters, &settings, r.settings.bounce_limit()).unwrap();
+        let UpdateKind::Incremental { shots } = kind else { panic!("{kind:?}") };
+        let updated = updated.solution;
+        eprintln!("fresh solve: {} shots; incremental update: {shots} shots", fresh.stats.shots);
+        assert!(shots < fresh.stats.shots, "{shots} ≥ {}", fresh.stats.shots);
+        assert!(updated.stats.unshot_fraction <= settings.stop.tolerance);
+        // Both stop with at most `tolerance` of the emitted power unshot,
+        // so their total powers agree to the tolerance (measured: 6e-8
+        // relative), and each element to 2 tolerances of the largest
+        // radiosity (measured: 5.6e-4 of it, against 2e-3 allowed).
+        let (p, q) = (updated.power().element_sum() as f64, fresh.power().element_sum() as f64);
+        eprintln!("power: updated {p}, fresh {q}");
+        assert!((p - q).abs() <= settings.stop.tolerance * q, "{p} vs {q}");
+        let scale = fresh.radiosity.iter().map(|b| b.max_element()).fold(0.0f32, f32::max);
+        let worst = updated
+            .radiosity
+            .iter()
+            .zip(&fresh.radiosity)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0f32, f32::max);
+        eprintln!("largest element difference {worst} of {scale}");
+        assert!(worst <= 2.0 * settings.stop.tolerance as f32 * scale, "largest element difference {worst} of {scale}");
+    }
+
+    /// Unchanged inputs reuse the solution as it is.
+    #[test]
+    fn unchanged_inputs_reuse_the_solution() {
+        let (loaded, old) = solved(0.1);
+        let Integrator::Radiosity(r) = &loaded.integrator else { panic!("not radiosity") };
+        let s = &loaded.scene;
+        let previous = SolvedFrame::fresh(old.clone(), &s.shapes, &s.emitters, &r.settings.settings);
+        let (kept, kind) = update(previous, &s.shapes, &s.materials, &s.emitters, &r.settings.settings, None).unwrap();
+        assert_eq!(kind, UpdateKind::Reused);
+        assert!(Arc::ptr_eq(&kept.solution, &old));
+    }
 }

@@ -48,7 +48,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::film::{LdrFileFormat, RgbImage};
@@ -381,7 +381,8 @@ pub fn render(
     let mut cache = SceneCache::new();
     let mut radiosity: Option<SolvedFrame> = None;
     let mut said: Vec<String> = Vec::new();
-    let mut outcome = SequenceOutcome { frames: Vec::new(), interrupted: false, preview: None, counters: cache.counters };
+    let mut outcome =
+        SequenceOutcome { frames: Vec::new(), interrupted: false, preview: None, counters: cache.counters };
     let mut images: Vec<RgbImage> = Vec::new();
     let mut base_output: Option<PathBuf> = output.map(Path::to_path_buf);
     let mut ldr = None;
@@ -486,13 +487,6 @@ pub fn render(
 /// How long the animated preview shows each frame.
 pub const PREVIEW_FRAME_MS: u32 = 120;
 
-/// The time of a frame's work that a sequence can save: load, BVH and
-/// preprocess (the radiosity solve).
-pub fn setup_time(session: &RenderSession) -> Duration {
-    let loaded = session.loaded();
-    loaded.load_time + loaded.bvh_time + loaded.preprocess_time
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -515,7 +509,15 @@ mod tests {
             assert_eq!(o[1], ("c".to_string(), "abc".to_string()));
             assert_eq!(o[0].1.parse::<f64>().unwrap().to_bits(), s.value(&a, k).to_bits());
         }
-        for v in [1e-30, 1e300, -0.0, 0.30000000000000004, 123456789.123456789, f64::MIN_POSITIVE] {
+        for v in [
+            1e-30,
+            1e300,
+            -0.0,
+            0.30000000000000004,
+            123_456_789.123_456_79,
+            0.1 + 0.2 * (2.0 / 7.0),
+            f64::MIN_POSITIVE,
+        ] {
             assert_eq!(value_text(v).parse::<f64>().unwrap().to_bits(), v.to_bits(), "{v}");
         }
         let one = Sequence::new(1, &defines(&[("x", "2:5")])).unwrap();

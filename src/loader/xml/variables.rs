@@ -63,7 +63,11 @@ impl Variables {
         if name.contains(',') {
             return Err(file.err(node, format!("invalid character ',' in variable name '{name}'")));
         }
-        self.declared.push(DeclaredDefault { name: name.to_string(), value: value.to_string(), location: file.loc(node) });
+        self.declared.push(DeclaredDefault {
+            name: name.to_string(),
+            value: value.to_string(),
+            location: file.loc(node),
+        });
         if !self.defined.iter().any(|p| p.name == name) {
             self.defined.push(Variable {
                 name: name.to_string(),
