@@ -209,3 +209,61 @@ fn bad_sequences_are_refused_with_clear_messages() {
     let written: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(written.iter().all(|n| !n.to_string_lossy().starts_with("bad.")), "{written:?}");
 }
+
+/// Ctrl-C in the middle of a sequence keeps the frames done (EXR and PNG),
+/// writes the current frame as far as it got with its state, writes no
+/// later frame and no preview, says how to go on, and exits with 130.
+#[test]
+fn ctrl_c_keeps_the_frames_done_and_the_current_one() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let dir = temp_dir("interrupt");
+    let out = dir.join("run.exr");
+    let args = [
+        "render",
+        &scene("moving.xml"),
+        "-o",
+        out.to_str().unwrap(),
+        "--frames",
+        "40",
+        "-D",
+        "light_x=-0.5:0.5",
+        "-D",
+        "res=16",
+        "--time-budget",
+        "0.3",
+        "--threads",
+        "1",
+    ];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Until two frames are written (a loaded machine may be slow).
+    let start = Instant::now();
+    while !dir.join("run.0001.png").exists() && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let sent = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        assert!(sent.elapsed() < Duration::from_secs(10), "no exit 10 s after SIGINT");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    let at = stderr.find("interrupted in frame ").unwrap_or_else(|| panic!("{stderr}"));
+    let k: u32 = stderr[at + 21..].split_whitespace().next().unwrap().parse().unwrap();
+    assert!((1..40).contains(&k), "{stderr}");
+    assert!(stderr.contains(&format!("--frame-range {k}..40 --resume")), "{stderr}");
+    for done in 0..k {
+        assert!(dir.join(format!("run.{done:04}.exr")).is_file() && dir.join(format!("run.{done:04}.png")).is_file());
+    }
+    assert!(dir.join(format!("run.{k:04}.exr")).is_file(), "the current frame is written");
+    assert!(dir.join(format!("run.{k:04}.exr.state")).is_file(), "with its state");
+    assert!(!dir.join(format!("run.{:04}.exr", k + 1)).exists() && !dir.join("run.gif").exists());
+}
