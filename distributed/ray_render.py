@@ -5,6 +5,7 @@
         [--address ADDR] [--workers W] [--time-budget S] [-D name=value ...]
         [--seed S] [--sampler independent|ldsampler] [--threads-per-task T]
         [--ship [--assets DIR]] [--max-retries R] [--aov variance]
+        [--frames F]
 
 The render's N samples per pixel are cut into chunks [0, K), [K, 2K), ... and
 each chunk is one Ray task that runs `penumbra render SCENE --samples A..B`
@@ -13,6 +14,13 @@ Parts are merged as they arrive with `penumbra merge`, whose integer sums
 make the result independent of the order and grouping of the parts: the
 final image equals the one-machine `penumbra render SCENE --spp N` bit for
 bit (same seed, sampler, -D values).
+
+With --frames F (and -D name=A:B, as for `penumbra render --frames`), every
+frame's chunks are tasks too (frame k's run `penumbra render --frames F
+--frame-range k..k+1 --samples A..B`, which interpolates the -D values
+itself), all submitted at once and merged per frame into OUT.000k.exr: frame
+k equals frame k of the one-machine `penumbra render --frames F` (and its
+single render) bit for bit. No animated preview is made here.
 
 Where the tasks find penumbra and the scene:
   * shared filesystem (default): the binary and the scene are used at the
@@ -120,9 +128,10 @@ def render_chunk(spec: dict, ledger) -> dict:
         if budget <= 0:
             return {**result, "part": None, "task_seconds": time.time() - task_start, "render_seconds": 0.0}
     with tempfile.TemporaryDirectory(prefix="penumbra-chunk-") as workdir:
-        part_path = os.path.join(workdir, "part.exr")
         command = [binary, "render", os.path.abspath(spec["scene"]), *spec["flags"]]
-        command += ["--samples", f"{spec['start']}..{spec['end']}", "-o", part_path]
+        command += ["--samples", f"{spec['start']}..{spec['end']}", "-o", os.path.join(workdir, "part.exr")]
+        # A frame of a sequence is written as part.000k.exr (penumbra names the frames).
+        part_path = os.path.join(workdir, frame_name("part.exr", spec["frame"], spec["frames"]))
         command += ["--threads", str(spec["threads"])]
         if budget is not None:
             command += ["--time-budget", f"{budget:.3f}"]
@@ -145,6 +154,16 @@ def render_chunk(spec: dict, ledger) -> dict:
     pixels = int(size.group(1)) * int(size.group(2)) if size else 0
     return {**result, "part": part, "done_end": done_end, "pixels": pixels, "render_seconds": render_seconds,
             "process_seconds": process_seconds, "task_seconds": time.time() - task_start}
+
+
+def frame_name(name: str | Path, frame: int | None, frames: int | None) -> str:
+    """penumbra's name of frame `frame` of `frames` for output `name`: OUT.exr -> OUT.000k.exr (4 digits, more
+    for 10^4 frames or more); `name` itself outside a sequence."""
+    if frame is None:
+        return str(name)
+    stem, dot, ext = str(name).rpartition(".")
+    digits = max(4, len(str(frames - 1)))
+    return f"{stem}.{frame:0{digits}d}.{ext}" if dot else f"{name}.{frame:0{digits}d}"
 
 
 def sample_chunks(spp: int, chunk: int) -> list[tuple[int, int]]:
@@ -251,10 +270,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help="keep the parts and the running merge (merged.part.exr) here (default: a temporary "
                              "folder, parts deleted once merged)")
     parser.add_argument("--fail-once", type=int, metavar="CHUNK", help=argparse.SUPPRESS)
+    parser.add_argument("--frames", type=int, metavar="F",
+                        help="render F frames of a sequence (-D name=A:B, as for penumbra render --frames), each "
+                             "merged into OUT.000k.exr")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
     if args.spp < 1 or args.chunk < 1:
         parser.error("--spp and --chunk must be at least 1")
+    if args.frames is not None and args.frames < 1:
+        parser.error(f"--frames must be at least 1, got {args.frames}")
     if args.time_budget is not None and not args.time_budget > 0:
         parser.error("--time-budget must be a positive number of seconds")
     if args.threads_per_task < 1:
@@ -313,15 +337,20 @@ def main(argv: list[str] | None = None) -> dict:
 def run(args, binary: Path, task_binary: str, task_scene: str, flags: list[str], parts_dir: Path, output: Path,
         workers: int) -> dict:
     """Submits the chunks, merges the parts as they arrive, writes the image; returns the summary."""
-    chunks = sample_chunks(args.spp, args.chunk)
+    frames = list(range(args.frames)) if args.frames else [None]
+    chunks = [(frame, a, b) for frame in frames for a, b in sample_chunks(args.spp, args.chunk)]
     ledger = Ledger.remote(args.fail_once)
     ray.get(ledger.retries.remote())  # its process is up: its start-up is the job's, not the first task's
     task = ray.remote(render_chunk).options(
         num_cpus=args.threads_per_task, max_retries=args.max_retries, retry_exceptions=[TransientRenderError])
     start = time.monotonic()
     deadline = time.time() + args.time_budget if args.time_budget else None
-    waiting = [{"index": index, "start": a, "end": b, "binary": task_binary, "scene": task_scene, "flags": flags,
-                "threads": args.threads_per_task, "deadline": deadline} for index, (a, b) in enumerate(chunks)]
+    def frame_flags(frame: int | None) -> list[str]:
+        return [] if frame is None else ["--frames", str(args.frames), "--frame-range", f"{frame}..{frame + 1}"]
+
+    waiting = [{"index": index, "start": a, "end": b, "binary": task_binary, "scene": task_scene,
+                "flags": flags + frame_flags(frame), "frame": frame, "frames": args.frames,
+                "threads": args.threads_per_task, "deadline": deadline} for index, (frame, a, b) in enumerate(chunks)]
     waiting.reverse()
     pending = {}
 
@@ -331,12 +360,18 @@ def run(args, binary: Path, task_binary: str, task_scene: str, flags: list[str],
             waiting.clear()
         while waiting and (args.max_in_flight is None or len(pending) < args.max_in_flight):
             spec = waiting.pop()
-            pending[task.remote(spec, ledger)] = (spec["start"], spec["end"])
+            pending[task.remote(spec, ledger)] = (spec["frame"], spec["start"], spec["end"])
 
     submit()
-    merger = IncrementalMerge(binary, parts_dir, output, keep_parts=args.parts_dir is not None)
+    def merger_of(frame: int | None) -> IncrementalMerge:
+        directory = parts_dir if frame is None else parts_dir / f"frame-{frame}"
+        directory.mkdir(parents=True, exist_ok=True)
+        out = Path(frame_name(output, frame, args.frames))
+        return IncrementalMerge(binary, directory, out, keep_parts=args.parts_dir is not None)
+
+    mergers = {frame: merger_of(frame) for frame in frames}
     results, failure = [], None
-    samples_done, merged_parts = 0, 0
+    samples_done, merged_parts = {frame: 0 for frame in frames}, 0
     arrived, last_merge = [], time.monotonic()
     while (pending or arrived) and failure is None:
         ready = []
@@ -345,16 +380,17 @@ def run(args, binary: Path, task_binary: str, task_scene: str, flags: list[str],
             if ready:  # and whatever else is done by now
                 ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=0)
         for ref in ready:
-            a, b = pending.pop(ref)
+            frame, a, b = pending.pop(ref)
             try:
                 result = ray.get(ref)
             except Exception as e:  # a RenderError, or a worker that died more often than --max-retries
                 failure = f"chunk {a}..{b} failed: {getattr(e, 'cause', None) or e}"
                 break
+            result["frame"] = frame
             results.append(result)
             if result["part"] is None:
                 continue
-            part_path = parts_dir / f"part-{a}-{b}.exr"
+            part_path = mergers[frame].parts_dir / f"part-{a}-{b}.exr"
             part_path.write_bytes(result["part"])
             result["part"] = None  # the bytes are on disk now
             arrived.append((part_path, result))
@@ -362,32 +398,41 @@ def run(args, binary: Path, task_binary: str, task_scene: str, flags: list[str],
             submit()
         if arrived and (not pending or failure or time.monotonic() - last_merge >= args.merge_every):
             try:
-                merger.add([path for path, _ in arrived])
+                for frame in frames:
+                    parts = [path for path, result in arrived if result["frame"] == frame]
+                    if parts:
+                        mergers[frame].add(parts)
             except RenderError as e:
                 failure = str(e)
                 break
             last_merge = time.monotonic()
             for _, result in arrived:
-                a, b = result["start"], result["end"]
-                samples_done += result["done_end"] - a
+                frame, a, b = result["frame"], result["start"], result["end"]
+                samples_done[frame] += result["done_end"] - a
                 merged_parts += 1
                 if not args.quiet:
                     note = "" if result["done_end"] == b else f" (stopped at {result['done_end']}: time budget)"
-                    print(f"[{merged_parts:>{len(str(len(chunks)))}}/{len(chunks)}] samples {a}..{b}{note} on "
+                    what = f"samples {a}..{b}" if frame is None else f"frame {frame} samples {a}..{b}"
+                    print(f"[{merged_parts:>{len(str(len(chunks)))}}/{len(chunks)}] {what}{note} on "
                           f"{result['host']} pid {result['pid']} attempt {result['attempt']}: task "
                           f"{result['task_seconds']:.2f} s, render {result['render_seconds']:.2f} s; "
-                          f"{samples_done}/{args.spp} spp merged after {last_merge - start:.1f} s", flush=True)
+                          f"{samples_done[frame]}/{args.spp} spp merged after {last_merge - start:.1f} s", flush=True)
             arrived = []
     for ref in pending:
         ray.cancel(ref, force=True)
-    complete = failure is None and samples_done == args.spp
-    if merger.count:
+    complete = failure is None and all(done == args.spp for done in samples_done.values())
+    if all(m.count for m in mergers.values()):
         try:
-            merger.finish(args.spp if complete else None, args.aov)
+            for merger in mergers.values():
+                merger.finish(args.spp if complete else None, args.aov)
         except RenderError as e:
             failure, complete = str(e), False
     elif failure is None:
         failure = "no samples were rendered (a time budget shorter than the start of the first task?)"
+    total_samples = sum(samples_done.values())
+    merge_seconds = sum(m.seconds for m in mergers.values())
+    written = str(output) if args.frames is None else \
+        f"{frame_name(output, 0, args.frames)} .. {frame_name(output, args.frames - 1, args.frames)}"
     wall = time.monotonic() - start
     retries = ray.get(ledger.retries.remote())
     rendered = [r for r in results if r.get("done_end", r["start"]) > r["start"]]
@@ -397,18 +442,19 @@ def run(args, binary: Path, task_binary: str, task_scene: str, flags: list[str],
     pixel_count = max((r["pixels"] for r in rendered), default=0)
     summary = {
         "output": str(output), "spp": args.spp, "chunk": args.chunk, "chunks": len(chunks),
-        "chunks_rendered": len(rendered), "samples_done": samples_done, "complete": complete, "retries": retries,
+        "chunks_rendered": len(rendered), "samples_done": total_samples, "complete": complete, "retries": retries,
         "workers": workers, "wall_seconds": wall, "task_seconds": task_seconds, "render_seconds": render_seconds,
-        "process_seconds": process_seconds, "merge_seconds": merger.seconds,
+        "process_seconds": process_seconds, "merge_seconds": merge_seconds, "frames": args.frames,
         "overhead_per_task_seconds": (task_seconds - render_seconds) / len(rendered) if rendered else 0.0,
-        "pixel_samples_per_second": pixel_count * samples_done / wall if wall > 0 else 0.0,
+        "pixel_samples_per_second": pixel_count * total_samples / wall if wall > 0 else 0.0,
         "failure": failure,
     }
-    if merger.count and (not args.quiet or failure):
-        print(f"wrote       {output} ({'complete' if complete else 'INCOMPLETE'}: {samples_done} of {args.spp} spp "
+    if any(m.count for m in mergers.values()) and (not args.quiet or failure):
+        spp = args.spp * len(frames)
+        print(f"wrote       {written} ({'complete' if complete else 'INCOMPLETE'}: {total_samples} of {spp} spp "
               f"in {len(rendered)} tasks, {retries} retried attempts)")
         print(f"time        {wall:.2f} s wall on {workers} workers; tasks {task_seconds:.2f} s, of which penumbra "
-              f"rendering {render_seconds:.2f} s; merging {merger.seconds:.2f} s")
+              f"rendering {render_seconds:.2f} s; merging {merge_seconds:.2f} s")
         print(f"throughput  {summary['pixel_samples_per_second'] / 1e6:.3f} M pixel samples/s; overhead "
               f"{summary['overhead_per_task_seconds'] * 1e3:.0f} ms per task (start, load, write, outside render)")
         if not complete and failure is None:

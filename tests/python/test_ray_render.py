@@ -2,7 +2,8 @@
 workers: the Cornell box (32×32, 16 spp) in 4 chunks merges into the image of
 one `penumbra render` bit for bit, also when a task's worker dies once and is
 retried, and when the binary and scene are shipped in Ray's runtime_env; a
-time budget writes the samples done.
+time budget writes the samples done; a sequence (--frames) gets a task per
+frame and part, and each merged frame equals the one-machine sequence's.
 
 Run from the checkout's root: python3 -m pytest tests/python/test_ray_render.py
 (needs a penumbra binary, see compare.common.penumbra_binary, and
@@ -110,3 +111,22 @@ class RayRender(unittest.TestCase):
         self.assertIn("M pixel samples/s", script.stdout)
         self.assert_identical_to_single(out)
 
+
+    def test_frames_of_a_sequence_are_tasks_and_equal_the_sequence(self):
+        scene = REPO / "scenes" / "moving-lights" / "moving.xml"
+        common = ["-D", "res=16", "-D", "light_x=-0.5:0.5", "--seed", "5"]
+        sequence = self.tmp / "sequence.exr"
+        rendered = penumbra("render", str(scene), "--frames", "2", *common, "--spp", "4", "-o", str(sequence), "-q")
+        self.assertEqual(rendered.returncode, 0, rendered.stderr)
+        out = self.tmp / "frames.exr"
+        summary = ray_render.main([str(scene), "--frames", "2", "--spp", "4", "--chunk", "2", *common, "-o", str(out),
+                                   "--penumbra", str(self.binary), "--quiet"])
+        self.assertIsNone(summary["failure"])
+        self.assertEqual((summary["chunks"], summary["chunks_rendered"], summary["complete"]), (4, 4, True))
+        for k in range(2):
+            name = f"{k:04d}.exr"
+            compared = penumbra("compare", str(self.tmp / f"frames.{name}"), str(self.tmp / f"sequence.{name}"),
+                                "--expect-identical")
+            self.assertEqual(compared.returncode, 0, compared.stdout + compared.stderr)
+        self.assertEqual(ray_render.frame_name("a/b.exr", 3, 20000), "a/b.00003.exr")
+        self.assertEqual(ray_render.frame_name("b.exr", None, None), "b.exr")
