@@ -26,20 +26,9 @@ fn scene(name: &str) -> String {
     path.to_str().unwrap().to_string()
 }
 
-/// The radiosity version of a moving-lights scene, small enough for a test
-/// (written beside the originals' box.xml in `dir`).
-fn radiosity_scene(dir: &Path, name: &str) -> String {
-    let text = std::fs::read_to_string(scene(name)).unwrap().replace(
-        "<integrator type=\"path\">\n        <integer name=\"max_depth\" value=\"$max_depth\"/>\n    </integrator>",
-        "<integrator type=\"radiosity\"><integer name=\"patch_count\" value=\"120\"/>\
-         <string name=\"display\" value=\"gouraud\"/></integrator>",
-    );
-    assert!(text.contains("radiosity"));
-    std::fs::copy(scene("box.xml"), dir.join("box.xml")).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
-}
+/// The scenes with a small radiosity solve, gouraud-shaded.
+const RADIOSITY: [&str; 10] =
+    ["-D", "integrator=radiosity", "-D", "patch_count=120", "-D", "res=16", "-D", "spp=2", "--threads", "2"];
 
 /// The summary's frame lines: (frame's -D values, the rest of the line).
 fn frame_lines(output: &Output) -> Vec<(Vec<String>, String)> {
@@ -119,12 +108,11 @@ fn path_frames_are_single_renders_and_keep_the_bvh() {
 #[test]
 fn radiosity_camera_only_solves_once() {
     let dir = temp_dir("radiosity-camera");
-    let scene = radiosity_scene(&dir, "stationary.xml");
     let output = frames_equal_single_renders(
-        &scene,
+        &scene("stationary.xml"),
         &dir,
         &["--frames", "3", "-D", "cam_x=-0.6:0.6"],
-        &["-D", "res=16", "-D", "spp=2", "--threads", "2"],
+        &RADIOSITY,
     );
     let lines = frame_lines(&output);
     assert!(lines[0].1.contains("radiosity solved ("), "{}", lines[0].1);
@@ -145,8 +133,8 @@ fn shots(line: &str) -> u64 {
 #[test]
 fn radiosity_moving_light_updates_incrementally() {
     let dir = temp_dir("radiosity-light");
-    let scene = radiosity_scene(&dir, "moving.xml");
-    let common = ["-D", "res=16", "-D", "spp=2", "--threads", "2"];
+    let scene = scene("moving.xml");
+    let common = RADIOSITY;
     let out = dir.join("inc.exr");
     let mut args = vec!["render", &scene, "-o", out.to_str().unwrap(), "--frames", "3", "-D", "light_x=-0.5:0.5"];
     args.extend_from_slice(&common);
@@ -195,7 +183,9 @@ fn bad_sequences_are_refused_with_clear_messages() {
     let text = std::fs::read_to_string(&moving)
         .unwrap()
         .replace("<default name=\"light_x\" value=\"0\"/>", "<default name=\"light_x\" value=\"zero\"/>");
-    std::fs::copy(scene("box.xml"), dir.join("box.xml")).unwrap();
+    for file in ["box.xml", "integrator-path.xml"] {
+        std::fs::copy(scene(file), dir.join(file)).unwrap();
+    }
     let bad = dir.join("named.xml");
     std::fs::write(&bad, text).unwrap();
     let output =

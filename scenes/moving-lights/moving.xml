@@ -6,6 +6,10 @@
     <default name="spp" value="32"/>
     <default name="res" value="96"/>
     <default name="max_depth" value="8"/>
+    <!-- path, or radiosity (patch_count patches, display gouraud or final_gather) -->
+    <default name="integrator" value="path"/>
+    <default name="patch_count" value="300"/>
+    <default name="display" value="gouraud"/>
     <default name="cam_x" value="0"/>
     <default name="cam_y" value="0"/>
     <default name="cam_z" value="3.9"/>
@@ -13,9 +17,7 @@
     <default name="light_y" value="0.6"/>
     <default name="light_z" value="0"/>
 
-    <integrator type="path">
-        <integer name="max_depth" value="$max_depth"/>
-    </integrator>
+    <include filename="integrator-$integrator.xml"/>
 
     <sensor type="perspective">
         <string name="fov_axis" value="smaller"/>
