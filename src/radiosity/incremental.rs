@@ -34,6 +34,11 @@
 //! light that moves a little costs a few shots where a fresh solve costs
 //! hundreds.
 //!
+//! The form-factor rows the updates compute are kept
+//! ([`solver::RowCache`]) for the next updates, which shoot mostly the same
+//! patches: on an unchanged mesh a row is the same, so later frames pay for
+//! the shots' arithmetic, not for their hemicubes.
+//!
 //! The form factors, the meshing and the reflectances must be those of the
 //! old solve: [`update`] refuses (`None`: solve afresh) when the new mesh
 //! has other geometry or reflectances, or the solver is not progressive
@@ -49,7 +54,7 @@ use crate::light::Emitter;
 use crate::math::Rgb;
 
 use super::meshing::RadiosityMesh;
-use super::solver::{self, RadiosityState, SolverKind};
+use super::solver::{self, RadiosityState, RowCache, SolverKind};
 use super::{FormFactors, RadiositySettings, Solution, SolveStats};
 
 /// A solve and what the next frame's update needs from it.
@@ -61,6 +66,9 @@ pub struct SolvedFrame {
     pub direct: Option<Vec<Rgb>>,
     /// The element BVH the direct light is traced against.
     visibility: Option<Accel>,
+    /// The form-factor rows of the updates so far (the mesh's geometry is
+    /// the same from update to update).
+    rows: Option<RowCache>,
 }
 
 impl SolvedFrame {
@@ -74,7 +82,7 @@ impl SolvedFrame {
         settings: &RadiositySettings,
     ) -> Self {
         let (direct, visibility) = direct_light(&solution.mesh, shapes, emitters, settings, None);
-        Self { solution, direct, visibility }
+        Self { solution, direct, visibility, rows: None }
     }
 }
 
@@ -167,7 +175,7 @@ pub fn update(
         _ => false,
     };
     if same_direct && same_mesh(old, &mesh, true) {
-        let kept = SolvedFrame { solution: previous.solution, direct, visibility };
+        let kept = SolvedFrame { solution: previous.solution, direct, visibility, rows: previous.rows };
         return Some((kept, UpdateKind::Reused));
     }
     let mut state = RadiosityState::initial(&mesh);
@@ -202,7 +210,9 @@ pub fn update(
     let setup = setup_start.elapsed();
     let ff = FormFactors::new(&mesh, settings.form_factors);
     let mut history = Vec::new();
-    solver::progressive(&mesh, &ff, &mut state, &settings.stop, settings.batch, &mut history, &mut |_| {});
+    let mut rows = previous.rows.unwrap_or_else(|| RowCache::new(&mesh));
+    let (stop, batch) = (&settings.stop, settings.batch);
+    solver::progressive_with_rows(&mesh, &ff, &mut state, stop, batch, &mut history, &mut |_| {}, Some(&mut rows));
     let stats = SolveStats {
         patches: mesh.patches.len(),
         elements: mesh.elements.len(),
@@ -220,7 +230,7 @@ pub fn update(
     };
     let shots = state.shots;
     let solution = Arc::new(Solution::from_state(Arc::new(mesh), &state, settings.ambient, stats));
-    Some((SolvedFrame { solution, direct, visibility }, UpdateKind::Incremental { shots }))
+    Some((SolvedFrame { solution, direct, visibility, rows: Some(rows) }, UpdateKind::Incremental { shots }))
 }
 
 #[cfg(test)]

@@ -199,6 +199,59 @@ fn rows(ff: &FormFactors, patches: &[u32]) -> Vec<Vec<(u32, f32)>> {
     patches.par_iter().map_init(|| ff.workspace(), |ws, &p| ff.row(p, ws)).collect()
 }
 
+/// One patch's form factors to the elements it reaches, shared.
+type SharedRow = std::sync::Arc<Vec<(u32, f32)>>;
+
+/// Form-factor rows kept for later shots of the same patches: the
+/// incremental updates of a sequence ([`super::incremental`]) shoot the
+/// patches of the solve before again, on the same mesh. A row is a pure
+/// function of the mesh and the form-factor method, so a kept row is the
+/// row computed again, and a solve with a cache is bit for bit one
+/// without. Rows are kept up to a memory budget (a quarter of
+/// [`crate::io::limits::memory_budget`], at most 1 GiB); beyond it they
+/// are computed as usual.
+pub struct RowCache {
+    rows: Vec<Option<SharedRow>>,
+    bytes: usize,
+    budget: usize,
+    /// Rows computed (not found in the cache).
+    pub computed: u64,
+}
+
+impl RowCache {
+    /// An empty cache for the patches of `mesh`.
+    pub fn new(mesh: &RadiosityMesh) -> Self {
+        const MAX_BYTES: u64 = 1 << 30;
+        let budget = crate::io::limits::memory_budget().map_or(MAX_BYTES, |b| (b.bytes / 4).min(MAX_BYTES));
+        Self { rows: vec![None; mesh.patches.len()], bytes: 0, budget: budget as usize, computed: 0 }
+    }
+
+    /// The rows of `patches`: kept ones, the others computed (in parallel)
+    /// and kept while the budget lasts.
+    fn rows(&mut self, ff: &FormFactors, patches: &[u32]) -> Vec<SharedRow> {
+        let missing: Vec<u32> =
+            patches.iter().copied().filter(|&p| self.rows.get(p as usize).is_none_or(|r| r.is_none())).collect();
+        let mut fresh = std::collections::HashMap::new();
+        for (p, row) in missing.iter().zip(rows(ff, &missing)) {
+            self.computed += 1;
+            let row = std::sync::Arc::new(row);
+            let bytes = row.len() * std::mem::size_of::<(u32, f32)>();
+            if let Some(slot) = self.rows.get_mut(*p as usize).filter(|_| self.bytes + bytes <= self.budget) {
+                *slot = Some(row.clone());
+                self.bytes += bytes;
+            }
+            fresh.insert(*p, row);
+        }
+        patches
+            .iter()
+            .map(|p| match self.rows.get(*p as usize).and_then(|r| r.clone()) {
+                Some(row) => row,
+                None => fresh.get(p).cloned().unwrap_or_default(),
+            })
+            .collect()
+    }
+}
+
 /// A clock that leaves out the time spent in checkpoints.
 struct SolveClock {
     start: Instant,
@@ -239,6 +292,22 @@ pub fn progressive(
     history: &mut Vec<ProgressPoint>,
     checkpoint: &mut dyn FnMut(&RadiosityState),
 ) {
+    progressive_with_rows(mesh, ff, state, stop, batch, history, checkpoint, None)
+}
+
+/// [`progressive`], taking rows from and keeping them in `cache` (the same
+/// solve: see [`RowCache`]).
+#[allow(clippy::too_many_arguments)]
+pub fn progressive_with_rows(
+    mesh: &RadiosityMesh,
+    ff: &FormFactors,
+    state: &mut RadiosityState,
+    stop: &StopCriteria,
+    batch: usize,
+    history: &mut Vec<ProgressPoint>,
+    checkpoint: &mut dyn FnMut(&RadiosityState),
+    mut cache: Option<&mut RowCache>,
+) {
     let mut clock = SolveClock::new();
     let mut next_checkpoint = 1u64;
     let batch = batch.max(1);
@@ -262,7 +331,10 @@ pub fn progressive(
         if chosen.is_empty() {
             break;
         }
-        let computed = rows(ff, &chosen);
+        let computed: Vec<SharedRow> = match cache.as_deref_mut() {
+            Some(cache) => cache.rows(ff, &chosen),
+            None => rows(ff, &chosen).into_iter().map(std::sync::Arc::new).collect(),
+        };
         let deltas: Vec<Rgb> = chosen.iter().map(|&p| std::mem::take(&mut state.unshot[p as usize])).collect();
         let mut unshot = std::mem::take(&mut state.unshot);
         for ((&p, delta), row) in chosen.iter().zip(deltas).zip(&computed) {
