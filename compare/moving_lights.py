@@ -103,22 +103,24 @@ def main(argv=None):
                 checks = [compare(binary, tmp / f"{name}-{integrator}.{k:04d}.exr",
                                   tmp / f"{name}-{integrator}-single.{k:04d}.exr") for k in range(len(frames))]
                 identical = sum(c == "identical" for c in checks)
-                worst = [c for c in checks if c != "identical"]
+                others = [float(c.split()[1]) for c in checks if c != "identical"]
                 n = len(frames)
                 a, b = statistics.median(seq_times) / n, statistics.median(proc_times) / n
-                rows.append((what, integrator, a, b, b / a, f"{identical}/{n}" + (f" (others {', '.join(worst)})"
-                                                                                   if worst else ""),
-                             work[1] if len(work) > 1 else ""))
+                equal = f"{identical}/{n}" + (f"; the others within relMSE {max(others):.1e}" if others else "")
+                shots = [int(w.split("(")[1].split()[0]) for w in work if "radiosity" in w]
+                shot_text = f"{shots[0]}, then {statistics.median(shots[1:]):.0f}" if len(shots) > 1 else "–"
+                rows.append((what, integrator, a, b, b / a, equal, shot_text, work[1] if len(work) > 1 else ""))
                 print(f"{name} {integrator}: sequence {a:.3f} s/frame, processes {b:.3f} s/frame, "
-                      f"ratio {b / a:.2f}; identical {identical}/{n}; frame 1: {rows[-1][-1]}", flush=True)
+                      f"ratio {b / a:.2f}; identical {equal}; shots {shot_text}; frame 1: {rows[-1][-1]}", flush=True)
                 if args.docs and integrator == "path":
                     shutil.copy(seq_out.with_suffix(".gif"), REPO / "docs" / f"moving-lights-{name}.gif")
     print()
     print("| light | integrator | sequence, s per frame | one process per frame, s per frame | ratio | frames "
-          "bit-identical to their single render | frame 1 of the sequence |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    for what, integrator, a, b, ratio, identical, work in rows:
-        print(f"| {what} | {integrator} | {a:.3f} | {b:.3f} | {ratio:.2f}× | {identical} | {work} |")
+          "bit-identical to their single render | radiosity shots: frame 0, then the median frame | frame 1 of "
+          "the sequence |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for what, integrator, a, b, ratio, identical, shots, work in rows:
+        print(f"| {what} | {integrator} | {a:.3f} | {b:.3f} | {ratio:.2f}× | {identical} | {shots} | {work} |")
 
 
 if __name__ == "__main__":
