@@ -212,7 +212,7 @@ pub fn update(
     let mut history = Vec::new();
     let mut rows = previous.rows.unwrap_or_else(|| RowCache::new(&mesh));
     let (stop, batch) = (&settings.stop, settings.batch);
-    solver::progressive_with_rows(&mesh, &ff, &mut state, stop, batch, &mut history, &mut |_| {}, Some(&mut rows));
+    solver::progressive(&mesh, &ff, &mut state, stop, batch, &mut history, &mut |_| {}, Some(&mut rows));
     let stats = SolveStats {
         patches: mesh.patches.len(),
         elements: mesh.elements.len(),

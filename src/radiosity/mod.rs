@@ -295,7 +295,7 @@ pub fn solve(
                         checkpoint(&Solution::from_state(mesh.clone(), s, settings.ambient, stats_of(s, &point)));
                     };
                     let (stop, batch) = (&settings.stop, settings.batch);
-                    solver::progressive(&mesh, &ff, &mut state, stop, batch, &mut history, &mut forward);
+                    solver::progressive(&mesh, &ff, &mut state, stop, batch, &mut history, &mut forward, None);
                 }
                 SolverKind::Jacobi => {
                     let sweeps = settings.stop.max_iterations;

@@ -282,23 +282,10 @@ fn out_of_budget(stop: &StopCriteria, clock: &SolveClock, iterations: u64) -> bo
 }
 
 /// Progressive refinement. `checkpoint` is called after 1, 2, 4, … shots
-/// and at the end with the state (its time is not counted).
-pub fn progressive(
-    mesh: &RadiosityMesh,
-    ff: &FormFactors,
-    state: &mut RadiosityState,
-    stop: &StopCriteria,
-    batch: usize,
-    history: &mut Vec<ProgressPoint>,
-    checkpoint: &mut dyn FnMut(&RadiosityState),
-) {
-    progressive_with_rows(mesh, ff, state, stop, batch, history, checkpoint, None)
-}
-
-/// [`progressive`], taking rows from and keeping them in `cache` (the same
-/// solve: see [`RowCache`]).
+/// and at the end with the state (its time is not counted). Rows are taken
+/// from and kept in `cache` when given (the same solve: see [`RowCache`]).
 #[allow(clippy::too_many_arguments)]
-pub fn progressive_with_rows(
+pub fn progressive(
     mesh: &RadiosityMesh,
     ff: &FormFactors,
     state: &mut RadiosityState,
