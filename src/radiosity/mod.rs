@@ -22,6 +22,7 @@
 //! as L_e/(1 − ρ) (the path tracer's value at max_depth = −1).
 
 pub mod form_factor;
+pub mod incremental;
 pub mod meshing;
 pub mod parameters;
 pub mod ply;
@@ -294,7 +295,7 @@ pub fn solve(
                         checkpoint(&Solution::from_state(mesh.clone(), s, settings.ambient, stats_of(s, &point)));
                     };
                     let (stop, batch) = (&settings.stop, settings.batch);
-                    solver::progressive(&mesh, &ff, &mut state, stop, batch, &mut history, &mut forward);
+                    solver::progressive(&mesh, &ff, &mut state, stop, batch, &mut history, &mut forward, None);
                 }
                 SolverKind::Jacobi => {
                     let sweeps = settings.stop.max_iterations;
