@@ -254,6 +254,23 @@ impl RadianceEstimator for Integrator {
 }
 
 impl Integrator {
+    /// [`RadianceEstimator::li`] in kernel `K` ([`crate::scene::Kernel`]):
+    /// the path tracer runs in a specialized kernel, the other integrators
+    /// (and every integrator in the general kernel) as [`Self::li`].
+    #[inline]
+    pub fn li_in<K: crate::scene::Kernel, S: Sampler>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+    ) -> Rgb {
+        match self {
+            Integrator::Path(i) if K::LAMBERT_PHONG => i.li_in::<K, S>(scene, ray, sampler, rays),
+            _ => self.li(scene, ray, sampler, rays),
+        }
+    }
+
     /// The radiance of an integrator that also gives AOVs, its AOVs dropped.
     /// Out of line, so the dispatch above stays small enough to inline into
     /// the render loop (it allocates; renders take the AOVs through

@@ -26,12 +26,11 @@
 
 use glam::Vec2;
 
-use crate::bsdf::BsdfModel;
 use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{GeneralKernel, Kernel, Scene};
 
 use super::mis::power_heuristic;
 use super::RadianceEstimator;
@@ -146,7 +145,18 @@ const RR_MAX_PROBABILITY: f32 = 0.9999;
 
 impl RadianceEstimator for PathIntegrator {
     /// Radiance along `ray`.
-    fn li<S: Sampler>(&self, scene: &Scene, mut ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+    #[inline]
+    fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+        self.li_in::<GeneralKernel, S>(scene, ray, sampler, rays)
+    }
+}
+
+impl PathIntegrator {
+    /// [`RadianceEstimator::li`] in kernel `K`, which must admit the scene
+    /// ([`Scene::kernel_choice`]; the kernels and what they skip:
+    /// [`crate::scene::Kernel`]). Every kernel gives the general one's
+    /// value bit for bit.
+    pub fn li_in<K: Kernel, S: Sampler>(&self, scene: &Scene, mut ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
         if self.max_depth == 0 {
             return Rgb::ZERO;
         }
@@ -160,7 +170,7 @@ impl RadianceEstimator for PathIntegrator {
         // Product of the relative indices of refraction along the path.
         let mut eta: f32 = 1.0;
         let has_emitters = scene.emitter_count() > 0;
-        let has_mixes = scene.has_material_mixes();
+        let has_mixes = scene.has_material_mixes_in::<K>();
         loop {
             // The choice within a mix of materials (only scenes with mixes draw it).
             let u_mix = if has_mixes { sampler.next_1d() } else { 0.0 };
@@ -186,9 +196,9 @@ impl RadianceEstimator for PathIntegrator {
                 }
             }
             *rays += 1;
-            let Some(si) = scene.intersect(&ray) else {
+            let Some(si) = scene.intersect_in::<K>(&ray) else {
                 if !(self.hide_emitters && depth == 0) {
-                    let le = scene.environment_radiance(ray.d);
+                    let le = scene.environment_radiance_in::<K>(ray.d);
                     if le != Rgb::ZERO {
                         let weight = match previous {
                             Some((p, bsdf_pdf)) => power_heuristic(bsdf_pdf, scene.environment_pdf(p, ray.d)),
@@ -201,10 +211,10 @@ impl RadianceEstimator for PathIntegrator {
             };
 
             if !(self.hide_emitters && depth == 0) {
-                if let Some((le, emitter)) = scene.surface_emission(&si) {
+                if let Some((le, emitter)) = scene.surface_emission_in::<K>(&si) {
                     if le != Rgb::ZERO {
                         let weight = match previous {
-                            Some((p, bsdf_pdf)) => power_heuristic(bsdf_pdf, scene.emitter_pdf(emitter, p, &si)),
+                            Some((p, bsdf_pdf)) => power_heuristic(bsdf_pdf, scene.emitter_pdf_in::<K>(emitter, p, &si)),
                             None => 1.0,
                         };
                         radiance += throughput * le * weight;
@@ -213,7 +223,7 @@ impl RadianceEstimator for PathIntegrator {
             }
 
             let mut resolved = None;
-            let material = scene.material_at(&si, u_mix, &mut resolved);
+            let material = scene.material_in::<K>(&si, u_mix, &mut resolved);
             if depth + 1 >= self.max_depth {
                 if self.ambient != Rgb::ZERO {
                     radiance += throughput * material.ambient * self.ambient;
@@ -225,11 +235,11 @@ impl RadianceEstimator for PathIntegrator {
 
             // Next-event estimation (a BSDF of Dirac lobes only has eval 0 for
             // every light direction: no shadow ray is traced).
-            if has_emitters && material.has_smooth_lobe() {
-                if let Some(light) = scene.sample_emitter(&si, u_light) {
+            if has_emitters && K::has_smooth_lobe(material) {
+                if let Some(light) = scene.sample_emitter_in::<K>(&si, u_light) {
                     let ls = light.sample;
                     let wo = si.shading.to_local(ls.wi);
-                    let (f, bsdf_pdf) = material.eval_pdf(wi, wo);
+                    let (f, bsdf_pdf) = K::eval_pdf(material, wi, wo);
                     if f != Rgb::ZERO {
                         *rays += 1;
                         if !scene.occluded(&ls.shadow_ray) {
@@ -245,7 +255,7 @@ impl RadianceEstimator for PathIntegrator {
                 Some(deferred) if material.chooses_lobe() => sampler.resolve_1d(deferred),
                 _ => 0.0,
             };
-            let Some(bs) = material.sample(wi, u_lobe, u_bsdf) else {
+            let Some(bs) = K::sample(material, wi, u_lobe, u_bsdf) else {
                 break;
             };
             throughput *= bs.weight;

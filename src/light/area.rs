@@ -63,12 +63,13 @@ impl AreaLight {
     }
 
     /// L_e at a point whose surface uv is `uv()` (called only for a
-    /// texture).
+    /// texture). `textured` false is the caller's guarantee that the
+    /// emitter has no texture ([`Self::sample_in`]): no check is made.
     #[inline]
-    fn radiance_at(&self, uv: impl FnOnce() -> Vec2) -> Rgb {
+    fn radiance_at(&self, textured: bool, uv: impl FnOnce() -> Vec2) -> Rgb {
         match &self.texture {
-            None => self.radiance,
-            Some(t) => self.textured_radiance(t, uv),
+            Some(t) if textured => self.textured_radiance(t, uv),
+            _ => self.radiance,
         }
     }
 
@@ -148,24 +149,7 @@ impl EmitterModel for AreaLight {
     /// area) and returns the radiance it sends toward `si`.
     #[inline]
     fn sample(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2) -> Option<EmitterSample> {
-        let shape = &shapes[self.shape as usize];
-        let ps = shape.sample_direction(si.p, u)?;
-        let to_light = ps.p - si.p;
-        let dist = to_light.length();
-        if !(dist > 0.0) {
-            return None;
-        }
-        let wi = to_light / dist;
-        if ps.n.dot(wi) >= 0.0 {
-            return None; // back side of the emitter
-        }
-        Some(EmitterSample {
-            wi,
-            radiance: self.radiance_at(|| shape.uv_of_sample(&ps)),
-            pdf: ps.pdf_solid_angle,
-            delta: false,
-            shadow_ray: si.spawn_ray_to(ps.p, ps.p_error, ps.n),
-        })
+        self.sample_in(shapes, si, u, true)
     }
 
     fn scale(&mut self, k: f32) {
@@ -183,16 +167,54 @@ impl EmitterModel for AreaLight {
     #[inline]
     fn eval(&self, shapes: &[Shape], hit: &EmitterHit) -> Rgb {
         match hit {
-            EmitterHit::Surface(si) if si.shading.n.dot(si.wi) > 0.0 => {
-                self.radiance_at(|| shapes[si.shape as usize].uv(si.p, si.triangle, si.barycentric))
-            }
-            _ => Rgb::ZERO,
+            EmitterHit::Surface(si) => self.eval_surface(shapes, si, true),
+            EmitterHit::Escaped(_) => Rgb::ZERO,
         }
     }
 
     /// L̄_e·π·A, L̄_e the mean radiance over uv.
     fn power(&self, shapes: &[Shape], _scene_radius: f32) -> Rgb {
         self.mean_radiance() * (shapes[self.shape as usize].area() * PI)
+    }
+}
+
+/// The [`EmitterModel`] queries with the texture looked up only when
+/// `textured` (a constant where they inline): false is for the render
+/// kernels that know the scene's area lights are untextured
+/// ([`crate::scene::Kernel::AREA_LIGHTS`]) and skip the check; true is the
+/// general query.
+impl AreaLight {
+    /// [`EmitterModel::sample`].
+    #[inline]
+    pub fn sample_in(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2, textured: bool) -> Option<EmitterSample> {
+        let shape = &shapes[self.shape as usize];
+        let ps = shape.sample_direction(si.p, u)?;
+        let to_light = ps.p - si.p;
+        let dist = to_light.length();
+        if !(dist > 0.0) {
+            return None;
+        }
+        let wi = to_light / dist;
+        if ps.n.dot(wi) >= 0.0 {
+            return None; // back side of the emitter
+        }
+        Some(EmitterSample {
+            wi,
+            radiance: self.radiance_at(textured, || shape.uv_of_sample(&ps)),
+            pdf: ps.pdf_solid_angle,
+            delta: false,
+            shadow_ray: si.spawn_ray_to(ps.p, ps.p_error, ps.n),
+        })
+    }
+
+    /// [`EmitterModel::eval`] at a surface hit `si`.
+    #[inline]
+    pub fn eval_surface(&self, shapes: &[Shape], si: &SurfaceInteraction, textured: bool) -> Rgb {
+        if si.shading.n.dot(si.wi) > 0.0 {
+            self.radiance_at(textured, || shapes[si.shape as usize].uv(si.p, si.triangle, si.barycentric))
+        } else {
+            Rgb::ZERO
+        }
     }
 }
 

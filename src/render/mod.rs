@@ -20,11 +20,11 @@ pub mod session;
 
 use crate::diagnostic::Diagnostic;
 use crate::film::{Film, PixelStats, ReconstructionFilter, RgbImage, SplatSums};
-use crate::integrator::{AovEstimator, Integrator, RadianceEstimator};
+use crate::integrator::{AovEstimator, Integrator};
 use crate::loader::LoadedScene;
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
-use crate::scene::Scene;
+use crate::scene::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel, Scene};
 
 /// Edge length of a square tile in pixels.
 pub const TILE_SIZE: u32 = 16;
@@ -142,14 +142,56 @@ pub fn render_pass(
     target: u64,
     control: Control,
 ) -> PassStats {
+    render_pass_in(scene.kernel_choice(), scene, integrator, sampler, seed, film, target, control)
+}
+
+/// [`render_pass`] in the render kernel `kernel` ([`crate::scene::Kernel`]),
+/// which must admit the scene: [`Scene::kernel_choice`] or
+/// [`KernelChoice::General`] (the same image bit for bit). A specialized
+/// kernel runs only the `path` integrator into a box-filtered film without
+/// AOVs; anything else runs in the general kernel.
+#[allow(clippy::too_many_arguments)]
+fn render_pass_in(
+    kernel: KernelChoice,
+    scene: &Scene,
+    integrator: &Integrator,
+    sampler: SamplerKind,
+    seed: u64,
+    film: &mut Film,
+    target: u64,
+    control: Control,
+) -> PassStats {
     let pass = Pass { scene, integrator, target, control };
+    let specialized = matches!(integrator, Integrator::Path(_)) && film.rfilter.is_box();
+    let kernel = if specialized { kernel } else { KernelChoice::General };
     // A film with extra channels takes the integrator's AOVs (a loop of its
     // own: films without them pay nothing for it).
     match (sampler, film.aovs.channels() > 0) {
-        (SamplerKind::Independent, false) => render_pass_with::<_, false>(pass, IndependentSampler::new(seed), film),
-        (SamplerKind::LowDiscrepancy, false) => render_pass_with::<_, false>(pass, SobolSampler::new(seed), film),
+        (SamplerKind::Independent, false) => render_plain(kernel, pass, IndependentSampler::new(seed), film),
+        (SamplerKind::LowDiscrepancy, false) => render_plain(kernel, pass, SobolSampler::new(seed), film),
         (SamplerKind::Independent, true) => render_pass_with::<_, true>(pass, IndependentSampler::new(seed), film),
         (SamplerKind::LowDiscrepancy, true) => render_pass_with::<_, true>(pass, SobolSampler::new(seed), film),
+    }
+}
+
+/// A pass without AOVs in `kernel` (a box filter for the specialized ones):
+/// one instantiation of the render loop per kernel.
+fn render_plain<S: Sampler + Clone + Sync>(kernel: KernelChoice, pass: Pass, sampler: S, film: &mut Film) -> PassStats {
+    let none = |_| NoSplats;
+    match kernel {
+        KernelChoice::General => render_pass_with::<_, false>(pass, sampler, film),
+        KernelChoice::LambertPhong { two_sided: false, area_lights: false } => {
+            render_tiles::<_, _, LambertPhongKernel<false, false>, false>(pass, sampler, film, none)
+        }
+        KernelChoice::LambertPhong { two_sided: false, area_lights: true } => {
+            render_tiles::<_, _, LambertPhongKernel<false, true>, false>(pass, sampler, film, none)
+        }
+        KernelChoice::LambertPhong { two_sided: true, area_lights: false } => {
+            render_tiles::<_, _, LambertPhongKernel<true, false>, false>(pass, sampler, film, none)
+        }
+        KernelChoice::LambertPhong { two_sided: true, area_lights: true } => {
+            render_tiles::<_, _, LambertPhongKernel<true, true>, false>(pass, sampler, film, none)
+        }
     }
 }
 
@@ -168,10 +210,10 @@ struct Pass<'a> {
 /// channels when `AOVS`.
 fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
     match film.rfilter.is_box() {
-        true => render_tiles::<_, _, AOVS>(pass, sampler, film, |_| NoSplats),
+        true => render_tiles::<_, _, GeneralKernel, AOVS>(pass, sampler, film, |_| NoSplats),
         false => {
             let (filter, size) = (film.rfilter, (film.width, film.height));
-            render_tiles::<_, _, AOVS>(pass, sampler, film, |tile| TileSplats::new(filter, tile, size))
+            render_tiles::<_, _, GeneralKernel, AOVS>(pass, sampler, film, |tile| TileSplats::new(filter, tile, size))
         }
     }
 }
@@ -257,8 +299,9 @@ impl Splats for TileSplats {
 
 /// The tiles of [`render_pass`]; `new_splats` gives each tile the place its
 /// samples are splatted to; with `AOVS`, the integrator's extra channels are
-/// summed per pixel (box-filtered: the samples taken in the pixel).
-fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
+/// summed per pixel (box-filtered: the samples taken in the pixel); the
+/// radiance is estimated in kernel `K`.
+fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: bool>(
     pass: Pass,
     sampler: S,
     film: &mut Film,
@@ -322,7 +365,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                                     }
                                     value
                                 }
-                                false => integrator.li(scene, ray, &mut sampler, &mut rays),
+                                false => integrator.li_in::<K, S>(scene, ray, &mut sampler, &mut rays),
                             };
                             if !is_finite_rgb(value) {
                                 value = Rgb::ZERO;

@@ -1,8 +1,10 @@
 //! The assembled scene that integrators query: shapes, materials, emitters,
 //! the acceleration structure and the camera. Built by [`crate::loader`].
 
+mod kernel;
 mod sensor;
 
+pub use kernel::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel};
 pub use sensor::{horizontal_fov, FovAxis, OrthographicCamera, PerspectiveCamera, Sensor, ThinLensCamera};
 
 use glam::{Vec2, Vec3};
@@ -68,8 +70,7 @@ impl Scene {
     /// The closest surface the ray hits.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceInteraction> {
-        let hit = self.accel.intersect(ray)?;
-        Some(self.interaction(ray, &hit))
+        self.intersect_in::<GeneralKernel>(ray)
     }
 
     /// True when something blocks the shadow ray.
@@ -81,6 +82,13 @@ impl Scene {
     /// The surface data of a hit.
     #[inline]
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        self.interaction_in::<GeneralKernel>(ray, hit)
+    }
+
+    /// [`Self::interaction`] in kernel `K` (whose scenes have no tangent frames
+    /// where `K::LAMBERT_PHONG`).
+    #[inline]
+    pub fn interaction_in<K: Kernel>(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let shape = &self.shapes[hit.shape as usize];
         let wi = -ray.d.normalize();
         let mut si = match &shape.geometry {
@@ -160,7 +168,7 @@ impl Scene {
                 SurfaceInteraction::analytic(hit.t, surface.surface_point(ray, hit.t), wi, hit.shape)
             }
         };
-        if !self.shape_tangent_frames.is_empty() {
+        if !K::LAMBERT_PHONG && !self.shape_tangent_frames.is_empty() {
             self.use_tangent_frame(&mut si);
         }
         si
@@ -208,6 +216,17 @@ impl Scene {
     /// pdf includes the selection probability.
     #[inline]
     pub fn sample_emitter(&self, si: &SurfaceInteraction, u: Vec2) -> Option<SelectedEmitterSample> {
+        self.sample_emitter_with(u, |emitter, u| emitter.sample(&self.shapes, si, u))
+    }
+
+    /// [`Self::sample_emitter`] with `sample` sampling the chosen emitter
+    /// (from the rescaled numbers).
+    #[inline]
+    fn sample_emitter_with(
+        &self,
+        u: Vec2,
+        sample: impl FnOnce(&Emitter, Vec2) -> Option<EmitterSample>,
+    ) -> Option<SelectedEmitterSample> {
         let count = self.emitters.len();
         if count == 0 {
             return None;
@@ -215,7 +234,7 @@ impl Scene {
         let scaled = u.x * count as f32;
         let index = (scaled as usize).min(count - 1);
         let ux = (scaled - index as f32).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
-        let mut sample = self.emitters[index].sample(&self.shapes, si, Vec2::new(ux, u.y))?;
+        let mut sample = sample(&self.emitters[index], Vec2::new(ux, u.y))?;
         let selection = self.emitter_selection_pdf(index as u32);
         if sample.delta {
             sample.radiance /= selection;
