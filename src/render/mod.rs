@@ -567,3 +567,109 @@ pub fn render_progressive(
     }
     (total, curve)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small lit box: a diffuse floor, a Phong sphere (`twosided` where
+    /// `two_sided`), a diffuse wall seen from behind
+    /// (`twosided` too), a rectangular area light, and a constant sky where
+    /// `sky`.
+    fn scene(two_sided: bool, sky: bool) -> LoadedScene {
+        let wrap = |bsdf: &str| match two_sided {
+            true => format!(r#"<bsdf type="twosided">{bsdf}</bsdf>"#),
+            false => bsdf.to_owned(),
+        };
+        let phong = wrap(
+            r#"<bsdf type="phong"><rgb name="diffuse_reflectance" value="0.3, 0.4, 0.5"/>
+               <rgb name="specular_reflectance" value="0.4"/><float name="exponent" value="30"/></bsdf>"#,
+        );
+        let wall = wrap(r#"<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.6, 0.5"/></bsdf>"#);
+        let sky = if sky { r#"<emitter type="constant"><rgb name="radiance" value="0.2"/></emitter>"# } else { "" };
+        let xml = format!(
+            r#"<scene version="3.0.0">{sky}
+            <sensor type="perspective"><float name="fov" value="50"/>
+                <transform name="to_world"><lookat origin="0, 1, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
+                <film type="hdrfilm"><integer name="width" value="12"/><integer name="height" value="10"/>
+                <rfilter type="box"/></film></sensor>
+            <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="-90"/><scale value="3"/>
+                <translate y="-1"/></transform><bsdf type="diffuse"/></shape>
+            <shape type="rectangle"><transform name="to_world"><rotate y="1" angle="150"/><scale value="2"/>
+                <translate z="-1.5"/></transform>{wall}</shape>
+            <shape type="sphere"><float name="radius" value="0.6"/>{phong}</shape>
+            <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="90"/><scale value="0.5"/>
+                <translate y="2"/></transform><emitter type="area"><rgb name="radiance" value="8, 7, 6"/></emitter>
+            </shape></scene>"#
+        );
+        crate::loader::load_str(&xml, std::path::Path::new("kernel-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The pixel statistics (exact sums S₁ and S₂ of every sample) of a
+    /// render of `loaded` in `kernel`.
+    fn render_in(kernel: KernelChoice, loaded: &LoadedScene, sampler: SamplerKind) -> Vec<PixelStats> {
+        let scene = &loaded.scene;
+        let mut film = Film::new(scene.camera.width(), scene.camera.height());
+        render_pass_in(kernel, scene, &loaded.integrator, sampler, 7, &mut film, 24, Control::default());
+        film.pixels
+    }
+
+    /// Each Lambert/Phong kernel (two-sided or not, area lights only or
+    /// with a sky) is the scene's choice and renders the general kernel's
+    /// image bit for bit, with both samplers; the images are lit and differ
+    /// between the scenes (so the kernels' differences were exercised).
+    #[test]
+    fn specialized_kernels_render_the_general_kernels_images() {
+        let mut images = Vec::new();
+        for (two_sided, sky) in [(false, false), (false, true), (true, false), (true, true)] {
+            let loaded = scene(two_sided, sky);
+            let choice = loaded.scene.kernel_choice();
+            assert_eq!(choice, KernelChoice::LambertPhong { two_sided, area_lights: !sky });
+            for sampler in [SamplerKind::Independent, SamplerKind::LowDiscrepancy] {
+                let general = render_in(KernelChoice::General, &loaded, sampler);
+                let specialized = render_in(choice, &loaded, sampler);
+                assert!(general == specialized, "{choice:?} with {sampler:?} differs from the general kernel");
+                images.push(general);
+            }
+        }
+        assert!(images.iter().all(|pixels| pixels.iter().all(|p| p.count == 24)));
+        for (i, a) in images.iter().enumerate() {
+            assert!(a.iter().any(|p| p.value().max_element() > 0.0), "image {i} is black");
+            assert!(images[..i].iter().all(|b| a != b), "image {i} repeats an earlier one");
+        }
+    }
+
+    /// Scenes with anything beyond constant Lambert/Phong materials take the
+    /// general kernel; textured or non-area emitters keep the Lambert/Phong
+    /// kernel without its area-light specialization.
+    #[test]
+    fn kernel_choice_follows_what_the_scene_uses() {
+        let with = |body: &str| {
+            let xml = format!(
+                r#"<scene version="3.0.0"><sensor type="perspective"><film type="hdrfilm">
+                <integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>{body}</scene>"#
+            );
+            crate::loader::load_str(&xml, std::path::Path::new("kernel-test.xml"), &[])
+                .unwrap_or_else(|e| panic!("{e}"))
+                .scene
+                .kernel_choice()
+        };
+        let light = r#"<shape type="sphere"><emitter type="area"/></shape>"#;
+        let general = [
+            r#"<bsdf type="roughplastic"/>"#,
+            r#"<bsdf type="conductor"/>"#,
+            r#"<bsdf type="diffuse"><texture type="checkerboard" name="reflectance"/></bsdf>"#,
+            r#"<bsdf type="mask"><float name="opacity" value="0.5"/><bsdf type="diffuse"/></bsdf>"#,
+        ];
+        for bsdf in general {
+            assert_eq!(with(&format!(r#"{light}<shape type="sphere">{bsdf}</shape>"#)), KernelChoice::General, "{bsdf}");
+        }
+        let lambert = r#"<shape type="sphere"><bsdf type="diffuse"/></shape>"#;
+        let choice = |two_sided, area_lights| KernelChoice::LambertPhong { two_sided, area_lights };
+        assert_eq!(with(&format!("{light}{lambert}")), choice(false, true));
+        assert_eq!(with(&format!(r#"<emitter type="point"/>{lambert}"#)), choice(false, false));
+        let textured = r#"<shape type="sphere"><emitter type="area">
+            <texture type="checkerboard" name="radiance"/></emitter></shape>"#;
+        assert_eq!(with(&format!("{textured}{lambert}")), choice(false, false));
+    }
+}
