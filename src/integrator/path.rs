@@ -214,7 +214,9 @@ impl PathIntegrator {
                 if let Some((le, emitter)) = scene.surface_emission_in::<K>(&si) {
                     if le != Rgb::ZERO {
                         let weight = match previous {
-                            Some((p, bsdf_pdf)) => power_heuristic(bsdf_pdf, scene.emitter_pdf_in::<K>(emitter, p, &si)),
+                            Some((p, bsdf_pdf)) => {
+                                power_heuristic(bsdf_pdf, scene.emitter_pdf_in::<K>(emitter, p, &si))
+                            }
                             None => 1.0,
                         };
                         radiance += throughput * le * weight;

@@ -186,7 +186,13 @@ impl EmitterModel for AreaLight {
 impl AreaLight {
     /// [`EmitterModel::sample`].
     #[inline]
-    pub fn sample_in(&self, shapes: &[Shape], si: &SurfaceInteraction, u: Vec2, textured: bool) -> Option<EmitterSample> {
+    pub fn sample_in(
+        &self,
+        shapes: &[Shape],
+        si: &SurfaceInteraction,
+        u: Vec2,
+        textured: bool,
+    ) -> Option<EmitterSample> {
         let shape = &shapes[self.shape as usize];
         let ps = shape.sample_direction(si.p, u)?;
         let to_light = ps.p - si.p;

@@ -142,27 +142,18 @@ pub fn render_pass(
     target: u64,
     control: Control,
 ) -> PassStats {
-    render_pass_in(scene.kernel_choice(), scene, integrator, sampler, seed, film, target, control)
+    let pass = Pass { scene, integrator, target, control };
+    render_pass_in(scene.kernel_choice(), pass, sampler, seed, film)
 }
 
-/// [`render_pass`] in the render kernel `kernel` ([`crate::scene::Kernel`]),
-/// which must admit the scene: [`Scene::kernel_choice`] or
-/// [`KernelChoice::General`] (the same image bit for bit). A specialized
-/// kernel runs only the `path` integrator into a box-filtered film without
-/// AOVs; anything else runs in the general kernel.
-#[allow(clippy::too_many_arguments)]
-fn render_pass_in(
-    kernel: KernelChoice,
-    scene: &Scene,
-    integrator: &Integrator,
-    sampler: SamplerKind,
-    seed: u64,
-    film: &mut Film,
-    target: u64,
-    control: Control,
-) -> PassStats {
-    let pass = Pass { scene, integrator, target, control };
-    let specialized = matches!(integrator, Integrator::Path(_)) && film.rfilter.is_box();
+/// [`render_pass`] of `pass` in the render kernel `kernel`
+/// ([`crate::scene::Kernel`]), which must admit the scene:
+/// [`Scene::kernel_choice`] or [`KernelChoice::General`] (the same image
+/// bit for bit). A specialized kernel runs only the `path` integrator into
+/// a box-filtered film without AOVs; anything else runs in the general
+/// kernel.
+fn render_pass_in(kernel: KernelChoice, pass: Pass, sampler: SamplerKind, seed: u64, film: &mut Film) -> PassStats {
+    let specialized = matches!(pass.integrator, Integrator::Path(_)) && film.rfilter.is_box();
     let kernel = if specialized { kernel } else { KernelChoice::General };
     // A film with extra channels takes the integrator's AOVs (a loop of its
     // own: films without them pay nothing for it).
@@ -610,7 +601,8 @@ mod tests {
     fn render_in(kernel: KernelChoice, loaded: &LoadedScene, sampler: SamplerKind) -> Vec<PixelStats> {
         let scene = &loaded.scene;
         let mut film = Film::new(scene.camera.width(), scene.camera.height());
-        render_pass_in(kernel, scene, &loaded.integrator, sampler, 7, &mut film, 24, Control::default());
+        let pass = Pass { scene, integrator: &loaded.integrator, target: 24, control: Control::default() };
+        render_pass_in(kernel, pass, sampler, 7, &mut film);
         film.pixels
     }
 
@@ -662,7 +654,11 @@ mod tests {
             r#"<bsdf type="mask"><float name="opacity" value="0.5"/><bsdf type="diffuse"/></bsdf>"#,
         ];
         for bsdf in general {
-            assert_eq!(with(&format!(r#"{light}<shape type="sphere">{bsdf}</shape>"#)), KernelChoice::General, "{bsdf}");
+            assert_eq!(
+                with(&format!(r#"{light}<shape type="sphere">{bsdf}</shape>"#)),
+                KernelChoice::General,
+                "{bsdf}"
+            );
         }
         let lambert = r#"<shape type="sphere"><bsdf type="diffuse"/></shape>"#;
         let choice = |two_sided, area_lights| KernelChoice::LambertPhong { two_sided, area_lights };

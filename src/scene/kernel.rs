@@ -31,12 +31,24 @@
 //!
 //! Why: the Mitsuba plugins of issue 16 (ten BSDF models, textures,
 //! mixes, perturbed frames, textured emitters) each added a few
-//! instructions per vertex to every scene, used or not: the Cornell box at
-//! 32²×16 spp, release build, callgrind, went 153.37M → 159.39M instructions
-//! (+3.9%). A model or emitter that a kernel excludes is never reached in
-//! it (the scan guarantees it); its match arm is a debug assertion
-//! returning "no contribution", so the compiler sees the remaining models'
-//! constants (η = 1, no Dirac lobe).
+//! instructions per vertex to every scene, used or not. Callgrind
+//! instructions, release build, one thread, output into an empty directory
+//! (before issue 16; main before the kernels, all scenes in the general
+//! one; with the specialized kernel):
+//!
+//! | scene | before issue 16 | general kernel | specialized kernel |
+//! |---|---|---|---|
+//! | Cornell box 32², 16 spp | 153.37 M | 159.39 M | 152.06 M (`<false, true>`) |
+//! | the same, `ldsampler` | 167.92 M | 177.09 M | 162.32 M |
+//! | bunny, 2 spp | 1285.3 M | 1318.8 M | 1296.5 M (`<true, false>`) |
+//! | veach-mis, 1 spp | 880.4 M | 909.7 M | 883.4 M (`<false, true>`) |
+//!
+//! (the bunny's and veach-mis's remaining excess is outside the kernel: mesh
+//! loading, the BVH build's screening of coincident boxes, PNG writing). A
+//! model or emitter that a kernel excludes is never reached in it (the scan
+//! guarantees it); its match arm is a debug assertion returning "no
+//! contribution", so the compiler sees the remaining models' constants
+//! (η = 1, no Dirac lobe).
 
 use glam::{Vec2, Vec3};
 
