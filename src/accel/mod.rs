@@ -243,11 +243,8 @@ impl Accel {
         Self { triangles, analytic, stats }
     }
 
-    /// The closest hit along the ray within (tmin, tmax). Always inlined,
-    /// into each render kernel's `Scene::intersect_in` (as it was into the
-    /// one `Scene::intersect` before the kernels: called out of line from
-    /// them, it cost a general-kernel gallery scene 1.3 M instructions).
-    #[inline(always)]
+    /// The closest hit along the ray within (tmin, tmax).
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
