@@ -247,7 +247,7 @@ impl Scene {
         if !K::AREA_LIGHTS {
             return self.emitter_pdf(emitter, reference, light);
         }
-        let point = EmitterPoint::hit(light.p, light.n, light.t, -light.wi);
+        let point = EmitterPoint::hit(light);
         let pdf = match &self.emitters[emitter as usize] {
             Emitter::Area(area) => area.pdf(&self.shapes, reference, &point),
             _ => not_an_area_light(0.0),
