@@ -38,10 +38,10 @@
 //!
 //! | scene | before issue 16 | general kernel | specialized kernel |
 //! |---|---|---|---|
-//! | Cornell box 32², 16 spp | 153.37 M | 159.39 M | 152.06 M (`<false, true>`) |
-//! | the same, `ldsampler` | 167.92 M | 177.09 M | 162.32 M |
-//! | bunny, 2 spp | 1285.3 M | 1318.8 M | 1296.5 M (`<true, false>`) |
-//! | veach-mis, 1 spp | 880.4 M | 909.7 M | 883.4 M (`<false, true>`) |
+//! | Cornell box 32², 16 spp | 153.37 M | 159.39 M | 152.68 M (`<false, true>`) |
+//! | the same, `ldsampler` | 167.92 M | 177.09 M | 165.53 M |
+//! | bunny, 2 spp | 1285.3 M | 1318.8 M | 1297.1 M (`<true, false>`) |
+//! | veach-mis, 1 spp | 880.4 M | 909.7 M | 882.2 M (`<false, true>`) |
 //!
 //! (the bunny's and veach-mis's remaining excess is outside the kernel: mesh
 //! loading, the BVH build's screening of coincident boxes, PNG writing). A
