@@ -21,11 +21,11 @@ pub mod session;
 
 use crate::diagnostic::Diagnostic;
 use crate::film::{Film, PixelStats, ReconstructionFilter, RgbImage, SplatSums};
-use crate::integrator::{AovEstimator, Integrator, RadianceEstimator};
+use crate::integrator::{AovEstimator, Integrator};
 use crate::loader::LoadedScene;
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
-use crate::scene::Scene;
+use crate::scene::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel, Scene};
 
 /// Edge length of a square tile in pixels.
 pub const TILE_SIZE: u32 = 16;
@@ -144,13 +144,46 @@ pub fn render_pass(
     control: Control,
 ) -> PassStats {
     let pass = Pass { scene, integrator, target, control };
+    render_pass_in(scene.kernel_choice(), pass, sampler, seed, film)
+}
+
+/// [`render_pass`] of `pass` in the render kernel `kernel`
+/// ([`crate::scene::Kernel`]), which must admit the scene:
+/// [`Scene::kernel_choice`] or [`KernelChoice::General`] (the same image
+/// bit for bit). A specialized kernel runs only the `path` integrator into
+/// a box-filtered film without AOVs; anything else runs in the general
+/// kernel.
+fn render_pass_in(kernel: KernelChoice, pass: Pass, sampler: SamplerKind, seed: u64, film: &mut Film) -> PassStats {
+    let specialized = matches!(pass.integrator, Integrator::Path(_)) && film.rfilter.is_box();
+    let kernel = if specialized { kernel } else { KernelChoice::General };
     // A film with extra channels takes the integrator's AOVs (a loop of its
     // own: films without them pay nothing for it).
     match (sampler, film.aovs.channels() > 0) {
-        (SamplerKind::Independent, false) => render_pass_with::<_, false>(pass, IndependentSampler::new(seed), film),
-        (SamplerKind::LowDiscrepancy, false) => render_pass_with::<_, false>(pass, SobolSampler::new(seed), film),
+        (SamplerKind::Independent, false) => render_plain(kernel, pass, IndependentSampler::new(seed), film),
+        (SamplerKind::LowDiscrepancy, false) => render_plain(kernel, pass, SobolSampler::new(seed), film),
         (SamplerKind::Independent, true) => render_pass_with::<_, true>(pass, IndependentSampler::new(seed), film),
         (SamplerKind::LowDiscrepancy, true) => render_pass_with::<_, true>(pass, SobolSampler::new(seed), film),
+    }
+}
+
+/// A pass without AOVs in `kernel` (a box filter for the specialized ones):
+/// one instantiation of the render loop per kernel.
+fn render_plain<S: Sampler + Clone + Sync>(kernel: KernelChoice, pass: Pass, sampler: S, film: &mut Film) -> PassStats {
+    let none = |_| NoSplats;
+    match kernel {
+        KernelChoice::General => render_pass_with::<_, false>(pass, sampler, film),
+        KernelChoice::LambertPhong { two_sided: false, area_lights: false } => {
+            render_tiles::<_, _, LambertPhongKernel<false, false>, false>(pass, sampler, film, none)
+        }
+        KernelChoice::LambertPhong { two_sided: false, area_lights: true } => {
+            render_tiles::<_, _, LambertPhongKernel<false, true>, false>(pass, sampler, film, none)
+        }
+        KernelChoice::LambertPhong { two_sided: true, area_lights: false } => {
+            render_tiles::<_, _, LambertPhongKernel<true, false>, false>(pass, sampler, film, none)
+        }
+        KernelChoice::LambertPhong { two_sided: true, area_lights: true } => {
+            render_tiles::<_, _, LambertPhongKernel<true, true>, false>(pass, sampler, film, none)
+        }
     }
 }
 
@@ -169,10 +202,10 @@ struct Pass<'a> {
 /// channels when `AOVS`.
 fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
     match film.rfilter.is_box() {
-        true => render_tiles::<_, _, AOVS>(pass, sampler, film, |_| NoSplats),
+        true => render_tiles::<_, _, GeneralKernel, AOVS>(pass, sampler, film, |_| NoSplats),
         false => {
             let (filter, size) = (film.rfilter, (film.width, film.height));
-            render_tiles::<_, _, AOVS>(pass, sampler, film, |tile| TileSplats::new(filter, tile, size))
+            render_tiles::<_, _, GeneralKernel, AOVS>(pass, sampler, film, |tile| TileSplats::new(filter, tile, size))
         }
     }
 }
@@ -258,8 +291,9 @@ impl Splats for TileSplats {
 
 /// The tiles of [`render_pass`]; `new_splats` gives each tile the place its
 /// samples are splatted to; with `AOVS`, the integrator's extra channels are
-/// summed per pixel (box-filtered: the samples taken in the pixel).
-fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
+/// summed per pixel (box-filtered: the samples taken in the pixel); the
+/// radiance is estimated in kernel `K`.
+fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: bool>(
     pass: Pass,
     sampler: S,
     film: &mut Film,
@@ -323,7 +357,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                                     }
                                     value
                                 }
-                                false => integrator.li(scene, ray, &mut sampler, &mut rays),
+                                false => integrator.li_in::<K, S>(scene, ray, &mut sampler, &mut rays),
                             };
                             if !is_finite_rgb(value) {
                                 value = Rgb::ZERO;
@@ -524,4 +558,115 @@ pub fn render_progressive(
         curve.push(ConvergencePoint { spp: done, seconds: total.time.as_secs_f64(), metrics });
     }
     (total, curve)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small lit box: a diffuse floor, a Phong sphere (`twosided` where
+    /// `two_sided`), a diffuse wall seen from behind
+    /// (`twosided` too), a rectangular area light, and a constant sky where
+    /// `sky`.
+    fn scene(two_sided: bool, sky: bool) -> LoadedScene {
+        let wrap = |bsdf: &str| match two_sided {
+            true => format!(r#"<bsdf type="twosided">{bsdf}</bsdf>"#),
+            false => bsdf.to_owned(),
+        };
+        let phong = wrap(
+            r#"<bsdf type="phong"><rgb name="diffuse_reflectance" value="0.3, 0.4, 0.5"/>
+               <rgb name="specular_reflectance" value="0.4"/><float name="exponent" value="30"/></bsdf>"#,
+        );
+        let wall = wrap(r#"<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.6, 0.5"/></bsdf>"#);
+        let sky = if sky { r#"<emitter type="constant"><rgb name="radiance" value="0.2"/></emitter>"# } else { "" };
+        let xml = format!(
+            r#"<scene version="3.0.0">{sky}
+            <sensor type="perspective"><float name="fov" value="50"/>
+                <transform name="to_world"><lookat origin="0, 1, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
+                <film type="hdrfilm"><integer name="width" value="12"/><integer name="height" value="10"/>
+                <rfilter type="box"/></film></sensor>
+            <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="-90"/><scale value="3"/>
+                <translate y="-1"/></transform><bsdf type="diffuse"/></shape>
+            <shape type="rectangle"><transform name="to_world"><rotate y="1" angle="150"/><scale value="2"/>
+                <translate z="-1.5"/></transform>{wall}</shape>
+            <shape type="sphere"><float name="radius" value="0.6"/>{phong}</shape>
+            <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="90"/><scale value="0.5"/>
+                <translate y="2"/></transform><emitter type="area"><rgb name="radiance" value="8, 7, 6"/></emitter>
+            </shape></scene>"#
+        );
+        crate::loader::load_str(&xml, std::path::Path::new("kernel-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The pixel statistics (exact sums S₁ and S₂ of every sample) of a
+    /// render of `loaded` in `kernel`.
+    fn render_in(kernel: KernelChoice, loaded: &LoadedScene, sampler: SamplerKind) -> Vec<PixelStats> {
+        let scene = &loaded.scene;
+        let mut film = Film::new(scene.camera.width(), scene.camera.height());
+        let pass = Pass { scene, integrator: &loaded.integrator, target: 24, control: Control::default() };
+        render_pass_in(kernel, pass, sampler, 7, &mut film);
+        film.pixels
+    }
+
+    /// Each Lambert/Phong kernel (two-sided or not, area lights only or
+    /// with a sky) is the scene's choice and renders the general kernel's
+    /// image bit for bit, with both samplers; the images are lit and differ
+    /// between the scenes (so the kernels' differences were exercised).
+    #[test]
+    fn specialized_kernels_render_the_general_kernels_images() {
+        let mut images = Vec::new();
+        for (two_sided, sky) in [(false, false), (false, true), (true, false), (true, true)] {
+            let loaded = scene(two_sided, sky);
+            let choice = loaded.scene.kernel_choice();
+            assert_eq!(choice, KernelChoice::LambertPhong { two_sided, area_lights: !sky });
+            for sampler in [SamplerKind::Independent, SamplerKind::LowDiscrepancy] {
+                let general = render_in(KernelChoice::General, &loaded, sampler);
+                let specialized = render_in(choice, &loaded, sampler);
+                assert!(general == specialized, "{choice:?} with {sampler:?} differs from the general kernel");
+                images.push(general);
+            }
+        }
+        assert!(images.iter().all(|pixels| pixels.iter().all(|p| p.count == 24)));
+        for (i, a) in images.iter().enumerate() {
+            assert!(a.iter().any(|p| p.value().max_element() > 0.0), "image {i} is black");
+            assert!(images[..i].iter().all(|b| a != b), "image {i} repeats an earlier one");
+        }
+    }
+
+    /// Scenes with anything beyond constant Lambert/Phong materials take the
+    /// general kernel; textured or non-area emitters keep the Lambert/Phong
+    /// kernel without its area-light specialization.
+    #[test]
+    fn kernel_choice_follows_what_the_scene_uses() {
+        let with = |body: &str| {
+            let xml = format!(
+                r#"<scene version="3.0.0"><sensor type="perspective"><film type="hdrfilm">
+                <integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>{body}</scene>"#
+            );
+            crate::loader::load_str(&xml, std::path::Path::new("kernel-test.xml"), &[])
+                .unwrap_or_else(|e| panic!("{e}"))
+                .scene
+                .kernel_choice()
+        };
+        let light = r#"<shape type="sphere"><emitter type="area"/></shape>"#;
+        let general = [
+            r#"<bsdf type="roughplastic"/>"#,
+            r#"<bsdf type="conductor"/>"#,
+            r#"<bsdf type="diffuse"><texture type="checkerboard" name="reflectance"/></bsdf>"#,
+            r#"<bsdf type="mask"><float name="opacity" value="0.5"/><bsdf type="diffuse"/></bsdf>"#,
+        ];
+        for bsdf in general {
+            assert_eq!(
+                with(&format!(r#"{light}<shape type="sphere">{bsdf}</shape>"#)),
+                KernelChoice::General,
+                "{bsdf}"
+            );
+        }
+        let lambert = r#"<shape type="sphere"><bsdf type="diffuse"/></shape>"#;
+        let choice = |two_sided, area_lights| KernelChoice::LambertPhong { two_sided, area_lights };
+        assert_eq!(with(&format!("{light}{lambert}")), choice(false, true));
+        assert_eq!(with(&format!(r#"<emitter type="point"/>{lambert}"#)), choice(false, false));
+        let textured = r#"<shape type="sphere"><emitter type="area">
+            <texture type="checkerboard" name="radiance"/></emitter></shape>"#;
+        assert_eq!(with(&format!("{textured}{lambert}")), choice(false, false));
+    }
 }
