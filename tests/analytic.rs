@@ -52,7 +52,7 @@ fn furnace(albedo: f64) {
             Some(true) => {
                 for c in 0..3 {
                     sum += px.mean()[c];
-                    var += px.sample_variance()[c] as f64 / px.count as f64;
+                    var += film.sample_variance(i)[c] as f64 / px.count as f64;
                     n += 1;
                 }
             }
@@ -85,7 +85,7 @@ fn block_z(film: &Film, cover: &[Option<bool>], expected: f64) {
             for &i in &idx {
                 let p = &film.pixels[i];
                 s += (p.mean()[0] + p.mean()[1] + p.mean()[2]) / 3.0;
-                v += p.sample_variance().to_array().iter().map(|&x| x as f64).sum::<f64>() / 3.0 / p.count as f64;
+                v += film.sample_variance(i).to_array().iter().map(|&x| x as f64).sum::<f64>() / 3.0 / p.count as f64;
             }
             let k = idx.len() as f64;
             let z = (s / k - expected) / (v.sqrt() / k);
@@ -120,10 +120,10 @@ fn white_sphere_is_exact_at_every_depth() {
             let expected = (1.0 - rho.powi(depth as i32)) / (1.0 - rho);
             let mut worst = 0.0f64;
             let mut worst_var = 0.0f64;
-            for p in &film.pixels {
+            for (i, p) in film.pixels.iter().enumerate() {
                 for c in 0..3 {
                     worst = worst.max((p.mean()[c] / expected - 1.0).abs());
-                    worst_var = worst_var.max(p.sample_variance()[c] as f64 / (expected * expected));
+                    worst_var = worst_var.max(film.sample_variance(i)[c] as f64 / (expected * expected));
                 }
             }
             eprintln!("white sphere rho {rho} depth {depth}: max relative error {worst:.2e}, max relative variance {worst_var:.2e}");
@@ -143,7 +143,8 @@ fn white_sphere_unlimited_depth_with_russian_roulette() {
         let (_, film) = render_scene(&path, &[("rho", &r), ("max_depth", "-1"), ("rr_depth", "5"), ("spp", "64")]);
         let n = film.pixels.len() as f64;
         let mean: f64 = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-        let var: f64 = film.pixels.iter().map(|p| p.sample_variance().x as f64 / p.count as f64).sum::<f64>();
+        let var: f64 =
+            film.pixels.iter().enumerate().map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64).sum::<f64>();
         let se = var.sqrt() / n;
         let expected = 1.0 / (1.0 - rho);
         eprintln!("white sphere rho {rho} unlimited: mean {mean:.5} (expected {expected}), se {se:.2e}");
@@ -240,7 +241,7 @@ fn floor_beside_a_rectangular_light_matches_the_polygon_formula() {
                 let px = &film.pixels[i];
                 s += px.mean()[1];
                 e += expected[i].unwrap();
-                v += px.sample_variance().y as f64 / px.count as f64;
+                v += film.sample_variance(i).y as f64 / px.count as f64;
             }
             if v == 0.0 {
                 assert!((s - e).abs() <= 1e-5 * e.max(1e-3), "noise-free block ({bx}, {by}): {s} vs {e}");
@@ -296,7 +297,12 @@ fn closed_can(rho: f64, depth: i32, spp: u32, scale: f64, offset: f64) -> Film {
 fn image_mean_and_standard_error(film: &Film) -> (f64, f64) {
     let n = (film.pixels.len() * 3) as f64;
     let mean: f64 = film.pixels.iter().map(|p| p.mean().iter().sum::<f64>()).sum::<f64>() / n;
-    let var: f64 = film.pixels.iter().map(|p| p.sample_variance().element_sum() as f64 / p.count as f64).sum::<f64>();
+    let var: f64 = film
+        .pixels
+        .iter()
+        .enumerate()
+        .map(|(i, p)| film.sample_variance(i).element_sum() as f64 / p.count as f64)
+        .sum::<f64>();
     (mean, var.sqrt() / n)
 }
 
@@ -326,7 +332,7 @@ fn closed_cylinder_can_is_exact_and_does_not_leak() {
     for (scale, offset) in [(1.0, 0.0), (1e-4, 0.0), (1e4, 0.0), (1.0, 1e4)] {
         let film = closed_can(0.5, 1, 16, scale, offset);
         for (i, p) in film.pixels.iter().enumerate() {
-            let (mean, var) = (p.mean(), p.sample_variance());
+            let (mean, var) = (p.mean(), film.sample_variance(i));
             assert!(mean.iter().all(|m| (m - 1.0).abs() < 1e-6), "scale {scale} offset {offset} pixel {i}: {mean:?}");
             assert!(var.max_element() < 1e-10, "scale {scale} offset {offset} pixel {i}: variance {var}");
         }
@@ -382,7 +388,7 @@ fn closed_torus_is_exact_and_does_not_leak() {
     {
         let film = closed_torus(0.5, 1, 16, ratio, scale, offset);
         for (i, p) in film.pixels.iter().enumerate() {
-            let (mean, var) = (p.mean(), p.sample_variance());
+            let (mean, var) = (p.mean(), film.sample_variance(i));
             assert!(
                 mean.iter().all(|m| (m - 1.0).abs() < 1e-6),
                 "r/R {ratio} scale {scale} offset {offset} pixel {i}: {mean:?}"

@@ -31,10 +31,10 @@ fn furnace_scene(bsdf: &str, integrator: &str, spp: u32) -> (LoadedScene, Film) 
 /// the mean per-pixel sample variance.
 fn film_statistics(film: &Film) -> (f64, f64, f64) {
     let (mut sum, mut var, mut n, mut variances) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-    for px in &film.pixels {
+    for (i, px) in film.pixels.iter().enumerate() {
         for c in 0..3 {
             sum += px.mean()[c];
-            let v = px.sample_variance()[c] as f64;
+            let v = film.sample_variance(i)[c] as f64;
             var += v / px.count as f64;
             variances += v;
             n += 1;

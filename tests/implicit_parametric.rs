@@ -49,7 +49,7 @@ fn assert_white_sphere_exact(shape: &str) {
                 for c in 0..3 {
                     let error = (p.mean()[c] / expected - 1.0).abs();
                     assert!(error < 1e-4, "rho {rho} depth {depth} pixel {i}: {} vs {expected}", p.mean()[c]);
-                    let variance = p.sample_variance()[c] as f64 / (expected * expected);
+                    let variance = film.sample_variance(i)[c] as f64 / (expected * expected);
                     assert!(variance < 1e-6, "rho {rho} depth {depth} pixel {i}: relative variance {variance}");
                 }
             }
@@ -107,8 +107,8 @@ fn worst_block_z(a: &Film, b: &Film) -> f64 {
                     let (p, q) = (&a.pixels[y * w + x], &b.pixels[y * w + x]);
                     sa += p.mean()[0];
                     sb += q.mean()[0];
-                    va += p.sample_variance().x as f64 / p.count as f64;
-                    vb += q.sample_variance().x as f64 / q.count as f64;
+                    va += a.sample_variance(y * w + x).x as f64 / p.count as f64;
+                    vb += b.sample_variance(y * w + x).x as f64 / q.count as f64;
                 }
             }
             worst = worst.max(((sa - sb) / (va + vb).sqrt()).abs());

@@ -34,7 +34,8 @@ fn plane_in_furnace(bsdf: &str, max_depth: i32, spp: u32) -> (LoadedScene, Film)
 fn mean_and_standard_error(film: &Film) -> (f64, f64) {
     let n = film.pixels.len() as f64;
     let sum: f64 = film.pixels.iter().map(|px| px.mean()[0]).sum();
-    let var: f64 = film.pixels.iter().map(|px| px.sample_variance()[0] as f64 / px.count as f64).sum();
+    let var: f64 =
+        film.pixels.iter().enumerate().map(|(i, px)| film.sample_variance(i)[0] as f64 / px.count as f64).sum();
     (sum / n, var.sqrt() / n)
 }
 

@@ -285,7 +285,14 @@ fn closed_meshes_are_watertight() {
     assert_finite(&film, "mesh enclosure");
     let n = film.pixels.len() as f64;
     let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-    let se = film.pixels.iter().map(|p| p.sample_variance().x as f64 / p.count as f64).sum::<f64>().sqrt() / n;
+    let se = film
+        .pixels
+        .iter()
+        .enumerate()
+        .map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64)
+        .sum::<f64>()
+        .sqrt()
+        / n;
     let expected = (1.0 - 0.5f64.powi(6)) / 0.5;
     eprintln!("mesh enclosure: mean {mean:.5} expected {expected:.5} ± {se:.1e}");
     assert!((mean - expected).abs() < 5.0 * se + 1e-6, "mean {mean}, expected {expected}, se {se}");
@@ -375,14 +382,16 @@ fn phong_exponents_up_to_1e9_in_a_furnace() {
                 }) {
                     continue;
                 }
-                let p = &film.pixels[(y * cam.width + x) as usize];
+                let i = (y * cam.width + x) as usize;
+                let p = &film.pixels[i];
                 assert!(
-                    p.value().max_element() <= 0.9 + 1e-3 * 0.9 + 5.0 * (p.sample_variance().x / p.count as f32).sqrt()
+                    p.value().max_element()
+                        <= 0.9 + 1e-3 * 0.9 + 5.0 * (film.sample_variance(i).x / p.count as f32).sqrt()
                 );
                 let si = scene.intersect(&cam.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5))).unwrap();
                 let albedo = scene.material_at(&si, 0.0, &mut None).albedo(si.shading.to_local(si.wi));
                 sum += p.mean()[1];
-                var += p.sample_variance().y as f64 / p.count as f64;
+                var += film.sample_variance(i).y as f64 / p.count as f64;
                 albedo_sum += albedo.y as f64;
                 n += 1.0;
             }
@@ -405,7 +414,14 @@ fn high_albedo_enclosures_converge_with_russian_roulette() {
             assert_finite(&film, "enclosure");
             let n = film.pixels.len() as f64;
             let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-            let se = film.pixels.iter().map(|p| p.sample_variance().x as f64 / p.count as f64).sum::<f64>().sqrt() / n;
+            let se = film
+                .pixels
+                .iter()
+                .enumerate()
+                .map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64)
+                .sum::<f64>()
+                .sqrt()
+                / n;
             let expected = 1.0 / (1.0 - rho);
             eprintln!(
                 "enclosure ρ {rho}, rr_depth {rr_depth}: mean {mean:.2} (expected {expected}) ± {se:.2}, {:.0} rays per path",

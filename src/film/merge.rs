@@ -252,6 +252,9 @@ pub fn merge_parts(parts: &[LoadedPart], expected_spp: Option<u64>) -> Result<Me
     if filtered {
         film.splats = vec![Default::default(); film.pixels.len()];
     }
+    if parts.iter().all(|p| p.film.has_variance()) {
+        film = film.with_variance();
+    }
     for part in parts {
         let r = part.film.rect();
         for y in 0..r.height() {
@@ -268,6 +271,11 @@ pub fn merge_parts(parts: &[LoadedPart], expected_spp: Option<u64>) -> Result<Me
                     )));
                 }
                 merged.merge(source);
+                if let (Some(merged), Some(source)) =
+                    (film.squares.get_mut(target), part.film.squares.get((y * r.width() + x) as usize))
+                {
+                    merged.merge(source);
+                }
                 if filtered {
                     film.splats[target].merge(&part.film.splats[(y * r.width() + x) as usize]);
                 }

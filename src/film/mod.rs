@@ -2,6 +2,7 @@
 //! bit for bit), image files, render states and parts.
 
 mod aov;
+mod block_sum;
 pub mod exact;
 mod hdrfilm;
 mod image;
@@ -28,19 +29,21 @@ pub use splat::SplatSums;
 pub use state::{read_state, write_state, StateKey};
 
 use crate::math::Rgb;
-use exact::{WideInt, SQUARE_SUM_LIMBS, SQUARE_SUM_UNIT_EXPONENT, SUM_LIMBS, SUM_UNIT_EXPONENT};
+pub use block_sum::BlockSums;
+use exact::{WideInt, SQUARE_SUM_LIMBS, SQUARE_SUM_UNIT_EXPONENT, SUM_LIMBS};
+use rayon::prelude::*;
 
 /// The statistics of one pixel's samples: their count and, per channel, the
-/// exact integer sums S₁ = Σ X and S₂ = Σ X² described in [`exact`], so that
-/// adding samples and merging pixels are exact and order-independent.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// exact sum S₁ = Σ X of [`exact`], held in 48 bytes by [`BlockSums`], so
+/// that adding samples and merging pixels are exact and order-independent.
+/// The sums of squares, for the variance, are a film's [`SquareSums`], kept
+/// only when asked for ([`Film::with_variance`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PixelStats {
     /// Number of samples.
     pub count: u64,
     /// S₁ per channel, in units of 2⁻¹⁴⁹.
-    pub sum: [WideInt<SUM_LIMBS>; 3],
-    /// S₂ per channel, in units of 2⁻²⁹⁸.
-    pub square_sum: [WideInt<SQUARE_SUM_LIMBS>; 3],
+    pub sum: BlockSums<3>,
 }
 
 impl PixelStats {
@@ -55,12 +58,7 @@ impl PixelStats {
     pub fn add_repeated(&mut self, value: Rgb, times: u64) {
         self.count += times;
         for c in 0..3 {
-            let (mantissa, shift, negative) = exact::decompose(value[c]);
-            if mantissa != 0 {
-                let times = times as u128;
-                self.sum[c].add_shifted(mantissa as u128 * times, shift, negative);
-                self.square_sum[c].add_shifted((mantissa * mantissa) as u128 * times, 2 * shift, false);
-            }
+            self.sum.add_f32(c, value[c], times);
         }
     }
 
@@ -68,10 +66,7 @@ impl PixelStats {
     /// and commutative and equals adding the other's samples one by one.
     pub fn merge(&mut self, other: &PixelStats) {
         self.count += other.count;
-        for c in 0..3 {
-            self.sum[c].add(&other.sum[c]);
-            self.square_sum[c].add(&other.square_sum[c]);
-        }
+        self.sum.merge(&other.sum);
     }
 
     /// Mean per channel, S₁·2⁻¹⁴⁹/n (S₁ rounded once to f64, then divided); 0 without samples.
@@ -80,24 +75,7 @@ impl PixelStats {
             return [0.0; 3];
         }
         let n = self.count as f64;
-        [0, 1, 2].map(|c| self.sum[c].to_f64(SUM_UNIT_EXPONENT) / n)
-    }
-
-    /// M₂ = Σ (x − mean)² per channel, (n·S₂ − S₁²)·2⁻²⁹⁸/n with the
-    /// difference taken exactly in integers; 0 without samples.
-    pub fn m2(&self) -> [f64; 3] {
-        if self.count == 0 {
-            return [0.0; 3];
-        }
-        [0, 1, 2].map(|c| {
-            let mut centered = [0u64; SQUARE_SUM_LIMBS + 1];
-            exact::mul_small(&self.square_sum[c].0, self.count, &mut centered);
-            let mut sum_squared = [0u64; SQUARE_SUM_LIMBS + 1];
-            exact::square(&self.sum[c].magnitude(), &mut sum_squared[..2 * SUM_LIMBS]);
-            // n·S₂ ≥ S₁² by the Cauchy–Schwarz inequality, exactly, in integers.
-            exact::sub_assign(&mut centered, &sum_squared);
-            exact::unsigned_to_f64(&centered, SQUARE_SUM_UNIT_EXPONENT) / self.count as f64
-        })
+        [0, 1, 2].map(|c| self.sum.to_f64(c) / n)
     }
 
     /// The pixel value: the sample mean.
@@ -107,15 +85,60 @@ impl PixelStats {
         Rgb::new(mean[0] as f32, mean[1] as f32, mean[2] as f32)
     }
 
-    /// Unbiased sample variance of one sample, s² = M₂/(n − 1) (0 for n < 2).
+    /// M₂ = Σ (x − mean)² per channel from these sums and the pixel's sums
+    /// of squares `squares`: (n·S₂ − S₁²)·2⁻²⁹⁸/n with the difference taken
+    /// exactly in integers; 0 without samples.
+    pub fn m2(&self, squares: &SquareSums) -> [f64; 3] {
+        if self.count == 0 {
+            return [0.0; 3];
+        }
+        [0, 1, 2].map(|c| {
+            let mut centered = [0u64; SQUARE_SUM_LIMBS + 1];
+            exact::mul_small(&squares.0[c].0, self.count, &mut centered);
+            let mut sum_squared = [0u64; SQUARE_SUM_LIMBS + 1];
+            exact::square(&self.sum.wide(c).magnitude(), &mut sum_squared[..2 * SUM_LIMBS]);
+            // n·S₂ ≥ S₁² by the Cauchy–Schwarz inequality, exactly, in integers.
+            exact::sub_assign(&mut centered, &sum_squared);
+            exact::unsigned_to_f64(&centered, SQUARE_SUM_UNIT_EXPONENT) / self.count as f64
+        })
+    }
+
+    /// Unbiased sample variance of one sample, s² = M₂/(n − 1) (0 for n < 2),
+    /// with the pixel's sums of squares `squares`.
     #[inline]
-    pub fn sample_variance(&self) -> Rgb {
+    pub fn sample_variance(&self, squares: &SquareSums) -> Rgb {
         if self.count < 2 {
             return Rgb::ZERO;
         }
         let d = (self.count - 1) as f64;
-        let m2 = self.m2();
+        let m2 = self.m2(squares);
         Rgb::new((m2[0] / d) as f32, (m2[1] / d) as f32, (m2[2] / d) as f32)
+    }
+}
+
+/// A pixel's exact sums of squared samples S₂ = Σ X² per channel (units of
+/// 2⁻²⁹⁸, in WideInt<10>: 640 bits, room for 2⁸⁵ samples of any size; see
+/// [`exact`]): what the variance needs beside [`PixelStats`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SquareSums(pub [WideInt<SQUARE_SUM_LIMBS>; 3]);
+
+impl SquareSums {
+    /// Adds `times` samples of `value` (a non-finite channel counts as 0).
+    #[inline(always)]
+    pub fn add_repeated(&mut self, value: Rgb, times: u64) {
+        for c in 0..3 {
+            let (mantissa, shift, _) = exact::decompose(value[c]);
+            if mantissa != 0 {
+                self.0[c].add_shifted((mantissa * mantissa) as u128 * times as u128, 2 * shift, false);
+            }
+        }
+    }
+
+    /// Adds another pixel's sums of squares (exact).
+    pub fn merge(&mut self, other: &SquareSums) {
+        for c in 0..3 {
+            self.0[c].add(&other.0[c]);
+        }
     }
 }
 
@@ -202,6 +225,9 @@ pub struct Film {
     pub first_sample: u64,
     /// Row-major pixel statistics.
     pub pixels: Vec<PixelStats>,
+    /// Row-major sums of squares for the variance (see
+    /// [`Film::with_variance`]); empty unless asked for.
+    pub squares: Vec<SquareSums>,
     /// Samples whose value was NaN or infinite, recorded as 0 instead.
     pub rejected_samples: u64,
     /// Extra channels (none unless the integrator gives them; see
@@ -233,6 +259,7 @@ impl Film {
             origin: [rect.x0, rect.y0],
             first_sample,
             pixels: empty_pixels(rect.area() as usize),
+            squares: Vec::new(),
             rejected_samples: 0,
             aovs: AovLayers::default(),
             splats: Vec::new(),
@@ -247,13 +274,36 @@ impl Film {
         self
     }
 
+    /// The film with sums of squares S₂ beside the sums (240 bytes more per
+    /// pixel): what the variance image, render parts and estimators that
+    /// look at a pixel's noise need. Without samples; a plain render's
+    /// film has none.
+    pub fn with_variance(mut self) -> Self {
+        self.squares = empty_pixels(self.pixels.len());
+        self
+    }
+
+    /// The film keeps sums of squares ([`Film::with_variance`]).
+    pub fn has_variance(&self) -> bool {
+        !self.squares.is_empty() || self.pixels.is_empty()
+    }
+
+    /// Pixel `i`'s sample variance of one sample ([`PixelStats::sample_variance`]);
+    /// 0 in a film without sums of squares.
+    pub fn sample_variance(&self, i: usize) -> Rgb {
+        match self.squares.get(i) {
+            Some(squares) => self.pixels[i].sample_variance(squares),
+            None => Rgb::ZERO,
+        }
+    }
+
     /// An empty film of the pixels `rect` for `rfilter` (with filtered sums
     /// unless it is `box`), whose samples start at index `first_sample`.
     pub fn filtered(rect: PixelRect, first_sample: u64, rfilter: ReconstructionFilter) -> Self {
         let film = Self::part(rect, first_sample);
         match rfilter.is_box() {
             true => film,
-            false => Self { splats: vec![SplatSums::default(); rect.area() as usize], rfilter, ..film },
+            false => Self { splats: empty_pixels(rect.area() as usize), rfilter, ..film },
         }
     }
 
@@ -272,8 +322,8 @@ impl Film {
     /// value A / W ([`SplatSums::value`]).
     pub fn image(&self) -> RgbImage {
         let pixels = match self.is_filtered() {
-            false => self.pixels.iter().map(|p| p.value()).collect(),
-            true => self.splats.iter().map(|s| s.value()).collect(),
+            false => self.pixels.par_iter().map(|p| p.value()).collect(),
+            true => self.splats.par_iter().map(|s| s.value()).collect(),
         };
         RgbImage { width: self.width, height: self.height, pixels }
     }
@@ -282,13 +332,11 @@ impl Film {
     /// the variance of the pixel mean). With a filter other than `box` it is
     /// the variance of the samples taken in the pixel, as with `box`: the
     /// noise of the pixel's own samples, not of its filtered value (which
-    /// mixes the samples of its neighbours with weights).
+    /// mixes the samples of its neighbours with weights). Black in a film
+    /// without sums of squares ([`Film::with_variance`]).
     pub fn variance_image(&self) -> RgbImage {
-        RgbImage {
-            width: self.width,
-            height: self.height,
-            pixels: self.pixels.iter().map(|p| p.sample_variance()).collect(),
-        }
+        let pixels = (0..self.pixels.len()).into_par_iter().map(|i| self.sample_variance(i)).collect();
+        RgbImage { width: self.width, height: self.height, pixels }
     }
 
     /// Smallest per-pixel sample count.
@@ -302,7 +350,7 @@ impl Film {
     }
 }
 
-/// `n` pixels without samples, as zeroed memory from the allocator.
+/// `n` pixels (or sums of squares) without samples, as zeroed memory from the allocator.
 ///
 /// A film of a large image is hundreds of megabytes. Memory that the
 /// allocator hands out zeroed (`calloc`: fresh pages are zero already) costs
@@ -310,20 +358,21 @@ impl Film {
 /// `PixelStats::default()` writes every byte first (the render session's
 /// film showed up as a 36 M-instruction memset, +3.6% of a 1-spp veach-mis
 /// render, when LLVM stopped fusing the fill into `calloc`). All-zero bytes
-/// are `PixelStats::default()`: every field is an integer and there is no
-/// padding (test `zeroed_pixels_are_default`).
-fn empty_pixels(n: usize) -> Vec<PixelStats> {
-    let layout = std::alloc::Layout::array::<PixelStats>(n)
+/// are `T::default()` for the two types it makes: every field is an integer
+/// or (the overflow of [`BlockSums`]) an `Option<Box>`, whose all-zero bytes
+/// are `None` (test `zeroed_pixels_are_default`).
+fn empty_pixels<T: ZeroIsDefault>(n: usize) -> Vec<T> {
+    let layout = std::alloc::Layout::array::<T>(n)
         .expect("film sizes are bounded by the loader, parts and states by their data, merges by MAX_FILM_PIXELS");
     if layout.size() == 0 {
         return Vec::new();
     }
     // SAFETY: the layout has a nonzero size; the pointer comes from the
-    // global allocator with the layout of `n` `PixelStats`, as
-    // `Vec::from_raw_parts` requires; zero bytes are a valid `PixelStats`
-    // (integers only), so all `n` elements are initialised.
+    // global allocator with the layout of `n` `T`, as
+    // `Vec::from_raw_parts` requires; zero bytes are a valid `T` (integers
+    // and a null `Option<Box>`), so all `n` elements are initialised.
     unsafe {
-        let pixels = std::alloc::alloc_zeroed(layout).cast::<PixelStats>();
+        let pixels = std::alloc::alloc_zeroed(layout).cast::<T>();
         if pixels.is_null() {
             std::alloc::handle_alloc_error(layout);
         }
@@ -331,21 +380,32 @@ fn empty_pixels(n: usize) -> Vec<PixelStats> {
     }
 }
 
+/// Types whose all-zero bytes are a valid value equal to `Default::default()`.
+///
+/// # Safety
+/// Implement it only for such types: [`empty_pixels`] hands out zeroed memory as them.
+unsafe trait ZeroIsDefault: Default {}
+// SAFETY: integers, and an `Option<Box>` whose all-zero bytes are `None`.
+unsafe impl ZeroIsDefault for PixelStats {}
+// SAFETY: integers only.
+unsafe impl ZeroIsDefault for SquareSums {}
+// SAFETY: as `PixelStats`: integers and an `Option<Box>`.
+unsafe impl ZeroIsDefault for SplatSums {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn zeroed_pixels_are_default() {
-        assert_eq!(std::mem::size_of::<PixelStats>() % 8, 0);
-        let pixels = empty_pixels(3);
+        // The film of a plain render: 56 bytes per pixel.
+        assert_eq!(std::mem::size_of::<PixelStats>(), 56);
+        let pixels: Vec<PixelStats> = empty_pixels(3);
         assert_eq!(pixels, vec![PixelStats::default(); 3]);
-        assert!(empty_pixels(0).is_empty());
-        // No padding: the fields' sizes add up to the struct's.
-        let p = PixelStats::default();
-        let fields =
-            std::mem::size_of_val(&p.count) + std::mem::size_of_val(&p.sum) + std::mem::size_of_val(&p.square_sum);
-        assert_eq!(fields, std::mem::size_of::<PixelStats>());
+        assert!(empty_pixels::<PixelStats>(0).is_empty());
+        assert_eq!(empty_pixels::<SquareSums>(2), vec![SquareSums::default(); 2]);
+        let film = Film::new(3, 2);
+        assert!(!film.has_variance() && film.clone().with_variance().has_variance());
     }
 
     fn two_pass(values: &[f32]) -> (f64, f64) {
@@ -359,16 +419,22 @@ mod tests {
         // A large offset with a small spread: the case where one-pass sums in floats cancel.
         let values: Vec<f32> = (0..100).map(|i| ((i * 37) % 17) as f32 * 0.25 + 1e6).collect();
         let (mean, var) = two_pass(&values);
-        let mut all = PixelStats::default();
+        let (mut all, mut all_squares) = (PixelStats::default(), SquareSums::default());
         values.iter().for_each(|&v| all.add(Rgb::splat(v)));
+        values.iter().for_each(|&v| all_squares.add_repeated(Rgb::splat(v), 1));
         assert!((all.mean()[0] - mean).abs() <= 1e-15 * mean);
-        assert!((all.sample_variance().x as f64 - var).abs() <= 1e-7 * var, "{} vs {var}", all.sample_variance().x);
+        let variance = all.sample_variance(&all_squares).x as f64;
+        assert!((variance - var).abs() <= 1e-7 * var, "{variance} vs {var}");
         for split in [1, 40, 99] {
             let (mut a, mut b) = (PixelStats::default(), PixelStats::default());
+            let (mut sa, mut sb) = (SquareSums::default(), SquareSums::default());
             values[..split].iter().for_each(|&v| a.add(Rgb::splat(v)));
+            values[..split].iter().for_each(|&v| sa.add_repeated(Rgb::splat(v), 1));
             values[split..].iter().for_each(|&v| b.add(Rgb::splat(v)));
+            values[split..].iter().for_each(|&v| sb.add_repeated(Rgb::splat(v), 1));
             b.merge(&a);
-            assert_eq!(b, all, "split at {split}, merged in reverse order");
+            sb.merge(&sa);
+            assert_eq!((b, sb), (all.clone(), all_squares), "split at {split}, merged in reverse order");
         }
     }
 
@@ -382,7 +448,9 @@ mod tests {
         repeated.add_repeated(Rgb::new(3e38, -1e-45, 0.0), 1000);
         assert_eq!(looped, repeated);
         assert_eq!(repeated.value(), Rgb::new(3e38, -1e-45, 0.0));
-        assert_eq!(repeated.sample_variance(), Rgb::ZERO);
+        let mut squares = SquareSums::default();
+        squares.add_repeated(Rgb::new(3e38, -1e-45, 0.0), 1000);
+        assert_eq!(repeated.sample_variance(&squares), Rgb::ZERO);
         let mut p = PixelStats::default();
         p.add(Rgb::new(f32::NAN, f32::INFINITY, 2.0));
         assert_eq!((p.count, p.value()), (1, Rgb::new(0.0, 0.0, 2.0)));

@@ -367,7 +367,8 @@ const FILTERED_ATTRIBUTE: &str = "penumbra:filtered";
 
 /// Writes `film` (a crop of the image, see [`Film::rect`]) with `info` as a part EXR.
 pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
-    let words: Vec<[u64; PIXEL_WORDS]> = film.pixels.iter().map(pixel_words).collect();
+    let words: Vec<[u64; PIXEL_WORDS]> =
+        film.pixels.iter().enumerate().map(|(i, p)| pixel_words(p, film.squares.get(i))).collect();
     let mut channels = u32_channels(&words, statistics_channel_names(), COUNT_HALVES);
     let splats: Vec<[u64; SPLAT_WORDS]> = match film.is_filtered() {
         true => film.splats.iter().map(SplatSums::words).collect(),
@@ -535,10 +536,10 @@ pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
             return Err(damaged(format!("channel {name} block {block} (rows {rows}–{last})")));
         }
     }
-    let mut film = Film::part(rect, info.samples.start());
+    let mut film = Film::part(rect, info.samples.start()).with_variance();
     film.rejected_samples = number("penumbra:rejected_samples")?;
-    for (pixel, w) in film.pixels.iter_mut().zip(&words) {
-        *pixel = pixel_from_words(w);
+    for ((pixel, squares), w) in film.pixels.iter_mut().zip(film.squares.iter_mut()).zip(&words) {
+        (*pixel, *squares) = pixel_from_words(w);
     }
     if !splats.is_empty() {
         film.splats = splats.iter().map(SplatSums::from_words).collect();
@@ -575,10 +576,11 @@ mod tests {
     #[test]
     fn parts_round_trip_exactly() {
         let rect = PixelRect { x0: 3, y0: 2, x1: 8, y1: 5 };
-        let mut film = Film::part(rect, 16);
-        for (i, p) in film.pixels.iter_mut().enumerate() {
+        let mut film = Film::part(rect, 16).with_variance();
+        for (i, (p, q)) in film.pixels.iter_mut().zip(film.squares.iter_mut()).enumerate() {
             for k in 0..=i {
                 p.add(Rgb::new(k as f32 * 0.3, 1e30, -2.5e-40));
+                q.add_repeated(Rgb::new(k as f32 * 0.3, 1e30, -2.5e-40), 1);
             }
         }
         film.rejected_samples = 3;
@@ -596,7 +598,7 @@ mod tests {
         let has = |name: &[u8]| bytes.windows(name.len()).any(|w| w == name);
         assert!(!has(b"penumbra.sum.R.09") && has(b"penumbra.sum.B.09") && has(b"penumbra.count.01"));
         let (back, back_info) = read_part(&path).unwrap();
-        assert_eq!(back.pixels, film.pixels);
+        assert_eq!((&back.pixels, &back.squares), (&film.pixels, &film.squares));
         assert_eq!((back.rect(), back.first_sample, back.rejected_samples), (rect, 16, 3));
         assert_eq!(back_info, PartInfo { scene: "/tmp/??/scene.xml".into(), ..info });
         // Any EXR reader sees the mean as RGB.

@@ -8,7 +8,8 @@
 //! ```
 //!
 //! and the pixel's value is A / W. Both sums are kept as exact integers in
-//! units of 2⁻¹⁴⁹, like a pixel's sample sums ([`super::exact`]): every
+//! units of 2⁻¹⁴⁹, like a pixel's sample sums ([`super::exact`], held in
+//! 64 bytes by [`BlockSums`]): every
 //! term is an f32 fixed by the sample alone, so the sums, and the image, do
 //! not depend on the order in which tiles, threads or parts add them. A
 //! sample adds at most 1 to W (|f| ≤ 1 on every filter here), so the room of
@@ -16,64 +17,49 @@
 
 use crate::math::Rgb;
 
-use super::exact::{self, WideInt, SUM_LIMBS, SUM_UNIT_EXPONENT};
+use super::exact::{WideInt, SUM_LIMBS};
+use super::BlockSums;
 
-/// A pixel's filtered sums: W = Σ w and A = Σ w·L per channel.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct SplatSums {
-    /// W, in units of 2⁻¹⁴⁹.
-    pub weight: WideInt<SUM_LIMBS>,
-    /// A per channel, in units of 2⁻¹⁴⁹.
-    pub sum: [WideInt<SUM_LIMBS>; 3],
-}
+/// A pixel's filtered sums: W = Σ w (channel 0) and A = Σ w·L per channel
+/// (channels 1–3), exact, in units of 2⁻¹⁴⁹.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SplatSums(BlockSums<4>);
 
 /// 64-bit words of a pixel's splat sums: W, then A of three channels.
 pub(crate) const SPLAT_WORDS: usize = 4 * SUM_LIMBS;
-
-/// Adds ±m·2^shift (an f32 decomposed by [`exact::decompose`]) to `sum`.
-#[inline(always)]
-fn add_f32(sum: &mut WideInt<SUM_LIMBS>, x: f32) {
-    let (mantissa, shift, negative) = exact::decompose(x);
-    if mantissa != 0 {
-        sum.add_shifted(mantissa as u128, shift, negative);
-    }
-}
 
 impl SplatSums {
     /// Adds a sample of (finite) value `value` with filter weight `weight`.
     #[inline]
     pub fn add(&mut self, value: Rgb, weight: f32) {
-        add_f32(&mut self.weight, weight);
+        self.0.add_f32(0, weight, 1);
         for c in 0..3 {
-            add_f32(&mut self.sum[c], value[c] * weight);
+            self.0.add_f32(c + 1, value[c] * weight, 1);
         }
     }
 
     /// Adds another pixel's sums (exact: associative and commutative).
     pub fn merge(&mut self, other: &SplatSums) {
-        self.weight.add(&other.weight);
-        for c in 0..3 {
-            self.sum[c].add(&other.sum[c]);
-        }
+        self.0.merge(&other.0);
     }
 
     /// The filtered value A / W (each rounded once to f64, then divided);
     /// 0 where W = 0, as Mitsuba's `develop`.
     pub fn value(&self) -> Rgb {
-        let w = self.weight.to_f64(SUM_UNIT_EXPONENT);
+        let w = self.0.to_f64(0);
         if w == 0.0 {
             return Rgb::ZERO;
         }
-        let c = |k: usize| (self.sum[k].to_f64(SUM_UNIT_EXPONENT) / w) as f32;
+        let c = |k: usize| (self.0.to_f64(k + 1) / w) as f32;
         Rgb::new(c(0), c(1), c(2))
     }
 
-    /// The sums as 64-bit words: W's limbs, then A's (the order of state files and parts).
+    /// The sums as 64-bit words: W's limbs, then A's (the order of state
+    /// files and parts), each a 320-bit two's complement integer.
     pub(crate) fn words(&self) -> [u64; SPLAT_WORDS] {
         let mut words = [0u64; SPLAT_WORDS];
-        let limbs = self.weight.0.iter().chain(self.sum.iter().flat_map(|s| s.0.iter()));
-        for (w, &limb) in words.iter_mut().zip(limbs) {
-            *w = limb;
+        for (c, chunk) in words.chunks_exact_mut(SUM_LIMBS).enumerate() {
+            chunk.copy_from_slice(&self.0.wide(c).0);
         }
         words
     }
@@ -81,9 +67,10 @@ impl SplatSums {
     /// The inverse of [`words`](Self::words).
     pub(crate) fn from_words(words: &[u64; SPLAT_WORDS]) -> Self {
         let mut s = SplatSums::default();
-        s.weight.0.copy_from_slice(&words[..SUM_LIMBS]);
-        for c in 0..3 {
-            s.sum[c].0.copy_from_slice(&words[(c + 1) * SUM_LIMBS..(c + 2) * SUM_LIMBS]);
+        for (c, chunk) in words.chunks_exact(SUM_LIMBS).enumerate() {
+            let mut wide = WideInt::default();
+            wide.0.copy_from_slice(chunk);
+            s.0.set_wide(c, &wide);
         }
         s
     }

@@ -2,19 +2,22 @@
 //! pixel's sample count and exact sums (see [`super::exact`]), so a resumed
 //! render equals the uninterrupted one bit for bit.
 //!
-//! Format (little endian): magic `PNBRSTAT`, version u32 = 3, width u32,
+//! Format (little endian): magic `PNBRSTAT`, version u32 = 4, width u32,
 //! height u32, origin x u32, origin y u32, first sample u64, seed u64, scene
 //! key u64 (a content hash of the scene, its includes and assets and the
 //! `-D` values, so a state cannot resume a different scene), rejected
-//! samples u64, the sampler's and the integrator's names (each a u8 length
-//! and that many bytes), then the header's CRC-32 (u32, of every byte
-//! before it); then per pixel (row-major) count u64, S₁ 3×5 u64 limbs, S₂
-//! 3×10 u64 limbs; for a film with a reconstruction filter other than `box`
-//! then, per pixel, its filtered sums W 5 u64 limbs and A 3×5 limbs
-//! ([`super::SplatSums`]); last the pixel data's CRC-32 (u32, of every byte
-//! after the header's). A state whose checksums fail is refused as damaged;
-//! states of version 2 (before checksums) are refused: nothing proves them
-//! intact, and rendering again is always possible.
+//! samples u64, contents u32 (bit 0: the film keeps sums of squares, see
+//! [`Film::with_variance`]; other bits 0), the sampler's and the
+//! integrator's names (each a u8 length and that many bytes), then the
+//! header's CRC-32 (u32, of every byte before it); then per pixel
+//! (row-major) count u64, S₁ 3×5 u64 limbs (320-bit two's complement, unit
+//! 2⁻¹⁴⁹) and, with sums of squares, S₂ 3×10 u64 limbs; for a film with a
+//! reconstruction filter other than `box` then, per pixel, its filtered sums
+//! W 5 u64 limbs and A 3×5 limbs ([`super::SplatSums`]); last the pixel
+//! data's CRC-32 (u32, of every byte after the header's). A state whose
+//! checksums fail is refused as damaged; states of version 2 (before
+//! checksums) and 3 (S₂ always, no contents field) are refused: rendering
+//! again is always possible.
 
 use std::io::Write;
 use std::path::Path;
@@ -22,44 +25,62 @@ use std::path::Path;
 use crate::diagnostic::{Diagnostic, Result};
 use crate::io::atomic::write_file;
 
-use super::exact::{SQUARE_SUM_LIMBS, SUM_LIMBS};
+use super::exact::{WideInt, SQUARE_SUM_LIMBS, SUM_LIMBS};
 use super::splat::SPLAT_WORDS;
-use super::{Film, PixelRect, PixelStats, SplatSums};
+use super::{Film, PixelRect, PixelStats, SplatSums, SquareSums};
 
 const MAGIC: &[u8; 8] = b"PNBRSTAT";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 /// The last version without checksums.
 const UNCHECKED_VERSION: u32 = 2;
+/// The last version with S₂ always and no contents field.
+const ALWAYS_SQUARES_VERSION: u32 = 3;
+/// The contents bit of a film with sums of squares.
+const HAS_SQUARES: u32 = 1;
 /// 64-bit words per pixel: the count, then S₁ and S₂ of three channels.
 pub(crate) const PIXEL_WORDS: usize = 1 + 3 * (SUM_LIMBS + SQUARE_SUM_LIMBS);
-const PIXEL_BYTES: usize = 8 * PIXEL_WORDS;
+/// 64-bit words per pixel without S₂: the count and S₁.
+const SUM_WORDS: usize = 1 + 3 * SUM_LIMBS;
 const SPLAT_BYTES: usize = 8 * SPLAT_WORDS;
 /// Bytes of the header's fixed fields (the names and the checksum follow).
-const FIXED_HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4 + 8 + 8 + 8 + 8;
+const FIXED_HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4 + 8 + 8 + 8 + 8 + 4;
 /// Bytes of a checksum.
 const CHECKSUM_BYTES: usize = 4;
 
 /// A pixel's statistics as 64-bit words: count, S₁ limbs, S₂ limbs (the
-/// order of the state file and of the part EXR's channels).
-pub(crate) fn pixel_words(p: &PixelStats) -> [u64; PIXEL_WORDS] {
+/// order of the state file and of the part EXR's channels; S₂ is 0 without
+/// sums of squares).
+pub(crate) fn pixel_words(p: &PixelStats, squares: Option<&SquareSums>) -> [u64; PIXEL_WORDS] {
     let mut words = [0u64; PIXEL_WORDS];
     words[0] = p.count;
-    let limbs = p.sum.iter().flat_map(|s| s.0).chain(p.square_sum.iter().flat_map(|s| s.0));
+    let limbs = (0..3).flat_map(|c| p.sum.wide(c).0).chain(squares.iter().flat_map(|s| s.0.iter().flat_map(|w| w.0)));
     for (w, limb) in words[1..].iter_mut().zip(limbs) {
         *w = limb;
     }
     words
 }
 
-/// The inverse of [`pixel_words`].
-pub(crate) fn pixel_from_words(words: &[u64; PIXEL_WORDS]) -> PixelStats {
+/// The inverse of [`pixel_words`]: the statistics and the sums of squares.
+pub(crate) fn pixel_from_words(words: &[u64; PIXEL_WORDS]) -> (PixelStats, SquareSums) {
     let mut p = PixelStats { count: words[0], ..Default::default() };
+    let mut q = SquareSums::default();
     let (sums, squares) = words[1..].split_at(3 * SUM_LIMBS);
     for c in 0..3 {
-        p.sum[c].0.copy_from_slice(&sums[c * SUM_LIMBS..(c + 1) * SUM_LIMBS]);
-        p.square_sum[c].0.copy_from_slice(&squares[c * SQUARE_SUM_LIMBS..(c + 1) * SQUARE_SUM_LIMBS]);
+        let mut sum = WideInt::default();
+        sum.0.copy_from_slice(&sums[c * SUM_LIMBS..(c + 1) * SUM_LIMBS]);
+        p.sum.set_wide(c, &sum);
+        q.0[c].0.copy_from_slice(&squares[c * SQUARE_SUM_LIMBS..(c + 1) * SQUARE_SUM_LIMBS]);
     }
-    p
+    (p, q)
+}
+
+/// 64-bit words per pixel of a state: with or without S₂.
+fn state_pixel_words(has_squares: bool) -> usize {
+    if has_squares {
+        PIXEL_WORDS
+    } else {
+        SUM_WORDS
+    }
 }
 
 /// Identifies what a state belongs to: a state resumes only a render with
@@ -86,7 +107,10 @@ fn push_name(bytes: &mut Vec<u8>, name: &str) {
 
 /// Writes the film's exact state to `path` (atomically, see [`crate::io::atomic`]).
 pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
-    let mut bytes = Vec::with_capacity(FIXED_HEADER_BYTES + 64 + film.pixels.len() * (PIXEL_BYTES + SPLAT_BYTES));
+    let has_squares = !film.squares.is_empty();
+    let pixel_words_used = state_pixel_words(has_squares);
+    let per_pixel = 8 * pixel_words_used + if film.is_filtered() { SPLAT_BYTES } else { 0 };
+    let mut bytes = Vec::with_capacity(FIXED_HEADER_BYTES + 64 + film.pixels.len() * per_pixel);
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&film.width.to_le_bytes());
@@ -97,12 +121,13 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
     bytes.extend_from_slice(&key.seed.to_le_bytes());
     bytes.extend_from_slice(&key.scene.to_le_bytes());
     bytes.extend_from_slice(&film.rejected_samples.to_le_bytes());
+    bytes.extend_from_slice(&(if has_squares { HAS_SQUARES } else { 0 }).to_le_bytes());
     push_name(&mut bytes, key.sampler);
     push_name(&mut bytes, key.integrator);
     bytes.extend_from_slice(&crc32fast::hash(&bytes).to_le_bytes());
     let header_bytes = bytes.len();
-    for p in &film.pixels {
-        for w in pixel_words(p) {
+    for (i, p) in film.pixels.iter().enumerate() {
+        for w in &pixel_words(p, film.squares.get(i))[..pixel_words_used] {
             bytes.extend_from_slice(&w.to_le_bytes());
         }
     }
@@ -139,6 +164,12 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
             return Err(fail(format!(
                 "render state version {UNCHECKED_VERSION} has no checksums (an older penumbra wrote it), so it \
                  cannot be proved intact: render again"
+            )))
+        }
+        ALWAYS_SQUARES_VERSION => {
+            return Err(fail(format!(
+                "render state version {ALWAYS_SQUARES_VERSION} was written by an older penumbra (this one writes \
+                 version {VERSION}, which keeps sums of squares only when the render needs them): render again"
             )))
         }
         version => return Err(fail(format!("render state version {version} is not supported (expected {VERSION})"))),
@@ -184,8 +215,14 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
             key.integrator
         )));
     }
+    let contents = u32_at(60);
+    if contents & !HAS_SQUARES != 0 {
+        return Err(fail(format!("corrupt render state: unknown contents {contents:#x}")));
+    }
+    let words_per_pixel = state_pixel_words(contents & HAS_SQUARES != 0);
+    let pixel_bytes = 8 * words_per_pixel;
     let pixels = width as usize * height as usize;
-    let box_bytes = (data_start + CHECKSUM_BYTES) as u128 + pixels as u128 * PIXEL_BYTES as u128;
+    let box_bytes = (data_start + CHECKSUM_BYTES) as u128 + pixels as u128 * pixel_bytes as u128;
     let filtered = bytes.len() as u128 == box_bytes + pixels as u128 * SPLAT_BYTES as u128 && pixels > 0;
     if bytes.len() as u128 != box_bytes && !filtered {
         return Err(fail(format!(
@@ -202,17 +239,24 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
     };
     let rect = PixelRect { x0: origin[0], y0: origin[1], x1, y1 };
     let mut film = Film::part(rect, first_sample);
+    if contents & HAS_SQUARES != 0 {
+        film = film.with_variance();
+    }
     film.rejected_samples = u64_at(52);
     for (i, p) in film.pixels.iter_mut().enumerate() {
-        let o = data_start + i * PIXEL_BYTES;
+        let o = data_start + i * pixel_bytes;
         let mut words = [0u64; PIXEL_WORDS];
-        for (k, w) in words.iter_mut().enumerate() {
+        for (k, w) in words[..words_per_pixel].iter_mut().enumerate() {
             *w = u64_at(o + 8 * k);
         }
-        *p = pixel_from_words(&words);
+        let (stats, squares) = pixel_from_words(&words);
+        *p = stats;
+        if let Some(q) = film.squares.get_mut(i) {
+            *q = squares;
+        }
     }
     if filtered {
-        let start = data_start + pixels * PIXEL_BYTES;
+        let start = data_start + pixels * pixel_bytes;
         film.splats = (0..pixels)
             .map(|i| {
                 let mut words = [0u64; SPLAT_WORDS];

@@ -19,7 +19,7 @@ pub mod radiosity_session;
 pub mod session;
 
 use crate::diagnostic::Diagnostic;
-use crate::film::{Film, PixelStats, ReconstructionFilter, RgbImage, SplatSums};
+use crate::film::{Film, PixelStats, ReconstructionFilter, RgbImage, SplatSums, SquareSums};
 use crate::integrator::{AovEstimator, Integrator, RadianceEstimator};
 use crate::loader::LoadedScene;
 use crate::math::{is_finite_rgb, Rgb};
@@ -278,7 +278,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                 return (0, 0, true);
             }
             let tile_pixels = || (y0..y1).flat_map(|y| (x0..x1).map(move |x| (y * width + x) as usize));
-            let (mut pixels, mut aov_sums): (Vec<PixelStats>, Vec<f64>) = {
+            let (mut pixels, mut squares, mut aov_sums): (Vec<PixelStats>, Vec<SquareSums>, Vec<f64>) = {
                 let Ok(f) = shared.lock() else { return (0, 0, true) };
                 let sums = match AOVS {
                     true => {
@@ -286,7 +286,11 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                     }
                     false => Vec::new(),
                 };
-                (tile_pixels().map(|i| f.pixels[i]).collect(), sums)
+                let squares = match f.squares.is_empty() {
+                    true => Vec::new(),
+                    false => tile_pixels().map(|i| f.squares[i]).collect(),
+                };
+                (tile_pixels().map(|i| f.pixels[i].clone()).collect(), squares, sums)
             };
             let mut aovs = vec![0.0f32; channels];
             let mut sampler = sampler.clone();
@@ -329,6 +333,9 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                                 rejected += 1;
                             }
                             pixel.add(value);
+                            if let Some(squares) = squares.get_mut(k - 1) {
+                                squares.add_repeated(value, 1);
+                            }
                             splats.put(Vec2::new(x as f32, y as f32) + offset, value);
                             paths += 1;
                         }
@@ -344,11 +351,15 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, const AOVS: bool>(
                             .copy_from_slice(&aov_sums[t * channels..(t + 1) * channels]);
                     }
                 }
-                let mut it = pixels.into_iter();
+                let (mut it, mut squares) = (pixels.into_iter(), squares.into_iter());
                 for y in y0..y1 {
                     for x in x0..x1 {
+                        let i = (y * width + x) as usize;
                         if let Some(p) = it.next() {
-                            f.pixels[(y * width + x) as usize] = p;
+                            f.pixels[i] = p;
+                        }
+                        if let Some(q) = squares.next() {
+                            f.squares[i] = q;
                         }
                     }
                 }
@@ -422,25 +433,28 @@ pub fn check_reference_size(reference: &RgbImage, width: u32, height: u32) -> cr
 }
 
 /// Renders `spp` samples per pixel of a loaded scene with `sampler` into a
-/// new film of the scene's reconstruction filter ([`LoadedScene::film`]).
+/// new film of the scene's reconstruction filter ([`LoadedScene::film`]),
+/// with its variance ([`Film::with_variance`]).
 pub fn render_loaded(loaded: &LoadedScene, sampler: SamplerKind, seed: u64, spp: u32) -> (Film, PassStats) {
     let camera = &loaded.scene.camera;
     let mut film = loaded
         .film(crate::film::PixelRect::full(camera.width(), camera.height()), 0)
-        .with_aovs(loaded.integrator.aov_names());
+        .with_aovs(loaded.integrator.aov_names())
+        .with_variance();
     let stats =
         render_pass(&loaded.scene, &loaded.integrator, sampler, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }
 
 /// Renders `spp` samples per pixel into a new box-filtered film
-/// ([`Film::new`]) with the independent sampler (for the scene file's
-/// reconstruction filter, see [`render_loaded`]).
+/// ([`Film::new`], with its variance) with the independent sampler (for the
+/// scene file's reconstruction filter, see [`render_loaded`]).
 pub fn render(scene: &Scene, integrator: &Integrator, seed: u64, spp: u32) -> (Film, PassStats) {
     render_with(scene, integrator, SamplerKind::Independent, seed, spp)
 }
 
-/// Renders `spp` samples per pixel into a new box-filtered film with `sampler`.
+/// Renders `spp` samples per pixel into a new box-filtered film with
+/// `sampler`, with its variance ([`Film::with_variance`]).
 pub fn render_with(
     scene: &Scene,
     integrator: &Integrator,
@@ -448,7 +462,8 @@ pub fn render_with(
     seed: u64,
     spp: u32,
 ) -> (Film, PassStats) {
-    let mut film = Film::new(scene.camera.width(), scene.camera.height()).with_aovs(integrator.aov_names());
+    let mut film =
+        Film::new(scene.camera.width(), scene.camera.height()).with_aovs(integrator.aov_names()).with_variance();
     let stats = render_pass(scene, integrator, sampler, seed, &mut film, spp as u64, Control::default());
     (film, stats)
 }

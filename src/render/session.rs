@@ -375,12 +375,26 @@ impl RenderSession {
         }
     }
 
+    /// The render keeps sums of squares ([`Film::with_variance`]): for its
+    /// variance image, or as a part (a merge may write one).
+    fn needs_variance(&self) -> bool {
+        self.options.variance || self.is_part
+    }
+
     /// The film to start from: the resumed state, or an empty one.
     fn start_film(&self) -> Result<Film> {
         let Some(path) = &self.options.resume else {
-            return Ok(self.loaded.film(self.region, self.first_sample).with_aovs(self.loaded.integrator.aov_names()));
+            let film = self.loaded.film(self.region, self.first_sample).with_aovs(self.loaded.integrator.aov_names());
+            return Ok(if self.needs_variance() { film.with_variance() } else { film });
         };
         let mut film = read_state(path, self.key())?;
+        if self.needs_variance() && !film.has_variance() {
+            return Err(Diagnostic::new(format!(
+                "{}: the state holds no sums of squares (its render wrote no variance image and no part), so it \
+                 cannot resume a render that does (render again, or resume without --aov variance)",
+                path.display()
+            )));
+        }
         if film.is_filtered() == self.loaded.rfilter.is_box() {
             return Err(Diagnostic::new(format!(
                 "{}: the state was rendered with another reconstruction filter than the scene's",
