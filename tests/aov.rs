@@ -274,10 +274,10 @@ fn moment_of_the_furnace_matches_mitsuba_and_the_films_variance() {
             (m2 - m * m) * n / (n - 1.0)
         })
     });
-    for i in 0..film.pixels.len() {
+    for (i, sample_variance) in film.variance_image().pixels.iter().enumerate() {
         let (m, m2) = (channels["_arg_0.Y"][i], channels["m2__arg_0.Y"][i]);
         assert!(m2 - m * m >= -1e-6 * m2, "pixel {i}: m2 {m2} < mean² {}", m * m);
-        let s2 = film.sample_variance(i).x;
+        let s2 = sample_variance.x;
         assert!((variance.pixels[i].y - s2).abs() <= 1e-3 * s2 + 1e-6, "pixel {i}: {} vs {s2}", variance.pixels[i].y);
     }
     // Mitsuba's reference in XYZ; for grey samples the per-sample variance

@@ -285,14 +285,7 @@ fn closed_meshes_are_watertight() {
     assert_finite(&film, "mesh enclosure");
     let n = film.pixels.len() as f64;
     let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-    let se = film
-        .pixels
-        .iter()
-        .enumerate()
-        .map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64)
-        .sum::<f64>()
-        .sqrt()
-        / n;
+    let se = film.variance_of_pixel_sum()[0].sqrt() / n;
     let expected = (1.0 - 0.5f64.powi(6)) / 0.5;
     eprintln!("mesh enclosure: mean {mean:.5} expected {expected:.5} ± {se:.1e}");
     assert!((mean - expected).abs() < 5.0 * se + 1e-6, "mean {mean}, expected {expected}, se {se}");
@@ -414,14 +407,7 @@ fn high_albedo_enclosures_converge_with_russian_roulette() {
             assert_finite(&film, "enclosure");
             let n = film.pixels.len() as f64;
             let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-            let se = film
-                .pixels
-                .iter()
-                .enumerate()
-                .map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64)
-                .sum::<f64>()
-                .sqrt()
-                / n;
+            let se = film.variance_of_pixel_sum()[0].sqrt() / n;
             let expected = 1.0 / (1.0 - rho);
             eprintln!(
                 "enclosure ρ {rho}, rr_depth {rr_depth}: mean {mean:.2} (expected {expected}) ± {se:.2}, {:.0} rays per path",

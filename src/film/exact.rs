@@ -14,7 +14,9 @@
 //! ```
 //!
 //! Integer addition is associative and commutative, so merging parts is
-//! adding their integers: bit-exact by construction. From n samples,
+//! adding their integers: bit-exact by construction. (The film holds S₁ in
+//! 48 bytes per pixel, [`super::BlockSums`], and S₂ only when asked for,
+//! [`super::Film::with_variance`]; states and parts store these integers.) From n samples,
 //!
 //! ```text
 //! mean = S₁·2⁻¹⁴⁹ / n

@@ -1,12 +1,12 @@
-//! Image files: linear float EXR (ZIP compressed) via `exr`, sRGB PNG previews
-//! via `image`. Files are written by [`crate::io::atomic`], so a file with
+//! Image files: linear float EXR (RLE compressed, see [`EXR_ENCODING`]) via
+//! `exr`, sRGB PNG previews via `image`. Files are written by [`crate::io::atomic`], so a file with
 //! the final name is always complete.
 
 use std::path::Path;
 
 use exr::prelude::{
-    AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image as ExrImage, Layer, LayerAttributes,
-    SmallVec, SpecificChannels, Text, WritableImage,
+    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image as ExrImage, Layer,
+    LayerAttributes, LineOrder, SmallVec, SpecificChannels, Text, WritableImage,
 };
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -22,7 +22,18 @@ pub(super) fn exr_text(value: &str) -> Text {
     Text::new_or_none(&latin1).unwrap_or_default()
 }
 
-/// Writes a linear RGB float32 EXR with ZIP compression and string header
+/// How EXR files are compressed: RLE by scanline. The float32 pixels of a
+/// render are noisy in their low mantissa bits, so no lossless method
+/// compresses them much, and ZIP costs most of a file's writing time:
+/// measured on a 1024² Cornell box (`compare/film_memory.py`, instruction
+/// counts of `exr` 1.74 alone), at 1 spp ZIP16 makes 85% of the raw 12.6 MB
+/// for 2.8 G instructions, PIZ 95% for 2.7 G, RLE 89% for 0.24 G; on the
+/// smooth image of the `opengl` integrator ZIP16 66%, RLE 71%. Parts use it
+/// too (a 128² part: ~25 ms with RLE against ~60 ms with ZIP).
+pub(super) const EXR_ENCODING: Encoding =
+    Encoding { compression: Compression::RLE, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+
+/// Writes a linear RGB float32 EXR with RLE compression and string header
 /// attributes (e.g. sample count, scene).
 pub fn write_exr(path: &Path, image: &RgbImage, attributes: &[(&str, String)]) -> Result<()> {
     let width = image.width as usize;
@@ -32,7 +43,7 @@ pub fn write_exr(path: &Path, image: &RgbImage, attributes: &[(&str, String)]) -
         let p = pixels[pos.1 * width + pos.0];
         (p.x, p.y, p.z)
     });
-    let layer = Layer::new((width, image.height as usize), layer_attributes, Encoding::SMALL_LOSSLESS, channels);
+    let layer = Layer::new((width, image.height as usize), layer_attributes, EXR_ENCODING, channels);
     write_file(path, |w| ExrImage::from_layer(layer).write().to_buffered(w).map_err(std::io::Error::other))
 }
 
@@ -45,7 +56,7 @@ fn text_attributes(attributes: &[(&str, String)]) -> LayerAttributes {
     layer_attributes
 }
 
-/// Writes a float32 EXR (ZIP) of `image` as channels R, G, B plus the
+/// Writes a float32 EXR (RLE) of `image` as channels R, G, B plus the
 /// named `channels` (row-major, one value per pixel each), as Mitsuba's
 /// film writes AOVs: one layer, channel names as given (`nn.X`, `m2_a.Y`).
 pub fn write_exr_with_channels(
@@ -68,7 +79,7 @@ pub fn write_exr_with_channels(
         list.push(AnyChannel::new(exr_text(name), FlatSamples::F32(values.clone())));
     }
     let size = (image.width as usize, image.height as usize);
-    let layer = Layer::new(size, text_attributes(attributes), Encoding::SMALL_LOSSLESS, AnyChannels::sort(list));
+    let layer = Layer::new(size, text_attributes(attributes), EXR_ENCODING, AnyChannels::sort(list));
     write_file(path, |w| ExrImage::from_layer(layer).write().to_buffered(w).map_err(std::io::Error::other))
 }
 

@@ -41,6 +41,8 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use crate::diagnostic::{Diagnostic, Result};
 use crate::io::atomic::write_file;
 use crate::properties::Props;
@@ -177,12 +179,14 @@ impl LdrFilm {
             Tonemap::Gamma { multiplier } => multiplier,
             Tonemap::Reinhard { .. } => 1.0,
         };
+        // In parallel (each pixel on its own: the same bytes for any thread
+        // count): the transfer curve is most of an 8-bit image's writing time.
         if self.luminance {
             let map = |y: f32| reinhard.map_or(y * multiplier, |r| r.map_luminance(y));
-            image.pixels.iter().map(|p| self.encode(map(luminance(p)))).collect()
+            image.pixels.par_iter().map(|p| self.encode(map(luminance(p)))).collect()
         } else {
             let map = |c: [f32; 3]| reinhard.map_or(c.map(|v| v * multiplier), |r| r.map_rgb(c));
-            image.pixels.iter().flat_map(|p| map(p.to_array()).map(|v| self.encode(v))).collect()
+            image.pixels.par_iter().flat_map_iter(|p| map(p.to_array()).map(|v| self.encode(v))).collect()
         }
     }
 

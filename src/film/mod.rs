@@ -297,6 +297,20 @@ impl Film {
         }
     }
 
+    /// Σᵢ s²ᵢ/nᵢ per channel over the pixels with samples: the variance of
+    /// the sum of the pixel means (for the standard error of an image's
+    /// mean); 0 without sums of squares.
+    pub fn variance_of_pixel_sum(&self) -> [f64; 3] {
+        let mut sum = [0.0f64; 3];
+        for (i, p) in self.pixels.iter().enumerate().filter(|(_, p)| p.count > 0) {
+            let variance = self.sample_variance(i);
+            for (c, s) in sum.iter_mut().enumerate() {
+                *s += variance[c] as f64 / p.count as f64;
+            }
+        }
+        sum
+    }
+
     /// An empty film of the pixels `rect` for `rfilter` (with filtered sums
     /// unless it is `box`), whose samples start at index `first_sample`.
     pub fn filtered(rect: PixelRect, first_sample: u64, rfilter: ReconstructionFilter) -> Self {

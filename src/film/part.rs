@@ -44,8 +44,8 @@
 use std::path::Path;
 
 use exr::prelude::{
-    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image as ExrImage,
-    ImageAttributes, IntegerBounds, Layer, LayerAttributes, LineOrder, ReadChannels, ReadLayers, WritableImage,
+    AnyChannel, AnyChannels, AttributeValue, FlatSamples, Image as ExrImage, ImageAttributes, IntegerBounds, Layer,
+    LayerAttributes, ReadChannels, ReadLayers, WritableImage,
 };
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -55,13 +55,6 @@ use super::io::exr_text;
 use super::splat::SPLAT_WORDS;
 use super::state::{pixel_from_words, pixel_words, PIXEL_WORDS};
 use super::{Film, PixelRect, SplatSums};
-
-/// How parts are compressed: RLE by scanline. Parts are written and read
-/// once per task, so their time is overhead: a 128² part takes ~25 ms with
-/// RLE (0.9 MB) against ~60 ms with ZIP (0.8 MB); uncompressed saves only a
-/// third of RLE's time for 1.7× the size.
-const PART_ENCODING: Encoding =
-    Encoding { compression: Compression::RLE, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
 
 /// Version of the part format, `penumbra:part`.
 const PART_VERSION: &str = "2";
@@ -412,7 +405,7 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     for (name, value) in checksum_lists.chain([("header".to_string(), format!("{header:08x}"))]) {
         attributes.other.insert(exr_text(&format!("{CHECKSUM_PREFIX}{name}")), AttributeValue::Text(exr_text(&value)));
     }
-    let layer = Layer::new(size, attributes, PART_ENCODING, AnyChannels::sort(channels.into()));
+    let layer = Layer::new(size, attributes, super::io::EXR_ENCODING, AnyChannels::sort(channels.into()));
     let display = IntegerBounds::from_dimensions((info.resolution.0 as usize, info.resolution.1 as usize));
     let image = ExrImage::new(ImageAttributes::new(display), layer);
     write_file(path, |w| image.write().to_buffered(w).map_err(std::io::Error::other))

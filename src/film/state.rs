@@ -302,6 +302,42 @@ mod tests {
         std::fs::remove_file(&path).ok();
     }
 
+    /// A film with sums of squares keeps them through a state (and the
+    /// variance with them); one without writes a state of S₁ alone, a
+    /// third of the size.
+    #[test]
+    fn sums_of_squares_are_kept_when_the_film_has_them() {
+        let rect = PixelRect { x0: 0, y0: 0, x1: 4, y1: 3 };
+        let key = StateKey { seed: 2, scene: 3, sampler: "independent", integrator: "path" };
+        let mut sizes = Vec::new();
+        for film in [Film::part(rect, 0), Film::part(rect, 0).with_variance()] {
+            let mut film = film;
+            for i in 0..film.pixels.len() {
+                for k in 0..3 {
+                    let value = Rgb::new(i as f32 + k as f32 * 0.25, 1e-40, -7.0);
+                    film.pixels[i].add(value);
+                    if let Some(q) = film.squares.get_mut(i) {
+                        q.add_repeated(value, 1);
+                    }
+                }
+            }
+            let path = std::env::temp_dir().join(format!("penumbra-squares-{}.state", std::process::id()));
+            write_state(&path, &film, key).unwrap();
+            sizes.push(std::fs::metadata(&path).unwrap().len());
+            let back = read_state(&path, key).unwrap();
+            assert_eq!(
+                (&back.pixels, &back.squares, back.has_variance()),
+                (&film.pixels, &film.squares, film.has_variance())
+            );
+            assert_eq!(back.variance_image(), film.variance_image());
+            // Samples 0, 0.25, 0.5 of pixel 0: s² = 0.0625 exactly (0 without sums of squares).
+            let expected = if film.has_variance() { 0.0625 } else { 0.0 };
+            assert_eq!(back.variance_image().pixels[0].x, expected);
+            std::fs::remove_file(&path).ok();
+        }
+        assert!(sizes[1] > 2 * sizes[0], "{sizes:?}");
+    }
+
     #[test]
     fn filtered_states_round_trip_exactly() {
         let rect = PixelRect { x0: 0, y0: 0, x1: 3, y1: 2 };
@@ -351,11 +387,15 @@ mod tests {
                 assert!(message.contains("pixel data fails its checksum"), "bit {bit}: {message}");
             }
         }
-        // A version 2 state (no checksums) is refused with a reason.
+        // States of version 2 (no checksums) and 3 (S₂ always) are refused with a reason.
         let mut old = good.clone();
         old[8..12].copy_from_slice(&2u32.to_le_bytes());
         std::fs::write(&path, &old).unwrap();
         assert!(read_state(&path, key).unwrap_err().message.contains("has no checksums"));
+        old[8..12].copy_from_slice(&3u32.to_le_bytes());
+        std::fs::write(&path, &old).unwrap();
+        let message = read_state(&path, key).unwrap_err().message;
+        assert!(message.contains("render state version 3 was written by an older penumbra"), "{message}");
         std::fs::remove_file(&path).ok();
     }
 }

@@ -765,6 +765,33 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// A plain session's film has no sums of squares; one writing the
+    /// variance image, or a part, has them; a state without them cannot
+    /// resume a render that needs them.
+    #[test]
+    fn sums_of_squares_only_when_needed() {
+        let (first, session) = run(SessionOptions { spp: Some(2), ..options() });
+        assert!(!first.film.has_variance());
+        let (with_variance, _) = run(SessionOptions { spp: Some(2), variance: true, ..options() });
+        assert!(with_variance.film.has_variance());
+        assert_eq!(bits(&with_variance.film), bits(&first.film));
+        let (part, _) = run(SessionOptions { samples: Some(0..2), ..options() });
+        assert!(part.film.has_variance());
+        let dir = scratch("squares");
+        let state = dir.join("out.exr.state");
+        write_state(&state, &first.film, session.key()).unwrap();
+        let resumed = RenderSession::new(
+            loaded(),
+            SessionOptions { resume: Some(state.clone()), variance: true, seed: Some(11), ..options() },
+        )
+        .unwrap();
+        let error = resumed.run(None, &(), &AtomicBool::new(false)).err().unwrap().to_string();
+        assert!(error.contains("the state holds no sums of squares"), "{error}");
+        let (resumed, _) = run(SessionOptions { resume: Some(state), ..options() });
+        assert_eq!(bits(&resumed.film), plain(SamplerKind::Independent, 5));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
     #[test]
     fn a_cancelled_session_renders_nothing_and_says_so() {
         let session = RenderSession::new(loaded(), options()).unwrap();
