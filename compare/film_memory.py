@@ -37,6 +37,7 @@ from compare import common
 
 SCENE = common.REPO / "scenes" / "cornell-box.xml"
 RSS_RE = re.compile(r"Maximum resident set size \(kbytes\): (\d+)")
+FAULTS_RE = re.compile(r"Minor \(reclaiming a frame\) page faults: (\d+)")
 TIME_RE = re.compile(r"render\s+([\d.]+)\s*s\s*\|\s*total\s+([\d.]+)\s*s")
 COLLECTED_RE = re.compile(r"Collected : (\d+)")
 
@@ -60,6 +61,15 @@ def peak_rss_mb(binary, scene, out):
     run = subprocess.run(["/usr/bin/time", "-v", *render_args(binary, scene, 1, out, ["-q"])],
                          capture_output=True, text=True, check=True)
     return int(RSS_RE.search(run.stderr).group(1)) / 1024
+
+
+def faults_and_render_seconds(binary, scene, spp, out):
+    """Minor page faults of a render process (each a fresh page the kernel
+    zeroes, which instruction counts do not see) and its `render` seconds."""
+    run = subprocess.run(["/usr/bin/time", "-v", *render_args(binary, scene, spp, out)],
+                         capture_output=True, text=True, check=True)
+    render = float(TIME_RE.search(run.stdout + run.stderr).group(1))
+    return int(FAULTS_RE.search(run.stderr).group(1)), render
 
 
 def instructions(binary, scene, spp, out, extra=(), directory=None):
@@ -108,6 +118,8 @@ def measure(binary, tmp, repeats):
     row["write_seconds"] = [write_seconds(binary, s1024, out) for _ in range(repeats)]
     row["paths_512x1"] = instructions(binary, s512, 1, out)
     row["paths_128x16"] = instructions(binary, s128, 16, out)
+    row["faults"] = {}
+    row["render_seconds"] = {"1024x1": [], "256x16": []}
     return row
 
 
@@ -120,18 +132,22 @@ def report(rows):
         "1024² `opengl` process without its passes minus the 16² one (instructions), and the process's",
         "`total` minus `render` (wall, median of interleaved runs on the shared 2-core machine: noise).",
         "Per path: the passes (`render_pass`) of 512²×1 spp and 128²×16 spp, the same 262144 paths, and",
-        "in brackets the whole processes (with their EXR and PNG).",
+        "in brackets the whole processes (with their EXR and PNG). Page faults and render wall time (median",
+        "of interleaved runs, noise) of the issue's 1024²×1 spp and 256²×16 spp.",
         "",
         "| binary | peak RSS 1024² 1 spp | peak RSS 3840×2160 1 spp | writing 1024² EXR+PNG "
-        "| writing (wall, median) | passes 512²×1 spp | passes 128²×16 spp | ratio (whole processes) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| writing (wall, median) | passes 512²×1 spp | passes 128²×16 spp | ratio (whole processes) "
+        "| page faults 1024²×1 / 256²×16 | render wall 1024²×1 / 256²×16 |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         (total_a, render_a), (total_b, render_b) = r["paths_512x1"], r["paths_128x16"]
         lines.append(
             f"| {r['name']} | {r['rss_1024']:.0f} MB | {r['rss_4k']:.0f} MB | {r['write_instructions'] / 1e9:.2f} G "
             f"| {statistics.median(r['write_seconds']):.2f} s | {render_a / 1e9:.3f} G | {render_b / 1e9:.3f} G "
-            f"| {render_a / render_b:.3f} ({total_a / total_b:.3f}) |")
+            f"| {render_a / render_b:.3f} ({total_a / total_b:.3f}) "
+            f"| {r['faults']['1024x1']} / {r['faults']['256x16']} "
+            f"| {statistics.median(r['render_seconds']['1024x1']) / statistics.median(r['render_seconds']['256x16']):.3f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -152,10 +168,15 @@ def main():
             row["name"] = name
             rows.append(row)
         # Wall times interleaved: A, B, A, B, ...
+        out = Path(tmp) / "out.exr"
+        shapes = {"1024x1": (scene_of(1024, 1024, tmp), 1), "256x16": (scene_of(256, 256, tmp), 16)}
         for _ in range(args.repeats):
             for row in rows:
-                row["write_seconds"].append(write_seconds(Path(row["binary"]), scene_of(1024, 1024, tmp),
-                                                          Path(tmp) / "out.exr"))
+                binary = Path(row["binary"])
+                row["write_seconds"].append(write_seconds(binary, scene_of(1024, 1024, tmp), out))
+                for shape, (scene, spp) in shapes.items():
+                    row["faults"][shape], seconds = faults_and_render_seconds(binary, scene, spp, out)
+                    row["render_seconds"][shape].append(seconds)
     text = report(rows)
     if args.out:
         args.out.write_text(text)

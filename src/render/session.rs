@@ -484,7 +484,8 @@ impl RenderSession {
         // (a full disk) loses no other, and the error says what was kept.
         let mut writes = FinalWrites::default();
         if let (Some(exr), Some(state)) = (output, &state) {
-            writes.attempt(self.written_images(exr), self.write_image(exr, &film));
+            // In the session's worker threads (the conversions run in parallel).
+            writes.attempt(self.written_images(exr), self.pool.install(|| self.write_image(exr, &film)));
             if interrupted || self.options.checkpoint.is_some() {
                 writes.attempt(vec![state.clone()], write_state(state, &film, self.key()));
             } else if self.options.resume.as_deref() == Some(state.as_path()) {
