@@ -46,7 +46,8 @@
 //! does not depend on the order or grouping of the terms, although W, e and
 //! V do (a sum that overflowed in one order may not in another): equality
 //! compares S. Without V, S·2⁻¹⁴⁹ = W·2^(e−149) rounds to f64 as `W as f64`
-//! (Rust's integer-to-float conversion rounds to nearest, ties to even) times
+//! (Rust's integer-to-float conversions round to nearest, ties to even, from
+//! i128 as from i64) times
 //! 2^(e−149), an exact scaling (|W|·2^(e−149) lies in [2⁻¹⁴⁹, 2²⁰⁰], normal
 //! in f64): the same bits as [`WideInt::to_f64`] of S.
 
@@ -202,7 +203,10 @@ impl<const N: usize> BlockSums<N> {
             (None, 0) => 0.0,
             // 2^(e − 149) for e ∈ [0, 254] is a normal f64: an exact scaling.
             (None, e) => {
-                self.window(c) as f64 * f64::from_bits(((e as i32 - 1 + SUM_UNIT_EXPONENT + 1023) as u64) << 52)
+                // The same rounding either way; from i64 it is one instruction.
+                let w = self.window(c);
+                let rounded = i64::try_from(w).map_or(w as f64, |w| w as f64);
+                rounded * f64::from_bits(((e as i32 - 1 + SUM_UNIT_EXPONENT + 1023) as u64) << 52)
             }
             (Some(_), _) => self.wide(c).to_f64(SUM_UNIT_EXPONENT),
         }
