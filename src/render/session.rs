@@ -388,13 +388,6 @@ impl RenderSession {
             return Ok(if self.needs_variance() { film.with_variance() } else { film });
         };
         let mut film = read_state(path, self.key())?;
-        if self.needs_variance() && !film.has_variance() {
-            return Err(Diagnostic::new(format!(
-                "{}: the state holds no sums of squares (its render wrote no variance image and no part), so it \
-                 cannot resume a render that does (render again, or resume without --aov variance)",
-                path.display()
-            )));
-        }
         if film.is_filtered() == self.loaded.rfilter.is_box() {
             return Err(Diagnostic::new(format!(
                 "{}: the state was rendered with another reconstruction filter than the scene's",
@@ -426,6 +419,14 @@ impl RenderSession {
                 path.display(),
                 first + held,
                 self.max_spp
+            )));
+        }
+        if self.needs_variance() && !film.has_variance() {
+            return Err(Diagnostic::new(format!(
+                "{}: the state holds no sums of squares (its render wrote no variance image), so it cannot resume \
+                 a render that needs them (one writing the variance image, or a part): render again, or resume \
+                 without --aov variance",
+                path.display()
             )));
         }
         Ok(film)
