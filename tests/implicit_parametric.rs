@@ -53,7 +53,7 @@ fn assert_white_sphere_exact(shape: &str) {
                 for c in 0..3 {
                     let error = (p.mean()[c] / expected - 1.0).abs();
                     assert!(error < 1e-4, "rho {rho} depth {depth} pixel {i}: {} vs {expected}", p.mean()[c]);
-                    let variance = p.sample_variance()[c] as f64 / (expected * expected);
+                    let variance = film.sample_variance(i)[c] as f64 / (expected * expected);
                     assert!(variance < 1e-6, "rho {rho} depth {depth} pixel {i}: relative variance {variance}");
                 }
             }
@@ -63,7 +63,7 @@ fn assert_white_sphere_exact(shape: &str) {
     let film = white_sphere(shape, rho, 3, 32, "");
     let n = film.pixels.len() as f64;
     let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-    let se = (film.pixels.iter().map(|p| p.sample_variance().x as f64 / p.count as f64).sum::<f64>()).sqrt() / n;
+    let se = (film.pixels.iter().enumerate().map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64).sum::<f64>()).sqrt() / n;
     let expected = 1.0 + rho + rho * rho;
     eprintln!("light sampling with MIS: mean {mean:.5} (expected {expected}), se {se:.2e}");
     assert!((mean - expected).abs() < 5.0 * se, "mean {mean}, se {se}");
@@ -120,8 +120,8 @@ fn worst_block_z(a: &Film, b: &Film) -> f64 {
                     let (p, q) = (&a.pixels[y * w + x], &b.pixels[y * w + x]);
                     sa += p.mean()[0];
                     sb += q.mean()[0];
-                    va += p.sample_variance().x as f64 / p.count as f64;
-                    vb += q.sample_variance().x as f64 / q.count as f64;
+                    va += a.sample_variance(y * w + x).x as f64 / p.count as f64;
+                    vb += b.sample_variance(y * w + x).x as f64 / q.count as f64;
                 }
             }
             worst = worst.max(((sa - sb) / (va + vb).sqrt()).abs());

@@ -44,8 +44,8 @@
 use std::path::Path;
 
 use exr::prelude::{
-    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image as ExrImage,
-    ImageAttributes, IntegerBounds, Layer, LayerAttributes, LineOrder, ReadChannels, ReadLayers, WritableImage,
+    AnyChannel, AnyChannels, AttributeValue, FlatSamples, Image as ExrImage, ImageAttributes, IntegerBounds, Layer,
+    LayerAttributes, ReadChannels, ReadLayers, WritableImage,
 };
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -55,13 +55,6 @@ use super::io::exr_text;
 use super::splat::SPLAT_WORDS;
 use super::state::{pixel_from_words, pixel_words, PIXEL_WORDS};
 use super::{Film, PixelRect, SplatSums};
-
-/// How parts are compressed: RLE by scanline. Parts are written and read
-/// once per task, so their time is overhead: a 128² part takes ~25 ms with
-/// RLE (0.9 MB) against ~60 ms with ZIP (0.8 MB); uncompressed saves only a
-/// third of RLE's time for 1.7× the size.
-const PART_ENCODING: Encoding =
-    Encoding { compression: Compression::RLE, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
 
 /// Version of the part format, `penumbra:part`.
 const PART_VERSION: &str = "2";
@@ -367,7 +360,8 @@ const FILTERED_ATTRIBUTE: &str = "penumbra:filtered";
 
 /// Writes `film` (a crop of the image, see [`Film::rect`]) with `info` as a part EXR.
 pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
-    let words: Vec<[u64; PIXEL_WORDS]> = film.pixels.iter().map(pixel_words).collect();
+    let words: Vec<[u64; PIXEL_WORDS]> =
+        film.pixels.iter().enumerate().map(|(i, p)| pixel_words(p, film.squares.get(i))).collect();
     let mut channels = u32_channels(&words, statistics_channel_names(), COUNT_HALVES);
     let splats: Vec<[u64; SPLAT_WORDS]> = match film.is_filtered() {
         true => film.splats.iter().map(SplatSums::words).collect(),
@@ -411,7 +405,7 @@ pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     for (name, value) in checksum_lists.chain([("header".to_string(), format!("{header:08x}"))]) {
         attributes.other.insert(exr_text(&format!("{CHECKSUM_PREFIX}{name}")), AttributeValue::Text(exr_text(&value)));
     }
-    let layer = Layer::new(size, attributes, PART_ENCODING, AnyChannels::sort(channels.into()));
+    let layer = Layer::new(size, attributes, super::io::EXR_ENCODING, AnyChannels::sort(channels.into()));
     let display = IntegerBounds::from_dimensions((info.resolution.0 as usize, info.resolution.1 as usize));
     let image = ExrImage::new(ImageAttributes::new(display), layer);
     write_file(path, |w| image.write().to_buffered(w).map_err(std::io::Error::other))
@@ -535,10 +529,10 @@ pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
             return Err(damaged(format!("channel {name} block {block} (rows {rows}–{last})")));
         }
     }
-    let mut film = Film::part(rect, info.samples.start());
+    let mut film = Film::part(rect, info.samples.start()).with_variance();
     film.rejected_samples = number("penumbra:rejected_samples")?;
-    for (pixel, w) in film.pixels.iter_mut().zip(&words) {
-        *pixel = pixel_from_words(w);
+    for ((pixel, squares), w) in film.pixels.iter_mut().zip(film.squares.iter_mut()).zip(&words) {
+        (*pixel, *squares) = pixel_from_words(w);
     }
     if !splats.is_empty() {
         film.splats = splats.iter().map(SplatSums::from_words).collect();
@@ -575,10 +569,11 @@ mod tests {
     #[test]
     fn parts_round_trip_exactly() {
         let rect = PixelRect { x0: 3, y0: 2, x1: 8, y1: 5 };
-        let mut film = Film::part(rect, 16);
-        for (i, p) in film.pixels.iter_mut().enumerate() {
+        let mut film = Film::part(rect, 16).with_variance();
+        for (i, (p, q)) in film.pixels.iter_mut().zip(film.squares.iter_mut()).enumerate() {
             for k in 0..=i {
                 p.add(Rgb::new(k as f32 * 0.3, 1e30, -2.5e-40));
+                q.add_repeated(Rgb::new(k as f32 * 0.3, 1e30, -2.5e-40), 1);
             }
         }
         film.rejected_samples = 3;
@@ -596,7 +591,7 @@ mod tests {
         let has = |name: &[u8]| bytes.windows(name.len()).any(|w| w == name);
         assert!(!has(b"penumbra.sum.R.09") && has(b"penumbra.sum.B.09") && has(b"penumbra.count.01"));
         let (back, back_info) = read_part(&path).unwrap();
-        assert_eq!(back.pixels, film.pixels);
+        assert_eq!((&back.pixels, &back.squares), (&film.pixels, &film.squares));
         assert_eq!((back.rect(), back.first_sample, back.rejected_samples), (rect, 16, 3));
         assert_eq!(back_info, PartInfo { scene: "/tmp/??/scene.xml".into(), ..info });
         // Any EXR reader sees the mean as RGB.

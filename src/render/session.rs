@@ -375,10 +375,17 @@ impl RenderSession {
         }
     }
 
+    /// The render keeps sums of squares ([`Film::with_variance`]): for its
+    /// variance image, or as a part (a merge may write one).
+    fn needs_variance(&self) -> bool {
+        self.options.variance || self.is_part
+    }
+
     /// The film to start from: the resumed state, or an empty one.
     fn start_film(&self) -> Result<Film> {
         let Some(path) = &self.options.resume else {
-            return Ok(self.loaded.film(self.region, self.first_sample).with_aovs(self.loaded.integrator.aov_names()));
+            let film = self.loaded.film(self.region, self.first_sample).with_aovs(self.loaded.integrator.aov_names());
+            return Ok(if self.needs_variance() { film.with_variance() } else { film });
         };
         let mut film = read_state(path, self.key())?;
         if film.is_filtered() == self.loaded.rfilter.is_box() {
@@ -412,6 +419,14 @@ impl RenderSession {
                 path.display(),
                 first + held,
                 self.max_spp
+            )));
+        }
+        if self.needs_variance() && !film.has_variance() {
+            return Err(Diagnostic::new(format!(
+                "{}: the state holds no sums of squares (its render wrote no variance image), so it cannot resume \
+                 a render that needs them (one writing the variance image, or a part): render again, or resume \
+                 without --aov variance",
+                path.display()
             )));
         }
         Ok(film)
@@ -470,7 +485,8 @@ impl RenderSession {
         // (a full disk) loses no other, and the error says what was kept.
         let mut writes = FinalWrites::default();
         if let (Some(exr), Some(state)) = (output, &state) {
-            writes.attempt(self.written_images(exr), self.write_image(exr, &film));
+            // In the session's worker threads (the conversions run in parallel).
+            writes.attempt(self.written_images(exr), self.pool.install(|| self.write_image(exr, &film)));
             if interrupted || self.options.checkpoint.is_some() {
                 writes.attempt(vec![state.clone()], write_state(state, &film, self.key()));
             } else if self.options.resume.as_deref() == Some(state.as_path()) {
@@ -749,6 +765,33 @@ mod tests {
         let other_seed = other_seed.and_then(|s| s.run(None, &(), &AtomicBool::new(false)).map(|_| ()));
         assert!(other_seed.is_err());
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A plain session's film has no sums of squares; one writing the
+    /// variance image, or a part, has them; a state without them cannot
+    /// resume a render that needs them.
+    #[test]
+    fn sums_of_squares_only_when_needed() {
+        let (first, session) = run(SessionOptions { spp: Some(2), ..options() });
+        assert!(!first.film.has_variance());
+        let (with_variance, _) = run(SessionOptions { spp: Some(2), variance: true, ..options() });
+        assert!(with_variance.film.has_variance());
+        assert_eq!(bits(&with_variance.film), bits(&first.film));
+        let (part, _) = run(SessionOptions { samples: Some(0..2), ..options() });
+        assert!(part.film.has_variance());
+        let dir = scratch("squares");
+        let state = dir.join("out.exr.state");
+        write_state(&state, &first.film, session.key()).unwrap();
+        let resumed = RenderSession::new(
+            loaded(),
+            SessionOptions { resume: Some(state.clone()), variance: true, seed: Some(11), ..options() },
+        )
+        .unwrap();
+        let error = resumed.run(None, &(), &AtomicBool::new(false)).err().unwrap().to_string();
+        assert!(error.contains("the state holds no sums of squares"), "{error}");
+        let (resumed, _) = run(SessionOptions { resume: Some(state), ..options() });
+        assert_eq!(bits(&resumed.film), plain(SamplerKind::Independent, 5));
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
