@@ -30,8 +30,9 @@ class RenderInterrupted(KeyboardInterrupt):
 
     image: _Image
     """(H, W, 3) float32: the image of the samples done (black without any)."""
-    variance: _Image
-    """(H, W, 3) float32: per-pixel variance of one sample."""
+    variance: Optional[_Image]
+    """(H, W, 3) float32: per-pixel variance of one sample (None unless the
+    render kept it: `variance=True`, or a part)."""
     spp: npt.NDArray[np.uint64]
     """(H, W): samples each pixel holds."""
     part: Optional[Part]

@@ -52,7 +52,7 @@ pyo3::create_exception!(
     "A render stopped by Ctrl-C (a KeyboardInterrupt, so `except KeyboardInterrupt` catches it). The tiles in \
      flight were finished and kept: `e.image` is the (H, W, 3) float32 image of the samples done (black where a \
      pixel has none), `e.spp` the (H, W) uint64 sample count of each pixel, `e.variance` the per-pixel variance \
-     of one sample, `e.part` the samples as a `Part` (for a render of parts) or None."
+     of one sample (None unless the render keeps it: `variance=True` or a part), `e.part` the samples as a `Part` (for a render of parts) or None."
 );
 
 /// A diagnostic as a `SceneError` with its parts as attributes.
@@ -190,7 +190,11 @@ fn interrupted(
     let error = RenderInterrupted::new_err(message);
     let value = error.value(py);
     value.setattr("image", image_array(py, &film.image())?)?;
-    value.setattr("variance", image_array(py, &film.variance_image())?)?;
+    let variance = match film.has_variance() {
+        true => image_array(py, &film.variance_image())?.into_any(),
+        false => py.None().into_bound(py),
+    };
+    value.setattr("variance", variance)?;
     value.setattr("spp", counts_array(py, film)?)?;
     value.setattr("part", part)?;
     if let Some(signal) = signal {
@@ -486,6 +490,7 @@ fn render<'py>(
         time_budget: seconds("time_budget", time_budget)?,
         samples: samples.map(|(a, b)| a..b),
         crop: crop.map(|(x0, y0, x1, y1)| PixelRect { x0, y0, x1, y1 }),
+        variance,
         ..Default::default()
     };
     let loaded = scene.with_integrator(py, integrator)?;
@@ -617,6 +622,9 @@ fn render_progressive(
     let camera = &loaded.scene.camera;
     let film =
         loaded.film(PixelRect::full(camera.width(), camera.height()), 0).with_aovs(loaded.integrator.aov_names());
+    // Sums of squares only when the variance is asked for (the film's 56
+    // bytes per pixel otherwise).
+    let film = if variance { film.with_variance() } else { film };
     Ok(ProgressiveRender {
         film,
         pool: penumbra::render::thread_pool(threads).or_raise(py)?,
