@@ -63,7 +63,7 @@ fn assert_white_sphere_exact(shape: &str) {
     let film = white_sphere(shape, rho, 3, 32, "");
     let n = film.pixels.len() as f64;
     let mean = film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / n;
-    let se = (film.pixels.iter().enumerate().map(|(i, p)| film.sample_variance(i).x as f64 / p.count as f64).sum::<f64>()).sqrt() / n;
+    let se = film.variance_of_pixel_sum()[0].sqrt() / n;
     let expected = 1.0 + rho + rho * rho;
     eprintln!("light sampling with MIS: mean {mean:.5} (expected {expected}), se {se:.2e}");
     assert!((mean - expected).abs() < 5.0 * se, "mean {mean}, se {se}");
