@@ -12,6 +12,8 @@
 //! variants cannot evaluate a blackbody): a constant emitter's image,
 //! averaged over its pixels, and the standard error of that mean.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use penumbra::loader::xml::parse_str;
@@ -164,4 +166,105 @@ fn conductor_spectra_are_unbounded_as_in_mitsuba() {
     let close = |a: Rgb, b: [f32; 3]| (a - Rgb::from(b)).abs().max_element() <= 1e-5 * a.max_element();
     assert!(close(c.eta, [0.0452341, 0.585709, 1.33692]), "eta {}", c.eta);
     assert!(close(c.k, [3.38869, 2.34904, 1.87516]), "k {}", c.k);
+}
+
+// ---------------------------------------------------------------------------
+// The spectral scenes of issue 20 in RGB mode (their spectral-mode tests come
+// with `--mode spectral`): scenes/cornell-box-narrowband.xml and
+// scenes/metamerism.xml (written by `python3 -m compare.metamerism`).
+
+/// The gallery's meshes (`-D meshes=`), or None with a note when ../shared is missing.
+fn gallery_meshes() -> Option<String> {
+    match common::shared_dir() {
+        Some(shared) => Some(shared.join("mitsuba-gallery/common/meshes").display().to_string()),
+        None => {
+            eprintln!("note: ../shared is missing; skipping the test that needs the gallery's meshes");
+            None
+        }
+    }
+}
+
+/// Renders a project scene at `spp` and seed 1.
+fn render_project(name: &str, pairs: &[(&str, &str)], spp: u32) -> penumbra::film::RgbImage {
+    let loaded = common::load(&common::project_scene(name), pairs);
+    penumbra::render::render(&loaded.scene, &loaded.integrator, 1, spp).0.image()
+}
+
+#[test]
+fn narrowband_cornell_box_renders_in_rgb_mode() {
+    let Some(meshes) = gallery_meshes() else { return };
+    let image = render_project("cornell-box-narrowband.xml", &[("meshes", &meshes)], 4);
+    assert_eq!((image.width, image.height), (96, 96));
+    assert!(image.all_finite());
+    let mean = image.mean();
+    // RGB mode multiplies by the band's RGB, (0.397, 0.081, 0) × 80: no blue
+    // anywhere, red well above green.
+    eprintln!("cornell-box-narrowband, RGB mode, 4 spp: mean {mean:?}");
+    assert!(mean[0] > 2.0 * mean[1] && mean[1] > 0.0 && mean[2] == 0.0, "{mean:?}");
+}
+
+/// The metamerism scene's two reflectance elements, as the file gives them.
+fn metamerism_reflectances() -> Vec<String> {
+    let text = std::fs::read_to_string(common::project_scene("metamerism.xml")).unwrap();
+    let elements: Vec<String> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("<spectrum name=\"reflectance\""))
+        .map(str::to_string)
+        .collect();
+    assert_eq!(elements.len(), 2, "patch A and patch B");
+    elements
+}
+
+/// penumbra's RGB of patch A (flat grey 0.5) and patch B (A plus a metameric
+/// black) is the same within 1e-6, and Mitsuba 3.9.1's (`spectrum_list_to_srgb`,
+/// reflectance with D65, as compare/metamerism.py prints it and the scene's
+/// comment records: 0.499492, 0.499436, 0.499401 for both) within 1e-5.
+#[test]
+fn metamerism_patches_have_the_same_rgb() {
+    let [a, b]: [Rgb; 2] = metamerism_reflectances()
+        .iter()
+        .map(|e| penumbra_rgb("reflectance", e))
+        .collect::<Vec<_>>()
+        .try_into()
+        .unwrap();
+    eprintln!("patch A {a}, patch B {b}");
+    assert!((a - b).abs().max_element() <= 1e-6, "A {a} vs B {b}");
+    let mitsuba = Rgb::new(0.499492, 0.499436, 0.499401);
+    for c in [a, b] {
+        assert!((c - mitsuba).abs().max_element() <= 1e-5, "{c} vs Mitsuba {mitsuba}");
+    }
+    // B really is another spectrum (its values span 0.086 to 0.938).
+    assert_ne!(metamerism_reflectances()[0], metamerism_reflectances()[1]);
+}
+
+/// In RGB mode the two patches render the same colour under both lights:
+/// the light is directional and the patches are coplanar and placed
+/// symmetrically about x = 0, so every interior pixel of A equals its mirror
+/// pixel of B up to the 1e-7 difference of their RGB (asserted within 1e-5
+/// relative). The pixels inside a patch see one constant radiance, so there
+/// is no noise to allow for.
+#[test]
+fn metamerism_patches_render_the_same_in_rgb_mode() {
+    for light in ["d65", "lines"] {
+        let image = render_project("metamerism.xml", &[("light", light)], 4);
+        assert_eq!((image.width, image.height), (128, 64));
+        assert!(image.all_finite());
+        let (mut compared, mut worst) = (0, 0.0f32);
+        // patch A covers columns 6..=59 and rows 5..=58; B is its mirror image
+        for y in 8..56 {
+            for x in 9..57 {
+                let (pa, pb) = (image.get(x, y), image.get(image.width - 1 - x, y));
+                assert!(pa.max_element() > 0.1, "{light}: pixel ({x}, {y}) of patch A is dark: {pa}");
+                let relative = (pa - pb).abs().max_element() / pa.max_element();
+                assert!(relative <= 1e-5, "{light}: ({x}, {y}) A {pa} vs B {pb}");
+                worst = worst.max(relative);
+                compared += 1;
+            }
+        }
+        eprintln!("{light}: {compared} pixel pairs, worst relative difference {worst:.2e}, A {}", image.get(30, 32));
+        // The background is black.
+        assert_eq!(image.get(0, 0), Rgb::ZERO);
+        assert_eq!(image.get(64, 32), Rgb::ZERO);
+    }
 }
