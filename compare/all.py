@@ -2,7 +2,7 @@
 """Equal-time comparison of penumbra against Mitsuba on all test scenes.
 
     python3 -m compare.all [--quick] [--spps 4,16,64,256] [--repeat R]
-        [--scenes cornell-box,bunny,veach-mis,teapot-museum] [--variant V]
+        [--scenes cornell-box,bunny,veach-mis,teapot-museum] [--variant V] [--penumbra-mode M]
         [--penumbra-samplers independent,ldsampler]
         [--mitsuba-samplers independent,multijitter,ldsampler]
         [--out-dir compare/results] [--wait-load 1.0 --wait-max 1200]
@@ -18,6 +18,9 @@ penumbra runs once per sampler in --penumbra-samplers (`penumbra render
 series, and the summary gives the efficiency ratio of every penumbra series
 over every Mitsuba series, and in the overview penumbra's best sampler over
 Mitsuba's best and each penumbra sampler over the same Mitsuba sampler.
+--penumbra-mode M runs `penumbra render --mode M` (issue 20; default: no
+flag, RGB), --variant V Mitsuba's variant (compare/spectral.py: spectral
+and llvm_ad_spectral on the spectral scenes).
 
 --quick: spp 1,4, repeat 1, output to /tmp/penumbra-equal-time-quick (a
 smoke test; does not touch compare/results). --wait-load X: before starting,
@@ -37,7 +40,7 @@ from compare import common
 from compare import comparison as cmp
 from compare import mitsuba_run as mr
 from compare.common import is_penumbra, label, sampler_of, series_of
-from compare.penumbra_run import penumbra_version, snapshot_penumbra
+from compare.penumbra_run import penumbra_version, require_mode, snapshot_penumbra
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -195,6 +198,7 @@ def main(argv=None):
     ap.add_argument("--mitsuba-samplers", default=",".join(cmp.MITSUBA_SAMPLERS),
                     help="Mitsuba samplers, each a series (default %(default)s)")
     ap.add_argument("--variant", default=None)
+    ap.add_argument("--penumbra-mode", default=None, help="penumbra `render --mode` (rgb, spectral); default: no flag")
     ap.add_argument("--seed", type=int, default=1000)
     ap.add_argument("--out-dir", default=None, help="default compare/results (--quick: /tmp/penumbra-equal-time-quick)")
     ap.add_argument("--wait-load", type=float, default=None)
@@ -224,6 +228,7 @@ def main(argv=None):
         logf.flush()
 
     common.default_penumbra()  # stops with a message if there is no binary
+    require_mode(a.penumbra_mode)  # and if it has no --mode when one is asked for
     log(f"$ {cmdline}")
     snapshot_penumbra()  # one binary for all scenes, even if someone rebuilds it meanwhile
     waited_ok = None
@@ -245,7 +250,7 @@ def main(argv=None):
 
         res = cmp.run(scene, None, scene_spps.get(stem, spps), msamps, a.variant,
                      os.path.join(out_dir, stem), None, repeat, a.seed, None, None, slog,
-                     a.retries, a.disturbed, 30.0, a.verbose, psamps)
+                     a.retries, a.disturbed, 30.0, a.verbose, psamps, a.penumbra_mode)
         if res is None:
             skipped[stem] = msgs[-1] if msgs else "skipped"
         else:
@@ -278,7 +283,8 @@ def main(argv=None):
     L.append(f"- Mitsuba {mi.__version__} (Dr.Jit {dr.__version__}), variant `{variant}`, samplers "
              f"{', '.join(msamps)}; path integrator and max_depth from the scene "
              f"(the reference's parameters). penumbra: `{pv['path']}` built {pv['mtime']} ({pv['size']} bytes; "
-             f"copied at the start and that copy used throughout), checkout HEAD {pv['git_head']}, run with "
+             f"copied at the start and that copy used throughout), checkout HEAD {pv['git_head']}, "
+             + (f"`--mode {a.penumbra_mode}`, " if a.penumbra_mode else "") + "run with "
              f"each of the samplers {', '.join(f'`--sampler {x}`' for x in psamps)} (overriding the scene's "
              f"sampler; `independent`: uniform random numbers per sample, `ldsampler`: padded Owen-scrambled "
              f"(0,2)-sequences, the same construction as Mitsuba's `ldsampler`), same path integrator and "

@@ -16,7 +16,8 @@ from compare import common
 from compare import metrics
 from compare import mitsuba_run as mr  # needs Mitsuba; registers phong
 from compare.common import is_penumbra, series_of
-from compare.penumbra_run import PenumbraError, penumbra_cmd, penumbra_version, run_penumbra, snapshot_penumbra
+from compare.penumbra_run import (PenumbraError, penumbra_cmd, penumbra_version, require_mode, run_penumbra,
+                                  snapshot_penumbra)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = str(common.REPO)
@@ -242,9 +243,11 @@ def _fmt(x, nd=4):
 def run(scene, reference=None, spps=(4, 16, 64, 256), samplers=MITSUBA_SAMPLERS,
         variant=None, out_dir=None, params=None, repeat=1, seed=1000, renders_dir=None, threads=None,
         log=print, retries=2, disturbed=0.25, retry_wait=30.0, verbose=False,
-        penumbra_samplers=PENUMBRA_SAMPLERS):
+        penumbra_samplers=PENUMBRA_SAMPLERS, penumbra_mode=None):
     """Runs the comparison. `samplers` are Mitsuba's, `penumbra_samplers`
-    penumbra's (`penumbra render --sampler S`). Returns a dict (rows, fits,
+    penumbra's (`penumbra render --sampler S`); `penumbra_mode` is
+    `penumbra render --mode` (None: no flag; a binary without the option
+    stops the run with a message). Returns a dict (rows, fits,
     ratios, ...) or None if penumbra cannot render the scene with any of its
     samplers (the reason is in the log; a sampler that fails while another
     works is dropped with a message, listed in penumbra_samplers_failed)."""
@@ -263,12 +266,13 @@ def run(scene, reference=None, spps=(4, 16, 64, 256), samplers=MITSUBA_SAMPLERS,
     var_rel = float(np.mean(var / (ref * ref + EPS))) if var is not None else None
 
     snapshot_penumbra()
+    require_mode(penumbra_mode)
     # preflight: penumbra must load the scene with each sampler (also warms the page cache for both)
     pre = os.path.join(renders_dir, "preflight.exr")
     failed = {}
     for ps in penumbra_samplers:
         try:
-            run_penumbra(scene, 1, seed, p, pre, threads, ps)
+            run_penumbra(scene, 1, seed, p, pre, threads, ps, penumbra_mode)
         except PenumbraError as e:
             failed[ps] = " ".join(str(e).split())
     if len(failed) == len(penumbra_samplers):
@@ -283,7 +287,8 @@ def run(scene, reference=None, spps=(4, 16, 64, 256), samplers=MITSUBA_SAMPLERS,
     mr.load_scene(scene, None, dict(p, spp=1))  # page cache only; not timed
     log(f"[{name}] variant {v}, params {p}, reference {os.path.relpath(reference, REPO)} "
         f"({ref_spp} spp, noise floor relMSE {_fmt(floor)}), spps {list(spps)}, repeat {repeat}, "
-        f"penumbra samplers {penumbra_samplers}, Mitsuba samplers {list(samplers)}")
+        f"penumbra samplers {penumbra_samplers}" + (f" (--mode {penumbra_mode})" if penumbra_mode else "")
+        + f", Mitsuba samplers {list(samplers)}")
 
     configs = [("penumbra", s) for s in penumbra_samplers] + [("mitsuba", s) for s in samplers]
     order = {c: j for j, c in enumerate(configs)}
@@ -294,7 +299,7 @@ def run(scene, reference=None, spps=(4, 16, 64, 256), samplers=MITSUBA_SAMPLERS,
         out_exr = os.path.join(renders_dir, f"{renderer}-{sampler}-{spp}.exr")
         with LoadProbe() as lp:
             if renderer == "penumbra":
-                img, t = run_penumbra(scene, spp, s, p, out_exr, threads, sampler)
+                img, t = run_penumbra(scene, spp, s, p, out_exr, threads, sampler, penumbra_mode)
             else:
                 img, t = run_mitsuba(scene, spp, s, sampler, v, p, out_exr)
         key = (i, renderer, sampler)
@@ -380,12 +385,13 @@ def run(scene, reference=None, spps=(4, 16, 64, 256), samplers=MITSUBA_SAMPLERS,
         "scene": os.path.relpath(os.path.abspath(scene), REPO), "reference": os.path.relpath(reference, REPO),
         "reference_spp": ref_spp, "reference_noise_floor_relmse": floor, "params": p, "variant": v,
         "spps": list(spps), "samplers": list(samplers), "penumbra_samplers": penumbra_samplers,
-        "penumbra_samplers_failed": failed, "repeat": repeat, "seed": seed,
+        "penumbra_samplers_failed": failed, "penumbra_mode": penumbra_mode, "repeat": repeat, "seed": seed,
         "fits": fits, "ratios_penumbra_over": rat,
         "penumbra_binary": penumbra_version(),
         "penumbra_command_examples": {
             ps: penumbra_cmd(scene, spps[-1], seed + len(spps) - 1, p,
-                             os.path.join(renders_dir, f"penumbra-{ps}-{spps[-1]}.exr"), threads, ps)
+                             os.path.join(renders_dir, f"penumbra-{ps}-{spps[-1]}.exr"), threads, ps,
+                             penumbra_mode)
             for ps in penumbra_samplers},
     }
     with open(os.path.join(out_dir, "fit.json"), "w") as f:

@@ -4,7 +4,8 @@
     python3 -m compare.equal_time SCENE.xml [--reference reference/NAME.exr]
         [--spps 4,16,64,256] [--penumbra-samplers independent,ldsampler]
         [--mitsuba-samplers independent,multijitter,ldsampler]
-        [--variant llvm_ad_rgb|scalar_rgb] [--out-dir compare/results/NAME]
+        [--variant llvm_ad_rgb|scalar_rgb|llvm_ad_spectral] [--penumbra-mode rgb|spectral]
+        [--out-dir compare/results/NAME]
         [-D k=v ...] [--repeat R] [--seed S] [--renders-dir /tmp/...]
 
 For each spp it renders the scene once (or R times) with penumbra for each
@@ -19,7 +20,11 @@ random numbers per sample) and `ldsampler` (padded Owen-scrambled
 (0,2)-sequences, like Mitsuba's ldsampler). It computes relMSE (eps = 0.01),
 MSE and SMAPE (compare/metrics.py) against the reference (default
 reference/<scene stem>.exr). Writes OUT_DIR/results.csv, OUT_DIR/fit.json and
-OUT_DIR/convergence.png, and prints the efficiency ratios.
+OUT_DIR/convergence.png, and prints the efficiency ratios. --penumbra-mode M
+runs `penumbra render --mode M` (issue 20; without it no --mode flag is
+passed: the binary's default, RGB) and stops with a message if the binary
+has no such option; pair `spectral` with a spectral Mitsuba variant and a
+spectral reference (compare/spectral.py does).
 
 What is timed (time.perf_counter around the call, in this process):
   penumbra  seconds_total = the whole `penumbra render` process, started with
@@ -93,6 +98,7 @@ def main(argv=None):
     ap.add_argument("--mitsuba-samplers", default=",".join(cmp.MITSUBA_SAMPLERS),
                     help="Mitsuba samplers, each a series (default %(default)s)")
     ap.add_argument("--variant", default=None, help="default: llvm_ad_rgb if libLLVM 19 loads, else scalar_rgb")
+    ap.add_argument("--penumbra-mode", default=None, help="penumbra `render --mode` (rgb, spectral); default: no flag")
     ap.add_argument("--out-dir", default=None, help="default: compare/results/<scene stem>")
     ap.add_argument("--renders-dir", default=None, help="where the EXRs go (default /tmp/penumbra-equal-time/NAME)")
     ap.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE")
@@ -110,7 +116,7 @@ def main(argv=None):
     res = cmp.run(a.scene, a.reference, cmp.parse_spps(a.spps), [s for s in a.mitsuba_samplers.split(",") if s],
               a.variant, a.out_dir, common.parse_defines(a.defines), a.repeat, a.seed, a.renders_dir, a.threads,
               print, a.retries, a.disturbed, a.retry_wait, a.verbose,
-              [s for s in a.penumbra_samplers.split(",") if s])
+              [s for s in a.penumbra_samplers.split(",") if s], a.penumbra_mode)
     return 0 if res is not None else 2
 
 

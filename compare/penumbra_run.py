@@ -1,6 +1,6 @@
 """One `penumbra render` process, timed and parsed, for the comparisons.
 
-    run_penumbra(scene, spp, seed, params, out_exr, threads=None, sampler=None)
+    run_penumbra(scene, spp, seed, params, out_exr, threads=None, sampler=None, mode=None)
         -> (H x W x 3 float32 image, timings)
 
 seconds_total is the whole process (time.perf_counter around
@@ -10,7 +10,10 @@ summary line `time load X s | BVH Y s | render Z s | total T s`, the spp it
 really used from its `resolution ... N spp` line. snapshot_penumbra() copies
 the binary once per process so that a rebuild by someone else during a
 comparison does not change it half-way. The equal-time comparisons time
-these whole processes, so they always run the binary.
+these whole processes, so they always run the binary. mode: penumbra's
+`render --mode` (`rgb`, `spectral`; issue 20), None for no flag (the
+binary's default, RGB); require_mode(mode) stops with a message when the
+binary has no `--mode` option.
 
     render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False)
         -> H x W x 3 float32 image (with variance: (image, variance))
@@ -63,13 +66,16 @@ def penumbra_exe():
     return _snapshot.get("exe") or common.default_penumbra()
 
 
-def penumbra_cmd(scene, spp, seed, params, out_exr, threads=None, sampler=None):
-    """sampler None: the scene's own sampler (no --sampler flag); seed None: the scene's seed."""
+def penumbra_cmd(scene, spp, seed, params, out_exr, threads=None, sampler=None, mode=None):
+    """sampler None: the scene's own sampler (no --sampler flag); seed None: the scene's seed;
+    mode None: no --mode flag (the binary's default, RGB)."""
     cmd = [penumbra_exe(), "render", os.path.abspath(scene), "-o", out_exr, "--spp", str(int(spp))]
     if seed is not None:
         cmd += ["--seed", str(int(seed))]
     if sampler:
         cmd += ["--sampler", sampler]
+    if mode:
+        cmd += ["--mode", mode]
     for k, v in (params or {}).items():
         cmd += ["-D", f"{k}={v}"]
     if threads:
@@ -93,9 +99,31 @@ def penumbra_version():
         st.st_mtime)) + " UTC", "size": st.st_size, "git_head": head}
 
 
-def run_penumbra(scene, spp, seed, params, out_exr, threads=None, sampler=None):
+class PenumbraModeMissing(SystemExit):
+    """The binary has no `render --mode` option: a SystemExit, so a tool stops with the message alone."""
+
+
+_HAS_MODE_RE = re.compile(r"^\s*--mode\b", re.M)
+
+
+def require_mode(mode, exe=None):
+    """Stops (PenumbraModeMissing) unless `penumbra render --help` of exe (default: the binary in
+    use) lists a `--mode` option; mode None or "" needs nothing. Returns the help text or None."""
+    if not mode:
+        return None
+    exe = exe or penumbra_exe()
+    p = subprocess.run([exe, "render", "--help"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if p.returncode != 0 or not _HAS_MODE_RE.search(p.stdout):
+        raise PenumbraModeMissing(
+            f"error: penumbra at {exe} has no `render --mode` option, so it cannot render with "
+            f"`--mode {mode}` (spectral rendering, issue 20, is not in this binary): build a penumbra "
+            f"that has it, or point PENUMBRA at one")
+    return p.stdout
+
+
+def run_penumbra(scene, spp, seed, params, out_exr, threads=None, sampler=None, mode=None):
     """One whole `penumbra render` process. Returns (RGB image, timings)."""
-    cmd = penumbra_cmd(scene, spp, seed, params, out_exr, threads, sampler)
+    cmd = penumbra_cmd(scene, spp, seed, params, out_exr, threads, sampler, mode)
     t0 = time.perf_counter()
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     dt = time.perf_counter() - t0
