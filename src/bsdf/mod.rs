@@ -55,6 +55,7 @@ pub mod blendbsdf;
 pub mod bumpmap;
 pub mod conductor;
 pub mod conductor_materials;
+pub mod conductor_spectra;
 pub mod dielectric;
 pub mod diffuse;
 pub mod fresnel;
