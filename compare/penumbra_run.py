@@ -15,7 +15,7 @@ these whole processes, so they always run the binary. mode: penumbra's
 binary's default, RGB); require_mode(mode) stops with a message when the
 binary has no `--mode` option.
 
-    render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False)
+    render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False, mode=None)
         -> H x W x 3 float32 image (with variance: (image, variance))
 
 is the image alone, for scripts that do not time penumbra: in this process
@@ -166,11 +166,16 @@ def _loaded(module, scene, params):
     return _scenes[key]
 
 
-def render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False, in_process=None):
+def render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=None, variance=False, in_process=None,
+                    mode=None):
     """The image `penumbra render` makes (with variance: (image, the per-pixel
     variance of one sample as --aov variance writes it)), not timed.
     in_process None: through the module where it is installed, else the
-    binary; True: the module (ImportError without it); False: the binary."""
+    binary; True: the module (ImportError without it); False: the binary.
+    mode: `render --mode` (always the binary, which must have the option)."""
+    if mode:
+        require_mode(mode)
+        in_process = False
     module = penumbra_module() if in_process is None else (__import__("penumbra") if in_process else None)
     if module is not None:
         try:
@@ -180,7 +185,7 @@ def render_penumbra(scene, spp, seed=None, params=None, threads=None, sampler=No
             raise PenumbraError(f"penumbra failed: {e}") from e
     with tempfile.TemporaryDirectory(prefix="penumbra-render-") as tmp:
         out = os.path.join(tmp, "render.exr")
-        cmd = penumbra_cmd(scene, spp, seed, params, out, threads, sampler) + ["-q"]
+        cmd = penumbra_cmd(scene, spp, seed, params, out, threads, sampler, mode) + ["-q"]
         if variance:
             cmd += ["--aov", "variance"]
         p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
