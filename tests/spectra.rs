@@ -203,6 +203,51 @@ fn narrowband_cornell_box_renders_in_rgb_mode() {
     assert!(mean[0] > 2.0 * mean[1] && mean[1] > 0.0 && mean[2] == 0.0, "{mean:?}");
 }
 
+/// The narrow-band Cornell box in RGB mode against Mitsuba 3.9.1's
+/// `llvm_ad_rgb` reference of it (reference/cornell-box-narrowband-rgb,
+/// 16384 spp): 8×8-pixel block means (144 blocks; the blue channel is 0 on
+/// both sides and compared exactly), max |z| below Šidák's critical value
+/// for a false-failure rate of 1e-3, var(z) in [0.6, 1.4], whole-image
+/// |z| < 4.5, as tests/reference.rs checks its scenes. Calibration
+/// (`cargo test --profile ci --test spectra -- --ignored calibrate_narrowband
+/// --nocapture`, seeds 1–20 at 128 spp, 2026-12-18): max |z| 2.02–3.86
+/// (critical 4.72), var(z) 0.655–1.137, image |z| ≤ 2.28, 0 / 20 failures.
+/// (Red and green have nearly the same z everywhere: the light has one
+/// colour, so the two channels are one estimate scaled.)
+fn narrowband_rgb_check(seed: u64) -> Option<(f64, f64, f64, [f64; 3])> {
+    use penumbra::stats::compare::{block_z_test, image_z, sidak_z, Estimate, Reference};
+    let meshes = gallery_meshes()?;
+    let loaded = common::load(&common::project_scene("cornell-box-narrowband.xml"), &[("meshes", &meshes)]);
+    let (film, _) = penumbra::render::render(&loaded.scene, &loaded.integrator, seed, 128);
+    let (mean, variance) = (film.image(), film.variance_image());
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference/cornell-box-narrowband-rgb.exr");
+    let reference = Reference::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let ours = Estimate { mean: &mean, variance: &variance, spp: 128.0 };
+    let blocks = block_z_test(ours, reference.estimate(), 8).unwrap();
+    let critical = sidak_z(1e-3, blocks.tests);
+    Some((blocks.max_abs_z, critical, blocks.z_variance, image_z(ours, reference.estimate()).unwrap()))
+}
+
+#[test]
+fn narrowband_cornell_box_rgb_matches_mitsubas_rgb_variant() {
+    let Some((max_abs_z, critical, z_variance, image)) = narrowband_rgb_check(1) else { return };
+    eprintln!("max |z| {max_abs_z:.2} (critical {critical:.2}), var(z) {z_variance:.3}, image z {image:?}");
+    assert!(max_abs_z < critical, "a block differs from Mitsuba's RGB render: |z| = {max_abs_z}");
+    assert!((0.6..=1.4).contains(&z_variance), "var(z) = {z_variance}");
+    assert!(image.iter().all(|z| z.abs() < 4.5), "whole-image bias: {image:?}");
+}
+
+#[test]
+#[ignore]
+fn calibrate_narrowband() {
+    for seed in 1..=20 {
+        let Some((max_abs_z, critical, z_variance, image)) = narrowband_rgb_check(seed) else { return };
+        eprintln!(
+            "seed {seed}: max |z| {max_abs_z:.2} (critical {critical:.2}), var(z) {z_variance:.3}, image z {image:.2?}"
+        );
+    }
+}
+
 /// The metamerism scene's two reflectance elements, as the file gives them.
 fn metamerism_reflectances() -> Vec<String> {
     let text = std::fs::read_to_string(common::project_scene("metamerism.xml")).unwrap();
