@@ -109,25 +109,19 @@ SCENE = """<?xml version="1.0" encoding="utf-8"?>
         <spectrum name="irradiance" filename="spectra/$light.spd"/>
     </emitter>
 
-    <shape type="rectangle" id="patch-a">
+{patch_a}{patch_b}</scene>
+"""
+
+
+PATCH = """    <shape type="rectangle" id="{id}">
         <transform name="to_world">
             <scale x="0.6" y="0.6"/>
-            <translate x="-0.7"/>
+            <translate x="{x}"/>
         </transform>
         <bsdf type="diffuse">
-            <spectrum name="reflectance" value="{rho_a}"/>
+            <spectrum name="reflectance" value="{rho}"/>
         </bsdf>
     </shape>
-    <shape type="rectangle" id="patch-b">
-        <transform name="to_world">
-            <scale x="0.6" y="0.6"/>
-            <translate x="0.7"/>
-        </transform>
-        <bsdf type="diffuse">
-            <spectrum name="reflectance" value="{rho_b}"/>
-        </bsdf>
-    </shape>
-</scene>
 """
 
 
@@ -217,7 +211,8 @@ def main():
     path = scenes / "metamerism.xml"
     path.write_text(SCENE.format(grey=GREY, rgb_a=fmt(rgb[0]), rgb_b=fmt(rgb[1]), diff=diff, m450=float(np.interp(450, NODES, m)),
                                  m610=float(np.interp(610, NODES, m)),
-                                 rho_a=text_a, rho_b=text_b))
+                                 patch_a=PATCH.format(id="patch-a", x=-0.7, rho=text_a),
+                                 patch_b=PATCH.format(id="patch-b", x=0.7, rho=text_b)))
     # the written scene read back by Mitsuba's loader
     params = mi.traverse(mi.load_file(str(path)))
     back = [np.array(params[f"{p}.bsdf.reflectance.value"], dtype=np.float64) for p in ("patch-a", "patch-b")]

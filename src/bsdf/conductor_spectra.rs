@@ -121,12 +121,10 @@ mod tests {
     use super::*;
     use crate::bsdf::conductor_materials::CONDUCTOR_MATERIALS;
 
-    /// Every file parses, and the names are sorted and those of the RGB table.
+    /// Every file parses, and the names are those of the RGB table, in its
+    /// order (which its own test checks is sorted, as `binary_search` needs).
     #[test]
-    fn names_are_sorted_and_those_of_the_rgb_table() {
-        for pair in CONDUCTOR_SPECTRA.windows(2) {
-            assert!(pair[0].0 < pair[1].0, "{} before {}", pair[0].0, pair[1].0);
-        }
+    fn names_are_those_of_the_rgb_table() {
         let names: Vec<&str> = CONDUCTOR_SPECTRA.iter().map(|(n, _, _)| *n).collect();
         let rgb_names: Vec<&str> = CONDUCTOR_MATERIALS.iter().map(|(n, _, _)| *n).collect();
         assert_eq!(names, rgb_names);
