@@ -205,7 +205,12 @@ impl Accel {
                 .iter()
                 .map(|t| Aabb::new(t.v0.min(t.v1).min(t.v2) - pad, t.v0.max(t.v1).max(t.v2) + pad))
                 .collect();
-            let params = BvhBuildParams::medium_build();
+            // Leaves merged by obvhs's SAH collapse at a traversal cost of
+            // 2 triangle tests per node, not its default 3: smaller leaves
+            // suit the 8-wide nodes (callgrind, render only: Cornell box
+            // 32²×16 spp −7.2%, bunny 2 spp −1.6%; 1, 1.5, 4 and leaves
+            // of 4 were no better; images bit-identical).
+            let params = BvhBuildParams { collapse_traversal_cost: 2.0, ..BvhBuildParams::medium_build() };
             // Bvh2, not CwBvh: obvhs 0.4's CwBvh node test clamps t to an
             // absolute 1e-4 (cwbvh/node.rs EPSILON), which misses whole scenes
             // at small scales (tests/stiff.rs fails with it), although it
