@@ -250,6 +250,18 @@ impl WideBvh {
         loop {
             let node = &self.nodes[node_index as usize];
             let (mut mask, t_near) = slab_test(node, ray, t_max);
+            // One child hit (the common case near the leaves): no sort.
+            if mask != 0 && mask & (mask - 1) == 0 {
+                let slot = mask.trailing_zeros() as usize;
+                if node.count[slot] == 0 {
+                    node_index = node.child[slot];
+                    continue;
+                }
+                if let Some(t) = leaf(node.child[slot], node.count[slot], t_max) {
+                    t_max = t;
+                }
+                mask = 0;
+            }
             // Hit children sorted by entry distance, ties by slot: insertion
             // sort of ≤ WIDTH keys pack(slot, t_near), one integer compare
             // each (t_near ≥ +0, see `pack`).
