@@ -45,6 +45,23 @@ struct Node {
 }
 
 impl Node {
+    /// Bit mask of the slots that hold a leaf.
+    #[inline(always)]
+    fn leaf_mask(&self) -> u32 {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        // SAFETY: AVX2 is enabled at compile time; `count` is 32-byte aligned (64-byte node, 192-byte offset).
+        unsafe {
+            use std::arch::x86_64::*;
+            let count = _mm256_load_si256(self.count.as_ptr().cast());
+            let inner = _mm256_cmpeq_epi32(count, _mm256_setzero_si256());
+            !(_mm256_movemask_ps(_mm256_castsi256_ps(inner)) as u32) & ((1 << WIDTH) - 1)
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+        {
+            (0..WIDTH).filter(|&slot| self.count[slot] > 0).fold(0, |mask, slot| mask | 1 << slot)
+        }
+    }
+
     const EMPTY: Self = Self {
         bounds: [
             [f32::INFINITY; WIDTH],
@@ -249,59 +266,51 @@ impl WideBvh {
         let mut node_index = 0u32;
         loop {
             let node = &self.nodes[node_index as usize];
-            let (mut mask, t_near) = slab_test(node, ray, t_max);
-            // One child hit (the common case near the leaves): no sort.
-            if mask != 0 && mask & (mask - 1) == 0 {
-                let slot = mask.trailing_zeros() as usize;
-                if node.count[slot] == 0 {
-                    node_index = node.child[slot];
-                    continue;
-                }
-                if let Some(t) = leaf(node.child[slot], node.count[slot], t_max) {
-                    t_max = t;
-                }
-                mask = 0;
-            }
-            // Hit children sorted by entry distance, ties by slot: insertion
-            // sort of ≤ WIDTH keys pack(slot, t_near), one integer compare
-            // each (t_near ≥ +0, see `pack`).
-            let mut order = [0u64; WIDTH];
-            let mut hits = 0;
-            while mask != 0 {
-                let slot = mask.trailing_zeros();
-                mask &= mask - 1;
-                let key = pack(slot, t_near[slot as usize]);
-                let mut j = hits;
-                while j > 0 && order[j - 1] > key {
-                    order[j] = order[j - 1];
-                    j -= 1;
-                }
-                order[j] = key;
-                hits += 1;
-            }
-            let mut inner = [0u64; WIDTH];
-            let mut inner_count = 0;
-            for &key in &order[..hits] {
-                let (slot, t) = unpack(key);
-                if t > t_max {
-                    break;
-                }
-                let slot = slot as usize;
-                if node.count[slot] > 0 {
+            let (mask, t_near) = slab_test(node, ray, t_max);
+            let leaves = mask & node.leaf_mask();
+            let inner = mask & !leaves;
+            // The hit leaves near to far (ties by slot), each only while its
+            // entry distance is within t_max, which they shrink.
+            if leaves & (leaves.wrapping_sub(1)) == 0 {
+                if leaves != 0 {
+                    let slot = leaves.trailing_zeros() as usize;
                     if let Some(t) = leaf(node.child[slot], node.count[slot], t_max) {
                         t_max = t;
                     }
-                } else {
-                    inner[inner_count] = pack(node.child[slot], t);
-                    inner_count += 1;
+                }
+            } else {
+                let (order, hits) = sorted(leaves, &t_near);
+                for &key in &order[..hits] {
+                    let (slot, t) = unpack(key);
+                    if t > t_max {
+                        break;
+                    }
+                    if let Some(t) = leaf(node.child[slot as usize], node.count[slot as usize], t_max) {
+                        t_max = t;
+                    }
                 }
             }
-            if inner_count > 0 {
-                for &entry in inner[1..inner_count].iter().rev() {
-                    stack.push(entry);
+            // Then the nearest inner child within t_max, the others stacked
+            // far to near.
+            if inner & (inner.wrapping_sub(1)) == 0 {
+                if inner != 0 {
+                    let slot = inner.trailing_zeros() as usize;
+                    if t_near[slot] <= t_max {
+                        node_index = node.child[slot];
+                        continue;
+                    }
                 }
-                node_index = unpack(inner[0]).0;
-                continue;
+            } else {
+                let (order, hits) = sorted(inner, &t_near);
+                let within = order[..hits].iter().take_while(|&&key| unpack(key).1 <= t_max).count();
+                if within > 0 {
+                    for &key in order[1..within].iter().rev() {
+                        let (slot, t) = unpack(key);
+                        stack.push(pack(node.child[slot as usize], t));
+                    }
+                    node_index = node.child[unpack(order[0]).0 as usize];
+                    continue;
+                }
             }
             loop {
                 let Some(entry) = stack.pop() else { return t_max };
@@ -371,6 +380,29 @@ fn pack(node: u32, t: f32) -> u64 {
 #[inline]
 fn unpack(entry: u64) -> (u32, f32) {
     (entry as u32, f32::from_bits((entry >> 32) as u32))
+}
+
+/// The slots of `mask` as keys pack(slot, t_near) in increasing order
+/// (by entry distance, ties by slot): insertion sort of ≤ WIDTH keys, one
+/// integer compare each (t_near ≥ +0, see `pack`). Returns the keys and
+/// how many there are.
+#[inline(always)]
+fn sorted(mut mask: u32, t_near: &[f32; WIDTH]) -> ([u64; WIDTH], usize) {
+    let mut order = [0u64; WIDTH];
+    let mut hits = 0;
+    while mask != 0 {
+        let slot = mask.trailing_zeros();
+        mask &= mask - 1;
+        let key = pack(slot, t_near[slot as usize]);
+        let mut j = hits;
+        while j > 0 && order[j - 1] > key {
+            order[j] = order[j - 1];
+            j -= 1;
+        }
+        order[j] = key;
+        hits += 1;
+    }
+    (order, hits)
 }
 
 /// The WIDTH slab tests: (bit mask of the hit slots, entry distances).
