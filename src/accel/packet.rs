@@ -189,6 +189,11 @@ mod sse {
             let neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(e0, zero), _mm_cmplt_ps(e1, zero)), _mm_cmplt_ps(e2, zero));
             let pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(e0, zero), _mm_cmpgt_ps(e1, zero)), _mm_cmpgt_ps(e2, zero));
             let mut valid = _mm_andnot_ps(_mm_and_ps(neg, pos), live);
+            // Most triangles of a hit leaf are missed by now.
+            if _mm_movemask_ps(valid) == 0 {
+                i += 4;
+                continue;
+            }
             let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
             valid = _mm_and_ps(valid, _mm_cmpneq_ps(det, zero));
             let (z0, z1, z2) = (_mm_mul_ps(pz[0], sz), _mm_mul_ps(pz[1], sz), _mm_mul_ps(pz[2], sz));
