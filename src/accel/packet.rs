@@ -301,4 +301,59 @@ mod tests {
         }
         assert!(hits > 1000);
     }
+
+    /// The SIMD test (with its early exit on edge signs) agrees bit for bit
+    /// with the scalar test at scales 1e-6 … 1e6, at 1e5 from the origin,
+    /// and with degenerate triangles in the leaves: slivers (a vertex on the
+    /// opposite edge), repeated vertices and points; rays aimed at vertices
+    /// and edge midpoints as well as into the interiors.
+    #[test]
+    fn agrees_with_the_scalar_test_at_every_scale_and_on_degenerate_triangles() {
+        let mut rng = Pcg32::new(7, 3);
+        let mut r = || rng.next_f32() * 2.0 - 1.0;
+        for (scale, offset) in [(1e-6f32, 0.0f32), (1.0, 0.0), (1e6, 0.0), (1.0, 1e5), (1e-2, 1e3)] {
+            let at = |v: Vec3| v * scale + Vec3::splat(offset);
+            let mut tris: Vec<[Vec3; 3]> = Vec::new();
+            for k in 0..40 {
+                let (a, b) = (Vec3::new(r(), r(), r()), Vec3::new(r(), r(), r()));
+                let c = match k % 5 {
+                    0 => (a + b) * 0.5, // sliver: c on the edge ab
+                    1 => a,             // repeated vertex
+                    _ => Vec3::new(r(), r(), r()),
+                };
+                let b = if k % 10 == 9 { a } else { b }; // k ≡ 9: a point
+                tris.push([at(a), at(b), at(c)]);
+            }
+            let soa = TriangleSoa::new(&tris);
+            let mut hits = 0;
+            for k in 0..4000 {
+                let o = at(Vec3::new(r(), r(), r()) * 3.0);
+                let [a, b, c] = tris[k % tris.len()];
+                let target = match k % 4 {
+                    0 => a,
+                    1 => (a + b) * 0.5,
+                    2 => (a + b + c) / 3.0,
+                    _ => at(Vec3::new(r(), r(), r()) * 0.5),
+                };
+                let d = (target - o).normalize();
+                if !d.is_finite() {
+                    continue;
+                }
+                let ray = TriangleRay::new(o, d);
+                for (first, count) in [(0, tris.len()), (k % 37, 1 + k % 3), (5, 8)] {
+                    let a = closest(&soa, &ray, first, count, 0.0, f32::INFINITY);
+                    let b = scalar_closest(&soa, &ray, first, count, 0.0, f32::INFINITY, false);
+                    assert_eq!(a.map(|x| x.0), b.map(|x| x.0), "scale {scale}, offset {offset}, ray {k}");
+                    if let (Some((_, x)), Some((_, y))) = (a, b) {
+                        let bits = |h: TriangleHit| [h.t, h.b0, h.b1, h.b2].map(f32::to_bits);
+                        assert_eq!(bits(x), bits(y), "scale {scale}, offset {offset}, ray {k}");
+                        hits += 1;
+                    }
+                    let blocked = scalar_closest(&soa, &ray, first, count, 0.0, f32::INFINITY, true).is_some();
+                    assert_eq!(any(&soa, &ray, first, count, 0.0, f32::INFINITY), blocked);
+                }
+            }
+            assert!(hits > 1500, "scale {scale}: {hits} hits");
+        }
+    }
 }

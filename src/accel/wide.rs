@@ -541,6 +541,19 @@ mod tests {
         }
     }
 
+    /// Each node's leaf mask marks exactly the slots holding a leaf (count
+    /// > 0), never an inner child or an empty slot.
+    #[test]
+    fn leaf_mask_marks_the_leaves() {
+        let (_, wide) = build(&boxes(4, 500));
+        assert!(wide.nodes.len() > 10);
+        for node in &wide.nodes {
+            let expected = (0..WIDTH).filter(|&slot| node.count[slot] > 0).fold(0u32, |m, slot| m | 1 << slot);
+            assert_eq!(node.leaf_mask(), expected);
+        }
+        assert_eq!(Node::EMPTY.leaf_mask(), 0);
+    }
+
     /// No NaN from zero direction components: a ray along +x from a point on
     /// a box's face plane (0·∞ would be NaN) hits the box; a ray along +x
     /// beside the box misses it.
