@@ -253,8 +253,14 @@ impl WideBvh {
 
     /// Closest-hit traversal: `leaf(first, count, t_max)` tests a leaf's
     /// primitives and returns the new t_max when it found a closer hit.
-    /// Children are visited near to far; a stacked node is skipped when its
-    /// entry distance exceeds the current t_max. Returns the final t_max.
+    /// At each node the hit leaves are tested first, near to far (ties by
+    /// slot), while their entry distance is within t_max; then the nearest
+    /// inner child within t_max is entered and the others are stacked far
+    /// to near (a node with one hit child of a kind skips the sort). This
+    /// is the order of a single near-to-far pass over all hit children,
+    /// since a node's leaves were always tested before its inner children
+    /// were entered. A stacked node is skipped when its entry distance
+    /// exceeds the current t_max. Returns the final t_max.
     #[inline]
     pub fn closest<S: FastStack<u64>>(
         &self,
