@@ -16,14 +16,16 @@ use crate::diagnostic::Result;
 use crate::math::{Rgb, INV_PI};
 use crate::params::PluginParams;
 use crate::sampling::warp;
+use crate::spectrum::Color;
 
 use super::{BsdfModel, BsdfSample, MaterialTextures, Reflectance};
 
-/// Lambertian BSDF with reflectance ρ.
+/// Lambertian BSDF with reflectance ρ (of colour type `C`: `Rgb`, or
+/// [`crate::spectrum::Spectral4`] at a path's wavelengths in spectral mode).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Diffuse {
+pub struct Diffuse<C = Rgb> {
     /// ρ per channel.
-    pub reflectance: Rgb,
+    pub reflectance: C,
 }
 
 impl Default for Diffuse {
@@ -51,13 +53,13 @@ impl Diffuse {
     }
 }
 
-impl BsdfModel for Diffuse {
+impl<C: Color> BsdfModel<C> for Diffuse<C> {
     #[inline]
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> C {
         if wi.z > 0.0 && wo.z > 0.0 {
             self.reflectance * (INV_PI * wo.z)
         } else {
-            Rgb::ZERO
+            C::ZERO
         }
     }
 
@@ -71,12 +73,12 @@ impl BsdfModel for Diffuse {
     }
 
     #[inline]
-    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (C, f32) {
         (self.eval(wi, wo), self.pdf(wi, wo))
     }
 
     #[inline]
-    fn sample(&self, wi: Vec3, _u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    fn sample(&self, wi: Vec3, _u_lobe: f32, u: Vec2) -> Option<BsdfSample<C>> {
         if wi.z <= 0.0 {
             return None;
         }
@@ -87,11 +89,11 @@ impl BsdfModel for Diffuse {
     }
 
     #[inline]
-    fn albedo(&self, wi: Vec3) -> Rgb {
+    fn albedo(&self, wi: Vec3) -> C {
         if wi.z > 0.0 {
             self.reflectance
         } else {
-            Rgb::ZERO
+            C::ZERO
         }
     }
     #[inline]

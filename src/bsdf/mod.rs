@@ -92,16 +92,18 @@ pub use twosided::{check_twosided_nesting, check_twosided_transmission};
 use glam::{Vec2, Vec3};
 
 use crate::math::Rgb;
+use crate::spectrum::Color;
 
-/// A direction chosen by a BSDF.
+/// A direction chosen by a BSDF, its weight of colour type `C` (`Rgb`, or
+/// [`crate::spectrum::Spectral4`] in spectral mode).
 #[derive(Clone, Copy, Debug)]
-pub struct BsdfSample {
+pub struct BsdfSample<C = Rgb> {
     /// The sampled direction (local frame).
     pub wo: Vec3,
     /// Its density per steradian.
     pub pdf: f32,
     /// eval(wi, wo) / pdf.
-    pub weight: Rgb,
+    pub weight: C,
     /// `wo` came from a Dirac lobe (a smooth mirror or refraction, a null
     /// pass-through): `pdf` is then the discrete probability of choosing
     /// that lobe, `weight` its throughput, and no other strategy can find
@@ -114,28 +116,30 @@ pub struct BsdfSample {
     pub eta: f32,
 }
 
-impl BsdfSample {
+impl<C: Color> BsdfSample<C> {
     /// The sample of a smooth lobe that chose `wo`, from `eval_pdf(wi, wo)`:
     /// weight = f/pdf, or `None` where the density is not positive.
     #[inline]
-    pub fn smooth(wo: Vec3, (f, pdf): (Rgb, f32)) -> Option<Self> {
+    pub fn smooth(wo: Vec3, (f, pdf): (C, f32)) -> Option<Self> {
         (pdf > 0.0).then(|| BsdfSample { wo, pdf, weight: f / pdf, delta: false, eta: 1.0 })
     }
 }
 
 /// The contract every BSDF fulfils; see the module docs for conventions.
 /// No method has a default: `sample` and `pdf` must be written as a pair.
-pub trait BsdfModel {
+/// `C` is the colour type of its values (`Rgb`; the models that spectral
+/// mode renders also implement it for [`crate::spectrum::Spectral4`]).
+pub trait BsdfModel<C = Rgb> {
     /// f(wi, wo)·cos θo.
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb;
+    fn eval(&self, wi: Vec3, wo: Vec3) -> C;
     /// Density per steradian with which `sample(wi, ..)` returns `wo`.
     fn pdf(&self, wi: Vec3, wo: Vec3) -> f32;
     /// `(eval, pdf)` in one call (shares work; same values as the two calls).
-    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32);
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (C, f32);
     /// Samples `wo` from one number for the lobe choice and two for the direction.
-    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample>;
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample<C>>;
     /// Directional albedo ∫ f(wi, wo) cos θo dωo, exact where known.
-    fn albedo(&self, wi: Vec3) -> Rgb;
+    fn albedo(&self, wi: Vec3) -> C;
     /// False when every lobe is a Dirac delta: next-event estimation can
     /// never reach such a BSDF (its eval is 0 everywhere), and integrators
     /// skip it, as Mitsuba does for BSDFs without the `Smooth` flag.

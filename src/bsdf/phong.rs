@@ -37,17 +37,20 @@ use crate::diagnostic::Result;
 use crate::math::{luminance, safe_sqrt, Frame, Rgb, INV_PI, INV_TWO_PI, PI};
 use crate::params::PluginParams;
 use crate::sampling::warp;
+use crate::spectrum::Color;
 
 use super::{BsdfModel, BsdfSample, MaterialTextures, Reflectance};
 
 /// Modified Phong: diffuse kd plus a normalized cos^n lobe around the mirror
-/// direction.
+/// direction; kd and ks of colour type `C` (`Rgb`, or
+/// [`crate::spectrum::Spectral4`] in spectral mode, where p_s stays the one
+/// of the RGB colours: [`Phong::with_colors`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Phong {
+pub struct Phong<C = Rgb> {
     /// kd.
-    pub diffuse: Rgb,
+    pub diffuse: C,
     /// ks.
-    pub specular: Rgb,
+    pub specular: C,
     /// n.
     pub exponent: f32,
     /// p_s, the probability of sampling the lobe.
@@ -131,6 +134,16 @@ impl Phong {
         Self { diffuse, specular, exponent, specular_probability }
     }
 
+    /// This lobe with kd and ks of another colour type (their values at a
+    /// path's wavelengths), keeping the exponent and the lobe probability
+    /// p_s of the RGB colours (any p_s gives an unbiased estimate).
+    #[inline]
+    pub fn with_colors<D>(&self, diffuse: D, specular: D) -> Phong<D> {
+        Phong { diffuse, specular, exponent: self.exponent, specular_probability: self.specular_probability }
+    }
+}
+
+impl<C> Phong<C> {
     /// max(0, cos α)^n for the unit vectors wo and R, via d = |wo − R|²/2.
     #[inline]
     fn lobe_power(&self, wo: Vec3, r: Vec3) -> f32 {
@@ -185,11 +198,11 @@ impl Phong {
     }
 }
 
-impl BsdfModel for Phong {
+impl<C: Color> BsdfModel<C> for Phong<C> {
     #[inline]
-    fn eval(&self, wi: Vec3, wo: Vec3) -> Rgb {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> C {
         if wi.z <= 0.0 || wo.z <= 0.0 {
-            return Rgb::ZERO;
+            return C::ZERO;
         }
         let power = self.lobe_power(wo, reflect(wi));
         (self.diffuse * INV_PI + self.specular * ((self.exponent + 2.0) * INV_TWO_PI * power)) * wo.z
@@ -204,9 +217,9 @@ impl BsdfModel for Phong {
     }
 
     #[inline]
-    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (C, f32) {
         if wi.z <= 0.0 || wo.z <= 0.0 {
-            return (Rgb::ZERO, 0.0);
+            return (C::ZERO, 0.0);
         }
         let power = self.lobe_power(wo, reflect(wi));
         let f = (self.diffuse * INV_PI + self.specular * ((self.exponent + 2.0) * INV_TWO_PI * power)) * wo.z;
@@ -214,7 +227,7 @@ impl BsdfModel for Phong {
     }
 
     #[inline]
-    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample<C>> {
         if wi.z <= 0.0 {
             return None;
         }
@@ -235,9 +248,9 @@ impl BsdfModel for Phong {
         BsdfSample::smooth(wo, self.eval_pdf(wi, wo))
     }
 
-    fn albedo(&self, wi: Vec3) -> Rgb {
+    fn albedo(&self, wi: Vec3) -> C {
         if wi.z <= 0.0 {
-            return Rgb::ZERO;
+            return C::ZERO;
         }
         self.diffuse + self.specular * self.specular_albedo_factor(wi.z) as f32
     }

@@ -122,6 +122,7 @@
 
 mod blackbody;
 pub mod cie;
+pub mod color;
 mod d65;
 mod irregular;
 mod srgb;
@@ -131,6 +132,7 @@ pub mod upsampling_fit;
 pub mod wavelengths;
 
 pub use blackbody::{blackbody_radiance, Blackbody};
+pub use color::{Color, Spectral4};
 pub use d65::D65;
 pub use irregular::{SampledSpectrum, SpdError};
 pub use srgb::SrgbSpectrum;
