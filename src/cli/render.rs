@@ -58,6 +58,19 @@ impl IntegratorArg {
     }
 }
 
+/// `--mode`: the colour a path carries.
+#[derive(Clone, Copy, Default, PartialEq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Three linear sRGB channels (the scene's colours converted to RGB at
+    /// load, as Mitsuba's RGB variants do).
+    #[default]
+    Rgb,
+    /// Radiance at four hero wavelengths per path (sampled over 360–830 nm
+    /// as Mitsuba's spectral variants do), integrated against the CIE 1931
+    /// colour matching functions into linear sRGB.
+    Spectral,
+}
+
 #[derive(clap::Args)]
 pub struct RenderArgs {
     /// The scene file (Mitsuba 3 XML).
@@ -129,6 +142,12 @@ pub struct RenderArgs {
     /// uninterrupted render.
     #[arg(long, value_name = "OUT.exr.state")]
     resume: Option<PathBuf>,
+    /// `rgb` (default) or `spectral`: render with RGB colours or per
+    /// wavelength (Mitsuba's `*_spectral` variants; the film gets linear
+    /// sRGB). Spectral mode supports the path and direct integrators and
+    /// the diffuse, phong and twosided BSDFs (an error names anything else).
+    #[arg(long, value_enum, default_value_t = ModeArg::Rgb)]
+    mode: ModeArg,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -309,6 +328,9 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
     if let Some(integrator) = args.integrator {
         switch_integrator(&mut loaded, integrator.name())?;
     }
+    if args.mode == ModeArg::Spectral {
+        loaded.use_spectral_mode()?;
+    }
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
@@ -354,9 +376,10 @@ fn print_summary(session: &RenderSession, outcome: &SessionOutcome, exr: &Path, 
     let secs = stats.time.as_secs_f64();
     outln!("scene       {}", session.options().scene_file.display());
     outln!(
-        "resolution  {width}×{height}, {} spp, integrator {}, sampler {}, {} threads",
+        "resolution  {width}×{height}, {} spp, integrator {}, mode {}, sampler {}, {} threads",
         film.min_samples(),
         loaded.integrator.name(),
+        if scene.is_spectral() { "spectral" } else { "rgb" },
         session.sampler().name(),
         session.threads()
     );

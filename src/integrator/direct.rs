@@ -26,7 +26,7 @@ use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{GeneralKernel, RenderColor, Scene};
 
 use super::mis::power_heuristic;
 use super::RadianceEstimator;
@@ -66,20 +66,41 @@ impl DirectIntegrator {
 impl RadianceEstimator for DirectIntegrator {
     /// Radiance along `ray`.
     fn li<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
+        self.li_color::<S, Rgb>(scene, ray, sampler, rays, &())
+    }
+}
+
+impl DirectIntegrator {
+    /// [`RadianceEstimator::li`] in colour type `C` at the path's
+    /// wavelengths `wl` (spectral mode: [`crate::scene::RenderColor`]).
+    #[inline]
+    pub fn li_color<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        wl: &C::Wavelengths,
+    ) -> C {
         *rays += 1;
         let Some(si) = scene.intersect(&ray) else {
-            return if self.hide_emitters { Rgb::ZERO } else { scene.environment_radiance(ray.d) };
+            return if self.hide_emitters {
+                C::ZERO
+            } else {
+                C::emission(scene, scene.environment.unwrap_or(0), scene.environment_radiance(ray.d), wl)
+            };
         };
-        let mut radiance = Rgb::ZERO;
+        let mut radiance = C::ZERO;
         if !self.hide_emitters {
-            if let Some((le, _)) = scene.surface_emission(&si) {
-                radiance += le;
+            if let Some((le, emitter)) = scene.surface_emission(&si) {
+                radiance += C::emission(scene, emitter, le, wl);
             }
         }
         let u_mix = if scene.has_material_mixes() { sampler.next_1d() } else { 0.0 };
         let mut resolved = None;
         let material = scene.material_at(&si, u_mix, &mut resolved);
         let wi = si.shading.to_local(si.wi);
+        let bsdf = C::hit_bsdf(scene, &si, material, wl);
         let total = (self.emitter_samples + self.bsdf_samples) as f32;
         let frac_light = self.emitter_samples as f32 / total;
         let frac_bsdf = self.bsdf_samples as f32 / total;
@@ -89,8 +110,8 @@ impl RadianceEstimator for DirectIntegrator {
             for _ in 0..self.emitter_samples {
                 let Some(light) = scene.sample_emitter(&si, sampler.next_2d()) else { continue };
                 let ls = light.sample;
-                let (f, bsdf_pdf) = material.eval_pdf(wi, si.shading.to_local(ls.wi));
-                if f == Rgb::ZERO {
+                let (f, bsdf_pdf) = C::eval_pdf::<GeneralKernel>(material, &bsdf, wi, si.shading.to_local(ls.wi));
+                if f == C::ZERO {
                     continue;
                 }
                 *rays += 1;
@@ -98,13 +119,13 @@ impl RadianceEstimator for DirectIntegrator {
                     continue;
                 }
                 let mis = if ls.delta { 1.0 } else { power_heuristic(ls.pdf * frac_light, bsdf_pdf * frac_bsdf) };
-                radiance += f * ls.radiance * (mis * weight_light / ls.pdf);
+                radiance += f * C::emission(scene, light.emitter, ls.radiance, wl) * (mis * weight_light / ls.pdf);
             }
         }
 
         let weight_bsdf = 1.0 / self.bsdf_samples.max(1) as f32;
         // A Dirac lobe's direction is found by BSDF sampling alone: weight 1.
-        let bsdf_mis = |bs: &BsdfSample, light_pdf: f32| {
+        let bsdf_mis = |bs: &BsdfSample<C>, light_pdf: f32| {
             if bs.delta {
                 1.0
             } else {
@@ -113,7 +134,7 @@ impl RadianceEstimator for DirectIntegrator {
         };
         for _ in 0..self.bsdf_samples {
             let u_lobe = sampler.next_1d();
-            let Some(bs) = material.sample(wi, u_lobe, sampler.next_2d()) else { continue };
+            let Some(bs) = C::sample::<GeneralKernel>(material, &bsdf, wi, u_lobe, sampler.next_2d()) else { continue };
             let d = si.shading.to_world(bs.wo);
             let next = si.spawn_ray(d);
             *rays += 1;
@@ -122,7 +143,7 @@ impl RadianceEstimator for DirectIntegrator {
                     if let Some((le, emitter)) = scene.surface_emission(&hit) {
                         let light_pdf = scene.emitter_pdf(emitter, si.p, &hit);
                         let mis = bsdf_mis(&bs, light_pdf);
-                        radiance += bs.weight * le * (mis * weight_bsdf);
+                        radiance += bs.weight * C::emission(scene, emitter, le, wl) * (mis * weight_bsdf);
                     }
                 }
                 None => {
@@ -130,6 +151,7 @@ impl RadianceEstimator for DirectIntegrator {
                     if le != Rgb::ZERO {
                         let light_pdf = scene.environment_pdf(si.p, d);
                         let mis = bsdf_mis(&bs, light_pdf);
+                        let le = C::emission(scene, scene.environment.unwrap_or(0), le, wl);
                         radiance += bs.weight * le * (mis * weight_bsdf);
                     }
                 }

@@ -35,7 +35,7 @@ use crate::diagnostic::Result;
 use crate::light::GlLight;
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{RenderColor, Scene};
 
 /// The contract of every prepared integrator.
 pub trait RadianceEstimator {
@@ -269,6 +269,33 @@ impl Integrator {
             Integrator::Path(i) if K::LAMBERT_PHONG => i.li_in::<K, S>(scene, ray, sampler, rays),
             _ => self.li(scene, ray, sampler, rays),
         }
+    }
+
+    /// The film's value of one sample in colour type `C`
+    /// ([`crate::scene::RenderColor`]) and kernel `K`: [`Self::li_in`] for
+    /// RGB; in spectral mode, the path's wavelengths drawn, the radiance
+    /// estimated at them and converted to linear sRGB
+    /// ([`crate::scene::RenderColor::to_film`]). `C::SPECTRAL` is a
+    /// constant: each instance has one branch.
+    #[inline]
+    pub fn li_film<K: crate::scene::Kernel, S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+    ) -> Rgb {
+        if !C::SPECTRAL {
+            return self.li_in::<K, S>(scene, ray, sampler, rays);
+        }
+        let wl = C::sample_wavelengths(sampler);
+        let value = match self {
+            Integrator::Path(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
+            Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
+            // Refused by `Scene::enable_spectral_mode`'s caller.
+            _ => C::ZERO,
+        };
+        value.to_film(&wl)
     }
 
     /// The radiance of an integrator that also gives AOVs, its AOVs dropped.

@@ -46,7 +46,7 @@ use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
 use crate::sampling::Sampler;
-use crate::scene::{GeneralKernel, Kernel, Scene};
+use crate::scene::{GeneralKernel, Kernel, RenderColor, Scene};
 
 use super::mis::power_heuristic;
 use super::RadianceEstimator;
@@ -186,28 +186,49 @@ impl PathIntegrator {
     #[inline]
     pub fn li_in<K: Kernel, S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
         if self.sample_emitters {
-            self.trace::<K, S, true>(scene, ray, sampler, rays)
+            self.trace::<K, S, Rgb, true>(scene, ray, sampler, rays, &())
         } else {
-            self.trace::<K, S, false>(scene, ray, sampler, rays)
+            self.trace::<K, S, Rgb, false>(scene, ray, sampler, rays, &())
         }
     }
 
-    /// The path tracer in kernel `K`, with next-event estimation and MIS
-    /// when `NEXT_EVENT`, by BSDF sampling alone otherwise (the module's
+    /// [`RadianceEstimator::li`] in colour type `C` at the path's
+    /// wavelengths `wl` (spectral mode: [`crate::scene::RenderColor`]), in
+    /// the general kernel.
+    #[inline]
+    pub fn li_color<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        wl: &C::Wavelengths,
+    ) -> C {
+        if self.sample_emitters {
+            self.trace::<GeneralKernel, S, C, true>(scene, ray, sampler, rays, wl)
+        } else {
+            self.trace::<GeneralKernel, S, C, false>(scene, ray, sampler, rays, wl)
+        }
+    }
+
+    /// The path tracer in kernel `K` and colour type `C` (at the path's
+    /// wavelengths `wl`), with next-event estimation and MIS when
+    /// `NEXT_EVENT`, by BSDF sampling alone otherwise (the module's
     /// documentation).
     #[inline(always)]
-    fn trace<K: Kernel, S: Sampler, const NEXT_EVENT: bool>(
+    fn trace<K: Kernel, S: Sampler, C: RenderColor, const NEXT_EVENT: bool>(
         &self,
         scene: &Scene,
         mut ray: Ray,
         sampler: &mut S,
         rays: &mut u64,
-    ) -> Rgb {
+        wl: &C::Wavelengths,
+    ) -> C {
         if self.max_depth == 0 {
-            return Rgb::ZERO;
+            return C::ZERO;
         }
-        let mut radiance = Rgb::ZERO;
-        let mut throughput = Rgb::ONE;
+        let mut radiance = C::ZERO;
+        let mut throughput = C::ONE;
         // The previous vertex and the BSDF density of the direction leaving it;
         // None for the camera vertex and after a Dirac lobe (no other strategy
         // finds that direction: the emitter gets MIS weight 1).
@@ -250,7 +271,7 @@ impl PathIntegrator {
                             Some((p, bsdf_pdf)) => power_heuristic(bsdf_pdf, scene.environment_pdf(p, ray.d)),
                             None => 1.0,
                         };
-                        radiance += throughput * le * weight;
+                        radiance += throughput * C::emission(scene, scene.environment.unwrap_or(0), le, wl) * weight;
                     }
                 }
                 break;
@@ -265,7 +286,7 @@ impl PathIntegrator {
                             }
                             None => 1.0,
                         };
-                        radiance += throughput * le * weight;
+                        radiance += throughput * C::emission(scene, emitter, le, wl) * weight;
                     }
                 }
             }
@@ -274,12 +295,13 @@ impl PathIntegrator {
             let material = scene.material_in::<K>(&si, u_mix, &mut resolved);
             if depth + 1 >= self.max_depth {
                 if self.ambient != Rgb::ZERO {
-                    radiance += throughput * material.ambient * self.ambient;
+                    radiance += throughput * C::reflectance(material.ambient, wl) * C::emitted(self.ambient, wl);
                 }
                 break;
             }
 
             let wi = si.shading.to_local(si.wi);
+            let bsdf = C::hit_bsdf(scene, &si, material, wl);
 
             // Next-event estimation (a BSDF of Dirac lobes only has eval 0 for
             // every light direction: no shadow ray is traced).
@@ -287,12 +309,13 @@ impl PathIntegrator {
                 if let Some(light) = scene.sample_emitter_in::<K>(&si, u_light) {
                     let ls = light.sample;
                     let wo = si.shading.to_local(ls.wi);
-                    let (f, bsdf_pdf) = K::eval_pdf(material, wi, wo);
-                    if f != Rgb::ZERO {
+                    let (f, bsdf_pdf) = C::eval_pdf::<K>(material, &bsdf, wi, wo);
+                    if f != C::ZERO {
                         *rays += 1;
                         if !scene.occluded(&ls.shadow_ray) {
                             let weight = if ls.delta { 1.0 } else { power_heuristic(ls.pdf, bsdf_pdf) };
-                            radiance += throughput * f * ls.radiance * (weight / ls.pdf);
+                            let le = C::emission(scene, light.emitter, ls.radiance, wl);
+                            radiance += throughput * f * le * (weight / ls.pdf);
                         }
                     }
                 }
@@ -303,7 +326,7 @@ impl PathIntegrator {
                 Some(deferred) if material.chooses_lobe() => sampler.resolve_1d(deferred),
                 _ => 0.0,
             };
-            let Some(bs) = K::sample(material, wi, u_lobe, u_bsdf) else {
+            let Some(bs) = C::sample::<K>(material, &bsdf, wi, u_lobe, u_bsdf) else {
                 break;
             };
             throughput *= bs.weight;
@@ -313,7 +336,7 @@ impl PathIntegrator {
             previous = (NEXT_EVENT && !bs.delta).then_some((si.p, bs.pdf));
             depth += 1;
 
-            let throughput_max = throughput.max_element();
+            let throughput_max = throughput.max_lane();
             if !(throughput_max > 0.0) || !throughput_max.is_finite() {
                 break;
             }

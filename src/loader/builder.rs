@@ -39,7 +39,9 @@ use crate::light::{AreaLight, ConstantLight, DirectionalLight, Emitter, EnvMapLi
 use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::{SamplerKind, SamplerSettings};
-use crate::scene::{PerspectiveCamera, Scene, Sensor};
+use crate::scene::{
+    PerspectiveCamera, Scene, Sensor, SpectralEmission, SpectralMaterial, SpectralTables, NOT_SUPPORTED,
+};
 use crate::texture::{Bitmap, Checkerboard, MeshAttributeTexture, RawConstant, Texture, UvTransform};
 
 use super::cache::SceneCache;
@@ -257,6 +259,9 @@ struct Builder {
     /// What a sequence of loads reuses ([`load_frame`]; none for a single
     /// load).
     cache: Option<SceneCache>,
+    /// Parallel to `materials` and `emitters`: their spectral forms.
+    spectral_materials: Vec<Result<SpectralMaterial>>,
+    spectral_emitters: Vec<SpectralEmission>,
 }
 
 /// The scene with its integrator as parsed, and where the integrator is
@@ -295,6 +300,8 @@ fn build(
         attribute_requests: Vec::new(),
         material_attribute_requests: HashMap::new(),
         cache: owned_cache,
+        spectral_materials: Vec::new(),
+        spectral_emitters: Vec::new(),
     };
     for child in &root.children {
         if !ROOT_OBJECTS.contains(&child.object.tag.as_str()) {
@@ -416,6 +423,12 @@ fn build(
         camera,
         bounds,
         world_offset: builder.offset,
+        spectral: SpectralTables {
+            materials: builder.spectral_materials,
+            emitters: builder.spectral_emitters,
+            integrator: super::spectral::integrator(integrators.first().map(|i| i.as_ref())),
+            enabled: false,
+        },
     };
     if let IntegratorSettings::Path(path) = &mut integrator {
         if path.ambient_auto {
@@ -622,6 +635,7 @@ impl Builder {
             self.bsdf_model(obj, false)?
         };
         let index = self.push_material(material, textures, None);
+        self.spectral_materials[index as usize] = super::spectral::material(obj, &material, &textures);
         self.material_cache.insert(key, index);
         Ok(index)
     }
@@ -632,6 +646,9 @@ impl Builder {
         self.material_textures.push((textures != MaterialTextures::default()).then_some(textures));
         self.material_mixes.push(mix);
         self.material_perturbations.push(None);
+        let spectral = SpectralMaterial::of_rgb(&material, &textures);
+        self.spectral_materials
+            .push(spectral.ok_or_else(|| Diagnostic::new(format!("a null BSDF is {NOT_SUPPORTED}"))));
         self.materials.len() as u32 - 1
     }
 
@@ -670,6 +687,7 @@ impl Builder {
         let (material, textures) = (self.materials[inner], self.material_textures[inner].unwrap_or_default());
         let index = self.push_material(material, textures, None);
         self.material_perturbations[index as usize] = Some(perturbation);
+        self.spectral_materials[index as usize] = Err(super::spectral::unsupported(obj, "diffuse, phong, twosided"));
         Ok(index)
     }
 
@@ -722,7 +740,9 @@ impl Builder {
         };
         let shown = if 0.5 < mean_weight { mix.second } else { mix.first };
         let stand_in = self.materials[shown as usize];
-        Ok(self.push_material(stand_in, MaterialTextures::default(), Some(mix)))
+        let index = self.push_material(stand_in, MaterialTextures::default(), Some(mix));
+        self.spectral_materials[index as usize] = Err(super::spectral::unsupported(obj, "diffuse, phong, twosided"));
+        Ok(index)
     }
 
     /// The shared `null` material of masks.
@@ -973,6 +993,7 @@ impl Builder {
                 let (light, gl) = AreaLight::from_props(&ep, shape_index, &mut |t| self.texture_value(t))?;
                 ep.finish()?;
                 self.emitters.push(Emitter::Area(light.clone()));
+                self.spectral_emitters.push(super::spectral::emission(e, &Emitter::Area(light.clone()))?);
                 area_gl = Some((light, gl));
                 Some(self.emitters.len() as u32 - 1)
             }
@@ -1046,6 +1067,7 @@ impl Builder {
             }
             self.environment = Some(self.emitters.len() as u32);
         }
+        self.spectral_emitters.push(super::spectral::emission(obj, &emitter)?);
         self.emitters.push(emitter);
         Ok(())
     }

@@ -9,6 +9,7 @@
 mod builder;
 mod cache;
 mod instance;
+mod spectral;
 pub mod xml;
 
 pub use crate::sampling::SamplerKind;

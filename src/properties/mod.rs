@@ -18,6 +18,7 @@ use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::math::Rgb;
 use crate::spectrum::{uniform_to_srgb, Blackbody, SpectrumRole, D65};
 
+mod spectral;
 pub mod tree;
 
 pub use tree::{Child, Property, SceneObject, SceneTree, Value};

@@ -25,7 +25,8 @@ use crate::integrator::{AovEstimator, Integrator};
 use crate::loader::LoadedScene;
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
-use crate::scene::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel, Scene};
+use crate::scene::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel, RenderColor, Scene};
+use crate::spectrum::Spectral4;
 
 /// Edge length of a square tile in pixels.
 pub const TILE_SIZE: u32 = 16;
@@ -154,6 +155,9 @@ pub fn render_pass(
 /// a box-filtered film without AOVs; anything else runs in the general
 /// kernel.
 fn render_pass_in(kernel: KernelChoice, pass: Pass, sampler: SamplerKind, seed: u64, film: &mut Film) -> PassStats {
+    if pass.scene.is_spectral() {
+        return render_spectral(pass, sampler, seed, film);
+    }
     let specialized = matches!(pass.integrator, Integrator::Path(_)) && film.rfilter.is_box();
     let kernel = if specialized { kernel } else { KernelChoice::General };
     // A film with extra channels takes the integrator's AOVs (a loop of its
@@ -173,16 +177,16 @@ fn render_plain<S: Sampler + Clone + Sync>(kernel: KernelChoice, pass: Pass, sam
     match kernel {
         KernelChoice::General => render_pass_with::<_, false>(pass, sampler, film),
         KernelChoice::LambertPhong { two_sided: false, area_lights: false } => {
-            render_tiles::<_, _, LambertPhongKernel<false, false>, false>(pass, sampler, film, none)
+            render_tiles::<_, _, LambertPhongKernel<false, false>, Rgb, false>(pass, sampler, film, none)
         }
         KernelChoice::LambertPhong { two_sided: false, area_lights: true } => {
-            render_tiles::<_, _, LambertPhongKernel<false, true>, false>(pass, sampler, film, none)
+            render_tiles::<_, _, LambertPhongKernel<false, true>, Rgb, false>(pass, sampler, film, none)
         }
         KernelChoice::LambertPhong { two_sided: true, area_lights: false } => {
-            render_tiles::<_, _, LambertPhongKernel<true, false>, false>(pass, sampler, film, none)
+            render_tiles::<_, _, LambertPhongKernel<true, false>, Rgb, false>(pass, sampler, film, none)
         }
         KernelChoice::LambertPhong { two_sided: true, area_lights: true } => {
-            render_tiles::<_, _, LambertPhongKernel<true, true>, false>(pass, sampler, film, none)
+            render_tiles::<_, _, LambertPhongKernel<true, true>, Rgb, false>(pass, sampler, film, none)
         }
     }
 }
@@ -202,11 +206,33 @@ struct Pass<'a> {
 /// channels when `AOVS`.
 fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
     match film.rfilter.is_box() {
-        true => render_tiles::<_, _, GeneralKernel, AOVS>(pass, sampler, film, |_| NoSplats),
+        true => render_tiles::<_, _, GeneralKernel, Rgb, AOVS>(pass, sampler, film, |_| NoSplats),
         false => {
             let (filter, size) = (film.rfilter, (film.width, film.height));
-            render_tiles::<_, _, GeneralKernel, AOVS>(pass, sampler, film, |tile| TileSplats::new(filter, tile, size))
+            render_tiles::<_, _, GeneralKernel, Rgb, AOVS>(pass, sampler, film, |tile| {
+                TileSplats::new(filter, tile, size)
+            })
         }
+    }
+}
+
+/// [`render_pass`] in spectral mode ([`crate::scene::RenderColor`] for
+/// [`Spectral4`]): the general kernel, no AOVs (spectral mode runs `path`
+/// and `direct` only), the film's filter.
+fn render_spectral(pass: Pass, sampler: SamplerKind, seed: u64, film: &mut Film) -> PassStats {
+    fn with<S: Sampler + Clone + Sync>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
+        match film.rfilter.is_box() {
+            true => render_tiles::<_, _, GeneralKernel, Spectral4, false>(pass, sampler, film, |_| NoSplats),
+            false => {
+                let (filter, size) = (film.rfilter, (film.width, film.height));
+                let splats = |tile| TileSplats::new(filter, tile, size);
+                render_tiles::<_, _, GeneralKernel, Spectral4, false>(pass, sampler, film, splats)
+            }
+        }
+    }
+    match sampler {
+        SamplerKind::Independent => with(pass, IndependentSampler::new(seed), film),
+        SamplerKind::LowDiscrepancy => with(pass, SobolSampler::new(seed), film),
     }
 }
 
@@ -293,7 +319,7 @@ impl Splats for TileSplats {
 /// samples are splatted to; with `AOVS`, the integrator's extra channels are
 /// summed per pixel (box-filtered: the samples taken in the pixel); the
 /// radiance is estimated in kernel `K`.
-fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: bool>(
+fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor, const AOVS: bool>(
     pass: Pass,
     sampler: S,
     film: &mut Film,
@@ -361,7 +387,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: boo
                                     }
                                     value
                                 }
-                                false => integrator.li_in::<K, S>(scene, ray, &mut sampler, &mut rays),
+                                false => integrator.li_film::<K, S, C>(scene, ray, &mut sampler, &mut rays),
                             };
                             if !is_finite_rgb(value) {
                                 value = Rgb::ZERO;

@@ -3,9 +3,13 @@
 
 mod kernel;
 mod sensor;
+mod spectral;
 
 pub use kernel::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel};
 pub use sensor::{horizontal_fov, FovAxis, OrthographicCamera, PerspectiveCamera, Sensor, ThinLensCamera};
+pub use spectral::{
+    RenderColor, SpectralBsdf, SpectralEmission, SpectralMaterial, SpectralSlot, SpectralTables, NOT_SUPPORTED,
+};
 
 use glam::{Vec2, Vec3};
 
@@ -55,6 +59,9 @@ pub struct Scene {
     pub bounds: (Vec3, Vec3),
     /// World position of the render-space origin: world = render + this.
     pub world_offset: glam::DVec3,
+    /// The spectral form of the scene's colours, and whether spectral mode
+    /// is on ([`SpectralTables`]).
+    pub spectral: SpectralTables,
 }
 
 /// A light sample together with which emitter produced it.

@@ -125,6 +125,7 @@ pub mod cie;
 pub mod color;
 mod d65;
 mod irregular;
+pub mod param;
 mod srgb;
 pub mod tristimulus;
 pub mod upsampling;

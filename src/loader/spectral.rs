@@ -1,0 +1,90 @@
+//! The loader's half of spectral mode ([`crate::scene::SpectralTables`]):
+//! the spectral form of each material's and emitter's colour parameters,
+//! read from the same properties its plugin read, or the error naming the
+//! plugin that spectral mode does not render yet.
+
+use crate::bsdf::{Material, MaterialTextures};
+use crate::diagnostic::{Diagnostic, Result};
+use crate::light::Emitter;
+use crate::properties::{describe, Props, SceneObject};
+use crate::scene::{SpectralEmission, SpectralMaterial, SpectralSlot, NOT_SUPPORTED};
+
+/// What spectral mode renders, for the refusals.
+const SPECTRAL_BSDFS: &str = "diffuse, phong, and twosided of them";
+
+/// The error at `obj`: its plugin is not supported in spectral mode.
+pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
+    Diagnostic::at(obj.location.clone(), format!("{} is {NOT_SUPPORTED} (supported there: {supported})", describe(obj)))
+}
+
+/// The spectral form of the material `obj` (a BSDF plugin, or a `twosided`
+/// of one) that the loader built as `material` with `textures`.
+pub(super) fn material(
+    obj: &SceneObject,
+    material: &Material,
+    textures: &MaterialTextures,
+) -> Result<SpectralMaterial> {
+    let model = match obj.plugin_type.as_str() {
+        "twosided" => Props::new(obj).children("bsdf").first().copied().map_or(obj, |b| b.as_ref()),
+        _ => obj,
+    };
+    let Some(mut spectral) = SpectralMaterial::of_rgb(material, textures) else {
+        return Err(unsupported(model, SPECTRAL_BSDFS));
+    };
+    let props = Props::new(model);
+    let read = |slot: &mut SpectralSlot, name: &'static str| -> Result<()> {
+        if let (SpectralSlot::Fixed(_), Some(param)) = (&slot, props.spectral_color(name, false)?) {
+            *slot = SpectralSlot::Fixed(param);
+        }
+        Ok(())
+    };
+    match &mut spectral {
+        SpectralMaterial::Diffuse { reflectance } => read(reflectance, "reflectance")?,
+        SpectralMaterial::Phong { diffuse, specular } => {
+            read(diffuse, "diffuse_reflectance")?;
+            read(specular, "specular_reflectance")?;
+        }
+    }
+    Ok(spectral)
+}
+
+/// The spectral form of the colour of `emitter`, built from `obj`.
+pub(super) fn emission(obj: &SceneObject, emitter: &Emitter) -> Result<SpectralEmission> {
+    let name = match emitter {
+        Emitter::Area(l) if l.texture.is_some() => return Ok(SpectralEmission::Upsampled),
+        Emitter::Spot(l) if l.projection.is_some() => return Ok(SpectralEmission::Upsampled),
+        Emitter::EnvMap(_) => return Ok(SpectralEmission::Upsampled),
+        Emitter::Area(_) | Emitter::Constant(_) => "radiance",
+        Emitter::Point(_) | Emitter::Spot(_) => "intensity",
+        Emitter::Directional(_) => "irradiance",
+    };
+    // Absent: the plugin's default, 1 (Mitsuba's d65 of white).
+    let default = crate::spectrum::param::SpectralParam::emission(crate::math::Rgb::ONE);
+    Ok(SpectralEmission::Fixed(Props::new(obj).spectral_color(name, true)?.unwrap_or(default)))
+}
+
+/// The error of an integrator spectral mode does not run (`path` and
+/// `direct` it does), at `obj`.
+pub(super) fn integrator(obj: Option<&SceneObject>) -> Option<Diagnostic> {
+    let obj = obj?;
+    (!matches!(obj.plugin_type.as_str(), "path" | "direct"))
+        .then(|| unsupported(obj, "the path and direct integrators"))
+}
+
+impl super::LoadedScene {
+    /// Turns spectral mode on (`render --mode spectral`,
+    /// [`crate::scene::Scene::enable_spectral_mode`]): an error naming the
+    /// first plugin it cannot render (the integrator first).
+    pub fn use_spectral_mode(&mut self) -> Result<()> {
+        use crate::integrator::Integrator;
+        if !matches!(self.integrator, Integrator::Path(_) | Integrator::Direct(_)) {
+            return Err(self.scene.spectral.integrator.clone().unwrap_or_else(|| {
+                Diagnostic::new(format!(
+                    "the '{}' integrator is {NOT_SUPPORTED} (supported there: the path and direct integrators)",
+                    self.integrator.name()
+                ))
+            }));
+        }
+        self.scene.enable_spectral_mode()
+    }
+}

@@ -1,0 +1,364 @@
+//! Spectral mode (`render --mode spectral`): the scene's colours at a
+//! path's four hero wavelengths, and [`RenderColor`], the colour type the
+//! integrators are generic over (`Rgb` or [`Spectral4`]).
+//!
+//! # Design
+//!
+//! The scene stays the RGB scene: its materials, textures and emitters are
+//! what RGB mode renders, and the BSDF and emitter code computes everything
+//! that does not depend on wavelength (directions, densities, lobe choices,
+//! geometric factors, texture lookups) exactly as in RGB mode. Beside it,
+//! [`SpectralTables`] holds, per material and per emitter, the *spectral
+//! form* of its colour parameters ([`SpectralParam`], read by the loader
+//! from the same XML properties). At a hit, spectral mode takes the RGB
+//! material (textures already looked up) and replaces each colour by its
+//! spectrum at the path's wavelengths: a constant parameter by its
+//! [`SpectralParam`] (a `<spectrum>`'s pairs, a blackbody, an `<rgb>`'s
+//! upsampled spectrum computed once at load), a textured one by the
+//! upsampled spectrum of the texel the RGB material looked up
+//! ([`SpectralSlot::Resolved`]). The BSDF is then evaluated generically
+//! (`Diffuse<Spectral4>`, `Phong<Spectral4>`: the same code as RGB).
+//!
+//! Emitters: an emitter whose colour is a constant gets the unit colour
+//! (1, 1, 1) in the RGB scene when spectral mode is enabled
+//! ([`Scene::enable_spectral_mode`]), so what its RGB code returns (a
+//! sample's radiance L·1, a point light's 1/d², divided by the selection
+//! probability) is the geometric factor in every channel; spectral mode
+//! multiplies it by the colour's spectrum. An emitter whose colour varies
+//! (an `envmap`, a textured `area` or `spot`) keeps its RGB colours and has
+//! the RGB value it returns upsampled as an emission per lookup
+//! ([`SpectralEmission::Upsampled`], Mitsuba's `d65` of that colour).
+//!
+//! Why this instead of making every plugin generic over its colour
+//! parameter (the first plan of [`crate::spectrum`]): the loader, texture
+//! and emitter code stay as they are (one representation of the scene, no
+//! `C::Param` threaded through 40 files), RGB mode does not change at all,
+//! and only the BSDFs' per-hit evaluation is generic over the colour type,
+//! where the spectral values must flow through the same formulas. What it
+//! gives up: the few models whose sampling densities depend on colour
+//! (Phong's lobe choice) keep the density of the RGB colours, which is
+//! still unbiased.
+//!
+//! Not yet supported in spectral mode (a load error naming the plugin, see
+//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong` and `twosided`
+//! of them (so no wavelength-dependent η or k yet), `mask`/`blendbsdf`,
+//! `normalmap`/`bumpmap`; integrators other than `path` and `direct`.
+
+use glam::{Vec2, Vec3};
+
+use crate::bsdf::twosided::flip_z;
+use crate::bsdf::{Bsdf, BsdfModel, BsdfSample, Diffuse, Material, MaterialTextures, Phong};
+use crate::diagnostic::{Diagnostic, Result};
+use crate::geometry::SurfaceInteraction;
+use crate::light::Emitter;
+use crate::math::Rgb;
+use crate::sampling::Sampler;
+use crate::spectrum::param::{upsampled_emission_at, upsampled_reflectance_at, SpectralParam};
+use crate::spectrum::tristimulus::{sample_xyz, xyz_to_linear_srgb};
+use crate::spectrum::wavelengths::HeroWavelengths;
+use crate::spectrum::{Color, Spectral4};
+
+use super::{Kernel, Scene};
+
+/// One colour parameter of a material in spectral mode.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SpectralSlot {
+    /// A constant: its spectrum.
+    Fixed(SpectralParam),
+    /// A texture: the upsampled spectrum of the value the RGB material
+    /// looked up at the hit.
+    Resolved,
+}
+
+impl SpectralSlot {
+    /// The slot at `hero`'s wavelengths, `resolved` the RGB material's value.
+    #[inline]
+    fn eval(&self, resolved: Rgb, hero: &HeroWavelengths) -> Spectral4 {
+        match self {
+            SpectralSlot::Fixed(p) => p.eval(hero),
+            SpectralSlot::Resolved => upsampled_reflectance_at(resolved, hero),
+        }
+    }
+
+    /// The slot of an RGB value, textured or not.
+    fn of_rgb(value: Rgb, texture: Option<u32>) -> Self {
+        match texture {
+            Some(_) => SpectralSlot::Resolved,
+            None => SpectralSlot::Fixed(SpectralParam::reflectance(value)),
+        }
+    }
+}
+
+/// The colour parameters of a material that spectral mode renders.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SpectralMaterial {
+    /// `diffuse`: ρ.
+    Diffuse {
+        /// `reflectance`.
+        reflectance: SpectralSlot,
+    },
+    /// `phong`: kd and ks.
+    Phong {
+        /// `diffuse_reflectance`.
+        diffuse: SpectralSlot,
+        /// `specular_reflectance`.
+        specular: SpectralSlot,
+    },
+}
+
+impl SpectralMaterial {
+    /// The spectral form of an RGB material's colours (each `<rgb>`
+    /// upsampled, each grey uniform, each texture resolved per hit); None
+    /// for a model spectral mode does not render.
+    pub fn of_rgb(material: &Material, textures: &MaterialTextures) -> Option<Self> {
+        match &material.bsdf {
+            Bsdf::Diffuse(d) => {
+                Some(SpectralMaterial::Diffuse { reflectance: SpectralSlot::of_rgb(d.reflectance, textures.diffuse) })
+            }
+            Bsdf::Phong(p) => Some(SpectralMaterial::Phong {
+                diffuse: SpectralSlot::of_rgb(p.diffuse, textures.diffuse),
+                specular: SpectralSlot::of_rgb(p.specular, textures.specular),
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// How spectral mode gets an emitter's radiance from what its RGB code
+/// returns (see the module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SpectralEmission {
+    /// A constant colour: the RGB emitter has the unit colour, its value
+    /// is the geometric factor, times this spectrum.
+    Fixed(SpectralParam),
+    /// A varying colour: the RGB value upsampled as an emission.
+    Upsampled,
+}
+
+/// What the loader found for spectral mode, per material and per emitter
+/// (indexed like [`Scene::materials`] and [`Scene::emitters`]), an error
+/// naming the plugin where spectral mode cannot render it; and whether
+/// spectral mode is on.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SpectralTables {
+    /// Per material.
+    pub materials: Vec<Result<SpectralMaterial>>,
+    /// Per emitter.
+    pub emitters: Vec<SpectralEmission>,
+    /// The scene file's integrator's error, if spectral mode cannot run it
+    /// (checked with the integrator a render runs,
+    /// `LoadedScene::use_spectral_mode`).
+    pub integrator: Option<Diagnostic>,
+    /// Spectral mode is on: renders estimate radiance per wavelength.
+    pub enabled: bool,
+}
+
+/// The message of everything spectral mode refuses.
+pub const NOT_SUPPORTED: &str = "not supported with --mode spectral";
+
+impl Scene {
+    /// Turns spectral mode on (see the module documentation): an error
+    /// naming the first plugin it cannot render, if any.
+    pub fn enable_spectral_mode(&mut self) -> Result<()> {
+        if self.spectral.enabled {
+            return Ok(());
+        }
+        for used in self.shapes.iter().map(|s| s.material as usize) {
+            if let Some(Err(e)) = self.spectral.materials.get(used) {
+                return Err(e.clone());
+            }
+        }
+        for (emitter, spectral) in self.emitters.iter_mut().zip(&self.spectral.emitters) {
+            if let SpectralEmission::Fixed(_) = spectral {
+                match emitter {
+                    Emitter::Area(l) => l.radiance = Rgb::ONE,
+                    Emitter::Point(l) => l.intensity = Rgb::ONE,
+                    Emitter::Spot(l) => l.intensity = Rgb::ONE,
+                    Emitter::Directional(l) => l.irradiance = Rgb::ONE,
+                    Emitter::Constant(l) => l.radiance = Rgb::ONE,
+                    Emitter::EnvMap(_) => {}
+                }
+            }
+        }
+        self.spectral.enabled = true;
+        Ok(())
+    }
+
+    /// True in spectral mode.
+    #[inline]
+    pub fn is_spectral(&self) -> bool {
+        self.spectral.enabled
+    }
+}
+
+/// A material's BSDF at a hit in spectral mode, its colours at the path's
+/// wavelengths.
+#[derive(Clone, Copy, Debug)]
+pub enum SpectralBsdf {
+    /// Lambertian.
+    Diffuse(Diffuse<Spectral4>),
+    /// Modified Phong.
+    Phong(Phong<Spectral4>),
+}
+
+/// The colour type of a render: what the integrators are generic over.
+/// `Rgb`'s methods are the RGB scene's own queries (their associated
+/// types `()`), so RGB mode compiles to the code it was before.
+pub trait RenderColor: Color {
+    /// The wavelengths a path carries (`()` for RGB).
+    type Wavelengths: Copy;
+    /// A material's BSDF colours at a hit (`()` for RGB: the material has them).
+    type HitBsdf: Copy;
+    /// True for the spectral type (the render loop's compile-time choice).
+    const SPECTRAL: bool;
+
+    /// Draws a path's wavelengths (RGB draws nothing).
+    fn sample_wavelengths<S: Sampler>(sampler: &mut S) -> Self::Wavelengths;
+
+    /// The BSDF colours of `material` (the RGB material at `si`, textures
+    /// looked up) at the path's wavelengths.
+    fn hit_bsdf(scene: &Scene, si: &SurfaceInteraction, material: &Material, wl: &Self::Wavelengths) -> Self::HitBsdf;
+
+    /// [`BsdfModel::eval_pdf`] in kernel `K`.
+    fn eval_pdf<K: Kernel>(material: &Material, bsdf: &Self::HitBsdf, wi: Vec3, wo: Vec3) -> (Self, f32);
+
+    /// [`BsdfModel::sample`] in kernel `K`.
+    fn sample<K: Kernel>(
+        material: &Material,
+        bsdf: &Self::HitBsdf,
+        wi: Vec3,
+        u_lobe: f32,
+        u: Vec2,
+    ) -> Option<BsdfSample<Self>>;
+
+    /// The radiance of emitter `emitter` from the RGB value `rgb` its code
+    /// returned.
+    fn emission(scene: &Scene, emitter: u32, rgb: Rgb, wl: &Self::Wavelengths) -> Self;
+
+    /// An RGB reflectance (the ambient extension's) at the wavelengths.
+    fn reflectance(rgb: Rgb, wl: &Self::Wavelengths) -> Self;
+
+    /// An RGB emission (the ambient extension's) at the wavelengths.
+    fn emitted(rgb: Rgb, wl: &Self::Wavelengths) -> Self;
+
+    /// The linear sRGB value the film gets for the path's estimate `self`.
+    fn to_film(self, wl: &Self::Wavelengths) -> Rgb;
+}
+
+impl RenderColor for Rgb {
+    type Wavelengths = ();
+    type HitBsdf = ();
+    const SPECTRAL: bool = false;
+
+    #[inline(always)]
+    fn sample_wavelengths<S: Sampler>(_: &mut S) {}
+
+    #[inline(always)]
+    fn hit_bsdf(_: &Scene, _: &SurfaceInteraction, _: &Material, _: &()) {}
+
+    #[inline(always)]
+    fn eval_pdf<K: Kernel>(material: &Material, _: &(), wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+        K::eval_pdf(material, wi, wo)
+    }
+
+    #[inline(always)]
+    fn sample<K: Kernel>(material: &Material, _: &(), wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+        K::sample(material, wi, u_lobe, u)
+    }
+
+    #[inline(always)]
+    fn emission(_: &Scene, _: u32, rgb: Rgb, _: &()) -> Rgb {
+        rgb
+    }
+
+    #[inline(always)]
+    fn reflectance(rgb: Rgb, _: &()) -> Rgb {
+        rgb
+    }
+
+    #[inline(always)]
+    fn emitted(rgb: Rgb, _: &()) -> Rgb {
+        rgb
+    }
+
+    #[inline(always)]
+    fn to_film(self, _: &()) -> Rgb {
+        self
+    }
+}
+
+impl RenderColor for Spectral4 {
+    type Wavelengths = HeroWavelengths;
+    type HitBsdf = SpectralBsdf;
+    const SPECTRAL: bool = true;
+
+    #[inline]
+    fn sample_wavelengths<S: Sampler>(sampler: &mut S) -> HeroWavelengths {
+        HeroWavelengths::sample(f64::from(sampler.next_1d()))
+    }
+
+    #[inline]
+    fn hit_bsdf(scene: &Scene, si: &SurfaceInteraction, material: &Material, wl: &HeroWavelengths) -> SpectralBsdf {
+        let index = scene.shapes[si.shape as usize].material as usize;
+        match (scene.spectral.materials.get(index), &material.bsdf) {
+            (Some(Ok(SpectralMaterial::Diffuse { reflectance })), Bsdf::Diffuse(d)) => {
+                SpectralBsdf::Diffuse(Diffuse { reflectance: reflectance.eval(d.reflectance, wl) })
+            }
+            (Some(Ok(SpectralMaterial::Phong { diffuse, specular })), Bsdf::Phong(p)) => {
+                SpectralBsdf::Phong(p.with_colors(diffuse.eval(p.diffuse, wl), specular.eval(p.specular, wl)))
+            }
+            // Refused by `enable_spectral_mode`: never met.
+            _ => SpectralBsdf::Diffuse(Diffuse { reflectance: Spectral4::ZERO }),
+        }
+    }
+
+    #[inline]
+    fn eval_pdf<K: Kernel>(material: &Material, bsdf: &SpectralBsdf, wi: Vec3, wo: Vec3) -> (Spectral4, f32) {
+        let (wi, wo) = if material.mirrored(wi) { (flip_z(wi), flip_z(wo)) } else { (wi, wo) };
+        match bsdf {
+            SpectralBsdf::Diffuse(b) => b.eval_pdf(wi, wo),
+            SpectralBsdf::Phong(b) => b.eval_pdf(wi, wo),
+        }
+    }
+
+    #[inline]
+    fn sample<K: Kernel>(
+        material: &Material,
+        bsdf: &SpectralBsdf,
+        wi: Vec3,
+        u_lobe: f32,
+        u: Vec2,
+    ) -> Option<BsdfSample<Spectral4>> {
+        let mirrored = material.mirrored(wi);
+        let wi = if mirrored { flip_z(wi) } else { wi };
+        let s = match bsdf {
+            SpectralBsdf::Diffuse(b) => b.sample(wi, u_lobe, u),
+            SpectralBsdf::Phong(b) => b.sample(wi, u_lobe, u),
+        }?;
+        Some(if mirrored { BsdfSample { wo: flip_z(s.wo), ..s } } else { s })
+    }
+
+    #[inline]
+    fn emission(scene: &Scene, emitter: u32, rgb: Rgb, wl: &HeroWavelengths) -> Spectral4 {
+        match scene.spectral.emitters.get(emitter as usize) {
+            Some(SpectralEmission::Fixed(p)) => p.eval(wl) * rgb.x,
+            _ => upsampled_emission_at(rgb, wl),
+        }
+    }
+
+    #[inline]
+    fn reflectance(rgb: Rgb, wl: &HeroWavelengths) -> Spectral4 {
+        upsampled_reflectance_at(rgb, wl)
+    }
+
+    #[inline]
+    fn emitted(rgb: Rgb, wl: &HeroWavelengths) -> Spectral4 {
+        upsampled_emission_at(rgb, wl)
+    }
+
+    #[inline]
+    fn to_film(self, wl: &HeroWavelengths) -> Rgb {
+        let rgb = xyz_to_linear_srgb(sample_xyz(&self.to_array().map(f64::from), wl));
+        Rgb::new(rgb[0] as f32, rgb[1] as f32, rgb[2] as f32)
+    }
+}
