@@ -59,7 +59,7 @@ pub(super) fn emission(obj: &SceneObject, emitter: &Emitter) -> Result<SpectralE
         Emitter::Directional(_) => "irradiance",
     };
     // Absent: the plugin's default, 1 (Mitsuba's d65 of white).
-    let default = crate::spectrum::param::SpectralParam::emission(crate::math::Rgb::ONE);
+    let default = crate::spectrum::param::SpectralParam::RgbEmission(crate::math::Rgb::ONE);
     Ok(SpectralEmission::Fixed(Props::new(obj).spectral_color(name, true)?.unwrap_or(default)))
 }
 

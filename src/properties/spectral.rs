@@ -6,7 +6,6 @@ use super::{Props, Value};
 use crate::diagnostic::Result;
 use crate::math::Rgb;
 use crate::spectrum::param::SpectralParam;
-use crate::spectrum::upsampling::upsampled_emission;
 use crate::spectrum::Blackbody;
 
 impl Props<'_> {
@@ -22,9 +21,7 @@ impl Props<'_> {
             return Ok(Some(match child.object.plugin_type.as_str() {
                 "d65" => {
                     let color = props.unbounded_color_opt("color")?.unwrap_or(Rgb::ONE);
-                    let mut emission = upsampled_emission(color.to_array());
-                    emission.factor *= props.float("scale", 1.0)? as f32;
-                    SpectralParam::Emission(emission)
+                    SpectralParam::RgbEmission(color * props.float("scale", 1.0)? as f32)
                 }
                 _ => {
                     let temperature = props.float("temperature", 6504.0)?;
@@ -41,10 +38,10 @@ impl Props<'_> {
         Ok(match &p.value {
             Value::Rgb(c) => {
                 let rgb = Rgb::new(c[0] as f32, c[1] as f32, c[2] as f32);
-                Some(if emitted { SpectralParam::emission(rgb) } else { SpectralParam::reflectance(rgb) })
+                Some(if emitted { SpectralParam::RgbEmission(rgb) } else { SpectralParam::RgbReflectance(rgb) })
             }
-            Value::Float(v) if emitted => Some(SpectralParam::emission(grey(*v))),
-            Value::Integer(v) if emitted => Some(SpectralParam::emission(grey(*v as f64))),
+            Value::Float(v) if emitted => Some(SpectralParam::RgbEmission(grey(*v))),
+            Value::Integer(v) if emitted => Some(SpectralParam::RgbEmission(grey(*v as f64))),
             Value::Float(v) | Value::UniformSpectrum(v) => Some(SpectralParam::Uniform(*v as f32)),
             Value::Integer(v) => Some(SpectralParam::Uniform(*v as f32)),
             Value::Spectrum(s) => Some(SpectralParam::Sampled(std::sync::Arc::new(s.clone()))),

@@ -84,7 +84,7 @@ impl SpectralSlot {
     fn of_rgb(value: Rgb, texture: Option<u32>) -> Self {
         match texture {
             Some(_) => SpectralSlot::Resolved,
-            None => SpectralSlot::Fixed(SpectralParam::reflectance(value)),
+            None => SpectralSlot::Fixed(SpectralParam::RgbReflectance(value)),
         }
     }
 }
@@ -166,6 +166,25 @@ impl Scene {
         for used in self.shapes.iter().map(|s| s.material as usize) {
             if let Some(Err(e)) = self.spectral.materials.get(used) {
                 return Err(e.clone());
+            }
+        }
+        let prepare = |slot: &mut SpectralSlot| {
+            if let SpectralSlot::Fixed(p) = slot {
+                *p = p.prepared();
+            }
+        };
+        for material in self.spectral.materials.iter_mut().flatten() {
+            match material {
+                SpectralMaterial::Diffuse { reflectance } => prepare(reflectance),
+                SpectralMaterial::Phong { diffuse, specular } => {
+                    prepare(diffuse);
+                    prepare(specular);
+                }
+            }
+        }
+        for emission in &mut self.spectral.emitters {
+            if let SpectralEmission::Fixed(p) = emission {
+                *p = p.prepared();
             }
         }
         for (emitter, spectral) in self.emitters.iter_mut().zip(&self.spectral.emitters) {

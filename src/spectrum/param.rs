@@ -36,9 +36,24 @@ pub enum SpectralParam {
     Sampled(Arc<SampledSpectrum>),
     /// A blackbody's radiance.
     Blackbody(Blackbody),
+    /// An RGB reflectance not upsampled yet: the loader records colours
+    /// this way, and [`Self::prepared`] looks them up when spectral mode is
+    /// turned on, so RGB renders never read the upsampling table.
+    RgbReflectance(Rgb),
+    /// An RGB emission not upsampled yet (as [`Self::RgbReflectance`]).
+    RgbEmission(Rgb),
 }
 
 impl SpectralParam {
+    /// The parameter with its RGB colour upsampled (the table lookup done).
+    pub fn prepared(&self) -> Self {
+        match self {
+            SpectralParam::RgbReflectance(rgb) => Self::reflectance(*rgb),
+            SpectralParam::RgbEmission(rgb) => Self::emission(*rgb),
+            other => other.clone(),
+        }
+    }
+
     /// The spectrum of the linear sRGB reflectance `rgb`: uniform for a grey,
     /// else the upsampled spectrum (clamped to [0, 1]).
     pub fn reflectance(rgb: Rgb) -> Self {
@@ -64,6 +79,7 @@ impl SpectralParam {
             SpectralParam::Emission(e) => Spectral4::from_array(hero.wavelengths.map(|l| e.eval(l as f32))),
             SpectralParam::Sampled(s) => Spectral4::from_array(hero.wavelengths.map(|l| s.eval(l) as f32)),
             SpectralParam::Blackbody(b) => Spectral4::from_array(hero.wavelengths.map(|l| b.eval(l) as f32)),
+            SpectralParam::RgbReflectance(_) | SpectralParam::RgbEmission(_) => self.prepared().eval(hero),
         }
     }
 }
