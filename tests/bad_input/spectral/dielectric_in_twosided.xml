@@ -1,0 +1,8 @@
+<scene version="3.0.0">
+    <emitter type="constant"/>
+    <shape type="sphere">
+        <bsdf type="twosided"><boolean name="allow_transmission" value="true"/>
+            <bsdf type="dielectric"/>
+        </bsdf>
+    </shape>
+</scene>
