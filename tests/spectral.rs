@@ -340,3 +340,41 @@ fn spectral_renders_are_deterministic() {
     assert!(hero.wavelengths.iter().all(|l| (360.0..=830.0).contains(l)));
     let _: Rgb = Spectral4::splat(0.0).to_film(&hero);
 }
+
+/// `penumbra` with `args`: (success, stdout + stderr).
+fn penumbra(args: &[&str]) -> (bool, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_penumbra")).args(args).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr))
+}
+
+/// Parts record the mode: two spectral parts merge into the whole spectral
+/// render bit for bit, a spectral and an RGB part are refused, naming
+/// both; the summary names the mode.
+#[test]
+fn parts_record_the_mode() {
+    let dir = std::env::temp_dir().join(format!("penumbra-spectral-parts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = project_scene("blackbody.xml");
+    let scene = scene.to_str().unwrap();
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let render = |extra: &[&str], name: &str| {
+        let output = out(name);
+        let mut args = vec!["render", scene, "-o", output.as_str()];
+        args.extend_from_slice(extra);
+        let (ok, text) = penumbra(&args);
+        assert!(ok, "{text}");
+        text
+    };
+    let summary = render(&["--mode", "spectral", "--spp", "4"], "whole.exr");
+    assert!(summary.contains("integrator path, mode spectral"), "{summary}");
+    render(&["--mode", "spectral", "--samples", "0..2", "-q"], "a.exr");
+    render(&["--mode", "spectral", "--samples", "2..4", "-q"], "b.exr");
+    render(&["--samples", "2..4", "-q"], "rgb.exr");
+    let (ok, text) = penumbra(&["merge", &out("a.exr"), &out("b.exr"), "-o", &out("merged.exr")]);
+    assert!(ok, "{text}");
+    let (ok, text) = penumbra(&["compare", &out("merged.exr"), &out("whole.exr"), "--expect-identical"]);
+    assert!(ok, "merged spectral parts differ from the whole render: {text}");
+    let (ok, text) = penumbra(&["merge", &out("a.exr"), &out("rgb.exr"), "-o", &out("mixed.exr")]);
+    assert!(!ok && text.contains("integrator path, but") && text.contains("path --mode spectral"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -88,3 +88,18 @@ impl super::LoadedScene {
         self.scene.enable_spectral_mode()
     }
 }
+
+impl<I> super::LoadedScene<I> {
+    /// The integrator's name as parts, render states and EXR metadata
+    /// record it: with ` --mode spectral` in spectral mode, so that parts
+    /// and states of the two modes are refused together (the merge and the
+    /// resume name both).
+    pub fn integrator_label(&self, name: &'static str) -> &'static str {
+        match (self.scene.is_spectral(), name) {
+            (false, _) => name,
+            (true, "path") => "path --mode spectral",
+            (true, "direct") => "direct --mode spectral",
+            (true, _) => "(unsupported) --mode spectral",
+        }
+    }
+}

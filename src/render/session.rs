@@ -266,7 +266,7 @@ impl RenderSession {
             seed: self.seed,
             scene: scene_key(&self.loaded.inputs, &self.options.overrides),
             sampler: self.sampler.name(),
-            integrator: self.loaded.integrator.name(),
+            integrator: self.loaded.integrator_label(self.loaded.integrator.name()),
         })
     }
 
@@ -300,7 +300,7 @@ impl RenderSession {
             scene: self.options.scene_file.display().to_string(),
             seed: self.seed,
             sampler: self.sampler.name().to_string(),
-            integrator: self.loaded.integrator.name().to_string(),
+            integrator: self.loaded.integrator_label(self.loaded.integrator.name()).to_string(),
             resolution: (camera.width(), camera.height()),
             samples: SampleSet::range(film.first_sample, film.first_sample + film.max_samples()),
         }
@@ -314,7 +314,7 @@ impl RenderSession {
             ("penumbra:spp_max", hi.to_string()),
             ("penumbra:seed", self.seed.to_string()),
             ("penumbra:scene", self.options.scene_file.display().to_string()),
-            ("penumbra:integrator", self.loaded.integrator.name().to_string()),
+            ("penumbra:integrator", self.loaded.integrator_label(self.loaded.integrator.name()).to_string()),
         ]
     }
 
