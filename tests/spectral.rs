@@ -38,19 +38,28 @@ fn spectral(mut loaded: LoadedScene) -> LoadedScene {
     loaded
 }
 
+/// A 16×16, 64 spp scene with `integrator`, a constant environment
+/// emitter of radiance `light` (XML) and the shape `shape` (XML), the
+/// camera at z = 4 looking down −z with a field of view of `fov` degrees.
+fn lit_scene(integrator: &str, fov: &str, light: &str, shape: &str) -> LoadedScene {
+    let sensor = sensor_xml(fov, r#"origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0""#, "64", 16, 16);
+    let xml = format!(
+        r#"<scene version="3.0.0">{integrator}{sensor}<emitter type="constant">{light}</emitter>{shape}</scene>"#
+    );
+    load_str(&xml, Path::new("spectral-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// A sphere of albedo `albedo` under a constant environment of RGB
 /// radiance 1 (Mitsuba's `d65` of white in spectral mode), seen whole.
 fn furnace(albedo: f32) -> LoadedScene {
-    let xml = format!(
-        r#"<scene version="3.0.0">
-        <integrator type="path"><integer name="max_depth" value="16"/></integrator>
-        {}
-        <emitter type="constant"><rgb name="radiance" value="1"/></emitter>
-        <shape type="sphere"><bsdf type="diffuse"><rgb name="reflectance" value="{albedo}"/></bsdf></shape>
-        </scene>"#,
-        sensor_xml("30", r#"origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0""#, "64", 16, 16)
-    );
-    load_str(&xml, Path::new("furnace.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    lit_scene(
+        r#"<integrator type="path"><integer name="max_depth" value="16"/></integrator>"#,
+        "30",
+        r#"<rgb name="radiance" value="1"/>"#,
+        &format!(
+            r#"<shape type="sphere"><bsdf type="diffuse"><rgb name="reflectance" value="{albedo}"/></bsdf></shape>"#
+        ),
+    )
 }
 
 /// Every wavelength sees the same albedo: a diffuse ρ of 0.9 gives the BSDF
@@ -224,16 +233,8 @@ fn pairs(v: &[f64]) -> String {
 /// A surface of reflectance `reflectance` (wavelength:value pairs) facing
 /// the camera under a constant light of radiance `light`.
 fn lit_plane(reflectance: &str, light: &str) -> LoadedScene {
-    let xml = format!(
-        r#"<scene version="3.0.0">
-        <integrator type="direct"/>
-        {}
-        <emitter type="constant">{light}</emitter>
-        <shape type="rectangle"><bsdf type="diffuse"><spectrum name="reflectance" value="{reflectance}"/></bsdf></shape>
-        </scene>"#,
-        sensor_xml("20", r#"origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0""#, "64", 16, 16)
-    );
-    load_str(&xml, Path::new("metamerism.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    let bsdf = format!(r#"<bsdf type="diffuse"><spectrum name="reflectance" value="{reflectance}"/></bsdf>"#);
+    lit_scene(r#"<integrator type="direct"/>"#, "20", light, &format!(r#"<shape type="rectangle">{bsdf}</shape>"#))
 }
 
 /// Metamerism: reflectance S₁ = 0.5 and S₂ = S₁ + b, b a metameric black

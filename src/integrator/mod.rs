@@ -35,7 +35,7 @@ use crate::diagnostic::Result;
 use crate::light::GlLight;
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
-use crate::scene::{RenderColor, Scene};
+use crate::scene::{GeneralKernel, RenderColor, Scene};
 
 /// The contract of every prepared integrator.
 pub trait RadianceEstimator {
@@ -271,28 +271,23 @@ impl Integrator {
         }
     }
 
-    /// The film's value of one sample in colour type `C`
-    /// ([`crate::scene::RenderColor`]) and kernel `K`: [`Self::li_in`] for
-    /// RGB; in spectral mode, the path's wavelengths drawn, the radiance
-    /// estimated at them and converted to linear sRGB
-    /// ([`crate::scene::RenderColor::to_film`]). `C::SPECTRAL` is a
-    /// constant: each instance has one branch.
+    /// The film's value of one sample in spectral mode (colour type `C`,
+    /// [`crate::scene::RenderColor`]): the path's wavelengths drawn, the
+    /// radiance estimated at them (the general kernel) and converted to
+    /// linear sRGB ([`crate::scene::RenderColor::to_film`]).
     #[inline]
-    pub fn li_film<K: crate::scene::Kernel, S: Sampler, C: RenderColor>(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
-    ) -> Rgb {
-        if !C::SPECTRAL {
-            return self.li_in::<K, S>(scene, ray, sampler, rays);
-        }
+    pub fn li_spectral<S: Sampler, C>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb
+    where
+        C: RenderColor,
+    {
         let wl = C::sample_wavelengths(sampler);
         let value = match self {
-            Integrator::Path(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
+            Integrator::Path(i) if i.sample_emitters => {
+                i.trace::<GeneralKernel, S, C, true>(scene, ray, sampler, rays, &wl)
+            }
+            Integrator::Path(i) => i.trace::<GeneralKernel, S, C, false>(scene, ray, sampler, rays, &wl),
             Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
-            // Refused by `Scene::enable_spectral_mode`'s caller.
+            // Refused by `LoadedScene::use_spectral_mode`.
             _ => C::ZERO,
         };
         value.to_film(&wl)

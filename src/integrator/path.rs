@@ -192,31 +192,12 @@ impl PathIntegrator {
         }
     }
 
-    /// [`RadianceEstimator::li`] in colour type `C` at the path's
-    /// wavelengths `wl` (spectral mode: [`crate::scene::RenderColor`]), in
-    /// the general kernel.
-    #[inline]
-    pub fn li_color<S: Sampler, C: RenderColor>(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
-        wl: &C::Wavelengths,
-    ) -> C {
-        if self.sample_emitters {
-            self.trace::<GeneralKernel, S, C, true>(scene, ray, sampler, rays, wl)
-        } else {
-            self.trace::<GeneralKernel, S, C, false>(scene, ray, sampler, rays, wl)
-        }
-    }
-
     /// The path tracer in kernel `K` and colour type `C` (at the path's
     /// wavelengths `wl`), with next-event estimation and MIS when
     /// `NEXT_EVENT`, by BSDF sampling alone otherwise (the module's
     /// documentation).
     #[inline(always)]
-    fn trace<K: Kernel, S: Sampler, C: RenderColor, const NEXT_EVENT: bool>(
+    pub(super) fn trace<K: Kernel, S: Sampler, C: RenderColor, const NEXT_EVENT: bool>(
         &self,
         scene: &Scene,
         mut ray: Ray,

@@ -387,7 +387,10 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
                                     }
                                     value
                                 }
-                                false => integrator.li_film::<K, S, C>(scene, ray, &mut sampler, &mut rays),
+                                false if C::SPECTRAL => {
+                                    integrator.li_spectral::<S, C>(scene, ray, &mut sampler, &mut rays)
+                                }
+                                false => integrator.li_in::<K, S>(scene, ray, &mut sampler, &mut rays),
                             };
                             if !is_finite_rgb(value) {
                                 value = Rgb::ZERO;

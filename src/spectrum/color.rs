@@ -48,23 +48,21 @@ pub trait Color:
     fn max_lane(self) -> f32;
 }
 
-impl Color for Rgb {
-    const ZERO: Self = Rgb::ZERO;
-    const ONE: Self = Rgb::ONE;
-    #[inline(always)]
-    fn max_lane(self) -> f32 {
-        self.max_element()
-    }
+/// `Color` for a glam vector type: its own constants and lane maximum.
+macro_rules! glam_color {
+    ($($t:ty),*) => {$(
+        impl Color for $t {
+            const ZERO: Self = <$t>::ZERO;
+            const ONE: Self = <$t>::ONE;
+            #[inline(always)]
+            fn max_lane(self) -> f32 {
+                self.max_element()
+            }
+        }
+    )*};
 }
 
-impl Color for Spectral4 {
-    const ZERO: Self = Spectral4::ZERO;
-    const ONE: Self = Spectral4::ONE;
-    #[inline(always)]
-    fn max_lane(self) -> f32 {
-        self.max_element()
-    }
-}
+glam_color!(Rgb, Spectral4);
 
 #[cfg(test)]
 mod tests {
