@@ -57,7 +57,7 @@
 //! weights N points by 470/N, i.e. it is the integral times 999/1000.)
 //! Agreement with a scalar_spectral render is tested in tests/spectra.rs.
 //!
-//! # Spectral rendering (issue 20): the pieces, and the refactor still to do
+//! # Spectral rendering (issue 20): the pieces, and how they fit
 //!
 //! The foundation, each in its own file:
 //!
@@ -68,57 +68,55 @@
 //! | [`upsampling`] | Jakob–Hanika sigmoid polynomials: the committed table, trilinear `fetch`, emission = f · shape · D65 |
 //! | [`upsampling_fit`] | the paper's Gauss–Newton fit in CIELAB and the table generator (`examples/srgb_upsampling_table.rs`) |
 //! | `irregular.rs`, `blackbody.rs`, `d65.rs`, `srgb.rs` | the spectrum plugins as [`SpectralFunction`]s (`eval(λ)`), each with Mitsuba's parameter table |
+//! | [`color`] | the [`Color`] trait of the render code: `Rgb` and [`Spectral4`] (a `glam::Vec4`, lane i at wavelength λ_i) |
+//! | [`param`] | a colour parameter as spectral mode evaluates it ([`param::SpectralParam`]: Mitsuba's table of what each XML form becomes) |
 //!
-//! **Who carries colour today** (`grep Rgb`, this tree): the BSDFs (18 files,
-//! ~300 uses: `BsdfModel::eval`/`eval_pdf`/`albedo` return `Rgb`,
-//! `BsdfSample::weight`), the lights (8 files: `EmitterModel::eval`/`power`,
-//! `EmitterSample::radiance`, `Emitter::eval_environment`), the textures (5:
-//! `Texture::eval`/`eval_at` → `Rgb`; `eval_1` stays scalar), the
-//! integrators (7: `li`/`sample` → `Rgb`, throughput β), the film (9:
-//! `PixelStats::add(Rgb)`, moments, AOVs) and the render/session code that
-//! moves film values (3). Scene assembly converts spectra to `Rgb` once
-//! (`properties`, this module's `to_srgb`).
+//! and, above this layer, `scene::spectral` (the spectral tables of a
+//! scene, [`crate::scene::RenderColor`]), `loader::spectral` (reading them,
+//! the refusals) and `render --mode spectral`.
 //!
-//! **The colour trait.** A `Color` type parameter with what the hot path
-//! does to an `Rgb` now: `Copy + Add + Mul + Mul<f32> + Div<f32>`, `ZERO`,
-//! `ONE`, `splat`, `max_element` (Russian roulette), `is_black`, `average`
-//! / `luminance` (roulette and MIS of colour throughput), `is_finite`, and a
-//! per-path `Wavelengths` associated type (`()` for RGB, [`wavelengths::HeroWavelengths`]
-//! for spectral) with `sample_wavelengths(u) -> (Wavelengths, ...)`. Scene
-//! data that is colour (reflectance, radiance, η, k) becomes a
-//! `C::Param` resolved per hit: `Rgb` itself in RGB mode, and the
-//! spectrum's representation in spectral mode (a [`upsampling::SigmoidPolynomial`] per
-//! RGB texel or constant, a [`SampledSpectrum`], a [`Blackbody`]), with
-//! `C::eval_param(&param, &wavelengths) -> C`. The film gets
-//! `C::to_film(value, &wavelengths) -> [f64; 3]`: identity for RGB,
-//! [`tristimulus::sample_xyz`] then [`tristimulus::xyz_to_linear_srgb`] for
-//! spectral (a 4-lane `[f32; 4]` type, as Mitsuba's `Spectrum<Float, 4>`).
+//! **What was built, and how it differs from the first plan.** The first
+//! plan made every plugin generic over a colour type, with scene colour data
+//! a `C::Param` resolved per hit. What is built keeps *one* scene, the RGB
+//! one, and puts beside it the spectral form of each material's and
+//! emitter's colours (`scene::SpectralTables`, read by the loader from the
+//! same properties as the RGB values, upsampled only when spectral mode is
+//! turned on, so RGB renders never read the table). Only the per-hit
+//! arithmetic is generic: [`Color`] (`Rgb`, [`Spectral4`]) for the BSDFs
+//! that spectral mode renders (`BsdfModel<C = Rgb>`, `Diffuse<C>`,
+//! `Phong<C>`, `BsdfSample<C>`) and the integrators (`path`'s `trace` and
+//! `direct` generic over `C: RenderColor`, with `Wavelengths` beside the
+//! throughput: `()` for RGB). At a hit the RGB material (textures already
+//! looked up) gives everything that does not depend on λ, and
+//! `RenderColor::hit_bsdf` replaces its colours by their spectra at the
+//! path's four wavelengths (a texel: its upsampled spectrum per lookup).
+//! Emitters with a constant colour get the unit colour in the RGB scene
+//! when spectral mode is on, so their RGB code returns the geometric
+//! factor that the colour's spectrum multiplies; varying ones (`envmap`,
+//! textured `area`/`spot`) have their RGB value upsampled as an emission
+//! per lookup. The film gets `RenderColor::to_film(value, &wavelengths)`:
+//! the identity for RGB, [`tristimulus::sample_xyz`] then
+//! [`tristimulus::xyz_to_linear_srgb`] for spectral (the film stays RGB).
+//! Why: no `C::Param` through 40 loader, texture and emitter files, and RGB
+//! mode is literally the code it was (the same functions with `Rgb`
+//! substituted); what it costs is that Phong's lobe choice keeps the
+//! probabilities of the RGB colours (unbiased).
 //!
-//! **RGB stays bit-identical and as fast.** Every generic function is
-//! monomorphized per colour type (`Integrator::li::<Rgb>` is today's code
-//! with `Rgb` substituted: the same operations in the same order, so the
-//! same floats); the mode is chosen once, at the top (`render --mode`), by
-//! calling `render::<Rgb>` or `render::<Spectral4>`: no run-time branch and
-//! no enum per sample. `Rgb`'s `Param` is `Rgb`, its `eval_param` the
-//! identity and its `Wavelengths` `()`, which compile away. Checks:
-//! `tools/check.sh` (bit identity of today's images) and instruction counts
-//! (`tools/icount.sh`) before and after each step.
+//! **RGB stays bit-identical and as fast.** The mode is chosen once per
+//! render pass (`render::render_pass_in`: `render_tiles::<…, Rgb, …>` or
+//! `render_tiles::<…, Spectral4, …>`), so no sample branches on it, and the
+//! RGB instances are today's code (`tools/check.sh`: all identical;
+//! instruction counts in the issue's report).
 //!
-//! **Steps**, each its own commit with check.sh identical: (1) the trait and
-//! its `Rgb` impl, no user; (2) textures and the `Param` type (scene
-//! assembly keeps both the `Rgb` and the spectral form of each colour);
-//! (3) BSDFs generic over `C` (the enum dispatch stays; `BsdfSample<C>`);
-//! (4) emitters; (5) integrators, with wavelength sampling at the camera ray
-//! and `Wavelengths` carried beside the throughput; (6) the film's
-//! `to_film` and XYZ output; (7) `--mode spectral` in the CLI, parts and
-//! states recording the mode; (8) wavelength-dependent η/k once dielectrics
-//! and conductors take spectra (dispersion: a wavelength-dependent
-//! refraction terminates the other three hero wavelengths, as Mitsuba does,
-//! or weights them by Wilkie's spectral MIS). Then the issue's tests:
-//! furnace/white sphere against RGB within the standard error, the
-//! references `reference/cornell-box-spectral` and `reference/blackbody`
-//! (Mitsuba `llvm_ad_spectral`, 32768 spp) with the block z-test, and the
-//! metamerism test.
+//! **Not yet in spectral mode** (each a load error naming the plugin's file
+//! and line, "not supported with --mode spectral"): BSDFs other than
+//! `diffuse`, `phong` and `twosided` of them, `mask`/`blendbsdf`,
+//! `normalmap`/`bumpmap`, integrators other than `path` and `direct`; and so
+//! wavelength-dependent η and k (dispersion: a wavelength-dependent
+//! refraction should terminate the other three hero wavelengths, as Mitsuba
+//! does). Tests: tests/spectral.rs (furnace and white sphere against RGB
+//! mode, the block z-tests against `reference/cornell-box-spectral` and
+//! `reference/blackbody`, metamerism, the refusals, parts).
 
 mod blackbody;
 pub mod cie;
