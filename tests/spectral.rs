@@ -108,6 +108,34 @@ fn furnace_and_white_sphere_match_rgb_mode() {
     }
 }
 
+/// A glass sphere (`dielectric`, constant η, untinted) under the white
+/// environment: spectral mode's image mean equals RGB mode's within 4.5
+/// combined standard errors per channel (false-failure rate 2e-5).
+#[test]
+fn glass_matches_rgb_mode() {
+    const SPP: u32 = 64;
+    let glass = || {
+        lit_scene(
+            r#"<integrator type="path"><integer name="max_depth" value="16"/></integrator>"#,
+            "30",
+            r#"<rgb name="radiance" value="1"/>"#,
+            r#"<shape type="sphere"><bsdf type="dielectric"/></shape>
+               <shape type="rectangle"><transform name="to_world"><translate z="-2"/><scale value="3"/></transform>
+                 <bsdf type="diffuse"><rgb name="reflectance" value="0.2, 0.5, 0.8"/></bsdf></shape>"#,
+        )
+    };
+    let rgb = glass();
+    let (rgb_film, _) = render(&rgb.scene, &rgb.integrator, 4, SPP);
+    let spectral_scene = spectral(glass());
+    let (spectral_film, _) = render(&spectral_scene.scene, &spectral_scene.integrator, 4, SPP);
+    let (a, b) = (mean_and_error(&rgb_film, SPP), mean_and_error(&spectral_film, SPP));
+    for c in 0..3 {
+        let z = (b[c].0 - a[c].0) / (a[c].1.powi(2) + b[c].1.powi(2)).sqrt();
+        eprintln!("glass channel {c}: rgb {:?} spectral {:?} z {z:.2}", a[c], b[c]);
+        assert!(z.abs() < 4.5, "glass channel {c}: spectral {:?} vs rgb {:?} (z {z})", b[c], a[c]);
+    }
+}
+
 /// Spectral mode against a Mitsuba `llvm_ad_spectral` reference: the block
 /// z-test of tests/reference.rs (Šidák critical value for an overall
 /// false-failure rate of 1e-3, var(z) in [0.6, 1.4], mean(z) within ±0.2,
@@ -314,7 +342,7 @@ fn metamers_differ_under_a_narrow_band_light_in_spectral_mode_only() {
 fn unsupported_plugins_are_refused_with_their_location() {
     let cases = [
         ("plastic.xml", 4, "<bsdf type=\"plastic\"> is not supported with --mode spectral"),
-        ("dielectric_in_twosided.xml", 5, "<bsdf type=\"dielectric\"> is not supported with --mode spectral"),
+        ("thindielectric_in_twosided.xml", 5, "<bsdf type=\"thindielectric\"> is not supported with --mode spectral"),
         ("opengl.xml", 2, "<integrator type=\"opengl\"> is not supported with --mode spectral"),
         ("mask.xml", 4, "<bsdf type=\"mask\"> is not supported with --mode spectral"),
     ];

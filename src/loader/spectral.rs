@@ -10,7 +10,7 @@ use crate::properties::{describe, Props, SceneObject};
 use crate::scene::{SpectralEmission, SpectralMaterial, SpectralSlot, NOT_SUPPORTED};
 
 /// What spectral mode renders, for the refusals.
-const SPECTRAL_BSDFS: &str = "diffuse, phong, and twosided of them";
+const SPECTRAL_BSDFS: &str = "diffuse, phong, dielectric (a constant eta), and twosided of them";
 
 /// The error at `obj`: its plugin is not supported in spectral mode.
 pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
@@ -43,6 +43,10 @@ pub(super) fn material(
         SpectralMaterial::Phong { diffuse, specular } => {
             read(diffuse, "diffuse_reflectance")?;
             read(specular, "specular_reflectance")?;
+        }
+        SpectralMaterial::Dielectric { reflectance, transmittance } => {
+            read(reflectance, "specular_reflectance")?;
+            read(transmittance, "specular_transmittance")?;
         }
     }
     Ok(spectral)

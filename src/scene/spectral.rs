@@ -40,8 +40,9 @@
 //! still unbiased.
 //!
 //! Not yet supported in spectral mode (a load error naming the plugin, see
-//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong` and `twosided`
-//! of them (so no wavelength-dependent η or k yet), `mask`/`blendbsdf`,
+//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong`, `dielectric`
+//! (its η is a constant: no dispersion yet) and `twosided` of them (so no
+//! conductors' wavelength-dependent η and k yet), `mask`/`blendbsdf`,
 //! `normalmap`/`bumpmap`; integrators other than `path` and `direct`.
 
 use glam::{Vec2, Vec3};
@@ -104,6 +105,13 @@ pub enum SpectralMaterial {
         /// `specular_reflectance`.
         specular: SpectralSlot,
     },
+    /// `dielectric` (a constant η: no dispersion): its tints.
+    Dielectric {
+        /// `specular_reflectance`.
+        reflectance: SpectralSlot,
+        /// `specular_transmittance`.
+        transmittance: SpectralSlot,
+    },
 }
 
 impl SpectralMaterial {
@@ -118,6 +126,10 @@ impl SpectralMaterial {
             Bsdf::Phong(p) => Some(SpectralMaterial::Phong {
                 diffuse: SpectralSlot::of_rgb(p.diffuse, textures.diffuse),
                 specular: SpectralSlot::of_rgb(p.specular, textures.specular),
+            }),
+            Bsdf::Dielectric(d) => Some(SpectralMaterial::Dielectric {
+                reflectance: SpectralSlot::of_rgb(d.tints.reflectance, textures.specular),
+                transmittance: SpectralSlot::of_rgb(d.tints.transmittance, textures.transmittance),
             }),
             _ => None,
         }
@@ -176,9 +188,10 @@ impl Scene {
         for material in self.spectral.materials.iter_mut().flatten() {
             match material {
                 SpectralMaterial::Diffuse { reflectance } => prepare(reflectance),
-                SpectralMaterial::Phong { diffuse, specular } => {
-                    prepare(diffuse);
-                    prepare(specular);
+                SpectralMaterial::Phong { diffuse: a, specular: b }
+                | SpectralMaterial::Dielectric { reflectance: a, transmittance: b } => {
+                    prepare(a);
+                    prepare(b);
                 }
             }
         }
@@ -218,6 +231,14 @@ pub enum SpectralBsdf {
     Diffuse(Diffuse<Spectral4>),
     /// Modified Phong.
     Phong(Phong<Spectral4>),
+    /// A smooth dielectric of constant η: the RGB model's lobe choice and
+    /// direction, with these tints.
+    Dielectric {
+        /// R.
+        reflectance: Spectral4,
+        /// T.
+        transmittance: Spectral4,
+    },
 }
 
 /// The colour type of a render: what the integrators are generic over.
@@ -326,6 +347,12 @@ impl RenderColor for Spectral4 {
             (Some(Ok(SpectralMaterial::Phong { diffuse, specular })), Bsdf::Phong(p)) => {
                 SpectralBsdf::Phong(p.with_colors(diffuse.eval(p.diffuse, wl), specular.eval(p.specular, wl)))
             }
+            (Some(Ok(SpectralMaterial::Dielectric { reflectance, transmittance })), Bsdf::Dielectric(d)) => {
+                SpectralBsdf::Dielectric {
+                    reflectance: reflectance.eval(d.tints.reflectance, wl),
+                    transmittance: transmittance.eval(d.tints.transmittance, wl),
+                }
+            }
             // Refused by `enable_spectral_mode`: never met.
             _ => SpectralBsdf::Diffuse(Diffuse { reflectance: Spectral4::ZERO }),
         }
@@ -337,6 +364,7 @@ impl RenderColor for Spectral4 {
         match bsdf {
             SpectralBsdf::Diffuse(b) => b.eval_pdf(wi, wo),
             SpectralBsdf::Phong(b) => b.eval_pdf(wi, wo),
+            SpectralBsdf::Dielectric { .. } => (Spectral4::ZERO, 0.0),
         }
     }
 
@@ -353,6 +381,14 @@ impl RenderColor for Spectral4 {
         let s = match bsdf {
             SpectralBsdf::Diffuse(b) => b.sample(wi, u_lobe, u),
             SpectralBsdf::Phong(b) => b.sample(wi, u_lobe, u),
+            SpectralBsdf::Dielectric { reflectance, transmittance } => {
+                // The RGB model's choice (tints do not enter it); refraction
+                // carries the radiance factor η_ti² = 1/η².
+                let s = material.bsdf.sample(wi, u_lobe, u)?;
+                let refracted = s.wo.z * wi.z < 0.0;
+                let weight = if refracted { *transmittance * (1.0 / (s.eta * s.eta)) } else { *reflectance };
+                Some(BsdfSample { wo: s.wo, pdf: s.pdf, weight, delta: s.delta, eta: s.eta })
+            }
         }?;
         Some(if mirrored { BsdfSample { wo: flip_z(s.wo), ..s } } else { s })
     }

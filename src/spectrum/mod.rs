@@ -110,7 +110,8 @@
 //!
 //! **Not yet in spectral mode** (each a load error naming the plugin's file
 //! and line, "not supported with --mode spectral"): BSDFs other than
-//! `diffuse`, `phong` and `twosided` of them, `mask`/`blendbsdf`,
+//! `diffuse`, `phong`, `dielectric` (constant η) and `twosided` of them,
+//! `mask`/`blendbsdf`,
 //! `normalmap`/`bumpmap`, integrators other than `path` and `direct`; and so
 //! wavelength-dependent η and k (dispersion: a wavelength-dependent
 //! refraction should terminate the other three hero wavelengths, as Mitsuba

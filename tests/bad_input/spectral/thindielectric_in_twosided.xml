@@ -2,7 +2,7 @@
     <emitter type="constant"/>
     <shape type="sphere">
         <bsdf type="twosided"><boolean name="allow_transmission" value="true"/>
-            <bsdf type="dielectric"/>
+            <bsdf type="thindielectric"/>
         </bsdf>
     </shape>
 </scene>
