@@ -33,6 +33,18 @@ fn mean_and_error(film: &Film, spp: u32) -> [(f64, f64); 3] {
     })
 }
 
+/// The image means of an RGB-mode and a spectral-mode film agree within
+/// 4.5 combined standard errors per channel (false-failure rate 2e-5 for
+/// normal means).
+fn assert_means_agree(label: &str, rgb: &Film, spectral: &Film, spp: u32) {
+    let (a, b) = (mean_and_error(rgb, spp), mean_and_error(spectral, spp));
+    for c in 0..3 {
+        let z = (b[c].0 - a[c].0) / (a[c].1.powi(2) + b[c].1.powi(2)).sqrt();
+        eprintln!("{label} channel {c}: rgb {:?} spectral {:?} z {z:.2}", a[c], b[c]);
+        assert!(z.abs() < 4.5, "{label} channel {c}: spectral {:?} vs rgb {:?} (z {z})", b[c], a[c]);
+    }
+}
+
 fn spectral(mut loaded: LoadedScene) -> LoadedScene {
     loaded.use_spectral_mode().unwrap_or_else(|e| panic!("{e}"));
     loaded
@@ -99,12 +111,7 @@ fn furnace_and_white_sphere_match_rgb_mode() {
         let (rgb_film, _) = render(&rgb.scene, &rgb.integrator, 5, SPP);
         let spectral = spectral(furnace(albedo));
         let (spectral_film, _) = render(&spectral.scene, &spectral.integrator, 5, SPP);
-        let (a, b) = (mean_and_error(&rgb_film, SPP), mean_and_error(&spectral_film, SPP));
-        for c in 0..3 {
-            let z = (b[c].0 - a[c].0) / (a[c].1.powi(2) + b[c].1.powi(2)).sqrt();
-            eprintln!("albedo {albedo} channel {c}: rgb {:?} spectral {:?} z {z:.2}", a[c], b[c]);
-            assert!(z.abs() < 4.5, "albedo {albedo} channel {c}: spectral {:?} vs rgb {:?} (z {z})", b[c], a[c]);
-        }
+        assert_means_agree(&format!("albedo {albedo}"), &rgb_film, &spectral_film, SPP);
     }
 }
 
@@ -128,12 +135,7 @@ fn glass_matches_rgb_mode() {
     let (rgb_film, _) = render(&rgb.scene, &rgb.integrator, 4, SPP);
     let spectral_scene = spectral(glass());
     let (spectral_film, _) = render(&spectral_scene.scene, &spectral_scene.integrator, 4, SPP);
-    let (a, b) = (mean_and_error(&rgb_film, SPP), mean_and_error(&spectral_film, SPP));
-    for c in 0..3 {
-        let z = (b[c].0 - a[c].0) / (a[c].1.powi(2) + b[c].1.powi(2)).sqrt();
-        eprintln!("glass channel {c}: rgb {:?} spectral {:?} z {z:.2}", a[c], b[c]);
-        assert!(z.abs() < 4.5, "glass channel {c}: spectral {:?} vs rgb {:?} (z {z})", b[c], a[c]);
-    }
+    assert_means_agree("glass", &rgb_film, &spectral_film, SPP);
 }
 
 /// Spectral mode against a Mitsuba `llvm_ad_spectral` reference: the block
