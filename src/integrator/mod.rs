@@ -35,7 +35,7 @@ use crate::diagnostic::Result;
 use crate::light::GlLight;
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{GeneralKernel, RenderColor, Scene};
 
 /// The contract of every prepared integrator.
 pub trait RadianceEstimator {
@@ -269,6 +269,28 @@ impl Integrator {
             Integrator::Path(i) if K::LAMBERT_PHONG => i.li_in::<K, S>(scene, ray, sampler, rays),
             _ => self.li(scene, ray, sampler, rays),
         }
+    }
+
+    /// The film's value of one sample in spectral mode (colour type `C`,
+    /// [`crate::scene::RenderColor`]): the path's wavelengths drawn, the
+    /// radiance estimated at them (the general kernel) and converted to
+    /// linear sRGB ([`crate::scene::RenderColor::to_film`]).
+    #[inline]
+    pub fn li_spectral<S: Sampler, C>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb
+    where
+        C: RenderColor,
+    {
+        let wl = C::sample_wavelengths(sampler);
+        let value = match self {
+            Integrator::Path(i) if i.sample_emitters => {
+                i.trace::<GeneralKernel, S, C, true>(scene, ray, sampler, rays, &wl)
+            }
+            Integrator::Path(i) => i.trace::<GeneralKernel, S, C, false>(scene, ray, sampler, rays, &wl),
+            Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
+            // Refused by `LoadedScene::use_spectral_mode`.
+            _ => C::ZERO,
+        };
+        value.to_film(&wl)
     }
 
     /// The radiance of an integrator that also gives AOVs, its AOVs dropped.
