@@ -41,7 +41,7 @@ fn read_channels(path: &Path) -> (usize, usize, HashMap<String, Vec<f32>>) {
 /// The film's channels: R, G, B and the AOV means, by name.
 fn film_channels(film: &Film) -> HashMap<String, Vec<f32>> {
     let image = film.image();
-    let mut channels: HashMap<String, Vec<f32>> = film.aovs.means(&film.pixels).into_iter().collect();
+    let mut channels: HashMap<String, Vec<f32>> = film.aov_means().into_iter().collect();
     for (c, name) in ["R", "G", "B"].iter().enumerate() {
         channels.insert(name.to_string(), image.pixels.iter().map(|p| p[c]).collect());
     }

@@ -328,7 +328,7 @@ pub fn run(args: RenderArgs, cancel: &AtomicBool) -> Result<(), Diagnostic> {
     let film = &outcome.film;
     if outcome.interrupted {
         let (lo, hi) = (film.min_samples(), film.max_samples());
-        let done: u64 = film.pixels.iter().map(|p| p.count).sum();
+        let done: u64 = film.counts().sum();
         eprintln!(
             "interrupted: {done} of {} pixel samples done ({lo}–{hi} per pixel); wrote {}; continue with --resume {}",
             session.pixel_samples(),

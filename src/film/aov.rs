@@ -3,11 +3,9 @@
 //! Each pixel holds, per channel, the sum of its samples' values in f64,
 //! added in sample-index order by the one thread that renders the pixel, so
 //! the channels are the same bit for bit for any thread count; the pixel's
-//! sample count is its [`super::PixelStats::count`]. (Unlike the RGB sums
+//! sample count is the film's ([`super::Film::count`]). (Unlike the RGB sums
 //! they are not exact integers, so parts and render states do not carry
 //! them: the render session renders integrators with AOVs whole.)
-
-use super::PixelStats;
 
 /// Per-pixel sums of the extra channels.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -31,15 +29,17 @@ impl AovLayers {
     }
 
     /// Each channel's image of pixel means (0 for a pixel without samples),
-    /// named; `pixels` are the film's statistics for the counts.
-    pub fn means(&self, pixels: &[PixelStats]) -> Vec<(String, Vec<f32>)> {
+    /// named; `count(i)` is pixel `i`'s sample count.
+    pub fn means(&self, count: impl Fn(usize) -> u64) -> Vec<(String, Vec<f32>)> {
         let n = self.channels();
+        let pixels = self.sums.len().checked_div(n).unwrap_or(0);
         (0..n)
             .map(|c| {
-                let image = pixels
-                    .iter()
-                    .enumerate()
-                    .map(|(i, p)| if p.count == 0 { 0.0 } else { (self.sums[i * n + c] / p.count as f64) as f32 })
+                let image = (0..pixels)
+                    .map(|i| match count(i) {
+                        0 => 0.0,
+                        k => (self.sums[i * n + c] / k as f64) as f32,
+                    })
                     .collect();
                 (self.names[c].clone(), image)
             })
@@ -49,6 +49,7 @@ impl AovLayers {
 
 #[cfg(test)]
 mod tests {
+    use super::super::PixelStats;
     use super::*;
     use crate::math::Rgb;
 
@@ -60,7 +61,7 @@ mod tests {
         for _ in 0..3 {
             pixels[0].add(Rgb::ONE);
         }
-        let means = layers.means(&pixels);
+        let means = layers.means(|i| pixels[i].count);
         assert_eq!(means, vec![("a.T".to_string(), vec![1.0, 0.0]), ("b.T".to_string(), vec![2.0, 0.0])]);
         assert_eq!(AovLayers::default().channels(), 0);
     }

@@ -41,6 +41,12 @@
 //! WideInt<5>'s 320 bits for the film's 2⁴² samples per pixel
 //! ([`exact::MAX_SAMPLES_PER_PIXEL`]).
 //!
+//! The window's high part is an `i32` by default (W of 96 bits, the
+//! numbers above); `BlockSums<N, i16>` keeps it in an `i16` (W of 80 bits,
+//! |W| < 2⁷⁹: 16 binades less room before a term goes to V), so that four
+//! channels and a pixel's sample count fit 64 bytes ([`super::SplatSums`]).
+//! Every step above holds with 95 replaced by [`WindowHigh::BITS`] − 1 + 64.
+//!
 //! S itself is unique, so everything read from it — the rounded value
 //! [`BlockSums::to_f64`], the wide integer [`BlockSums::wide`], equality —
 //! does not depend on the order or grouping of the terms, although W, e and
@@ -53,27 +59,60 @@
 
 use super::exact::{self, WideInt, SUM_LIMBS, SUM_UNIT_EXPONENT};
 
-/// Magnitude bits of a window: |W| < 2^WINDOW_BITS.
-const WINDOW_BITS: u32 = 95;
+/// The high part of a window W (above its low 64 bits, with the sign):
+/// `i32` (W of 96 bits) or `i16` (80 bits).
+pub trait WindowHigh: Copy + Default + std::fmt::Debug + Send + Sync + 'static {
+    /// Bits of the high part.
+    const BITS: u32;
+    /// The high part of a window that fits ([`BlockSums`] checks it fits first).
+    fn from_window(w: i128) -> Self;
+    /// Sign-extended.
+    fn to_i128(self) -> i128;
+}
+
+impl WindowHigh for i32 {
+    const BITS: u32 = 32;
+    #[inline(always)]
+    fn from_window(w: i128) -> Self {
+        (w >> 64) as i32
+    }
+    #[inline(always)]
+    fn to_i128(self) -> i128 {
+        self as i128
+    }
+}
+
+impl WindowHigh for i16 {
+    const BITS: u32 = 16;
+    #[inline(always)]
+    fn from_window(w: i128) -> Self {
+        (w >> 64) as i16
+    }
+    #[inline(always)]
+    fn to_i128(self) -> i128 {
+        self as i128
+    }
+}
 
 /// `N` exact sums of f32 terms (a pixel's channels), see the module
-/// documentation. All-zero bytes are the empty sums (no term yet, no
-/// overflow), so films of them can come zeroed from the allocator.
+/// documentation, with windows whose high part is `H`. All-zero bytes are
+/// the empty sums (no term yet, no overflow), so films of them can come
+/// zeroed from the allocator.
 #[derive(Clone, Debug)]
-pub struct BlockSums<const N: usize> {
+pub struct BlockSums<const N: usize, H: WindowHigh = i32> {
     /// The low 64 bits of each window W.
     low: [u64; N],
-    /// The high 32 bits of each window W (with its sign).
-    high: [i32; N],
+    /// The high bits of each window W (with its sign).
+    high: [H; N],
     /// e + 1 of each window (0: no term yet, W = 0).
     exponent: [u8; N],
     /// The overflow V of every channel, once a term did not fit its window.
     overflow: Option<Box<[WideInt<SUM_LIMBS>; N]>>,
 }
 
-impl<const N: usize> Default for BlockSums<N> {
+impl<const N: usize, H: WindowHigh> Default for BlockSums<N, H> {
     fn default() -> Self {
-        Self { low: [0; N], high: [0; N], exponent: [0; N], overflow: None }
+        Self { low: [0; N], high: [H::default(); N], exponent: [0; N], overflow: None }
     }
 }
 
@@ -82,23 +121,26 @@ fn zero_overflow<const N: usize>() -> Box<[WideInt<SUM_LIMBS>; N]> {
     Box::new([WideInt::default(); N])
 }
 
-/// v·2^d if |v·2^d| < 2^95 (then also exact in i128).
+/// v·2^d if |v·2^d| < 2^bits (then also exact in i128).
 #[inline(always)]
-fn shifted(v: i128, d: u32) -> Option<i128> {
-    (d < WINDOW_BITS && v.unsigned_abs() >> (WINDOW_BITS - d) == 0).then(|| v << d)
+fn shifted(v: i128, d: u32, bits: u32) -> Option<i128> {
+    (d < bits && v.unsigned_abs() >> (bits - d) == 0).then(|| v << d)
 }
 
-/// True when −2⁹⁵ ≤ v < 2⁹⁵ (v fits a 96-bit two's complement window).
-#[inline(always)]
-fn fits_window(v: i128) -> bool {
-    (v << 32) >> 32 == v
-}
+impl<const N: usize, H: WindowHigh> BlockSums<N, H> {
+    /// Magnitude bits of a window: |W| < 2^WINDOW_BITS (95 with an `i32` high part).
+    const WINDOW_BITS: u32 = 63 + H::BITS;
 
-impl<const N: usize> BlockSums<N> {
+    /// True when −2^WINDOW_BITS ≤ v < 2^WINDOW_BITS (v fits the window's two's complement).
+    #[inline(always)]
+    fn fits_window(v: i128) -> bool {
+        (v << (64 - H::BITS)) >> (64 - H::BITS) == v
+    }
+
     /// Channel `c`'s window W.
     #[inline(always)]
     fn window(&self, c: usize) -> i128 {
-        ((self.high[c] as i128) << 64) | self.low[c] as i128
+        (self.high[c].to_i128() << 64) | self.low[c] as i128
     }
 
     /// Adds f32 `x` to channel `c` `times` times (exactly; infinities and NaN
@@ -118,22 +160,24 @@ impl<const N: usize> BlockSums<N> {
     fn add_term(&mut self, c: usize, v: i128, shift: u32) {
         let e = self.exponent[c];
         let sum = if e == 0 {
-            Some((v, shift))
+            // |v| < 2⁸⁸ fits a 96-bit window; a narrower one checks.
+            Some((v, shift)).filter(|&(v, _)| H::BITS >= 32 || Self::fits_window(v))
         } else {
             let e = (e - 1) as u32;
+            let bits = Self::WINDOW_BITS;
             let (window, term, base) = match shift >= e {
-                true => (Some(self.window(c)), shifted(v, shift - e), e),
-                false => (shifted(self.window(c), e - shift), Some(v), shift),
+                true => (Some(self.window(c)), shifted(v, shift - e, bits), e),
+                false => (shifted(self.window(c), e - shift, bits), Some(v), shift),
             };
             match (window, term) {
-                (Some(w), Some(t)) => Some((w + t, base)).filter(|&(s, _)| fits_window(s)),
+                (Some(w), Some(t)) => Some((w + t, base)).filter(|&(s, _)| Self::fits_window(s)),
                 _ => None,
             }
         };
         match sum {
             Some((w, e)) => {
                 self.low[c] = w as u64;
-                self.high[c] = (w >> 64) as i32;
+                self.high[c] = H::from_window(w);
                 self.exponent[c] = (e + 1) as u8;
             }
             None => self.add_overflow(c, v, shift),
@@ -178,7 +222,7 @@ impl<const N: usize> BlockSums<N> {
     /// overflow.
     pub fn set_wide(&mut self, c: usize, sum: &WideInt<SUM_LIMBS>) {
         self.low[c] = 0;
-        self.high[c] = 0;
+        self.high[c] = H::default();
         self.exponent[c] = 0;
         if let Some(o) = &mut self.overflow {
             o[c] = WideInt::default();
@@ -190,7 +234,7 @@ impl<const N: usize> BlockSums<N> {
         let (shift, rest) = (64 * lowest as u32, &magnitude[lowest..]);
         let window = rest.len() < 3 || rest[2..].iter().all(|&w| w == 0);
         let value = rest[0] as u128 | (rest.get(1).copied().unwrap_or(0) as u128) << 64;
-        match window && value >> WINDOW_BITS == 0 && shift <= 254 {
+        match window && value >> Self::WINDOW_BITS == 0 && shift <= 254 {
             true => self.add_term(c, if sum.is_negative() { -(value as i128) } else { value as i128 }, shift),
             false => self.overflow.get_or_insert_with(zero_overflow)[c] = *sum,
         }
@@ -218,14 +262,14 @@ impl<const N: usize> BlockSums<N> {
     }
 }
 
-impl<const N: usize> PartialEq for BlockSums<N> {
+impl<const N: usize, H: WindowHigh> PartialEq for BlockSums<N, H> {
     /// Equal sums S, however they are held.
     fn eq(&self, other: &Self) -> bool {
         (0..N).all(|c| self.wide(c) == other.wide(c))
     }
 }
 
-impl<const N: usize> Eq for BlockSums<N> {}
+impl<const N: usize, H: WindowHigh> Eq for BlockSums<N, H> {}
 
 #[cfg(test)]
 mod tests {
@@ -242,7 +286,7 @@ mod tests {
         s
     }
 
-    fn block(values: &[f32]) -> BlockSums<1> {
+    fn block<H: WindowHigh>(values: &[f32]) -> BlockSums<1, H> {
         let mut s = BlockSums::default();
         values.iter().for_each(|&v| s.add_f32(0, v, 1));
         s
@@ -280,10 +324,33 @@ mod tests {
 
     #[test]
     fn sums_equal_the_wide_reference_in_any_order_and_grouping() {
+        check_order_and_grouping::<i32>();
+    }
+
+    #[test]
+    fn narrow_windows_sum_exactly_too() {
+        check_order_and_grouping::<i16>();
+        // An 80-bit window overflows where a 96-bit one does not, exactly.
+        let values = [1.0, 2f32.powi(-60), 1.0];
+        let (narrow, wide) = (block::<i16>(&values), block::<i32>(&values));
+        assert!(narrow.overflowed() && !wide.overflowed());
+        assert_eq!(narrow.wide(0), wide.wide(0));
+        assert_eq!(narrow.to_f64(0).to_bits(), wide.to_f64(0).to_bits());
+        // A repeated term beyond 2⁷⁹ goes straight to the overflow.
+        let mut repeated = BlockSums::<1, i16>::default();
+        repeated.add_f32(0, 3e38, 1 << 60);
+        let mut reference = WideInt::default();
+        let (m, shift, _) = exact::decompose(3e38);
+        reference.add_shifted(m as u128 * (1u128 << 60), shift, false);
+        assert!(repeated.overflowed());
+        assert_eq!(repeated.wide(0), reference);
+    }
+
+    fn check_order_and_grouping<H: WindowHigh>() {
         let mut rng = Pcg32::new(5, 9);
         for (k, values) in adversarial_sets().into_iter().enumerate() {
             let expected = reference(&values);
-            let forward = block(&values);
+            let forward = block::<H>(&values);
             assert_eq!(forward.wide(0), expected, "set {k}");
             assert_eq!(forward.to_f64(0), expected.to_f64(SUM_UNIT_EXPONENT), "set {k}");
             let reversed: Vec<f32> = values.iter().rev().copied().collect();
@@ -294,7 +361,7 @@ mod tests {
                 shuffled.swap(i, rng.next_u32() as usize % (i + 1));
             }
             let size = 1 + rng.next_u32() as usize % 40;
-            let mut merged = BlockSums::<1>::default();
+            let mut merged = BlockSums::<1, H>::default();
             for chunk in shuffled.chunks(size) {
                 let mut inner = BlockSums::default();
                 for half in chunk.chunks(chunk.len().div_ceil(2)) {
@@ -305,7 +372,7 @@ mod tests {
             assert_eq!(merged.wide(0), expected, "set {k} merged in groups of {size}");
             assert_eq!(merged.to_f64(0).to_bits(), forward.to_f64(0).to_bits(), "set {k}");
             // Through the wide form and back (states and parts).
-            let mut read = BlockSums::<1>::default();
+            let mut read = BlockSums::<1, H>::default();
             read.set_wide(0, &expected);
             assert_eq!(read.wide(0), expected, "set {k} read back");
             assert_eq!(read.to_f64(0).to_bits(), forward.to_f64(0).to_bits(), "set {k} read back");
@@ -318,26 +385,27 @@ mod tests {
         let mut rng = Pcg32::new(1, 2);
         let ordinary: Vec<f32> =
             (0..65536).map(|_| rng.next_f32() * 2f32.powi((rng.next_u32() % 40) as i32 - 20)).collect();
-        let sums = block(&ordinary);
+        let sums = block::<i32>(&ordinary);
         assert!(!sums.overflowed());
         assert_eq!(sums.wide(0), reference(&ordinary));
         // The largest and smallest f32 together cannot share a window.
-        let extremes = block(&[f32::MAX, f32::from_bits(1)]);
+        let extremes = block::<i32>(&[f32::MAX, f32::from_bits(1)]);
         assert!(extremes.overflowed());
         assert_eq!(extremes.wide(0), reference(&[f32::MAX, f32::from_bits(1)]));
         // Repeated terms: the same as adding them one by one.
         let mut repeated = BlockSums::<1>::default();
         repeated.add_f32(0, 3e38, 1000);
-        assert_eq!(repeated, block(&[3e38; 1000]));
+        assert_eq!(repeated, block::<i32>(&[3e38; 1000]));
         assert_eq!(BlockSums::<1>::default().to_f64(0), 0.0);
-        assert_eq!(block(&[1.0, -1.0]).to_f64(0), 0.0);
-        assert_eq!(block(&[1.0, -1.0]), BlockSums::default());
+        assert_eq!(block::<i32>(&[1.0, -1.0]).to_f64(0), 0.0);
+        assert_eq!(block::<i32>(&[1.0, -1.0]), BlockSums::default());
     }
 
     #[test]
     fn sums_are_small_and_zero_bytes_are_empty() {
         assert_eq!(std::mem::size_of::<BlockSums<3>>(), 48);
         assert_eq!(std::mem::size_of::<BlockSums<4>>(), 64);
+        assert_eq!(std::mem::size_of::<BlockSums<4, i16>>(), 56);
         // SAFETY: the test reads zeroed memory as the type the film's
         // allocator hands out zeroed (integers and an Option<Box>, whose
         // all-zero bytes are None).

@@ -111,6 +111,70 @@ pub fn srgb_encode(linear: f32) -> f32 {
     }
 }
 
+/// The 8-bit sRGB code of a linear value, `(srgb_encode(v) * 255 + 0.5) as u8`
+/// (0 for a value that is not finite), without `powf`: the same byte for
+/// every f32 (test `srgb_bytes_equal_the_transfer_function_on_every_f32`).
+///
+/// The code is a step function of v, nondecreasing, so it is the number of
+/// its 255 steps at or below v: step k starts at the smallest f32 whose code
+/// is k (found once by bisection over the f32s in [0, 1], ordered as their
+/// bits). A table of the code at every 2¹⁶th f32 below 1 (16257 entries)
+/// gives the code at the start of v's stretch of f32s, and at most one step
+/// lies inside a stretch (one is 2⁻⁷ of a binade, where the curve rises by
+/// at most 0.7 codes), found by comparing v's bits with the next step's.
+#[inline]
+pub fn srgb_encode_8bit(linear: f32) -> u8 {
+    let table = SrgbTable::get();
+    // Not finite (as `encode`) or not positive: 0; above 1: 1's code.
+    let bits = if linear > 0.0 && linear.is_finite() { linear.min(1.0).to_bits() } else { 0 };
+    let mut code = table.stretch_codes[(bits >> SrgbTable::STRETCH_BITS) as usize];
+    while code < 255 && bits >= table.steps[code as usize + 1] {
+        code += 1;
+    }
+    code
+}
+
+/// The 8-bit sRGB code with `powf`, as the PNG writer computes it.
+fn srgb_code_by_powf(v: f32) -> u8 {
+    (srgb_encode(v) * 255.0 + 0.5) as u8
+}
+
+/// The steps of [`srgb_encode_8bit`] and the code at every stretch of f32s.
+struct SrgbTable {
+    /// steps[k]: the bits of the smallest f32 in [0, 1] with code ≥ k (steps[0] = 0).
+    steps: [u32; 256],
+    /// The code of the first f32 of each stretch of 2^STRETCH_BITS f32s up to 1.
+    stretch_codes: Vec<u8>,
+}
+
+impl SrgbTable {
+    const STRETCH_BITS: u32 = 16;
+
+    fn get() -> &'static SrgbTable {
+        static TABLE: std::sync::OnceLock<SrgbTable> = std::sync::OnceLock::new();
+        TABLE.get_or_init(|| {
+            let one = 1.0f32.to_bits();
+            let mut steps = [0u32; 256];
+            for (k, step) in steps.iter_mut().enumerate().skip(1) {
+                // The first bits in [0, one] whose code is ≥ k (the code is nondecreasing).
+                let (mut low, mut high) = (0u32, one + 1);
+                while low < high {
+                    let mid = low + (high - low) / 2;
+                    match srgb_code_by_powf(f32::from_bits(mid)) as usize >= k {
+                        true => high = mid,
+                        false => low = mid + 1,
+                    }
+                }
+                *step = low;
+            }
+            let stretch_codes = (0..=one >> Self::STRETCH_BITS)
+                .map(|j| steps[1..].iter().filter(|&&s| s <= j << Self::STRETCH_BITS).count() as u8)
+                .collect();
+            SrgbTable { steps, stretch_codes }
+        })
+    }
+}
+
 /// Writes an 8-bit sRGB PNG preview (values clamped to [0, 1]): the default
 /// `ldrfilm`'s image.
 pub fn write_png(path: &Path, image: &RgbImage) -> Result<()> {
@@ -132,6 +196,44 @@ mod tests {
         let back = read_exr(&path).unwrap();
         std::fs::remove_file(&path).ok();
         assert_eq!(back, image);
+    }
+
+    /// Every 64th f32 from 0 to 1 (and the two sides of every step, and
+    /// values outside [0, 1]) gives the same byte as `powf`; the test
+    /// `srgb_bytes_on_every_f32` (ignored: a billion `powf`, about a
+    /// minute) checks all 2³⁰ f32s in [0, 1].
+    #[test]
+    fn srgb_bytes_equal_the_transfer_function_on_every_f32() {
+        let table = SrgbTable::get();
+        for k in 1..256 {
+            let step = table.steps[k];
+            assert_eq!(srgb_code_by_powf(f32::from_bits(step)) as usize, k);
+            assert_eq!(srgb_code_by_powf(f32::from_bits(step - 1)) as usize, k - 1);
+            assert_eq!(srgb_encode_8bit(f32::from_bits(step)) as usize, k);
+            assert_eq!(srgb_encode_8bit(f32::from_bits(step - 1)) as usize, k - 1);
+        }
+        for bits in (0..=1.0f32.to_bits()).step_by(64) {
+            let v = f32::from_bits(bits);
+            assert_eq!(srgb_encode_8bit(v), srgb_code_by_powf(v), "{v:e}");
+        }
+        for v in [-0.0, -1e-30, -5.0, 1.0000001, 7.0, 3e38, f32::MAX] {
+            assert_eq!(srgb_encode_8bit(v), srgb_code_by_powf(v), "{v:e}");
+        }
+        for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(srgb_encode_8bit(v), 0);
+        }
+        assert_eq!((srgb_encode_8bit(0.0), srgb_encode_8bit(1.0), srgb_encode_8bit(0.5)), (0, 255, 188));
+    }
+
+    #[test]
+    #[ignore]
+    fn srgb_bytes_on_every_f32() {
+        use rayon::prelude::*;
+        let bad = (0..=1.0f32.to_bits())
+            .into_par_iter()
+            .filter(|&bits| srgb_encode_8bit(f32::from_bits(bits)) != srgb_code_by_powf(f32::from_bits(bits)))
+            .count();
+        assert_eq!(bad, 0);
     }
 
     #[test]

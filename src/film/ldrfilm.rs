@@ -47,7 +47,7 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::io::atomic::write_file;
 use crate::properties::Props;
 
-use super::{srgb_encode, HdrFilm, RgbImage};
+use super::{srgb_encode_8bit, HdrFilm, RgbImage};
 
 /// Mitsuba 0.6's JPEG quality.
 const JPEG_QUALITY: u8 = 100;
@@ -190,12 +190,15 @@ impl LdrFilm {
         }
     }
 
-    /// The transfer curve and the 8-bit rounding of one value.
+    /// The transfer curve and the 8-bit rounding of one value (sRGB by
+    /// table: the same byte as `srgb_encode`, see [`srgb_encode_8bit`]).
     #[inline]
     fn encode(&self, v: f32) -> u8 {
+        if self.gamma == -1.0 {
+            return srgb_encode_8bit(v);
+        }
         let v = if v.is_finite() { v } else { 0.0 };
-        let curved = if self.gamma == -1.0 { srgb_encode(v) } else { v.clamp(0.0, 1.0).powf(1.0 / self.gamma) };
-        (curved * 255.0 + 0.5) as u8
+        (v.clamp(0.0, 1.0).powf(1.0 / self.gamma) * 255.0 + 0.5) as u8
     }
 
     /// Writes `image` tonemapped to `path` in `format` (atomically).
@@ -274,6 +277,7 @@ impl Reinhard {
 
 #[cfg(test)]
 mod tests {
+    use super::super::srgb_encode;
     use super::*;
     use crate::math::Rgb;
     use crate::properties::with_props;

@@ -19,7 +19,7 @@ mod state;
 pub use aov::AovLayers;
 pub use hdrfilm::HdrFilm;
 pub use image::RgbImage;
-pub use io::{read_exr, srgb_encode, write_exr, write_exr_with_channels, write_png};
+pub use io::{read_exr, srgb_encode, srgb_encode_8bit, write_exr, write_exr_with_channels, write_png};
 
 pub use ldrfilm::{LdrFileFormat, LdrFilm, Tonemap};
 pub use merge::{merge_parts, Gap, LoadedPart, Merged};
@@ -224,7 +224,9 @@ pub struct Film {
     pub origin: [u32; 2],
     /// Index of every pixel's first sample (0 unless this film renders a sample range).
     pub first_sample: u64,
-    /// Row-major pixel statistics.
+    /// Row-major pixel statistics; empty in a filtered film without sums
+    /// of squares, whose pixel values come from `splats` and whose counts
+    /// are the splats' ([`Film::pixel_stats`] reads either).
     pub pixels: Vec<PixelStats>,
     /// Row-major sums of squares for the variance (see
     /// [`Film::with_variance`]); empty unless asked for.
@@ -235,10 +237,12 @@ pub struct Film {
     /// [`Film::with_aovs`]).
     pub aovs: AovLayers,
     /// With a reconstruction filter other than `box`: every pixel's filtered
-    /// sums (row-major like `pixels`), which make its value; `pixels` then
-    /// hold the samples taken in each pixel (their count says which sample
-    /// indices are rendered; their statistics give the variance layer).
-    /// Empty for the box filter, whose pixel values are the samples' means.
+    /// sums (row-major), which make its value. With sums of squares,
+    /// `pixels` hold the statistics of the samples taken in each pixel
+    /// (their count says which sample indices are rendered; they give the
+    /// variance layer); without, `pixels` is empty and each splat's count
+    /// says it: 64 bytes per pixel. Empty for the box filter, whose pixel
+    /// values are the samples' means.
     pub splats: Vec<SplatSums>,
     /// The filter that renders into it: `box` (no splats), or the filter
     /// of the splats (a film read from a file has `box` here until its
@@ -271,7 +275,7 @@ impl Film {
     /// The film with the extra channels `names` (what
     /// [`crate::integrator::Integrator::aov_names`] gives), without samples.
     pub fn with_aovs(mut self, names: Vec<String>) -> Self {
-        self.aovs = AovLayers::new(names, self.pixels.len());
+        self.aovs = AovLayers::new(names, self.pixel_count());
         self
     }
 
@@ -280,13 +284,74 @@ impl Film {
     /// look at a pixel's noise need. Without samples; a plain render's
     /// film has none.
     pub fn with_variance(mut self) -> Self {
-        self.squares = empty_pixels(self.pixels.len());
+        self.squares = empty_pixels(self.pixel_count());
+        if self.pixels.is_empty() {
+            self.pixels = empty_pixels(self.pixel_count());
+        }
         self
     }
 
     /// The film keeps sums of squares ([`Film::with_variance`]).
     pub fn has_variance(&self) -> bool {
-        !self.squares.is_empty() || self.pixels.is_empty()
+        !self.squares.is_empty() || self.pixel_count() == 0
+    }
+
+    /// Number of pixels.
+    pub fn pixel_count(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// The film keeps its pixels' counts in the splats, and no
+    /// [`PixelStats`] (a filtered film without sums of squares).
+    pub(crate) fn counts_in_splats(&self) -> bool {
+        self.pixels.is_empty() && !self.splats.is_empty()
+    }
+
+    /// Pixel `i`'s statistics: in a film without [`PixelStats`] (see
+    /// [`Film::pixels`]) its count with no sums.
+    #[inline]
+    pub fn pixel_stats(&self, i: usize) -> PixelStats {
+        match self.pixels.get(i) {
+            Some(p) => p.clone(),
+            None => PixelStats { count: self.splats[i].count, sum: BlockSums::default() },
+        }
+    }
+
+    /// Sets pixel `i`'s statistics (in a film without [`PixelStats`], its count).
+    #[inline]
+    pub fn set_pixel_stats(&mut self, i: usize, stats: PixelStats) {
+        match self.pixels.get_mut(i) {
+            Some(p) => *p = stats,
+            None => self.splats[i].count = stats.count,
+        }
+    }
+
+    /// Pixel `i`'s sample count.
+    #[inline]
+    pub fn count(&self, i: usize) -> u64 {
+        self.pixels.get(i).map_or_else(|| self.splats[i].count, |p| p.count)
+    }
+
+    /// Every pixel's sample count, row-major.
+    pub fn counts(&self) -> impl Iterator<Item = u64> + '_ {
+        (0..self.pixel_count()).map(|i| self.count(i))
+    }
+
+    /// Drops the [`PixelStats`] of a filtered film without sums of squares,
+    /// keeping their counts in the splats (what [`Film::filtered`] makes;
+    /// a state of version 4 held both).
+    pub(crate) fn keep_counts_only(&mut self) {
+        if self.is_filtered() && self.squares.is_empty() && !self.pixels.is_empty() {
+            for (s, p) in self.splats.iter_mut().zip(&self.pixels) {
+                s.count = p.count;
+            }
+            self.pixels = Vec::new();
+        }
+    }
+
+    /// Each AOV channel's image of pixel means, named ([`AovLayers::means`]).
+    pub fn aov_means(&self) -> Vec<(String, Vec<f32>)> {
+        self.aovs.means(|i| self.count(i))
     }
 
     /// Pixel `i`'s sample variance of one sample ([`PixelStats::sample_variance`]);
@@ -313,12 +378,13 @@ impl Film {
     }
 
     /// An empty film of the pixels `rect` for `rfilter` (with filtered sums
-    /// unless it is `box`), whose samples start at index `first_sample`.
+    /// unless it is `box`, then without [`PixelStats`], 64 bytes per pixel,
+    /// until [`Film::with_variance`]), whose samples start at index `first_sample`.
     pub fn filtered(rect: PixelRect, first_sample: u64, rfilter: ReconstructionFilter) -> Self {
         let film = Self::part(rect, first_sample);
         match rfilter.is_box() {
             true => film,
-            false => Self { splats: empty_pixels(rect.area() as usize), rfilter, ..film },
+            false => Self { splats: empty_pixels(rect.area() as usize), pixels: Vec::new(), rfilter, ..film },
         }
     }
 
@@ -350,18 +416,18 @@ impl Film {
     /// mixes the samples of its neighbours with weights). Black in a film
     /// without sums of squares ([`Film::with_variance`]).
     pub fn variance_image(&self) -> RgbImage {
-        let pixels = (0..self.pixels.len()).into_par_iter().map(|i| self.sample_variance(i)).collect();
+        let pixels = (0..self.pixel_count()).into_par_iter().map(|i| self.sample_variance(i)).collect();
         RgbImage { width: self.width, height: self.height, pixels }
     }
 
     /// Smallest per-pixel sample count.
     pub fn min_samples(&self) -> u64 {
-        self.pixels.iter().map(|p| p.count).min().unwrap_or(0)
+        self.counts().min().unwrap_or(0)
     }
 
     /// Largest per-pixel sample count.
     pub fn max_samples(&self) -> u64 {
-        self.pixels.iter().map(|p| p.count).max().unwrap_or(0)
+        self.counts().max().unwrap_or(0)
     }
 }
 

@@ -361,7 +361,7 @@ const FILTERED_ATTRIBUTE: &str = "penumbra:filtered";
 /// Writes `film` (a crop of the image, see [`Film::rect`]) with `info` as a part EXR.
 pub fn write_part(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     let words: Vec<[u64; PIXEL_WORDS]> =
-        film.pixels.iter().enumerate().map(|(i, p)| pixel_words(p, film.squares.get(i))).collect();
+        (0..film.pixel_count()).map(|i| pixel_words(&film.pixel_stats(i), film.squares.get(i))).collect();
     let mut channels = u32_channels(&words, statistics_channel_names(), COUNT_HALVES);
     let splats: Vec<[u64; SPLAT_WORDS]> = match film.is_filtered() {
         true => film.splats.iter().map(SplatSums::words).collect(),

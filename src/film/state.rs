@@ -2,22 +2,24 @@
 //! pixel's sample count and exact sums (see [`super::exact`]), so a resumed
 //! render equals the uninterrupted one bit for bit.
 //!
-//! Format (little endian): magic `PNBRSTAT`, version u32 = 4, width u32,
+//! Format (little endian): magic `PNBRSTAT`, version u32 = 5, width u32,
 //! height u32, origin x u32, origin y u32, first sample u64, seed u64, scene
 //! key u64 (a content hash of the scene, its includes and assets and the
 //! `-D` values, so a state cannot resume a different scene), rejected
 //! samples u64, contents u32 (bit 0: the film keeps sums of squares, see
-//! [`Film::with_variance`]; other bits 0), the sampler's and the
+//! [`Film::with_variance`]; bit 1: counts only, no S₁, a filtered film
+//! without sums of squares, see [`Film::filtered`]; other bits 0), the sampler's and the
 //! integrator's names (each a u8 length and that many bytes), then the
 //! header's CRC-32 (u32, of every byte before it); then per pixel
-//! (row-major) count u64, S₁ 3×5 u64 limbs (320-bit two's complement, unit
+//! (row-major) count u64, unless counts only S₁ 3×5 u64 limbs (320-bit two's complement, unit
 //! 2⁻¹⁴⁹) and, with sums of squares, S₂ 3×10 u64 limbs; for a film with a
 //! reconstruction filter other than `box` then, per pixel, its filtered sums
 //! W 5 u64 limbs and A 3×5 limbs ([`super::SplatSums`]); last the pixel
 //! data's CRC-32 (u32, of every byte after the header's). A state whose
-//! checksums fail is refused as damaged; states of version 2 (before
-//! checksums) and 3 (S₂ always, no contents field) are refused: rendering
-//! again is always possible.
+//! checksums fail is refused as damaged; states of version 4 (no bit 1:
+//! filtered films kept S₁ too) are read (their filtered films' S₁ dropped
+//! unless they have S₂); states of version 2 (before checksums) and 3 (S₂
+//! always, no contents field) are refused: rendering again is always possible.
 
 use std::io::Write;
 use std::path::Path;
@@ -30,13 +32,17 @@ use super::splat::SPLAT_WORDS;
 use super::{Film, PixelRect, PixelStats, SplatSums, SquareSums};
 
 const MAGIC: &[u8; 8] = b"PNBRSTAT";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
+/// The last version whose filtered films without S₂ kept S₁ (read still).
+const FILTERED_SUMS_VERSION: u32 = 4;
 /// The last version without checksums.
 const UNCHECKED_VERSION: u32 = 2;
 /// The last version with S₂ always and no contents field.
 const ALWAYS_SQUARES_VERSION: u32 = 3;
 /// The contents bit of a film with sums of squares.
 const HAS_SQUARES: u32 = 1;
+/// The contents bit of a film whose pixels are counts only (no S₁).
+const COUNTS_ONLY: u32 = 2;
 /// 64-bit words per pixel: the count, then S₁ and S₂ of three channels.
 pub(crate) const PIXEL_WORDS: usize = 1 + 3 * (SUM_LIMBS + SQUARE_SUM_LIMBS);
 /// 64-bit words per pixel without S₂: the count and S₁.
@@ -74,12 +80,12 @@ pub(crate) fn pixel_from_words(words: &[u64; PIXEL_WORDS]) -> (PixelStats, Squar
     (p, q)
 }
 
-/// 64-bit words per pixel of a state: with or without S₂.
-fn state_pixel_words(has_squares: bool) -> usize {
-    if has_squares {
-        PIXEL_WORDS
-    } else {
-        SUM_WORDS
+/// 64-bit words per pixel of a state: with or without S₂, or the count alone.
+fn state_pixel_words(has_squares: bool, counts_only: bool) -> usize {
+    match (has_squares, counts_only) {
+        (true, _) => PIXEL_WORDS,
+        (false, false) => SUM_WORDS,
+        (false, true) => 1,
     }
 }
 
@@ -108,9 +114,10 @@ fn push_name(bytes: &mut Vec<u8>, name: &str) {
 /// Writes the film's exact state to `path` (atomically, see [`crate::io::atomic`]).
 pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
     let has_squares = !film.squares.is_empty();
-    let pixel_words_used = state_pixel_words(has_squares);
+    let counts_only = film.counts_in_splats();
+    let pixel_words_used = state_pixel_words(has_squares, counts_only);
     let per_pixel = 8 * pixel_words_used + if film.is_filtered() { SPLAT_BYTES } else { 0 };
-    let mut bytes = Vec::with_capacity(FIXED_HEADER_BYTES + 64 + film.pixels.len() * per_pixel);
+    let mut bytes = Vec::with_capacity(FIXED_HEADER_BYTES + 64 + film.pixel_count() * per_pixel);
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&film.width.to_le_bytes());
@@ -121,13 +128,14 @@ pub fn write_state(path: &Path, film: &Film, key: StateKey) -> Result<()> {
     bytes.extend_from_slice(&key.seed.to_le_bytes());
     bytes.extend_from_slice(&key.scene.to_le_bytes());
     bytes.extend_from_slice(&film.rejected_samples.to_le_bytes());
-    bytes.extend_from_slice(&(if has_squares { HAS_SQUARES } else { 0 }).to_le_bytes());
+    let contents = if has_squares { HAS_SQUARES } else { 0 } | if counts_only { COUNTS_ONLY } else { 0 };
+    bytes.extend_from_slice(&contents.to_le_bytes());
     push_name(&mut bytes, key.sampler);
     push_name(&mut bytes, key.integrator);
     bytes.extend_from_slice(&crc32fast::hash(&bytes).to_le_bytes());
     let header_bytes = bytes.len();
-    for (i, p) in film.pixels.iter().enumerate() {
-        for w in &pixel_words(p, film.squares.get(i))[..pixel_words_used] {
+    for i in 0..film.pixel_count() {
+        for w in &pixel_words(&film.pixel_stats(i), film.squares.get(i))[..pixel_words_used] {
             bytes.extend_from_slice(&w.to_le_bytes());
         }
     }
@@ -158,8 +166,9 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
         b.copy_from_slice(&bytes[o..o + 8]);
         u64::from_le_bytes(b)
     };
-    match u32_at(8) {
-        VERSION => {}
+    let version = u32_at(8);
+    match version {
+        VERSION | FILTERED_SUMS_VERSION => {}
         UNCHECKED_VERSION => {
             return Err(fail(format!(
                 "render state version {UNCHECKED_VERSION} has no checksums (an older penumbra wrote it), so it \
@@ -216,15 +225,17 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
         )));
     }
     let contents = u32_at(60);
-    if contents & !HAS_SQUARES != 0 {
+    let known = if version == VERSION { HAS_SQUARES | COUNTS_ONLY } else { HAS_SQUARES };
+    if contents & !known != 0 || contents == HAS_SQUARES | COUNTS_ONLY {
         return Err(fail(format!("corrupt render state: unknown contents {contents:#x}")));
     }
-    let words_per_pixel = state_pixel_words(contents & HAS_SQUARES != 0);
+    let counts_only = contents & COUNTS_ONLY != 0;
+    let words_per_pixel = state_pixel_words(contents & HAS_SQUARES != 0, counts_only);
     let pixel_bytes = 8 * words_per_pixel;
     let pixels = width as usize * height as usize;
     let box_bytes = (data_start + CHECKSUM_BYTES) as u128 + pixels as u128 * pixel_bytes as u128;
     let filtered = bytes.len() as u128 == box_bytes + pixels as u128 * SPLAT_BYTES as u128 && pixels > 0;
-    if bytes.len() as u128 != box_bytes && !filtered {
+    if (bytes.len() as u128 != box_bytes || counts_only) && !filtered {
         return Err(fail(format!(
             "truncated or corrupt render state: {} bytes for {width}×{height} pixels",
             bytes.len()
@@ -266,6 +277,7 @@ pub fn read_state(path: &Path, key: StateKey) -> Result<Film> {
                 SplatSums::from_words(&words)
             })
             .collect();
+        film.keep_counts_only();
     }
     Ok(film)
 }
@@ -341,19 +353,72 @@ mod tests {
     #[test]
     fn filtered_states_round_trip_exactly() {
         let rect = PixelRect { x0: 0, y0: 0, x1: 3, y1: 2 };
-        let mut film = Film::filtered(rect, 0, crate::film::ReconstructionFilter::default());
-        for (i, (p, s)) in film.pixels.iter_mut().zip(film.splats.iter_mut()).enumerate() {
-            p.add(Rgb::splat(i as f32));
-            s.add(Rgb::new(0.5, i as f32, -1e-30), 0.25 * i as f32 - 0.1);
-        }
+        let rfilter = crate::film::ReconstructionFilter::default();
         let key = StateKey { seed: 1, scene: 2, sampler: "ldsampler", integrator: "direct" };
         let path = std::env::temp_dir().join(format!("penumbra-filtered-{}.state", std::process::id()));
+        let mut sizes = Vec::new();
+        // Without sums of squares (counts in the splats) and with them (PixelStats).
+        for film in [Film::filtered(rect, 0, rfilter), Film::filtered(rect, 0, rfilter).with_variance()] {
+            let mut film = film;
+            for i in 0..film.pixel_count() {
+                let mut p = film.pixel_stats(i);
+                p.add(Rgb::splat(i as f32));
+                if let Some(q) = film.squares.get_mut(i) {
+                    q.add_repeated(Rgb::splat(i as f32), 1);
+                }
+                film.set_pixel_stats(i, p);
+                film.splats[i].add(Rgb::new(0.5, i as f32, -1e-30), 0.25 * i as f32 - 0.1);
+            }
+            write_state(&path, &film, key).unwrap();
+            sizes.push(std::fs::metadata(&path).unwrap().len());
+            let back = read_state(&path, key).unwrap();
+            assert_eq!((&back.pixels, &back.splats, &back.squares), (&film.pixels, &film.splats, &film.squares));
+            assert_eq!(back.counts().collect::<Vec<_>>(), vec![1; 6]);
+            let bytes = std::fs::read(&path).unwrap();
+            std::fs::write(&path, &bytes[..bytes.len() - 8]).unwrap();
+            assert!(read_state(&path, key).unwrap_err().message.contains("truncated"));
+        }
+        // Counts only: 8 bytes per pixel beside the splats' 160.
+        let header = sizes[0] - 6 * (8 + SPLAT_BYTES as u64);
+        assert_eq!(sizes[1], header + 6 * (8 * PIXEL_WORDS + SPLAT_BYTES) as u64);
+        std::fs::remove_file(&path).ok();
+    }
+
+    /// A state of version 4 of a filtered film without sums of squares
+    /// (S₁ beside the splats) is read into the 64-byte film: the counts
+    /// kept, S₁ dropped, the same image; the version-5 contents bit is
+    /// refused in a version-4 state.
+    #[test]
+    fn version_4_filtered_states_are_read() {
+        let rect = PixelRect { x0: 2, y0: 0, x1: 5, y1: 2 };
+        let mut film = Film::filtered(rect, 8, crate::film::ReconstructionFilter::default());
+        film.pixels = vec![PixelStats::default(); 6];
+        for (i, (p, s)) in film.pixels.iter_mut().zip(film.splats.iter_mut()).enumerate() {
+            (0..=i).for_each(|k| p.add(Rgb::splat(k as f32)));
+            s.add(Rgb::new(0.5, i as f32, 3.0), 0.5);
+        }
+        // The version-4 layout: count and S₁ per pixel, then the splats.
+        let key = StateKey { seed: 1, scene: 2, sampler: "independent", integrator: "path" };
+        let path = std::env::temp_dir().join(format!("penumbra-v4-{}.state", std::process::id()));
         write_state(&path, &film, key).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        assert_eq!(u32::from_le_bytes(bytes[60..64].try_into().unwrap()), 0);
+        bytes[8..12].copy_from_slice(&4u32.to_le_bytes());
+        let header_end = FIXED_HEADER_BYTES + 2 + "independent".len() + "path".len();
+        let checksum = crc32fast::hash(&bytes[..header_end]);
+        bytes[header_end..header_end + 4].copy_from_slice(&checksum.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
         let back = read_state(&path, key).unwrap();
-        assert_eq!((back.pixels, back.splats), (film.pixels, film.splats));
-        let bytes = std::fs::read(&path).unwrap();
-        std::fs::write(&path, &bytes[..bytes.len() - 8]).unwrap();
-        assert!(read_state(&path, key).unwrap_err().message.contains("truncated"));
+        assert!(back.pixels.is_empty() && !back.has_variance());
+        assert_eq!(back.counts().collect::<Vec<_>>(), (1..=6).collect::<Vec<u64>>());
+        assert_eq!(back.image(), film.image());
+        // Bit 1 (counts only) is not a version-4 contents.
+        bytes[60..64].copy_from_slice(&COUNTS_ONLY.to_le_bytes());
+        let checksum = crc32fast::hash(&bytes[..header_end]);
+        bytes[header_end..header_end + 4].copy_from_slice(&checksum.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let message = read_state(&path, key).unwrap_err().to_string();
+        assert!(message.starts_with(&path.display().to_string()) && message.contains("unknown contents 0x2"));
         std::fs::remove_file(&path).ok();
     }
 

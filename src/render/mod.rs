@@ -325,7 +325,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: boo
                     true => Vec::new(),
                     false => tile_pixels().map(|i| f.squares[i]).collect(),
                 };
-                (tile_pixels().map(|i| f.pixels[i].clone()).collect(), squares, sums)
+                (tile_pixels().map(|i| f.pixel_stats(i)).collect(), squares, sums)
             };
             let mut aovs = vec![0.0f32; channels];
             let mut sampler = sampler.clone();
@@ -391,7 +391,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: boo
                     for x in x0..x1 {
                         let i = (y * width + x) as usize;
                         if let Some(p) = it.next() {
-                            f.pixels[i] = p;
+                            f.set_pixel_stats(i, p);
                         }
                         if let Some(q) = squares.next() {
                             f.squares[i] = q;

@@ -351,7 +351,7 @@ impl RenderSession {
             match self.is_part {
                 true => write_part(output, film, &self.part_info(film))?,
                 false if film.aovs.channels() > 0 => {
-                    write_exr_with_channels(output, &image, &film.aovs.means(&film.pixels), &self.attributes(film))?
+                    write_exr_with_channels(output, &image, &film.aov_means(), &self.attributes(film))?
                 }
                 false => write_exr(output, &image, &self.attributes(film))?,
             }
@@ -450,7 +450,7 @@ impl RenderSession {
             self.key();
         }
         let mut film = self.start_film()?;
-        observer.advance(film.pixels.iter().map(|p| p.count.min(self.max_spp)).sum());
+        observer.advance(film.counts().map(|count| count.min(self.max_spp)).sum());
         let state = output.map(state_path);
         let write_snapshot = |film: &Film| {
             let (Some(exr), Some(state)) = (output, &state) else { return };
