@@ -5,10 +5,13 @@ resolution and low spp against low resolution and high spp.
     python3 -m compare.film_memory [--penumbra BIN] [--baseline BIN] [--out compare/results/film-memory.md]
 
 For each binary (the one under test, and `--baseline` if given, e.g. a build
-of `main`), on penumbra's Cornell box (scenes/cornell-box.xml, box filter):
+of `main`), on penumbra's Cornell box (scenes/cornell-box.xml, box filter,
+and the same with `<rfilter type="gaussian"/>`, Mitsuba's default filter):
 
 - peak memory: `/usr/bin/time -v`'s maximum resident set size of a whole
-  `penumbra render` process at 1024² and 3840×2160, 1 spp, one thread;
+  `penumbra render` process at 1024² and 3840×2160, 1 spp, one thread, box
+  and gaussian, and the process's bytes per pixel (the slope between the two
+  sizes: the film, the image, the 8-bit image);
 - writing: the EXR and the PNG of a 1024² image, as instructions (callgrind,
   every thread) of the 1024² process with the `opengl` integrator without
   its passes (`render_pass`, inclusive), minus the same of the 16² process
@@ -18,7 +21,9 @@ of `main`), on penumbra's Cornell box (scenes/cornell-box.xml, box filter):
   inclusive), one thread, of 512² × 1 spp and 128² × 16 spp (the same
   262144 paths), and their ratio (the issue's 1024² × 1 against 256² × 16,
   scaled down 4× so that callgrind takes a minute, not ten; the per-pixel
-  costs scale the same), and of the whole processes.
+  costs scale the same), and of the whole processes; and wall time of the
+  issue's 1024² × 1 against 256² × 16 (interleaved, medians), render only
+  (the CLI's `render` line) and whole process (its `total`).
 
 The machine is shared (other builds run at the same time), so wall times are
 noise: runs of the two binaries are interleaved and the medians reported,
@@ -42,12 +47,15 @@ TIME_RE = re.compile(r"render\s+([\d.]+)\s*s\s*\|\s*total\s+([\d.]+)\s*s")
 COLLECTED_RE = re.compile(r"Collected : (\d+)")
 
 
-def scene_of(width, height, directory):
-    """The Cornell box at width × height (its `res` is square), written into `directory`."""
+def scene_of(width, height, directory, rfilter="box"):
+    """The Cornell box at width × height (its `res` is square) with
+    reconstruction filter `rfilter`, written into `directory`."""
     text = SCENE.read_text()
     text = text.replace('name="width" value="$res"', f'name="width" value="{width}"')
     text = text.replace('name="height" value="$res"', f'name="height" value="{height}"')
-    path = Path(directory) / f"cornell-{width}x{height}.xml"
+    assert '<rfilter type="box"/>' in text
+    text = text.replace('<rfilter type="box"/>', f'<rfilter type="{rfilter}"/>')
+    path = Path(directory) / f"cornell-{width}x{height}-{rfilter}.xml"
     path.write_text(text)
     return path
 
@@ -63,13 +71,14 @@ def peak_rss_mb(binary, scene, out):
     return int(RSS_RE.search(run.stderr).group(1)) / 1024
 
 
-def faults_and_render_seconds(binary, scene, spp, out):
+def faults_and_seconds(binary, scene, spp, out):
     """Minor page faults of a render process (each a fresh page the kernel
-    zeroes, which instruction counts do not see) and its `render` seconds."""
+    zeroes, which instruction counts do not see) and its `render` and
+    `total` seconds."""
     run = subprocess.run(["/usr/bin/time", "-v", *render_args(binary, scene, spp, out)],
                          capture_output=True, text=True, check=True)
-    render = float(TIME_RE.search(run.stdout + run.stderr).group(1))
-    return int(FAULTS_RE.search(run.stderr).group(1)), render
+    render, total = map(float, TIME_RE.search(run.stdout + run.stderr).groups())
+    return int(FAULTS_RE.search(run.stderr).group(1)), render, total
 
 
 def instructions(binary, scene, spp, out, extra=(), directory=None):
@@ -114,40 +123,67 @@ def measure(binary, tmp, repeats):
     row = {"binary": str(binary)}
     row["rss_1024"] = peak_rss_mb(binary, s1024, out)
     row["rss_4k"] = peak_rss_mb(binary, s4k, out)
+    row["rss_1024_gaussian"] = peak_rss_mb(binary, scene_of(1024, 1024, tmp, "gaussian"), out)
+    row["rss_4k_gaussian"] = peak_rss_mb(binary, scene_of(3840, 2160, tmp, "gaussian"), out)
     row["write_instructions"] = write_instructions(binary, s1024, s16, out)
     row["write_seconds"] = [write_seconds(binary, s1024, out) for _ in range(repeats)]
     row["paths_512x1"] = instructions(binary, s512, 1, out)
     row["paths_128x16"] = instructions(binary, s128, 16, out)
     row["faults"] = {}
     row["render_seconds"] = {"1024x1": [], "256x16": []}
+    row["total_seconds"] = {"1024x1": [], "256x16": []}
     return row
+
+
+def per_pixel_bytes(small_mb, big_mb):
+    """Bytes per pixel of a process: the slope of its peak memory from 1024² to 3840×2160."""
+    return (big_mb - small_mb) * 2**20 / (3840 * 2160 - 1024 * 1024)
+
+
+def wall_ratio(row, key):
+    """Median 1024²×1 over median 256²×16 of the wall times `key`."""
+    return statistics.median(row[key]["1024x1"]) / statistics.median(row[key]["256x16"])
 
 
 def report(rows):
     lines = [
         "# The film's memory and the cost of resolution (issue 18)",
         "",
-        "`python3 -m compare.film_memory` on penumbra's Cornell box (box filter), one thread. Peak memory:",
+        "`python3 -m compare.film_memory` on penumbra's Cornell box (box filter; for memory also gaussian), one thread. Peak memory:",
         "`/usr/bin/time -v` (load does not change it). Instructions: callgrind, every thread. Writing: the",
         "1024² `opengl` process without its passes minus the 16² one (instructions), and the process's",
         "`total` minus `render` (wall, median of interleaved runs on the shared 2-core machine: noise).",
         "Per path: the passes (`render_pass`) of 512²×1 spp and 128²×16 spp, the same 262144 paths, and",
         "in brackets the whole processes (with their EXR and PNG). Page faults and render wall time (median",
-        "of interleaved runs, noise) of the issue's 1024²×1 spp and 256²×16 spp.",
+        "of interleaved runs, noise) of the issue's 1024²×1 spp and 256²×16 spp, render only and (in",
+        "brackets) the whole process. Bytes per pixel: the slope of the peak memory from 1024² to",
+        "3840×2160 (the film, the linear image, the 8-bit image).",
         "",
-        "| binary | peak RSS 1024² 1 spp | peak RSS 3840×2160 1 spp | writing 1024² EXR+PNG "
+        "| binary | peak RSS 1024² box / gaussian | peak RSS 3840×2160 box / gaussian "
+        "| process bytes per pixel box / gaussian |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['name']} | {r['rss_1024']:.0f} / {r['rss_1024_gaussian']:.0f} MB "
+            f"| {r['rss_4k']:.0f} / {r['rss_4k_gaussian']:.0f} MB "
+            f"| {per_pixel_bytes(r['rss_1024'], r['rss_4k']):.0f} / "
+            f"{per_pixel_bytes(r['rss_1024_gaussian'], r['rss_4k_gaussian']):.0f} |")
+    lines += [
+        "",
+        "| binary | writing 1024² EXR+PNG "
         "| writing (wall, median) | passes 512²×1 spp | passes 128²×16 spp | ratio (whole processes) "
-        "| page faults 1024²×1 / 256²×16 | render wall 1024²×1 / 256²×16 |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| page faults 1024²×1 / 256²×16 | render wall 1024²×1 / 256²×16 (whole processes) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         (total_a, render_a), (total_b, render_b) = r["paths_512x1"], r["paths_128x16"]
         lines.append(
-            f"| {r['name']} | {r['rss_1024']:.0f} MB | {r['rss_4k']:.0f} MB | {r['write_instructions'] / 1e9:.2f} G "
+            f"| {r['name']} | {r['write_instructions'] / 1e9:.3f} G "
             f"| {statistics.median(r['write_seconds']):.2f} s | {render_a / 1e9:.3f} G | {render_b / 1e9:.3f} G "
             f"| {render_a / render_b:.3f} ({total_a / total_b:.3f}) "
             f"| {r['faults']['1024x1']} / {r['faults']['256x16']} "
-            f"| {statistics.median(r['render_seconds']['1024x1']) / statistics.median(r['render_seconds']['256x16']):.3f} |")
+            f"| {wall_ratio(r, 'render_seconds'):.3f} ({wall_ratio(r, 'total_seconds'):.3f}) |")
     return "\n".join(lines) + "\n"
 
 
@@ -175,8 +211,9 @@ def main():
                 binary = Path(row["binary"])
                 row["write_seconds"].append(write_seconds(binary, scene_of(1024, 1024, tmp), out))
                 for shape, (scene, spp) in shapes.items():
-                    row["faults"][shape], seconds = faults_and_render_seconds(binary, scene, spp, out)
-                    row["render_seconds"][shape].append(seconds)
+                    row["faults"][shape], render, total = faults_and_seconds(binary, scene, spp, out)
+                    row["render_seconds"][shape].append(render)
+                    row["total_seconds"][shape].append(total)
     text = report(rows)
     if args.out:
         args.out.write_text(text)

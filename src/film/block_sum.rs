@@ -247,9 +247,13 @@ impl<const N: usize, H: WindowHigh> BlockSums<N, H> {
             (None, 0) => 0.0,
             // 2^(e − 149) for e ∈ [0, 254] is a normal f64: an exact scaling.
             (None, e) => {
-                // The same rounding either way; from i64 it is one instruction.
+                // The same rounding either way; from i64 it is one instruction
+                // (the i128 conversion is a call, made only when needed).
                 let w = self.window(c);
-                let rounded = i64::try_from(w).map_or(w as f64, |w| w as f64);
+                let rounded = match i64::try_from(w) {
+                    Ok(small) => small as f64,
+                    Err(_) => w as f64,
+                };
                 rounded * f64::from_bits(((e as i32 - 1 + SUM_UNIT_EXPONENT + 1023) as u64) << 52)
             }
             (Some(_), _) => self.wide(c).to_f64(SUM_UNIT_EXPONENT),

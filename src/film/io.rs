@@ -4,9 +4,14 @@
 
 use std::path::Path;
 
+use exr::block::lines::LineRefMut;
+use exr::image::write::samples::{SamplesWriter, WritableSamples};
+use exr::math::RoundingMode;
+use exr::meta::attribute::{LevelMode, SampleType};
+use exr::meta::header::Header;
 use exr::prelude::{
-    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image as ExrImage, Layer,
-    LayerAttributes, LineOrder, SmallVec, SpecificChannels, Text, WritableImage,
+    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, Image as ExrImage, Layer, LayerAttributes,
+    LineOrder, SmallVec, Text, WritableImage,
 };
 
 use crate::diagnostic::{Diagnostic, Result};
@@ -36,15 +41,7 @@ pub(super) const EXR_ENCODING: Encoding =
 /// Writes a linear RGB float32 EXR with RLE compression and string header
 /// attributes (e.g. sample count, scene).
 pub fn write_exr(path: &Path, image: &RgbImage, attributes: &[(&str, String)]) -> Result<()> {
-    let width = image.width as usize;
-    let layer_attributes = text_attributes(attributes);
-    let pixels = &image.pixels;
-    let channels = SpecificChannels::rgb(|pos: exr::math::Vec2<usize>| {
-        let p = pixels[pos.1 * width + pos.0];
-        (p.x, p.y, p.z)
-    });
-    let layer = Layer::new((width, image.height as usize), layer_attributes, EXR_ENCODING, channels);
-    write_file(path, |w| ExrImage::from_layer(layer).write().to_buffered(w).map_err(std::io::Error::other))
+    write_exr_with_channels(path, image, &[], attributes)
 }
 
 /// The layer attributes of an image: string header attributes.
@@ -56,6 +53,55 @@ fn text_attributes(attributes: &[(&str, String)]) -> LayerAttributes {
     layer_attributes
 }
 
+/// One float32 channel of an EXR being written, borrowed: a channel of the
+/// RGB image or an extra channel's values. The `exr` crate asks for it line
+/// by line; each line's samples are written straight into its buffer
+/// (no copy of the image per channel, no call per pixel).
+#[derive(Clone, Copy)]
+enum ChannelSamples<'a> {
+    /// Channel `c` (0, 1, 2: R, G, B) of the image.
+    Rgb(&'a RgbImage, usize),
+    /// Row-major values of a `width`-wide image.
+    Plane(&'a [f32], usize),
+}
+
+impl<'s, 'a: 's> WritableSamples<'s> for ChannelSamples<'a> {
+    type Writer = ChannelSamples<'a>;
+
+    fn sample_type(&self) -> SampleType {
+        SampleType::F32
+    }
+
+    fn infer_level_modes(&self) -> (LevelMode, RoundingMode) {
+        (LevelMode::Singular, RoundingMode::Down)
+    }
+
+    fn create_samples_writer(&'s self, _: &Header) -> Self::Writer {
+        *self
+    }
+}
+
+impl SamplesWriter for ChannelSamples<'_> {
+    fn extract_line(&self, line: LineRefMut<'_>) {
+        let location = line.location;
+        let out = line.value.chunks_exact_mut(4);
+        match *self {
+            ChannelSamples::Rgb(image, c) => {
+                let start = location.position.y() * image.width as usize + location.position.x();
+                for (o, p) in out.zip(&image.pixels[start..start + location.sample_count]) {
+                    o.copy_from_slice(&p[c].to_ne_bytes());
+                }
+            }
+            ChannelSamples::Plane(values, width) => {
+                let start = location.position.y() * width + location.position.x();
+                for (o, v) in out.zip(&values[start..start + location.sample_count]) {
+                    o.copy_from_slice(&v.to_ne_bytes());
+                }
+            }
+        }
+    }
+}
+
 /// Writes a float32 EXR (RLE) of `image` as channels R, G, B plus the
 /// named `channels` (row-major, one value per pixel each), as Mitsuba's
 /// film writes AOVs: one layer, channel names as given (`nn.X`, `m2_a.Y`).
@@ -65,9 +111,11 @@ pub fn write_exr_with_channels(
     channels: &[(String, Vec<f32>)],
     attributes: &[(&str, String)],
 ) -> Result<()> {
-    let plane = |c: usize| FlatSamples::F32(image.pixels.iter().map(|p| p[c]).collect());
-    let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> =
-        ["R", "G", "B"].iter().enumerate().map(|(c, name)| AnyChannel::new(*name, plane(c))).collect();
+    let mut list: SmallVec<[AnyChannel<ChannelSamples>; 4]> = ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| AnyChannel::new(*name, ChannelSamples::Rgb(image, c)))
+        .collect();
     for (name, values) in channels {
         if values.len() != image.pixels.len() {
             return Err(Diagnostic::new(format!(
@@ -76,7 +124,7 @@ pub fn write_exr_with_channels(
                 image.pixels.len()
             )));
         }
-        list.push(AnyChannel::new(exr_text(name), FlatSamples::F32(values.clone())));
+        list.push(AnyChannel::new(exr_text(name), ChannelSamples::Plane(values, image.width as usize)));
     }
     let size = (image.width as usize, image.height as usize);
     let layer = Layer::new(size, text_attributes(attributes), EXR_ENCODING, AnyChannels::sort(list));
@@ -200,8 +248,8 @@ mod tests {
 
     /// Every 64th f32 from 0 to 1 (and the two sides of every step, and
     /// values outside [0, 1]) gives the same byte as `powf`; the test
-    /// `srgb_bytes_on_every_f32` (ignored: a billion `powf`, about a
-    /// minute) checks all 2³⁰ f32s in [0, 1].
+    /// `srgb_bytes_on_every_f32` (ignored: a billion `powf`, about
+    /// 10 s on two cores) checks all 2³⁰ + 1 f32s in [0, 1].
     #[test]
     fn srgb_bytes_equal_the_transfer_function_on_every_f32() {
         let table = SrgbTable::get();

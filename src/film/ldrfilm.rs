@@ -181,13 +181,28 @@ impl LdrFilm {
         };
         // In parallel (each pixel on its own: the same bytes for any thread
         // count): the transfer curve is most of an 8-bit image's writing time.
+        // Rows of bytes written in place, a block of rows per task.
+        const BLOCK_PIXELS: usize = 4096;
+        let channels = if self.luminance { 1 } else { 3 };
+        let mut bytes = vec![0u8; channels * image.pixels.len()];
+        let blocks = bytes.par_chunks_mut(channels * BLOCK_PIXELS).zip(image.pixels.par_chunks(BLOCK_PIXELS));
         if self.luminance {
             let map = |y: f32| reinhard.map_or(y * multiplier, |r| r.map_luminance(y));
-            image.pixels.par_iter().map(|p| self.encode(map(luminance(p)))).collect()
+            blocks.for_each(|(out, pixels)| {
+                for (o, p) in out.iter_mut().zip(pixels) {
+                    *o = self.encode(map(luminance(p)));
+                }
+            });
         } else {
             let map = |c: [f32; 3]| reinhard.map_or(c.map(|v| v * multiplier), |r| r.map_rgb(c));
-            image.pixels.par_iter().flat_map_iter(|p| map(p.to_array()).map(|v| self.encode(v))).collect()
+            blocks.for_each(|(out, pixels)| {
+                for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                    let [r, g, b] = map(p.to_array());
+                    o.copy_from_slice(&[self.encode(r), self.encode(g), self.encode(b)]);
+                }
+            });
         }
+        bytes
     }
 
     /// The transfer curve and the 8-bit rounding of one value (sRGB by
