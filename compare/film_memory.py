@@ -92,7 +92,7 @@ def instructions(binary, scene, spp, out, extra=(), directory=None):
         annotated = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(profile)],
                                    capture_output=True, text=True, check=True).stdout
     total = int(re.search(r"([\d,]+) \(100\.0%\)\s+PROGRAM TOTALS", annotated).group(1).replace(",", ""))
-    render = re.search(r"^\s*([\d,]+) \([\d. ]+%\)\s+\S*:penumbra::render::render_pass ", annotated, re.M)
+    render = re.search(r"^\s*([\d,]+) \([\d. ]+%\)\s+\S*:penumbra::render::render_pass(?:_in)? ", annotated, re.M)
     return total, int(render.group(1).replace(",", ""))
 
 

@@ -247,11 +247,13 @@ impl<const N: usize, H: WindowHigh> BlockSums<N, H> {
             (None, 0) => 0.0,
             // 2^(e − 149) for e ∈ [0, 254] is a normal f64: an exact scaling.
             (None, e) => {
-                // The same rounding either way; from i64 it is one instruction
-                // (the i128 conversion is a call, made only when needed).
+                // The same rounding either way; from i64 it is one instruction,
+                // from i128 a library call (~45 instructions). LLVM proves
+                // the two equal and folds the branch into the call, unless
+                // `black_box` hides that the i64 came from the i128.
                 let w = self.window(c);
                 let rounded = match i64::try_from(w) {
-                    Ok(small) => small as f64,
+                    Ok(small) => std::hint::black_box(small) as f64,
                     Err(_) => w as f64,
                 };
                 rounded * f64::from_bits(((e as i32 - 1 + SUM_UNIT_EXPONENT + 1023) as u64) << 52)

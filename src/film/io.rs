@@ -173,8 +173,10 @@ pub fn srgb_encode(linear: f32) -> f32 {
 #[inline]
 pub fn srgb_encode_8bit(linear: f32) -> u8 {
     let table = SrgbTable::get();
-    // Not finite (as `encode`) or not positive: 0; above 1: 1's code.
-    let bits = if linear > 0.0 && linear.is_finite() { linear.min(1.0).to_bits() } else { 0 };
+    // Not finite (as `encode`) or not positive: 0; above 1: 1's code. The
+    // positive finite f32s are the bits 1..=0x7f7f_ffff, ordered as their values.
+    let bits = linear.to_bits();
+    let bits = if bits.wrapping_sub(1) < f32::MAX.to_bits() { bits.min(SrgbTable::ONE) } else { 0 };
     let mut code = table.stretch_codes[(bits >> SrgbTable::STRETCH_BITS) as usize];
     while code < 255 && bits >= table.steps[code as usize + 1] {
         code += 1;
@@ -192,16 +194,20 @@ struct SrgbTable {
     /// steps[k]: the bits of the smallest f32 in [0, 1] with code ≥ k (steps[0] = 0).
     steps: [u32; 256],
     /// The code of the first f32 of each stretch of 2^STRETCH_BITS f32s up to 1.
-    stretch_codes: Vec<u8>,
+    stretch_codes: Box<[u8; Self::STRETCHES]>,
 }
 
 impl SrgbTable {
     const STRETCH_BITS: u32 = 16;
+    /// The bits of 1.0.
+    const ONE: u32 = 0x3f80_0000;
+    /// Stretches from 0 to 1.
+    const STRETCHES: usize = (Self::ONE >> Self::STRETCH_BITS) as usize + 1;
 
     fn get() -> &'static SrgbTable {
         static TABLE: std::sync::OnceLock<SrgbTable> = std::sync::OnceLock::new();
         TABLE.get_or_init(|| {
-            let one = 1.0f32.to_bits();
+            let one = Self::ONE;
             let mut steps = [0u32; 256];
             for (k, step) in steps.iter_mut().enumerate().skip(1) {
                 // The first bits in [0, one] whose code is ≥ k (the code is nondecreasing).
@@ -215,9 +221,10 @@ impl SrgbTable {
                 }
                 *step = low;
             }
-            let stretch_codes = (0..=one >> Self::STRETCH_BITS)
-                .map(|j| steps[1..].iter().filter(|&&s| s <= j << Self::STRETCH_BITS).count() as u8)
-                .collect();
+            let mut stretch_codes = Box::new([0u8; Self::STRETCHES]);
+            for (j, code) in stretch_codes.iter_mut().enumerate() {
+                *code = steps[1..].iter().filter(|&&s| s <= (j as u32) << Self::STRETCH_BITS).count() as u8;
+            }
             SrgbTable { steps, stretch_codes }
         })
     }
@@ -264,7 +271,8 @@ mod tests {
             let v = f32::from_bits(bits);
             assert_eq!(srgb_encode_8bit(v), srgb_code_by_powf(v), "{v:e}");
         }
-        for v in [-0.0, -1e-30, -5.0, 1.0000001, 7.0, 3e38, f32::MAX] {
+        assert_eq!(SrgbTable::ONE, 1.0f32.to_bits());
+        for v in [-0.0, -1e-30, -5.0, 1.0000001, 7.0, 3e38, f32::MAX, f32::from_bits(1), -f32::from_bits(1)] {
             assert_eq!(srgb_encode_8bit(v), srgb_code_by_powf(v), "{v:e}");
         }
         for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {

@@ -193,12 +193,18 @@ impl LdrFilm {
                     *o = self.encode(map(luminance(p)));
                 }
             });
-        } else {
-            let map = |c: [f32; 3]| reinhard.map_or(c.map(|v| v * multiplier), |r| r.map_rgb(c));
+        } else if let Some(r) = reinhard {
             blocks.for_each(|(out, pixels)| {
                 for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
-                    let [r, g, b] = map(p.to_array());
+                    let [r, g, b] = r.map_rgb(p.to_array());
                     o.copy_from_slice(&[self.encode(r), self.encode(g), self.encode(b)]);
+                }
+            });
+        } else {
+            blocks.for_each(|(out, pixels)| {
+                for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                    let p = *p * multiplier;
+                    o.copy_from_slice(&[self.encode(p.x), self.encode(p.y), self.encode(p.z)]);
                 }
             });
         }

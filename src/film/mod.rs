@@ -79,11 +79,15 @@ impl PixelStats {
         [0, 1, 2].map(|c| self.sum.to_f64(c) / n)
     }
 
-    /// The pixel value: the sample mean.
+    /// The pixel value: the sample mean (as [`mean`](Self::mean), rounded to f32).
     #[inline]
     pub fn value(&self) -> Rgb {
-        let mean = self.mean();
-        Rgb::new(mean[0] as f32, mean[1] as f32, mean[2] as f32)
+        if self.count == 0 {
+            return Rgb::ZERO;
+        }
+        let n = self.count as f64;
+        let channel = |c: usize| (self.sum.to_f64(c) / n) as f32;
+        Rgb::new(channel(0), channel(1), channel(2))
     }
 
     /// M₂ = Σ (x − mean)² per channel from these sums and the pixel's sums
@@ -334,7 +338,8 @@ impl Film {
 
     /// Every pixel's sample count, row-major.
     pub fn counts(&self) -> impl Iterator<Item = u64> + '_ {
-        (0..self.pixel_count()).map(|i| self.count(i))
+        let splats = if self.pixels.is_empty() { &self.splats[..] } else { &[] };
+        self.pixels.iter().map(|p| p.count).chain(splats.iter().map(|s| s.count))
     }
 
     /// Drops the [`PixelStats`] of a filtered film without sums of squares,

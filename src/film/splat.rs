@@ -123,8 +123,9 @@ mod tests {
                     0 => 0.0,
                     _ => rng.next_f32() * 2f32.powi((rng.next_u32() % 12) as i32 - 6),
                 };
-                let weight = rng.next_f32().powi(1 + (i % 9) as i32) * if i % 13 == 0 { -0.01 } else { 1.0 };
-                (Rgb::new(l(&mut rng), l(&mut rng), l(&mut rng)), weight.max(1e-9))
+                // Negative lobes too (Lanczos, Mitchell).
+                let weight = rng.next_f32().powi(1 + i % 9).max(1e-9);
+                (Rgb::new(l(&mut rng), l(&mut rng), l(&mut rng)), if i % 13 == 0 { -0.01 * weight } else { weight })
             })
             .collect();
         let mut reference = [WideInt::<SUM_LIMBS>::default(); 4];
