@@ -87,7 +87,19 @@ fn filtered_parts_and_states_equal_the_whole_render() {
     let merged = merge_parts(&parts, Some(7)).unwrap();
     assert!(merged.gaps.is_empty(), "{:?}", merged.gaps);
     assert_eq!(bits(&merged.film), bits(&whole));
-    assert_eq!(merged.film.splats, whole.splats);
+    // The same filtered sums; the counts are the merged film's PixelStats'
+    // (parts keep S₂) and the plain whole film's splats'.
+    let sums = |film: &penumbra::film::Film| {
+        let without_count = |s: &penumbra::film::SplatSums| {
+            let mut s = s.clone();
+            s.count = 0;
+            s
+        };
+        film.splats.iter().map(without_count).collect::<Vec<_>>()
+    };
+    assert_eq!(sums(&merged.film), sums(&whole));
+    assert_eq!(merged.film.counts().collect::<Vec<_>>(), whole.counts().collect::<Vec<_>>());
+    assert!(whole.pixels.is_empty() && whole.counts().all(|n| n == 7));
 
     let (first, first_session) = session(edges("gaussian"), SessionOptions { spp: Some(3), ..Default::default() });
     let state = dir.join("render.exr.state");

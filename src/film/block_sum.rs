@@ -70,29 +70,24 @@ pub trait WindowHigh: Copy + Default + std::fmt::Debug + Send + Sync + 'static {
     fn to_i128(self) -> i128;
 }
 
-impl WindowHigh for i32 {
-    const BITS: u32 = 32;
-    #[inline(always)]
-    fn from_window(w: i128) -> Self {
-        (w >> 64) as i32
-    }
-    #[inline(always)]
-    fn to_i128(self) -> i128 {
-        self as i128
-    }
+/// [`WindowHigh`] for signed integer types.
+macro_rules! window_high {
+    ($($t:ty),*) => {$(
+        impl WindowHigh for $t {
+            const BITS: u32 = <$t>::BITS;
+            #[inline(always)]
+            fn from_window(w: i128) -> Self {
+                (w >> 64) as $t
+            }
+            #[inline(always)]
+            fn to_i128(self) -> i128 {
+                self as i128
+            }
+        }
+    )*};
 }
 
-impl WindowHigh for i16 {
-    const BITS: u32 = 16;
-    #[inline(always)]
-    fn from_window(w: i128) -> Self {
-        (w >> 64) as i16
-    }
-    #[inline(always)]
-    fn to_i128(self) -> i128 {
-        self as i128
-    }
-}
+window_high!(i32, i16);
 
 /// `N` exact sums of f32 terms (a pixel's channels), see the module
 /// documentation, with windows whose high part is `H`. All-zero bytes are
