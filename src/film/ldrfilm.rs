@@ -47,7 +47,7 @@ use crate::diagnostic::{Diagnostic, Result};
 use crate::io::atomic::write_file;
 use crate::properties::Props;
 
-use super::{srgb_encode, HdrFilm, RgbImage};
+use super::{srgb_encode_8bit, HdrFilm, RgbImage};
 
 /// Mitsuba 0.6's JPEG quality.
 const JPEG_QUALITY: u8 = 100;
@@ -181,21 +181,45 @@ impl LdrFilm {
         };
         // In parallel (each pixel on its own: the same bytes for any thread
         // count): the transfer curve is most of an 8-bit image's writing time.
+        // Rows of bytes written in place, a block of rows per task.
+        const BLOCK_PIXELS: usize = 4096;
+        let channels = if self.luminance { 1 } else { 3 };
+        let mut bytes = vec![0u8; channels * image.pixels.len()];
+        let blocks = bytes.par_chunks_mut(channels * BLOCK_PIXELS).zip(image.pixels.par_chunks(BLOCK_PIXELS));
         if self.luminance {
             let map = |y: f32| reinhard.map_or(y * multiplier, |r| r.map_luminance(y));
-            image.pixels.par_iter().map(|p| self.encode(map(luminance(p)))).collect()
+            blocks.for_each(|(out, pixels)| {
+                for (o, p) in out.iter_mut().zip(pixels) {
+                    *o = self.encode(map(luminance(p)));
+                }
+            });
+        } else if let Some(r) = reinhard {
+            blocks.for_each(|(out, pixels)| {
+                for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                    let [r, g, b] = r.map_rgb(p.to_array());
+                    o.copy_from_slice(&[self.encode(r), self.encode(g), self.encode(b)]);
+                }
+            });
         } else {
-            let map = |c: [f32; 3]| reinhard.map_or(c.map(|v| v * multiplier), |r| r.map_rgb(c));
-            image.pixels.par_iter().flat_map_iter(|p| map(p.to_array()).map(|v| self.encode(v))).collect()
+            blocks.for_each(|(out, pixels)| {
+                for (o, p) in out.chunks_exact_mut(3).zip(pixels) {
+                    let p = *p * multiplier;
+                    o.copy_from_slice(&[self.encode(p.x), self.encode(p.y), self.encode(p.z)]);
+                }
+            });
         }
+        bytes
     }
 
-    /// The transfer curve and the 8-bit rounding of one value.
+    /// The transfer curve and the 8-bit rounding of one value (sRGB by
+    /// table: the same byte as `srgb_encode`, see [`srgb_encode_8bit`]).
     #[inline]
     fn encode(&self, v: f32) -> u8 {
+        if self.gamma == -1.0 {
+            return srgb_encode_8bit(v);
+        }
         let v = if v.is_finite() { v } else { 0.0 };
-        let curved = if self.gamma == -1.0 { srgb_encode(v) } else { v.clamp(0.0, 1.0).powf(1.0 / self.gamma) };
-        (curved * 255.0 + 0.5) as u8
+        (v.clamp(0.0, 1.0).powf(1.0 / self.gamma) * 255.0 + 0.5) as u8
     }
 
     /// Writes `image` tonemapped to `path` in `format` (atomically).
@@ -274,6 +298,7 @@ impl Reinhard {
 
 #[cfg(test)]
 mod tests {
+    use super::super::srgb_encode;
     use super::*;
     use crate::math::Rgb;
     use crate::properties::with_props;

@@ -351,7 +351,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
                     true => Vec::new(),
                     false => tile_pixels().map(|i| f.squares[i]).collect(),
                 };
-                (tile_pixels().map(|i| f.pixels[i].clone()).collect(), squares, sums)
+                (tile_pixels().map(|i| f.pixel_stats(i)).collect(), squares, sums)
             };
             let mut aovs = vec![0.0f32; channels];
             let mut sampler = sampler.clone();
@@ -420,7 +420,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
                     for x in x0..x1 {
                         let i = (y * width + x) as usize;
                         if let Some(p) = it.next() {
-                            f.pixels[i] = p;
+                            f.set_pixel_stats(i, p);
                         }
                         if let Some(q) = squares.next() {
                             f.squares[i] = q;
