@@ -21,6 +21,7 @@ mod mis;
 mod moment;
 mod opengl;
 mod path;
+mod path_reuse;
 mod radiosity;
 
 pub use aov::{AovIntegrator, AovKind, PreparedAov};
@@ -29,6 +30,7 @@ pub use mis::power_heuristic;
 pub use moment::{srgb_to_xyz, MomentIntegrator, PreparedMoment};
 pub use opengl::{gl_light_model, GlMaterial, OpenGlIntegrator, PreparedOpenGl, Shading};
 pub use path::{estimate_ambient, PathIntegrator};
+pub use path_reuse::{PathReuse, TilePlace, TileRect};
 pub use radiosity::{PreparedRadiosity, RadiosityDisplay, RadiosityIntegrator};
 
 use crate::diagnostic::Result;

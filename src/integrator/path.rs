@@ -13,6 +13,7 @@
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
+//! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]) |
 //!
 //! The defaults are [`PathIntegrator::default`]'s.
 //!
@@ -42,7 +43,9 @@
 
 use glam::Vec2;
 
+use crate::bsdf::Material;
 use crate::diagnostic::Result;
+use crate::geometry::SurfaceInteraction;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
 use crate::sampling::Sampler;
@@ -67,6 +70,8 @@ pub struct PathIntegrator {
     pub ambient_auto: bool,
     /// Next-event estimation (false: BSDF sampling only).
     pub sample_emitters: bool,
+    /// Edge of the pixel blocks sharing paths ([`super::path_reuse`]); 1 = off.
+    pub reuse: u32,
 }
 
 impl Default for PathIntegrator {
@@ -78,6 +83,7 @@ impl Default for PathIntegrator {
             ambient: Rgb::ZERO,
             ambient_auto: false,
             sample_emitters: true,
+            reuse: 1,
         }
     }
 }
@@ -91,6 +97,7 @@ impl PathIntegrator {
         let rr_depth = props.integer_in("rr_depth", defaults.rr_depth as i64, 1, u32::MAX as i64)? as u32;
         let hide_emitters = props.boolean("hide_emitters", defaults.hide_emitters)?;
         let sample_emitters = props.boolean("sample_emitters", defaults.sample_emitters)?;
+        let reuse = props.integer_in("reuse", defaults.reuse as i64, 1, super::path_reuse::MAX_BLOCK as i64)? as u32;
         let (ambient, ambient_auto) = if props.is_string("ambient") {
             props.choice("ambient", "auto", &["auto"])?;
             (defaults.ambient, true)
@@ -104,6 +111,7 @@ impl PathIntegrator {
             ambient,
             ambient_auto,
             sample_emitters,
+            reuse,
         })
     }
 }
@@ -186,22 +194,29 @@ impl PathIntegrator {
     #[inline]
     pub fn li_in<K: Kernel, S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64) -> Rgb {
         if self.sample_emitters {
-            self.trace::<K, S, true>(scene, ray, sampler, rays)
+            self.trace::<K, S, true, NoSplit>(scene, ray, sampler, rays, &mut NoSplit)
         } else {
-            self.trace::<K, S, false>(scene, ray, sampler, rays)
+            self.trace::<K, S, false, NoSplit>(scene, ray, sampler, rays, &mut NoSplit)
         }
     }
 
     /// The path tracer in kernel `K`, with next-event estimation and MIS
     /// when `NEXT_EVENT`, by BSDF sampling alone otherwise (the module's
-    /// documentation).
+    /// documentation). With `H::SPLIT` (path reuse), `split` is shown the
+    /// first two surface vertices, and the radiance from the second vertex y
+    /// on (what y reflects, NEE at y included, its emission not) is returned
+    /// without x's BSDF weight (the radiance up to y's emission and that
+    /// weight go to [`PathSplit::second_vertex`]); Russian roulette still
+    /// decides on the whole path's throughput, except right after x, where
+    /// it is not played (x's sample must reach y).
     #[inline(always)]
-    fn trace<K: Kernel, S: Sampler, const NEXT_EVENT: bool>(
+    pub(super) fn trace<K: Kernel, S: Sampler, const NEXT_EVENT: bool, H: PathSplit>(
         &self,
         scene: &Scene,
         mut ray: Ray,
         sampler: &mut S,
         rays: &mut u64,
+        split: &mut H,
     ) -> Rgb {
         if self.max_depth == 0 {
             return Rgb::ZERO;
@@ -217,6 +232,8 @@ impl PathIntegrator {
         let mut eta: f32 = 1.0;
         let has_emitters = NEXT_EVENT && scene.emitter_count() > 0;
         let has_mixes = scene.has_material_mixes_in::<K>();
+        // With `H::SPLIT`: x's BSDF weight, which the roulette counts in.
+        let mut roulette_scale = Rgb::ONE;
         loop {
             // The choice within a mix of materials (only scenes with mixes draw it).
             let u_mix = if has_mixes { sampler.next_1d() } else { 0.0 };
@@ -272,6 +289,14 @@ impl PathIntegrator {
 
             let mut resolved = None;
             let material = scene.material_in::<K>(&si, u_mix, &mut resolved);
+            if H::SPLIT && depth <= 1 {
+                if depth == 0 {
+                    split.first_vertex(&si, material);
+                } else {
+                    split.second_vertex(&si, material, radiance, throughput);
+                    (radiance, roulette_scale, throughput) = (Rgb::ZERO, throughput, Rgb::ONE);
+                }
+            }
             if depth + 1 >= self.max_depth {
                 if self.ambient != Rgb::ZERO {
                     radiance += throughput * material.ambient * self.ambient;
@@ -313,12 +338,16 @@ impl PathIntegrator {
             previous = (NEXT_EVENT && !bs.delta).then_some((si.p, bs.pdf));
             depth += 1;
 
+            if H::SPLIT && depth == 1 {
+                continue;
+            }
             let throughput_max = throughput.max_element();
             if !(throughput_max > 0.0) || !throughput_max.is_finite() {
                 break;
             }
             if depth >= self.rr_depth {
-                let q = (throughput_max * (eta * eta)).min(RR_MAX_PROBABILITY);
+                let path_max = if H::SPLIT { split_roulette_max(throughput, roulette_scale) } else { throughput_max };
+                let q = (path_max * (eta * eta)).min(RR_MAX_PROBABILITY);
                 if u_roulette >= q {
                     break;
                 }
@@ -326,6 +355,43 @@ impl PathIntegrator {
             }
         }
         radiance
+    }
+}
+
+/// What [`PathIntegrator::trace`] shows path reuse ([`super::path_reuse`]);
+/// [`NoSplit`] (nothing, compiled out) for every other render.
+pub(super) trait PathSplit {
+    /// Split the path at its second vertex and report the first two.
+    const SPLIT: bool;
+    /// The first surface vertex x, whose BSDF is sampled next.
+    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material);
+    /// The second surface vertex y, with the radiance so far (emission at
+    /// x and y, NEE at x) and x's BSDF weight f·cos/p.
+    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: Rgb, weight: Rgb);
+}
+
+/// No split: today's path tracer.
+pub(super) struct NoSplit;
+
+impl PathSplit for NoSplit {
+    const SPLIT: bool = false;
+    #[inline(always)]
+    fn first_vertex(&mut self, _: &SurfaceInteraction, _: &Material) {}
+    #[inline(always)]
+    fn second_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: Rgb, _: Rgb) {}
+}
+
+/// The throughput the roulette of a split path decides on: max(β_x∘β_y),
+/// or, where x's weight β_x and y's β_y have no channel in common,
+/// max β_y·max β_x (positive: the continuation from y must survive with
+/// positive probability, as other pixels reuse it).
+#[inline]
+fn split_roulette_max(throughput: Rgb, scale: Rgb) -> f32 {
+    let m = (throughput * scale).max_element();
+    if m > 0.0 {
+        m
+    } else {
+        throughput.max_element() * scale.max_element()
     }
 }
 
@@ -366,7 +432,8 @@ mod tests {
                 hide_emitters: true,
                 ambient: Rgb::splat(0.5),
                 ambient_auto: false,
-                sample_emitters: true
+                sample_emitters: true,
+                reuse: 1
             }
         );
         let bsdf_only = read("path", r#"<boolean name="sample_emitters" value="false"/>"#, PathIntegrator::from_props);

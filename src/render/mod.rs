@@ -21,7 +21,7 @@ pub mod session;
 
 use crate::diagnostic::Diagnostic;
 use crate::film::{Film, PixelStats, ReconstructionFilter, RgbImage, SplatSums, SquareSums};
-use crate::integrator::{AovEstimator, Integrator};
+use crate::integrator::{AovEstimator, Integrator, TilePlace};
 use crate::loader::LoadedScene;
 use crate::math::{is_finite_rgb, Rgb};
 use crate::sampling::{IndependentSampler, Sampler, SamplerKind, SobolSampler};
@@ -305,6 +305,7 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: boo
     let ([origin_x, origin_y], first_sample) = (film.origin, film.first_sample);
     let tile_list = tiles(film.width, film.height);
     let channels = film.aovs.channels();
+    let reuse = if AOVS { None } else { integrator.path_reuse::<K>() };
     let shared = std::sync::Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let counts: Vec<(u64, u64, bool)> = tile_list
         .par_iter()
@@ -340,6 +341,32 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: boo
             while round_end < target && !cancelled {
                 round_end = round_end.saturating_add(per_round).min(target);
                 let round_start_paths = paths;
+                if let Some(reuse) = reuse {
+                    // Path reuse renders the round; the loop below then finds every pixel done.
+                    let counts: Vec<u64> = pixels.iter().map(|p| p.count).collect();
+                    let place = TilePlace { rect: (x0, y0, x1, y1), origin: [origin_x, origin_y], first_sample };
+                    reuse.render_round::<K, S>(
+                        scene,
+                        &mut sampler,
+                        place,
+                        &counts,
+                        round_end,
+                        &mut rays,
+                        |k, value| {
+                            let value = if is_finite_rgb(value) {
+                                value
+                            } else {
+                                rejected += 1;
+                                Rgb::ZERO
+                            };
+                            pixels[k].add(value);
+                            if let Some(squares) = squares.get_mut(k) {
+                                squares.add_repeated(value, 1);
+                            }
+                            paths += 1;
+                        },
+                    );
+                }
                 let mut k = 0;
                 for y in y0..y1 {
                     for x in x0..x1 {

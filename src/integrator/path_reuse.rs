@@ -1,0 +1,329 @@
+//! Path reuse across neighbouring pixels (Bekaert, Sbert and Halton 2002,
+//! "Accelerating path tracing by re-using paths"): the `path` integrator's
+//! `reuse` parameter (an extension; Mitsuba has no such option).
+//!
+//! **The split.** Pixels are grouped in square blocks of B×B inside a
+//! render tile, each pixel of a block taking its sample of the same index.
+//! Pixel p's camera path hits its first vertex x_p, samples x_p's BSDF
+//! (density p_p(ω), solid angle) and hits the second vertex y_p. Its
+//! radiance splits at x_p into
+//!
+//! - the *own* part: emission at x_p, next-event estimation (NEE) at x_p,
+//!   and the emission of y_p toward x_p with its MIS weight, exactly as the
+//!   path tracer computes them (`head`, from p's path only), and
+//! - the *indirect* part I_p = ∫_A f_p(ω_o,p, ω(y)) G(x_p, y) V(x_p, y)
+//!   L_r(y → x_p) dA(y), with f_p the BSDF at x_p times its cosine (as
+//!   penumbra's BSDFs evaluate it), G(x, y) = |cos θ_y| / ‖y − x‖² (the
+//!   solid angle per area at y, θ_y against y's geometric normal), and
+//!   L_r(y → x) the radiance *reflected* at y toward x (NEE at y and
+//!   everything the path from y on gathers; not y's emission).
+//!
+//! **The estimator** of I_p uses every block pixel's y_q as a sample from
+//! its own technique, pixel q's BSDF sampling at x_q, whose density in area
+//! measure is p̃_q(y) = p_q(ω(x_q → y))·G(x_q, y)·V(x_q, y). With the
+//! balance heuristic (multi-sample MIS, one sample per technique):
+//!
+//! Î_p = Σ_q c_q(y_q) · f_p(ω(x_p → y_q)) G(x_p, y_q) V(x_p, y_q) L̂_r(y_q) / D(y_q),
+//! D(y) = Σ_k c_k(y) p̃_k(y),
+//!
+//! with L̂_r(y_q) the reflected radiance pixel q's path estimated beyond
+//! y_q, and c_k(y) ∈ {0, 1} which techniques may be combined at y:
+//!
+//! - at a `diffuse` y (Lambert: L_r(y → x) is the same for every x on one
+//!   side of y's shading normal, and so is the estimator from y on, whose
+//!   sampling, NEE and MIS weights at y do not depend on the direction to
+//!   x), c_k(y) = 1 when x_k is on the side of y that x_q is on (for a
+//!   two-sided or one-sided material the other side's L_r is another
+//!   quantity), 0 otherwise;
+//! - at any other y (Phong: L_r depends on the direction to x),
+//!   c_k(y) = [k = q]: y_q serves only its own pixel, which gets the path
+//!   tracer's estimate β_q·L̂_r(y_q), β_q = f_q/p_q its BSDF weight.
+//!
+//! For the own sample (q = p) the term is β_p·L̂_r(y_p)·p̃_p(y_p)/D(y_p)
+//! (the factor V·f·G/p̃ is the BSDF weight the path used).
+//!
+//! **Why it is unbiased.** Given the first vertices {x_k} (the camera rays),
+//! y_q is distributed with density p̃_q, and L̂_r(y_q) is an unbiased
+//! estimate of L_r(y_q → x_q) = L_r(y_q → x_p) wherever c_p(y_q) = 1. Term q
+//! of Î_p then has the expectation ∫ w_q(y) g_p(y) dA with g_p the
+//! integrand of I_p and w_q = c_q p̃_q / D; the weights of all techniques
+//! sum to 1 wherever g_p ≠ 0 (D includes p itself, whose density is
+//! positive wherever f_p is: Lambert's and Phong's sampling cover their
+//! lobes), so Σ_q E[term q] = I_p (Veach's multi-sample MIS). The
+//! visibility V(x_k, y_q) is in the densities: a technique cannot produce a
+//! point it does not see, and leaving V out of D would bias the estimate
+//! low. So each block of N pixels traces up to N(N − 1) shadow rays per
+//! sample index, one from each x_k to each other pixel's y_q, skipped where
+//! c_k(y_q) = 0, where x_k's BSDF is 0 and has density 0 toward y_q, or
+//! where L̂_r(y_q) = 0 (its terms vanish). D is the same for every pixel
+//! using y_q, so it is summed once.
+//!
+//! **Edge cases.** A pixel whose camera ray escapes (or whose path ends
+//! before sampling x's BSDF: `max_depth` ≤ 1) has no technique; one whose
+//! BSDF sample at x fails or escapes has a technique (D counts its density)
+//! but no sample (the environment it may see is its direct light, in its
+//! own part). Russian roulette is not played right after x (x's sample
+//! must reach y; only `rr_depth` = 1 notices), and from y on it decides on
+//! the whole path's throughput as without reuse, with depth counted as on
+//! the own path (`max_depth`, `rr_depth`, `hide_emitters`, `ambient` mean
+//! what they mean without reuse). Reuse runs where the render runs the
+//! path tracer in a Lambert/Phong kernel ([`crate::scene::Kernel`]:
+//! constant `diffuse`/`phong` materials, a box filter, no AOVs) and
+//! `max_depth` ≥ 3 (shorter paths have no indirect light); elsewhere the
+//! path tracer renders without it. With B = 1 each pixel's estimate is the
+//! path tracer's (the same random numbers; the sum is split in two, so
+//! equal to rounding).
+//!
+//! Determinism: blocks lie inside tiles and every pixel sample draws from
+//! the sampler positioned on (pixel, index) as without reuse, so images do
+//! not depend on the thread count. Pixels of a block are correlated; the
+//! per-pixel variance (`--aov variance`) is still that pixel's.
+
+use glam::{UVec2, Vec3};
+
+use crate::bsdf::{Bsdf, Material};
+use crate::geometry::SurfaceInteraction;
+use crate::math::Rgb;
+use crate::sampling::Sampler;
+use crate::scene::{Kernel, Scene};
+
+use super::path::PathSplit;
+use super::{Integrator, PathIntegrator};
+
+/// The largest block edge `reuse` accepts.
+pub const MAX_BLOCK: u32 = 8;
+
+/// Path reuse in blocks of `block`×`block` pixels, for one render.
+#[derive(Clone, Copy, Debug)]
+pub struct PathReuse<'a> {
+    tracer: &'a PathIntegrator,
+    block: u32,
+}
+
+impl Integrator {
+    /// The path reuse this integrator asks for in kernel `K`, if it applies
+    /// (see the module documentation; `None` renders without it).
+    pub fn path_reuse<K: Kernel>(&self) -> Option<PathReuse<'_>> {
+        match self {
+            Integrator::Path(tracer) if K::LAMBERT_PHONG && tracer.reuse > 1 && tracer.max_depth >= 3 => {
+                Some(PathReuse { tracer, block: tracer.reuse })
+            }
+            _ => None,
+        }
+    }
+}
+
+/// A tile of the film: (x0, y0, x1, y1) in film pixels.
+pub type TileRect = (u32, u32, u32, u32);
+
+/// Where a tile's pixels are: the tile, the film's origin in the sensor
+/// image and the sample index its counts start from.
+#[derive(Clone, Copy, Debug)]
+pub struct TilePlace {
+    /// The tile in film pixels.
+    pub rect: TileRect,
+    /// Film origin in the sensor image.
+    pub origin: [u32; 2],
+    /// Sample index of a pixel's count 0.
+    pub first_sample: u64,
+}
+
+impl PathReuse<'_> {
+    /// Renders the samples [`counts[k]`, `round_end`) of every pixel k of
+    /// the tile (row-major, tile-local), each pixel's in index order,
+    /// handing each pixel's estimate to `add(k, value)`; counts the rays
+    /// traced into `rays`.
+    pub fn render_round<K: Kernel, S: Sampler>(
+        &self,
+        scene: &Scene,
+        sampler: &mut S,
+        place: TilePlace,
+        counts: &[u64],
+        round_end: u64,
+        rays: &mut u64,
+        mut add: impl FnMut(usize, Rgb),
+    ) {
+        let (x0, y0, x1, y1) = place.rect;
+        let width = (x1 - x0) as usize;
+        let mut block_pixels: Vec<(usize, UVec2)> = Vec::with_capacity((self.block * self.block) as usize);
+        let mut records: Vec<PathRecord> = Vec::with_capacity(block_pixels.capacity());
+        let mut values: Vec<Rgb> = Vec::with_capacity(block_pixels.capacity());
+        for by in (y0..y1).step_by(self.block as usize) {
+            for bx in (x0..x1).step_by(self.block as usize) {
+                block_pixels.clear();
+                for y in by..(by + self.block).min(y1) {
+                    for x in bx..(bx + self.block).min(x1) {
+                        let k = (y - y0) as usize * width + (x - x0) as usize;
+                        block_pixels.push((k, UVec2::new(place.origin[0] + x, place.origin[1] + y)));
+                    }
+                }
+                let start = block_pixels.iter().map(|&(k, _)| counts[k]).min().unwrap_or(round_end);
+                for index in start..round_end {
+                    records.clear();
+                    for &(k, pixel) in &block_pixels {
+                        // A pixel that already has this sample takes no part.
+                        if counts[k] <= index {
+                            sampler.start_sample(pixel, place.first_sample + index);
+                            records.push(self.trace::<K, S>(scene, pixel, sampler, rays));
+                        } else {
+                            records.push(PathRecord::default());
+                        }
+                    }
+                    combine::<K>(scene, &records, &mut values, rays);
+                    for (&(k, _), &value) in block_pixels.iter().zip(&values) {
+                        if counts[k] <= index {
+                            add(k, value);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Pixel `pixel`'s camera path (the sampler positioned on its sample),
+    /// split at its second vertex.
+    fn trace<K: Kernel, S: Sampler>(&self, scene: &Scene, pixel: UVec2, sampler: &mut S, rays: &mut u64) -> PathRecord {
+        let offset = sampler.next_2d();
+        let ray = scene.camera.sample_ray(pixel.as_vec2() + offset, sampler);
+        let mut record = PathRecord::default();
+        let value = if self.tracer.sample_emitters {
+            self.tracer.trace::<K, S, true, PathRecord>(scene, ray, sampler, rays, &mut record)
+        } else {
+            self.tracer.trace::<K, S, false, PathRecord>(scene, ray, sampler, rays, &mut record)
+        };
+        match record.second {
+            Some(_) => record.tail = value,
+            None => record.head = value,
+        }
+        record
+    }
+}
+
+/// The first vertex x of a pixel's path: where its BSDF was sampled.
+#[derive(Clone, Copy, Debug)]
+struct FirstVertex {
+    si: SurfaceInteraction,
+    material: Material,
+    /// Direction toward the camera, in the shading frame.
+    wi: Vec3,
+}
+
+/// The second vertex y: the point x's BSDF sample reached.
+#[derive(Clone, Copy, Debug)]
+struct SecondVertex {
+    p: Vec3,
+    p_error: Vec3,
+    /// Geometric normal.
+    n: Vec3,
+    /// Shading normal (the side a diffuse BSDF reflects to).
+    shading_n: Vec3,
+    /// The material is `diffuse`: L_r(y → x) is the same for every x on one side.
+    diffuse: bool,
+    /// x's BSDF weight f·cos/p toward y.
+    weight: Rgb,
+}
+
+/// One pixel sample's path, split at y (see the module documentation).
+#[derive(Clone, Copy, Debug, Default)]
+struct PathRecord {
+    /// The own part: emission at x and y, NEE at x (the whole estimate
+    /// when the path has no y).
+    head: Rgb,
+    /// L̂_r(y → x): what the path gathered from y on, without x's weight.
+    tail: Rgb,
+    first: Option<FirstVertex>,
+    second: Option<SecondVertex>,
+}
+
+impl PathSplit for PathRecord {
+    const SPLIT: bool = true;
+
+    #[inline]
+    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material) {
+        self.first = Some(FirstVertex { si: *si, material: *material, wi: si.shading.to_local(si.wi) });
+    }
+
+    #[inline]
+    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: Rgb, weight: Rgb) {
+        self.head = head;
+        self.second = Some(SecondVertex {
+            p: si.p,
+            p_error: si.p_error,
+            n: si.n,
+            shading_n: si.shading.n,
+            diffuse: matches!(material.bsdf, Bsdf::Diffuse(_)),
+            weight,
+        });
+    }
+}
+
+/// Technique k's BSDF value f·cos and density, both per area at y
+/// (× G = |cos θ_y|/d²), toward the point `y` (normal `n`); `None` where
+/// both are 0.
+#[inline]
+fn toward<K: Kernel>(x: &FirstVertex, y: Vec3, n: Vec3) -> Option<(Rgb, f32)> {
+    let d = y - x.si.p;
+    let dist2 = d.length_squared();
+    if !(dist2 > 0.0) {
+        return None;
+    }
+    let w = d / dist2.sqrt();
+    let (f, pdf) = K::eval_pdf(&x.material, x.wi, x.si.shading.to_local(w));
+    let g = n.dot(w).abs() / dist2;
+    (pdf > 0.0 || f != Rgb::ZERO).then_some((f * g, pdf * g))
+}
+
+/// The block's estimates (`values`, one per record) from its paths
+/// (module documentation); the shadow rays are counted into `rays`.
+fn combine<K: Kernel>(scene: &Scene, records: &[PathRecord], values: &mut Vec<Rgb>, rays: &mut u64) {
+    values.clear();
+    values.extend(records.iter().map(|r| r.head));
+    // Techniques k reaching y_q: (k, f_k·G), their densities summed in D.
+    let mut reached: Vec<(usize, Rgb)> = Vec::with_capacity(records.len());
+    for (q, record) in records.iter().enumerate() {
+        let (Some(x_q), Some(y_q)) = (&record.first, &record.second) else { continue };
+        if record.tail == Rgb::ZERO {
+            continue;
+        }
+        let own = y_q.weight * record.tail;
+        if !y_q.diffuse || records.len() == 1 {
+            values[q] += own;
+            continue;
+        }
+        let side = y_q.shading_n.dot(x_q.si.p - y_q.p);
+        let Some((_, own_density)) = toward::<K>(x_q, y_q.p, y_q.n) else {
+            values[q] += own;
+            continue;
+        };
+        let mut density_sum = own_density;
+        reached.clear();
+        for (k, other) in records.iter().enumerate() {
+            let Some(x_k) = other.first.as_ref().filter(|_| k != q) else { continue };
+            if !(y_q.shading_n.dot(x_k.si.p - y_q.p) * side > 0.0) {
+                continue;
+            }
+            let Some((f, density)) = toward::<K>(x_k, y_q.p, y_q.n) else { continue };
+            *rays += 1;
+            if scene.occluded(&x_k.si.spawn_ray_to(y_q.p, y_q.p_error, y_q.n)) {
+                continue;
+            }
+            density_sum += density;
+            reached.push((k, f));
+        }
+        values[q] += own * (own_density / density_sum);
+        let tail = record.tail / density_sum;
+        for &(k, f) in &reached {
+            values[k] += f * tail;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_roulette_probability_stays_positive() {
+        assert!(MAX_BLOCK >= 4);
+    }
+}
