@@ -115,7 +115,7 @@ impl IntegratorSettings {
     /// renderable integrator and the warnings; path and direct need nothing.
     pub fn prepare(&self, scene: &Scene, gl_lights: &[GlLight]) -> Result<(Integrator, Vec<String>)> {
         Ok(match self {
-            Self::Path(i) => (Integrator::Path(*i), Vec::new()),
+            Self::Path(i) => (Integrator::Path(*i), path_reuse::reuse_warnings(i, scene)),
             Self::Direct(i) => (Integrator::Direct(*i), Vec::new()),
             Self::OpenGl(i) => {
                 refuse_emitter_textures(scene, self.name())?;

@@ -416,6 +416,14 @@ mod tests {
         assert!(li(2).max_element() > 0.0);
     }
 
+    /// A split path's roulette decides on the whole path's throughput, and
+    /// stays positive where x's and y's weights share no channel.
+    #[test]
+    fn split_roulette_uses_the_whole_paths_throughput() {
+        assert_eq!(split_roulette_max(Rgb::new(0.5, 0.2, 0.1), Rgb::new(0.5, 1.0, 1.0)), 0.25);
+        assert_eq!(split_roulette_max(Rgb::new(0.0, 0.0, 0.5), Rgb::new(0.8, 0.0, 0.0)), 0.4);
+    }
+
     #[test]
     fn parameters_are_read() {
         let p = read(

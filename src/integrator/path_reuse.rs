@@ -85,7 +85,7 @@ use crate::bsdf::{Bsdf, Material};
 use crate::geometry::SurfaceInteraction;
 use crate::math::Rgb;
 use crate::sampling::Sampler;
-use crate::scene::{Kernel, Scene};
+use crate::scene::{Kernel, KernelChoice, Scene};
 
 use super::path::PathSplit;
 use super::{Integrator, PathIntegrator};
@@ -110,6 +110,19 @@ impl Integrator {
             }
             _ => None,
         }
+    }
+}
+
+/// The warning for a `reuse` the scene's materials rule out (reuse runs in
+/// the Lambert/Phong kernels only): the render goes on without it.
+pub(super) fn reuse_warnings(tracer: &PathIntegrator, scene: &Scene) -> Vec<String> {
+    match tracer.reuse > 1 && scene.kernel_choice() == KernelChoice::General {
+        true => vec![format!(
+            "path: 'reuse' = {} needs constant 'diffuse' and 'phong' materials only (no textures, mixes, normal or \
+             bump maps); rendering without path reuse",
+            tracer.reuse
+        )],
+        false => Vec::new(),
     }
 }
 
@@ -320,10 +333,116 @@ fn combine<K: Kernel>(scene: &Scene, records: &[PathRecord], values: &mut Vec<Rg
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use std::path::Path;
 
+    use super::*;
+    use crate::sampling::IndependentSampler;
+    use crate::scene::LambertPhongKernel;
+
+    /// The camera inside a one-sided diffuse sphere (normals inward), with
+    /// a diffuse and a Phong sphere inside it (occluders, glossy second
+    /// vertices) and a point light: every path has second vertices.
+    fn enclosure() -> crate::loader::LoadedScene {
+        let xml = r#"<scene version="3.0.0">
+            <integrator type="path"><integer name="max_depth" value="6"/></integrator>
+            <sensor type="perspective"><float name="fov" value="70"/>
+                <transform name="to_world"><lookat origin="0, 0, 2" target="0, 0, 0" up="0, 1, 0"/></transform>
+                <film type="hdrfilm"><integer name="width" value="12"/><integer name="height" value="10"/></film></sensor>
+            <emitter type="point"><point name="position" x="0.5" y="1" z="1"/><float name="intensity" value="3"/></emitter>
+            <shape type="sphere"><float name="radius" value="4"/><boolean name="flip_normals" value="true"/>
+                <bsdf type="diffuse"><rgb name="reflectance" value="0.8, 0.6, 0.4"/></bsdf></shape>
+            <shape type="sphere"><point name="center" x="-0.6" y="0" z="0"/><float name="radius" value="0.5"/>
+                <bsdf type="diffuse"/></shape>
+            <shape type="sphere"><point name="center" x="0.7" y="-0.2" z="0"/><float name="radius" value="0.5"/>
+                <bsdf type="phong"><float name="exponent" value="20"/></bsdf></shape>
+        </scene>"#;
+        crate::loader::load_str(xml, Path::new("reuse-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    type Enclosure = LambertPhongKernel<false, false>;
+
+    /// Renders samples [0, `samples`) of every pixel of the film as one
+    /// tile with reuse in blocks of `block`; the values in order of `add`.
+    fn reuse_values(loaded: &crate::loader::LoadedScene, block: u32, samples: u64) -> (Vec<Vec<Rgb>>, u64) {
+        let Integrator::Path(tracer) = &loaded.integrator else { panic!("not path") };
+        let scene = &loaded.scene;
+        assert_eq!(scene.kernel_choice(), KernelChoice::LambertPhong { two_sided: false, area_lights: false });
+        let (w, h) = (scene.camera.width(), scene.camera.height());
+        let place = TilePlace { rect: (0, 0, w, h), origin: [0, 0], first_sample: 0 };
+        let mut values = vec![Vec::new(); (w * h) as usize];
+        let mut rays = 0;
+        let reuse = PathReuse { tracer, block };
+        let counts = vec![0; values.len()];
+        let mut sampler = IndependentSampler::new(9);
+        reuse.render_round::<Enclosure, _>(scene, &mut sampler, place, &counts, samples, &mut rays, |k, v| {
+            values[k].push(v)
+        });
+        (values, rays)
+    }
+
+    /// Blocks of 1 pixel give each pixel the path tracer's estimate (same
+    /// random numbers; equal to rounding: the sum is split at y), in index
+    /// order, and trace the same rays.
     #[test]
-    fn split_roulette_probability_stays_positive() {
-        assert!(MAX_BLOCK >= 4);
+    fn blocks_of_one_pixel_are_the_path_tracer() {
+        let loaded = enclosure();
+        let Integrator::Path(tracer) = &loaded.integrator else { panic!("not path") };
+        let (values, reuse_rays) = reuse_values(&loaded, 1, 4);
+        let scene = &loaded.scene;
+        let mut sampler = IndependentSampler::new(9);
+        let mut rays = 0;
+        let mut lit = 0;
+        for (k, pixel_values) in values.iter().enumerate() {
+            assert_eq!(pixel_values.len(), 4);
+            let pixel = UVec2::new(k as u32 % scene.camera.width(), k as u32 / scene.camera.width());
+            for (index, &value) in pixel_values.iter().enumerate() {
+                sampler.start_sample(pixel, index as u64);
+                let offset = sampler.next_2d();
+                let ray = scene.camera.sample_ray(pixel.as_vec2() + offset, &mut sampler);
+                let expected = tracer.li_in::<Enclosure, _>(scene, ray, &mut sampler, &mut rays);
+                let tolerance = 1e-5 * expected.max_element().max(1e-3);
+                assert!((value - expected).abs().max_element() <= tolerance, "pixel {k}: {value} vs {expected}");
+                lit += (expected.max_element() > 0.0) as usize;
+            }
+        }
+        assert_eq!(rays, reuse_rays);
+        assert!(lit > values.len() * 3, "{lit} lit samples");
+    }
+
+    /// Reuse changes the estimates (the blocks share their paths) and
+    /// traces the shadow rays between the blocks' first and second
+    /// vertices: at most N(N − 1) per block of N pixels and index.
+    #[test]
+    fn blocks_share_paths_and_trace_their_visibility() {
+        let loaded = enclosure();
+        let (alone, alone_rays) = reuse_values(&loaded, 1, 2);
+        let (shared, shared_rays) = reuse_values(&loaded, 2, 2);
+        let differ = alone.iter().zip(&shared).filter(|(a, b)| a != b).count();
+        assert!(differ > alone.len() / 2, "only {differ} pixels changed");
+        let extra = shared_rays - alone_rays;
+        assert!(extra > 0 && extra <= 2 * 30 * 4 * 3, "{extra} shadow rays");
+        let mean = |v: &[Vec<Rgb>]| v.iter().flatten().sum::<Rgb>() / (2 * v.len()) as f32;
+        assert!(
+            mean(&shared).max_element() > 0.0 && (mean(&shared) / mean(&alone) - Rgb::ONE).abs().max_element() < 0.5
+        );
+    }
+
+    /// A scene outside the Lambert/Phong kernels renders without reuse,
+    /// and says so; the enclosure gets no warning.
+    #[test]
+    fn reuse_outside_the_lambert_phong_kernels_is_a_warning() {
+        let loaded = enclosure();
+        let mut tracer = PathIntegrator { reuse: 2, ..PathIntegrator::default() };
+        assert!(reuse_warnings(&tracer, &loaded.scene).is_empty());
+        let glossy = super::super::tests::scene_with("").scene;
+        assert!(reuse_warnings(&tracer, &glossy).is_empty());
+        let xml = r#"<scene version="3.0.0"><sensor type="perspective"><film type="hdrfilm">
+            <integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>
+            <shape type="sphere"><bsdf type="roughplastic"/></shape></scene>"#;
+        let plastic = crate::loader::load_str(xml, Path::new("reuse-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"));
+        let warnings = reuse_warnings(&tracer, &plastic.scene);
+        assert!(warnings.len() == 1 && warnings[0].contains("rendering without path reuse"), "{warnings:?}");
+        tracer.reuse = 1;
+        assert!(reuse_warnings(&tracer, &plastic.scene).is_empty());
     }
 }

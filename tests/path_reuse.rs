@@ -1,0 +1,226 @@
+//! Path reuse (the `path` integrator's `reuse`, src/integrator/path_reuse.rs):
+//! unbiased on the exact scenes and against Mitsuba, and deterministic.
+//! These need ../shared/scenes (skipped with a note without it).
+
+mod common;
+
+use common::{load, shared_scene};
+use penumbra::film::Film;
+use penumbra::integrator::Integrator;
+use penumbra::loader::LoadedScene;
+use penumbra::render::{render, render_pass, thread_pool, Control};
+use penumbra::sampling::SamplerKind;
+use penumbra::stats::compare::Reference;
+
+/// `loaded` with path reuse in blocks of `block`×`block` pixels.
+fn with_reuse(mut loaded: LoadedScene, block: u32) -> LoadedScene {
+    match &mut loaded.integrator {
+        Integrator::Path(path) => path.reuse = block,
+        other => panic!("the scene's integrator is {}, not path", other.name()),
+    }
+    loaded
+}
+
+/// Inside the white sphere, cos θ_x·cos θ_y/d² = 1/(4R²) for every pair of
+/// points, so every technique's density toward any y is the same and each
+/// pixel's reuse estimate Σ_q f_p·G·L_r / Σ_k p̃_k is exactly ρ·L_r: with
+/// reuse every sample must stay exact (one wrong density, side or
+/// visibility term in the balance heuristic breaks it), as without.
+#[test]
+fn white_sphere_stays_exact_with_reuse() {
+    let Some(path) = shared_scene("white-sphere.xml") else { return };
+    for block in [2u32, 3] {
+        for rho in [0.5f64, 0.9] {
+            for depth in [3u32, 16] {
+                let (r, d) = (rho.to_string(), depth.to_string());
+                let loaded = with_reuse(load(&path, &[("rho", &r), ("max_depth", &d)]), block);
+                let (film, _) = render(&loaded.scene, &loaded.integrator, loaded.seed, loaded.spp);
+                let expected = (1.0 - rho.powi(depth as i32)) / (1.0 - rho);
+                let mut worst = 0.0f64;
+                let mut worst_var = 0.0f64;
+                for (i, p) in film.pixels.iter().enumerate() {
+                    for c in 0..3 {
+                        worst = worst.max((p.mean()[c] / expected - 1.0).abs());
+                        worst_var = worst_var.max(film.sample_variance(i)[c] as f64 / (expected * expected));
+                    }
+                }
+                eprintln!(
+                    "reuse {block}, rho {rho}, depth {depth}: max relative error {worst:.2e}, variance {worst_var:.2e}"
+                );
+                assert!(worst < 1e-4, "reuse {block}, rho {rho}, depth {depth}: max relative error {worst}");
+                assert!(worst_var < 1e-6, "reuse {block}, rho {rho}, depth {depth}: relative variance {worst_var}");
+            }
+        }
+    }
+}
+
+/// Unlimited depth with Russian roulette from depth 2 (the roulette from y
+/// on decides on the whole path's throughput): the image mean is 1/(1 − ρ)
+/// within 5 standard errors of the mean of independent seeds (false-failure
+/// rate ≈ 1e-4 for a t with 15 degrees of freedom).
+#[test]
+fn white_sphere_unlimited_depth_with_reuse_and_roulette() {
+    let Some(path) = shared_scene("white-sphere.xml") else { return };
+    let rho = 0.9f64;
+    let r = rho.to_string();
+    let loaded = with_reuse(load(&path, &[("rho", &r), ("max_depth", "-1"), ("rr_depth", "2"), ("res", "32")]), 3);
+    let means: Vec<f64> = (0..16)
+        .map(|seed| {
+            let (film, _) = render(&loaded.scene, &loaded.integrator, seed, 4);
+            film.pixels.iter().map(|p| p.mean()[0]).sum::<f64>() / film.pixels.len() as f64
+        })
+        .collect();
+    let (mean, se) = mean_and_standard_error(&means);
+    let expected = 1.0 / (1.0 - rho);
+    eprintln!("white sphere rho {rho} unlimited, reuse 3: mean {mean:.5} (expected {expected}), se {se:.2e}");
+    assert!((mean - expected).abs() < 5.0 * se, "mean {mean}, expected {expected}, se {se}");
+    assert!(se < 0.01 * expected, "not sensitive: se {se}");
+}
+
+fn mean_and_standard_error(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// The white furnace with reuse on: a convex object's second vertices
+/// all lie on the environment, so reuse finds nothing to share, and the
+/// image must be the one rendered without reuse bit for bit (whose
+/// exactness tests/analytic.rs checks); the sphere is seen (not all 1).
+#[test]
+fn furnace_with_reuse_is_the_furnace_without() {
+    let Some(path) = shared_scene("furnace.xml") else { return };
+    let loaded = load(&path, &[("albedo", "0.8"), ("spp", "16")]);
+    let (plain, _) = render(&loaded.scene, &loaded.integrator, 1, 16);
+    let loaded = with_reuse(loaded, 3);
+    let (film, _) = render(&loaded.scene, &loaded.integrator, 1, 16);
+    assert!(film.pixels == plain.pixels, "reuse changed the furnace");
+    assert!(film.pixels.iter().filter(|p| p.mean()[0] < 0.9).count() > 1000);
+}
+
+/// The images with reuse do not depend on the thread count.
+#[test]
+fn reuse_renders_do_not_depend_on_the_thread_count() {
+    let Some(path) = shared_scene("cornell-box.xml") else { return };
+    let loaded = with_reuse(load(&path, &[("res", "48")]), 3);
+    let images: Vec<Vec<[f64; 3]>> = [1usize, 2]
+        .iter()
+        .map(|&threads| {
+            let pool = thread_pool(Some(threads)).unwrap();
+            let (film, _) = pool.install(|| render(&loaded.scene, &loaded.integrator, 5, 8));
+            film.pixels.iter().map(|p| p.mean()).collect()
+        })
+        .collect();
+    assert!(images[0] == images[1], "1 and 2 threads differ");
+    assert!(images[0].iter().any(|m| m[0] > 0.0));
+}
+
+/// Samples per pixel of the Cornell box z-test: one pass of 1 spp each,
+/// so the block sums of every sample index are seen separately.
+const INDICES: u64 = 64;
+/// Šidák critical value for 256 blocks × 3 channels at an overall
+/// false-failure rate of 1e-3, for a t statistic with INDICES − 1 = 63
+/// degrees of freedom (the block variance is estimated from 64 values;
+/// computed by numerical integration of the t density): 5.35 (the normal's
+/// would be 4.97).
+const T_CRITICAL: f64 = 5.35;
+
+/// Block z-test of the Cornell box with reuse (3×3) against the Mitsuba
+/// reference. Reuse correlates the pixels of a block, so the per-pixel
+/// sample variances do not give a block sum's variance. The sum over a
+/// 16×16 block aligned with a render tile is, per sample index, a function
+/// of that index's random numbers only (blocks of reuse lie inside tiles,
+/// and every pixel sample's sampler is positioned on (pixel, index)), so
+/// the block sums of different indices are independent and identically
+/// distributed: the test renders one index per pass and takes each
+/// block's variance from its 64 per-index sums (independent seeds would
+/// serve alike). z = (mean − reference) / √(s²/64 + reference variance);
+/// max |z| < 5.35 (see `T_CRITICAL`), var(z) in [0.6, 1.4], and the test
+/// is sensitive: the reference 3% brighter fails it.
+#[test]
+fn cornell_box_with_reuse_matches_mitsuba() {
+    let Some(path) = shared_scene("cornell-box.xml") else { return };
+    let loaded = with_reuse(load(&path, &[]), 3);
+    let reference = Reference::load(
+        &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference").join("cornell-box.exr"),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let (w, h) = (loaded.scene.camera.width(), loaded.scene.camera.height());
+    assert_eq!((w, h), (reference.mean.width, reference.mean.height));
+    const BLOCK: u32 = 16;
+    let (bw, bh) = (w.div_ceil(BLOCK), h.div_ceil(BLOCK));
+    let block_of = |i: usize| ((i as u32 % w) / BLOCK + (i as u32 / w) / BLOCK * bw) as usize;
+    let blocks = (bw * bh) as usize;
+    // Per block and channel: Σ over indices of the block sum, and of its square.
+    let (mut s1, mut s2) = (vec![[0.0f64; 3]; blocks], vec![[0.0f64; 3]; blocks]);
+    let mut film = Film::new(w, h);
+    let mut previous = vec![[0.0f64; 3]; (w * h) as usize];
+    for index in 1..=INDICES {
+        render_pass(
+            &loaded.scene,
+            &loaded.integrator,
+            SamplerKind::Independent,
+            1,
+            &mut film,
+            index,
+            Control::default(),
+        );
+        let mut sums = vec![[0.0f64; 3]; blocks];
+        for (i, p) in film.pixels.iter().enumerate() {
+            let m = p.mean();
+            for c in 0..3 {
+                let total = m[c] * p.count as f64;
+                sums[block_of(i)][c] += total - previous[i][c];
+                previous[i][c] = total;
+            }
+        }
+        for b in 0..blocks {
+            for c in 0..3 {
+                s1[b][c] += sums[b][c];
+                s2[b][c] += sums[b][c] * sums[b][c];
+            }
+        }
+    }
+    let z_scores = |scale: f64| -> Vec<f64> {
+        let mut zs = Vec::new();
+        let (mut ref_sum, mut ref_var) = (vec![[0.0f64; 3]; blocks], vec![[0.0f64; 3]; blocks]);
+        let mut pixels = vec![0usize; blocks];
+        for (i, (m, v)) in reference.mean.pixels.iter().zip(&reference.variance.pixels).enumerate() {
+            pixels[block_of(i)] += 1;
+            for c in 0..3 {
+                ref_sum[block_of(i)][c] += m[c] as f64 * scale;
+                ref_var[block_of(i)][c] += v[c] as f64 * scale * scale / reference.spp;
+            }
+        }
+        let n = INDICES as f64;
+        for b in 0..blocks {
+            for c in 0..3 {
+                let mean = s1[b][c] / n;
+                let var = (s2[b][c] - s1[b][c] * mean) / (n - 1.0);
+                let se2 = var / n + ref_var[b][c];
+                if se2 > 0.0 {
+                    zs.push((mean - ref_sum[b][c]) / se2.sqrt());
+                } else {
+                    assert!(mean == ref_sum[b][c], "block {b} channel {c}: exact {} vs {mean}", ref_sum[b][c]);
+                }
+            }
+            assert!(pixels[b] > 0);
+        }
+        zs
+    };
+    let zs = z_scores(1.0);
+    let max = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    let n = zs.len() as f64;
+    let mean = zs.iter().sum::<f64>() / n;
+    let var = zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    eprintln!("Cornell box, reuse 3: max |z| {max:.2} (critical {T_CRITICAL}), var(z) {var:.3}, mean(z) {mean:.3}");
+    assert!(zs.len() >= 700, "{} z's", zs.len());
+    assert!(max < T_CRITICAL, "a block differs from the reference: |z| = {max}");
+    assert!((0.6..=1.4).contains(&var), "var(z) = {var}");
+    assert!(mean.abs() < 0.2, "mean z = {mean}");
+    let brighter = z_scores(1.03);
+    let max_biased = brighter.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    eprintln!("against a reference 3% brighter: max |z| {max_biased:.2}");
+    assert!(max_biased > T_CRITICAL, "a 3% bias is not caught: max |z| {max_biased}");
+}
