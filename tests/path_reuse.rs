@@ -36,14 +36,10 @@ fn white_sphere_stays_exact_with_reuse() {
                 let loaded = with_reuse(load(&path, &[("rho", &r), ("max_depth", &d)]), block);
                 let (film, _) = render(&loaded.scene, &loaded.integrator, loaded.seed, loaded.spp);
                 let expected = (1.0 - rho.powi(depth as i32)) / (1.0 - rho);
-                let mut worst = 0.0f64;
-                let mut worst_var = 0.0f64;
-                for (i, p) in film.pixels.iter().enumerate() {
-                    for c in 0..3 {
-                        worst = worst.max((p.mean()[c] / expected - 1.0).abs());
-                        worst_var = worst_var.max(film.sample_variance(i)[c] as f64 / (expected * expected));
-                    }
-                }
+                let worst = film.pixels.iter().flat_map(|p| p.mean().map(|m| (m / expected - 1.0).abs()));
+                let worst = worst.fold(0.0f64, f64::max);
+                let variances = (0..film.pixels.len()).flat_map(|i| film.sample_variance(i).to_array());
+                let worst_var = variances.fold(0.0f64, |w, v| w.max(v as f64 / (expected * expected)));
                 eprintln!(
                     "reuse {block}, rho {rho}, depth {depth}: max relative error {worst:.2e}, variance {worst_var:.2e}"
                 );

@@ -144,8 +144,8 @@ pub struct TilePlace {
 impl PathReuse<'_> {
     /// Renders the samples [`counts[k]`, `round_end`) of every pixel k of
     /// the tile (row-major, tile-local), each pixel's in index order,
-    /// handing each pixel's estimate to `add(k, value)`; counts the rays
-    /// traced into `rays`.
+    /// handing each pixel's estimate to `add(k, value)`. Returns the number
+    /// of rays traced.
     pub fn render_round<K: Kernel, S: Sampler>(
         &self,
         scene: &Scene,
@@ -153,9 +153,9 @@ impl PathReuse<'_> {
         place: TilePlace,
         counts: &[u64],
         round_end: u64,
-        rays: &mut u64,
         mut add: impl FnMut(usize, Rgb),
-    ) {
+    ) -> u64 {
+        let mut rays = 0;
         let (x0, y0, x1, y1) = place.rect;
         let width = (x1 - x0) as usize;
         let mut block_pixels: Vec<(usize, UVec2)> = Vec::with_capacity((self.block * self.block) as usize);
@@ -177,12 +177,12 @@ impl PathReuse<'_> {
                         // A pixel that already has this sample takes no part.
                         if counts[k] <= index {
                             sampler.start_sample(pixel, place.first_sample + index);
-                            records.push(self.trace::<K, S>(scene, pixel, sampler, rays));
+                            records.push(self.trace::<K, S>(scene, pixel, sampler, &mut rays));
                         } else {
                             records.push(PathRecord::default());
                         }
                     }
-                    combine::<K>(scene, &records, &mut values, rays);
+                    combine::<K>(scene, &records, &mut values, &mut rays);
                     for (&(k, _), &value) in block_pixels.iter().zip(&values) {
                         if counts[k] <= index {
                             add(k, value);
@@ -191,6 +191,7 @@ impl PathReuse<'_> {
                 }
             }
         }
+        rays
     }
 
     /// Pixel `pixel`'s camera path (the sampler positioned on its sample),
@@ -370,13 +371,11 @@ mod tests {
         let (w, h) = (scene.camera.width(), scene.camera.height());
         let place = TilePlace { rect: (0, 0, w, h), origin: [0, 0], first_sample: 0 };
         let mut values = vec![Vec::new(); (w * h) as usize];
-        let mut rays = 0;
         let reuse = PathReuse { tracer, block };
         let counts = vec![0; values.len()];
         let mut sampler = IndependentSampler::new(9);
-        reuse.render_round::<Enclosure, _>(scene, &mut sampler, place, &counts, samples, &mut rays, |k, v| {
-            values[k].push(v)
-        });
+        let rays =
+            reuse.render_round::<Enclosure, _>(scene, &mut sampler, place, &counts, samples, |k, v| values[k].push(v));
         (values, rays)
     }
 

@@ -345,27 +345,17 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, const AOVS: boo
                     // Path reuse renders the round; the loop below then finds every pixel done.
                     let counts: Vec<u64> = pixels.iter().map(|p| p.count).collect();
                     let place = TilePlace { rect: (x0, y0, x1, y1), origin: [origin_x, origin_y], first_sample };
-                    reuse.render_round::<K, S>(
-                        scene,
-                        &mut sampler,
-                        place,
-                        &counts,
-                        round_end,
-                        &mut rays,
-                        |k, value| {
-                            let value = if is_finite_rgb(value) {
-                                value
-                            } else {
-                                rejected += 1;
-                                Rgb::ZERO
-                            };
-                            pixels[k].add(value);
-                            if let Some(squares) = squares.get_mut(k) {
-                                squares.add_repeated(value, 1);
-                            }
-                            paths += 1;
-                        },
-                    );
+                    let add = |k: usize, value: Rgb| {
+                        let finite = is_finite_rgb(value);
+                        rejected += !finite as u64;
+                        let value = if finite { value } else { Rgb::ZERO };
+                        pixels[k].add(value);
+                        if let Some(squares) = squares.get_mut(k) {
+                            squares.add_repeated(value, 1);
+                        }
+                        paths += 1;
+                    };
+                    rays += reuse.render_round::<K, S>(scene, &mut sampler, place, &counts, round_end, add);
                 }
                 let mut k = 0;
                 for y in y0..y1 {
