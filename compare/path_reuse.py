@@ -58,6 +58,7 @@ def main(argv=None):
     ap.add_argument("--bin", default=os.path.join(os.environ.get("CARGO_TARGET_DIR", "target"), "ci", "penumbra"))
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--blocks", default="1,2,3,4")
     ap.add_argument("--samplers", default="independent,ldsampler")
     ap.add_argument("--scenes", default="cornell-box,bunny,veach-mis")
@@ -74,7 +75,7 @@ def main(argv=None):
         ref = read_exr(os.path.join(REPO, "reference", name + ".exr"))[..., :3]
         err = {(s, b): [] for s in samplers for b in blocks}
         sec = {(s, b): [] for s in samplers for b in blocks}
-        for seed in range(a.seeds):
+        for seed in range(a.first_seed, a.first_seed + a.seeds):
             for s in samplers:
                 for b in blocks:
                     out = os.path.join(a.work, f"{name}-{s}-{b}-{seed}.exr")

@@ -146,6 +146,8 @@ impl PathReuse<'_> {
     /// the tile (row-major, tile-local), each pixel's in index order,
     /// handing each pixel's estimate to `add(k, value)`. Returns the number
     /// of rays traced.
+    /// Out of line: the render loop's code without reuse stays as it was.
+    #[inline(never)]
     pub fn render_round<K: Kernel, S: Sampler>(
         &self,
         scene: &Scene,
