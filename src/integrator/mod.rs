@@ -21,6 +21,7 @@ mod mis;
 mod moment;
 mod opengl;
 mod path;
+mod path_reuse;
 mod radiosity;
 
 pub use aov::{AovIntegrator, AovKind, PreparedAov};
@@ -28,7 +29,9 @@ pub use direct::DirectIntegrator;
 pub use mis::power_heuristic;
 pub use moment::{srgb_to_xyz, MomentIntegrator, PreparedMoment};
 pub use opengl::{gl_light_model, GlMaterial, OpenGlIntegrator, PreparedOpenGl, Shading};
+use path::NoSplit;
 pub use path::{estimate_ambient, PathIntegrator};
+pub use path_reuse::{PathReuse, TilePlace, TileRect};
 pub use radiosity::{PreparedRadiosity, RadiosityDisplay, RadiosityIntegrator};
 
 use crate::diagnostic::Result;
@@ -113,7 +116,7 @@ impl IntegratorSettings {
     /// renderable integrator and the warnings; path and direct need nothing.
     pub fn prepare(&self, scene: &Scene, gl_lights: &[GlLight]) -> Result<(Integrator, Vec<String>)> {
         Ok(match self {
-            Self::Path(i) => (Integrator::Path(*i), Vec::new()),
+            Self::Path(i) => (Integrator::Path(*i), path_reuse::reuse_warnings(i, scene)),
             Self::Direct(i) => (Integrator::Direct(*i), Vec::new()),
             Self::OpenGl(i) => {
                 refuse_emitter_textures(scene, self.name())?;
@@ -283,9 +286,11 @@ impl Integrator {
         let wl = C::sample_wavelengths(sampler);
         let value = match self {
             Integrator::Path(i) if i.sample_emitters => {
-                i.trace::<GeneralKernel, S, C, true>(scene, ray, sampler, rays, &wl)
+                i.trace::<GeneralKernel, S, C, true, NoSplit>(scene, ray, sampler, rays, &wl, &mut NoSplit)
             }
-            Integrator::Path(i) => i.trace::<GeneralKernel, S, C, false>(scene, ray, sampler, rays, &wl),
+            Integrator::Path(i) => {
+                i.trace::<GeneralKernel, S, C, false, NoSplit>(scene, ray, sampler, rays, &wl, &mut NoSplit)
+            }
             Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
             // Refused by `LoadedScene::use_spectral_mode`.
             _ => C::ZERO,
