@@ -5,7 +5,7 @@
 mod common;
 
 use common::{load, shared_scene};
-use penumbra::film::Film;
+use penumbra::film::{Film, PixelRect};
 use penumbra::integrator::Integrator;
 use penumbra::loader::LoadedScene;
 use penumbra::render::{render, render_pass, thread_pool, Control};
@@ -112,6 +112,41 @@ fn reuse_renders_do_not_depend_on_the_thread_count() {
     assert!(images[0].iter().any(|m| m[0] > 0.0));
 }
 
+/// A crop renders its pixels as the whole render does, bit for bit: reuse
+/// blocks are fixed in the image, so a crop whose edges cut blocks (odd
+/// offsets with 3×3 blocks, which also cross the 16-pixel tiles) traces
+/// the partners outside it. `render --crop` parts therefore merge into the
+/// one-machine image.
+#[test]
+fn crops_render_the_whole_renders_pixels_with_reuse() {
+    let Some(path) = shared_scene("cornell-box.xml") else { return };
+    for block in [2u32, 3] {
+        let loaded = with_reuse(load(&path, &[("res", "40")]), block);
+        let (scene, integrator) = (&loaded.scene, &loaded.integrator);
+        let (width, height) = (scene.camera.width(), scene.camera.height());
+        let mut whole = Film::new(width, height);
+        render_pass(scene, integrator, SamplerKind::Independent, 9, &mut whole, 6, Control::default());
+        let rect = PixelRect { x0: 5, y0: 7, x1: 34, y1: 29 };
+        let mut crop = Film::part(rect, 0);
+        render_pass(scene, integrator, SamplerKind::Independent, 9, &mut crop, 6, Control::default());
+        for y in rect.y0..rect.y1 {
+            for x in rect.x0..rect.x1 {
+                let in_crop = crop.pixels[((y - rect.y0) * crop.width + (x - rect.x0)) as usize].mean();
+                let in_whole = whole.pixels[(y * width + x) as usize].mean();
+                assert!(
+                    in_crop == in_whole,
+                    "block {block}: pixel ({x}, {y}) differs: {in_crop:?} against {in_whole:?}"
+                );
+            }
+        }
+        // Reuse ran (the image differs from the one without it).
+        let plain = with_reuse(load(&path, &[("res", "40")]), 1);
+        let mut without = Film::new(width, height);
+        render_pass(&plain.scene, &plain.integrator, SamplerKind::Independent, 9, &mut without, 6, Control::default());
+        assert!(without.pixels.iter().zip(&whole.pixels).any(|(a, b)| a.mean() != b.mean()), "block {block}");
+    }
+}
+
 /// Samples per pixel of the Cornell box z-test: one pass of 1 spp each,
 /// so the block sums of every sample index are seen separately.
 const INDICES: u64 = 64;
@@ -126,8 +161,9 @@ const T_CRITICAL: f64 = 5.35;
 /// reference. Reuse correlates the pixels of a block, so the per-pixel
 /// sample variances do not give a block sum's variance. The sum over a
 /// 16×16 block aligned with a render tile is, per sample index, a function
-/// of that index's random numbers only (blocks of reuse lie inside tiles,
-/// and every pixel sample's sampler is positioned on (pixel, index)), so
+/// of that index's random numbers only (every pixel sample's sampler is
+/// positioned on (pixel, index); a reuse block across the 16×16 block's
+/// edge brings in partners' paths of the same index), so
 /// the block sums of different indices are independent and identically
 /// distributed: the test renders one index per pass and takes each
 /// block's variance from its 64 per-index sums (independent seeds would

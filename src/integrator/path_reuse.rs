@@ -2,8 +2,9 @@
 //! "Accelerating path tracing by re-using paths"): the `path` integrator's
 //! `reuse` parameter (an extension; Mitsuba has no such option).
 //!
-//! **The split.** Pixels are grouped in square blocks of B×B inside a
-//! render tile, each pixel of a block taking its sample of the same index.
+//! **The split.** Pixels are grouped in square blocks of B×B fixed in the
+//! sensor image (corners at multiples of B), each pixel of a block taking
+//! its sample of the same index.
 //! Pixel p's camera path hits its first vertex x_p, samples x_p's BSDF
 //! (density p_p(ω), solid angle) and hits the second vertex y_p. Its
 //! radiance splits at x_p into
@@ -74,9 +75,12 @@
 //! path tracer's (the same random numbers; the sum is split in two, so
 //! equal to rounding).
 //!
-//! Determinism: blocks lie inside tiles and every pixel sample draws from
-//! the sampler positioned on (pixel, index) as without reuse, so images do
-//! not depend on the thread count. Pixels of a block are correlated; the
+//! Determinism: every pixel sample draws from the sampler positioned on
+//! (pixel, index) as without reuse, and a block is fixed in the image, so
+//! images depend neither on the thread count nor on the tiles or a
+//! `--crop`: a tile traces the partners of its pixels that lie outside it
+//! (at tile edges a block does not fit, B ∤ 16, and at crop edges), and a
+//! crop's pixels are those of the whole render bit for bit. Pixels of a block are correlated; the
 //! per-pixel variance (`--aov variance`) is still that pixel's.
 
 use glam::{UVec2, Vec3};
@@ -160,24 +164,36 @@ impl PathReuse<'_> {
         let mut rays = 0;
         let (x0, y0, x1, y1) = place.rect;
         let width = (x1 - x0) as usize;
-        let mut block_pixels: Vec<(usize, UVec2)> = Vec::with_capacity((self.block * self.block) as usize);
+        // The tile in sensor-image pixels, and the image's size.
+        let [origin_x, origin_y] = place.origin;
+        let (tile_x, tile_y) = (origin_x + x0..origin_x + x1, origin_y + y0..origin_y + y1);
+        let (image_width, image_height) = (scene.camera.width(), scene.camera.height());
+        let block = self.block;
+        let mut block_pixels: Vec<(Option<usize>, UVec2)> = Vec::with_capacity((block * block) as usize);
         let mut records: Vec<PathRecord> = Vec::with_capacity(block_pixels.capacity());
         let mut values: Vec<Rgb> = Vec::with_capacity(block_pixels.capacity());
-        for by in (y0..y1).step_by(self.block as usize) {
-            for bx in (x0..x1).step_by(self.block as usize) {
+        // Blocks are fixed in the sensor image (their corners at multiples
+        // of the edge), so neither a tile's nor a crop's edges change which
+        // pixels share paths: a block's pixels outside this tile are traced
+        // here too, as partners whose own estimates are not kept (the same
+        // paths: every sample's sampler is positioned on (pixel, index)).
+        for by in (tile_y.start / block * block..tile_y.end).step_by(block as usize) {
+            for bx in (tile_x.start / block * block..tile_x.end).step_by(block as usize) {
                 block_pixels.clear();
-                for y in by..(by + self.block).min(y1) {
-                    for x in bx..(bx + self.block).min(x1) {
-                        let k = (y - y0) as usize * width + (x - x0) as usize;
-                        block_pixels.push((k, UVec2::new(place.origin[0] + x, place.origin[1] + y)));
+                for y in by..(by + block).min(image_height) {
+                    for x in bx..(bx + block).min(image_width) {
+                        let inside = tile_x.contains(&x) && tile_y.contains(&y);
+                        let k = inside.then(|| (y - tile_y.start) as usize * width + (x - tile_x.start) as usize);
+                        block_pixels.push((k, UVec2::new(x, y)));
                     }
                 }
-                let start = block_pixels.iter().map(|&(k, _)| counts[k]).min().unwrap_or(round_end);
+                let start = block_pixels.iter().filter_map(|&(k, _)| k.map(|k| counts[k])).min().unwrap_or(round_end);
                 for index in start..round_end {
                     records.clear();
                     for &(k, pixel) in &block_pixels {
-                        // A pixel that already has this sample takes no part.
-                        if counts[k] <= index {
+                        // A pixel of the tile that already has this sample
+                        // takes no part; a partner outside the tile always does.
+                        if k.is_none_or(|k| counts[k] <= index) {
                             sampler.start_sample(pixel, place.first_sample + index);
                             records.push(self.trace::<K, S>(scene, pixel, sampler, &mut rays));
                         } else {
@@ -186,7 +202,7 @@ impl PathReuse<'_> {
                     }
                     combine::<K>(scene, &records, &mut values, &mut rays);
                     for (&(k, _), &value) in block_pixels.iter().zip(&values) {
-                        if counts[k] <= index {
+                        if let Some(k) = k.filter(|&k| counts[k] <= index) {
                             add(k, value);
                         }
                     }
