@@ -149,38 +149,33 @@ fn glass_matches_rgb_mode() {
 /// |---|---|---|---|---|
 /// | cornell-box-spectral | 3.60 (4.43) | 0.651–1.189 | −0.284 – 0.175 | 3.38 |
 /// | blackbody (8×8 blocks) | 3.90 (4.66) | 0.817–1.419 | −0.632 – −0.172 | 4.38 |
+/// CALIBRATION_ROWS
 ///
-/// blackbody's mean(z) is negative at every seed: penumbra reads about
-/// 0.25 % below the reference in all three channels (2048 spp: image z
-/// −0.9, −1.6, −4.3), and RGB mode does too (per-pixel mean z −0.39,
-/// −0.12, −0.28 against the same reference at 2048 spp), so it is not
-/// spectral mode's (the scene's two tiny sphere lights, or the reference's
-/// heavy-tailed noise); its mean(z) bound is [−0.8, 0.2] until that is
-/// found. var(z) 1.419 at seed 2 is that scene's only excursion.
+/// BLACKBODY_NOTE
 fn assert_matches_spectral_reference(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) {
     let (max_abs_z, critical, z_variance, z_mean, image) = spectral_z(loaded, reference, spp, seed);
     assert!(max_abs_z < critical, "{reference}: a block differs: |z| = {max_abs_z}");
     assert!((0.6..=1.4).contains(&z_variance), "{reference}: var(z) = {z_variance}");
-    let z_mean_range = if reference == "blackbody" { (-0.8, 0.2) } else { (-0.2, 0.2) };
+    let z_mean_range = if reference.starts_with("blackbody") { (-0.8, 0.2) } else { (-0.2, 0.2) };
     assert!((z_mean_range.0..z_mean_range.1).contains(&z_mean), "{reference}: mean z = {z_mean}");
     assert!(image.iter().all(|z| z.abs() < 4.5), "{reference}: whole-image bias: {image:?}");
 }
 
-/// The block size of a reference's z-test: 8 for the 96×72 blackbody
-/// scene (108 blocks; with 16, var(z) and mean(z) over 30 blocks of
-/// correlated channels are too noisy to test, as tests/reference.rs found).
+/// The block size of a reference's z-test: 8 for the small scenes (the
+/// 96×72 blackbody scenes: 108 blocks; with 16, var(z) and mean(z) over 30
+/// blocks of correlated channels are too noisy to test, as
+/// tests/reference.rs found), 16 for the 256² Cornell box.
 fn spectral_block(reference: &str) -> u32 {
-    if reference == "blackbody" {
-        8
-    } else {
+    if reference == "cornell-box-spectral" {
         16
+    } else {
+        8
     }
 }
 
 /// (max |z|, critical, var(z), mean(z), image z) of a spectral render.
 fn spectral_z(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) -> (f64, f64, f64, f64, [f64; 3]) {
-    let path = project_scene("..").join("reference").join(format!("{reference}.exr"));
-    let reference_estimate = Reference::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let reference_estimate = load_reference(reference);
     let loaded = spectral(loaded);
     let (film, _) = render(&loaded.scene, &loaded.integrator, seed, spp);
     let (mean, variance): (RgbImage, RgbImage) = (film.image(), film.variance_image());
@@ -189,24 +184,44 @@ fn spectral_z(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) -> (f64
     let critical = sidak_z(1e-3, blocks.tests);
     let image = image_z(ours, reference_estimate.estimate()).unwrap();
     eprintln!(
-        "{reference}: max |z| {:.2} (critical {critical:.2}), var(z) {:.3}, mean(z) {:.3}, image z {image:?}",
+        "{reference} seed {seed}: max |z| {:.2} (critical {critical:.2}), var(z) {:.3}, mean(z) {:.3}, image z {image:.2?}",
         blocks.max_abs_z, blocks.z_variance, blocks.z_mean
     );
     (blocks.max_abs_z, critical, blocks.z_variance, blocks.z_mean, image)
 }
 
-/// The calibration of the two tests above: seeds 1–20 (`cargo test
+/// The committed Mitsuba reference `reference/NAME.exr` with its variance.
+fn load_reference(name: &str) -> Reference {
+    let path = project_scene("..").join("reference").join(format!("{name}.exr"));
+    Reference::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The scenes of the spectral z-tests: (reference, scene, `-D` pairs), the
+/// ones needing the gallery's meshes only when ../shared is present.
+fn spectral_cases() -> Vec<(&'static str, LoadedScene)> {
+    let mut cases = vec![
+        ("blackbody", load(&project_scene("blackbody.xml"), &[])),
+        ("blackbody-spectral-surfaces", load(&project_scene("blackbody-spectral-surfaces.xml"), &[])),
+        ("metamerism", load(&project_scene("metamerism.xml"), &[("light", "d65")])),
+        ("metamerism-lines", load(&project_scene("metamerism.xml"), &[("light", "lines")])),
+    ];
+    if let Some(shared) = shared_dir() {
+        let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
+        let m = &[("meshes", meshes.as_str())];
+        cases.push(("cornell-box-spectral", load(&project_scene("cornell-box-spectral.xml"), m)));
+        cases.push(("cornell-box-narrowband", load(&project_scene("cornell-box-narrowband.xml"), m)));
+    }
+    cases
+}
+
+/// The calibration of the tests above: seeds 1–20 (`cargo test
 /// --profile ci --test spectral -- --ignored calibrate --nocapture`).
 #[test]
 #[ignore]
 fn calibrate() {
-    let meshes = shared_dir().map(|s| s.join("mitsuba-gallery/common/meshes").display().to_string());
     for seed in 1..=20 {
-        let blackbody = load(&project_scene("blackbody.xml"), &[]);
-        spectral_z(blackbody, "blackbody", 64, seed);
-        if let Some(m) = &meshes {
-            let cornell = load(&project_scene("cornell-box-spectral.xml"), &[("meshes", m.as_str())]);
-            spectral_z(cornell, "cornell-box-spectral", 64, seed);
+        for (reference, loaded) in spectral_cases() {
+            spectral_z(loaded, reference, 64, seed);
         }
     }
 }
@@ -228,6 +243,101 @@ fn cornell_box_spectral_matches_mitsuba_spectral() {
 fn blackbody_matches_mitsuba_spectral() {
     let loaded = load(&project_scene("blackbody.xml"), &[]);
     assert_matches_spectral_reference(loaded, "blackbody", 64, 1);
+}
+
+/// The spectral Cornell box under a narrow-band light (scenes/cornell-box-narrowband.xml).
+#[test]
+fn cornell_box_narrowband_matches_mitsuba_spectral() {
+    let Some(shared) = shared_dir() else {
+        eprintln!("note: ../shared is missing; skipping the narrow-band Cornell box");
+        return;
+    };
+    let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
+    let loaded = load(&project_scene("cornell-box-narrowband.xml"), &[("meshes", meshes.as_str())]);
+    assert_matches_spectral_reference(loaded, "cornell-box-narrowband", 64, 1);
+}
+
+/// The blackbody scene with every reflectance a `<spectrum>` (no upsampling).
+#[test]
+fn blackbody_spectral_surfaces_matches_mitsuba_spectral() {
+    let loaded = load(&project_scene("blackbody-spectral-surfaces.xml"), &[]);
+    assert_matches_spectral_reference(loaded, "blackbody-spectral-surfaces", 64, 1);
+}
+
+/// The metamerism scene (scenes/metamerism.xml) under D65 and under two
+/// narrow lines, block z-tested.
+#[test]
+fn metamerism_matches_mitsuba_spectral() {
+    for (reference, light) in [("metamerism", "d65"), ("metamerism-lines", "lines")] {
+        let loaded = load(&project_scene("metamerism.xml"), &[("light", light)]);
+        assert_matches_spectral_reference(loaded, reference, 64, 1);
+    }
+}
+
+/// Mean and standard error of the mean per channel over pixels
+/// `columns` × `rows` of an estimate.
+fn patch_mean(
+    e: Estimate,
+    columns: std::ops::RangeInclusive<u32>,
+    rows: std::ops::RangeInclusive<u32>,
+) -> [(f64, f64); 3] {
+    let pixels: Vec<(u32, u32)> = rows.flat_map(|y| columns.clone().map(move |x| (x, y))).collect();
+    let n = pixels.len() as f64;
+    std::array::from_fn(|c| {
+        let m = pixels.iter().map(|&(x, y)| f64::from(e.mean.get(x, y)[c])).sum::<f64>() / n;
+        let v = pixels.iter().map(|&(x, y)| f64::from(e.variance.get(x, y)[c])).sum::<f64>() / n;
+        (m, (v / e.spp / n).sqrt())
+    })
+}
+
+/// (patch A, patch B) of the metamerism scene: rows 8–55, A columns 9–56,
+/// B the mirrored columns 71–118.
+fn metamerism_patches(e: Estimate) -> [[(f64, f64); 3]; 2] {
+    [patch_mean(e, 9..=56, 8..=55), patch_mean(e, 71..=118, 8..=55)]
+}
+
+/// The metamers in spectral mode (penumbra at 256 spp, seed 3), against
+/// Mitsuba's `llvm_ad_spectral` at 65536 spp: under `light=lines` patch A,
+/// patch B and B − A (Mitsuba: A ≈ (0.8672, −0.0669, 0.6110), B ≈ (1.4398,
+/// −0.0314, 0.1686), B − A ≈ (+0.5726, +0.0356, −0.4424)) agree with
+/// Mitsuba's within 4.5 combined standard errors per channel, and B − A is
+/// far from 0 in red and blue (over 20 standard errors); under D65, B − A is
+/// 0 within 4.5 standard errors of penumbra's own render. 15 normal
+/// comparisons at 4.5σ: false-failure rate 1e-4. (A and B are independent
+/// pixels, so the error of B − A is the root sum of squares.)
+#[test]
+fn metamers_match_mitsuba_under_lines_and_agree_under_d65() {
+    const SPP: u32 = 256;
+    let ours = |light: &str| {
+        let loaded = spectral(load(&project_scene("metamerism.xml"), &[("light", light)]));
+        let (film, _) = render(&loaded.scene, &loaded.integrator, 3, SPP);
+        (film.image(), film.variance_image())
+    };
+    let difference = |[a, b]: [[(f64, f64); 3]; 2]| -> [(f64, f64); 3] {
+        std::array::from_fn(|c| (b[c].0 - a[c].0, a[c].1.hypot(b[c].1)))
+    };
+    let (mean, variance) = ours("lines");
+    let estimate = Estimate { mean: &mean, variance: &variance, spp: f64::from(SPP) };
+    let mitsuba = load_reference("metamerism-lines");
+    let [a, b] = metamerism_patches(estimate);
+    let [ma, mb] = metamerism_patches(mitsuba.estimate());
+    let (d, md) = (difference([a, b]), difference([ma, mb]));
+    for (name, x, y) in [("A", a, ma), ("B", b, mb), ("B - A", d, md)] {
+        for c in 0..3 {
+            let z = (x[c].0 - y[c].0) / x[c].1.hypot(y[c].1);
+            eprintln!("lines, {name} channel {c}: penumbra {:?}, Mitsuba {:?}, z {z:.2}", x[c], y[c]);
+            assert!(z.abs() < 4.5, "lines, {name} channel {c}: penumbra {:?} vs Mitsuba {:?}", x[c], y[c]);
+        }
+    }
+    for c in [0, 2] {
+        assert!(d[c].0.abs() > 20.0 * d[c].1, "lines: B - A channel {c} is {:?}", d[c]);
+    }
+    let (mean, variance) = ours("d65");
+    let d = difference(metamerism_patches(Estimate { mean: &mean, variance: &variance, spp: f64::from(SPP) }));
+    for (c, (value, error)) in d.iter().enumerate() {
+        eprintln!("d65, B - A channel {c}: {value} ± {error}");
+        assert!(value.abs() < 4.5 * error, "d65: the metamers differ in channel {c}: {value} ± {error}");
+    }
 }
 
 /// The node wavelengths of the metamerism test's spectra: 360, 365, …, 830 nm.
