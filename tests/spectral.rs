@@ -149,9 +149,45 @@ fn glass_matches_rgb_mode() {
 /// |---|---|---|---|---|
 /// | cornell-box-spectral | 3.60 (4.43) | 0.651–1.189 | −0.284 – 0.175 | 3.38 |
 /// | blackbody (8×8 blocks) | 3.90 (4.66) | 0.817–1.419 | −0.632 – −0.172 | 4.38 |
-/// CALIBRATION_ROWS
+/// | blackbody-spectral-surfaces | 3.94 (4.66) | 0.818–1.403 | −0.637 – −0.177 | 4.40 |
+/// | metamerism (d65) | 3.72 (4.70) | 0.839–1.167 | −0.092 – 0.135 | 3.45 |
+/// | metamerism-lines | 3.71 (4.70) | 0.823–1.142 | −0.060 – 0.025 | 2.18 |
+/// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
 ///
-/// BLACKBODY_NOTE
+/// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
+/// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
+/// 1.419 and 1.403 at seed 2), none for the others; the tests run seed 1.
+///
+/// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2:
+/// penumbra reads below Mitsuba there at every seed, and the cause is not
+/// spectral (measured 2026-12-18):
+/// - not the upsampling: blackbody-spectral-surfaces (every reflectance a
+///   `<spectrum>`, the same spectra in both renderers) has the same mean(z)
+///   range as blackbody (above). The two Mitsuba references differ by
+///   −0.11 %, −0.04 %, +0.01 % (image z −0.89, −0.63, +0.26): the difference
+///   between Mitsuba's table-upsampled and the tabulated spectra is within
+///   their noise here.
+/// - not the emitters or the film: a constant environment of D65 white,
+///   2700 K and 9000 K (16², penumbra 8192 spp, Mitsuba 16384) gives the same RGB in both within
+///   0.01 % (e.g. 9000 K: 120573, 132550, 179119 against Mitsuba's 120586,
+///   132533, 179113, standard errors 8–76).
+/// - it is the light transport both modes share: the scene with the two
+///   blackbodies replaced by those RGB radiances, penumbra RGB mode (4096
+///   spp) against Mitsuba `llvm_ad_rgb` (16384 spp), reads 0.06 %, 0.22 %,
+///   0.37 % low with 8×8-block mean z −2.67, the deficit largest (z to −11)
+///   in the blocks nearest the 2700 K light, as in spectral mode (penumbra
+///   spectral at 4096 spp against blackbody-spectral-surfaces: 0.04 %,
+///   0.17 %, 0.32 % low, same pattern).
+/// - it is the small sphere lights: direct light only (max_depth 2) shows
+///   the same deficit (RGB mode, block mean z −2.64, to −16), and with both
+///   lights 10 times larger in radius at the same power (radiance / 100)
+///   it is gone (ratio 0.9997, 0.9997, 0.9998, block mean z −0.07, var(z)
+///   0.89). Those lights subtend sin²θmax below sin²1.5°, where penumbra's
+///   cone sampling (`Sphere::sample_direction`) takes its Taylor branch and
+///   Mitsuba's computes cos θmax in f32; which one is off is not found yet.
+///
+/// So the bound stays until that is found (a question of the sphere
+/// light, in both modes; the spectral tests above with ±0.2 pass).
 fn assert_matches_spectral_reference(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) {
     let (max_abs_z, critical, z_variance, z_mean, image) = spectral_z(loaded, reference, spp, seed);
     assert!(max_abs_z < critical, "{reference}: a block differs: |z| = {max_abs_z}");
