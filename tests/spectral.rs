@@ -232,22 +232,41 @@ fn load_reference(name: &str) -> Reference {
     Reference::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The scenes of the spectral z-tests: (reference, scene, `-D` pairs), the
-/// ones needing the gallery's meshes only when ../shared is present.
-fn spectral_cases() -> Vec<(&'static str, LoadedScene)> {
-    let mut cases = vec![
-        ("blackbody", load(&project_scene("blackbody.xml"), &[])),
-        ("blackbody-spectral-surfaces", load(&project_scene("blackbody-spectral-surfaces.xml"), &[])),
-        ("metamerism", load(&project_scene("metamerism.xml"), &[("light", "d65")])),
-        ("metamerism-lines", load(&project_scene("metamerism.xml"), &[("light", "lines")])),
-    ];
-    if let Some(shared) = shared_dir() {
-        let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
-        let m = &[("meshes", meshes.as_str())];
-        cases.push(("cornell-box-spectral", load(&project_scene("cornell-box-spectral.xml"), m)));
-        cases.push(("cornell-box-narrowband", load(&project_scene("cornell-box-narrowband.xml"), m)));
+/// The references of the spectral z-tests.
+const SPECTRAL_REFERENCES: [&str; 6] = [
+    "cornell-box-spectral",
+    "blackbody",
+    "blackbody-spectral-surfaces",
+    "metamerism",
+    "metamerism-lines",
+    "cornell-box-narrowband",
+];
+
+/// The scene of a spectral reference (`metamerism-lines` is metamerism.xml
+/// with `-D light=lines`); None with a note for the Cornell boxes, which
+/// need the gallery's meshes, when ../shared is missing.
+fn spectral_case(reference: &str) -> Option<LoadedScene> {
+    let scene = |name: &str, pairs: &[(&str, &str)]| Some(load(&project_scene(name), pairs));
+    match reference {
+        "metamerism" => scene("metamerism.xml", &[("light", "d65")]),
+        "metamerism-lines" => scene("metamerism.xml", &[("light", "lines")]),
+        "blackbody" | "blackbody-spectral-surfaces" => scene(&format!("{reference}.xml"), &[]),
+        _ => {
+            let Some(shared) = shared_dir() else {
+                eprintln!("note: ../shared is missing; skipping {reference}");
+                return None;
+            };
+            let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
+            scene(&format!("{reference}.xml"), &[("meshes", meshes.as_str())])
+        }
     }
-    cases
+}
+
+/// The z-test of `reference` at 64 spp, seed 1 (skipped as [`spectral_case`] says).
+fn check_spectral_reference(reference: &str) {
+    if let Some(loaded) = spectral_case(reference) {
+        assert_matches_spectral_reference(loaded, reference, 64, 1);
+    }
 }
 
 /// The calibration of the tests above: seeds 1–20 (`cargo test
@@ -256,8 +275,10 @@ fn spectral_cases() -> Vec<(&'static str, LoadedScene)> {
 #[ignore]
 fn calibrate() {
     for seed in 1..=20 {
-        for (reference, loaded) in spectral_cases() {
-            spectral_z(loaded, reference, 64, seed);
+        for reference in SPECTRAL_REFERENCES {
+            if let Some(loaded) = spectral_case(reference) {
+                spectral_z(loaded, reference, 64, seed);
+            }
         }
     }
 }
@@ -265,49 +286,33 @@ fn calibrate() {
 /// Mitsuba's spectral Cornell box (wavelength:value reflectances and light).
 #[test]
 fn cornell_box_spectral_matches_mitsuba_spectral() {
-    let Some(shared) = shared_dir() else {
-        eprintln!("note: ../shared is missing; skipping the spectral Cornell box");
-        return;
-    };
-    let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
-    let loaded = load(&project_scene("cornell-box-spectral.xml"), &[("meshes", meshes.as_str())]);
-    assert_matches_spectral_reference(loaded, "cornell-box-spectral", 64, 1);
+    check_spectral_reference("cornell-box-spectral");
 }
 
 /// Two blackbody lights (2700 K, 9000 K) over upsampled sRGB reflectances.
 #[test]
 fn blackbody_matches_mitsuba_spectral() {
-    let loaded = load(&project_scene("blackbody.xml"), &[]);
-    assert_matches_spectral_reference(loaded, "blackbody", 64, 1);
-}
-
-/// The spectral Cornell box under a narrow-band light (scenes/cornell-box-narrowband.xml).
-#[test]
-fn cornell_box_narrowband_matches_mitsuba_spectral() {
-    let Some(shared) = shared_dir() else {
-        eprintln!("note: ../shared is missing; skipping the narrow-band Cornell box");
-        return;
-    };
-    let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
-    let loaded = load(&project_scene("cornell-box-narrowband.xml"), &[("meshes", meshes.as_str())]);
-    assert_matches_spectral_reference(loaded, "cornell-box-narrowband", 64, 1);
+    check_spectral_reference("blackbody");
 }
 
 /// The blackbody scene with every reflectance a `<spectrum>` (no upsampling).
 #[test]
 fn blackbody_spectral_surfaces_matches_mitsuba_spectral() {
-    let loaded = load(&project_scene("blackbody-spectral-surfaces.xml"), &[]);
-    assert_matches_spectral_reference(loaded, "blackbody-spectral-surfaces", 64, 1);
+    check_spectral_reference("blackbody-spectral-surfaces");
+}
+
+/// The spectral Cornell box under a narrow-band light (scenes/cornell-box-narrowband.xml).
+#[test]
+fn cornell_box_narrowband_matches_mitsuba_spectral() {
+    check_spectral_reference("cornell-box-narrowband");
 }
 
 /// The metamerism scene (scenes/metamerism.xml) under D65 and under two
 /// narrow lines, block z-tested.
 #[test]
 fn metamerism_matches_mitsuba_spectral() {
-    for (reference, light) in [("metamerism", "d65"), ("metamerism-lines", "lines")] {
-        let loaded = load(&project_scene("metamerism.xml"), &[("light", light)]);
-        assert_matches_spectral_reference(loaded, reference, 64, 1);
-    }
+    check_spectral_reference("metamerism");
+    check_spectral_reference("metamerism-lines");
 }
 
 /// Mean and standard error of the mean per channel over pixels
