@@ -153,6 +153,7 @@ fn glass_matches_rgb_mode() {
 /// | metamerism (d65) | 3.72 (4.70) | 0.839–1.167 | −0.092 – 0.135 | 3.45 |
 /// | metamerism-lines | 3.71 (4.70) | 0.823–1.142 | −0.060 – 0.025 | 2.18 |
 /// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
+/// | conductors-spectral (8×8 blocks) | 3.68 (4.78) | 0.824–1.046 | −0.070 – 0.099 | 1.96 |
 ///
 /// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
 /// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
@@ -233,13 +234,14 @@ fn load_reference(name: &str) -> Reference {
 }
 
 /// The references of the spectral z-tests.
-const SPECTRAL_REFERENCES: [&str; 6] = [
+const SPECTRAL_REFERENCES: [&str; 7] = [
     "cornell-box-spectral",
     "blackbody",
     "blackbody-spectral-surfaces",
     "metamerism",
     "metamerism-lines",
     "cornell-box-narrowband",
+    "conductors-spectral",
 ];
 
 /// The scene of a spectral reference (`metamerism-lines` is metamerism.xml
@@ -251,6 +253,7 @@ fn spectral_case(reference: &str) -> Option<LoadedScene> {
         "metamerism" => scene("metamerism.xml", &[("light", "d65")]),
         "metamerism-lines" => scene("metamerism.xml", &[("light", "lines")]),
         "blackbody" | "blackbody-spectral-surfaces" => scene(&format!("{reference}.xml"), &[]),
+        "conductors-spectral" => scene("conductors.xml", &[]),
         _ => {
             let Some(shared) = shared_dir() else {
                 eprintln!("note: ../shared is missing; skipping {reference}");
@@ -270,12 +273,14 @@ fn check_spectral_reference(reference: &str) {
 }
 
 /// The calibration of the tests above: seeds 1–20 (`cargo test
-/// --profile ci --test spectral -- --ignored calibrate --nocapture`).
+/// --profile ci --test spectral -- --ignored calibrate --nocapture`;
+/// `SPECTRAL_REFERENCE=NAME` for one reference only).
 #[test]
 #[ignore]
 fn calibrate() {
+    let only = std::env::var("SPECTRAL_REFERENCE").ok();
     for seed in 1..=20 {
-        for reference in SPECTRAL_REFERENCES {
+        for reference in SPECTRAL_REFERENCES.into_iter().filter(|r| only.as_deref().is_none_or(|o| o == *r)) {
             if let Some(loaded) = spectral_case(reference) {
                 spectral_z(loaded, reference, 64, seed);
             }
@@ -305,6 +310,13 @@ fn blackbody_spectral_surfaces_matches_mitsuba_spectral() {
 #[test]
 fn cornell_box_narrowband_matches_mitsuba_spectral() {
     check_spectral_reference("cornell-box-narrowband");
+}
+
+/// Gold, copper, aluminium and chromium, smooth and rough, with their
+/// measured η(λ), κ(λ) (scenes/conductors.xml).
+#[test]
+fn conductors_match_mitsuba_spectral() {
+    check_spectral_reference("conductors-spectral");
 }
 
 /// The metamerism scene (scenes/metamerism.xml) under D65 and under two

@@ -115,10 +115,28 @@ impl RoughConductor {
         (self.specular * fresnel_conductor(1.0, self.eta, self.k), (2.0 / alpha_2 - 2.0).max(0.0))
     }
 
-    /// f·cos θo without the Fresnel and specular factors, and the pdf, for
-    /// cos θi, cos θo > 0 (0 where the half vector sees no facet).
+    /// The sampled direction of [`BsdfModel::sample`] (for wi.z > 0), its
+    /// density, its weight without the Fresnel term and specular factor,
+    /// and the Fresnel term's cosine wi·m (spectral mode applies those per
+    /// wavelength).
     #[inline]
-    fn eval_pdf_parts(&self, wi: Vec3, wo: Vec3) -> (f32, f32, Vec3) {
+    pub fn sample_parts(&self, wi: Vec3, u: Vec2) -> Option<(Vec3, f32, f32, f32)> {
+        let d = &self.distribution;
+        let (m, pdf_m) = d.sample(wi, u);
+        let wo = reflect_about(wi, m);
+        let wo_dot_m = wo.dot(m);
+        if !(pdf_m > 0.0) || wo.z <= 0.0 || !(wo_dot_m > 0.0) {
+            return None;
+        }
+        let weight = if d.sample_visible { d.smith_g1(wo, m) } else { d.g(wi, wo, m) * wi.dot(m) / (wi.z * m.z) };
+        Some((wo, pdf_m / (4.0 * wo_dot_m), weight, wi.dot(m)))
+    }
+
+    /// f·cos θo without the Fresnel and specular factors, the pdf, and the
+    /// half vector h, for cos θi, cos θo > 0 (0 where the half vector sees
+    /// no facet).
+    #[inline]
+    pub fn eval_pdf_parts(&self, wi: Vec3, wo: Vec3) -> (f32, f32, Vec3) {
         let h = (wi + wo).normalize();
         let d = &self.distribution;
         let dh = d.eval(h);
@@ -164,16 +182,8 @@ impl BsdfModel for RoughConductor {
         if wi.z <= 0.0 {
             return None;
         }
-        let d = &self.distribution;
-        let (m, pdf_m) = d.sample(wi, u);
-        let wo = reflect_about(wi, m);
-        let wo_dot_m = wo.dot(m);
-        if !(pdf_m > 0.0) || wo.z <= 0.0 || !(wo_dot_m > 0.0) {
-            return None;
-        }
-        let weight = if d.sample_visible { d.smith_g1(wo, m) } else { d.g(wi, wo, m) * wi.dot(m) / (wi.z * m.z) };
-        let pdf = pdf_m / (4.0 * wo_dot_m);
-        let f = fresnel_conductor(wi.dot(m), self.eta, self.k) * self.specular;
+        let (wo, pdf, weight, cos_m) = self.sample_parts(wi, u)?;
+        let f = fresnel_conductor(cos_m, self.eta, self.k) * self.specular;
         Some(BsdfSample { wo, pdf, weight: f * weight, delta: false, eta: 1.0 })
     }
 

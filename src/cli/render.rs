@@ -145,8 +145,8 @@ pub struct RenderArgs {
     /// `rgb` (default) or `spectral`: render with RGB colours or per
     /// wavelength (Mitsuba's `*_spectral` variants; the film gets linear
     /// sRGB). Spectral mode supports the path and direct integrators and
-    /// the diffuse, phong, dielectric (constant eta) and twosided BSDFs
-    /// (an error names anything else).
+    /// the diffuse, phong, dielectric (constant eta), conductor,
+    /// roughconductor and twosided BSDFs (an error names anything else).
     #[arg(long, value_enum, default_value_t = ModeArg::Rgb)]
     mode: ModeArg,
     /// No progress bar and no summary.

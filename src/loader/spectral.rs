@@ -3,14 +3,17 @@
 //! read from the same properties its plugin read, or the error naming the
 //! plugin that spectral mode does not render yet.
 
+use crate::bsdf::conductor_spectra::conductor_spectra;
 use crate::bsdf::{Material, MaterialTextures};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::light::Emitter;
 use crate::properties::{describe, Props, SceneObject};
 use crate::scene::{SpectralEmission, SpectralMaterial, SpectralSlot, NOT_SUPPORTED};
+use crate::spectrum::param::SpectralParam;
 
 /// What spectral mode renders, for the refusals.
-const SPECTRAL_BSDFS: &str = "diffuse, phong, dielectric (a constant eta), and twosided of them";
+const SPECTRAL_BSDFS: &str =
+    "diffuse, phong, dielectric (a constant eta), conductor, roughconductor, and twosided of them";
 
 /// The error at `obj`: its plugin is not supported in spectral mode.
 pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
@@ -47,6 +50,19 @@ pub(super) fn material(
         SpectralMaterial::Dielectric { reflectance, transmittance } => {
             read(reflectance, "specular_reflectance")?;
             read(transmittance, "specular_transmittance")?;
+        }
+        SpectralMaterial::Conductor { eta, k, specular } => {
+            read(specular, "specular_reflectance")?;
+            // The plugin checked `material` against `eta`/`k` and the names.
+            let name = props.string("material", "none")?;
+            if let Some((eta_spectrum, k_spectrum)) = conductor_spectra(&name) {
+                (*eta, *k) = (SpectralParam::Sampled(eta_spectrum.into()), SpectralParam::Sampled(k_spectrum.into()));
+            }
+            for (param, name) in [(eta, "eta"), (k, "k")] {
+                if let Some(value) = props.spectral_color(name, false)? {
+                    *param = value;
+                }
+            }
         }
     }
     Ok(spectral)

@@ -39,14 +39,21 @@
 //! (Phong's lobe choice) keep the density of the RGB colours, which is
 //! still unbiased.
 //!
+//! Conductors (`conductor`, `roughconductor`) keep the RGB model's
+//! directions and densities and take the Fresnel term per wavelength from
+//! η(λ), κ(λ): a named `material`'s measured data
+//! ([`crate::bsdf::conductor_spectra::conductor_spectra`], as Mitsuba's
+//! spectral variants read data/ior) or the `eta`/`k` given.
+//!
 //! Not yet supported in spectral mode (a load error naming the plugin, see
 //! [`SpectralTables`]): BSDFs other than `diffuse`, `phong`, `dielectric`
-//! (its η is a constant: no dispersion yet) and `twosided` of them (so no
-//! conductors' wavelength-dependent η and k yet), `mask`/`blendbsdf`,
+//! (its η is a constant: no dispersion yet), `conductor`, `roughconductor`
+//! and `twosided` of them, `mask`/`blendbsdf`,
 //! `normalmap`/`bumpmap`; integrators other than `path` and `direct`.
 
 use glam::{Vec2, Vec3};
 
+use crate::bsdf::fresnel::{fresnel_conductor, reflect};
 use crate::bsdf::twosided::flip_z;
 use crate::bsdf::{Bsdf, BsdfModel, BsdfSample, Diffuse, Material, MaterialTextures, Phong};
 use crate::diagnostic::{Diagnostic, Result};
@@ -112,6 +119,16 @@ pub enum SpectralMaterial {
         /// `specular_transmittance`.
         transmittance: SpectralSlot,
     },
+    /// `conductor` and `roughconductor`: η and κ per wavelength (a named
+    /// `material`'s measured data, `conductor_spectra`) and the tint.
+    Conductor {
+        /// η.
+        eta: SpectralParam,
+        /// κ.
+        k: SpectralParam,
+        /// `specular_reflectance`.
+        specular: SpectralSlot,
+    },
 }
 
 impl SpectralMaterial {
@@ -131,7 +148,23 @@ impl SpectralMaterial {
                 reflectance: SpectralSlot::of_rgb(d.tints.reflectance, textures.specular),
                 transmittance: SpectralSlot::of_rgb(d.tints.transmittance, textures.transmittance),
             }),
+            // η and κ: the loader sets their spectra (`material` or `eta`/`k`).
+            Bsdf::Conductor(c) => Some(SpectralMaterial::conductor(c.eta, c.k, c.specular, textures)),
+            Bsdf::RoughConductor(c) => Some(SpectralMaterial::conductor(c.eta, c.k, c.specular, textures)),
             _ => None,
+        }
+    }
+}
+
+impl SpectralMaterial {
+    /// A conductor of constant η and κ (their RGB values' channel means:
+    /// the loader replaces them by the spectra the plugin was given).
+    fn conductor(eta: Rgb, k: Rgb, specular: Rgb, textures: &MaterialTextures) -> Self {
+        let uniform = |c: Rgb| SpectralParam::Uniform((c.x + c.y + c.z) / 3.0);
+        SpectralMaterial::Conductor {
+            eta: uniform(eta),
+            k: uniform(k),
+            specular: SpectralSlot::of_rgb(specular, textures.specular),
         }
     }
 }
@@ -188,6 +221,10 @@ impl Scene {
         for material in self.spectral.materials.iter_mut().flatten() {
             match material {
                 SpectralMaterial::Diffuse { reflectance } => prepare(reflectance),
+                SpectralMaterial::Conductor { eta, k, specular } => {
+                    (*eta, *k) = (eta.prepared(), k.prepared());
+                    prepare(specular);
+                }
                 SpectralMaterial::Phong { diffuse: a, specular: b }
                 | SpectralMaterial::Dielectric { reflectance: a, transmittance: b } => {
                     prepare(a);
@@ -239,6 +276,24 @@ pub enum SpectralBsdf {
         /// T.
         transmittance: Spectral4,
     },
+    /// A smooth or rough conductor: the RGB model's directions and
+    /// densities, with this Fresnel term's η, κ and tint.
+    Conductor {
+        /// η.
+        eta: Spectral4,
+        /// κ.
+        k: Spectral4,
+        /// `specular_reflectance`.
+        specular: Spectral4,
+    },
+}
+
+/// The conductor Fresnel term of [`fresnel_conductor`] at four wavelengths.
+#[inline]
+fn fresnel_conductor4(cos_theta_i: f32, eta: Spectral4, k: Spectral4) -> Spectral4 {
+    let f = fresnel_conductor(cos_theta_i, eta.truncate(), k.truncate());
+    let w = fresnel_conductor(cos_theta_i, Rgb::splat(eta.w), Rgb::splat(k.w));
+    f.extend(w.x)
 }
 
 /// The colour type of a render: what the integrators are generic over.
@@ -353,6 +408,12 @@ impl RenderColor for Spectral4 {
                     transmittance: transmittance.eval(d.tints.transmittance, wl),
                 }
             }
+            (Some(Ok(SpectralMaterial::Conductor { eta, k, specular })), Bsdf::Conductor(c)) => {
+                SpectralBsdf::Conductor { eta: eta.eval(wl), k: k.eval(wl), specular: specular.eval(c.specular, wl) }
+            }
+            (Some(Ok(SpectralMaterial::Conductor { eta, k, specular })), Bsdf::RoughConductor(c)) => {
+                SpectralBsdf::Conductor { eta: eta.eval(wl), k: k.eval(wl), specular: specular.eval(c.specular, wl) }
+            }
             // Refused by `enable_spectral_mode`: never met.
             _ => SpectralBsdf::Diffuse(Diffuse { reflectance: Spectral4::ZERO }),
         }
@@ -365,6 +426,13 @@ impl RenderColor for Spectral4 {
             SpectralBsdf::Diffuse(b) => b.eval_pdf(wi, wo),
             SpectralBsdf::Phong(b) => b.eval_pdf(wi, wo),
             SpectralBsdf::Dielectric { .. } => (Spectral4::ZERO, 0.0),
+            SpectralBsdf::Conductor { eta, k, specular } => match &material.bsdf {
+                Bsdf::RoughConductor(c) if wi.z > 0.0 && wo.z > 0.0 => {
+                    let (value, pdf, h) = c.eval_pdf_parts(wi, wo);
+                    (fresnel_conductor4(wi.dot(h), *eta, *k) * *specular * value, pdf)
+                }
+                _ => (Spectral4::ZERO, 0.0),
+            },
         }
     }
 
@@ -389,6 +457,23 @@ impl RenderColor for Spectral4 {
                 let weight = if refracted { *transmittance * (1.0 / (s.eta * s.eta)) } else { *reflectance };
                 Some(BsdfSample { wo: s.wo, pdf: s.pdf, weight, delta: s.delta, eta: s.eta })
             }
+            SpectralBsdf::Conductor { eta, k, specular } => match &material.bsdf {
+                _ if wi.z <= 0.0 => None,
+                Bsdf::RoughConductor(c) => c.sample_parts(wi, u).map(|(wo, pdf, weight, cos_m)| BsdfSample {
+                    wo,
+                    pdf,
+                    weight: fresnel_conductor4(cos_m, *eta, *k) * *specular * weight,
+                    delta: false,
+                    eta: 1.0,
+                }),
+                _ => Some(BsdfSample {
+                    wo: reflect(wi),
+                    pdf: 1.0,
+                    weight: fresnel_conductor4(wi.z, *eta, *k) * *specular,
+                    delta: true,
+                    eta: 1.0,
+                }),
+            },
         }?;
         Some(if mirrored { BsdfSample { wo: flip_z(s.wo), ..s } } else { s })
     }
