@@ -97,6 +97,40 @@ fn every_wavelength_sees_the_same_albedo() {
     }
 }
 
+/// A smooth gold mirror in spectral mode reflects with the conductor
+/// Fresnel term of gold's measured η(λ), κ(λ) at each of the path's
+/// wavelengths (to f32 rounding), not of its RGB η and κ.
+#[test]
+fn conductors_reflect_with_their_measured_index_per_wavelength() {
+    use penumbra::bsdf::conductor_spectra::conductor_spectra;
+    use penumbra::bsdf::fresnel::fresnel_conductor;
+    let loaded = spectral(lit_scene(
+        r#"<integrator type="path"/>"#,
+        "30",
+        r#"<rgb name="radiance" value="1"/>"#,
+        r#"<shape type="sphere"><bsdf type="conductor"><string name="material" value="Au"/></bsdf></shape>"#,
+    ));
+    let scene = &loaded.scene;
+    let origin = Vec3::new(0.3, 0.2, 4.0);
+    let si = scene.intersect(&Ray::new(origin, (Vec3::new(0.3, 0.2, 0.0) - origin).normalize())).unwrap();
+    let (eta, k) = conductor_spectra("Au").unwrap();
+    for u in [0.05, 0.5, 0.93] {
+        let hero = HeroWavelengths::sample(u);
+        let mut resolved = None;
+        let material = scene.material_at(&si, 0.0, &mut resolved);
+        let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
+        let wi = si.shading.to_local(si.wi);
+        let s =
+            Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, [0.3, 0.6].into()).unwrap();
+        assert!(s.delta);
+        for (value, l) in s.weight.to_array().iter().zip(hero.wavelengths) {
+            let at = |s: &penumbra::spectrum::SampledSpectrum| Rgb::splat(s.eval_in_range(l).unwrap() as f32);
+            let expected = fresnel_conductor(wi.z, at(&eta), at(&k)).x;
+            assert!((value - expected).abs() <= 1e-6, "{l} nm: {value} vs {expected}");
+        }
+    }
+}
+
 /// The white furnace (ρ = 1) and the white sphere (ρ = 0.9, max_depth 16,
 /// the issue's Mitsuba comparison, where `llvm_ad_spectral` reads 0.16–0.34%
 /// high): spectral mode's image mean equals RGB mode's within 4.5 combined
