@@ -97,6 +97,40 @@ fn every_wavelength_sees_the_same_albedo() {
     }
 }
 
+/// A smooth gold mirror in spectral mode reflects with the conductor
+/// Fresnel term of gold's measured η(λ), κ(λ) at each of the path's
+/// wavelengths (to f32 rounding), not of its RGB η and κ.
+#[test]
+fn conductors_reflect_with_their_measured_index_per_wavelength() {
+    use penumbra::bsdf::conductor_spectra::conductor_spectra;
+    use penumbra::bsdf::fresnel::fresnel_conductor;
+    let loaded = spectral(lit_scene(
+        r#"<integrator type="path"/>"#,
+        "30",
+        r#"<rgb name="radiance" value="1"/>"#,
+        r#"<shape type="sphere"><bsdf type="conductor"><string name="material" value="Au"/></bsdf></shape>"#,
+    ));
+    let scene = &loaded.scene;
+    let origin = Vec3::new(0.3, 0.2, 4.0);
+    let si = scene.intersect(&Ray::new(origin, (Vec3::new(0.3, 0.2, 0.0) - origin).normalize())).unwrap();
+    let (eta, k) = conductor_spectra("Au").unwrap();
+    for u in [0.05, 0.5, 0.93] {
+        let hero = HeroWavelengths::sample(u);
+        let mut resolved = None;
+        let material = scene.material_at(&si, 0.0, &mut resolved);
+        let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
+        let wi = si.shading.to_local(si.wi);
+        let s =
+            Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, [0.3, 0.6].into()).unwrap();
+        assert!(s.delta);
+        for (value, l) in s.weight.to_array().iter().zip(hero.wavelengths) {
+            let at = |s: &penumbra::spectrum::SampledSpectrum| Rgb::splat(s.eval_in_range(l).unwrap() as f32);
+            let expected = fresnel_conductor(wi.z, at(&eta), at(&k)).x;
+            assert!((value - expected).abs() <= 1e-6, "{l} nm: {value} vs {expected}");
+        }
+    }
+}
+
 /// The white furnace (ρ = 1) and the white sphere (ρ = 0.9, max_depth 16,
 /// the issue's Mitsuba comparison, where `llvm_ad_spectral` reads 0.16–0.34%
 /// high): spectral mode's image mean equals RGB mode's within 4.5 combined
@@ -149,38 +183,70 @@ fn glass_matches_rgb_mode() {
 /// |---|---|---|---|---|
 /// | cornell-box-spectral | 3.60 (4.43) | 0.651–1.189 | −0.284 – 0.175 | 3.38 |
 /// | blackbody (8×8 blocks) | 3.90 (4.66) | 0.817–1.419 | −0.632 – −0.172 | 4.38 |
+/// | blackbody-spectral-surfaces | 3.94 (4.66) | 0.818–1.403 | −0.637 – −0.177 | 4.40 |
+/// | metamerism (d65) | 3.72 (4.70) | 0.839–1.167 | −0.092 – 0.135 | 3.45 |
+/// | metamerism-lines | 3.71 (4.70) | 0.823–1.142 | −0.060 – 0.025 | 2.18 |
+/// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
+/// | conductors-spectral (8×8 blocks) | 3.68 (4.78) | 0.824–1.046 | −0.070 – 0.099 | 1.96 |
 ///
-/// blackbody's mean(z) is negative at every seed: penumbra reads about
-/// 0.25 % below the reference in all three channels (2048 spp: image z
-/// −0.9, −1.6, −4.3), and RGB mode does too (per-pixel mean z −0.39,
-/// −0.12, −0.28 against the same reference at 2048 spp), so it is not
-/// spectral mode's (the scene's two tiny sphere lights, or the reference's
-/// heavy-tailed noise); its mean(z) bound is [−0.8, 0.2] until that is
-/// found. var(z) 1.419 at seed 2 is that scene's only excursion.
+/// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
+/// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
+/// 1.419 and 1.403 at seed 2), none for the others; the tests run seed 1.
+///
+/// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2:
+/// penumbra reads below Mitsuba there at every seed, and the cause is not
+/// spectral (measured 2026-12-18):
+/// - not the upsampling: blackbody-spectral-surfaces (every reflectance a
+///   `<spectrum>`, the same spectra in both renderers) has the same mean(z)
+///   range as blackbody (above). The two Mitsuba references differ by
+///   −0.11 %, −0.04 %, +0.01 % (image z −0.89, −0.63, +0.26): the difference
+///   between Mitsuba's table-upsampled and the tabulated spectra is within
+///   their noise here.
+/// - not the emitters or the film: a constant environment of D65 white,
+///   2700 K and 9000 K (16², penumbra 8192 spp, Mitsuba 16384) gives the same RGB in both within
+///   0.01 % (e.g. 9000 K: 120573, 132550, 179119 against Mitsuba's 120586,
+///   132533, 179113, standard errors 8–76).
+/// - it is the light transport both modes share: the scene with the two
+///   blackbodies replaced by those RGB radiances, penumbra RGB mode (4096
+///   spp) against Mitsuba `llvm_ad_rgb` (16384 spp), reads 0.06 %, 0.22 %,
+///   0.37 % low with 8×8-block mean z −2.67, the deficit largest (z to −11)
+///   in the blocks nearest the 2700 K light, as in spectral mode (penumbra
+///   spectral at 4096 spp against blackbody-spectral-surfaces: 0.04 %,
+///   0.17 %, 0.32 % low, same pattern).
+/// - it is the small sphere lights: direct light only (max_depth 2) shows
+///   the same deficit (RGB mode, block mean z −2.64, to −16), and with both
+///   lights 10 times larger in radius at the same power (radiance / 100)
+///   it is gone (ratio 0.9997, 0.9997, 0.9998, block mean z −0.07, var(z)
+///   0.89). Those lights subtend sin²θmax below sin²1.5°, where penumbra's
+///   cone sampling (`Sphere::sample_direction`) takes its Taylor branch and
+///   Mitsuba's computes cos θmax in f32; which one is off is not found yet.
+///
+/// So the bound stays until that is found (a question of the sphere
+/// light, in both modes; the spectral tests above with ±0.2 pass).
 fn assert_matches_spectral_reference(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) {
     let (max_abs_z, critical, z_variance, z_mean, image) = spectral_z(loaded, reference, spp, seed);
     assert!(max_abs_z < critical, "{reference}: a block differs: |z| = {max_abs_z}");
     assert!((0.6..=1.4).contains(&z_variance), "{reference}: var(z) = {z_variance}");
-    let z_mean_range = if reference == "blackbody" { (-0.8, 0.2) } else { (-0.2, 0.2) };
+    let z_mean_range = if reference.starts_with("blackbody") { (-0.8, 0.2) } else { (-0.2, 0.2) };
     assert!((z_mean_range.0..z_mean_range.1).contains(&z_mean), "{reference}: mean z = {z_mean}");
     assert!(image.iter().all(|z| z.abs() < 4.5), "{reference}: whole-image bias: {image:?}");
 }
 
-/// The block size of a reference's z-test: 8 for the 96×72 blackbody
-/// scene (108 blocks; with 16, var(z) and mean(z) over 30 blocks of
-/// correlated channels are too noisy to test, as tests/reference.rs found).
+/// The block size of a reference's z-test: 8 for the small scenes (the
+/// 96×72 blackbody scenes: 108 blocks; with 16, var(z) and mean(z) over 30
+/// blocks of correlated channels are too noisy to test, as
+/// tests/reference.rs found), 16 for the 256² Cornell box.
 fn spectral_block(reference: &str) -> u32 {
-    if reference == "blackbody" {
-        8
-    } else {
+    if reference == "cornell-box-spectral" {
         16
+    } else {
+        8
     }
 }
 
 /// (max |z|, critical, var(z), mean(z), image z) of a spectral render.
 fn spectral_z(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) -> (f64, f64, f64, f64, [f64; 3]) {
-    let path = project_scene("..").join("reference").join(format!("{reference}.exr"));
-    let reference_estimate = Reference::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let reference_estimate = load_reference(reference);
     let loaded = spectral(loaded);
     let (film, _) = render(&loaded.scene, &loaded.integrator, seed, spp);
     let (mean, variance): (RgbImage, RgbImage) = (film.image(), film.variance_image());
@@ -189,24 +255,69 @@ fn spectral_z(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) -> (f64
     let critical = sidak_z(1e-3, blocks.tests);
     let image = image_z(ours, reference_estimate.estimate()).unwrap();
     eprintln!(
-        "{reference}: max |z| {:.2} (critical {critical:.2}), var(z) {:.3}, mean(z) {:.3}, image z {image:?}",
+        "{reference} seed {seed}: max |z| {:.2} (critical {critical:.2}), var(z) {:.3}, mean(z) {:.3}, image z {image:.2?}",
         blocks.max_abs_z, blocks.z_variance, blocks.z_mean
     );
     (blocks.max_abs_z, critical, blocks.z_variance, blocks.z_mean, image)
 }
 
-/// The calibration of the two tests above: seeds 1–20 (`cargo test
-/// --profile ci --test spectral -- --ignored calibrate --nocapture`).
+/// The committed Mitsuba reference `reference/NAME.exr` with its variance.
+fn load_reference(name: &str) -> Reference {
+    let path = project_scene("..").join("reference").join(format!("{name}.exr"));
+    Reference::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The references of the spectral z-tests.
+const SPECTRAL_REFERENCES: [&str; 7] = [
+    "cornell-box-spectral",
+    "blackbody",
+    "blackbody-spectral-surfaces",
+    "metamerism",
+    "metamerism-lines",
+    "cornell-box-narrowband",
+    "conductors-spectral",
+];
+
+/// The scene of a spectral reference (`metamerism-lines` is metamerism.xml
+/// with `-D light=lines`); None with a note for the Cornell boxes, which
+/// need the gallery's meshes, when ../shared is missing.
+fn spectral_case(reference: &str) -> Option<LoadedScene> {
+    let scene = |name: &str, pairs: &[(&str, &str)]| Some(load(&project_scene(name), pairs));
+    match reference {
+        "metamerism" => scene("metamerism.xml", &[("light", "d65")]),
+        "metamerism-lines" => scene("metamerism.xml", &[("light", "lines")]),
+        "blackbody" | "blackbody-spectral-surfaces" => scene(&format!("{reference}.xml"), &[]),
+        "conductors-spectral" => scene("conductors.xml", &[]),
+        _ => {
+            let Some(shared) = shared_dir() else {
+                eprintln!("note: ../shared is missing; skipping {reference}");
+                return None;
+            };
+            let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
+            scene(&format!("{reference}.xml"), &[("meshes", meshes.as_str())])
+        }
+    }
+}
+
+/// The z-test of `reference` at 64 spp, seed 1 (skipped as [`spectral_case`] says).
+fn check_spectral_reference(reference: &str) {
+    if let Some(loaded) = spectral_case(reference) {
+        assert_matches_spectral_reference(loaded, reference, 64, 1);
+    }
+}
+
+/// The calibration of the tests above: seeds 1–20 (`cargo test
+/// --profile ci --test spectral -- --ignored calibrate --nocapture`;
+/// `SPECTRAL_REFERENCE=NAME` for one reference only).
 #[test]
 #[ignore]
 fn calibrate() {
-    let meshes = shared_dir().map(|s| s.join("mitsuba-gallery/common/meshes").display().to_string());
+    let only = std::env::var("SPECTRAL_REFERENCE").ok();
     for seed in 1..=20 {
-        let blackbody = load(&project_scene("blackbody.xml"), &[]);
-        spectral_z(blackbody, "blackbody", 64, seed);
-        if let Some(m) = &meshes {
-            let cornell = load(&project_scene("cornell-box-spectral.xml"), &[("meshes", m.as_str())]);
-            spectral_z(cornell, "cornell-box-spectral", 64, seed);
+        for reference in SPECTRAL_REFERENCES.into_iter().filter(|r| only.as_deref().is_none_or(|o| o == *r)) {
+            if let Some(loaded) = spectral_case(reference) {
+                spectral_z(loaded, reference, 64, seed);
+            }
         }
     }
 }
@@ -214,20 +325,106 @@ fn calibrate() {
 /// Mitsuba's spectral Cornell box (wavelength:value reflectances and light).
 #[test]
 fn cornell_box_spectral_matches_mitsuba_spectral() {
-    let Some(shared) = shared_dir() else {
-        eprintln!("note: ../shared is missing; skipping the spectral Cornell box");
-        return;
-    };
-    let meshes = shared.join("mitsuba-gallery/common/meshes").display().to_string();
-    let loaded = load(&project_scene("cornell-box-spectral.xml"), &[("meshes", meshes.as_str())]);
-    assert_matches_spectral_reference(loaded, "cornell-box-spectral", 64, 1);
+    check_spectral_reference("cornell-box-spectral");
 }
 
 /// Two blackbody lights (2700 K, 9000 K) over upsampled sRGB reflectances.
 #[test]
 fn blackbody_matches_mitsuba_spectral() {
-    let loaded = load(&project_scene("blackbody.xml"), &[]);
-    assert_matches_spectral_reference(loaded, "blackbody", 64, 1);
+    check_spectral_reference("blackbody");
+}
+
+/// The blackbody scene with every reflectance a `<spectrum>` (no upsampling).
+#[test]
+fn blackbody_spectral_surfaces_matches_mitsuba_spectral() {
+    check_spectral_reference("blackbody-spectral-surfaces");
+}
+
+/// The spectral Cornell box under a narrow-band light (scenes/cornell-box-narrowband.xml).
+#[test]
+fn cornell_box_narrowband_matches_mitsuba_spectral() {
+    check_spectral_reference("cornell-box-narrowband");
+}
+
+/// Gold, copper, aluminium and chromium, smooth and rough, with their
+/// measured η(λ), κ(λ) (scenes/conductors.xml).
+#[test]
+fn conductors_match_mitsuba_spectral() {
+    check_spectral_reference("conductors-spectral");
+}
+
+/// The metamerism scene (scenes/metamerism.xml) under D65 and under two
+/// narrow lines, block z-tested.
+#[test]
+fn metamerism_matches_mitsuba_spectral() {
+    check_spectral_reference("metamerism");
+    check_spectral_reference("metamerism-lines");
+}
+
+/// Mean and standard error of the mean per channel over pixels
+/// `columns` × `rows` of an estimate.
+fn patch_mean(
+    e: Estimate,
+    columns: std::ops::RangeInclusive<u32>,
+    rows: std::ops::RangeInclusive<u32>,
+) -> [(f64, f64); 3] {
+    let pixels: Vec<(u32, u32)> = rows.flat_map(|y| columns.clone().map(move |x| (x, y))).collect();
+    let n = pixels.len() as f64;
+    std::array::from_fn(|c| {
+        let m = pixels.iter().map(|&(x, y)| f64::from(e.mean.get(x, y)[c])).sum::<f64>() / n;
+        let v = pixels.iter().map(|&(x, y)| f64::from(e.variance.get(x, y)[c])).sum::<f64>() / n;
+        (m, (v / e.spp / n).sqrt())
+    })
+}
+
+/// (patch A, patch B) of the metamerism scene: rows 8–55, A columns 9–56,
+/// B the mirrored columns 71–118.
+fn metamerism_patches(e: Estimate) -> [[(f64, f64); 3]; 2] {
+    [patch_mean(e, 9..=56, 8..=55), patch_mean(e, 71..=118, 8..=55)]
+}
+
+/// The metamers in spectral mode (penumbra at 256 spp, seed 3), against
+/// Mitsuba's `llvm_ad_spectral` at 65536 spp: under `light=lines` patch A,
+/// patch B and B − A (Mitsuba: A ≈ (0.8672, −0.0669, 0.6110), B ≈ (1.4398,
+/// −0.0314, 0.1686), B − A ≈ (+0.5726, +0.0356, −0.4424)) agree with
+/// Mitsuba's within 4.5 combined standard errors per channel, and B − A is
+/// far from 0 in red and blue (over 20 standard errors); under D65, B − A is
+/// 0 within 4.5 standard errors of penumbra's own render. 15 normal
+/// comparisons at 4.5σ: false-failure rate 1e-4. (A and B are independent
+/// pixels, so the error of B − A is the root sum of squares.)
+#[test]
+fn metamers_match_mitsuba_under_lines_and_agree_under_d65() {
+    const SPP: u32 = 256;
+    let ours = |light: &str| {
+        let loaded = spectral(load(&project_scene("metamerism.xml"), &[("light", light)]));
+        let (film, _) = render(&loaded.scene, &loaded.integrator, 3, SPP);
+        (film.image(), film.variance_image())
+    };
+    let difference = |[a, b]: [[(f64, f64); 3]; 2]| -> [(f64, f64); 3] {
+        std::array::from_fn(|c| (b[c].0 - a[c].0, a[c].1.hypot(b[c].1)))
+    };
+    let (mean, variance) = ours("lines");
+    let estimate = Estimate { mean: &mean, variance: &variance, spp: f64::from(SPP) };
+    let mitsuba = load_reference("metamerism-lines");
+    let [a, b] = metamerism_patches(estimate);
+    let [ma, mb] = metamerism_patches(mitsuba.estimate());
+    let (d, md) = (difference([a, b]), difference([ma, mb]));
+    for (name, x, y) in [("A", a, ma), ("B", b, mb), ("B - A", d, md)] {
+        for c in 0..3 {
+            let z = (x[c].0 - y[c].0) / x[c].1.hypot(y[c].1);
+            eprintln!("lines, {name} channel {c}: penumbra {:?}, Mitsuba {:?}, z {z:.2}", x[c], y[c]);
+            assert!(z.abs() < 4.5, "lines, {name} channel {c}: penumbra {:?} vs Mitsuba {:?}", x[c], y[c]);
+        }
+    }
+    for c in [0, 2] {
+        assert!(d[c].0.abs() > 20.0 * d[c].1, "lines: B - A channel {c} is {:?}", d[c]);
+    }
+    let (mean, variance) = ours("d65");
+    let d = difference(metamerism_patches(Estimate { mean: &mean, variance: &variance, spp: f64::from(SPP) }));
+    for (c, (value, error)) in d.iter().enumerate() {
+        eprintln!("d65, B - A channel {c}: {value} ± {error}");
+        assert!(value.abs() < 4.5 * error, "d65: the metamers differ in channel {c}: {value} ± {error}");
+    }
 }
 
 /// The node wavelengths of the metamerism test's spectra: 360, 365, …, 830 nm.
