@@ -419,6 +419,143 @@ fn high_albedo_enclosures_converge_with_russian_roulette() {
     }
 }
 
+/// A diffuse plane (albedo 0.5) at `offset` seen by a camera of 0.01°
+/// field of view looking at `offset` from (d, 0, d) away, under `light`
+/// (XML) at `offset` + (0, 0, d); `direct` integrator, 16² pixels × 256
+/// spp. Over the patch seen, the irradiance varies by < 1e-8 (relative).
+fn tiny_light_scene(light: &str, offset: Vec3, d: f32) -> String {
+    format!(
+        r#"<scene version="3.0.0">
+        <integrator type="direct"/>
+        <sensor type="perspective"><float name="fov" value="0.01"/>
+            <transform name="to_world"><lookat origin="{o}" target="{t}" up="0, 0, 1"/></transform>
+            <sampler type="independent"><integer name="sample_count" value="256"/></sampler>
+            <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/>
+                <rfilter type="box"/></film></sensor>
+        {light}
+        <shape type="rectangle"><transform name="to_world"><scale value="{plane:e}"/><translate value="{t}"/></transform>
+            <bsdf type="diffuse"><float name="reflectance" value="0.5"/></bsdf></shape>
+        </scene>"#,
+        o = v(offset + Vec3::new(d, 0.0, d)),
+        t = v(offset),
+        plane = 10.0 * d,
+    )
+}
+
+/// (mean, standard error) over the pixels of a render of [`tiny_light_scene`]
+/// (each pixel the mean of 256 samples: the pixel means are independent and
+/// close to normal), relative to `expected`.
+fn relative_mean_and_error(xml: &str, expected: f64) -> (f64, f64) {
+    let loaded = load(xml);
+    let (film, _) = render(&loaded.scene, &loaded.integrator, 11, 256);
+    assert_finite(&film, "tiny light");
+    let values: Vec<f64> = film.pixels.iter().map(|p| p.mean()[0] as f64 / expected).collect();
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let variance = values.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+    (mean - 1.0, (variance / n).sqrt())
+}
+
+/// The stiff case "tiny bright lights" against exact answers, r/d (or
+/// half-side/d) from 1e-1 to 1e-5, at the origin and 1e4 away:
+/// - a sphere of radius r and radiance L at distance d above the plane
+///   (wholly above its horizon, normal toward its centre) gives
+///   E = π L sin²θmax = π L (r/d)² exactly;
+/// - a square of half-side h at height d facing the plane gives, at the
+///   point below its centre, E = π L F with the form factor (four corner
+///   rectangles of sides X = Y = h/d) F = (4/π)·X/√(1+X²)·atan(X/√(1+X²));
+/// - a point light of intensity I at height d gives E = I/d².
+///
+/// L (or I) is chosen so that E = 1, and the pixel is ρE/π. The mean over
+/// the 256 pixels must be within 4.5 standard errors plus 5e-7 (f32
+/// rounding of the sampled points and pixel sums, measured ≤ 1.4e-7) of
+/// the exact value: the false-failure rate is below 7e-6 per case (3e-4 for
+/// the 30 cases; fixed seed). The sphere's small-angle approximation this
+/// replaced read 2.5e-5 low at r/d = 1e-2 (440 standard errors); Mitsuba
+/// 3.9.1 (f32 cos θmax) reads +1.4e-4 there, +0.67 % at 3e-3, +7.3 % at
+/// 1e-3 and black from 1e-4 (README, stiff cases).
+#[test]
+fn tiny_lights_give_exact_irradiance() {
+    let pi = std::f64::consts::PI;
+    let expected = 0.5 / pi;
+    let placements = [(Vec3::ZERO, 1.0f32), (Vec3::new(1e4, 1e4, 1e4), 100.0)];
+    for (offset, d) in placements {
+        let above = v(offset + Vec3::new(0.0, 0.0, d));
+        for q in [1e-1f64, 3e-2, 1e-2, 3e-3, 1e-3, 1e-4, 1e-5] {
+            let r = q * d as f64;
+            let sphere = format!(
+                r#"<shape type="sphere"><point name="center" value="{above}"/><float name="radius" value="{r:e}"/>
+                <emitter type="area"><rgb name="radiance" value="{:e}"/></emitter></shape>"#,
+                1.0 / (pi * q * q)
+            );
+            let x = q / (1.0 + q * q).sqrt();
+            let form_factor = 4.0 / pi * x * x.atan();
+            let square = format!(
+                r#"<shape type="rectangle"><transform name="to_world"><scale value="{r:e}"/>
+                    <rotate x="1" angle="180"/><translate value="{above}"/></transform>
+                <emitter type="area"><rgb name="radiance" value="{:e}"/></emitter></shape>"#,
+                1.0 / (pi * form_factor)
+            );
+            // The square's spherical-rectangle sampler works on f32 corners
+            // relative to the shading point: its solid angle is off by
+            // about 2e-8/(h/d) (measured +1.7e-5, +1.7e-4, +1.4e-3 at h/d =
+            // 1e-3, 1e-4, 1e-5; −1.5e-5, +2.1e-4, −5.5e-4 moved 1e4), a
+            // known limit allowed for here, not yet fixed.
+            for (name, light, limit) in [("sphere", sphere, 0.0), ("square", square, 3e-8 / q)] {
+                let (error, se) = relative_mean_and_error(&tiny_light_scene(&light, offset, d), expected);
+                eprintln!("{name} r/d {q:e}, d {d}, offset {offset}: relative error {error:+.2e} ± {se:.1e}");
+                assert!(error.abs() < 4.5 * se + 5e-7 + limit, "{name} r/d {q:e} at {offset}: {error:e} ± {se:e}");
+            }
+        }
+        let point = format!(
+            r#"<emitter type="point"><point name="position" value="{above}"/><float name="intensity" value="{:e}"/></emitter>"#,
+            d * d
+        );
+        let (error, se) = relative_mean_and_error(&tiny_light_scene(&point, offset, d), expected);
+        eprintln!("point, d {d}, offset {offset}: relative error {error:+.2e} ± {se:.1e}");
+        assert!(error.abs() < 4.5 * se + 5e-7, "point light at {offset}: {error:e} ± {se:e}");
+    }
+}
+
+/// For a sphere light's samples from a plane point, a ray along the
+/// sampled direction hits the light, and the density the MIS code uses for
+/// that BSDF-sampled hit (`Scene::emitter_pdf`) is the sampled one, which
+/// is 1/(cone solid angle 4π sin²(θmax/2)), for r/d from 1e-1 to 1e-5.
+#[test]
+fn tiny_sphere_light_pdf_is_the_mis_pdf_and_normalized() {
+    let pi = std::f64::consts::PI;
+    for q in [1e-1f64, 1e-2, 1e-3, 1e-4, 1e-5] {
+        let light = format!(
+            r#"<shape type="sphere"><point name="center" value="0, 0, 1"/><float name="radius" value="{q:e}"/>
+            <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>"#
+        );
+        let loaded = load(&tiny_light_scene(&light, Vec3::ZERO, 1.0));
+        let scene = &loaded.scene;
+        let cam = loaded.scene.camera.as_perspective().expect("a perspective camera");
+        let si = scene.intersect(&cam.generate_ray(Vec2::new(8.0, 8.0))).expect("the plane");
+        // In render space (the camera at the origin).
+        let penumbra::geometry::ShapeGeometry::Sphere(sphere) = &scene.shapes[0].geometry else { unreachable!() };
+        let dist = (sphere.center - si.p).as_dvec3().length();
+        let half = (sphere.radius as f64 / dist).asin() / 2.0;
+        let solid_angle = 4.0 * pi * half.sin() * half.sin();
+        let mut hits = 0;
+        for i in 0..256 {
+            let u = Vec2::new((i % 16) as f32 / 16.0 + 0.03, (i / 16) as f32 / 16.0 + 0.03);
+            let sample = scene.sample_emitter(&si, u).expect("a light sample").sample;
+            assert!(
+                (sample.pdf as f64 * solid_angle - 1.0).abs() < 2e-7,
+                "r/d {q:e}: ∫pdf dω = {}",
+                sample.pdf as f64 * solid_angle
+            );
+            let Some(hit) = scene.intersect(&si.spawn_ray(sample.wi)).filter(|h| h.shape == 0) else { continue };
+            hits += 1;
+            let pdf = scene.emitter_pdf(0, si.p, &hit);
+            assert!((pdf / sample.pdf - 1.0).abs() < 1e-6, "r/d {q:e}: MIS pdf {pdf} vs sampled {}", sample.pdf);
+        }
+        assert!(hits >= 250, "r/d {q:e}: only {hits} of 256 sampled directions hit the light");
+    }
+}
+
 /// Case 7: a sphere light of constant power shrinking to radius 1e-6 over a
 /// diffuse plane: the plane's radiance converges to ρ·I·cos θ/(π d²) (exact
 /// for a sphere fully above the horizon), with no Inf; and point lights on a

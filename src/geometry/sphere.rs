@@ -194,16 +194,15 @@ impl Sphere {
         let dist = dist2.sqrt();
         let sin_max = r / dist;
         let sin2_max = sin_max * sin_max;
-        let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
-        let mut one_minus_cos_max = 1.0 - cos_max;
-        let mut cos_theta = (cos_max - 1.0) * u.x as f64 + 1.0;
-        let mut sin2_theta = 1.0 - cos_theta * cos_theta;
-        if sin2_max < 0.00068523 {
-            // sin²(1.5°): Taylor expansion keeps tiny cones accurate.
-            sin2_theta = sin2_max * u.x as f64;
-            cos_theta = (1.0 - sin2_theta).sqrt();
-            one_minus_cos_max = sin2_max / 2.0;
-        }
+        // Uniform in the cone: 1 − cos θ = u·(1 − cos θmax).
+        let one_minus_cos_max = one_minus_cos_max(sin2_max);
+        let (sin2_theta, cos_theta) = if sin2_max < SMALL_CONE_SIN2 {
+            let one_minus_cos_theta = one_minus_cos_max * u.x as f64;
+            (one_minus_cos_theta * (2.0 - one_minus_cos_theta), 1.0 - one_minus_cos_theta)
+        } else {
+            let cos_theta = 1.0 - one_minus_cos_max * u.x as f64;
+            (1.0 - cos_theta * cos_theta, cos_theta)
+        };
         // Angle α from the center to the sampled point, seen from the center.
         let cos_alpha = sin2_theta / sin_max + cos_theta * (1.0 - sin2_theta / sin2_max).max(0.0).sqrt();
         let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
@@ -230,10 +229,7 @@ impl Sphere {
         if dist2 <= r * r * (1.0 + 1e-6) {
             return area_to_solid_angle(1.0 / self.area(), point);
         }
-        let sin2_max = r * r / dist2;
-        let one_minus_cos_max =
-            if sin2_max < 0.00068523 { sin2_max / 2.0 } else { 1.0 - (1.0 - sin2_max).max(0.0).sqrt() };
-        (INV_TWO_PI as f64 / one_minus_cos_max) as f32
+        (INV_TWO_PI as f64 / one_minus_cos_max(r * r / dist2)) as f32
     }
 
     fn sample_area_as_solid_angle(&self, reference: Vec3, u: Vec2) -> Option<PositionSample> {
@@ -242,6 +238,41 @@ impl Sphere {
         let pdf = area_to_solid_angle(1.0 / self.area(), &EmitterPoint::between(reference, p, n));
         (pdf > 0.0 && pdf.is_finite()).then_some(PositionSample { p, p_error, n, pdf_solid_angle: pdf, triangle: 0 })
     }
+}
+
+/// sin²(1.5°): below it the cone's 1 − cos θ is computed without
+/// cancellation ([`small_cone_one_minus_cos`]). Above it, 1 − √(1 − sin²θmax)
+/// in f64 loses at most a relative 1e-16/sin²θmax < 2e-13, so those cones
+/// keep the plain formula (and their images their bits).
+const SMALL_CONE_SIN2: f64 = 0.00068523;
+
+/// 1 − cos θmax of the cone of a sphere seen at sin θmax = r/d, from
+/// sin²θmax: the solid angle is 2π(1 − cos θmax).
+fn one_minus_cos_max(sin2_max: f64) -> f64 {
+    let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+    if sin2_max < SMALL_CONE_SIN2 {
+        small_cone_one_minus_cos(sin2_max, cos_max)
+    } else {
+        1.0 - cos_max
+    }
+}
+
+/// 1 − cos θmax = sin²θmax / (1 + cos θmax), exact and free of
+/// cancellation (1 + cos θmax ≈ 2 is well conditioned), for tiny cones.
+///
+/// The small-angle approximation sin²θmax/2 (pbrt-v4's Taylor branch, used
+/// here before) is short by the factor 1 − sin²θmax/4 + O(sin⁴θmax), and
+/// sampling sin²θ = u·sin²θmax with it has density cos θ/(π sin²θmax) per
+/// steradian instead of the stated 1/(π sin²θmax): irradiance came out low
+/// by sin²θmax/4 (2.5e-5 at r/d = 0.01, 1.7e-4 at the 1.5° switch, measured).
+/// Sampling 1 − cos θ = u·(1 − cos θmax), sin²θ = (1 − cos θ)(1 + cos θ),
+/// is uniform in the cone with the exact density 1/(2π(1 − cos θmax)).
+/// Mitsuba 3.9.1 computes cos θmax = √(1 − sin²θmax) in f32, whose rounding
+/// (absolute ~3e-8) dominates 1 − cos θmax ≈ sin²θmax/2 for small cones: its
+/// irradiance from a sphere reads +1.4e-4 at r/d = 0.01, +0.67 % at 3e-3,
+/// +7.3 % at 1e-3, and 0 (pdf ∞) from r/d = 1e-4 on.
+fn small_cone_one_minus_cos(sin2_max: f64, cos_max: f64) -> f64 {
+    sin2_max / (1.0 + cos_max)
 }
 
 fn normalize_or_z(v: DVec3) -> DVec3 {
@@ -299,6 +330,49 @@ mod tests {
             assert!(ps.n.dot(-ps.p) >= -1e-4, "sampled point faces the reference");
             let pdf = s.pdf_direction(Vec3::ZERO, &EmitterPoint::between(Vec3::ZERO, ps.p, ps.n));
             assert!((pdf - ps.pdf_solid_angle).abs() <= 1e-4 * pdf);
+        }
+    }
+
+    /// The cone sampler's density is the pdf it states, for cones from
+    /// sin θmax = 0.3 down to 1e-4 (both sides of the small-cone switch at
+    /// 1.5°): with u stratified (midpoints) over N = 4096, the mean of
+    /// cos θ/pdf is ∫cone cos θ dΩ = π sin²θmax (θ from the cone's axis),
+    /// and the midpoint rule is exact for it (cos θ is linear in u). A
+    /// sampler whose density differs from its pdf by a factor (1 + ε(θ)) is
+    /// off by the mean of ε: the small-angle approximation this replaced
+    /// read 2.5e-5 low at 1e-2. Deterministic; the bound is f32 rounding of
+    /// the pdf and the sampled point.
+    #[test]
+    fn cone_sampling_density_is_its_pdf_for_tiny_cones() {
+        let reference = Vec3::new(0.1, -0.2, 0.05);
+        let center = Vec3::new(0.4, 0.1, 1.2);
+        let dist = (center - reference).as_dvec3().length();
+        let axis = (center - reference).as_dvec3() / dist;
+        for sin_max in [0.3, 0.1, 3e-2, 1e-2, 3e-3, 1e-3, 1e-4] {
+            let s = Sphere { center, radius: (sin_max * dist) as f32, flip_normals: false, to_object: Mat3::IDENTITY };
+            let sin_max = s.radius as f64 / dist;
+            let n = 4096;
+            let mut sum = 0.0f64;
+            for i in 0..n {
+                let u = Vec2::new((i as f32 + 0.5) / n as f32, 0.3);
+                let ps = s.sample_direction(reference, u).unwrap();
+                let to_p = (ps.p - reference).as_dvec3();
+                sum += to_p.dot(axis) / to_p.length() / ps.pdf_solid_angle as f64;
+                let pdf = s.pdf_direction(reference, &EmitterPoint::between(reference, ps.p, ps.n));
+                assert_eq!(pdf, ps.pdf_solid_angle, "the pdf MIS uses for a hit is the sampler's");
+            }
+            let expected = std::f64::consts::PI * sin_max * sin_max;
+            let error = (sum / n as f64 / expected - 1.0).abs();
+            assert!(error < 1e-6, "sin θmax {sin_max:e}: mean cos θ/pdf off by {error:e}");
+            // Normalization: the pdf times the cone's solid angle 4π sin²(θmax/2).
+            let half = sin_max.asin() / 2.0;
+            let solid_angle = 4.0 * std::f64::consts::PI * half.sin() * half.sin();
+            let pdf = s.pdf_direction(reference, &EmitterPoint::between(reference, center, -axis.as_vec3()));
+            assert!(
+                (pdf as f64 * solid_angle - 1.0).abs() < 2e-7,
+                "sin θmax {sin_max:e}: ∫pdf = {}",
+                pdf as f64 * solid_angle
+            );
         }
     }
 
