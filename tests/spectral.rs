@@ -182,8 +182,8 @@ fn glass_matches_rgb_mode() {
 /// | reference | max |z|: max (critical) | var(z) range | mean(z) range | max image |z| |
 /// |---|---|---|---|---|
 /// | cornell-box-spectral | 3.60 (4.43) | 0.651–1.189 | −0.284 – 0.175 | 3.38 |
-/// | blackbody (8×8 blocks) | 3.90 (4.66) | 0.817–1.419 | −0.632 – −0.172 | 4.38 |
-/// | blackbody-spectral-surfaces | 3.94 (4.66) | 0.818–1.403 | −0.637 – −0.177 | 4.40 |
+/// | blackbody (8×8 blocks) | 3.90 (4.66) | 0.817–1.418 | −0.631 – −0.171 | 4.38 |
+/// | blackbody-spectral-surfaces | 3.94 (4.66) | 0.818–1.402 | −0.636 – −0.177 | 4.40 |
 /// | metamerism (d65) | 3.72 (4.70) | 0.839–1.167 | −0.092 – 0.135 | 3.45 |
 /// | metamerism-lines | 3.71 (4.70) | 0.823–1.142 | −0.060 – 0.025 | 2.18 |
 /// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
@@ -191,38 +191,39 @@ fn glass_matches_rgb_mode() {
 ///
 /// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
 /// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
-/// 1.419 and 1.403 at seed 2), none for the others; the tests run seed 1.
+/// 1.418 and 1.402 at seed 2), none for the others; the tests run seed 1.
+/// (The blackbody rows were re-run after the small-cone fix of
+/// `Sphere::sample_direction`; before it: var(z) to 1.419 / 1.403, mean(z)
+/// from −0.632 / −0.637.)
 ///
-/// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2:
-/// penumbra reads below Mitsuba there at every seed, and the cause is not
-/// spectral (measured 2026-12-18):
-/// - not the upsampling: blackbody-spectral-surfaces (every reflectance a
-///   `<spectrum>`, the same spectra in both renderers) has the same mean(z)
-///   range as blackbody (above). The two Mitsuba references differ by
-///   −0.11 %, −0.04 %, +0.01 % (image z −0.89, −0.63, +0.26): the difference
-///   between Mitsuba's table-upsampled and the tabulated spectra is within
-///   their noise here.
-/// - not the emitters or the film: a constant environment of D65 white,
-///   2700 K and 9000 K (16², penumbra 8192 spp, Mitsuba 16384) gives the same RGB in both within
-///   0.01 % (e.g. 9000 K: 120573, 132550, 179119 against Mitsuba's 120586,
-///   132533, 179113, standard errors 8–76).
-/// - it is the light transport both modes share: the scene with the two
-///   blackbodies replaced by those RGB radiances, penumbra RGB mode (4096
-///   spp) against Mitsuba `llvm_ad_rgb` (16384 spp), reads 0.06 %, 0.22 %,
-///   0.37 % low with 8×8-block mean z −2.67, the deficit largest (z to −11)
-///   in the blocks nearest the 2700 K light, as in spectral mode (penumbra
-///   spectral at 4096 spp against blackbody-spectral-surfaces: 0.04 %,
-///   0.17 %, 0.32 % low, same pattern).
-/// - it is the small sphere lights: direct light only (max_depth 2) shows
-///   the same deficit (RGB mode, block mean z −2.64, to −16), and with both
-///   lights 10 times larger in radius at the same power (radiance / 100)
-///   it is gone (ratio 0.9997, 0.9997, 0.9998, block mean z −0.07, var(z)
-///   0.89). Those lights subtend sin²θmax below sin²1.5°, where penumbra's
-///   cone sampling (`Sphere::sample_direction`) takes its Taylor branch and
-///   Mitsuba's computes cos θmax in f32; which one is off is not found yet.
+/// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2,
+/// because Mitsuba 3.9.1's references are biased high there, not penumbra:
+/// - it is the light transport both modes share: with the blackbodies
+///   replaced by their RGB radiances, penumbra RGB mode (4096 spp) against
+///   Mitsuba `llvm_ad_rgb` (16384 spp) reads 0.06 %, 0.22 %, 0.37 % low
+///   (8×8-block mean z −2.67), direct light alone too, and the offset
+///   vanishes with both sphere lights 10 times larger (ratio 0.9997). The
+///   upsampling, the emitters and the film are not it (spectral surfaces
+///   give the same mean(z); a constant environment of 2700 K and 9000 K
+///   agrees within 0.01 %).
+/// - Mitsuba's sphere `sample_direction` takes the cone's pdf
+///   1/(2π(1 − cos θmax)) with cos θmax = √(1 − sin²θmax) in f32: near 1 its
+///   rounding (≈ 3e-8, and on average upward in 1 − cos θmax: √ of
+///   1 − k·2⁻²⁴ with k odd rounds down) swamps 1 − cos θmax ≈ (r/d)²/2.
+///   Against the exact irradiance of a sphere light (`tests/stiff.rs`,
+///   `tiny_lights_give_exact_irradiance`) Mitsuba (scalar_rgb and
+///   llvm_ad_rgb alike) reads −5.9e-5, +1.4e-4, +0.67 %, +7.3 % at r/d =
+///   3e-2, 1e-2, 3e-3, 1e-3 and black from 1e-4; penumbra within 1.4e-7.
+///   Here r/d is about 0.017 (2700 K, r 0.035) and 0.0015–0.003 (9000 K,
+///   r 0.006).
+/// - penumbra with Mitsuba's f32 cone emulated (an experiment, not kept)
+///   renders this scene +0.21 %, +0.31 %, +0.39 % brighter (spectral, 512
+///   spp, same seed), and its mean(z) over seeds 1–20 becomes −0.30 … 0.16
+///   (average −0.014; blackbody-spectral-surfaces −0.30 … 0.16, average
+///   −0.019) instead of −0.63 … −0.17 (average −0.35).
 ///
-/// So the bound stays until that is found (a question of the sphere
-/// light, in both modes; the spectral tests above with ±0.2 pass).
+/// So the bound stays widened below zero for these two references only,
+/// until they are rendered by a Mitsuba without that rounding.
 fn assert_matches_spectral_reference(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) {
     let (max_abs_z, critical, z_variance, z_mean, image) = spectral_z(loaded, reference, spp, seed);
     assert!(max_abs_z < critical, "{reference}: a block differs: |z| = {max_abs_z}");

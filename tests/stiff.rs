@@ -449,7 +449,7 @@ fn relative_mean_and_error(xml: &str, expected: f64) -> (f64, f64) {
     let loaded = load(xml);
     let (film, _) = render(&loaded.scene, &loaded.integrator, 11, 256);
     assert_finite(&film, "tiny light");
-    let values: Vec<f64> = film.pixels.iter().map(|p| p.mean()[0] as f64 / expected).collect();
+    let values: Vec<f64> = film.pixels.iter().map(|p| p.mean()[0] / expected).collect();
     let n = values.len() as f64;
     let mean = values.iter().sum::<f64>() / n;
     let variance = values.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
