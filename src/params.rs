@@ -14,6 +14,7 @@ use glam::DMat4;
 
 use crate::diagnostic::{Diagnostic, Location, Result};
 use crate::math::Rgb;
+use crate::spectrum::SampledSpectrum;
 
 /// A texture the loader built for a parameter slot (`<texture name=...>` or
 /// `<ref name=... id=...>`), as plain data: its index in the scene's texture
@@ -66,6 +67,10 @@ pub trait PluginParams {
     fn unbounded_color_opt(&self, name: &'static str) -> Result<Option<Rgb>>;
     /// A constant reflectance in [0, 1] per channel, with a default.
     fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb>;
+    /// The parameter as a `<spectrum>` of wavelength:value pairs (given as
+    /// pairs or as an `.spd` file), with where it is given; None when it is
+    /// absent or given any other way (a uniform `<spectrum>` included).
+    fn sampled_spectrum_opt(&self, name: &'static str) -> Option<(SampledSpectrum, Location)>;
     /// A `<transform>` with finite entries, if given.
     fn transform_opt(&self, name: &'static str) -> Result<Option<DMat4>>;
     /// The texture nested or referenced in the slot `name`, built (once) by
@@ -110,6 +115,8 @@ pub(crate) struct TestParams {
     pub colors: Vec<(&'static str, Rgb)>,
     /// `<string>` values.
     pub strings: Vec<(&'static str, &'static str)>,
+    /// `<spectrum>` values of wavelength:value pairs.
+    pub spectra: Vec<(&'static str, SampledSpectrum)>,
     /// Warnings given.
     pub warnings: Vec<String>,
 }
@@ -139,6 +146,7 @@ impl PluginParams for TestParams {
         Self::find(&self.floats, name).is_some()
             || Self::find(&self.colors, name).is_some()
             || Self::find(&self.strings, name).is_some()
+            || self.spectra.iter().any(|(n, _)| *n == name)
     }
     fn is_string(&self, name: &'static str) -> bool {
         Self::find(&self.strings, name).is_some()
@@ -168,6 +176,10 @@ impl PluginParams for TestParams {
     }
     fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
         Ok(Self::find(&self.colors, name).unwrap_or(default))
+    }
+    fn sampled_spectrum_opt(&self, name: &'static str) -> Option<(SampledSpectrum, Location)> {
+        let spectrum = self.spectra.iter().find(|(n, _)| *n == name)?.1.clone();
+        Some((spectrum, Location::file("<test>")))
     }
     fn transform_opt(&self, _name: &'static str) -> Result<Option<DMat4>> {
         Ok(None)

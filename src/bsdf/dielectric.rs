@@ -24,19 +24,73 @@
 //!
 //! | Parameter                | Type                  | Default | Meaning                              |
 //! |--------------------------|-----------------------|---------|--------------------------------------|
-//! | `int_ior`                | float / string        | "bk7"   | interior index (or a named material, [`super::ior`]) |
-//! | `ext_ior`                | float / string        | "air"   | exterior index                        |
+//! | `int_ior`                | float / string / spectrum | "bk7" | interior index (or a named material, [`super::ior`]; a spectrum: dispersion, below) |
+//! | `ext_ior`                | float / string / spectrum | "air" | exterior index (the same forms)       |
 //! | `specular_reflectance`   | rgb / float / texture | 1.0     | R, factor on reflection (not physical) |
 //! | `specular_transmittance` | rgb / float / texture | 1.0     | T, factor on refraction (not physical) |
 //!
 //! [`DielectricTints`] and [`relative_ior`] read the parameters shared with
 //! [`super::thindielectric`] and [`super::roughdielectric`].
+//!
+//! # Dispersion (a penumbra extension)
+//!
+//! Mitsuba 3.9.1's `dielectric` takes `int_ior` and `ext_ior` only as a
+//! `<float>` or a material name (`lookup_ior` in
+//! include/mitsuba/render/ior.h: a constant η, also in its spectral
+//! variants). penumbra also takes either as a `<spectrum>` of
+//! wavelength:value pairs, n(λ) with λ in nm (`value="400:1.5308, …"` or
+//! `filename="….spd"`, e.g. `scenes/spectra/ior/N-BK7.spd`), which must
+//! cover 360–830 nm (the wavelengths spectral mode samples) with values
+//! > 0; a spectrum whose values are all equal is that constant. The names
+//! stay Mitsuba's constants exactly ("bk7" is 1.5046). Then η(λ) =
+//! n_int(λ)/n_ext(λ) ([`DielectricIor`]):
+//!
+//! * **RGB mode** renders the constant η(λ_d) = n_int(λ_d)/n_ext(λ_d) at
+//!   the helium d line λ_d = 587.5618 nm ([`N_D_WAVELENGTH`]), the
+//!   wavelength at which glass catalogues quote n_d and the Abbe number
+//!   (so Schott's N-BK7 gives 1.5168, its catalogue n_d). RGB has no
+//!   wavelength to refract at; n_d is the convention for "the" index of a
+//!   glass, near the peak of the eye's sensitivity (555 nm) and within
+//!   0.001 of n at 555 nm for ordinary glasses.
+//! * **Spectral mode** ([`DispersiveDielectric`]) gives each of a path's
+//!   four wavelengths its own η(λ_i): Fresnel F_i and, for refraction, its
+//!   own direction. Lane 0 is the hero λ_0 (each lane has the same
+//!   marginal density). Reflection is chosen with probability F_0 and goes
+//!   the same way at every wavelength, so all four lanes continue, with
+//!   weights R_i·F_i/F_0. Refraction (probability 1 − F_0) goes in λ_0's
+//!   direction; the other three wavelengths would go elsewhere, so they
+//!   are *terminated* (pbrt-v4's `SampledWavelengths::TerminateSecondary`):
+//!   weight 4·T_0·η_ti,0² in lane 0 and 0 in lanes 1–3. The film weights
+//!   each lane by 1/(4 p(λ_i)) (`spectrum::tristimulus::sample_xyz`), so
+//!   from then on lane 0 alone carries the estimate L(λ_0)·c̄(λ_0)/p(λ_0)
+//!   of a one-wavelength path (the 4 is exact in floating point), while
+//!   the radiance gathered before the refraction keeps its four lanes.
+//!   Where all four η_i are equal the directions agree and no lane is
+//!   terminated.
+//!
+//! **Unbiased.** For one set of four wavelengths, the hero is each of them
+//! with probability 1/4 (the rotation). Lane j's reflection: with hero h it
+//! is taken with probability F_h and weighted F_j/F_h, expectation F_j,
+//! whatever h (F_h > 0 unless η(λ_h) = 1 exactly). Lane j's refraction: it
+//! is estimated only when j is the hero (probability 1/4), then with
+//! probability 1 − F_j, weight 4·T_j·η_ti,j² and film weight 1/(4 p):
+//! expectation (1 − F_j)·T_j·η_ti,j²/p(λ_j)·(the radiance refracted at
+//! λ_j), what the lane's 1/(4p) share of the four-lane estimate needs, by
+//! induction over the path's vertices. Radiance gathered before a
+//! termination keeps the weight 1/4 it had, so no later event reweights
+//! it. Tested: a dispersive glass sphere in a white furnace, and a
+//! dispersive scene under a narrow-band light against the same scene of
+//! constant η (tests/spectral.rs).
+
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use crate::diagnostic::Result;
+use crate::diagnostic::{Diagnostic, Result};
 use crate::math::Rgb;
 use crate::params::PluginParams;
+use crate::spectrum::cie::{CIE_MAX, CIE_MIN};
+use crate::spectrum::{SampledSpectrum, Spectral4, SpectralFunction};
 
 use super::fresnel::{fresnel_dielectric, reflect, refract};
 use super::ior::ior_from_props;
@@ -45,9 +99,105 @@ use super::{BsdfModel, BsdfSample, MaterialTextures, Reflectance};
 /// The relative index η = `int_ior` / `ext_ior` (defaults "bk7" and "air"),
 /// in f32 as Mitsuba's scalar variants compute it.
 pub fn relative_ior(params: &dyn PluginParams) -> Result<f32> {
-    let int_ior = ior_from_props(params, "int_ior", "bk7")?;
-    let ext_ior = ior_from_props(params, "ext_ior", "air")?;
+    let int_ior = ior_from_props(params, "int_ior", INT_IOR_DEFAULT)?;
+    let ext_ior = ior_from_props(params, "ext_ior", EXT_IOR_DEFAULT)?;
     Ok(int_ior / ext_ior)
+}
+
+/// The defaults of `int_ior` and `ext_ior` (Mitsuba's).
+const INT_IOR_DEFAULT: &str = "bk7";
+const EXT_IOR_DEFAULT: &str = "air";
+
+/// The helium d line, 587.5618 nm: the wavelength of a glass's catalogue
+/// index n_d, at which RGB mode evaluates a dispersive index (the
+/// [module documentation](self)).
+pub const N_D_WAVELENGTH: f64 = 587.5618;
+
+/// One side's index of refraction: a constant, or n(λ) (dispersion).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ior {
+    /// The same index at every wavelength.
+    Constant(f32),
+    /// n(λ), λ in nm, covering [360, 830] nm with positive values.
+    Dispersive(Arc<SampledSpectrum>),
+}
+
+impl Ior {
+    /// The index at `wavelength` (nm), in f32.
+    #[inline]
+    pub fn at(&self, wavelength: f64) -> f32 {
+        match self {
+            Ior::Constant(v) => *v,
+            Ior::Dispersive(s) => s.eval(wavelength) as f32,
+        }
+    }
+
+    /// Reads `name` (`int_ior` or `ext_ior`): a `<spectrum>` of pairs is
+    /// checked and kept, anything else read by [`ior_from_props`].
+    fn from_props(params: &dyn PluginParams, name: &'static str, default: &'static str) -> Result<Self> {
+        let Some((spectrum, location)) = params.sampled_spectrum_opt(name) else {
+            return Ok(Ior::Constant(ior_from_props(params, name, default)?));
+        };
+        let error = |message: String| Diagnostic::at(location.clone(), format!("{}: '{name}' {message}", params.describe()));
+        let (wavelengths, values) = (spectrum.wavelengths(), spectrum.values());
+        let (first, last) = (wavelengths[0], wavelengths[wavelengths.len() - 1]);
+        if first > CIE_MIN || last < CIE_MAX {
+            return Err(error(format!(
+                "as a spectrum must cover {CIE_MIN}-{CIE_MAX} nm (the wavelengths spectral mode samples), \
+                 got {first}-{last} nm"
+            )));
+        }
+        if let Some((w, v)) = wavelengths.iter().zip(values).find(|(_, v)| !(**v > 0.0)) {
+            return Err(error(format!("must be a positive index of refraction, got {v} at {w} nm")));
+        }
+        Ok(if values.iter().all(|v| *v == values[0]) {
+            Ior::Constant(values[0] as f32)
+        } else {
+            Ior::Dispersive(Arc::new(spectrum))
+        })
+    }
+}
+
+/// The indices `int_ior` and `ext_ior` of a `dielectric`, each constant or
+/// dispersive: η(λ) = n_int(λ)/n_ext(λ) (the [module documentation](self)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DielectricIor {
+    /// n_int.
+    pub interior: Ior,
+    /// n_ext.
+    pub exterior: Ior,
+}
+
+impl DielectricIor {
+    /// Reads `int_ior` and `ext_ior` (defaults "bk7" and "air"; the table above).
+    pub fn from_props(params: &dyn PluginParams) -> Result<Self> {
+        let interior = Ior::from_props(params, "int_ior", INT_IOR_DEFAULT)?;
+        let exterior = Ior::from_props(params, "ext_ior", EXT_IOR_DEFAULT)?;
+        Ok(Self { interior, exterior })
+    }
+
+    /// True when η depends on the wavelength.
+    pub fn is_dispersive(&self) -> bool {
+        matches!(self.interior, Ior::Dispersive(_)) || matches!(self.exterior, Ior::Dispersive(_))
+    }
+
+    /// η(λ) = n_int(λ)/n_ext(λ) in f32 (for constants: `int_ior / ext_ior`
+    /// as Mitsuba computes it).
+    #[inline]
+    pub fn relative_at(&self, wavelength: f64) -> f32 {
+        self.interior.at(wavelength) / self.exterior.at(wavelength)
+    }
+
+    /// The η RGB mode renders: η(λ_d) ([`N_D_WAVELENGTH`]).
+    pub fn rgb_relative(&self) -> f32 {
+        self.relative_at(N_D_WAVELENGTH)
+    }
+
+    /// η at each of `wavelengths` (a path's four, nm).
+    #[inline]
+    pub fn relative4(&self, wavelengths: &[f64; 4]) -> Spectral4 {
+        Spectral4::from_array(wavelengths.map(|l| self.relative_at(l)))
+    }
 }
 
 /// The (non-physical) factors `specular_reflectance` R and
@@ -110,10 +260,58 @@ impl Default for Dielectric {
 
 impl Dielectric {
     /// Reads the parameters of the table above.
+    /// A dispersive index ([`DielectricIor`]) gives η(λ_d), the η RGB
+    /// mode renders; spectral mode reads the spectra too
+    /// ([`DispersiveDielectric`]).
     pub fn from_props(params: &mut dyn PluginParams, textures: &mut MaterialTextures) -> Result<Self> {
-        let eta = relative_ior(params)?;
+        let eta = DielectricIor::from_props(params)?.rgb_relative();
         let tints = DielectricTints::from_props(params, textures)?;
         Ok(Self { eta, tints })
+    }
+}
+
+/// A smooth dielectric of wavelength-dependent η at a path's four
+/// wavelengths (spectral mode; lane 0 the hero): the sampling and weights
+/// of the [module documentation](self)'s dispersion section.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DispersiveDielectric {
+    /// η(λ_i).
+    pub eta: Spectral4,
+    /// R at λ_i.
+    pub reflectance: Spectral4,
+    /// T at λ_i.
+    pub transmittance: Spectral4,
+}
+
+impl DispersiveDielectric {
+    /// Samples reflection with probability F_0 (all lanes, weights
+    /// R_i·F_i/F_0) or refraction in λ_0's direction (probability 1 − F_0,
+    /// weight 4·T_0·η_ti,0² in lane 0 and the others terminated, unless all
+    /// η_i are equal: then T_i·η_ti² in every lane).
+    #[inline]
+    pub fn sample(&self, wi: Vec3, u_lobe: f32) -> Option<BsdfSample<Spectral4>> {
+        let f = self.eta.to_array().map(|eta| fresnel_dielectric(wi.z, eta));
+        let hero = f[0];
+        let sample = if u_lobe <= hero.reflectance {
+            let reflectance = Spectral4::from_array(f.map(|f| f.reflectance));
+            let weight = self.reflectance * reflectance / hero.reflectance;
+            BsdfSample { wo: reflect(wi), pdf: hero.reflectance, weight, delta: true, eta: 1.0 }
+        } else {
+            let factor = hero.eta_ti * hero.eta_ti;
+            let weight = if self.eta == Spectral4::splat(self.eta.x) {
+                self.transmittance * factor
+            } else {
+                Spectral4::new(4.0 * self.transmittance.x * factor, 0.0, 0.0, 0.0)
+            };
+            BsdfSample {
+                wo: refract(wi, hero.cos_theta_t, hero.eta_ti),
+                pdf: 1.0 - hero.reflectance,
+                weight,
+                delta: true,
+                eta: hero.eta_it,
+            }
+        };
+        (sample.pdf > 0.0).then_some(sample)
     }
 }
 

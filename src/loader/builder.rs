@@ -635,7 +635,12 @@ impl Builder {
             self.bsdf_model(obj, false)?
         };
         let index = self.push_material(material, textures, None);
-        self.spectral_materials[index as usize] = super::spectral::material(obj, &material, &textures);
+        let dielectric_ior = |model: &SceneObject| {
+            let props = Props::new(model);
+            crate::bsdf::dielectric::DielectricIor::from_props(&PluginContext { obj: model, props: &props, builder: self })
+        };
+        let spectral = super::spectral::material(obj, &material, &textures, dielectric_ior);
+        self.spectral_materials[index as usize] = spectral;
         self.material_cache.insert(key, index);
         Ok(index)
     }
@@ -1121,6 +1126,9 @@ impl PluginParams for PluginContext<'_, '_> {
     }
     fn reflectance(&self, name: &'static str, default: Rgb) -> Result<Rgb> {
         self.props.reflectance(name, default)
+    }
+    fn sampled_spectrum_opt(&self, name: &'static str) -> Option<(crate::spectrum::SampledSpectrum, Location)> {
+        self.props.sampled_spectrum_opt(name)
     }
     fn transform_opt(&self, name: &'static str) -> Result<Option<DMat4>> {
         self.props.transform_opt(name)

@@ -4,6 +4,7 @@
 //! plugin that spectral mode does not render yet.
 
 use crate::bsdf::conductor_spectra::conductor_spectra;
+use crate::bsdf::dielectric::DielectricIor;
 use crate::bsdf::{Material, MaterialTextures};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::light::Emitter;
@@ -13,7 +14,7 @@ use crate::spectrum::param::SpectralParam;
 
 /// What spectral mode renders, for the refusals.
 const SPECTRAL_BSDFS: &str =
-    "diffuse, phong, dielectric (a constant eta), conductor, roughconductor, and twosided of them";
+    "diffuse, phong, dielectric, conductor, roughconductor, and twosided of them";
 
 /// The error at `obj`: its plugin is not supported in spectral mode.
 pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
@@ -21,11 +22,14 @@ pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
 }
 
 /// The spectral form of the material `obj` (a BSDF plugin, or a `twosided`
-/// of one) that the loader built as `material` with `textures`.
+/// of one) that the loader built as `material` with `textures`;
+/// `dielectric_ior` reads a `dielectric`'s indices from its object
+/// ([`DielectricIor::from_props`]).
 pub(super) fn material(
     obj: &SceneObject,
     material: &Material,
     textures: &MaterialTextures,
+    dielectric_ior: impl FnOnce(&SceneObject) -> Result<DielectricIor>,
 ) -> Result<SpectralMaterial> {
     let model = match obj.plugin_type.as_str() {
         "twosided" => Props::new(obj).children("bsdf").first().copied().map_or(obj, |b| b.as_ref()),
@@ -51,6 +55,7 @@ pub(super) fn material(
             read(reflectance, "specular_reflectance")?;
             read(transmittance, "specular_transmittance")?;
         }
+        SpectralMaterial::DispersiveDielectric { .. } => {}
         SpectralMaterial::Conductor { eta, k, specular } => {
             read(specular, "specular_reflectance")?;
             // The plugin checked `material` against `eta`/`k` and the names.
@@ -63,6 +68,13 @@ pub(super) fn material(
                     *param = value;
                 }
             }
+        }
+    }
+    if let SpectralMaterial::Dielectric { reflectance, transmittance } = &spectral {
+        let ior = dielectric_ior(model)?;
+        if ior.is_dispersive() {
+            let (reflectance, transmittance) = (reflectance.clone(), transmittance.clone());
+            spectral = SpectralMaterial::DispersiveDielectric { reflectance, transmittance, ior };
         }
     }
     Ok(spectral)

@@ -3,7 +3,7 @@
 //! `from_props` reads from the same property.
 
 use super::{Props, Value};
-use crate::diagnostic::Result;
+use crate::diagnostic::{Location, Result};
 use crate::math::Rgb;
 use crate::spectrum::param::SpectralParam;
 use crate::spectrum::Blackbody;
@@ -47,5 +47,18 @@ impl Props<'_> {
             Value::Spectrum(s) => Some(SpectralParam::Sampled(std::sync::Arc::new(s.clone()))),
             _ => None,
         })
+    }
+}
+
+impl Props<'_> {
+    /// The property `name` if it is a `<spectrum>` of wavelength:value
+    /// pairs (or read from an `.spd` file), with where it is given
+    /// ([`crate::params::PluginParams::sampled_spectrum_opt`]).
+    pub fn sampled_spectrum_opt(&self, name: &'static str) -> Option<(crate::spectrum::SampledSpectrum, Location)> {
+        let p = self.find(name)?;
+        match &p.value {
+            Value::Spectrum(s) => Some((s.clone(), p.location.clone())),
+            _ => None,
+        }
     }
 }

@@ -45,14 +45,20 @@
 //! ([`crate::bsdf::conductor_spectra::conductor_spectra`], as Mitsuba's
 //! spectral variants read data/ior) or the `eta`/`k` given.
 //!
+//! A `dielectric` whose `int_ior` or `ext_ior` is a spectrum (dispersion)
+//! picks its lobe and refracts with each wavelength's own η, terminating
+//! the secondary wavelengths where their directions part
+//! ([`DispersiveDielectric`]).
+//!
 //! Not yet supported in spectral mode (a load error naming the plugin, see
-//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong`, `dielectric`
-//! (its η is a constant: no dispersion yet), `conductor`, `roughconductor`
+//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong`, `dielectric`,
+//! `conductor`, `roughconductor`
 //! and `twosided` of them, `mask`/`blendbsdf`,
 //! `normalmap`/`bumpmap`; integrators other than `path` and `direct`.
 
 use glam::{Vec2, Vec3};
 
+use crate::bsdf::dielectric::{DielectricIor, DispersiveDielectric};
 use crate::bsdf::fresnel::{fresnel_conductor, reflect};
 use crate::bsdf::twosided::flip_z;
 use crate::bsdf::{Bsdf, BsdfModel, BsdfSample, Diffuse, Material, MaterialTextures, Phong};
@@ -118,6 +124,16 @@ pub enum SpectralMaterial {
         reflectance: SpectralSlot,
         /// `specular_transmittance`.
         transmittance: SpectralSlot,
+    },
+    /// `dielectric` with an η that varies with wavelength (dispersion,
+    /// [`DispersiveDielectric`]): its tints and indices.
+    DispersiveDielectric {
+        /// `specular_reflectance`.
+        reflectance: SpectralSlot,
+        /// `specular_transmittance`.
+        transmittance: SpectralSlot,
+        /// `int_ior` and `ext_ior`.
+        ior: DielectricIor,
     },
     /// `conductor` and `roughconductor`: η and κ per wavelength (a named
     /// `material`'s measured data, `conductor_spectra`) and the tint.
@@ -226,7 +242,8 @@ impl Scene {
                     prepare(specular);
                 }
                 SpectralMaterial::Phong { diffuse: a, specular: b }
-                | SpectralMaterial::Dielectric { reflectance: a, transmittance: b } => {
+                | SpectralMaterial::Dielectric { reflectance: a, transmittance: b }
+                | SpectralMaterial::DispersiveDielectric { reflectance: a, transmittance: b, .. } => {
                     prepare(a);
                     prepare(b);
                 }
@@ -276,6 +293,8 @@ pub enum SpectralBsdf {
         /// T.
         transmittance: Spectral4,
     },
+    /// A smooth dielectric of η(λ): its own lobe choice and directions.
+    DispersiveDielectric(DispersiveDielectric),
     /// A smooth or rough conductor: the RGB model's directions and
     /// densities, with this Fresnel term's η, κ and tint.
     Conductor {
@@ -408,6 +427,13 @@ impl RenderColor for Spectral4 {
                     transmittance: transmittance.eval(d.tints.transmittance, wl),
                 }
             }
+            (Some(Ok(SpectralMaterial::DispersiveDielectric { reflectance, transmittance, ior })), Bsdf::Dielectric(d)) => {
+                SpectralBsdf::DispersiveDielectric(DispersiveDielectric {
+                    eta: ior.relative4(&wl.wavelengths),
+                    reflectance: reflectance.eval(d.tints.reflectance, wl),
+                    transmittance: transmittance.eval(d.tints.transmittance, wl),
+                })
+            }
             (Some(Ok(SpectralMaterial::Conductor { eta, k, specular })), Bsdf::Conductor(c)) => {
                 SpectralBsdf::Conductor { eta: eta.eval(wl), k: k.eval(wl), specular: specular.eval(c.specular, wl) }
             }
@@ -425,7 +451,7 @@ impl RenderColor for Spectral4 {
         match bsdf {
             SpectralBsdf::Diffuse(b) => b.eval_pdf(wi, wo),
             SpectralBsdf::Phong(b) => b.eval_pdf(wi, wo),
-            SpectralBsdf::Dielectric { .. } => (Spectral4::ZERO, 0.0),
+            SpectralBsdf::Dielectric { .. } | SpectralBsdf::DispersiveDielectric(_) => (Spectral4::ZERO, 0.0),
             SpectralBsdf::Conductor { eta, k, specular } => match &material.bsdf {
                 Bsdf::RoughConductor(c) if wi.z > 0.0 && wo.z > 0.0 => {
                     let (value, pdf, h) = c.eval_pdf_parts(wi, wo);
@@ -457,6 +483,7 @@ impl RenderColor for Spectral4 {
                 let weight = if refracted { *transmittance * (1.0 / (s.eta * s.eta)) } else { *reflectance };
                 Some(BsdfSample { wo: s.wo, pdf: s.pdf, weight, delta: s.delta, eta: s.eta })
             }
+            SpectralBsdf::DispersiveDielectric(b) => b.sample(wi, u_lobe),
             SpectralBsdf::Conductor { eta, k, specular } => match &material.bsdf {
                 _ if wi.z <= 0.0 => None,
                 Bsdf::RoughConductor(c) => c.sample_parts(wi, u).map(|(wo, pdf, weight, cos_m)| BsdfSample {
