@@ -461,6 +461,116 @@ mod tests {
         ([0.0, 0.0, 1.0], 0.9, [-0.0, -0.0, -1.0], 0.96, 0.2666667, 1.5),
     ];
 
+    /// SF11's n(λ) as a spectrum (a few nodes of scenes/spectra/ior/SF11.spd).
+    fn sf11() -> SampledSpectrum {
+        SampledSpectrum::new(
+            vec![350.0, 400.0, 450.0, 500.0, 550.0, 587.5618, 600.0, 650.0, 700.0, 850.0],
+            vec![1.8793, 1.84542, 1.82225, 1.80645, 1.79547, 1.78472, 1.78185, 1.77578, 1.77175, 1.76383],
+        )
+        .unwrap()
+    }
+
+    fn dispersive(eta: [f32; 4]) -> DispersiveDielectric {
+        DispersiveDielectric {
+            eta: Spectral4::from_array(eta),
+            reflectance: Spectral4::splat(0.9),
+            transmittance: Spectral4::new(0.8, 0.7, 0.6, 0.5),
+        }
+    }
+
+    /// Refraction with a dispersive η obeys Snell's law with the hero's
+    /// η(λ_0), from both sides, for each wavelength as the hero; the other
+    /// three lanes are terminated (0) and the hero's weight is 4·T·η_ti²,
+    /// with probability 1 − F(η_0).
+    #[test]
+    fn dispersive_refraction_obeys_snell_per_wavelength() {
+        let n = sf11();
+        let etas: Vec<f32> = [400.0, 500.0, 600.0, 700.0].iter().map(|l| n.eval(*l) as f32).collect();
+        for hero in 0..4 {
+            let eta: [f32; 4] = std::array::from_fn(|i| etas[(hero + i) % 4]);
+            let b = dispersive(eta);
+            for theta in [10.0f32, 40.0, 75.0, 150.0, 170.0] {
+                let wi = local(theta, 30.0);
+                let f = fresnel_dielectric(wi.z, eta[0]);
+                let s = b.sample(wi, 0.9999).unwrap();
+                assert!(s.delta && s.wo.z * wi.z < 0.0, "θ {theta} refracts");
+                let (sin_i, sin_t) = ((1.0 - wi.z * wi.z).sqrt(), (1.0 - s.wo.z * s.wo.z).sqrt());
+                let (eta_i, eta_t) = if wi.z > 0.0 { (1.0, eta[0]) } else { (eta[0], 1.0) };
+                assert!((eta_i * sin_i - eta_t * sin_t).abs() < 1e-5, "hero {hero} θ {theta}");
+                assert!((s.pdf - (1.0 - f.reflectance)).abs() < 1e-7);
+                let expected = 4.0 * 0.8 * (f.eta_ti * f.eta_ti);
+                assert_eq!(s.weight, Spectral4::new(expected, 0.0, 0.0, 0.0), "hero {hero} θ {theta}");
+                assert_eq!(s.eta, f.eta_it);
+                // Another η refracts elsewhere: the termination is needed.
+                let other = refract(wi, fresnel_dielectric(wi.z, eta[1]).cos_theta_t, fresnel_dielectric(wi.z, eta[1]).eta_ti);
+                assert!((other - s.wo).length() > 1e-4, "θ {theta}");
+            }
+        }
+    }
+
+    /// Reflection goes the same way at every wavelength: all four lanes
+    /// continue, with weights R·F_i/F_0 and probability F_0; where all η
+    /// are equal, refraction keeps the four lanes too (T_i·η_ti²).
+    #[test]
+    fn reflection_and_equal_indices_keep_every_wavelength() {
+        let eta = [1.85f32, 1.80, 1.78, 1.77];
+        let b = dispersive(eta);
+        for theta in [20.0f32, 60.0, 89.0, 160.0] {
+            let wi = local(theta, 10.0);
+            let f = eta.map(|e| fresnel_dielectric(wi.z, e).reflectance);
+            let s = b.sample(wi, f[0] * 0.5).unwrap();
+            assert_eq!((s.wo, s.pdf, s.eta), (reflect(wi), f[0], 1.0));
+            for i in 0..4 {
+                assert!((s.weight[i] - 0.9 * f[i] / f[0]).abs() < 1e-6, "θ {theta} lane {i}");
+            }
+        }
+        let flat = dispersive([1.5; 4]);
+        let wi = local(30.0, 0.0);
+        let s = flat.sample(wi, 0.9999).unwrap();
+        let eta_ti = 1.0f32 / 1.5;
+        assert_eq!(s.weight, flat.transmittance * (eta_ti * eta_ti));
+        // Past the hero's critical angle every sample reflects.
+        let inside = local(180.0 - 40.0, 0.0);
+        assert!(fresnel_dielectric(inside.z, eta[0]).reflectance == 1.0);
+        assert_eq!(b.sample(inside, 0.999_999).unwrap().wo, reflect(inside));
+    }
+
+    /// A spectral `int_ior`: RGB mode's η is n(587.5618 nm) (SF11's n_d,
+    /// 1.78472); a spectrum of equal values is that constant; names keep
+    /// Mitsuba's constants; η ≤ 0 and a spectrum not covering 360–830 nm
+    /// are errors.
+    #[test]
+    fn spectral_indices_are_read_and_checked() {
+        let mut params = TestParams::default();
+        params.spectra.push(("int_ior", sf11()));
+        params.strings.push(("ext_ior", "vacuum"));
+        let ior = DielectricIor::from_props(&params).unwrap();
+        assert!(ior.is_dispersive());
+        assert_eq!(ior.rgb_relative(), 1.78472);
+        let d = Dielectric::from_props(&mut params, &mut MaterialTextures::default()).unwrap();
+        assert_eq!(d.eta, 1.78472);
+        assert_eq!(ior.relative4(&[400.0, 550.0, 700.0, 850.0]), Spectral4::new(1.84542, 1.79547, 1.77175, 1.76383));
+
+        let mut flat = TestParams::default();
+        flat.spectra.push(("int_ior", SampledSpectrum::new(vec![300.0, 900.0], vec![1.4, 1.4]).unwrap()));
+        let ior = DielectricIor::from_props(&flat).unwrap();
+        assert_eq!(ior, DielectricIor { interior: Ior::Constant(1.4), exterior: Ior::Constant(1.000277) });
+
+        let named = DielectricIor::from_props(&TestParams::default()).unwrap();
+        assert_eq!(named.interior, Ior::Constant(1.5046), "bk7 stays Mitsuba's constant");
+        assert_eq!(named.rgb_relative(), 1.5046f32 / 1.000277);
+
+        for (spectrum, needle) in [
+            (SampledSpectrum::new(vec![360.0, 600.0, 830.0], vec![1.5, -0.1, 1.5]).unwrap(), "positive"),
+            (SampledSpectrum::new(vec![400.0, 830.0], vec![1.5, 1.4]).unwrap(), "must cover 360-830 nm"),
+        ] {
+            let mut bad = TestParams::default();
+            bad.spectra.push(("ext_ior", spectrum));
+            let e = DielectricIor::from_props(&bad).unwrap_err().to_string();
+            assert!(e.contains("'ext_ior'") && e.contains(needle), "{e}");
+        }
+    }
+
     #[test]
     fn parameters_and_defaults() {
         let mut textures = MaterialTextures::default();
