@@ -66,21 +66,29 @@ def main(argv=None):
                     help="leave out the penumbra spectral panel (for a penumbra without --mode)")
     ap.add_argument("--out", default=str(common.REPO / "compare" / "results" / "spectral-narrowband.png"))
     a = ap.parse_args(argv)
+    shown = panels(Path(a.scene).resolve(), a.spp, a.seed, not a.no_penumbra_spectral)
+    save_panels(shown, a.exposure, a.out)
+
+
+def save_panels(shown, exposure, out, height=2.6):
+    """Writes the [(label, image)] panels side by side to `out` (PNG): the
+    same exposure for all, the sRGB curve, the label above each."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    shown = panels(Path(a.scene).resolve(), a.spp, a.seed, not a.no_penumbra_spectral)
-    fig, axes = plt.subplots(1, len(shown), figsize=(2.2 * len(shown), 2.6), squeeze=False)
+    aspect = np.asarray(shown[0][1]).shape[1] / np.asarray(shown[0][1]).shape[0]
+    fig, axes = plt.subplots(1, len(shown), figsize=(2.2 * len(shown), height * max(1.0, 1.0 / aspect)),
+                             squeeze=False)
     for ax, (label, image) in zip(axes[0], shown):
-        ax.imshow(srgb(np.asarray(image) * a.exposure), interpolation="nearest")
+        ax.imshow(srgb(np.asarray(image) * exposure), interpolation="nearest")
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(label, fontsize=7)
     fig.tight_layout()
-    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out, dpi=150)
-    print(f"wrote {a.out}")
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=150)
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -88,7 +88,8 @@ fn every_wavelength_sees_the_same_albedo() {
     let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
     let wi = si.shading.to_local(si.wi);
     for u in [[0.1, 0.2], [0.7, 0.9], [0.5, 0.01]] {
-        let s = Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, u.into()).unwrap();
+        let s = Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, u.into(), &mut { hero })
+            .unwrap();
         assert_eq!(s.weight, Spectral4::splat(0.9));
     }
     let environment = Spectral4::emission(scene, 0, scene.environment_radiance(Vec3::Z), &hero);
@@ -121,7 +122,10 @@ fn conductors_reflect_with_their_measured_index_per_wavelength() {
         let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
         let wi = si.shading.to_local(si.wi);
         let s =
-            Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, [0.3, 0.6].into()).unwrap();
+            Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, [0.3, 0.6].into(), &mut {
+                hero
+            })
+            .unwrap();
         assert!(s.delta);
         for (value, l) in s.weight.to_array().iter().zip(hero.wavelengths) {
             let at = |s: &penumbra::spectrum::SampledSpectrum| Rgb::splat(s.eval_in_range(l).unwrap() as f32);
@@ -268,7 +272,7 @@ fn load_reference(name: &str) -> Reference {
 }
 
 /// The references of the spectral z-tests.
-const SPECTRAL_REFERENCES: [&str; 7] = [
+const SPECTRAL_REFERENCES: [&str; 8] = [
     "cornell-box-spectral",
     "blackbody",
     "blackbody-spectral-surfaces",
@@ -276,6 +280,7 @@ const SPECTRAL_REFERENCES: [&str; 7] = [
     "metamerism-lines",
     "cornell-box-narrowband",
     "conductors-spectral",
+    "prism-spectral",
 ];
 
 /// The scene of a spectral reference (`metamerism-lines` is metamerism.xml
@@ -288,6 +293,7 @@ fn spectral_case(reference: &str) -> Option<LoadedScene> {
         "metamerism-lines" => scene("metamerism.xml", &[("light", "lines")]),
         "blackbody" | "blackbody-spectral-surfaces" => scene(&format!("{reference}.xml"), &[]),
         "conductors-spectral" => scene("conductors.xml", &[]),
+        "prism-spectral" => scene("prism.xml", &[("glass", "constant")]),
         _ => {
             let Some(shared) = shared_dir() else {
                 eprintln!("note: ../shared is missing; skipping {reference}");
@@ -344,6 +350,13 @@ fn blackbody_spectral_surfaces_matches_mitsuba_spectral() {
 #[test]
 fn cornell_box_narrowband_matches_mitsuba_spectral() {
     check_spectral_reference("cornell-box-narrowband");
+}
+
+/// The SF11 prism (scenes/prism.xml) with the constant η = n_d that Mitsuba
+/// renders (`-D glass=constant`).
+#[test]
+fn prism_constant_eta_matches_mitsuba_spectral() {
+    check_spectral_reference("prism-spectral");
 }
 
 /// Gold, copper, aluminium and chromium, smooth and rough, with their
@@ -604,5 +617,229 @@ fn parts_record_the_mode() {
     assert!(ok, "merged spectral parts differ from the whole render: {text}");
     let (ok, text) = penumbra(&["merge", &out("a.exr"), &out("rgb.exr"), "-o", &out("mixed.exr")]);
     assert!(!ok && text.contains("integrator path, but") && text.contains("path --mode spectral"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+// ---------------------------------------------------------------------------
+// Dispersion: a `dielectric` whose index is a spectrum (penumbra extension).
+
+/// scenes/spectra/ior/SF11.spd (Schott SF11's n(λ), compare/prism.py).
+fn sf11_spd() -> std::path::PathBuf {
+    project_scene("spectra/ior/SF11.spd")
+}
+
+/// n_SF11(λ) read from the committed table.
+fn sf11(wavelength: f64) -> f64 {
+    let text = std::fs::read_to_string(sf11_spd()).unwrap();
+    SampledSpectrum::parse_spd(&text).unwrap().eval_in_range(wavelength).unwrap()
+}
+
+/// A glass sphere of dispersive SF11 in the white furnace (a constant
+/// environment of RGB radiance 1, D65 in spectral mode): every wavelength's
+/// expected throughput is 1, so spectral mode's image mean equals RGB
+/// mode's (the same sphere at n_d) within 4.5 combined standard errors per
+/// channel (false-failure rate 2e-5), and no pixel is NaN or infinite. The
+/// render is not trivially the furnace: its variance is far above the
+/// constant-η glass's (the terminations).
+#[test]
+fn dispersive_glass_in_a_furnace_is_the_environment() {
+    const SPP: u32 = 64;
+    let glass = |int_ior: &str| {
+        lit_scene(
+            r#"<integrator type="path"/>"#,
+            "30",
+            r#"<rgb name="radiance" value="1"/>"#,
+            &format!(r#"<shape type="sphere"><bsdf type="dielectric">{int_ior}</bsdf></shape>"#),
+        )
+    };
+    let dispersive = format!(r#"<spectrum name="int_ior" filename="{}"/>"#, sf11_spd().display());
+    let rgb = glass(&dispersive);
+    let (rgb_film, _) = render(&rgb.scene, &rgb.integrator, 6, SPP);
+    let spectral_scene = spectral(glass(&dispersive));
+    let (spectral_film, _) = render(&spectral_scene.scene, &spectral_scene.integrator, 6, SPP);
+    for p in spectral_film.image().pixels.iter().chain(&spectral_film.variance_image().pixels) {
+        assert!(p.is_finite(), "{p}");
+    }
+    assert_means_agree("dispersive glass", &rgb_film, &spectral_film, SPP);
+    let constant = spectral(glass(r#"<float name="int_ior" value="1.78472"/>"#));
+    let (constant_film, _) = render(&constant.scene, &constant.integrator, 6, SPP);
+    let variance = |f: &Film| f.variance_image().pixels.iter().map(|p| f64::from(p.y)).sum::<f64>();
+    assert!(variance(&spectral_film) > 1.5 * variance(&constant_film), "dispersion terminates no wavelength?");
+}
+
+/// A spectrum file of radiance 30 in the 2 nm band centred at `center`
+/// (a triangle 0 → 30 → 0 over [c − 1, c + 1] nm), in the temp directory.
+fn narrow_band_file(center: f64) -> std::path::PathBuf {
+    let path = std::env::temp_dir().join(format!("penumbra-band-{center}-{}.spd", std::process::id()));
+    std::fs::write(&path, format!("{} 0\n{center} 30\n{} 0\n", center - 1.0, center + 1.0)).unwrap();
+    path
+}
+
+/// The prism scene (scenes/prism.xml) in spectral mode with `pairs`.
+fn prism(pairs: &[(&str, &str)]) -> LoadedScene {
+    spectral(load(&project_scene("prism.xml"), pairs))
+}
+
+/// Under a narrow-band light (550 ± 1 nm), the dispersive SF11 prism
+/// matches the same prism of constant η = n_SF11(550 nm): the block
+/// z-test (8×8 blocks, Šidák critical value for an overall false-failure
+/// rate of 1e-3) and the image z per channel (|z| < 4.5) between the two
+/// spectral renders (256 spp, seeds 1 and 2). Within the band the
+/// dispersion moves the bars by 0.07 pixel, far below the noise.
+#[test]
+fn a_narrow_band_sees_the_dispersive_prism_as_the_constant_index_at_its_centre() {
+    const SPP: u32 = 256;
+    let band = narrow_band_file(550.0);
+    let light = band.display().to_string();
+    let ior = format!("{:.9}", sf11(550.0));
+    let spp = SPP.to_string();
+    let render_prism = |glass: &str, seed: u64| {
+        let loaded = prism(&[("glass", glass), ("ior", &ior), ("light", &light), ("spp", &spp)]);
+        let (film, _) = render(&loaded.scene, &loaded.integrator, seed, SPP);
+        (film.image(), film.variance_image())
+    };
+    let (dispersive, constant) = (render_prism("dispersive", 1), render_prism("constant", 2));
+    std::fs::remove_file(&band).ok();
+    let a = Estimate { mean: &dispersive.0, variance: &dispersive.1, spp: f64::from(SPP) };
+    let b = Estimate { mean: &constant.0, variance: &constant.1, spp: f64::from(SPP) };
+    let blocks = block_z_test(a, b, 8).unwrap();
+    let critical = sidak_z(1e-3, blocks.tests);
+    let image = image_z(a, b).unwrap();
+    eprintln!(
+        "narrow band: max |z| {:.2} (critical {critical:.2}) over {} tests, mean(z) {:.3}, image z {image:.2?}",
+        blocks.max_abs_z, blocks.tests, blocks.z_mean
+    );
+    assert!(blocks.tests > 20, "the bars are seen: {} blocks", blocks.tests);
+    assert!(blocks.max_abs_z < critical, "a block differs: |z| = {}", blocks.max_abs_z);
+    assert!(image.iter().all(|z| z.abs() < 4.5), "whole-image difference: {image:?}");
+}
+
+/// The prism's geometry (compare/prism.py): apex angle 45°, turned so that
+/// the central ray passes at minimum deviation at 550 nm, the middle bar far
+/// away along that deviation D₀.
+const PRISM_APEX: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The analytic prism: a thin bar seen through the prism in a narrow band
+/// (450, 550, 650 nm, ±1 nm; spectral mode, the centre row, 4096 spp)
+/// appears where the textbook prism formulas put it, within a pixel (the
+/// centroid of the middle bar's luminance). With i₁ the angle of
+/// incidence, sin r₁ = sin i₁ / n, r₂ = A − r₁, sin i₂ = n sin r₂, the
+/// deviation is D = i₁ + i₂ − A, minimal at i₁ = i₂: D_min = 2·asin(n·sin
+/// A/2) − A. The camera ray at angle θ (from +z towards −x) meets the entry
+/// face at i₁ = i₀ + θ, i₀ = (D₀ + A)/2 the design's minimum-deviation
+/// incidence at 550 nm, and leaves at θ + D; the bar is at D₀, so it is seen
+/// at the θ with θ + D(θ) = D₀, at column 48 + 48·tan θ / tan 12° (the
+/// 24° field of view over 96 pixels). At 450 nm (n 1.819) and 650 nm
+/// (n 1.777) the bar moves −7.1 and +3.4 pixels from 550 nm's column 48
+/// (measured, seed 5: 41.38, 48.06, 51.50 against 40.90, 48.00, 51.35).
+/// The centroid's noise is a few hundredths of a pixel (deterministic seed).
+#[test]
+fn a_bar_seen_through_the_prism_is_where_the_prism_formula_puts_it() {
+    const SPP: u32 = 4096;
+    let a = PRISM_APEX;
+    let min_deviation = |n: f64| 2.0 * (n * (a / 2.0).sin()).asin() - a;
+    let deviation = |i1: f64, n: f64| {
+        let r1 = (i1.sin() / n).asin();
+        i1 + (n * (a - r1).sin()).asin() - a
+    };
+    let d0 = min_deviation(sf11(550.0));
+    let i0 = (d0 + a) / 2.0;
+    let mut columns = Vec::new();
+    for center in [450.0, 550.0, 650.0] {
+        let n = sf11(center);
+        // The textbook formula is minimal at the symmetric incidence.
+        let symmetric = (min_deviation(n) + a) / 2.0;
+        assert!((deviation(symmetric, n) - min_deviation(n)).abs() < 1e-12);
+        assert!(deviation(symmetric + 0.01, n) > min_deviation(n) && deviation(symmetric - 0.01, n) > min_deviation(n));
+        // θ + D(i₀ + θ) = D₀ by bisection (the left side increases with θ).
+        let (mut lo, mut hi) = (-0.2f64, 0.2f64);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if mid + deviation(i0 + mid, n) < d0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let theta = 0.5 * (lo + hi);
+        let predicted = 48.0 + 48.0 * theta.tan() / 12f64.to_radians().tan();
+
+        let band = narrow_band_file(center);
+        let light = band.display().to_string();
+        let loaded = prism(&[("light", light.as_str()), ("height", "1")]);
+        let (film, _) = render(&loaded.scene, &loaded.integrator, 5, SPP);
+        std::fs::remove_file(&band).ok();
+        let image = film.image();
+        let (mut weight, mut moment) = (0.0, 0.0);
+        for x in 30..66u32 {
+            let y = f64::from(penumbra::math::luminance(image.get(x, 0)));
+            weight += y;
+            moment += y * (f64::from(x) + 0.5);
+        }
+        let measured = moment / weight;
+        eprintln!(
+            "{center} nm: n {n:.5}, θ {:.3}°, column predicted {predicted:.2}, measured {measured:.2}",
+            theta.to_degrees()
+        );
+        assert!(weight > 0.0, "{center} nm: the bar is not seen");
+        assert!(
+            (measured - predicted).abs() < 1.0,
+            "{center} nm: bar at {measured}, the prism formula says {predicted}"
+        );
+        columns.push(measured);
+    }
+    assert!(columns[0] < columns[1] - 3.0 && columns[2] > columns[1] + 1.0, "no dispersion: {columns:?}");
+}
+
+/// A terminated path (lane 0 carrying 4·L, the others 0) gives the film
+/// exactly the one-wavelength estimate Y_n·L(λ₀)·c̄(λ₀)/p(λ₀) (the film
+/// weights each lane by 1/(4 p(λ_i))), to f32 rounding.
+#[test]
+fn a_terminated_path_is_the_one_wavelength_estimate() {
+    use penumbra::spectrum::tristimulus::{xyz_to_linear_srgb, Y_NORMALIZATION};
+    for u in [0.05, 0.4, 0.77] {
+        let hero = HeroWavelengths::sample(u);
+        let radiance = 0.7f32;
+        let film = Spectral4::new(4.0 * radiance, 0.0, 0.0, 0.0).to_film(&hero);
+        let (lambda, pdf) = (hero.wavelengths[0], hero.pdfs[0]);
+        let xyz = cie1931_xyz(lambda).map(|c| Y_NORMALIZATION * f64::from(radiance) * c / pdf);
+        let expected = xyz_to_linear_srgb(xyz);
+        for c in 0..3 {
+            assert!(
+                (f64::from(film[c]) - expected[c]).abs() <= 1e-6 * expected[c].abs().max(1e-3),
+                "{lambda} nm: {film}"
+            );
+        }
+    }
+}
+
+/// A dispersive spectral render does not depend on the thread count (the
+/// CLI with --threads 1 and 2: bit-identical images).
+#[test]
+fn dispersive_renders_do_not_depend_on_the_thread_count() {
+    let dir = std::env::temp_dir().join(format!("penumbra-dispersion-threads-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = project_scene("prism.xml");
+    let out = |threads: &str| dir.join(format!("t{threads}.exr")).display().to_string();
+    for threads in ["1", "2"] {
+        let output = out(threads);
+        let args = [
+            "render",
+            scene.to_str().unwrap(),
+            "--mode",
+            "spectral",
+            "--spp",
+            "4",
+            "--threads",
+            threads,
+            "-q",
+            "-o",
+            &output,
+        ];
+        let (ok, text) = penumbra(&args);
+        assert!(ok, "{text}");
+    }
+    let (ok, text) = penumbra(&["compare", &out("1"), &out("2"), "--expect-identical"]);
+    assert!(ok, "1 and 2 threads differ: {text}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -138,7 +138,8 @@ impl Ior {
         let Some((spectrum, location)) = params.sampled_spectrum_opt(name) else {
             return Ok(Ior::Constant(ior_from_props(params, name, default)?));
         };
-        let error = |message: String| Diagnostic::at(location.clone(), format!("{}: '{name}' {message}", params.describe()));
+        let error =
+            |message: String| Diagnostic::at(location.clone(), format!("{}: '{name}' {message}", params.describe()));
         let (wavelengths, values) = (spectrum.wavelengths(), spectrum.values());
         let (first, last) = (wavelengths[0], wavelengths[wavelengths.len() - 1]);
         if first > CIE_MIN || last < CIE_MAX {
@@ -287,9 +288,12 @@ impl DispersiveDielectric {
     /// Samples reflection with probability F_0 (all lanes, weights
     /// R_i·F_i/F_0) or refraction in λ_0's direction (probability 1 − F_0,
     /// weight 4·T_0·η_ti,0² in lane 0 and the others terminated, unless all
-    /// η_i are equal: then T_i·η_ti² in every lane).
+    /// η_i are equal: then T_i·η_ti² in every lane). `terminated` is the
+    /// path's [`crate::spectrum::wavelengths::HeroWavelengths::secondary_terminated`]:
+    /// a path already terminated takes the factor 4 no second time (weight
+    /// T_0·η_ti,0²), one that is not gets it now and `terminated` is set.
     #[inline]
-    pub fn sample(&self, wi: Vec3, u_lobe: f32) -> Option<BsdfSample<Spectral4>> {
+    pub fn sample(&self, wi: Vec3, u_lobe: f32, terminated: &mut bool) -> Option<BsdfSample<Spectral4>> {
         let f = self.eta.to_array().map(|eta| fresnel_dielectric(wi.z, eta));
         let hero = f[0];
         let sample = if u_lobe <= hero.reflectance {
@@ -300,7 +304,10 @@ impl DispersiveDielectric {
             let factor = hero.eta_ti * hero.eta_ti;
             let weight = if self.eta == Spectral4::splat(self.eta.x) {
                 self.transmittance * factor
+            } else if *terminated {
+                Spectral4::new(self.transmittance.x * factor, 0.0, 0.0, 0.0)
             } else {
+                *terminated = 1.0 - hero.reflectance > 0.0;
                 Spectral4::new(4.0 * self.transmittance.x * factor, 0.0, 0.0, 0.0)
             };
             BsdfSample {
@@ -492,7 +499,12 @@ mod tests {
             for theta in [10.0f32, 40.0, 75.0, 150.0, 170.0] {
                 let wi = local(theta, 30.0);
                 let f = fresnel_dielectric(wi.z, eta[0]);
-                let s = b.sample(wi, 0.9999).unwrap();
+                let mut terminated = false;
+                let s = b.sample(wi, 0.9999, &mut terminated).unwrap();
+                assert!(terminated, "the refraction terminates the secondary wavelengths");
+                // A path terminated before takes the factor 4 no second time.
+                let again = b.sample(wi, 0.9999, &mut terminated).unwrap();
+                assert_eq!(again.weight, Spectral4::new(0.8 * (f.eta_ti * f.eta_ti), 0.0, 0.0, 0.0));
                 assert!(s.delta && s.wo.z * wi.z < 0.0, "θ {theta} refracts");
                 let (sin_i, sin_t) = ((1.0 - wi.z * wi.z).sqrt(), (1.0 - s.wo.z * s.wo.z).sqrt());
                 let (eta_i, eta_t) = if wi.z > 0.0 { (1.0, eta[0]) } else { (eta[0], 1.0) };
@@ -502,7 +514,8 @@ mod tests {
                 assert_eq!(s.weight, Spectral4::new(expected, 0.0, 0.0, 0.0), "hero {hero} θ {theta}");
                 assert_eq!(s.eta, f.eta_it);
                 // Another η refracts elsewhere: the termination is needed.
-                let other = refract(wi, fresnel_dielectric(wi.z, eta[1]).cos_theta_t, fresnel_dielectric(wi.z, eta[1]).eta_ti);
+                let other =
+                    refract(wi, fresnel_dielectric(wi.z, eta[1]).cos_theta_t, fresnel_dielectric(wi.z, eta[1]).eta_ti);
                 assert!((other - s.wo).length() > 1e-4, "θ {theta}");
             }
         }
@@ -518,7 +531,9 @@ mod tests {
         for theta in [20.0f32, 60.0, 89.0, 160.0] {
             let wi = local(theta, 10.0);
             let f = eta.map(|e| fresnel_dielectric(wi.z, e).reflectance);
-            let s = b.sample(wi, f[0] * 0.5).unwrap();
+            let mut terminated = false;
+            let s = b.sample(wi, f[0] * 0.5, &mut terminated).unwrap();
+            assert!(!terminated);
             assert_eq!((s.wo, s.pdf, s.eta), (reflect(wi), f[0], 1.0));
             for i in 0..4 {
                 assert!((s.weight[i] - 0.9 * f[i] / f[0]).abs() < 1e-6, "θ {theta} lane {i}");
@@ -526,13 +541,13 @@ mod tests {
         }
         let flat = dispersive([1.5; 4]);
         let wi = local(30.0, 0.0);
-        let s = flat.sample(wi, 0.9999).unwrap();
+        let s = flat.sample(wi, 0.9999, &mut false).unwrap();
         let eta_ti = 1.0f32 / 1.5;
         assert_eq!(s.weight, flat.transmittance * (eta_ti * eta_ti));
         // Past the hero's critical angle every sample reflects.
         let inside = local(180.0 - 40.0, 0.0);
         assert!(fresnel_dielectric(inside.z, eta[0]).reflectance == 1.0);
-        assert_eq!(b.sample(inside, 0.999_999).unwrap().wo, reflect(inside));
+        assert_eq!(b.sample(inside, 0.999_999, &mut false).unwrap().wo, reflect(inside));
     }
 
     /// A spectral `int_ior`: RGB mode's η is n(587.5618 nm) (SF11's n_d,

@@ -134,7 +134,11 @@ impl DirectIntegrator {
         };
         for _ in 0..self.bsdf_samples {
             let u_lobe = sampler.next_1d();
-            let Some(bs) = C::sample::<GeneralKernel>(material, &bsdf, wi, u_lobe, sampler.next_2d()) else { continue };
+            // Each sample is its own estimate: none has terminated wavelengths before.
+            let Some(bs) = C::sample::<GeneralKernel>(material, &bsdf, wi, u_lobe, sampler.next_2d(), &mut { *wl })
+            else {
+                continue;
+            };
             let d = si.shading.to_world(bs.wo);
             let next = si.spawn_ray(d);
             *rays += 1;

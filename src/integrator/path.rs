@@ -235,6 +235,9 @@ impl PathIntegrator {
         let mut eta: f32 = 1.0;
         let has_emitters = NEXT_EVENT && scene.emitter_count() > 0;
         let has_mixes = scene.has_material_mixes_in::<K>();
+        // The wavelengths as the path changes them (spectral mode's termination).
+        let mut wl = *wl;
+        let wl = &mut wl;
         // With `H::SPLIT`: x's BSDF weight, which the roulette counts in.
         let mut roulette_scale = C::ONE;
         loop {
@@ -333,7 +336,7 @@ impl PathIntegrator {
                 Some(deferred) if material.chooses_lobe() => sampler.resolve_1d(deferred),
                 _ => 0.0,
             };
-            let Some(bs) = C::sample::<K>(material, &bsdf, wi, u_lobe, u_bsdf) else {
+            let Some(bs) = C::sample::<K>(material, &bsdf, wi, u_lobe, u_bsdf, wl) else {
                 break;
             };
             throughput *= bs.weight;

@@ -637,7 +637,11 @@ impl Builder {
         let index = self.push_material(material, textures, None);
         let dielectric_ior = |model: &SceneObject| {
             let props = Props::new(model);
-            crate::bsdf::dielectric::DielectricIor::from_props(&PluginContext { obj: model, props: &props, builder: self })
+            crate::bsdf::dielectric::DielectricIor::from_props(&PluginContext {
+                obj: model,
+                props: &props,
+                builder: self,
+            })
         };
         let spectral = super::spectral::material(obj, &material, &textures, dielectric_ior);
         self.spectral_materials[index as usize] = spectral;

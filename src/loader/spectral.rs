@@ -13,8 +13,7 @@ use crate::scene::{SpectralEmission, SpectralMaterial, SpectralSlot, NOT_SUPPORT
 use crate::spectrum::param::SpectralParam;
 
 /// What spectral mode renders, for the refusals.
-const SPECTRAL_BSDFS: &str =
-    "diffuse, phong, dielectric, conductor, roughconductor, and twosided of them";
+const SPECTRAL_BSDFS: &str = "diffuse, phong, dielectric, conductor, roughconductor, and twosided of them";
 
 /// The error at `obj`: its plugin is not supported in spectral mode.
 pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {

@@ -336,13 +336,16 @@ pub trait RenderColor: Color {
     /// [`BsdfModel::eval_pdf`] in kernel `K`.
     fn eval_pdf<K: Kernel>(material: &Material, bsdf: &Self::HitBsdf, wi: Vec3, wo: Vec3) -> (Self, f32);
 
-    /// [`BsdfModel::sample`] in kernel `K`.
+    /// [`BsdfModel::sample`] in kernel `K`, at the path's wavelengths `wl`
+    /// (spectral mode: a dispersive refraction terminates the secondary
+    /// wavelengths and records it there).
     fn sample<K: Kernel>(
         material: &Material,
         bsdf: &Self::HitBsdf,
         wi: Vec3,
         u_lobe: f32,
         u: Vec2,
+        wl: &mut Self::Wavelengths,
     ) -> Option<BsdfSample<Self>>;
 
     /// The radiance of emitter `emitter` from the RGB value `rgb` its code
@@ -376,7 +379,14 @@ impl RenderColor for Rgb {
     }
 
     #[inline(always)]
-    fn sample<K: Kernel>(material: &Material, _: &(), wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    fn sample<K: Kernel>(
+        material: &Material,
+        _: &(),
+        wi: Vec3,
+        u_lobe: f32,
+        u: Vec2,
+        _: &mut (),
+    ) -> Option<BsdfSample> {
         K::sample(material, wi, u_lobe, u)
     }
 
@@ -427,13 +437,14 @@ impl RenderColor for Spectral4 {
                     transmittance: transmittance.eval(d.tints.transmittance, wl),
                 }
             }
-            (Some(Ok(SpectralMaterial::DispersiveDielectric { reflectance, transmittance, ior })), Bsdf::Dielectric(d)) => {
-                SpectralBsdf::DispersiveDielectric(DispersiveDielectric {
-                    eta: ior.relative4(&wl.wavelengths),
-                    reflectance: reflectance.eval(d.tints.reflectance, wl),
-                    transmittance: transmittance.eval(d.tints.transmittance, wl),
-                })
-            }
+            (
+                Some(Ok(SpectralMaterial::DispersiveDielectric { reflectance, transmittance, ior })),
+                Bsdf::Dielectric(d),
+            ) => SpectralBsdf::DispersiveDielectric(DispersiveDielectric {
+                eta: ior.relative4(&wl.wavelengths),
+                reflectance: reflectance.eval(d.tints.reflectance, wl),
+                transmittance: transmittance.eval(d.tints.transmittance, wl),
+            }),
             (Some(Ok(SpectralMaterial::Conductor { eta, k, specular })), Bsdf::Conductor(c)) => {
                 SpectralBsdf::Conductor { eta: eta.eval(wl), k: k.eval(wl), specular: specular.eval(c.specular, wl) }
             }
@@ -469,6 +480,7 @@ impl RenderColor for Spectral4 {
         wi: Vec3,
         u_lobe: f32,
         u: Vec2,
+        wl: &mut HeroWavelengths,
     ) -> Option<BsdfSample<Spectral4>> {
         let mirrored = material.mirrored(wi);
         let wi = if mirrored { flip_z(wi) } else { wi };
@@ -483,7 +495,7 @@ impl RenderColor for Spectral4 {
                 let weight = if refracted { *transmittance * (1.0 / (s.eta * s.eta)) } else { *reflectance };
                 Some(BsdfSample { wo: s.wo, pdf: s.pdf, weight, delta: s.delta, eta: s.eta })
             }
-            SpectralBsdf::DispersiveDielectric(b) => b.sample(wi, u_lobe),
+            SpectralBsdf::DispersiveDielectric(b) => b.sample(wi, u_lobe, &mut wl.secondary_terminated),
             SpectralBsdf::Conductor { eta, k, specular } => match &material.bsdf {
                 _ if wi.z <= 0.0 => None,
                 Bsdf::RoughConductor(c) => c.sample_parts(wi, u).map(|(wo, pdf, weight, cos_m)| BsdfSample {

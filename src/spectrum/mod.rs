@@ -108,14 +108,17 @@
 //! RGB instances are today's code (`tools/check.sh`: all identical;
 //! instruction counts in the report).
 //!
+//! **Dispersion**: a `dielectric` whose `int_ior`/`ext_ior` is a spectrum
+//! refracts each wavelength with its own η and terminates the other three
+//! hero wavelengths where their directions part (pbrt-v4's
+//! `TerminateSecondary`; `bsdf::dielectric`, which proves it unbiased).
+//!
 //! **Not yet in spectral mode** (each a load error naming the plugin's file
 //! and line, "not supported with --mode spectral"): BSDFs other than
-//! `diffuse`, `phong`, `dielectric` (constant η) and `twosided` of them,
-//! `mask`/`blendbsdf`,
-//! `normalmap`/`bumpmap`, integrators other than `path` and `direct`; and so
-//! wavelength-dependent η and k (dispersion: a wavelength-dependent
-//! refraction should terminate the other three hero wavelengths, as Mitsuba
-//! does). Tests: tests/spectral.rs (furnace and white sphere against RGB
+//! `diffuse`, `phong`, `dielectric`, `conductor`, `roughconductor` and
+//! `twosided` of them, `mask`/`blendbsdf`,
+//! `normalmap`/`bumpmap`, integrators other than `path` and `direct`.
+//! Tests: tests/spectral.rs (furnace and white sphere against RGB
 //! mode, the block z-tests against `reference/cornell-box-spectral` and
 //! `reference/blackbody`, metamerism, the refusals, parts).
 

@@ -108,7 +108,8 @@ mod tests {
         let hero = HeroWavelengths::sample(0.3);
         assert_eq!(SpectralParam::reflectance(Rgb::splat(0.9)).eval(&hero), Spectral4::splat(0.9));
         let red = SpectralParam::reflectance(Rgb::new(0.8, 0.1, 0.1));
-        let at = |l: f64| red.eval(&HeroWavelengths { wavelengths: [l; 4], pdfs: [1.0; 4] }).x;
+        let at =
+            |l: f64| red.eval(&HeroWavelengths { wavelengths: [l; 4], pdfs: [1.0; 4], secondary_terminated: false }).x;
         assert!(at(650.0) > 0.6 && at(450.0) < 0.2, "{} {}", at(650.0), at(450.0));
         // A white emission of 1 is D65 itself.
         let white = SpectralParam::emission(Rgb::ONE).eval(&hero);

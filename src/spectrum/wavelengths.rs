@@ -85,6 +85,11 @@ pub struct HeroWavelengths {
     /// p(λ_i) per nm ([`pdf_rgb_spectrum`]), each the marginal density of
     /// its wavelength.
     pub pdfs: [f64; HERO_WAVELENGTHS],
+    /// The path has terminated λ_1…λ_3 (a dispersive refraction,
+    /// `bsdf::dielectric::DispersiveDielectric`): λ_0 carries the estimate
+    /// from there on. The densities stay (the film's weights do not change;
+    /// the hero's throughput took the factor 4 once, when this was set).
+    pub secondary_terminated: bool,
 }
 
 impl HeroWavelengths {
@@ -99,7 +104,7 @@ impl HeroWavelengths {
             }
             sample_rgb_spectrum(shifted)
         });
-        Self { wavelengths, pdfs: wavelengths.map(pdf_rgb_spectrum) }
+        Self { wavelengths, pdfs: wavelengths.map(pdf_rgb_spectrum), secondary_terminated: false }
     }
 }
 
