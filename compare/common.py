@@ -156,3 +156,26 @@ def label(series):
 def sampler_of(series):
     """The sampler part of a series name ("" for none)."""
     return series.split(" ", 1)[1] if series and " " in series else (series or "")
+
+
+def sensor_xml(fov, origin, target, width, height):
+    """The `<sensor>` of the scenes the compare scripts write: perspective,
+    `fov` degrees along x, looking from `origin` at `target` (up +y), the
+    independent sampler with `$spp` samples, an hdrfilm of `width` ×
+    `height` with the box filter (4-space indented)."""
+    return f"""    <sensor type="perspective">
+        <float name="fov" value="{fov}"/>
+        <string name="fov_axis" value="x"/>
+        <transform name="to_world">
+            <lookat origin="{origin}" target="{target}" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="{width}"/>
+            <integer name="height" value="{height}"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+"""

@@ -88,22 +88,7 @@ SCENE = """<?xml version="1.0" encoding="utf-8"?>
         <integer name="max_depth" value="2"/>
     </integrator>
 
-    <sensor type="perspective">
-        <float name="fov" value="40"/>
-        <string name="fov_axis" value="x"/>
-        <transform name="to_world">
-            <lookat origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0"/>
-        </transform>
-        <sampler type="independent">
-            <integer name="sample_count" value="$spp"/>
-        </sampler>
-        <film type="hdrfilm">
-            <integer name="width" value="128"/>
-            <integer name="height" value="64"/>
-            <rfilter type="box"/>
-        </film>
-    </sensor>
-
+{sensor}
     <emitter type="directional">
         <vector name="direction" x="0" y="-0.5" z="-1"/>
         <spectrum name="irradiance" filename="spectra/$light.spd"/>
@@ -212,7 +197,8 @@ def main():
     path.write_text(SCENE.format(grey=GREY, rgb_a=fmt(rgb[0]), rgb_b=fmt(rgb[1]), diff=diff, m450=float(np.interp(450, NODES, m)),
                                  m610=float(np.interp(610, NODES, m)),
                                  patch_a=PATCH.format(id="patch-a", x=-0.7, rho=text_a),
-                                 patch_b=PATCH.format(id="patch-b", x=0.7, rho=text_b)))
+                                 patch_b=PATCH.format(id="patch-b", x=0.7, rho=text_b),
+                                 sensor=common.sensor_xml(40, "0, 0, 4", "0, 0, 0", 128, 64)))
     # the written scene read back by Mitsuba's loader
     params = mi.traverse(mi.load_file(str(path)))
     back = [np.array(params[f"{p}.bsdf.reflectance.value"], dtype=np.float64) for p in ("patch-a", "patch-b")]

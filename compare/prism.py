@@ -52,6 +52,8 @@ import os
 
 import numpy as np
 
+from compare import common
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 GLASSES = {
@@ -251,22 +253,7 @@ def write_scene():
         <integer name="max_depth" value="16"/>
     </integrator>
 
-    <sensor type="perspective">
-        <float name="fov" value="{FOV:g}"/>
-        <string name="fov_axis" value="x"/>
-        <transform name="to_world">
-            <lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/>
-        </transform>
-        <sampler type="independent">
-            <integer name="sample_count" value="$spp"/>
-        </sampler>
-        <film type="hdrfilm">
-            <integer name="width" value="{WIDTH}"/>
-            <integer name="height" value="$height"/>
-            <rfilter type="box"/>
-        </film>
-    </sensor>
-
+{common.sensor_xml(f"{FOV:g}", "0, 0, 0", "0, 0, 1", WIDTH, "$height")}
     <include filename="prism/glass-$glass.xml"/>
 
     <shape type="obj">

@@ -192,10 +192,14 @@ fn glass_matches_rgb_mode() {
 /// | metamerism-lines | 3.71 (4.70) | 0.823–1.142 | −0.060 – 0.025 | 2.18 |
 /// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
 /// | conductors-spectral (8×8 blocks) | 3.68 (4.78) | 0.824–1.046 | −0.070 – 0.099 | 1.96 |
+/// | prism-spectral (8×8 blocks, constant η) | 3.59 (4.64) | 0.579–1.313 | −0.251 – 0.161 | 2.94 |
 ///
 /// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
 /// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
-/// 1.419 and 1.403 at seed 2), none for the others; the tests run seed 1.
+/// 1.419 and 1.403 at seed 2), two for prism-spectral (mean(z) −0.251 at
+/// seed 2, var(z) 0.579 at seed 15: 96 blocks, most of them black, so
+/// var(z) and mean(z) over the few bright ones are noisy), none for the
+/// others; the tests run seed 1.
 ///
 /// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2:
 /// penumbra reads below Mitsuba there at every seed, and the cause is not

@@ -65,8 +65,10 @@
 //!   from then on lane 0 alone carries the estimate L(λ_0)·c̄(λ_0)/p(λ_0)
 //!   of a one-wavelength path (the 4 is exact in floating point), while
 //!   the radiance gathered before the refraction keeps its four lanes.
-//!   Where all four η_i are equal the directions agree and no lane is
-//!   terminated.
+//!   A path is terminated once: later refractions weight lane 0 by
+//!   T_0·η_ti,0² alone (the path's `HeroWavelengths::secondary_terminated`,
+//!   which `scene::RenderColor::sample` passes in). Where all four η_i are
+//!   equal the directions agree and no lane is terminated.
 //!
 //! **Unbiased.** For one set of four wavelengths, the hero is each of them
 //! with probability 1/4 (the rotation). Lane j's reflection: with hero h it
