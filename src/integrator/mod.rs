@@ -30,7 +30,7 @@ pub use mis::power_heuristic;
 pub use moment::{srgb_to_xyz, MomentIntegrator, PreparedMoment};
 pub use opengl::{gl_light_model, GlMaterial, OpenGlIntegrator, PreparedOpenGl, Shading};
 use path::NoSplit;
-pub use path::{estimate_ambient, PathIntegrator};
+pub use path::{estimate_ambient, AdaptiveSampling, PathIntegrator, PilotWeights};
 pub use path_reuse::{PathReuse, TilePlace, TileRect};
 pub use radiosity::{PreparedRadiosity, RadiosityDisplay, RadiosityIntegrator};
 

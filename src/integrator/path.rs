@@ -14,6 +14,8 @@
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
 //! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]) |
+//! | `adaptive`      | boolean | false   | adaptive sample allocation: a pilot decides how many samples each pixel gets, to minimise the image's relMSE (extension; below) |
+//! | `adaptive_pilot` | float  | 0.125   | the pilot's share f of the sample budget, in (0, 1) (extension; below) |
 //!
 //! The defaults are [`PathIntegrator::default`]'s.
 //!
@@ -40,6 +42,55 @@
 //! A parameter of `path` rather than a second integrator: one loop, and the
 //! switch is a const generic of it, so the default instance's per-bounce
 //! code is the one it always was.
+//!
+//! **Adaptive sample allocation** (`adaptive = true`; Mitsuba has no such
+//! option; the renderer's part: `crate::render::adaptive`). A pass to N
+//! samples per pixel spends them in two steps:
+//!
+//! 1. *Pilot*: every pixel i draws n_p = max(2, round(f·N)) samples (indices
+//!    0…n_p − 1), with mean P̄_i and per-channel sample variance s²_i. Its
+//!    relative variance per sample is m_i = mean over channels of
+//!    s²_i / (P̄_i² + ε), ε = 0.01 (the ε of `compare/metrics.py`'s relMSE).
+//! 2. *Allocation*: the remaining budget R = (N − n_p)·|C| of each cell C
+//!    (the 16×16 blocks of the sensor image, corners at multiples of 16,
+//!    clipped to the image: fixed in the image, so a crop or a tile
+//!    allocates exactly as the whole render does) is split as
+//!    n_i = clamp(λ·√m_i, n_min, n_max), λ chosen so that Σ_C n_i = R
+//!    (integers, summing to R exactly), n_min = max(1, ⌈(N − n_p)/8⌉),
+//!    n_max = 8·(N − n_p). Minimising Σ_i m_i/n_i (the relMSE of the
+//!    post-pilot part) under Σ n_i = R gives n_i ∝ √m_i (Neyman); the clamps
+//!    bound the damage of a pilot that saw no variance where there is some.
+//!    A cell with no variance at all gets n_i = N − n_p everywhere.
+//!
+//!    Pixel i then draws n_i samples of indices n_p … n_p + n_i − 1 (after
+//!    the decision: independent of the pilot given n_i), mean Q̄_i.
+//!
+//! *The estimate* combines both with weights fixed before any sample is
+//! drawn: F_i = w·P̄_i + (1 − w)·Q̄_i, w = n_p/N. E[P̄_i] = μ_i, and
+//! E[Q̄_i | pilot] = μ_i whatever n_i the pilot chose (the later samples
+//! are fresh), so E[F_i] = μ_i: unbiased. Weights that depended on the
+//! data would not be: averaging all n_p + n_i samples (w = n_p/(n_p + n_i))
+//! gives the pilot less weight exactly where it saw high variance, which
+//! for the skewed radiance of a path tracer is where it also saw a high
+//! mean, and biases the image low. Dropping the pilot (w = 0) is unbiased
+//! too but wastes the share f of the budget; with w = n_p/N the pilot
+//! keeps the weight it has in a uniform render (with n_i = N − n_p
+//! everywhere F_i is the plain mean of N samples), and the relMSE becomes
+//! [f·mean(m) + (1 − f)·mean(√m)²]/N against mean(m)/N uniform.
+//!
+//! The film holds F_i as a plain pixel: the pilot samples are added as
+//! they are and the later ones scaled by (N − n_p)/n_i, with the count set
+//! to N, so the mean S₁/N is F_i, merges stay exact, and a pixel is either
+//! untouched or done (an interrupted render resumes bit for bit: the
+//! decision is a deterministic function of the cell's pilot). Per-sample
+//! variances mean nothing here (`--aov variance` is refused). Where it does
+//! not fit, the render falls back to uniform sampling: a pass over pixels
+//! that already hold other than 0 or N samples (resuming with more spp;
+//! the command line refuses it), N < 3, a film starting at a sample other
+//! than 0 (`--samples` parts; refused too), AOV channels, a filter other
+//! than `box` (its samples reach other pixels), and path reuse: `adaptive`
+//! and `reuse` > 1 are an error together; a default `reuse` > 1 is turned
+//! off by `adaptive`.
 
 use glam::Vec2;
 
@@ -73,6 +124,33 @@ pub struct PathIntegrator {
     pub sample_emitters: bool,
     /// Edge of the pixel blocks sharing paths ([`super::path_reuse`]); 1 = off.
     pub reuse: u32,
+    /// Adaptive sample allocation (the module documentation); None = off.
+    pub adaptive: Option<AdaptiveSampling>,
+}
+
+/// The `adaptive` option of [`PathIntegrator`] (the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveSampling {
+    /// The pilot's share f of the samples.
+    pub pilot: f32,
+    /// How pilot and later samples are combined.
+    pub weights: PilotWeights,
+}
+
+/// How an adaptive pixel combines its pilot samples and the later ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PilotWeights {
+    /// F = w·P̄ + (1 − w)·Q̄ with w = n_p/N fixed: unbiased (the scene files' choice).
+    Fixed,
+    /// The mean of all n_p + n_i samples: biased (the weight depends on the
+    /// pilot); never chosen by a scene file, only by tests that must catch it.
+    Pooled,
+}
+
+impl Default for AdaptiveSampling {
+    fn default() -> Self {
+        Self { pilot: 0.125, weights: PilotWeights::Fixed }
+    }
 }
 
 impl Default for PathIntegrator {
@@ -85,6 +163,7 @@ impl Default for PathIntegrator {
             ambient_auto: false,
             sample_emitters: true,
             reuse: 1,
+            adaptive: None,
         }
     }
 }
@@ -98,7 +177,19 @@ impl PathIntegrator {
         let rr_depth = props.integer_in("rr_depth", defaults.rr_depth as i64, 1, u32::MAX as i64)? as u32;
         let hide_emitters = props.boolean("hide_emitters", defaults.hide_emitters)?;
         let sample_emitters = props.boolean("sample_emitters", defaults.sample_emitters)?;
-        let reuse = props.integer_in("reuse", defaults.reuse as i64, 1, super::path_reuse::MAX_BLOCK as i64)? as u32;
+        let mut reuse =
+            props.integer_in("reuse", defaults.reuse as i64, 1, super::path_reuse::MAX_BLOCK as i64)? as u32;
+        let adaptive = Self::read_adaptive(props, defaults.adaptive.is_some())?;
+        if adaptive.is_some() && reuse > 1 {
+            if props.has("reuse") {
+                return Err(props.parameter_error(
+                    "reuse",
+                    "> 1 cannot be combined with 'adaptive' (path reuse shares sample indices across a block, \
+                     adaptive sampling gives each pixel its own count): choose one",
+                ));
+            }
+            reuse = 1;
+        }
         let (ambient, ambient_auto) = if props.is_string("ambient") {
             props.choice("ambient", "auto", &["auto"])?;
             (defaults.ambient, true)
@@ -113,7 +204,30 @@ impl PathIntegrator {
             ambient_auto,
             sample_emitters,
             reuse,
+            adaptive,
         })
+    }
+
+    /// `adaptive` and `adaptive_pilot` (the table above).
+    fn read_adaptive(props: &Props, default_on: bool) -> Result<Option<AdaptiveSampling>> {
+        let defaults = AdaptiveSampling::default();
+        let pilot = props.float("adaptive_pilot", defaults.pilot as f64)?;
+        if !(pilot > 0.0 && pilot < 1.0) {
+            return Err(props.parameter_error("adaptive_pilot", format!("must be in (0, 1), got {pilot}")));
+        }
+        let on = props.boolean("adaptive", default_on)?;
+        Ok(on.then_some(AdaptiveSampling { pilot: pilot as f32, ..defaults }))
+    }
+}
+
+impl super::Integrator {
+    /// The adaptive sample allocation this integrator asks for (`path` with
+    /// `adaptive`), if any.
+    pub fn adaptive(&self) -> Option<AdaptiveSampling> {
+        match self {
+            super::Integrator::Path(tracer) => tracer.adaptive,
+            _ => None,
+        }
     }
 }
 
@@ -446,7 +560,8 @@ mod tests {
                 ambient: Rgb::splat(0.5),
                 ambient_auto: false,
                 sample_emitters: true,
-                reuse: 1
+                reuse: 1,
+                adaptive: None
             }
         );
         let bsdf_only = read("path", r#"<boolean name="sample_emitters" value="false"/>"#, PathIntegrator::from_props);

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 
+pub mod adaptive;
 pub mod merge;
 pub mod radiosity_session;
 pub mod sequence;
@@ -332,6 +333,12 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
     let tile_list = tiles(film.width, film.height);
     let channels = film.aovs.channels();
     let reuse = if AOVS || C::SPECTRAL { None } else { integrator.path_reuse::<K>() };
+    // Adaptive sampling where it fits (the `path` integrator's documentation).
+    let adaptive = match AOVS || !film.rfilter.is_box() || first_sample != 0 {
+        true => None,
+        false => integrator.adaptive().filter(|a| adaptive::pilot_count(a.pilot, target).is_some()),
+    };
+    let sensor = (scene.camera.width(), scene.camera.height());
     let shared = std::sync::Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let counts: Vec<(u64, u64, bool)> = tile_list
         .par_iter()
@@ -364,6 +371,33 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
             let per_round = (ROUND_SAMPLES / pixels.len().max(1) as u64).max(1);
             let mut round_end = pixels.iter().map(|p| p.count).min().unwrap_or(target);
             let mut cancelled = false;
+            if let Some(settings) = adaptive.filter(|_| adaptive::fits(&pixels, target)) {
+                // The tile is rendered here; the rounds below find every pixel done.
+                let place = adaptive::TilePlace {
+                    image_rect: (origin_x + x0, origin_y + y0, origin_x + x1, origin_y + y1),
+                    sensor,
+                };
+                let sample = |pixel: UVec2, index: u64| {
+                    sampler.start_sample(pixel, index);
+                    let offset = sampler.next_2d();
+                    let ray = scene.camera.sample_ray(pixel.as_vec2() + offset, &mut sampler);
+                    match C::SPECTRAL {
+                        true => integrator.li_spectral::<S, C>(scene, ray, &mut sampler, &mut rays),
+                        false => integrator.li_in::<K, S>(scene, ray, &mut sampler, &mut rays),
+                    }
+                };
+                let done = adaptive::render_tile(
+                    settings,
+                    place,
+                    target,
+                    &mut pixels,
+                    &mut squares,
+                    sample,
+                    control.cancel,
+                    control.progress,
+                );
+                (paths, rejected, cancelled, round_end) = (done.paths, done.rejected, done.cancelled, target);
+            }
             while round_end < target && !cancelled {
                 round_end = round_end.saturating_add(per_round).min(target);
                 let round_start_paths = paths;

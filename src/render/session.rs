@@ -208,6 +208,15 @@ impl RenderSession {
                 loaded.integrator.name()
             )));
         }
+        if loaded.integrator.adaptive().is_some() {
+            let passes = options.time_budget.is_some() || options.convergence.is_some();
+            let box_filter = loaded.rfilter.is_box();
+            if let Some(e) =
+                super::adaptive::refused_option(options.variance, options.samples.is_some(), passes, box_filter)
+            {
+                return Err(Diagnostic::new(e));
+            }
+        }
         let pool = crate::render::thread_pool(options.threads)?;
         Ok(RenderSession {
             is_part: options.samples.is_some() || options.crop.is_some(),
@@ -418,6 +427,14 @@ impl RenderSession {
                  {asked}: resume with at least as many",
                 path.display(),
                 first + held,
+                self.max_spp
+            )));
+        }
+        if self.loaded.integrator.adaptive().is_some() && film.counts().any(|n| n != 0 && n != self.max_spp) {
+            return Err(Diagnostic::new(format!(
+                "{}: the state holds pixels with other than 0 or {} samples: 'adaptive' sampling resumes only an \
+                 interrupted render of the same --spp",
+                path.display(),
                 self.max_spp
             )));
         }
