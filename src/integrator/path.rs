@@ -16,6 +16,7 @@
 //! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]) |
 //! | `adaptive`      | boolean | false   | adaptive sample allocation: a pilot decides how many samples each pixel gets, to minimise the image's relMSE (extension; below) |
 //! | `adaptive_pilot` | float  | 0.125   | the pilot's share f of the sample budget, in (0, 1) (extension; below) |
+//! | `adaptive_cell` | integer | 0       | edge of the square cells of the sensor image within which the budget is allocated; 0 = the whole image (extension; below) |
 //!
 //! The defaults are [`PathIntegrator::default`]'s.
 //!
@@ -52,15 +53,21 @@
 //!    relative variance per sample is m_i = mean over channels of
 //!    s²_i / (P̄_i² + ε), ε = 0.01 (the ε of `compare/metrics.py`'s relMSE).
 //! 2. *Allocation*: the remaining budget R = (N − n_p)·|C| of each cell C
-//!    (the 16×16 blocks of the sensor image, corners at multiples of 16,
-//!    clipped to the image: fixed in the image, so a crop or a tile
-//!    allocates exactly as the whole render does) is split as
+//!    (the `adaptive_cell`² blocks of the sensor image, corners at
+//!    multiples of the cell size, clipped to the image, or the whole image:
+//!    fixed in the image, so a crop allocates exactly as the whole render
+//!    does, and traces the pilot of its cells' pixels outside it) is split as
 //!    n_i = clamp(λ·√m_i, n_min, n_max), λ chosen so that Σ_C n_i = R
 //!    (integers, summing to R exactly), n_min = max(1, ⌈(N − n_p)/8⌉),
 //!    n_max = 8·(N − n_p). Minimising Σ_i m_i/n_i (the relMSE of the
 //!    post-pilot part) under Σ n_i = R gives n_i ∝ √m_i (Neyman); the clamps
 //!    bound the damage of a pilot that saw no variance where there is some.
-//!    A cell with no variance at all gets n_i = N − n_p everywhere.
+//!    A cell with no variance at all gets n_i = N − n_p everywhere. The
+//!    whole image is the default cell because most of the gain is between
+//!    regions, not within 16×16 blocks: with exact variances the most
+//!    Neyman allocation can gain is 1.19× / 1.08× / 1.13× within 16² cells
+//!    on cornell-box / bunny / veach-mis, 1.43× / 1.64× / 1.26× over the
+//!    whole image (`compare/results/adaptive.md`).
 //!
 //!    Pixel i then draws n_i samples of indices n_p … n_p + n_i − 1 (after
 //!    the decision: independent of the pilot given n_i), mean Q̄_i.
@@ -133,6 +140,9 @@ pub struct PathIntegrator {
 pub struct AdaptiveSampling {
     /// The pilot's share f of the samples.
     pub pilot: f32,
+    /// Edge of the cells of the sensor image within which the budget is
+    /// allocated; 0 = the whole image.
+    pub cell: u32,
     /// How pilot and later samples are combined.
     pub weights: PilotWeights,
 }
@@ -149,7 +159,7 @@ pub enum PilotWeights {
 
 impl Default for AdaptiveSampling {
     fn default() -> Self {
-        Self { pilot: 0.125, weights: PilotWeights::Fixed }
+        Self { pilot: 0.125, cell: 0, weights: PilotWeights::Fixed }
     }
 }
 
@@ -215,8 +225,9 @@ impl PathIntegrator {
         if !(pilot > 0.0 && pilot < 1.0) {
             return Err(props.parameter_error("adaptive_pilot", format!("must be in (0, 1), got {pilot}")));
         }
+        let cell = props.integer_in("adaptive_cell", defaults.cell as i64, 0, u32::MAX as i64)? as u32;
         let on = props.boolean("adaptive", default_on)?;
-        Ok(on.then_some(AdaptiveSampling { pilot: pilot as f32, ..defaults }))
+        Ok(on.then_some(AdaptiveSampling { pilot: pilot as f32, cell, ..defaults }))
     }
 }
 

@@ -2,34 +2,39 @@
 //! integrator's `adaptive` option (the estimator, its math and why it is
 //! unbiased: [`crate::integrator::PathIntegrator`]'s documentation).
 //!
-//! A tile renders every cell it touches — the [`CELL`]×[`CELL`] blocks of
-//! the sensor image, corners at multiples of [`CELL`] — as a whole pilot:
-//! the allocation of a cell is a function of the pilot samples of its own
-//! pixels only (sample indices 0…n_p − 1 of each pixel, drawn from the
-//! sampler positioned on (pixel, index) as always), so it is the same for
-//! any thread count, tiling or crop. A full render's tiles are its cells; a
-//! crop whose edges are not on the grid traces the pilot of the cells'
-//! pixels outside it (and discards them), so its pixels are the whole
-//! render's bit for bit.
+//! A pass runs in two steps. [`Plan::new`] traces the pilot of every pixel
+//! of the cells the film touches — the `adaptive_cell`² blocks of the
+//! sensor image, corners at multiples of the cell size, or the whole image
+//! — in parallel, and allocates each cell's budget. The allocation of a
+//! cell is a function of the pilot samples of its own pixels only (sample
+//! indices 0…n_p − 1 of each pixel, drawn from the sampler positioned on
+//! (pixel, index) as always), so it is the same for any thread count,
+//! tiling or crop: a crop traces the pilot of its cells' pixels outside it
+//! too (and discards them), so its pixels are the whole render's bit for
+//! bit. Then each tile ([`Plan::render_tile`]) draws its pixels' later
+//! samples.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::UVec2;
+use rayon::prelude::*;
 
-use super::{Progress, TILE_SIZE};
+use super::Progress;
 use crate::film::{PixelStats, SquareSums};
 use crate::integrator::{AdaptiveSampling, PilotWeights};
 use crate::math::{is_finite_rgb, Rgb};
 
-/// Edge of the cells within which the budget is allocated (the tiles of a
-/// full render).
-pub const CELL: u32 = TILE_SIZE;
-
 /// ε of the relative variance m = s²/(μ² + ε) (the relMSE of `compare/metrics.py`).
 pub const RELATIVE_EPSILON: f64 = 0.01;
 
+/// The radius of the box that smooths the pilot's relative variances
+/// before the allocation (a pilot of a few samples estimates a pixel's
+/// variance poorly; neighbours' variances are alike).
+const SMOOTHING_RADIUS: usize = 2;
+
 /// A pixel gets at least 1/MIN_DIVISOR and at most MAX_FACTOR times the
-/// uniform count of post-pilot samples.
+/// uniform count of post-pilot samples (so it holds at most MAX_FACTOR·N
+/// samples in all).
 const MIN_DIVISOR: u64 = 8;
 const MAX_FACTOR: u64 = 8;
 
@@ -123,122 +128,241 @@ pub fn allocate(m: &[f64], per_pixel: u64) -> Vec<u64> {
     n
 }
 
-/// Where a tile is: its pixels in the sensor image (x0, y0, x1, y1) and the
-/// sensor image's size.
-#[derive(Clone, Copy, Debug)]
-pub struct TilePlace {
-    /// The tile's pixels in sensor-image coordinates.
-    pub image_rect: (u32, u32, u32, u32),
-    /// The sensor image's width and height.
-    pub sensor: (u32, u32),
-}
-
-/// What a tile did.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct TileOutcome {
-    /// Camera paths traced (pilots outside the tile included).
-    pub paths: u64,
-    /// The tile's samples that were not finite (counted as 0).
-    pub rejected: u64,
-    /// The cancel flag stopped the tile before its last pixel.
-    pub cancelled: bool,
-}
-
-/// Renders the pixels of a tile that hold no samples to `target` samples
-/// adaptively (the `path` integrator's documentation), `pixels` and
-/// `squares` (empty, or one per pixel) row-major over the tile,
-/// `sample(pixel, index)` the radiance of one sample of a sensor-image
-/// pixel. Pixels are finished one at a time (the cancel flag is read
-/// between them, progress told per pixel).
-#[allow(clippy::too_many_arguments)]
-pub fn render_tile(
+/// A pass's pilot and allocation (the module documentation).
+pub struct Plan {
     settings: AdaptiveSampling,
-    place: TilePlace,
     target: u64,
-    pixels: &mut [PixelStats],
-    squares: &mut [SquareSums],
-    mut sample: impl FnMut(UVec2, u64) -> Rgb,
-    cancel: &AtomicBool,
-    progress: &dyn Progress,
-) -> TileOutcome {
-    let mut outcome = TileOutcome::default();
-    let Some(pilot) = pilot_count(settings.pilot, target) else { return outcome };
-    let (x0, y0, x1, y1) = place.image_rect;
-    let tile_width = x1 - x0;
-    let per_pixel = target - pilot;
-    for cy in (y0 / CELL)..y1.div_ceil(CELL) {
-        for cx in (x0 / CELL)..x1.div_ceil(CELL) {
-            let cell =
-                (cx * CELL, cy * CELL, ((cx + 1) * CELL).min(place.sensor.0), ((cy + 1) * CELL).min(place.sensor.1));
-            let local = |x: u32, y: u32| {
-                ((x0..x1).contains(&x) && (y0..y1).contains(&y)).then(|| ((y - y0) * tile_width + (x - x0)) as usize)
-            };
-            let cell_pixels: Vec<UVec2> =
-                (cell.1..cell.3).flat_map(|y| (cell.0..cell.2).map(move |x| UVec2::new(x, y))).collect();
-            if !cell_pixels.iter().any(|p| local(p.x, p.y).is_some_and(|k| pixels[k].count == 0)) {
-                continue;
-            }
-            // The pilot of every pixel of the cell.
-            let mut values = Vec::with_capacity(cell_pixels.len() * pilot as usize);
-            let mut m = Vec::with_capacity(cell_pixels.len());
-            let mut pilot_rejected = vec![0u64; cell_pixels.len()];
-            for (&p, rejected) in cell_pixels.iter().zip(&mut pilot_rejected) {
-                let (mut sum, mut sum_squares) = ([0.0f64; 3], [0.0f64; 3]);
-                for index in 0..pilot {
-                    let v = finite(sample(p, index), rejected);
-                    for c in 0..3 {
-                        sum[c] += v[c] as f64;
-                        sum_squares[c] += v[c] as f64 * v[c] as f64;
-                    }
-                    values.push(v);
+    pilot: u64,
+    /// The film's pixels in the sensor image (x0, y0, x1, y1).
+    film_rect: (u32, u32, u32, u32),
+    /// Post-pilot samples of every film pixel (row-major over the film).
+    counts: Vec<u64>,
+    /// The pilot samples of every film pixel that holds none yet.
+    pilots: Vec<PixelStats>,
+    /// Their sums of squares, when the film keeps them.
+    pilot_squares: Vec<SquareSums>,
+    /// What the pilot traced: camera paths, rays, rejected samples of film pixels.
+    pub paths: u64,
+    /// Rays the pilot traced.
+    pub rays: u64,
+    /// The film pixels' pilot samples that were not finite (counted as 0).
+    pub rejected: u64,
+}
+
+/// The pilot of one pixel: its statistics and relative variance.
+struct PixelPilot {
+    stats: PixelStats,
+    squares: SquareSums,
+    m: f64,
+    rejected: u64,
+}
+
+impl Plan {
+    /// The pilot and allocation of a pass to `target` samples (None where
+    /// adaptive sampling does not apply: `target` < 3) of the film pixels
+    /// `film_rect` (in the sensor image of size `sensor`) whose counts are
+    /// `counts` (0: to render); `trace(sampler, rays, pixel, index)` is the
+    /// radiance of one sample of a sensor-image pixel, `with_squares` whether
+    /// the film keeps sums of squares.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new<S: Clone + Sync>(
+        settings: AdaptiveSampling,
+        target: u64,
+        film_rect: (u32, u32, u32, u32),
+        sensor: (u32, u32),
+        counts: &[u64],
+        with_squares: bool,
+        sampler: &S,
+        trace: impl Fn(&mut S, &mut u64, UVec2, u64) -> Rgb + Sync,
+    ) -> Option<Plan> {
+        let pilot = pilot_count(settings.pilot, target)?;
+        let cell = |extent: u32| match settings.cell {
+            0 => extent,
+            c => c,
+        };
+        let (cw, ch) = (cell(sensor.0), cell(sensor.1));
+        let (fx0, fy0, fx1, fy1) = film_rect;
+        // The cells the film touches.
+        let union = (
+            fx0 / cw * cw,
+            fy0 / ch * ch,
+            (fx1.div_ceil(cw) * cw).min(sensor.0),
+            (fy1.div_ceil(ch) * ch).min(sensor.1),
+        );
+        let union_width = union.2 - union.0;
+        let film_width = fx1 - fx0;
+        let in_film = |x: u32, y: u32| {
+            ((fx0..fx1).contains(&x) && (fy0..fy1).contains(&y)).then(|| ((y - fy0) * film_width + (x - fx0)) as usize)
+        };
+        let rows: Vec<(Vec<PixelPilot>, u64)> = (union.1..union.3)
+            .into_par_iter()
+            .map(|y| {
+                let (mut sampler, mut rays) = (sampler.clone(), 0u64);
+                let row = (union.0..union.2)
+                    .map(|x| {
+                        let wanted = in_film(x, y).is_some_and(|k| counts[k] == 0);
+                        let mut p = PixelPilot {
+                            stats: PixelStats::default(),
+                            squares: SquareSums::default(),
+                            m: 0.0,
+                            rejected: 0,
+                        };
+                        let (mut sum, mut sum_squares) = ([0.0f64; 3], [0.0f64; 3]);
+                        for index in 0..pilot {
+                            let v = finite(trace(&mut sampler, &mut rays, UVec2::new(x, y), index), &mut p.rejected);
+                            for c in 0..3 {
+                                sum[c] += v[c] as f64;
+                                sum_squares[c] += v[c] as f64 * v[c] as f64;
+                            }
+                            if wanted {
+                                p.stats.add(v);
+                                if with_squares {
+                                    p.squares.add_repeated(v, square_repeats(settings.weights));
+                                }
+                            }
+                        }
+                        p.m = relative_variance(sum, sum_squares, pilot);
+                        p
+                    })
+                    .collect();
+                (row, rays)
+            })
+            .collect();
+        let mut plan = Plan {
+            settings,
+            target,
+            pilot,
+            film_rect,
+            counts: vec![0; counts.len()],
+            pilots: Vec::new(),
+            pilot_squares: Vec::new(),
+            paths: pilot * union_width as u64 * (union.3 - union.1) as u64,
+            rays: rows.iter().map(|r| r.1).sum(),
+            rejected: 0,
+        };
+        let pixels: Vec<PixelPilot> = rows.into_iter().flat_map(|r| r.0).collect();
+        let at = |x: u32, y: u32| ((y - union.1) * union_width + (x - union.0)) as usize;
+        let cells: Vec<(u32, u32)> = (union.1..union.3)
+            .step_by(ch as usize)
+            .flat_map(|y| (union.0..union.2).step_by(cw as usize).map(move |x| (x, y)))
+            .collect();
+        let allocations: Vec<Vec<u64>> = cells
+            .par_iter()
+            .map(|&(x0, y0)| {
+                let (x1, y1) = ((x0 + cw).min(sensor.0), (y0 + ch).min(sensor.1));
+                let m: Vec<f64> =
+                    (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x, y))).map(|(x, y)| pixels[at(x, y)].m).collect();
+                allocate(&smooth(&m, (x1 - x0) as usize, SMOOTHING_RADIUS), target - pilot)
+            })
+            .collect();
+        for (&(x0, y0), allocation) in cells.iter().zip(allocations) {
+            let x1 = (x0 + cw).min(sensor.0);
+            for (j, n) in allocation.into_iter().enumerate() {
+                let (x, y) = (x0 + j as u32 % (x1 - x0), y0 + j as u32 / (x1 - x0));
+                if let Some(k) = in_film(x, y) {
+                    plan.counts[k] = n;
                 }
-                outcome.paths += pilot;
-                m.push(relative_variance(sum, sum_squares, pilot));
-            }
-            let counts = allocate(&m, per_pixel);
-            for (j, &p) in cell_pixels.iter().enumerate() {
-                let Some(k) = local(p.x, p.y).filter(|&k| pixels[k].count == 0) else { continue };
-                if cancel.load(Ordering::Relaxed) {
-                    outcome.cancelled = true;
-                    return outcome;
-                }
-                let count = counts[j];
-                let mut added = Vec::with_capacity((pilot + count) as usize);
-                added.extend_from_slice(&values[j * pilot as usize..(j + 1) * pilot as usize]);
-                // The later samples' weight (N − n_p)/n_i relative to a pilot sample.
-                let scale = match settings.weights {
-                    PilotWeights::Fixed => (per_pixel as f64 / count as f64) as f32,
-                    PilotWeights::Pooled => 1.0,
-                };
-                outcome.rejected += pilot_rejected[j];
-                for index in pilot..pilot + count {
-                    added.push(finite(sample(p, index), &mut outcome.rejected) * scale);
-                }
-                outcome.paths += count;
-                let pixel = &mut pixels[k];
-                for &v in &added {
-                    pixel.add(v);
-                }
-                // The mean S₁/N is the estimate F (Fixed); the squares are
-                // repeated so that N·S₂ ≥ S₁² still holds (Cauchy–Schwarz
-                // over the n_p + n_i values), whatever they mean.
-                let repeats = match settings.weights {
-                    PilotWeights::Fixed => {
-                        pixel.count = target;
-                        (added.len() as u64).div_ceil(target)
-                    }
-                    PilotWeights::Pooled => 1,
-                };
-                if let Some(q) = squares.get_mut(k) {
-                    for &v in &added {
-                        q.add_repeated(v, repeats);
-                    }
-                }
-                progress.advance(target);
             }
         }
+        let film_pixels = (fy0..fy1).flat_map(|y| (fx0..fx1).map(move |x| (x, y)));
+        for (x, y) in film_pixels {
+            let p = &pixels[at(x, y)];
+            plan.rejected += if counts[in_film(x, y).unwrap_or(0)] == 0 { p.rejected } else { 0 };
+            plan.pilots.push(p.stats.clone());
+            if with_squares {
+                plan.pilot_squares.push(p.squares);
+            }
+        }
+        Some(plan)
     }
-    outcome
+
+    /// Draws the later samples of the tile `rect` (film pixels x0, y0, x1,
+    /// y1) for its pixels that hold no samples: `pixels` and `squares`
+    /// (empty, or one per pixel) row-major over the tile, `sample(pixel,
+    /// index)` the radiance of one sample of a sensor-image pixel. Pixels
+    /// are finished one at a time (the cancel flag read between them,
+    /// progress told per pixel). Returns (paths, rejected samples, cancelled).
+    pub fn render_tile(
+        &self,
+        (x0, y0, x1, y1): (u32, u32, u32, u32),
+        pixels: &mut [PixelStats],
+        squares: &mut [SquareSums],
+        mut sample: impl FnMut(UVec2, u64) -> Rgb,
+        cancel: &AtomicBool,
+        progress: &dyn Progress,
+    ) -> (u64, u64, bool) {
+        let (fx0, fy0, fx1, _) = self.film_rect;
+        let film_width = fx1 - fx0;
+        let (mut paths, mut rejected) = (0, 0);
+        let mut k = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                k += 1;
+                let pixel = &mut pixels[k - 1];
+                if pixel.count != 0 {
+                    continue;
+                }
+                if cancel.load(Ordering::Relaxed) {
+                    return (paths, rejected, true);
+                }
+                let i = (y * film_width + x) as usize;
+                let count = self.counts[i];
+                // The later samples' weight (N − n_p)/n_i relative to a pilot sample.
+                let scale = match self.settings.weights {
+                    PilotWeights::Fixed => ((self.target - self.pilot) as f64 / count as f64) as f32,
+                    PilotWeights::Pooled => 1.0,
+                };
+                let repeats = square_repeats(self.settings.weights);
+                *pixel = self.pilots[i].clone();
+                let image = UVec2::new(fx0 + x, fy0 + y);
+                for index in self.pilot..self.pilot + count {
+                    let value = finite(sample(image, index), &mut rejected) * scale;
+                    pixel.add(value);
+                    if let Some(q) = squares.get_mut(k - 1) {
+                        q.add_repeated(value, repeats);
+                    }
+                }
+                if let (Some(q), Some(p)) = (squares.get_mut(k - 1), self.pilot_squares.get(i)) {
+                    q.merge(p);
+                }
+                // The mean S₁/N is the estimate F (Fixed).
+                if self.settings.weights == PilotWeights::Fixed {
+                    pixel.count = self.target;
+                }
+                paths += count;
+                progress.advance(self.target);
+            }
+        }
+        (paths, rejected, false)
+    }
+}
+
+/// The box mean of `m` (a cell's values, row-major, `width` wide) over the
+/// (2r + 1)² pixels around each, clipped to the cell.
+fn smooth(m: &[f64], width: usize, r: usize) -> Vec<f64> {
+    if r == 0 || width == 0 {
+        return m.to_vec();
+    }
+    let height = m.len() / width;
+    let mut out = vec![0.0; m.len()];
+    for y in 0..height {
+        for x in 0..width {
+            let (ys, xs) = (y.saturating_sub(r)..(y + r + 1).min(height), x.saturating_sub(r)..(x + r + 1).min(width));
+            let n = (ys.len() * xs.len()) as f64;
+            out[y * width + x] = ys.flat_map(|yy| xs.clone().map(move |xx| m[yy * width + xx])).sum::<f64>() / n;
+        }
+    }
+    out
+}
+
+/// How often each value's square is added: with the count set to N and up
+/// to MAX_FACTOR·N values, MAX_FACTOR times keeps N·S₂ ≥ S₁² (Cauchy–Schwarz),
+/// so no variance comes out negative, whatever it means.
+fn square_repeats(weights: PilotWeights) -> u64 {
+    match weights {
+        PilotWeights::Fixed => MAX_FACTOR,
+        PilotWeights::Pooled => 1,
+    }
 }
 
 /// A sample's value, or 0 where a channel is not finite (counted in

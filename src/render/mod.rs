@@ -333,12 +333,28 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
     let tile_list = tiles(film.width, film.height);
     let channels = film.aovs.channels();
     let reuse = if AOVS || C::SPECTRAL { None } else { integrator.path_reuse::<K>() };
-    // Adaptive sampling where it fits (the `path` integrator's documentation).
-    let adaptive = match AOVS || !film.rfilter.is_box() || first_sample != 0 {
-        true => None,
-        false => integrator.adaptive().filter(|a| adaptive::pilot_count(a.pilot, target).is_some()),
+    // Adaptive sampling where it fits (the `path` integrator's documentation):
+    // the pilot of the whole pass first.
+    let adaptive = match (AOVS || !film.rfilter.is_box() || first_sample != 0, integrator.adaptive()) {
+        (false, Some(settings)) if adaptive::fits(&film.pixels, target) => {
+            let trace = |sampler: &mut S, rays: &mut u64, pixel: UVec2, index: u64| {
+                sampler.start_sample(pixel, index);
+                let offset = sampler.next_2d();
+                let ray = scene.camera.sample_ray(pixel.as_vec2() + offset, sampler);
+                match C::SPECTRAL {
+                    true => integrator.li_spectral::<S, C>(scene, ray, sampler, rays),
+                    false => integrator.li_in::<K, S>(scene, ray, sampler, rays),
+                }
+            };
+            let rect = (origin_x, origin_y, origin_x + film.width, origin_y + film.height);
+            let counts: Vec<u64> = film.pixels.iter().map(|p| p.count).collect();
+            let sensor = (scene.camera.width(), scene.camera.height());
+            let squares = !film.squares.is_empty();
+            adaptive::Plan::new(settings, target, rect, sensor, &counts, squares, &sampler, trace)
+                .map(|plan| (plan, trace))
+        }
+        _ => None,
     };
-    let sensor = (scene.camera.width(), scene.camera.height());
     let shared = std::sync::Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let counts: Vec<(u64, u64, bool)> = tile_list
         .par_iter()
@@ -371,32 +387,14 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
             let per_round = (ROUND_SAMPLES / pixels.len().max(1) as u64).max(1);
             let mut round_end = pixels.iter().map(|p| p.count).min().unwrap_or(target);
             let mut cancelled = false;
-            if let Some(settings) = adaptive.filter(|_| adaptive::fits(&pixels, target)) {
-                // The tile is rendered here; the rounds below find every pixel done.
-                let place = adaptive::TilePlace {
-                    image_rect: (origin_x + x0, origin_y + y0, origin_x + x1, origin_y + y1),
-                    sensor,
-                };
-                let sample = |pixel: UVec2, index: u64| {
-                    sampler.start_sample(pixel, index);
-                    let offset = sampler.next_2d();
-                    let ray = scene.camera.sample_ray(pixel.as_vec2() + offset, &mut sampler);
-                    match C::SPECTRAL {
-                        true => integrator.li_spectral::<S, C>(scene, ray, &mut sampler, &mut rays),
-                        false => integrator.li_in::<K, S>(scene, ray, &mut sampler, &mut rays),
-                    }
-                };
-                let done = adaptive::render_tile(
-                    settings,
-                    place,
-                    target,
-                    &mut pixels,
-                    &mut squares,
-                    sample,
-                    control.cancel,
-                    control.progress,
-                );
-                (paths, rejected, cancelled, round_end) = (done.paths, done.rejected, done.cancelled, target);
+            if let Some((plan, trace)) = &adaptive {
+                // The tile's later samples; the rounds below find every pixel done.
+                let sample = |pixel, index| trace(&mut sampler, &mut rays, pixel, index);
+                let tile = (x0, y0, x1, y1);
+                let (cancel, progress) = (control.cancel, control.progress);
+                (paths, rejected, cancelled) =
+                    plan.render_tile(tile, &mut pixels, &mut squares, sample, cancel, progress);
+                round_end = target;
             }
             while round_end < target && !cancelled {
                 round_end = round_end.saturating_add(per_round).min(target);
@@ -495,6 +493,10 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
         pass.rays += rays;
         pass.paths += paths;
         pass.cancelled |= cancelled;
+    }
+    if let Some((plan, _)) = &adaptive {
+        (pass.paths, pass.rays) = (pass.paths + plan.paths, pass.rays + plan.rays);
+        film.rejected_samples += plan.rejected;
     }
     pass.time = start.elapsed();
     pass
