@@ -583,4 +583,25 @@ mod tests {
         assert!(e.to_string().contains("'max_depth' must be in [-1,"), "{e}");
         assert!(read("path", r#"<string name="ambient" value="on"/>"#, PathIntegrator::from_props).is_err());
     }
+
+    #[test]
+    fn adaptive_parameters_are_read() {
+        let on = read("path", r#"<boolean name="adaptive" value="true"/>"#, PathIntegrator::from_props).unwrap();
+        assert_eq!(on.adaptive, Some(AdaptiveSampling::default()));
+        let p = read(
+            "path",
+            r#"<boolean name="adaptive" value="true"/><float name="adaptive_pilot" value="0.25"/><integer name="adaptive_cell" value="16"/>"#,
+            PathIntegrator::from_props,
+        )
+        .unwrap();
+        assert_eq!(p.adaptive, Some(AdaptiveSampling { pilot: 0.25, cell: 16, weights: PilotWeights::Fixed }));
+        assert_eq!(read("path", "", PathIntegrator::from_props).unwrap().adaptive, None);
+        for bad in [r#"<float name="adaptive_pilot" value="1"/>"#, r#"<float name="adaptive_pilot" value="0"/>"#] {
+            let e = read("path", bad, PathIntegrator::from_props).unwrap_err();
+            assert!(e.to_string().contains("parameter 'adaptive_pilot' must be in (0, 1)"), "{e}");
+        }
+        let both = r#"<boolean name="adaptive" value="true"/><integer name="reuse" value="2"/>"#;
+        let e = read("path", both, PathIntegrator::from_props).unwrap_err();
+        assert!(e.to_string().contains("parameter 'reuse' > 1 cannot be combined with 'adaptive'"), "{e}");
+    }
 }

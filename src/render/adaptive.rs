@@ -375,3 +375,50 @@ fn finite(value: Rgb, rejected: &mut u64) -> Rgb {
         Rgb::ZERO
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The allocation spends the cell's budget exactly, within the clamps,
+    /// more where the relative variance is higher (n ∝ √m between the
+    /// clamps), uniformly where there is none.
+    #[test]
+    fn allocation_sums_to_the_budget() {
+        let m: Vec<f64> = (0..256).map(|i| ((i * 37 % 101) as f64 / 10.0).powi(3)).collect();
+        for per_pixel in [1, 2, 7, 56, 1000] {
+            let n = allocate(&m, per_pixel);
+            assert_eq!(n.iter().sum::<u64>(), per_pixel * 256, "{per_pixel}");
+            let lo = per_pixel.div_ceil(MIN_DIVISOR).max(1);
+            assert!(n.iter().all(|&n| (lo..=MAX_FACTOR * per_pixel).contains(&n)), "{per_pixel}: {n:?}");
+            for i in 0..256 {
+                for j in 0..256 {
+                    if m[i] > m[j] {
+                        assert!(n[i] + 1 >= n[j], "{per_pixel}: m {} > {} but n {} < {}", m[i], m[j], n[i], n[j]);
+                    }
+                }
+            }
+        }
+        let n = allocate(&m, 56);
+        let (i, j) = (m.iter().position(|&v| v > 100.0).unwrap_or(0), m.iter().position(|&v| v == 0.0).unwrap_or(0));
+        assert!(n[i] > 56 && n[j] == 7, "{} {}", n[i], n[j]);
+        assert_eq!(allocate(&[0.0; 10], 9), vec![9; 10]);
+        assert_eq!(allocate(&[f64::NAN, 0.0, f64::INFINITY], 4), vec![4; 3]);
+        assert!(allocate(&[], 4).is_empty());
+    }
+
+    #[test]
+    fn pilot_counts_and_relative_variance() {
+        assert_eq!(pilot_count(0.125, 2), None);
+        assert_eq!(pilot_count(0.125, 3), Some(2));
+        assert_eq!(pilot_count(0.125, 64), Some(8));
+        assert_eq!(pilot_count(0.9, 10), Some(9));
+        // Samples 0 and 2: mean 1, s² = 2, m = 2/(1 + ε).
+        let m = relative_variance([2.0; 3], [4.0; 3], 2);
+        assert!((m - 2.0 / 1.01).abs() < 1e-12, "{m}");
+        assert_eq!(smooth(&[1.0, 2.0, 3.0, 4.0], 2, 1), vec![2.5; 4]);
+        assert_eq!(smooth(&[1.0, 5.0, 3.0], 3, 0), vec![1.0, 5.0, 3.0]);
+        assert!(refused_option(false, false, false, true).is_none());
+        assert!(refused_option(false, false, false, false).is_some_and(|e| e.contains("rfilter")));
+    }
+}
