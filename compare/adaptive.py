@@ -6,10 +6,11 @@ For each scene (a copy of ../shared/scenes/NAME.xml whose `path`
 integrator gets `adaptive = $adaptive`, mesh paths made absolute), sampler
 and seed, penumbra renders SPP samples per pixel with adaptive off and on;
 relMSE against reference/NAME.exr (compare/metrics.py, ε = 0.01) is
-averaged over the seeds. The cost is callgrind's instruction count of one
-`penumbra render` process (one thread) at COST_SPP samples per pixel, seed
-1, off and on (the same binary, so the ratio is what adaptive sampling adds
-or saves: the pilot's bookkeeping, and which pixels get the paths).
+averaged over the seeds. The cost is the rays traced (from the summary
+line), or with --callgrind callgrind's instruction count of one `penumbra
+render` process (one thread) at COST_SPP samples per pixel, seed 1, off and
+on (the same binary, so the ratio is what adaptive sampling adds or saves:
+the pilot's bookkeeping, and which pixels get the paths).
 Efficiency = 1/(relMSE × cost); the gain is efficiency on / off.
 
 The script also prints the most any allocation within cells of a given size
@@ -57,9 +58,13 @@ def cmd(exe, scene, spp, seed, sampler, adaptive, out, extra=()):
 
 
 def render(exe, scene, spp, seed, sampler, adaptive, tmp, extra=()):
+    """(image, rays traced: Mrays/s × render seconds from the summary)."""
     out = os.path.join(tmp, "render.exr")
-    subprocess.run(cmd(exe, scene, spp, seed, sampler, adaptive, out, extra), check=True)
-    return read_exr(out)[..., :3]
+    args = [a for a in cmd(exe, scene, spp, seed, sampler, adaptive, out, extra) if a != "-q"]
+    run = subprocess.run(args, check=True, capture_output=True, text=True)
+    seconds = float(re.search(r"render\s+([\d.eE+-]+)\s*s", run.stdout + run.stderr).group(1))
+    mrays = float(re.search(r"([\d.]+) Mrays/s", run.stdout + run.stderr).group(1))
+    return read_exr(out)[..., :3], mrays * 1e6 * seconds
 
 
 def instructions(exe, scene, spp, sampler, adaptive, tmp):
@@ -92,6 +97,8 @@ def main():
     ap.add_argument("--cost-spp", type=int, default=8)
     ap.add_argument("--scenes", default="cornell-box,bunny,veach-mis")
     ap.add_argument("--samplers", default="independent,ldsampler")
+    ap.add_argument("--callgrind", action="store_true",
+                    help="cost as callgrind instructions (slow) instead of rays traced")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     exe = common.default_penumbra()
@@ -104,22 +111,30 @@ def main():
             bound_rows.append(f"| {name} | " + " | ".join(f"{v:.2f}×" for v in b.values()) + " |")
             print(bound_rows[-1], flush=True)
             for sampler in args.samplers.split(","):
-                err = {a: [relmse(render(exe, scene, args.spp, s, sampler, a, tmp), reference) for s in seeds]
-                       for a in (False, True)}
-                cost = {a: instructions(exe, scene, args.cost_spp, sampler, a, tmp) for a in (False, True)}
+                runs = {a: [render(exe, scene, args.spp, s, sampler, a, tmp) for s in seeds] for a in (False, True)}
+                err = {a: [relmse(image, reference) for image, _ in runs[a]] for a in runs}
+                if args.callgrind:
+                    cost = {a: instructions(exe, scene, args.cost_spp, sampler, a, tmp) for a in (False, True)}
+                else:
+                    cost = {a: float(np.mean([rays for _, rays in runs[a]])) for a in runs}
                 off, on = float(np.mean(err[False])), float(np.mean(err[True]))
                 gain = (off * cost[False]) / (on * cost[True])
                 rows.append(f"| {name} | {sampler} | {off:.4g} | {on:.4g} | {off / on:.3f}× | "
                             f"{cost[False] / 1e9:.3f} | {cost[True] / 1e9:.3f} | {cost[False] / cost[True]:.3f}× | "
                             f"**{gain:.3f}×** |")
                 print(rows[-1], flush=True)
+    cost_what = (f"callgrind instructions (10⁹) of one whole `penumbra render` process, one thread, {args.cost_spp} spp, "
+                 "seed 1" if args.callgrind else
+                 "rays traced (10⁹; camera, bounce and shadow rays, Mrays/s × render seconds of the summary line, "
+                 "mean over the seeds): at equal samples the camera paths are the same in number, and the rays "
+                 "say what the paths of the pixels that got them cost")
     text = f"""# Adaptive sample allocation on and off (compare/adaptive.py)
 
-Command: `python3 -m compare.adaptive --spp {args.spp} --seeds {args.seeds} --cost-spp {args.cost_spp} --scenes {args.scenes} --samplers {args.samplers}`.
+Command: `python3 -m compare.adaptive --spp {args.spp} --seeds {args.seeds} --scenes {args.scenes} --samplers {args.samplers}{" --callgrind --cost-spp " + str(args.cost_spp) if args.callgrind else ""}`.
 The `path` integrator's `adaptive` (defaults: pilot share 0.125, the whole image as the cell, relative variances
 smoothed over 5×5 pixels, counts clamped to [1/8, 8]× uniform) against the same integrator without it, at equal
-total samples ({args.spp} spp). relMSE: mean over seeds {args.seeds} against reference/NAME.exr. Cost: callgrind
-instructions (10⁹) of one whole `penumbra render` process, one thread, {args.cost_spp} spp, seed 1 (ci build).
+total samples ({args.spp} spp). relMSE: mean over seeds {args.seeds} against reference/NAME.exr. Cost:
+{cost_what}.
 Efficiency gain = (relMSE·cost) off / on.
 
 | scene | sampler | relMSE off | relMSE on | relMSE gain | cost off | cost on | cost gain | efficiency gain |

@@ -21,23 +21,11 @@ fn with_adaptive(loaded: &mut LoadedScene, settings: AdaptiveSampling) {
     tracer.adaptive = Some(settings);
 }
 
-/// A small lit box (diffuse walls, a light) `width`×`height`, adaptive.
-fn small_box(width: u32, height: u32, cell: u32) -> LoadedScene {
-    let xml = format!(
-        r#"<scene version="3.0.0">
-        <integrator type="path"><boolean name="adaptive" value="true"/><integer name="adaptive_cell" value="{cell}"/></integrator>
-        <sensor type="perspective"><float name="fov" value="50"/>
-            <transform name="to_world"><lookat origin="0, 1, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
-            <film type="hdrfilm"><integer name="width" value="{width}"/><integer name="height" value="{height}"/>
-            <rfilter type="box"/></film></sensor>
-        <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="-90"/><scale value="3"/>
-            <translate y="-1"/></transform><bsdf type="diffuse"/></shape>
-        <shape type="sphere"><float name="radius" value="0.6"/><bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.5, 0.3"/></bsdf></shape>
-        <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="90"/><scale value="0.5"/>
-            <translate y="2"/></transform><emitter type="area"><rgb name="radiance" value="8, 7, 6"/></emitter>
-        </shape></scene>"#
-    );
-    load_str(&xml, std::path::Path::new("adaptive-test.xml"), &[]).unwrap_or_else(|e| panic!("{e}"))
+/// The Cornell box at `res`², adaptive with cells of `cell` (0: the image).
+fn small_box(res: u32, cell: u32) -> LoadedScene {
+    let mut loaded = load(&project_scene("cornell-box.xml"), &[("res", &res.to_string())]);
+    with_adaptive(&mut loaded, AdaptiveSampling { cell, ..AdaptiveSampling::default() });
+    loaded
 }
 
 fn render_film(loaded: &LoadedScene, mut film: Film, sampler: SamplerKind, spp: u64, threads: usize) -> Film {
@@ -54,14 +42,14 @@ fn render_film(loaded: &LoadedScene, mut film: Film, sampler: SamplerKind, spp: 
 #[test]
 fn adaptive_renders_are_deterministic_across_threads_and_crops() {
     for cell in [16, 0] {
-        let loaded = small_box(40, 36, cell);
-        let (w, h) = (40, 36);
+        let loaded = small_box(40, cell);
+        let (w, h) = (40, 40);
         for sampler in [SamplerKind::Independent, SamplerKind::LowDiscrepancy] {
             let one = render_film(&loaded, Film::new(w, h).with_variance(), sampler, 16, 1);
             let two = render_film(&loaded, Film::new(w, h).with_variance(), sampler, 16, 2);
             assert!(one.pixels == two.pixels, "cell {cell}, {sampler:?}: threads change the image");
             assert!(one.pixels.iter().all(|p| p.count == 16));
-            let rect = PixelRect { x0: 5, y0: 7, x1: 27, y1: 30 };
+            let rect = PixelRect { x0: 5, y0: 7, x1: 27, y1: 37 };
             let crop = render_film(&loaded, Film::part(rect, 0), sampler, 16, 2);
             for y in rect.y0..rect.y1 {
                 for x in rect.x0..rect.x1 {
@@ -70,7 +58,7 @@ fn adaptive_renders_are_deterministic_across_threads_and_crops() {
                     assert!(whole == part, "cell {cell}, {sampler:?}: crop pixel ({x}, {y}) differs");
                 }
             }
-            let mut uniform = small_box(w, h, cell);
+            let mut uniform = small_box(w, cell);
             let Integrator::Path(tracer) = &mut uniform.integrator else { panic!() };
             tracer.adaptive = None;
             let plain = render_film(&uniform, Film::new(w, h), sampler, 16, 2);
@@ -136,31 +124,32 @@ fn adaptive_z(weights: PilotWeights, seeds: u64, spp: u32) -> (f64, usize, [f64;
         .collect();
     let (w, h) = (renders[0].width, renders[0].height);
     let k = seeds as f64;
+    // Per pixel and channel: (mean over seeds, variance of that mean + the reference's, reference).
+    let pixel = |x: u32, y: u32, c: usize| -> [f64; 3] {
+        let mean = renders.iter().map(|r| r.get(x, y)[c] as f64).sum::<f64>() / k;
+        let spread = renders.iter().map(|r| (r.get(x, y)[c] as f64 - mean).powi(2)).sum::<f64>() / (k - 1.0);
+        let theirs = reference.mean.get(x, y)[c] as f64;
+        [mean, spread / k + reference.variance.get(x, y)[c] as f64 / reference.spp, theirs]
+    };
     const BLOCK: u32 = 16;
-    let (mut max_z, mut tests, mut image) = (0.0f64, 0usize, [(0.0f64, 0.0f64, 0.0f64); 3]);
-    for by in 0..h.div_ceil(BLOCK) {
-        for bx in 0..w.div_ceil(BLOCK) {
-            for (c, image_c) in image.iter_mut().enumerate() {
-                let (mut ours, mut theirs, mut variance) = (0.0, 0.0, 0.0);
-                for y in by * BLOCK..((by + 1) * BLOCK).min(h) {
-                    for x in bx * BLOCK..((bx + 1) * BLOCK).min(w) {
-                        let values: Vec<f64> = renders.iter().map(|r| r.get(x, y)[c] as f64).collect();
-                        let mean = values.iter().sum::<f64>() / k;
-                        let spread = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0);
-                        ours += mean;
-                        theirs += reference.mean.get(x, y)[c] as f64;
-                        variance += spread / k + reference.variance.get(x, y)[c] as f64 / reference.spp;
-                    }
-                }
-                (image_c.0, image_c.1, image_c.2) = (image_c.0 + ours, image_c.1 + theirs, image_c.2 + variance);
-                if variance > 0.0 {
-                    max_z = max_z.max(((ours - theirs) / variance.sqrt()).abs());
-                    tests += 1;
-                }
+    let (mut max_z, mut tests, mut image) = (0.0f64, 0usize, [[0.0f64; 3]; 3]);
+    let blocks = (0..h.div_ceil(BLOCK)).flat_map(|by| (0..w.div_ceil(BLOCK)).map(move |bx| (bx, by)));
+    for (bx, by) in blocks {
+        let (xs, ys) = (bx * BLOCK..((bx + 1) * BLOCK).min(w), by * BLOCK..((by + 1) * BLOCK).min(h));
+        for (c, image_c) in image.iter_mut().enumerate() {
+            let mut sums = [0.0f64; 3];
+            for (x, y) in ys.clone().flat_map(|y| xs.clone().map(move |x| (x, y))) {
+                let p = pixel(x, y, c);
+                sums = [sums[0] + p[0], sums[1] + p[1], sums[2] + p[2]];
+            }
+            *image_c = [image_c[0] + sums[0], image_c[1] + sums[1], image_c[2] + sums[2]];
+            if sums[1] > 0.0 {
+                max_z = max_z.max(((sums[0] - sums[2]) / sums[1].sqrt()).abs());
+                tests += 1;
             }
         }
     }
-    (max_z, tests, image.map(|(a, b, v)| (a - b) / v.sqrt()))
+    (max_z, tests, image.map(|[ours, variance, theirs]| (ours - theirs) / variance.sqrt()))
 }
 
 /// Adaptive sampling is unbiased: 16 seeds × 8 spp of the Cornell box agree
@@ -198,19 +187,19 @@ fn sessions_refuse_what_adaptive_sampling_cannot_give() {
         ("--time or --convergence", options(&|o| o.time_budget = Some(std::time::Duration::from_secs(1)))),
     ];
     for (what, o) in cases {
-        let e = RenderSession::new(small_box(8, 8, 0), o).err().unwrap_or_else(|| panic!("{what} accepted"));
+        let e = RenderSession::new(small_box(8, 0), o).err().unwrap_or_else(|| panic!("{what} accepted"));
         assert!(e.to_string().contains(&format!("'adaptive' sampling cannot be combined with {what}")), "{e}");
     }
-    assert!(RenderSession::new(small_box(8, 8, 0), SessionOptions::default()).is_ok());
+    assert!(RenderSession::new(small_box(8, 0), SessionOptions::default()).is_ok());
     // A uniform render's film is continued uniformly (counts other than 0 or N).
-    let mut loaded = small_box(8, 8, 0);
+    let mut loaded = small_box(8, 0);
     let mut film = Film::new(8, 8);
     let Integrator::Path(tracer) = &mut loaded.integrator else { panic!() };
     let settings = tracer.adaptive.take();
     render_pass(&loaded.scene, &loaded.integrator, SamplerKind::Independent, 3, &mut film, 4, Control::default());
     with_adaptive(&mut loaded, settings.unwrap_or_default());
     render_pass(&loaded.scene, &loaded.integrator, SamplerKind::Independent, 3, &mut film, 16, Control::default());
-    let mut uniform = small_box(8, 8, 0);
+    let mut uniform = small_box(8, 0);
     let Integrator::Path(tracer) = &mut uniform.integrator else { panic!() };
     *tracer = PathIntegrator { adaptive: None, ..*tracer };
     let plain = render_film(&uniform, Film::new(8, 8), SamplerKind::Independent, 16, 1);
