@@ -85,7 +85,7 @@ fn every_wavelength_sees_the_same_albedo() {
     let hero = HeroWavelengths::sample(0.37);
     let mut resolved = None;
     let material = scene.material_at(&si, 0.0, &mut resolved);
-    let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
+    let bsdf = Spectral4::hit_bsdf(scene, &si, material, 0.0, &hero);
     let wi = si.shading.to_local(si.wi);
     for u in [[0.1, 0.2], [0.7, 0.9], [0.5, 0.01]] {
         let s = Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, u.into()).unwrap();
@@ -118,7 +118,7 @@ fn conductors_reflect_with_their_measured_index_per_wavelength() {
         let hero = HeroWavelengths::sample(u);
         let mut resolved = None;
         let material = scene.material_at(&si, 0.0, &mut resolved);
-        let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
+        let bsdf = Spectral4::hit_bsdf(scene, &si, material, 0.0, &hero);
         let wi = si.shading.to_local(si.wi);
         let s =
             Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, [0.3, 0.6].into()).unwrap();

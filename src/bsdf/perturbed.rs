@@ -31,6 +31,7 @@ use glam::{Vec2, Vec3};
 use crate::diagnostic::Result;
 use crate::math::{Frame, Rgb};
 use crate::params::PluginParams;
+use crate::spectrum::Color;
 
 use super::bumpmap::BumpMap;
 use super::normalmap::NormalMap;
@@ -155,10 +156,10 @@ impl PerturbedFrame {
 
     /// f_P(wi, wo)·cos θ′o and the pdf, from the nested `bsdf`.
     #[inline(never)]
-    pub fn eval_pdf(&self, bsdf: &impl BsdfModel, wi: Vec3, wo: Vec3) -> (Rgb, f32) {
+    pub fn eval_pdf<C: Color>(&self, bsdf: &impl BsdfModel<C>, wi: Vec3, wo: Vec3) -> (C, f32) {
         let perturbed_wo = self.frame.to_local(wo);
         if !Self::same_side(wo, perturbed_wo) {
-            return (Rgb::ZERO, 0.0);
+            return (C::ZERO, 0.0);
         }
         let (f, pdf) = bsdf.eval_pdf(self.frame.to_local(wi), perturbed_wo);
         (f * self.shadowing(wo), pdf)
@@ -166,17 +167,17 @@ impl PerturbedFrame {
 
     /// f_P(wi, wo)·cos θ′o.
     #[inline(never)]
-    pub fn eval(&self, bsdf: &impl BsdfModel, wi: Vec3, wo: Vec3) -> Rgb {
+    pub fn eval<C: Color>(&self, bsdf: &impl BsdfModel<C>, wi: Vec3, wo: Vec3) -> C {
         let perturbed_wo = self.frame.to_local(wo);
         if !Self::same_side(wo, perturbed_wo) {
-            return Rgb::ZERO;
+            return C::ZERO;
         }
         bsdf.eval(self.frame.to_local(wi), perturbed_wo) * self.shadowing(wo)
     }
 
     /// The nested pdf of the mapped directions (per steradian of `wo`).
     #[inline(never)]
-    pub fn pdf(&self, bsdf: &impl BsdfModel, wi: Vec3, wo: Vec3) -> f32 {
+    pub fn pdf<C>(&self, bsdf: &impl BsdfModel<C>, wi: Vec3, wo: Vec3) -> f32 {
         let perturbed_wo = self.frame.to_local(wo);
         if !Self::same_side(wo, perturbed_wo) {
             return 0.0;
@@ -186,10 +187,10 @@ impl PerturbedFrame {
 
     /// The nested sample at P⁻¹wi, mapped back to the unperturbed frame.
     #[inline(never)]
-    pub fn sample(&self, bsdf: &impl BsdfModel, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample> {
+    pub fn sample<C: Color>(&self, bsdf: &impl BsdfModel<C>, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample<C>> {
         let s = bsdf.sample(self.frame.to_local(wi), u_lobe, u)?;
         let wo = self.frame.to_world(s.wo);
-        if !Self::same_side(s.wo, wo) || s.weight == Rgb::ZERO {
+        if !Self::same_side(s.wo, wo) || s.weight == C::ZERO {
             return None;
         }
         Some(BsdfSample { wo, weight: s.weight * self.shadowing(wo), ..s })

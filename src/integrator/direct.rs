@@ -100,7 +100,7 @@ impl DirectIntegrator {
         let mut resolved = None;
         let material = scene.material_at(&si, u_mix, &mut resolved);
         let wi = si.shading.to_local(si.wi);
-        let bsdf = C::hit_bsdf(scene, &si, material, wl);
+        let bsdf = C::hit_bsdf(scene, &si, material, u_mix, wl);
         let total = (self.emitter_samples + self.bsdf_samples) as f32;
         let frac_light = self.emitter_samples as f32 / total;
         let frac_bsdf = self.bsdf_samples as f32 / total;

@@ -308,7 +308,7 @@ impl PathIntegrator {
             }
 
             let wi = si.shading.to_local(si.wi);
-            let bsdf = C::hit_bsdf(scene, &si, material, wl);
+            let bsdf = C::hit_bsdf(scene, &si, material, u_mix, wl);
 
             // Next-event estimation (a BSDF of Dirac lobes only has eval 0 for
             // every light direction: no shadow ray is traced).

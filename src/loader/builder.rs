@@ -687,7 +687,7 @@ impl Builder {
         let (material, textures) = (self.materials[inner], self.material_textures[inner].unwrap_or_default());
         let index = self.push_material(material, textures, None);
         self.material_perturbations[index as usize] = Some(perturbation);
-        self.spectral_materials[index as usize] = Err(super::spectral::unsupported(obj, "diffuse, phong, twosided"));
+        self.spectral_materials[index as usize] = self.spectral_materials[inner].clone();
         Ok(index)
     }
 
@@ -741,7 +741,12 @@ impl Builder {
         let shown = if 0.5 < mean_weight { mix.second } else { mix.first };
         let stand_in = self.materials[shown as usize];
         let index = self.push_material(stand_in, MaterialTextures::default(), Some(mix));
-        self.spectral_materials[index as usize] = Err(super::spectral::unsupported(obj, "diffuse, phong, twosided"));
+        // Spectral mode renders the mix if it renders both parts.
+        let parts = [mix.first, mix.second].map(|m| self.spectral_materials[m as usize].clone());
+        self.spectral_materials[index as usize] = parts.into_iter().find(Result::is_err).unwrap_or_else(|| {
+            let stand_in = &self.spectral_materials[shown as usize];
+            stand_in.clone()
+        });
         Ok(index)
     }
 

@@ -4,7 +4,7 @@
 //! plugin that spectral mode does not render yet.
 
 use crate::bsdf::conductor_spectra::conductor_spectra;
-use crate::bsdf::{Material, MaterialTextures};
+use crate::bsdf::{Bsdf, Material, MaterialTextures};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::light::Emitter;
 use crate::properties::{describe, Props, SceneObject};
@@ -12,8 +12,8 @@ use crate::scene::{SpectralEmission, SpectralMaterial, SpectralSlot, NOT_SUPPORT
 use crate::spectrum::param::SpectralParam;
 
 /// What spectral mode renders, for the refusals.
-const SPECTRAL_BSDFS: &str =
-    "diffuse, phong, dielectric (a constant eta), conductor, roughconductor, and twosided of them";
+const SPECTRAL_BSDFS: &str = "diffuse, phong, plastic, roughplastic, dielectric (a constant eta), roughdielectric, \
+     thindielectric, conductor, roughconductor, null, and twosided, mask, blendbsdf, normalmap, bumpmap of them";
 
 /// The error at `obj`: its plugin is not supported in spectral mode.
 pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
@@ -50,6 +50,19 @@ pub(super) fn material(
         SpectralMaterial::Dielectric { reflectance, transmittance } => {
             read(reflectance, "specular_reflectance")?;
             read(transmittance, "specular_transmittance")?;
+        }
+        SpectralMaterial::Lanes { first, second } => {
+            let names = match material.bsdf {
+                Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) => Some(("diffuse_reflectance", "specular_reflectance")),
+                Bsdf::RoughDielectric(_) | Bsdf::ThinDielectric(_) => {
+                    Some(("specular_reflectance", "specular_transmittance"))
+                }
+                _ => None,
+            };
+            if let Some((first_name, second_name)) = names {
+                read(first, first_name)?;
+                read(second, second_name)?;
+            }
         }
         SpectralMaterial::Conductor { eta, k, specular } => {
             read(specular, "specular_reflectance")?;

@@ -129,6 +129,16 @@ pub enum SpectralMaterial {
         /// `specular_reflectance`.
         specular: SpectralSlot,
     },
+    /// A model whose two colours act wavelength by wavelength, through
+    /// formulas that mix no wavelengths ([`SpectralBsdf::Lanes`]):
+    /// `plastic` and `roughplastic` (ρ, ks), `roughdielectric` and
+    /// `thindielectric` (R, T), `null` (no colours: both 1).
+    Lanes {
+        /// ρ (`diffuse_reflectance`) or R (`specular_reflectance`).
+        first: SpectralSlot,
+        /// ks (`specular_reflectance`) or T (`specular_transmittance`).
+        second: SpectralSlot,
+    },
 }
 
 impl SpectralMaterial {
@@ -151,7 +161,21 @@ impl SpectralMaterial {
             // η and κ: the loader sets their spectra (`material` or `eta`/`k`).
             Bsdf::Conductor(c) => Some(SpectralMaterial::conductor(c.eta, c.k, c.specular, textures)),
             Bsdf::RoughConductor(c) => Some(SpectralMaterial::conductor(c.eta, c.k, c.specular, textures)),
-            _ => None,
+            Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) | Bsdf::RoughDielectric(_) | Bsdf::ThinDielectric(_) => {
+                let (first, second) = lane_colors(&material.bsdf);
+                let (first_texture, second_texture) = match material.bsdf {
+                    Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) => (textures.diffuse, textures.specular),
+                    _ => (textures.specular, textures.transmittance),
+                };
+                Some(SpectralMaterial::Lanes {
+                    first: SpectralSlot::of_rgb(first, first_texture),
+                    second: SpectralSlot::of_rgb(second, second_texture),
+                })
+            }
+            Bsdf::Null(_) => Some(SpectralMaterial::Lanes {
+                first: SpectralSlot::Fixed(SpectralParam::Uniform(1.0)),
+                second: SpectralSlot::Fixed(SpectralParam::Uniform(1.0)),
+            }),
         }
     }
 }
@@ -226,7 +250,8 @@ impl Scene {
                     prepare(specular);
                 }
                 SpectralMaterial::Phong { diffuse: a, specular: b }
-                | SpectralMaterial::Dielectric { reflectance: a, transmittance: b } => {
+                | SpectralMaterial::Dielectric { reflectance: a, transmittance: b }
+                | SpectralMaterial::Lanes { first: a, second: b } => {
                     prepare(a);
                     prepare(b);
                 }
@@ -286,6 +311,103 @@ pub enum SpectralBsdf {
         /// `specular_reflectance`.
         specular: Spectral4,
     },
+    /// A model of [`SpectralMaterial::Lanes`]: the RGB model with its two
+    /// colours at the first three wavelengths (`first`) and at the fourth
+    /// (`fourth`, in every channel). Its formulas treat each channel by
+    /// itself and its directions, densities and lobe choices do not depend
+    /// on the colours, so lane i of the spectral value is channel i of
+    /// `first` (i < 3) or channel 0 of `fourth`: the value at λ_i, with
+    /// everything per wavelength (a plastic's ρ/(1 − F_dr·ρ) included).
+    Lanes {
+        /// The model at λ_0, λ_1, λ_2.
+        first: Bsdf,
+        /// The model at λ_3.
+        fourth: Bsdf,
+    },
+}
+
+/// The two colours of a [`SpectralMaterial::Lanes`] model (as its RGB
+/// material holds them: textures looked up).
+fn lane_colors(bsdf: &Bsdf) -> (Rgb, Rgb) {
+    match bsdf {
+        Bsdf::Plastic(p) => (p.diffuse, p.specular),
+        Bsdf::RoughPlastic(p) => (p.diffuse, p.specular),
+        Bsdf::RoughDielectric(d) => (d.tints.reflectance, d.tints.transmittance),
+        Bsdf::ThinDielectric(d) => (d.tints.reflectance, d.tints.transmittance),
+        _ => (Rgb::ONE, Rgb::ONE),
+    }
+}
+
+/// `bsdf` with the two colours of [`lane_colors`] replaced.
+fn with_lane_colors(bsdf: &Bsdf, first: Rgb, second: Rgb) -> Bsdf {
+    let mut bsdf = *bsdf;
+    match &mut bsdf {
+        Bsdf::Plastic(p) => (p.diffuse, p.specular) = (first, second),
+        Bsdf::RoughPlastic(p) => (p.diffuse, p.specular) = (first, second),
+        Bsdf::RoughDielectric(d) => (d.tints.reflectance, d.tints.transmittance) = (first, second),
+        Bsdf::ThinDielectric(d) => (d.tints.reflectance, d.tints.transmittance) = (first, second),
+        _ => {}
+    }
+    bsdf
+}
+
+/// The spectral value of lanes `first` (λ_0..λ_2) and `fourth` (λ_3).
+#[inline]
+fn join_lanes(first: Rgb, fourth: Rgb) -> Spectral4 {
+    first.extend(fourth.x)
+}
+
+/// The sample of a [`SpectralBsdf::Lanes`] model from its two RGB samples
+/// (the same direction: it does not depend on the colours); a lane whose
+/// model gives no sample (its weight 0) is 0.
+fn join_lane_samples(first: Option<BsdfSample>, fourth: Option<BsdfSample>) -> Option<BsdfSample<Spectral4>> {
+    let (s, weight) = match (first, fourth) {
+        (Some(a), Some(b)) => (a, join_lanes(a.weight, b.weight)),
+        (Some(a), None) => (a, join_lanes(a.weight, Rgb::ZERO)),
+        (None, Some(b)) => (b, join_lanes(Rgb::ZERO, b.weight)),
+        (None, None) => return None,
+    };
+    Some(BsdfSample { wo: s.wo, pdf: s.pdf, weight, delta: s.delta, eta: s.eta })
+}
+
+/// A perturbed material's nested BSDF in spectral mode (what a `normalmap`
+/// or `bumpmap` frame evaluates, [`crate::bsdf::PerturbedFrame`]): the
+/// material without its perturbation and its two-sided mirroring (both
+/// done outside), with its colours at the path's wavelengths.
+struct PerturbedSpectral<'a> {
+    nested: Material,
+    bsdf: &'a SpectralBsdf,
+}
+
+impl<'a> PerturbedSpectral<'a> {
+    fn new(material: &Material, bsdf: &'a SpectralBsdf) -> Self {
+        let mut nested = *material;
+        (nested.two_sided, nested.perturbation) = (false, None);
+        Self { nested, bsdf }
+    }
+}
+
+impl BsdfModel<Spectral4> for PerturbedSpectral<'_> {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Spectral4 {
+        self.eval_pdf(wi, wo).0
+    }
+    fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
+        self.eval_pdf(wi, wo).1
+    }
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Spectral4, f32) {
+        Spectral4::eval_pdf::<super::GeneralKernel>(&self.nested, self.bsdf, wi, wo)
+    }
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample<Spectral4>> {
+        Spectral4::sample::<super::GeneralKernel>(&self.nested, self.bsdf, wi, u_lobe, u)
+    }
+    /// Not asked in spectral mode (the views that show albedos, `opengl`
+    /// and radiosity, are refused there): 0.
+    fn albedo(&self, _wi: Vec3) -> Spectral4 {
+        Spectral4::ZERO
+    }
+    fn has_smooth_lobe(&self) -> bool {
+        self.nested.has_smooth_lobe()
+    }
 }
 
 /// The conductor Fresnel term of [`fresnel_conductor`] at four wavelengths.
@@ -312,7 +434,15 @@ pub trait RenderColor: Color {
 
     /// The BSDF colours of `material` (the RGB material at `si`, textures
     /// looked up) at the path's wavelengths.
-    fn hit_bsdf(scene: &Scene, si: &SurfaceInteraction, material: &Material, wl: &Self::Wavelengths) -> Self::HitBsdf;
+    /// `u_mix` is the number that chose `material` within a mix
+    /// ([`Scene::material_at`]).
+    fn hit_bsdf(
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        material: &Material,
+        u_mix: f32,
+        wl: &Self::Wavelengths,
+    ) -> Self::HitBsdf;
 
     /// [`BsdfModel::eval_pdf`] in kernel `K`.
     fn eval_pdf<K: Kernel>(material: &Material, bsdf: &Self::HitBsdf, wi: Vec3, wo: Vec3) -> (Self, f32);
@@ -349,7 +479,7 @@ impl RenderColor for Rgb {
     fn sample_wavelengths<S: Sampler>(_: &mut S) {}
 
     #[inline(always)]
-    fn hit_bsdf(_: &Scene, _: &SurfaceInteraction, _: &Material, _: &()) {}
+    fn hit_bsdf(_: &Scene, _: &SurfaceInteraction, _: &Material, _: f32, _: &()) {}
 
     #[inline(always)]
     fn eval_pdf<K: Kernel>(material: &Material, _: &(), wi: Vec3, wo: Vec3) -> (Rgb, f32) {
@@ -393,8 +523,18 @@ impl RenderColor for Spectral4 {
     }
 
     #[inline]
-    fn hit_bsdf(scene: &Scene, si: &SurfaceInteraction, material: &Material, wl: &HeroWavelengths) -> SpectralBsdf {
-        let index = scene.shapes[si.shape as usize].material as usize;
+    fn hit_bsdf(
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        material: &Material,
+        u_mix: f32,
+        wl: &HeroWavelengths,
+    ) -> SpectralBsdf {
+        let mut index = scene.shapes[si.shape as usize].material as usize;
+        if scene.has_material_mixes() {
+            // The part of the mix that `material` is (the same choice).
+            index = scene.choose_material(index, si, u_mix);
+        }
         match (scene.spectral.materials.get(index), &material.bsdf) {
             (Some(Ok(SpectralMaterial::Diffuse { reflectance })), Bsdf::Diffuse(d)) => {
                 SpectralBsdf::Diffuse(Diffuse { reflectance: reflectance.eval(d.reflectance, wl) })
@@ -414,6 +554,14 @@ impl RenderColor for Spectral4 {
             (Some(Ok(SpectralMaterial::Conductor { eta, k, specular })), Bsdf::RoughConductor(c)) => {
                 SpectralBsdf::Conductor { eta: eta.eval(wl), k: k.eval(wl), specular: specular.eval(c.specular, wl) }
             }
+            (Some(Ok(SpectralMaterial::Lanes { first, second })), bsdf) => {
+                let (rgb_first, rgb_second) = lane_colors(bsdf);
+                let (a, b) = (first.eval(rgb_first, wl), second.eval(rgb_second, wl));
+                SpectralBsdf::Lanes {
+                    first: with_lane_colors(bsdf, a.truncate(), b.truncate()),
+                    fourth: with_lane_colors(bsdf, Rgb::splat(a.w), Rgb::splat(b.w)),
+                }
+            }
             // Refused by `enable_spectral_mode`: never met.
             _ => SpectralBsdf::Diffuse(Diffuse { reflectance: Spectral4::ZERO }),
         }
@@ -422,6 +570,9 @@ impl RenderColor for Spectral4 {
     #[inline]
     fn eval_pdf<K: Kernel>(material: &Material, bsdf: &SpectralBsdf, wi: Vec3, wo: Vec3) -> (Spectral4, f32) {
         let (wi, wo) = if material.mirrored(wi) { (flip_z(wi), flip_z(wo)) } else { (wi, wo) };
+        if let Some(frame) = &material.perturbation {
+            return frame.eval_pdf(&PerturbedSpectral::new(material, bsdf), wi, wo);
+        }
         match bsdf {
             SpectralBsdf::Diffuse(b) => b.eval_pdf(wi, wo),
             SpectralBsdf::Phong(b) => b.eval_pdf(wi, wo),
@@ -433,6 +584,10 @@ impl RenderColor for Spectral4 {
                 }
                 _ => (Spectral4::ZERO, 0.0),
             },
+            SpectralBsdf::Lanes { first, fourth } => {
+                let (value, pdf) = first.eval_pdf(wi, wo);
+                (join_lanes(value, fourth.eval(wi, wo)), pdf)
+            }
         }
     }
 
@@ -447,6 +602,10 @@ impl RenderColor for Spectral4 {
         let mirrored = material.mirrored(wi);
         let wi = if mirrored { flip_z(wi) } else { wi };
         let s = match bsdf {
+            // A `normalmap` or `bumpmap`: the nested BSDF in its frame.
+            _ if material.perturbation.is_some() => material
+                .perturbation
+                .and_then(|frame| frame.sample(&PerturbedSpectral::new(material, bsdf), wi, u_lobe, u)),
             SpectralBsdf::Diffuse(b) => b.sample(wi, u_lobe, u),
             SpectralBsdf::Phong(b) => b.sample(wi, u_lobe, u),
             SpectralBsdf::Dielectric { reflectance, transmittance } => {
@@ -474,6 +633,9 @@ impl RenderColor for Spectral4 {
                     eta: 1.0,
                 }),
             },
+            SpectralBsdf::Lanes { first, fourth } => {
+                join_lane_samples(first.sample(wi, u_lobe, u), fourth.sample(wi, u_lobe, u))
+            }
         }?;
         Some(if mirrored { BsdfSample { wo: flip_z(s.wo), ..s } } else { s })
     }
