@@ -268,7 +268,7 @@ fn load_reference(name: &str) -> Reference {
 }
 
 /// The references of the spectral z-tests.
-const SPECTRAL_REFERENCES: [&str; 7] = [
+const SPECTRAL_REFERENCES: [&str; 11] = [
     "cornell-box-spectral",
     "blackbody",
     "blackbody-spectral-surfaces",
@@ -276,6 +276,10 @@ const SPECTRAL_REFERENCES: [&str; 7] = [
     "metamerism-lines",
     "cornell-box-narrowband",
     "conductors-spectral",
+    "plastic-spheres-spectral",
+    "glass-spectral",
+    "mask-blend-spectral",
+    "bump-normal-maps-spectral",
 ];
 
 /// The scene of a spectral reference (`metamerism-lines` is metamerism.xml
@@ -288,6 +292,16 @@ fn spectral_case(reference: &str) -> Option<LoadedScene> {
         "metamerism-lines" => scene("metamerism.xml", &[("light", "lines")]),
         "blackbody" | "blackbody-spectral-surfaces" => scene(&format!("{reference}.xml"), &[]),
         "conductors-spectral" => scene("conductors.xml", &[]),
+        "plastic-spheres-spectral" => scene("plastic-spheres.xml", &[]),
+        "glass-spectral" => scene("glass.xml", &[]),
+        // Their textures are in ../shared (the scenes' default path to it).
+        "mask-blend-spectral" | "bump-normal-maps-spectral" => {
+            if shared_dir().is_none() {
+                eprintln!("note: ../shared is missing; skipping {reference}");
+                return None;
+            }
+            scene(&format!("{}.xml", reference.trim_end_matches("-spectral")), &[])
+        }
         _ => {
             let Some(shared) = shared_dir() else {
                 eprintln!("note: ../shared is missing; skipping {reference}");
@@ -540,10 +554,8 @@ fn metamers_differ_under_a_narrow_band_light_in_spectral_mode_only() {
 #[test]
 fn unsupported_plugins_are_refused_with_their_location() {
     let cases = [
-        ("plastic.xml", 4, "<bsdf type=\"plastic\"> is not supported with --mode spectral"),
-        ("thindielectric_in_twosided.xml", 5, "<bsdf type=\"thindielectric\"> is not supported with --mode spectral"),
         ("opengl.xml", 2, "<integrator type=\"opengl\"> is not supported with --mode spectral"),
-        ("mask.xml", 4, "<bsdf type=\"mask\"> is not supported with --mode spectral"),
+        ("radiosity.xml", 2, "<integrator type=\"radiosity\"> is not supported with --mode spectral"),
     ];
     let dir = project_scene("..").join("tests/bad_input/spectral");
     for (file, line, needle) in cases {
@@ -605,4 +617,198 @@ fn parts_record_the_mode() {
     let (ok, text) = penumbra(&["merge", &out("a.exr"), &out("rgb.exr"), "-o", &out("mixed.exr")]);
     assert!(!ok && text.contains("integrator path, but") && text.contains("path --mode spectral"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Smooth and rough plastics (scenes/plastic-spheres.xml).
+#[test]
+fn plastics_match_mitsuba_spectral() {
+    check_spectral_reference("plastic-spheres-spectral");
+}
+
+/// Smooth, rough and thin dielectrics (scenes/glass.xml).
+#[test]
+fn dielectrics_match_mitsuba_spectral() {
+    check_spectral_reference("glass-spectral");
+}
+
+/// Masks (textured opacity), a blend and null (scenes/mask-blend.xml).
+#[test]
+fn mask_and_blend_match_mitsuba_spectral() {
+    check_spectral_reference("mask-blend-spectral");
+}
+
+/// Normal and bump maps over rough plastic, conductor and diffuse
+/// (scenes/bump-normal-maps.xml).
+#[test]
+fn bump_and_normal_maps_match_mitsuba_spectral() {
+    check_spectral_reference("bump-normal-maps-spectral");
+}
+
+/// The RGB and the spectral material of a sphere wearing `bsdf` (XML),
+/// at the hit of the ray from (0.2, 0.1, 4) to the sphere's (0.2, 0.1)
+/// (RGB mode's material first, then the spectral scene).
+fn sphere_hit(bsdf: &str) -> (LoadedScene, LoadedScene, penumbra::geometry::SurfaceInteraction) {
+    let scene = || {
+        lit_scene(
+            r#"<integrator type="path"/>"#,
+            "30",
+            r#"<rgb name="radiance" value="1"/>"#,
+            &format!(r#"<shape type="sphere">{bsdf}</shape>"#),
+        )
+    };
+    let rgb = scene();
+    let origin = Vec3::new(0.2, 0.1, 4.0);
+    let si = rgb.scene.intersect(&Ray::new(origin, (Vec3::new(0.2, 0.1, 0.0) - origin).normalize())).unwrap();
+    (rgb, spectral(scene()), si)
+}
+
+/// Local directions (θ, φ in degrees).
+fn local(theta: f32, phi: f32) -> Vec3 {
+    let (t, p) = (theta.to_radians(), phi.to_radians());
+    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+}
+
+/// Every BSDF spectral mode renders through the RGB model per lane (and
+/// the mixes and perturbed frames), with grey colours: at every wavelength
+/// the value, pdf and sample weight are RGB mode's, bit for bit (the same
+/// formulas on the same floats), for `eval_pdf` at 3 direction pairs and
+/// `sample` at 4 random-number pairs, with the mix number 0.25 and 0.75.
+#[test]
+fn grey_bsdfs_give_rgb_modes_values_at_every_wavelength() {
+    use penumbra::scene::GeneralKernel;
+    let grey = |name: &str, v: f32| format!(r#"<float name="{name}" value="{v}"/>"#);
+    let textures = shared_dir().map(|s| s.join("mitsuba-gallery/common/textures"));
+    let mut cases = vec![
+        format!(
+            r#"<bsdf type="plastic">{}{}</bsdf>"#,
+            grey("diffuse_reflectance", 0.4),
+            grey("specular_reflectance", 0.7)
+        ),
+        format!(
+            r#"<bsdf type="plastic"><boolean name="nonlinear" value="true"/>{}</bsdf>"#,
+            grey("diffuse_reflectance", 0.8)
+        ),
+        format!(
+            r#"<bsdf type="roughplastic"><float name="alpha" value="0.3"/><boolean name="nonlinear" value="true"/>{}{}</bsdf>"#,
+            grey("diffuse_reflectance", 0.6),
+            grey("specular_reflectance", 0.9)
+        ),
+        format!(
+            r#"<bsdf type="roughdielectric"><float name="alpha" value="0.2"/>{}{}</bsdf>"#,
+            grey("specular_reflectance", 0.8),
+            grey("specular_transmittance", 0.5)
+        ),
+        format!(
+            r#"<bsdf type="thindielectric">{}{}</bsdf>"#,
+            grey("specular_reflectance", 0.8),
+            grey("specular_transmittance", 0.5)
+        ),
+        r#"<bsdf type="null"/>"#.to_string(),
+        r#"<bsdf type="mask"><float name="opacity" value="0.5"/><bsdf type="plastic"/></bsdf>"#.to_string(),
+        format!(
+            r#"<bsdf type="blendbsdf"><float name="weight" value="0.5"/><bsdf type="diffuse">{}</bsdf>
+                <bsdf type="roughplastic">{}</bsdf></bsdf>"#,
+            grey("reflectance", 0.2),
+            grey("diffuse_reflectance", 0.7)
+        ),
+    ];
+    if let Some(textures) = &textures {
+        let t = textures.display();
+        cases.push(format!(
+            r#"<bsdf type="normalmap"><texture name="normalmap" type="bitmap"><boolean name="raw" value="true"/>
+                <string name="filename" value="{t}/floor_tiles_normalmap.jpg"/></texture>
+                <bsdf type="roughplastic">{}</bsdf></bsdf>"#,
+            grey("diffuse_reflectance", 0.3)
+        ));
+        cases.push(format!(
+            r#"<bsdf type="bumpmap"><texture name="height" type="bitmap"><boolean name="raw" value="true"/>
+                <string name="filename" value="{t}/floor_tiles_bumpmap.png"/></texture>
+                <float name="scale" value="0.5"/><bsdf type="twosided"><bsdf type="plastic"/></bsdf></bsdf>"#
+        ));
+    } else {
+        eprintln!("note: ../shared is missing; skipping the normalmap and bumpmap cases");
+    }
+    let hero = HeroWavelengths::sample(0.61);
+    let mut rng = penumbra::sampling::Pcg32::new(5, 6);
+    for case in &cases {
+        let (rgb, spectral, si) = sphere_hit(case);
+        let mut checked = 0;
+        for u_mix in [0.25, 0.75] {
+            let (mut resolved, mut spectral_resolved) = (None, None);
+            let material = rgb.scene.material_at(&si, u_mix, &mut resolved);
+            let spectral_material = spectral.scene.material_at(&si, u_mix, &mut spectral_resolved);
+            let bsdf = Spectral4::hit_bsdf(&spectral.scene, &si, spectral_material, u_mix, &hero);
+            let wi = si.shading.to_local(si.wi);
+            for wo in [local(20.0, 100.0), local(60.0, 250.0), local(130.0, 10.0)] {
+                let (f, pdf) = <Rgb as RenderColor>::eval_pdf::<GeneralKernel>(material, &(), wi, wo);
+                let (g, spectral_pdf) = Spectral4::eval_pdf::<GeneralKernel>(spectral_material, &bsdf, wi, wo);
+                assert_eq!((g, spectral_pdf), (Spectral4::splat(f.x), pdf), "{case}: eval at {wo}");
+                checked += usize::from(f.x > 0.0);
+            }
+            for _ in 0..4 {
+                let (u_lobe, u) = (rng.next_f32(), glam::Vec2::new(rng.next_f32(), rng.next_f32()));
+                let s = <Rgb as RenderColor>::sample::<GeneralKernel>(material, &(), wi, u_lobe, u);
+                let t = Spectral4::sample::<GeneralKernel>(spectral_material, &bsdf, wi, u_lobe, u);
+                match (s, t) {
+                    (Some(s), Some(t)) => {
+                        assert_eq!((s.wo, s.pdf, s.delta, s.eta), (t.wo, t.pdf, t.delta, t.eta), "{case}");
+                        assert_eq!(t.weight, Spectral4::splat(s.weight.x), "{case}: sample weight");
+                        assert_eq!(s.weight, Rgb::splat(s.weight.x), "{case}: grey");
+                        checked += 1;
+                    }
+                    (None, None) => {}
+                    (s, t) => panic!("{case}: RGB sample {s:?}, spectral {t:?}"),
+                }
+            }
+        }
+        assert!(checked >= 4, "{case}: only {checked} nonzero checks");
+    }
+}
+
+/// Per wavelength as Mitsuba 3.9.1's `scalar_spectral` `bsdf.eval`
+/// (mi.load_dict, wi at θ 30° φ 0°, the wavelengths 420, 515, 610,
+/// 690 nm): a nonlinear plastic's ρ/(1 − F_dr·ρ) and a rough plastic's
+/// are taken per wavelength of a `<spectrum>` ρ (and ks), a rough
+/// dielectric's transmission carries T(λ) (wo at θ 155° φ 200°); to 1e-4
+/// relative (f32 rounding of two implementations).
+#[test]
+fn spectral_bsdfs_match_mitsuba_per_wavelength() {
+    use penumbra::scene::GeneralKernel;
+    let rho = r#"<spectrum name="diffuse_reflectance" value="400:0.2, 500:0.8, 600:0.4, 700:0.9"/>"#;
+    let cases = [
+        (
+            format!(
+                r#"<bsdf type="plastic"><boolean name="nonlinear" value="true"/><float name="int_ior" value="1.7"/>{rho}</bsdf>"#
+            ),
+            local(50.0, 140.0),
+            [0.024783726781606674, 0.09179549664258957, 0.03943765163421631, 0.12516412138938904],
+        ),
+        (
+            format!(
+                r#"<bsdf type="roughplastic"><boolean name="nonlinear" value="true"/><float name="alpha" value="0.3"/>
+                <string name="distribution" value="ggx"/>{rho}
+                <spectrum name="specular_reflectance" value="400:0.5, 700:1.0"/></bsdf>"#
+            ),
+            local(50.0, 140.0),
+            [0.03514032065868378, 0.0923849418759346, 0.053171269595623016, 0.11483839899301529],
+        ),
+        (
+            r#"<bsdf type="roughdielectric"><float name="alpha" value="0.3"/><float name="int_ior" value="1.5"/>
+                <spectrum name="specular_transmittance" value="400:0.3, 700:0.9"/></bsdf>"#
+                .to_string(),
+            local(155.0, 200.0),
+            [0.42472004890441895, 0.6620636582374573, 0.8994072079658508, 1.0992754697799683],
+        ),
+    ];
+    let hero = HeroWavelengths { wavelengths: [420.0, 515.0, 610.0, 690.0], pdfs: [1.0; 4] };
+    for (bsdf, wo, mitsuba) in &cases {
+        let (_, spectral, si) = sphere_hit(bsdf);
+        let mut resolved = None;
+        let material = spectral.scene.material_at(&si, 0.0, &mut resolved);
+        let hit = Spectral4::hit_bsdf(&spectral.scene, &si, material, 0.0, &hero);
+        let (f, _) = Spectral4::eval_pdf::<GeneralKernel>(material, &hit, local(30.0, 0.0), *wo);
+        for (lane, expected) in f.to_array().iter().zip(mitsuba) {
+            assert!((f64::from(*lane) / expected - 1.0).abs() < 1e-4, "{bsdf}: {f} vs Mitsuba {mitsuba:?}");
+        }
+    }
 }
