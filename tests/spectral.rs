@@ -188,10 +188,18 @@ fn glass_matches_rgb_mode() {
 /// | metamerism-lines | 3.71 (4.70) | 0.823–1.142 | −0.060 – 0.025 | 2.18 |
 /// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
 /// | conductors-spectral (8×8 blocks) | 3.68 (4.78) | 0.824–1.046 | −0.070 – 0.099 | 1.96 |
+/// | plastic-spheres-spectral (8×8 blocks) | 3.46 (4.66) | 0.734–1.072 | −0.149 – 0.273 | 3.76 |
+/// | glass-spectral (8×8 blocks) | 3.36 (4.66) | 0.733–1.043 | −0.092 – 0.177 | 1.92 |
+/// | mask-blend-spectral (8×8 blocks) | 3.81 (4.66) | 0.795–1.133 | −0.101 – 0.208 | 2.19 |
+/// | bump-normal-maps-spectral (8×8 blocks) | 3.28 (4.66) | 0.745–1.159 | −0.143 – 0.189 | 2.59 |
 ///
 /// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
 /// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
-/// 1.419 and 1.403 at seed 2), none for the others; the tests run seed 1.
+/// 1.419 and 1.403 at seed 2), plastic-spheres-spectral (mean(z) 0.273 at
+/// seed 19) and mask-blend-spectral (mean(z) 0.208 at seed 18), none for
+/// the others; the tests run seed 1 (the last four, calibrated
+/// 2026-12-18 against the references rendered that day: plastic-spheres
+/// and mask-blend 8192 spp, glass and bump-normal-maps 4096 spp).
 ///
 /// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2:
 /// penumbra reads below Mitsuba there at every seed, and the cause is not

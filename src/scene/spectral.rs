@@ -45,11 +45,24 @@
 //! ([`crate::bsdf::conductor_spectra::conductor_spectra`], as Mitsuba's
 //! spectral variants read data/ior) or the `eta`/`k` given.
 //!
+//! `plastic`, `roughplastic`, `roughdielectric`, `thindielectric` and
+//! `null` ([`SpectralMaterial::Lanes`]) treat each colour channel by
+//! itself, with directions, densities and lobe choices independent of
+//! the colours; spectral mode evaluates the RGB model twice, with the
+//! colours at λ_0..λ_2 and at λ_3 in its channels, so every formula is
+//! applied per wavelength (Mitsuba's spectral variants evaluate a
+//! plastic's ρ and its internal-scattering term ρ/(1 − F_dr·ρ) per
+//! wavelength too). A `mask`/`blendbsdf` renders the spectra of the part
+//! the mix number chose ([`RenderColor::hit_bsdf`] repeats the choice); a
+//! `normalmap`/`bumpmap` evaluates its nested BSDF's spectral form in
+//! the perturbed frame ([`crate::bsdf::PerturbedFrame`] is generic over
+//! the colour).
+//!
 //! Not yet supported in spectral mode (a load error naming the plugin, see
-//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong`, `dielectric`
-//! (its η is a constant: no dispersion yet), `conductor`, `roughconductor`
-//! and `twosided` of them, `mask`/`blendbsdf`,
-//! `normalmap`/`bumpmap`; integrators other than `path` and `direct`.
+//! [`SpectralTables`]): integrators other than `path` and `direct`
+//! (`moment` and `aov` could run per wavelength but are not built yet;
+//! `opengl` and radiosity are RGB models with no wavelength); a
+//! dielectric's η is a constant (no dispersion).
 
 use glam::{Vec2, Vec3};
 

@@ -109,10 +109,8 @@
 //! instruction counts in the report).
 //!
 //! **Not yet in spectral mode** (each a load error naming the plugin's file
-//! and line, "not supported with --mode spectral"): BSDFs other than
-//! `diffuse`, `phong`, `dielectric` (constant η) and `twosided` of them,
-//! `mask`/`blendbsdf`,
-//! `normalmap`/`bumpmap`, integrators other than `path` and `direct`; and so
+//! and line, "not supported with --mode spectral"): integrators other than
+//! `path` and `direct` (every BSDF renders: `scene::spectral`); and so
 //! wavelength-dependent η and k (dispersion: a wavelength-dependent
 //! refraction should terminate the other three hero wavelengths, as Mitsuba
 //! does). Tests: tests/spectral.rs (furnace and white sphere against RGB
