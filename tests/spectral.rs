@@ -564,6 +564,7 @@ fn unsupported_plugins_are_refused_with_their_location() {
     let cases = [
         ("opengl.xml", 2, "<integrator type=\"opengl\"> is not supported with --mode spectral"),
         ("radiosity.xml", 2, "<integrator type=\"radiosity\"> is not supported with --mode spectral"),
+        ("moment_of_opengl.xml", 3, "<integrator type=\"opengl\"> is not supported with --mode spectral"),
     ];
     let dir = project_scene("..").join("tests/bad_input/spectral");
     for (file, line, needle) in cases {
@@ -819,4 +820,55 @@ fn spectral_bsdfs_match_mitsuba_per_wavelength() {
             assert!((f64::from(*lane) / expected - 1.0).abs() < 1e-4, "{bsdf}: {f} vs Mitsuba {mitsuba:?}");
         }
     }
+}
+
+/// `moment` and `aov` run per wavelength: `moment` of `path` gives the
+/// spectral `path` image bit for bit (the same sampler stream), and its
+/// X, Y, Z means are the samples' CIE XYZ (their image in linear sRGB is
+/// the RGB image, to f32 rounding: 1e-4 relative); `aov` of `path` and
+/// `depth` gives the same image, its nested R, G, B equal to it and its
+/// depth the RGB mode's depth.
+#[test]
+fn moment_and_aov_run_per_wavelength() {
+    use penumbra::spectrum::tristimulus::xyz_to_linear_srgb;
+    let shape = r#"<shape type="sphere"><bsdf type="roughplastic"><rgb name="diffuse_reflectance" value="0.8, 0.3, 0.1"/></bsdf></shape>"#;
+    let light = r#"<rgb name="radiance" value="0.9, 1.0, 0.6"/>"#;
+    let scene = |integrator: &str| lit_scene(integrator, "30", light, shape);
+    let path = spectral(scene(r#"<integrator type="path"/>"#));
+    let (plain, _) = render(&path.scene, &path.integrator, 7, 16);
+    let moment = spectral(scene(r#"<integrator type="moment"><integrator type="path" name="a"/></integrator>"#));
+    let (film, _) = render(&moment.scene, &moment.integrator, 7, 16);
+    assert_eq!(film.image().pixels, plain.image().pixels, "moment's R, G, B are path's");
+    let means = film.aov_means();
+    let channel = |name: &str| &means.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name}")).1;
+    let (x, y, z) = (channel("a.X"), channel("a.Y"), channel("a.Z"));
+    let mut compared = 0;
+    for (i, p) in plain.image().pixels.iter().enumerate() {
+        let rgb = xyz_to_linear_srgb([x[i], y[i], z[i]].map(f64::from));
+        for c in 0..3 {
+            let expected = f64::from(p[c]);
+            if expected.abs() > 1e-3 {
+                assert!((rgb[c] / expected - 1.0).abs() < 1e-4, "pixel {i}: {rgb:?} vs {p}");
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 300, "{compared}");
+    let aov_xml = r#"<integrator type="aov"><string name="aovs" value="dd:depth"/><integrator type="path" name="p"/></integrator>"#;
+    let aov = spectral(scene(aov_xml));
+    let (film, _) = render(&aov.scene, &aov.integrator, 7, 16);
+    assert_eq!(film.image().pixels, plain.image().pixels, "aov's R, G, B are path's");
+    let means = film.aov_means();
+    let channel = |name: &str| means.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name}")).1.clone();
+    for (i, p) in plain.image().pixels.iter().enumerate() {
+        let nested = [channel("p.R")[i], channel("p.G")[i], channel("p.B")[i]];
+        for c in 0..3 {
+            assert!((nested[c] - p[c]).abs() <= 1e-6 * p[c].abs().max(1.0), "pixel {i}: {nested:?} vs {p}");
+        }
+    }
+    let rgb_aov = scene(aov_xml);
+    let (rgb_film, _) = render(&rgb_aov.scene, &rgb_aov.integrator, 7, 16);
+    let rgb_means = rgb_film.aov_means();
+    let rgb_depth = &rgb_means.iter().find(|(n, _)| n == "dd.T").unwrap().1;
+    assert_eq!(&channel("dd.T"), rgb_depth, "depth does not depend on the mode");
 }

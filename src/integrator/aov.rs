@@ -44,7 +44,7 @@ use crate::geometry::{ShapeGeometry, SurfaceInteraction};
 use crate::math::{Ray, Rgb};
 use crate::properties::{Props, SceneObject};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{RenderColor, Scene};
 
 use super::{nested_integrators, AovEstimator, Integrator, IntegratorSettings, NestedIntegrator};
 
@@ -209,19 +209,44 @@ impl AovEstimator for PreparedAov {
     /// One sample: the first nested integrator's radiance (black without
     /// one); `aovs` gets the channels of [`aov_names`](Self::aov_names).
     fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
+        self.sample_color::<S, Rgb>(scene, ray, sampler, rays, aovs, &())
+    }
+}
+
+impl PreparedAov {
+    /// The nested integrators.
+    pub fn nested_integrators(&self) -> impl Iterator<Item = &Integrator> {
+        self.nested.iter().map(|n| &n.integrator)
+    }
+
+    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
+    /// (spectral mode: a nested integrator's R, G, B are its sample's
+    /// linear sRGB, Mitsuba's `spectrum_to_srgb`; the other AOVs do not
+    /// depend on the wavelength).
+    pub fn sample_color<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+        wl: &C::Wavelengths,
+    ) -> C {
         *rays += 1;
         let hit = scene.intersect(&ray);
         let (rgba, rest) = aovs.split_at_mut(4 * self.nested.len());
         let mut offset = 0;
-        let mut result = Rgb::ZERO;
+        let mut result = C::ZERO;
         for (i, (n, &own)) in self.nested.iter().zip(&self.nested_channels).enumerate() {
-            let value = n.integrator.sample(scene, ray, sampler, rays, &mut rest[offset..offset + own]);
+            let value =
+                n.integrator.sample_color::<S, C>(scene, ray, sampler, rays, &mut rest[offset..offset + own], wl);
             offset += own;
             let alpha = match &n.integrator {
                 Integrator::Path(p) => hit.is_some() || (!p.hide_emitters && scene.environment.is_some()),
                 _ => hit.is_some(),
             };
-            rgba[4 * i..4 * i + 4].copy_from_slice(&[value.x, value.y, value.z, alpha as u32 as f32]);
+            let rgb = value.to_film(wl);
+            rgba[4 * i..4 * i + 4].copy_from_slice(&[rgb.x, rgb.y, rgb.z, alpha as u32 as f32]);
             if i == 0 {
                 result = value;
             }

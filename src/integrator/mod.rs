@@ -284,18 +284,78 @@ impl Integrator {
         C: RenderColor,
     {
         let wl = C::sample_wavelengths(sampler);
-        let value = match self {
+        let value = self.radiance_color::<S, C>(scene, ray, sampler, rays, &wl);
+        value.to_film(&wl)
+    }
+
+    /// [`AovEstimator::sample`] in spectral mode (colour type `C`): the
+    /// path's wavelengths drawn, the sample of [`Self::sample_color`] at
+    /// them converted to linear sRGB.
+    #[inline]
+    pub fn sample_spectral<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+    ) -> Rgb {
+        let wl = C::sample_wavelengths(sampler);
+        self.sample_color::<S, C>(scene, ray, sampler, rays, aovs, &wl).to_film(&wl)
+    }
+
+    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
+    /// (for `Rgb` the same floats as [`AovEstimator::sample`]): what the
+    /// `moment` and `aov` integrators nest.
+    pub fn sample_color<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+        wl: &C::Wavelengths,
+    ) -> C {
+        match self {
+            Integrator::Moment(i) => i.sample_color::<S, C>(scene, ray, sampler, rays, aovs, wl),
+            Integrator::Aov(i) => i.sample_color::<S, C>(scene, ray, sampler, rays, aovs, wl),
+            _ => self.radiance_color::<S, C>(scene, ray, sampler, rays, wl),
+        }
+    }
+
+    /// The radiance of `path` and `direct` in colour type `C` (for `Rgb`
+    /// the floats of [`RadianceEstimator::li`]); the RGB-only integrators'
+    /// through [`RenderColor::rgb_only`].
+    #[inline]
+    fn radiance_color<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        wl: &C::Wavelengths,
+    ) -> C {
+        match self {
             Integrator::Path(i) if i.sample_emitters => {
-                i.trace::<GeneralKernel, S, C, true, NoSplit>(scene, ray, sampler, rays, &wl, &mut NoSplit)
+                i.trace::<GeneralKernel, S, C, true, NoSplit>(scene, ray, sampler, rays, wl, &mut NoSplit)
             }
             Integrator::Path(i) => {
-                i.trace::<GeneralKernel, S, C, false, NoSplit>(scene, ray, sampler, rays, &wl, &mut NoSplit)
+                i.trace::<GeneralKernel, S, C, false, NoSplit>(scene, ray, sampler, rays, wl, &mut NoSplit)
             }
-            Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
-            // Refused by `LoadedScene::use_spectral_mode`.
-            _ => C::ZERO,
-        };
-        value.to_film(&wl)
+            Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, wl),
+            _ => C::rgb_only(|| self.li(scene, ray, sampler, rays)),
+        }
+    }
+
+    /// True when the integrator runs per wavelength in spectral mode:
+    /// `path`, `direct`, and `moment`/`aov` of them.
+    pub fn runs_per_wavelength(&self) -> bool {
+        match self {
+            Integrator::Path(_) | Integrator::Direct(_) => true,
+            Integrator::Moment(m) => m.nested.iter().all(|n| n.integrator.runs_per_wavelength()),
+            Integrator::Aov(a) => a.nested_integrators().all(Integrator::runs_per_wavelength),
+            Integrator::OpenGl(_) | Integrator::Radiosity(_) => false,
+        }
     }
 
     /// The radiance of an integrator that also gives AOVs, its AOVs dropped.

@@ -28,7 +28,7 @@ use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb};
 use crate::properties::{Props, SceneObject};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{RenderColor, Scene};
 
 use super::{nested_integrators, AovEstimator, Integrator, IntegratorSettings, NestedIntegrator};
 
@@ -85,13 +85,31 @@ impl AovEstimator for PreparedMoment {
     /// One sample of every nested integrator: the first one's radiance;
     /// `aovs` gets the channels of [`aov_names`](Self::aov_names).
     fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
+        self.sample_color::<S, Rgb>(scene, ray, sampler, rays, aovs, &())
+    }
+}
+
+impl PreparedMoment {
+    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
+    /// (spectral mode: X, Y, Z are each sample's CIE XYZ estimate, as
+    /// Mitsuba's spectral variants record them).
+    pub fn sample_color<S: Sampler, C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+        wl: &C::Wavelengths,
+    ) -> C {
         let (means, squares) = aovs.split_at_mut(aovs.len() / 2);
-        let mut result = Rgb::ZERO;
+        let mut result = C::ZERO;
         let mut offset = 0;
         for (i, n) in self.nested.iter().enumerate() {
             let own = n.integrator.aov_names().len();
-            let value = n.integrator.sample(scene, ray, sampler, rays, &mut means[offset..offset + own]);
-            let xyz = srgb_to_xyz(value);
+            let value =
+                n.integrator.sample_color::<S, C>(scene, ray, sampler, rays, &mut means[offset..offset + own], wl);
+            let xyz = value.film_xyz(wl).unwrap_or_else(|| srgb_to_xyz(value.to_film(wl)));
             means[offset + own..offset + own + 3].copy_from_slice(&xyz.to_array());
             for j in offset..offset + own + 3 {
                 squares[j] = means[j] * means[j];

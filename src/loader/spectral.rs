@@ -96,12 +96,19 @@ pub(super) fn emission(obj: &SceneObject, emitter: &Emitter) -> Result<SpectralE
     Ok(SpectralEmission::Fixed(Props::new(obj).spectral_color(name, true)?.unwrap_or(default)))
 }
 
-/// The error of an integrator spectral mode does not run (`path` and
-/// `direct` it does), at `obj`.
+/// What spectral mode runs, for the refusals of integrators.
+const SPECTRAL_INTEGRATORS: &str = "the path and direct integrators, and moment and aov of them";
+
+/// The error of an integrator spectral mode does not run (`path`,
+/// `direct`, and `moment`/`aov` of them it does), at `obj` or the nested
+/// integrator it names.
 pub(super) fn integrator(obj: Option<&SceneObject>) -> Option<Diagnostic> {
     let obj = obj?;
-    (!matches!(obj.plugin_type.as_str(), "path" | "direct"))
-        .then(|| unsupported(obj, "the path and direct integrators"))
+    match obj.plugin_type.as_str() {
+        "path" | "direct" => None,
+        "moment" | "aov" => Props::new(obj).children("integrator").into_iter().find_map(|c| integrator(Some(c))),
+        _ => Some(unsupported(obj, SPECTRAL_INTEGRATORS)),
+    }
 }
 
 impl super::LoadedScene {
@@ -109,11 +116,10 @@ impl super::LoadedScene {
     /// [`crate::scene::Scene::enable_spectral_mode`]): an error naming the
     /// first plugin it cannot render (the integrator first).
     pub fn use_spectral_mode(&mut self) -> Result<()> {
-        use crate::integrator::Integrator;
-        if !matches!(self.integrator, Integrator::Path(_) | Integrator::Direct(_)) {
+        if !self.integrator.runs_per_wavelength() {
             return Err(self.scene.spectral.integrator.clone().unwrap_or_else(|| {
                 Diagnostic::new(format!(
-                    "the '{}' integrator is {NOT_SUPPORTED} (supported there: the path and direct integrators)",
+                    "the '{}' integrator is {NOT_SUPPORTED} (supported there: {SPECTRAL_INTEGRATORS})",
                     self.integrator.name()
                 ))
             }));
@@ -132,6 +138,8 @@ impl<I> super::LoadedScene<I> {
             (false, _) => name,
             (true, "path") => "path --mode spectral",
             (true, "direct") => "direct --mode spectral",
+            (true, "moment") => "moment --mode spectral",
+            (true, "aov") => "aov --mode spectral",
             (true, _) => "(unsupported) --mode spectral",
         }
     }

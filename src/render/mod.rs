@@ -217,22 +217,24 @@ fn render_pass_with<S: Sampler + Clone + Sync, const AOVS: bool>(pass: Pass, sam
 }
 
 /// [`render_pass`] in spectral mode ([`crate::scene::RenderColor`] for
-/// [`Spectral4`]): the general kernel, no AOVs (spectral mode runs `path`
-/// and `direct` only), the film's filter.
+/// [`Spectral4`]): the general kernel, the film's filter, the AOVs of
+/// `moment` and `aov` when the film has them.
 fn render_spectral(pass: Pass, sampler: SamplerKind, seed: u64, film: &mut Film) -> PassStats {
-    fn with<S: Sampler + Clone + Sync>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
+    fn with<S: Sampler + Clone + Sync, const AOVS: bool>(pass: Pass, sampler: S, film: &mut Film) -> PassStats {
         match film.rfilter.is_box() {
-            true => render_tiles::<_, _, GeneralKernel, Spectral4, false>(pass, sampler, film, |_| NoSplats),
+            true => render_tiles::<_, _, GeneralKernel, Spectral4, AOVS>(pass, sampler, film, |_| NoSplats),
             false => {
                 let (filter, size) = (film.rfilter, (film.width, film.height));
                 let splats = |tile| TileSplats::new(filter, tile, size);
-                render_tiles::<_, _, GeneralKernel, Spectral4, false>(pass, sampler, film, splats)
+                render_tiles::<_, _, GeneralKernel, Spectral4, AOVS>(pass, sampler, film, splats)
             }
         }
     }
-    match sampler {
-        SamplerKind::Independent => with(pass, IndependentSampler::new(seed), film),
-        SamplerKind::LowDiscrepancy => with(pass, SobolSampler::new(seed), film),
+    match (sampler, film.aovs.channels() > 0) {
+        (SamplerKind::Independent, false) => with::<_, false>(pass, IndependentSampler::new(seed), film),
+        (SamplerKind::LowDiscrepancy, false) => with::<_, false>(pass, SobolSampler::new(seed), film),
+        (SamplerKind::Independent, true) => with::<_, true>(pass, IndependentSampler::new(seed), film),
+        (SamplerKind::LowDiscrepancy, true) => with::<_, true>(pass, SobolSampler::new(seed), film),
     }
 }
 
@@ -397,7 +399,16 @@ fn render_tiles<S: Sampler + Clone + Sync, P: Splats, K: Kernel, C: RenderColor,
                                 .sample_ray(Vec2::new(image_x as f32, image_y as f32) + offset, &mut sampler);
                             let mut value = match AOVS {
                                 true => {
-                                    let value = integrator.sample(scene, ray, &mut sampler, &mut rays, &mut aovs);
+                                    let value = match C::SPECTRAL {
+                                        true => integrator.sample_spectral::<S, C>(
+                                            scene,
+                                            ray,
+                                            &mut sampler,
+                                            &mut rays,
+                                            &mut aovs,
+                                        ),
+                                        false => integrator.sample(scene, ray, &mut sampler, &mut rays, &mut aovs),
+                                    };
                                     let sums = &mut aov_sums[(k - 1) * channels..k * channels];
                                     for (sum, &v) in sums.iter_mut().zip(&aovs) {
                                         *sum += if v.is_finite() { v as f64 } else { 0.0 };

@@ -481,6 +481,16 @@ pub trait RenderColor: Color {
 
     /// The linear sRGB value the film gets for the path's estimate `self`.
     fn to_film(self, wl: &Self::Wavelengths) -> Rgb;
+
+    /// The CIE XYZ estimate of the sample `self` where the colour type has
+    /// one of its own (spectral: the sample's XYZ, Mitsuba's
+    /// `spectrum_to_xyz`); None for RGB, whose XYZ is its RGB converted.
+    fn film_xyz(self, wl: &Self::Wavelengths) -> Option<Rgb>;
+
+    /// The value of an integrator that estimates RGB only (`opengl`,
+    /// radiosity): `rgb()` in RGB mode; 0 in spectral mode, which refuses
+    /// those integrators (`LoadedScene::use_spectral_mode`).
+    fn rgb_only(rgb: impl FnOnce() -> Rgb) -> Self;
 }
 
 impl RenderColor for Rgb {
@@ -522,6 +532,16 @@ impl RenderColor for Rgb {
     #[inline(always)]
     fn to_film(self, _: &()) -> Rgb {
         self
+    }
+
+    #[inline(always)]
+    fn film_xyz(self, _: &()) -> Option<Rgb> {
+        None
+    }
+
+    #[inline(always)]
+    fn rgb_only(rgb: impl FnOnce() -> Rgb) -> Rgb {
+        rgb()
     }
 }
 
@@ -675,5 +695,15 @@ impl RenderColor for Spectral4 {
     fn to_film(self, wl: &HeroWavelengths) -> Rgb {
         let rgb = xyz_to_linear_srgb(sample_xyz(&self.to_array().map(f64::from), wl));
         Rgb::new(rgb[0] as f32, rgb[1] as f32, rgb[2] as f32)
+    }
+
+    #[inline]
+    fn film_xyz(self, wl: &HeroWavelengths) -> Option<Rgb> {
+        let xyz = sample_xyz(&self.to_array().map(f64::from), wl);
+        Some(Rgb::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32))
+    }
+
+    fn rgb_only(_: impl FnOnce() -> Rgb) -> Spectral4 {
+        Spectral4::ZERO
     }
 }
