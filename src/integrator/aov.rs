@@ -209,7 +209,11 @@ impl AovEstimator for PreparedAov {
     /// One sample: the first nested integrator's radiance (black without
     /// one); `aovs` gets the channels of [`aov_names`](Self::aov_names).
     fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
-        self.sample_color::<S, Rgb>(scene, ray, sampler, rays, aovs, &())
+        *rays += 1;
+        let hit = scene.intersect(&ray);
+        let mut nested =
+            |n: &Integrator, out: &mut [f32]| n.sample_color::<S, Rgb>(&(), scene, ray, sampler, rays, out);
+        self.sample_color(scene, &ray, hit.as_ref(), aovs, &(), &mut nested)
     }
 }
 
@@ -220,26 +224,25 @@ impl PreparedAov {
     }
 
     /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
-    /// (spectral mode: a nested integrator's R, G, B are its sample's
-    /// linear sRGB, Mitsuba's `spectrum_to_srgb`; the other AOVs do not
-    /// depend on the wavelength).
-    pub fn sample_color<S: Sampler, C: RenderColor>(
+    /// for the camera ray `ray` (its first hit `hit`, counted by the
+    /// caller), `sample(n, out)` one sample of the nested integrator `n`
+    /// writing its AOVs into `out` (spectral mode: a nested integrator's
+    /// R, G, B are its sample's linear sRGB, Mitsuba's `spectrum_to_srgb`;
+    /// the other AOVs do not depend on the wavelength).
+    pub fn sample_color<C: RenderColor>(
         &self,
         scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
+        ray: &Ray,
+        hit: Option<&SurfaceInteraction>,
         aovs: &mut [f32],
         wl: &C::Wavelengths,
+        sample: &mut impl FnMut(&Integrator, &mut [f32]) -> C,
     ) -> C {
-        *rays += 1;
-        let hit = scene.intersect(&ray);
         let (rgba, rest) = aovs.split_at_mut(4 * self.nested.len());
         let mut offset = 0;
         let mut result = C::ZERO;
         for (i, (n, &own)) in self.nested.iter().zip(&self.nested_channels).enumerate() {
-            let value =
-                n.integrator.sample_color::<S, C>(scene, ray, sampler, rays, &mut rest[offset..offset + own], wl);
+            let value = sample(&n.integrator, &mut rest[offset..offset + own]);
             offset += own;
             let alpha = match &n.integrator {
                 Integrator::Path(p) => hit.is_some() || (!p.hide_emitters && scene.environment.is_some()),
@@ -254,8 +257,8 @@ impl PreparedAov {
         for (_, kind) in &self.aovs {
             let channels = kind.channels().len();
             let out = &mut rest[offset..offset + channels];
-            match &hit {
-                Some(si) => self.write(scene, &ray, si, *kind, out),
+            match hit {
+                Some(si) => self.write(scene, ray, si, *kind, out),
                 None => out.fill(0.0),
             }
             offset += channels;

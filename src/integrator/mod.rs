@@ -283,59 +283,51 @@ impl Integrator {
     where
         C: RenderColor,
     {
-        let wl = C::sample_wavelengths(sampler);
-        let value = self.radiance_color::<S, C>(scene, ray, sampler, rays, &wl);
-        value.to_film(&wl)
+        self.sample_spectral::<S, C>(scene, ray, sampler, rays, &mut [])
     }
 
-    /// [`AovEstimator::sample`] in spectral mode (colour type `C`): the
-    /// path's wavelengths drawn, the sample of [`Self::sample_color`] at
-    /// them converted to linear sRGB.
+    /// [`Self::li_spectral`] with the AOVs of `moment` and `aov` written
+    /// into `aovs` ([`AovEstimator::sample`] in spectral mode).
     #[inline]
-    pub fn sample_spectral<S: Sampler, C: RenderColor>(
+    pub fn sample_spectral<S: Sampler, C>(
         &self,
         scene: &Scene,
         ray: Ray,
         sampler: &mut S,
         rays: &mut u64,
         aovs: &mut [f32],
-    ) -> Rgb {
+    ) -> Rgb
+    where
+        C: RenderColor,
+    {
         let wl = C::sample_wavelengths(sampler);
-        self.sample_color::<S, C>(scene, ray, sampler, rays, aovs, &wl).to_film(&wl)
+        self.sample_color::<S, C>(&wl, scene, ray, sampler, rays, aovs).to_film(&wl)
     }
 
     /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
-    /// (for `Rgb` the same floats as [`AovEstimator::sample`]): what the
-    /// `moment` and `aov` integrators nest.
+    /// (for `Rgb` the same floats as [`AovEstimator::sample`]; `path` and
+    /// `direct` write no AOVs): what the `moment` and `aov` integrators
+    /// nest. The RGB-only integrators go through [`RenderColor::rgb_only`].
     pub fn sample_color<S: Sampler, C: RenderColor>(
         &self,
+        wl: &C::Wavelengths,
         scene: &Scene,
         ray: Ray,
         sampler: &mut S,
         rays: &mut u64,
         aovs: &mut [f32],
-        wl: &C::Wavelengths,
     ) -> C {
         match self {
-            Integrator::Moment(i) => i.sample_color::<S, C>(scene, ray, sampler, rays, aovs, wl),
-            Integrator::Aov(i) => i.sample_color::<S, C>(scene, ray, sampler, rays, aovs, wl),
-            _ => self.radiance_color::<S, C>(scene, ray, sampler, rays, wl),
-        }
-    }
-
-    /// The radiance of `path` and `direct` in colour type `C` (for `Rgb`
-    /// the floats of [`RadianceEstimator::li`]); the RGB-only integrators'
-    /// through [`RenderColor::rgb_only`].
-    #[inline]
-    fn radiance_color<S: Sampler, C: RenderColor>(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
-        wl: &C::Wavelengths,
-    ) -> C {
-        match self {
+            Integrator::Moment(i) => {
+                i.sample_color(aovs, wl, |n, out| n.sample_color::<S, C>(wl, scene, ray, sampler, rays, out))
+            }
+            Integrator::Aov(i) => {
+                *rays += 1;
+                let hit = scene.intersect(&ray);
+                let mut nested =
+                    |n: &Integrator, out: &mut [f32]| n.sample_color::<S, C>(wl, scene, ray, sampler, rays, out);
+                i.sample_color(scene, &ray, hit.as_ref(), aovs, wl, &mut nested)
+            }
             Integrator::Path(i) if i.sample_emitters => {
                 i.trace::<GeneralKernel, S, C, true, NoSplit>(scene, ray, sampler, rays, wl, &mut NoSplit)
             }

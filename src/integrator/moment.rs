@@ -85,30 +85,27 @@ impl AovEstimator for PreparedMoment {
     /// One sample of every nested integrator: the first one's radiance;
     /// `aovs` gets the channels of [`aov_names`](Self::aov_names).
     fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
-        self.sample_color::<S, Rgb>(scene, ray, sampler, rays, aovs, &())
+        self.sample_color(aovs, &(), |n, out| n.sample_color::<S, Rgb>(&(), scene, ray, sampler, rays, out))
     }
 }
 
 impl PreparedMoment {
-    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
-    /// (spectral mode: X, Y, Z are each sample's CIE XYZ estimate, as
-    /// Mitsuba's spectral variants record them).
-    pub fn sample_color<S: Sampler, C: RenderColor>(
+    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`,
+    /// `sample(n, out)` one sample of the nested integrator `n` writing its
+    /// AOVs into `out` (spectral mode: X, Y, Z are each sample's CIE XYZ
+    /// estimate, as Mitsuba's spectral variants record them).
+    pub fn sample_color<C: RenderColor>(
         &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut S,
-        rays: &mut u64,
         aovs: &mut [f32],
         wl: &C::Wavelengths,
+        mut sample: impl FnMut(&Integrator, &mut [f32]) -> C,
     ) -> C {
         let (means, squares) = aovs.split_at_mut(aovs.len() / 2);
         let mut result = C::ZERO;
         let mut offset = 0;
         for (i, n) in self.nested.iter().enumerate() {
             let own = n.integrator.aov_names().len();
-            let value =
-                n.integrator.sample_color::<S, C>(scene, ray, sampler, rays, &mut means[offset..offset + own], wl);
+            let value = sample(&n.integrator, &mut means[offset..offset + own]);
             let xyz = value.film_xyz(wl).unwrap_or_else(|| srgb_to_xyz(value.to_film(wl)));
             means[offset + own..offset + own + 3].copy_from_slice(&xyz.to_array());
             for j in offset..offset + own + 3 {
