@@ -85,7 +85,7 @@ fn every_wavelength_sees_the_same_albedo() {
     let hero = HeroWavelengths::sample(0.37);
     let mut resolved = None;
     let material = scene.material_at(&si, 0.0, &mut resolved);
-    let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
+    let bsdf = Spectral4::hit_bsdf(scene, &si, material, 0.0, &hero);
     let wi = si.shading.to_local(si.wi);
     for u in [[0.1, 0.2], [0.7, 0.9], [0.5, 0.01]] {
         let s = Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, u.into(), &mut { hero })
@@ -119,7 +119,7 @@ fn conductors_reflect_with_their_measured_index_per_wavelength() {
         let hero = HeroWavelengths::sample(u);
         let mut resolved = None;
         let material = scene.material_at(&si, 0.0, &mut resolved);
-        let bsdf = Spectral4::hit_bsdf(scene, &si, material, &hero);
+        let bsdf = Spectral4::hit_bsdf(scene, &si, material, 0.0, &hero);
         let wi = si.shading.to_local(si.wi);
         let s =
             Spectral4::sample::<penumbra::scene::GeneralKernel>(material, &bsdf, wi, 0.5, [0.3, 0.6].into(), &mut {
@@ -193,15 +193,24 @@ fn glass_matches_rgb_mode() {
 /// | cornell-box-narrowband (8×8 blocks) | 3.89 (4.72) | 0.749–1.132 | −0.050 – 0.036 | 2.33 |
 /// | conductors-spectral (8×8 blocks) | 3.68 (4.78) | 0.824–1.046 | −0.070 – 0.099 | 1.96 |
 /// | prism-spectral (8×8 blocks, constant η) | 3.59 (4.64) | 0.579–1.313 | −0.251 – 0.161 | 2.94 |
+/// | plastic-spheres-spectral (8×8 blocks) | 3.46 (4.66) | 0.734–1.072 | −0.149 – 0.273 | 3.76 |
+/// | glass-spectral (8×8 blocks) | 3.36 (4.66) | 0.733–1.043 | −0.092 – 0.177 | 1.92 |
+/// | mask-blend-spectral (8×8 blocks) | 3.81 (4.66) | 0.795–1.133 | −0.101 – 0.208 | 2.19 |
+/// | bump-normal-maps-spectral (8×8 blocks) | 3.28 (4.66) | 0.745–1.159 | −0.143 – 0.189 | 2.59 |
 ///
 /// Failures over the 20 seeds: one each for cornell-box-spectral (mean(z)
 /// −0.284 at one seed), blackbody and blackbody-spectral-surfaces (var(z)
 /// 1.418 and 1.402 at seed 2), two for prism-spectral (mean(z) −0.251 at
 /// seed 2, var(z) 0.579 at seed 15: 96 blocks, most of them black, so
-/// var(z) and mean(z) over the few bright ones are noisy), none for the
-/// others; the tests run seed 1. (The blackbody rows were re-run after the
+/// var(z) and mean(z) over the few bright ones are noisy),
+/// plastic-spheres-spectral (mean(z) 0.273 at seed 19) and
+/// mask-blend-spectral (mean(z) 0.208 at seed 18), none for the others;
+/// the tests run seed 1. (The blackbody rows were re-run after the
 /// small-cone fix of `Sphere::sample_direction`; before it: var(z) to
-/// 1.419 / 1.403, mean(z) from −0.632 / −0.637.)
+/// 1.419 / 1.403, mean(z) from −0.632 / −0.637. The plastic, glass,
+/// mask-blend and bump-normal-maps rows were calibrated against references
+/// rendered 2026-12-18: plastic-spheres and mask-blend 8192 spp, glass and
+/// bump-normal-maps 4096 spp.)
 ///
 /// The two blackbody scenes' mean(z) bound is [−0.8, 0.2], not ±0.2,
 /// because Mitsuba 3.9.1's references are biased high there, not penumbra:
@@ -276,7 +285,7 @@ fn load_reference(name: &str) -> Reference {
 }
 
 /// The references of the spectral z-tests.
-const SPECTRAL_REFERENCES: [&str; 8] = [
+const SPECTRAL_REFERENCES: [&str; 12] = [
     "cornell-box-spectral",
     "blackbody",
     "blackbody-spectral-surfaces",
@@ -285,6 +294,10 @@ const SPECTRAL_REFERENCES: [&str; 8] = [
     "cornell-box-narrowband",
     "conductors-spectral",
     "prism-spectral",
+    "plastic-spheres-spectral",
+    "glass-spectral",
+    "mask-blend-spectral",
+    "bump-normal-maps-spectral",
 ];
 
 /// The scene of a spectral reference (`metamerism-lines` is metamerism.xml
@@ -298,6 +311,16 @@ fn spectral_case(reference: &str) -> Option<LoadedScene> {
         "blackbody" | "blackbody-spectral-surfaces" => scene(&format!("{reference}.xml"), &[]),
         "conductors-spectral" => scene("conductors.xml", &[]),
         "prism-spectral" => scene("prism.xml", &[("glass", "constant")]),
+        "plastic-spheres-spectral" => scene("plastic-spheres.xml", &[]),
+        "glass-spectral" => scene("glass.xml", &[]),
+        // Their textures are in ../shared (the scenes' default path to it).
+        "mask-blend-spectral" | "bump-normal-maps-spectral" => {
+            if shared_dir().is_none() {
+                eprintln!("note: ../shared is missing; skipping {reference}");
+                return None;
+            }
+            scene(&format!("{}.xml", reference.trim_end_matches("-spectral")), &[])
+        }
         _ => {
             let Some(shared) = shared_dir() else {
                 eprintln!("note: ../shared is missing; skipping {reference}");
@@ -557,10 +580,9 @@ fn metamers_differ_under_a_narrow_band_light_in_spectral_mode_only() {
 #[test]
 fn unsupported_plugins_are_refused_with_their_location() {
     let cases = [
-        ("plastic.xml", 4, "<bsdf type=\"plastic\"> is not supported with --mode spectral"),
-        ("thindielectric_in_twosided.xml", 5, "<bsdf type=\"thindielectric\"> is not supported with --mode spectral"),
         ("opengl.xml", 2, "<integrator type=\"opengl\"> is not supported with --mode spectral"),
-        ("mask.xml", 4, "<bsdf type=\"mask\"> is not supported with --mode spectral"),
+        ("radiosity.xml", 2, "<integrator type=\"radiosity\"> is not supported with --mode spectral"),
+        ("moment_of_opengl.xml", 3, "<integrator type=\"opengl\"> is not supported with --mode spectral"),
     ];
     let dir = project_scene("..").join("tests/bad_input/spectral");
     for (file, line, needle) in cases {
@@ -846,4 +868,250 @@ fn dispersive_renders_do_not_depend_on_the_thread_count() {
     let (ok, text) = penumbra(&["compare", &out("1"), &out("2"), "--expect-identical"]);
     assert!(ok, "1 and 2 threads differ: {text}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Smooth and rough plastics (scenes/plastic-spheres.xml).
+#[test]
+fn plastics_match_mitsuba_spectral() {
+    check_spectral_reference("plastic-spheres-spectral");
+}
+
+/// Smooth, rough and thin dielectrics (scenes/glass.xml).
+#[test]
+fn dielectrics_match_mitsuba_spectral() {
+    check_spectral_reference("glass-spectral");
+}
+
+/// Masks (textured opacity), a blend and null (scenes/mask-blend.xml).
+#[test]
+fn mask_and_blend_match_mitsuba_spectral() {
+    check_spectral_reference("mask-blend-spectral");
+}
+
+/// Normal and bump maps over rough plastic, conductor and diffuse
+/// (scenes/bump-normal-maps.xml).
+#[test]
+fn bump_and_normal_maps_match_mitsuba_spectral() {
+    check_spectral_reference("bump-normal-maps-spectral");
+}
+
+/// The RGB and the spectral material of a sphere wearing `bsdf` (XML),
+/// at the hit of the ray from (0.2, 0.1, 4) to the sphere's (0.2, 0.1)
+/// (RGB mode's material first, then the spectral scene).
+fn sphere_hit(bsdf: &str) -> (LoadedScene, LoadedScene, penumbra::geometry::SurfaceInteraction) {
+    let scene = || {
+        lit_scene(
+            r#"<integrator type="path"/>"#,
+            "30",
+            r#"<rgb name="radiance" value="1"/>"#,
+            &format!(r#"<shape type="sphere">{bsdf}</shape>"#),
+        )
+    };
+    let rgb = scene();
+    let origin = Vec3::new(0.2, 0.1, 4.0);
+    let si = rgb.scene.intersect(&Ray::new(origin, (Vec3::new(0.2, 0.1, 0.0) - origin).normalize())).unwrap();
+    (rgb, spectral(scene()), si)
+}
+
+/// Local directions (θ, φ in degrees).
+fn local(theta: f32, phi: f32) -> Vec3 {
+    let (t, p) = (theta.to_radians(), phi.to_radians());
+    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+}
+
+/// Every BSDF spectral mode renders through the RGB model per lane (and
+/// the mixes and perturbed frames), with grey colours: at every wavelength
+/// the value, pdf and sample weight are RGB mode's, bit for bit (the same
+/// formulas on the same floats), for `eval_pdf` at 3 direction pairs and
+/// `sample` at 4 random-number pairs, with the mix number 0.25 and 0.75.
+#[test]
+fn grey_bsdfs_give_rgb_modes_values_at_every_wavelength() {
+    use penumbra::scene::GeneralKernel;
+    let grey = |name: &str, v: f32| format!(r#"<float name="{name}" value="{v}"/>"#);
+    let textures = shared_dir().map(|s| s.join("mitsuba-gallery/common/textures"));
+    let mut cases = vec![
+        format!(
+            r#"<bsdf type="plastic">{}{}</bsdf>"#,
+            grey("diffuse_reflectance", 0.4),
+            grey("specular_reflectance", 0.7)
+        ),
+        format!(
+            r#"<bsdf type="plastic"><boolean name="nonlinear" value="true"/>{}</bsdf>"#,
+            grey("diffuse_reflectance", 0.8)
+        ),
+        format!(
+            r#"<bsdf type="roughplastic"><float name="alpha" value="0.3"/><boolean name="nonlinear" value="true"/>{}{}</bsdf>"#,
+            grey("diffuse_reflectance", 0.6),
+            grey("specular_reflectance", 0.9)
+        ),
+        format!(
+            r#"<bsdf type="roughdielectric"><float name="alpha" value="0.2"/>{}{}</bsdf>"#,
+            grey("specular_reflectance", 0.8),
+            grey("specular_transmittance", 0.5)
+        ),
+        format!(
+            r#"<bsdf type="thindielectric">{}{}</bsdf>"#,
+            grey("specular_reflectance", 0.8),
+            grey("specular_transmittance", 0.5)
+        ),
+        r#"<bsdf type="null"/>"#.to_string(),
+        r#"<bsdf type="mask"><float name="opacity" value="0.5"/><bsdf type="plastic"/></bsdf>"#.to_string(),
+        format!(
+            r#"<bsdf type="blendbsdf"><float name="weight" value="0.5"/><bsdf type="diffuse">{}</bsdf>
+                <bsdf type="roughplastic">{}</bsdf></bsdf>"#,
+            grey("reflectance", 0.2),
+            grey("diffuse_reflectance", 0.7)
+        ),
+    ];
+    if let Some(textures) = &textures {
+        let t = textures.display();
+        cases.push(format!(
+            r#"<bsdf type="normalmap"><texture name="normalmap" type="bitmap"><boolean name="raw" value="true"/>
+                <string name="filename" value="{t}/floor_tiles_normalmap.jpg"/></texture>
+                <bsdf type="roughplastic">{}</bsdf></bsdf>"#,
+            grey("diffuse_reflectance", 0.3)
+        ));
+        cases.push(format!(
+            r#"<bsdf type="bumpmap"><texture name="height" type="bitmap"><boolean name="raw" value="true"/>
+                <string name="filename" value="{t}/floor_tiles_bumpmap.png"/></texture>
+                <float name="scale" value="0.5"/><bsdf type="twosided"><bsdf type="plastic"/></bsdf></bsdf>"#
+        ));
+    } else {
+        eprintln!("note: ../shared is missing; skipping the normalmap and bumpmap cases");
+    }
+    let hero = HeroWavelengths::sample(0.61);
+    let mut rng = penumbra::sampling::Pcg32::new(5, 6);
+    for case in &cases {
+        let (rgb, spectral, si) = sphere_hit(case);
+        let mut checked = 0;
+        for u_mix in [0.25, 0.75] {
+            let (mut resolved, mut spectral_resolved) = (None, None);
+            let material = rgb.scene.material_at(&si, u_mix, &mut resolved);
+            let spectral_material = spectral.scene.material_at(&si, u_mix, &mut spectral_resolved);
+            let bsdf = Spectral4::hit_bsdf(&spectral.scene, &si, spectral_material, u_mix, &hero);
+            let wi = si.shading.to_local(si.wi);
+            for wo in [local(20.0, 100.0), local(60.0, 250.0), local(130.0, 10.0)] {
+                let (f, pdf) = <Rgb as RenderColor>::eval_pdf::<GeneralKernel>(material, &(), wi, wo);
+                let (g, spectral_pdf) = Spectral4::eval_pdf::<GeneralKernel>(spectral_material, &bsdf, wi, wo);
+                assert_eq!((g, spectral_pdf), (Spectral4::splat(f.x), pdf), "{case}: eval at {wo}");
+                checked += usize::from(f.x > 0.0);
+            }
+            for _ in 0..4 {
+                let (u_lobe, u) = (rng.next_f32(), glam::Vec2::new(rng.next_f32(), rng.next_f32()));
+                let s = <Rgb as RenderColor>::sample::<GeneralKernel>(material, &(), wi, u_lobe, u, &mut ());
+                let t = Spectral4::sample::<GeneralKernel>(spectral_material, &bsdf, wi, u_lobe, u, &mut { hero });
+                match (s, t) {
+                    (Some(s), Some(t)) => {
+                        assert_eq!((s.wo, s.pdf, s.delta, s.eta), (t.wo, t.pdf, t.delta, t.eta), "{case}");
+                        assert_eq!(t.weight, Spectral4::splat(s.weight.x), "{case}: sample weight");
+                        assert_eq!(s.weight, Rgb::splat(s.weight.x), "{case}: grey");
+                        checked += 1;
+                    }
+                    (None, None) => {}
+                    (s, t) => panic!("{case}: RGB sample {s:?}, spectral {t:?}"),
+                }
+            }
+        }
+        assert!(checked >= 4, "{case}: only {checked} nonzero checks");
+    }
+}
+
+/// Per wavelength as Mitsuba 3.9.1's `scalar_spectral` `bsdf.eval`
+/// (mi.load_dict, wi at θ 30° φ 0°, the wavelengths 420, 515, 610,
+/// 690 nm): a nonlinear plastic's ρ/(1 − F_dr·ρ) and a rough plastic's
+/// are taken per wavelength of a `<spectrum>` ρ (and ks), a rough
+/// dielectric's transmission carries T(λ) (wo at θ 155° φ 200°); to 1e-4
+/// relative (f32 rounding of two implementations).
+#[test]
+fn spectral_bsdfs_match_mitsuba_per_wavelength() {
+    use penumbra::scene::GeneralKernel;
+    let rho = r#"<spectrum name="diffuse_reflectance" value="400:0.2, 500:0.8, 600:0.4, 700:0.9"/>"#;
+    let cases = [
+        (
+            format!(
+                r#"<bsdf type="plastic"><boolean name="nonlinear" value="true"/><float name="int_ior" value="1.7"/>{rho}</bsdf>"#
+            ),
+            local(50.0, 140.0),
+            [0.024783726781606674, 0.09179549664258957, 0.03943765163421631, 0.12516412138938904],
+        ),
+        (
+            format!(
+                r#"<bsdf type="roughplastic"><boolean name="nonlinear" value="true"/><float name="alpha" value="0.3"/>
+                <string name="distribution" value="ggx"/>{rho}
+                <spectrum name="specular_reflectance" value="400:0.5, 700:1.0"/></bsdf>"#
+            ),
+            local(50.0, 140.0),
+            [0.03514032065868378, 0.0923849418759346, 0.053171269595623016, 0.11483839899301529],
+        ),
+        (
+            r#"<bsdf type="roughdielectric"><float name="alpha" value="0.3"/><float name="int_ior" value="1.5"/>
+                <spectrum name="specular_transmittance" value="400:0.3, 700:0.9"/></bsdf>"#
+                .to_string(),
+            local(155.0, 200.0),
+            [0.42472004890441895, 0.6620636582374573, 0.8994072079658508, 1.0992754697799683],
+        ),
+    ];
+    let hero =
+        HeroWavelengths { wavelengths: [420.0, 515.0, 610.0, 690.0], pdfs: [1.0; 4], secondary_terminated: false };
+    for (bsdf, wo, mitsuba) in &cases {
+        let (_, spectral, si) = sphere_hit(bsdf);
+        let mut resolved = None;
+        let material = spectral.scene.material_at(&si, 0.0, &mut resolved);
+        let hit = Spectral4::hit_bsdf(&spectral.scene, &si, material, 0.0, &hero);
+        let (f, _) = Spectral4::eval_pdf::<GeneralKernel>(material, &hit, local(30.0, 0.0), *wo);
+        for (lane, expected) in f.to_array().iter().zip(mitsuba) {
+            assert!((f64::from(*lane) / expected - 1.0).abs() < 1e-4, "{bsdf}: {f} vs Mitsuba {mitsuba:?}");
+        }
+    }
+}
+
+/// `moment` and `aov` run per wavelength: `moment` of `path` gives the
+/// spectral `path` image bit for bit (the same sampler stream), and its
+/// X, Y, Z means are the samples' CIE XYZ (their image in linear sRGB is
+/// the RGB image, to f32 rounding: 1e-4 relative); `aov` of `path` and
+/// `depth` gives the same image, its nested R, G, B equal to it and its
+/// depth the RGB mode's depth.
+#[test]
+fn moment_and_aov_run_per_wavelength() {
+    use penumbra::spectrum::tristimulus::xyz_to_linear_srgb;
+    let shape = r#"<shape type="sphere"><bsdf type="roughplastic"><rgb name="diffuse_reflectance" value="0.8, 0.3, 0.1"/></bsdf></shape>"#;
+    let light = r#"<rgb name="radiance" value="0.9, 1.0, 0.6"/>"#;
+    let scene = |integrator: &str| lit_scene(integrator, "30", light, shape);
+    let path = spectral(scene(r#"<integrator type="path"/>"#));
+    let (plain, _) = render(&path.scene, &path.integrator, 7, 16);
+    let moment = spectral(scene(r#"<integrator type="moment"><integrator type="path" name="a"/></integrator>"#));
+    let (film, _) = render(&moment.scene, &moment.integrator, 7, 16);
+    assert_eq!(film.image().pixels, plain.image().pixels, "moment's R, G, B are path's");
+    let means = film.aov_means();
+    let channel = |name: &str| &means.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name}")).1;
+    let (x, y, z) = (channel("a.X"), channel("a.Y"), channel("a.Z"));
+    let mut compared = 0;
+    for (i, p) in plain.image().pixels.iter().enumerate() {
+        let rgb = xyz_to_linear_srgb([x[i], y[i], z[i]].map(f64::from));
+        for c in 0..3 {
+            let expected = f64::from(p[c]);
+            if expected.abs() > 1e-3 {
+                assert!((rgb[c] / expected - 1.0).abs() < 1e-4, "pixel {i}: {rgb:?} vs {p}");
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 300, "{compared}");
+    let aov_xml = r#"<integrator type="aov"><string name="aovs" value="dd:depth"/><integrator type="path" name="p"/></integrator>"#;
+    let aov = spectral(scene(aov_xml));
+    let (film, _) = render(&aov.scene, &aov.integrator, 7, 16);
+    assert_eq!(film.image().pixels, plain.image().pixels, "aov's R, G, B are path's");
+    let means = film.aov_means();
+    let channel = |name: &str| means.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name}")).1.clone();
+    for (i, p) in plain.image().pixels.iter().enumerate() {
+        let nested = [channel("p.R")[i], channel("p.G")[i], channel("p.B")[i]];
+        for c in 0..3 {
+            assert!((nested[c] - p[c]).abs() <= 1e-6 * p[c].abs().max(1.0), "pixel {i}: {nested:?} vs {p}");
+        }
+    }
+    let rgb_aov = scene(aov_xml);
+    let (rgb_film, _) = render(&rgb_aov.scene, &rgb_aov.integrator, 7, 16);
+    let rgb_means = rgb_film.aov_means();
+    let rgb_depth = &rgb_means.iter().find(|(n, _)| n == "dd.T").unwrap().1;
+    assert_eq!(&channel("dd.T"), rgb_depth, "depth does not depend on the mode");
 }

@@ -44,7 +44,7 @@ use crate::geometry::{ShapeGeometry, SurfaceInteraction};
 use crate::math::{Ray, Rgb};
 use crate::properties::{Props, SceneObject};
 use crate::sampling::Sampler;
-use crate::scene::Scene;
+use crate::scene::{RenderColor, Scene};
 
 use super::{nested_integrators, AovEstimator, Integrator, IntegratorSettings, NestedIntegrator};
 
@@ -211,17 +211,45 @@ impl AovEstimator for PreparedAov {
     fn sample<S: Sampler>(&self, scene: &Scene, ray: Ray, sampler: &mut S, rays: &mut u64, aovs: &mut [f32]) -> Rgb {
         *rays += 1;
         let hit = scene.intersect(&ray);
+        let mut nested =
+            |n: &Integrator, out: &mut [f32]| n.sample_color::<S, Rgb>(&(), scene, ray, sampler, rays, out);
+        self.sample_color(scene, &ray, hit.as_ref(), aovs, &(), &mut nested)
+    }
+}
+
+impl PreparedAov {
+    /// The nested integrators.
+    pub fn nested_integrators(&self) -> impl Iterator<Item = &Integrator> {
+        self.nested.iter().map(|n| &n.integrator)
+    }
+
+    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
+    /// for the camera ray `ray` (its first hit `hit`, counted by the
+    /// caller), `sample(n, out)` one sample of the nested integrator `n`
+    /// writing its AOVs into `out` (spectral mode: a nested integrator's
+    /// R, G, B are its sample's linear sRGB, Mitsuba's `spectrum_to_srgb`;
+    /// the other AOVs do not depend on the wavelength).
+    pub fn sample_color<C: RenderColor>(
+        &self,
+        scene: &Scene,
+        ray: &Ray,
+        hit: Option<&SurfaceInteraction>,
+        aovs: &mut [f32],
+        wl: &C::Wavelengths,
+        sample: &mut impl FnMut(&Integrator, &mut [f32]) -> C,
+    ) -> C {
         let (rgba, rest) = aovs.split_at_mut(4 * self.nested.len());
         let mut offset = 0;
-        let mut result = Rgb::ZERO;
+        let mut result = C::ZERO;
         for (i, (n, &own)) in self.nested.iter().zip(&self.nested_channels).enumerate() {
-            let value = n.integrator.sample(scene, ray, sampler, rays, &mut rest[offset..offset + own]);
+            let value = sample(&n.integrator, &mut rest[offset..offset + own]);
             offset += own;
             let alpha = match &n.integrator {
                 Integrator::Path(p) => hit.is_some() || (!p.hide_emitters && scene.environment.is_some()),
                 _ => hit.is_some(),
             };
-            rgba[4 * i..4 * i + 4].copy_from_slice(&[value.x, value.y, value.z, alpha as u32 as f32]);
+            let rgb = value.to_film(wl);
+            rgba[4 * i..4 * i + 4].copy_from_slice(&[rgb.x, rgb.y, rgb.z, alpha as u32 as f32]);
             if i == 0 {
                 result = value;
             }
@@ -229,8 +257,8 @@ impl AovEstimator for PreparedAov {
         for (_, kind) in &self.aovs {
             let channels = kind.channels().len();
             let out = &mut rest[offset..offset + channels];
-            match &hit {
-                Some(si) => self.write(scene, &ray, si, *kind, out),
+            match hit {
+                Some(si) => self.write(scene, ray, si, *kind, out),
                 None => out.fill(0.0),
             }
             offset += channels;

@@ -283,19 +283,71 @@ impl Integrator {
     where
         C: RenderColor,
     {
+        self.sample_spectral::<S, C>(scene, ray, sampler, rays, &mut [])
+    }
+
+    /// [`Self::li_spectral`] with the AOVs of `moment` and `aov` written
+    /// into `aovs` ([`AovEstimator::sample`] in spectral mode).
+    #[inline]
+    pub fn sample_spectral<S: Sampler, C>(
+        &self,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+    ) -> Rgb
+    where
+        C: RenderColor,
+    {
         let wl = C::sample_wavelengths(sampler);
-        let value = match self {
+        self.sample_color::<S, C>(&wl, scene, ray, sampler, rays, aovs).to_film(&wl)
+    }
+
+    /// [`AovEstimator::sample`] in colour type `C` at the wavelengths `wl`
+    /// (for `Rgb` the same floats as [`AovEstimator::sample`]; `path` and
+    /// `direct` write no AOVs): what the `moment` and `aov` integrators
+    /// nest. The RGB-only integrators go through [`RenderColor::rgb_only`].
+    pub fn sample_color<S: Sampler, C: RenderColor>(
+        &self,
+        wl: &C::Wavelengths,
+        scene: &Scene,
+        ray: Ray,
+        sampler: &mut S,
+        rays: &mut u64,
+        aovs: &mut [f32],
+    ) -> C {
+        match self {
+            Integrator::Moment(i) => {
+                i.sample_color(aovs, wl, |n, out| n.sample_color::<S, C>(wl, scene, ray, sampler, rays, out))
+            }
+            Integrator::Aov(i) => {
+                *rays += 1;
+                let hit = scene.intersect(&ray);
+                let mut nested =
+                    |n: &Integrator, out: &mut [f32]| n.sample_color::<S, C>(wl, scene, ray, sampler, rays, out);
+                i.sample_color(scene, &ray, hit.as_ref(), aovs, wl, &mut nested)
+            }
             Integrator::Path(i) if i.sample_emitters => {
-                i.trace::<GeneralKernel, S, C, true, NoSplit>(scene, ray, sampler, rays, &wl, &mut NoSplit)
+                i.trace::<GeneralKernel, S, C, true, NoSplit>(scene, ray, sampler, rays, wl, &mut NoSplit)
             }
             Integrator::Path(i) => {
-                i.trace::<GeneralKernel, S, C, false, NoSplit>(scene, ray, sampler, rays, &wl, &mut NoSplit)
+                i.trace::<GeneralKernel, S, C, false, NoSplit>(scene, ray, sampler, rays, wl, &mut NoSplit)
             }
-            Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, &wl),
-            // Refused by `LoadedScene::use_spectral_mode`.
-            _ => C::ZERO,
-        };
-        value.to_film(&wl)
+            Integrator::Direct(i) => i.li_color::<S, C>(scene, ray, sampler, rays, wl),
+            _ => C::rgb_only(|| self.li(scene, ray, sampler, rays)),
+        }
+    }
+
+    /// True when the integrator runs per wavelength in spectral mode:
+    /// `path`, `direct`, and `moment`/`aov` of them.
+    pub fn runs_per_wavelength(&self) -> bool {
+        match self {
+            Integrator::Path(_) | Integrator::Direct(_) => true,
+            Integrator::Moment(m) => m.nested.iter().all(|n| n.integrator.runs_per_wavelength()),
+            Integrator::Aov(a) => a.nested_integrators().all(Integrator::runs_per_wavelength),
+            Integrator::OpenGl(_) | Integrator::Radiosity(_) => false,
+        }
     }
 
     /// The radiance of an integrator that also gives AOVs, its AOVs dropped.

@@ -5,7 +5,7 @@
 
 use crate::bsdf::conductor_spectra::conductor_spectra;
 use crate::bsdf::dielectric::DielectricIor;
-use crate::bsdf::{Material, MaterialTextures};
+use crate::bsdf::{Bsdf, Material, MaterialTextures};
 use crate::diagnostic::{Diagnostic, Result};
 use crate::light::Emitter;
 use crate::properties::{describe, Props, SceneObject};
@@ -13,7 +13,8 @@ use crate::scene::{SpectralEmission, SpectralMaterial, SpectralSlot, NOT_SUPPORT
 use crate::spectrum::param::SpectralParam;
 
 /// What spectral mode renders, for the refusals.
-const SPECTRAL_BSDFS: &str = "diffuse, phong, dielectric, conductor, roughconductor, and twosided of them";
+const SPECTRAL_BSDFS: &str = "diffuse, phong, plastic, roughplastic, dielectric, roughdielectric, \
+     thindielectric, conductor, roughconductor, null, and twosided, mask, blendbsdf, normalmap, bumpmap of them";
 
 /// The error at `obj`: its plugin is not supported in spectral mode.
 pub(super) fn unsupported(obj: &SceneObject, supported: &str) -> Diagnostic {
@@ -55,6 +56,19 @@ pub(super) fn material(
             read(transmittance, "specular_transmittance")?;
         }
         SpectralMaterial::DispersiveDielectric { .. } => {}
+        SpectralMaterial::Lanes { first, second } => {
+            let names = match material.bsdf {
+                Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) => Some(("diffuse_reflectance", "specular_reflectance")),
+                Bsdf::RoughDielectric(_) | Bsdf::ThinDielectric(_) => {
+                    Some(("specular_reflectance", "specular_transmittance"))
+                }
+                _ => None,
+            };
+            if let Some((first_name, second_name)) = names {
+                read(first, first_name)?;
+                read(second, second_name)?;
+            }
+        }
         SpectralMaterial::Conductor { eta, k, specular } => {
             read(specular, "specular_reflectance")?;
             // The plugin checked `material` against `eta`/`k` and the names.
@@ -94,12 +108,19 @@ pub(super) fn emission(obj: &SceneObject, emitter: &Emitter) -> Result<SpectralE
     Ok(SpectralEmission::Fixed(Props::new(obj).spectral_color(name, true)?.unwrap_or(default)))
 }
 
-/// The error of an integrator spectral mode does not run (`path` and
-/// `direct` it does), at `obj`.
+/// What spectral mode runs, for the refusals of integrators.
+const SPECTRAL_INTEGRATORS: &str = "the path and direct integrators, and moment and aov of them";
+
+/// The error of an integrator spectral mode does not run (`path`,
+/// `direct`, and `moment`/`aov` of them it does), at `obj` or the nested
+/// integrator it names.
 pub(super) fn integrator(obj: Option<&SceneObject>) -> Option<Diagnostic> {
     let obj = obj?;
-    (!matches!(obj.plugin_type.as_str(), "path" | "direct"))
-        .then(|| unsupported(obj, "the path and direct integrators"))
+    match obj.plugin_type.as_str() {
+        "path" | "direct" => None,
+        "moment" | "aov" => Props::new(obj).children("integrator").into_iter().find_map(|c| integrator(Some(c))),
+        _ => Some(unsupported(obj, SPECTRAL_INTEGRATORS)),
+    }
 }
 
 impl super::LoadedScene {
@@ -107,11 +128,10 @@ impl super::LoadedScene {
     /// [`crate::scene::Scene::enable_spectral_mode`]): an error naming the
     /// first plugin it cannot render (the integrator first).
     pub fn use_spectral_mode(&mut self) -> Result<()> {
-        use crate::integrator::Integrator;
-        if !matches!(self.integrator, Integrator::Path(_) | Integrator::Direct(_)) {
+        if !self.integrator.runs_per_wavelength() {
             return Err(self.scene.spectral.integrator.clone().unwrap_or_else(|| {
                 Diagnostic::new(format!(
-                    "the '{}' integrator is {NOT_SUPPORTED} (supported there: the path and direct integrators)",
+                    "the '{}' integrator is {NOT_SUPPORTED} (supported there: {SPECTRAL_INTEGRATORS})",
                     self.integrator.name()
                 ))
             }));
@@ -130,6 +150,8 @@ impl<I> super::LoadedScene<I> {
             (false, _) => name,
             (true, "path") => "path --mode spectral",
             (true, "direct") => "direct --mode spectral",
+            (true, "moment") => "moment --mode spectral",
+            (true, "aov") => "aov --mode spectral",
             (true, _) => "(unsupported) --mode spectral",
         }
     }

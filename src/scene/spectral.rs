@@ -45,16 +45,30 @@
 //! ([`crate::bsdf::conductor_spectra::conductor_spectra`], as Mitsuba's
 //! spectral variants read data/ior) or the `eta`/`k` given.
 //!
+//! `plastic`, `roughplastic`, `roughdielectric`, `thindielectric` and
+//! `null` ([`SpectralMaterial::Lanes`]) treat each colour channel by
+//! itself, with directions, densities and lobe choices independent of
+//! the colours; spectral mode evaluates the RGB model twice, with the
+//! colours at λ_0..λ_2 and at λ_3 in its channels, so every formula is
+//! applied per wavelength (Mitsuba's spectral variants evaluate a
+//! plastic's ρ and its internal-scattering term ρ/(1 − F_dr·ρ) per
+//! wavelength too). A `mask`/`blendbsdf` renders the spectra of the part
+//! the mix number chose ([`RenderColor::hit_bsdf`] repeats the choice); a
+//! `normalmap`/`bumpmap` evaluates its nested BSDF's spectral form in
+//! the perturbed frame ([`crate::bsdf::PerturbedFrame`] is generic over
+//! the colour).
+//!
 //! A `dielectric` whose `int_ior` or `ext_ior` is a spectrum (dispersion)
 //! picks its lobe and refracts with each wavelength's own η, terminating
 //! the secondary wavelengths where their directions part
 //! ([`DispersiveDielectric`]).
 //!
-//! Not yet supported in spectral mode (a load error naming the plugin, see
-//! [`SpectralTables`]): BSDFs other than `diffuse`, `phong`, `dielectric`,
-//! `conductor`, `roughconductor`
-//! and `twosided` of them, `mask`/`blendbsdf`,
-//! `normalmap`/`bumpmap`; integrators other than `path` and `direct`.
+//! Not supported in spectral mode (a load error naming the plugin, see
+//! [`SpectralTables`]): the `opengl` and `radiosity` integrators (RGB
+//! models with no wavelength in them); a `roughdielectric` or
+//! `thindielectric` η is a constant.
+
+use std::cell::Cell;
 
 use glam::{Vec2, Vec3};
 
@@ -145,6 +159,16 @@ pub enum SpectralMaterial {
         /// `specular_reflectance`.
         specular: SpectralSlot,
     },
+    /// A model whose two colours act wavelength by wavelength, through
+    /// formulas that mix no wavelengths ([`SpectralBsdf::Lanes`]):
+    /// `plastic` and `roughplastic` (ρ, ks), `roughdielectric` and
+    /// `thindielectric` (R, T), `null` (no colours: both 1).
+    Lanes {
+        /// ρ (`diffuse_reflectance`) or R (`specular_reflectance`).
+        first: SpectralSlot,
+        /// ks (`specular_reflectance`) or T (`specular_transmittance`).
+        second: SpectralSlot,
+    },
 }
 
 impl SpectralMaterial {
@@ -167,7 +191,21 @@ impl SpectralMaterial {
             // η and κ: the loader sets their spectra (`material` or `eta`/`k`).
             Bsdf::Conductor(c) => Some(SpectralMaterial::conductor(c.eta, c.k, c.specular, textures)),
             Bsdf::RoughConductor(c) => Some(SpectralMaterial::conductor(c.eta, c.k, c.specular, textures)),
-            _ => None,
+            Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) | Bsdf::RoughDielectric(_) | Bsdf::ThinDielectric(_) => {
+                let (first, second) = lane_colors(&material.bsdf);
+                let (first_texture, second_texture) = match material.bsdf {
+                    Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) => (textures.diffuse, textures.specular),
+                    _ => (textures.specular, textures.transmittance),
+                };
+                Some(SpectralMaterial::Lanes {
+                    first: SpectralSlot::of_rgb(first, first_texture),
+                    second: SpectralSlot::of_rgb(second, second_texture),
+                })
+            }
+            Bsdf::Null(_) => Some(SpectralMaterial::Lanes {
+                first: SpectralSlot::Fixed(SpectralParam::Uniform(1.0)),
+                second: SpectralSlot::Fixed(SpectralParam::Uniform(1.0)),
+            }),
         }
     }
 }
@@ -243,7 +281,8 @@ impl Scene {
                 }
                 SpectralMaterial::Phong { diffuse: a, specular: b }
                 | SpectralMaterial::Dielectric { reflectance: a, transmittance: b }
-                | SpectralMaterial::DispersiveDielectric { reflectance: a, transmittance: b, .. } => {
+                | SpectralMaterial::DispersiveDielectric { reflectance: a, transmittance: b, .. }
+                | SpectralMaterial::Lanes { first: a, second: b } => {
                     prepare(a);
                     prepare(b);
                 }
@@ -305,6 +344,113 @@ pub enum SpectralBsdf {
         /// `specular_reflectance`.
         specular: Spectral4,
     },
+    /// A model of [`SpectralMaterial::Lanes`]: the RGB model with its two
+    /// colours at the first three wavelengths (`first`) and at the fourth
+    /// (`fourth`, in every channel). Its formulas treat each channel by
+    /// itself and its directions, densities and lobe choices do not depend
+    /// on the colours, so lane i of the spectral value is channel i of
+    /// `first` (i < 3) or channel 0 of `fourth`: the value at λ_i, with
+    /// everything per wavelength (a plastic's ρ/(1 − F_dr·ρ) included).
+    Lanes {
+        /// The model at λ_0, λ_1, λ_2.
+        first: Bsdf,
+        /// The model at λ_3.
+        fourth: Bsdf,
+    },
+}
+
+/// The two colours of a [`SpectralMaterial::Lanes`] model (as its RGB
+/// material holds them: textures looked up).
+fn lane_colors(bsdf: &Bsdf) -> (Rgb, Rgb) {
+    match bsdf {
+        Bsdf::Plastic(p) => (p.diffuse, p.specular),
+        Bsdf::RoughPlastic(p) => (p.diffuse, p.specular),
+        Bsdf::RoughDielectric(d) => (d.tints.reflectance, d.tints.transmittance),
+        Bsdf::ThinDielectric(d) => (d.tints.reflectance, d.tints.transmittance),
+        _ => (Rgb::ONE, Rgb::ONE),
+    }
+}
+
+/// `bsdf` with the two colours of [`lane_colors`] replaced.
+fn with_lane_colors(bsdf: &Bsdf, first: Rgb, second: Rgb) -> Bsdf {
+    let mut bsdf = *bsdf;
+    match &mut bsdf {
+        Bsdf::Plastic(p) => (p.diffuse, p.specular) = (first, second),
+        Bsdf::RoughPlastic(p) => (p.diffuse, p.specular) = (first, second),
+        Bsdf::RoughDielectric(d) => (d.tints.reflectance, d.tints.transmittance) = (first, second),
+        Bsdf::ThinDielectric(d) => (d.tints.reflectance, d.tints.transmittance) = (first, second),
+        _ => {}
+    }
+    bsdf
+}
+
+/// The spectral value of lanes `first` (λ_0..λ_2) and `fourth` (λ_3).
+#[inline]
+fn join_lanes(first: Rgb, fourth: Rgb) -> Spectral4 {
+    first.extend(fourth.x)
+}
+
+/// The sample of a [`SpectralBsdf::Lanes`] model from its two RGB samples
+/// (the same direction: it does not depend on the colours); a lane whose
+/// model gives no sample (its weight 0) is 0.
+fn join_lane_samples(first: Option<BsdfSample>, fourth: Option<BsdfSample>) -> Option<BsdfSample<Spectral4>> {
+    let (s, weight) = match (first, fourth) {
+        (Some(a), Some(b)) => (a, join_lanes(a.weight, b.weight)),
+        (Some(a), None) => (a, join_lanes(a.weight, Rgb::ZERO)),
+        (None, Some(b)) => (b, join_lanes(Rgb::ZERO, b.weight)),
+        (None, None) => return None,
+    };
+    Some(BsdfSample { wo: s.wo, pdf: s.pdf, weight, delta: s.delta, eta: s.eta })
+}
+
+/// A perturbed material's nested BSDF in spectral mode (what a `normalmap`
+/// or `bumpmap` frame evaluates, [`crate::bsdf::PerturbedFrame`]): the
+/// material without its perturbation and its two-sided mirroring (both
+/// done outside), with its colours at the path's wavelengths. When it
+/// samples, it carries the path's wavelengths, which a dispersive nested
+/// dielectric may terminate (read back after the frame's `sample`);
+/// evaluation needs none.
+struct PerturbedSpectral<'a> {
+    nested: Material,
+    bsdf: &'a SpectralBsdf,
+    wavelengths: Option<Cell<HeroWavelengths>>,
+}
+
+impl<'a> PerturbedSpectral<'a> {
+    fn new(material: &Material, bsdf: &'a SpectralBsdf, wavelengths: Option<HeroWavelengths>) -> Self {
+        let mut nested = *material;
+        (nested.two_sided, nested.perturbation) = (false, None);
+        Self { nested, bsdf, wavelengths: wavelengths.map(Cell::new) }
+    }
+}
+
+impl BsdfModel<Spectral4> for PerturbedSpectral<'_> {
+    fn eval(&self, wi: Vec3, wo: Vec3) -> Spectral4 {
+        self.eval_pdf(wi, wo).0
+    }
+    fn pdf(&self, wi: Vec3, wo: Vec3) -> f32 {
+        self.eval_pdf(wi, wo).1
+    }
+    fn eval_pdf(&self, wi: Vec3, wo: Vec3) -> (Spectral4, f32) {
+        Spectral4::eval_pdf::<super::GeneralKernel>(&self.nested, self.bsdf, wi, wo)
+    }
+    fn sample(&self, wi: Vec3, u_lobe: f32, u: Vec2) -> Option<BsdfSample<Spectral4>> {
+        // Built with the path's wavelengths wherever a frame samples
+        // (`Spectral4::sample`); without them there is nothing to sample.
+        let cell = self.wavelengths.as_ref()?;
+        let mut wavelengths = cell.get();
+        let s = Spectral4::sample::<super::GeneralKernel>(&self.nested, self.bsdf, wi, u_lobe, u, &mut wavelengths);
+        cell.set(wavelengths);
+        s
+    }
+    /// Not asked in spectral mode (the views that show albedos, `opengl`
+    /// and radiosity, are refused there): 0.
+    fn albedo(&self, _wi: Vec3) -> Spectral4 {
+        Spectral4::ZERO
+    }
+    fn has_smooth_lobe(&self) -> bool {
+        self.nested.has_smooth_lobe()
+    }
 }
 
 /// The conductor Fresnel term of [`fresnel_conductor`] at four wavelengths.
@@ -331,7 +477,15 @@ pub trait RenderColor: Color {
 
     /// The BSDF colours of `material` (the RGB material at `si`, textures
     /// looked up) at the path's wavelengths.
-    fn hit_bsdf(scene: &Scene, si: &SurfaceInteraction, material: &Material, wl: &Self::Wavelengths) -> Self::HitBsdf;
+    /// `u_mix` is the number that chose `material` within a mix
+    /// ([`Scene::material_at`]).
+    fn hit_bsdf(
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        material: &Material,
+        u_mix: f32,
+        wl: &Self::Wavelengths,
+    ) -> Self::HitBsdf;
 
     /// [`BsdfModel::eval_pdf`] in kernel `K`.
     fn eval_pdf<K: Kernel>(material: &Material, bsdf: &Self::HitBsdf, wi: Vec3, wo: Vec3) -> (Self, f32);
@@ -360,6 +514,16 @@ pub trait RenderColor: Color {
 
     /// The linear sRGB value the film gets for the path's estimate `self`.
     fn to_film(self, wl: &Self::Wavelengths) -> Rgb;
+
+    /// The CIE XYZ estimate of the sample `self` where the colour type has
+    /// one of its own (spectral: the sample's XYZ, Mitsuba's
+    /// `spectrum_to_xyz`); None for RGB, whose XYZ is its RGB converted.
+    fn film_xyz(self, wl: &Self::Wavelengths) -> Option<Rgb>;
+
+    /// The value of an integrator that estimates RGB only (`opengl`,
+    /// radiosity): `rgb()` in RGB mode; 0 in spectral mode, which refuses
+    /// those integrators (`LoadedScene::use_spectral_mode`).
+    fn rgb_only(rgb: impl FnOnce() -> Rgb) -> Self;
 }
 
 impl RenderColor for Rgb {
@@ -371,7 +535,7 @@ impl RenderColor for Rgb {
     fn sample_wavelengths<S: Sampler>(_: &mut S) {}
 
     #[inline(always)]
-    fn hit_bsdf(_: &Scene, _: &SurfaceInteraction, _: &Material, _: &()) {}
+    fn hit_bsdf(_: &Scene, _: &SurfaceInteraction, _: &Material, _: f32, _: &()) {}
 
     #[inline(always)]
     fn eval_pdf<K: Kernel>(material: &Material, _: &(), wi: Vec3, wo: Vec3) -> (Rgb, f32) {
@@ -409,6 +573,16 @@ impl RenderColor for Rgb {
     fn to_film(self, _: &()) -> Rgb {
         self
     }
+
+    #[inline(always)]
+    fn film_xyz(self, _: &()) -> Option<Rgb> {
+        None
+    }
+
+    #[inline(always)]
+    fn rgb_only(rgb: impl FnOnce() -> Rgb) -> Rgb {
+        rgb()
+    }
 }
 
 impl RenderColor for Spectral4 {
@@ -422,8 +596,18 @@ impl RenderColor for Spectral4 {
     }
 
     #[inline]
-    fn hit_bsdf(scene: &Scene, si: &SurfaceInteraction, material: &Material, wl: &HeroWavelengths) -> SpectralBsdf {
-        let index = scene.shapes[si.shape as usize].material as usize;
+    fn hit_bsdf(
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        material: &Material,
+        u_mix: f32,
+        wl: &HeroWavelengths,
+    ) -> SpectralBsdf {
+        let mut index = scene.shapes[si.shape as usize].material as usize;
+        if scene.has_material_mixes() {
+            // The part of the mix that `material` is (the same choice).
+            index = scene.choose_material(index, si, u_mix);
+        }
         match (scene.spectral.materials.get(index), &material.bsdf) {
             (Some(Ok(SpectralMaterial::Diffuse { reflectance })), Bsdf::Diffuse(d)) => {
                 SpectralBsdf::Diffuse(Diffuse { reflectance: reflectance.eval(d.reflectance, wl) })
@@ -451,6 +635,14 @@ impl RenderColor for Spectral4 {
             (Some(Ok(SpectralMaterial::Conductor { eta, k, specular })), Bsdf::RoughConductor(c)) => {
                 SpectralBsdf::Conductor { eta: eta.eval(wl), k: k.eval(wl), specular: specular.eval(c.specular, wl) }
             }
+            (Some(Ok(SpectralMaterial::Lanes { first, second })), bsdf) => {
+                let (rgb_first, rgb_second) = lane_colors(bsdf);
+                let (a, b) = (first.eval(rgb_first, wl), second.eval(rgb_second, wl));
+                SpectralBsdf::Lanes {
+                    first: with_lane_colors(bsdf, a.truncate(), b.truncate()),
+                    fourth: with_lane_colors(bsdf, Rgb::splat(a.w), Rgb::splat(b.w)),
+                }
+            }
             // Refused by `enable_spectral_mode`: never met.
             _ => SpectralBsdf::Diffuse(Diffuse { reflectance: Spectral4::ZERO }),
         }
@@ -459,6 +651,9 @@ impl RenderColor for Spectral4 {
     #[inline]
     fn eval_pdf<K: Kernel>(material: &Material, bsdf: &SpectralBsdf, wi: Vec3, wo: Vec3) -> (Spectral4, f32) {
         let (wi, wo) = if material.mirrored(wi) { (flip_z(wi), flip_z(wo)) } else { (wi, wo) };
+        if let Some(frame) = &material.perturbation {
+            return frame.eval_pdf(&PerturbedSpectral::new(material, bsdf, None), wi, wo);
+        }
         match bsdf {
             SpectralBsdf::Diffuse(b) => b.eval_pdf(wi, wo),
             SpectralBsdf::Phong(b) => b.eval_pdf(wi, wo),
@@ -470,6 +665,10 @@ impl RenderColor for Spectral4 {
                 }
                 _ => (Spectral4::ZERO, 0.0),
             },
+            SpectralBsdf::Lanes { first, fourth } => {
+                let (value, pdf) = first.eval_pdf(wi, wo);
+                (join_lanes(value, fourth.eval(wi, wo)), pdf)
+            }
         }
     }
 
@@ -485,6 +684,15 @@ impl RenderColor for Spectral4 {
         let mirrored = material.mirrored(wi);
         let wi = if mirrored { flip_z(wi) } else { wi };
         let s = match bsdf {
+            // A `normalmap` or `bumpmap`: the nested BSDF in its frame.
+            _ if material.perturbation.is_some() => material.perturbation.and_then(|frame| {
+                let nested = PerturbedSpectral::new(material, bsdf, Some(*wl));
+                let s = frame.sample(&nested, wi, u_lobe, u);
+                if let Some(cell) = &nested.wavelengths {
+                    *wl = cell.get();
+                }
+                s
+            }),
             SpectralBsdf::Diffuse(b) => b.sample(wi, u_lobe, u),
             SpectralBsdf::Phong(b) => b.sample(wi, u_lobe, u),
             SpectralBsdf::Dielectric { reflectance, transmittance } => {
@@ -513,6 +721,9 @@ impl RenderColor for Spectral4 {
                     eta: 1.0,
                 }),
             },
+            SpectralBsdf::Lanes { first, fourth } => {
+                join_lane_samples(first.sample(wi, u_lobe, u), fourth.sample(wi, u_lobe, u))
+            }
         }?;
         Some(if mirrored { BsdfSample { wo: flip_z(s.wo), ..s } } else { s })
     }
@@ -539,5 +750,15 @@ impl RenderColor for Spectral4 {
     fn to_film(self, wl: &HeroWavelengths) -> Rgb {
         let rgb = xyz_to_linear_srgb(sample_xyz(&self.to_array().map(f64::from), wl));
         Rgb::new(rgb[0] as f32, rgb[1] as f32, rgb[2] as f32)
+    }
+
+    #[inline]
+    fn film_xyz(self, wl: &HeroWavelengths) -> Option<Rgb> {
+        let xyz = sample_xyz(&self.to_array().map(f64::from), wl);
+        Some(Rgb::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32))
+    }
+
+    fn rgb_only(_: impl FnOnce() -> Rgb) -> Spectral4 {
+        Spectral4::ZERO
     }
 }

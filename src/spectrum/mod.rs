@@ -114,11 +114,9 @@
 //! `TerminateSecondary`; `bsdf::dielectric`, which proves it unbiased).
 //!
 //! **Not yet in spectral mode** (each a load error naming the plugin's file
-//! and line, "not supported with --mode spectral"): BSDFs other than
-//! `diffuse`, `phong`, `dielectric`, `conductor`, `roughconductor` and
-//! `twosided` of them, `mask`/`blendbsdf`,
-//! `normalmap`/`bumpmap`, integrators other than `path` and `direct`.
-//! Tests: tests/spectral.rs (furnace and white sphere against RGB
+//! and line, "not supported with --mode spectral"): the `opengl` and
+//! `radiosity` integrators (every BSDF renders, and `path`, `direct` and
+//! `moment`/`aov` of them: `scene::spectral`). Tests: tests/spectral.rs (furnace and white sphere against RGB
 //! mode, the block z-tests against `reference/cornell-box-spectral` and
 //! `reference/blackbody`, metamerism, the refusals, parts).
 
