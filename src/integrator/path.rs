@@ -13,7 +13,7 @@
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
-//! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]) |
+//! | `reuse`         | integer | 2       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
 //!
 //! The defaults are [`PathIntegrator::default`]'s.
 //!
@@ -73,6 +73,8 @@ pub struct PathIntegrator {
     pub sample_emitters: bool,
     /// Edge of the pixel blocks sharing paths ([`super::path_reuse`]); 1 = off.
     pub reuse: u32,
+    /// The scene set `reuse` (a reuse that cannot apply is then a warning).
+    pub reuse_asked: bool,
 }
 
 impl Default for PathIntegrator {
@@ -84,7 +86,8 @@ impl Default for PathIntegrator {
             ambient: Rgb::ZERO,
             ambient_auto: false,
             sample_emitters: true,
-            reuse: 1,
+            reuse: super::path_reuse::DEFAULT_BLOCK,
+            reuse_asked: false,
         }
     }
 }
@@ -113,6 +116,7 @@ impl PathIntegrator {
             ambient_auto,
             sample_emitters,
             reuse,
+            reuse_asked: props.has("reuse"),
         })
     }
 }
@@ -237,6 +241,8 @@ impl PathIntegrator {
         let has_mixes = scene.has_material_mixes_in::<K>();
         // With `H::SPLIT`: x's BSDF weight, which the roulette counts in.
         let mut roulette_scale = C::ONE;
+        // With `H::SPLIT`: x's BSDF density toward y (solid angle).
+        let mut split_pdf = 0.0;
         loop {
             // The choice within a mix of materials (only scenes with mixes draw it).
             let u_mix = if has_mixes { sampler.next_1d() } else { 0.0 };
@@ -294,9 +300,9 @@ impl PathIntegrator {
             let material = scene.material_in::<K>(&si, u_mix, &mut resolved);
             if H::SPLIT && depth <= 1 {
                 if depth == 0 {
-                    split.first_vertex(&si, material);
+                    split.first_vertex(&si, material, scene.shapes[si.shape as usize].material);
                 } else {
-                    split.second_vertex(&si, material, radiance, throughput);
+                    split.second_vertex(&si, material, radiance, throughput, split_pdf);
                     (radiance, roulette_scale, throughput) = (C::ZERO, throughput, C::ONE);
                 }
             }
@@ -344,6 +350,7 @@ impl PathIntegrator {
             depth += 1;
 
             if H::SPLIT && depth == 1 {
+                split_pdf = bs.pdf;
                 continue;
             }
             let throughput_max = throughput.max_lane();
@@ -368,11 +375,13 @@ impl PathIntegrator {
 pub(super) trait PathSplit<C> {
     /// Split the path at its second vertex and report the first two.
     const SPLIT: bool;
-    /// The first surface vertex x, whose BSDF is sampled next.
-    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material);
+    /// The first surface vertex x, whose BSDF is sampled next, and the
+    /// index of its material in the scene.
+    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material, material_index: u32);
     /// The second surface vertex y, with the radiance so far (emission at
-    /// x and y, NEE at x) and x's BSDF weight f·cos/p.
-    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: C, weight: C);
+    /// x and y, NEE at x), x's BSDF weight f·cos/p and its density p
+    /// (solid angle) of the direction toward y.
+    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: C, weight: C, pdf: f32);
 }
 
 /// No split: today's path tracer.
@@ -381,9 +390,9 @@ pub(super) struct NoSplit;
 impl<C> PathSplit<C> for NoSplit {
     const SPLIT: bool = false;
     #[inline(always)]
-    fn first_vertex(&mut self, _: &SurfaceInteraction, _: &Material) {}
+    fn first_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: u32) {}
     #[inline(always)]
-    fn second_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: C, _: C) {}
+    fn second_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: C, _: C, _: f32) {}
 }
 
 /// The throughput the roulette of a split path decides on: max(β_x∘β_y),
@@ -446,7 +455,8 @@ mod tests {
                 ambient: Rgb::splat(0.5),
                 ambient_auto: false,
                 sample_emitters: true,
-                reuse: 1
+                reuse: 2,
+                reuse_asked: false
             }
         );
         let bsdf_only = read("path", r#"<boolean name="sample_emitters" value="false"/>"#, PathIntegrator::from_props);

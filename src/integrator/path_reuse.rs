@@ -83,16 +83,20 @@
 //! crop's pixels are those of the whole render bit for bit. Pixels of a block are correlated; the
 //! per-pixel variance (`--aov variance`) is still that pixel's.
 
-use glam::{UVec2, Vec3};
+use glam::{UVec2, Vec2, Vec3};
 
 use crate::bsdf::{Bsdf, Material};
 use crate::geometry::SurfaceInteraction;
-use crate::math::Rgb;
+use crate::math::{Frame, Ray, Rgb};
 use crate::sampling::Sampler;
 use crate::scene::{Kernel, KernelChoice, Scene};
 
 use super::path::PathSplit;
 use super::{Integrator, PathIntegrator};
+
+/// The block edge without `reuse` in the scene (measured: the block that
+/// wins on the Cornell box, the bunny and veach-mis with both samplers).
+pub const DEFAULT_BLOCK: u32 = 2;
 
 /// The largest block edge `reuse` accepts.
 pub const MAX_BLOCK: u32 = 8;
@@ -117,10 +121,11 @@ impl Integrator {
     }
 }
 
-/// The warning for a `reuse` the scene's materials rule out (reuse runs in
-/// the Lambert/Phong kernels only): the render goes on without it.
+/// The warning for a `reuse` the scene asked for and its materials rule
+/// out (reuse runs in the Lambert/Phong kernels only): the render goes on
+/// without it. The default block is silent where it cannot apply.
 pub(super) fn reuse_warnings(tracer: &PathIntegrator, scene: &Scene) -> Vec<String> {
-    match tracer.reuse > 1 && scene.kernel_choice() == KernelChoice::General {
+    match tracer.reuse_asked && tracer.reuse > 1 && scene.kernel_choice() == KernelChoice::General {
         true => vec![format!(
             "path: 'reuse' = {} needs constant 'diffuse' and 'phong' materials only (no textures, mixes, normal or \
              bump maps); rendering without path reuse",
@@ -172,6 +177,7 @@ impl PathReuse<'_> {
         let mut block_pixels: Vec<(Option<usize>, UVec2)> = Vec::with_capacity((block * block) as usize);
         let mut records: Vec<PathRecord> = Vec::with_capacity(block_pixels.capacity());
         let mut values: Vec<Rgb> = Vec::with_capacity(block_pixels.capacity());
+        let mut reached = Vec::with_capacity(block_pixels.capacity());
         // Blocks are fixed in the sensor image (their corners at multiples
         // of the edge), so neither a tile's nor a crop's edges change which
         // pixels share paths: a block's pixels outside this tile are traced
@@ -200,7 +206,7 @@ impl PathReuse<'_> {
                             records.push(PathRecord::default());
                         }
                     }
-                    combine::<K>(scene, &records, &mut values, &mut rays);
+                    combine::<K>(scene, &records, &mut values, &mut rays, &mut reached);
                     for (&(k, _), &value) in block_pixels.iter().zip(&values) {
                         if let Some(k) = k.filter(|&k| counts[k] <= index) {
                             add(k, value);
@@ -234,10 +240,19 @@ impl PathReuse<'_> {
 /// The first vertex x of a pixel's path: where its BSDF was sampled.
 #[derive(Clone, Copy, Debug)]
 struct FirstVertex {
-    si: SurfaceInteraction,
-    material: Material,
+    p: Vec3,
+    p_error: Vec3,
+    /// Geometric normal.
+    n: Vec3,
+    shading: Frame,
     /// Direction toward the camera, in the shading frame.
     wi: Vec3,
+    /// Index of its material in the scene (constant: a Lambert/Phong kernel).
+    material: u32,
+    /// Takes part in the sharing: a technique of its block (false for a
+    /// black `diffuse` surface, whose f is 0 toward every point, such as
+    /// an area light's: it would cost shadow rays and receive nothing).
+    shares: bool,
 }
 
 /// The second vertex y: the point x's BSDF sample reached.
@@ -253,6 +268,8 @@ struct SecondVertex {
     diffuse: bool,
     /// x's BSDF weight f·cos/p toward y.
     weight: Rgb,
+    /// x's BSDF density of the direction toward y (solid angle).
+    pdf: f32,
 }
 
 /// One pixel sample's path, split at y (see the module documentation).
@@ -271,12 +288,20 @@ impl PathSplit<Rgb> for PathRecord {
     const SPLIT: bool = true;
 
     #[inline]
-    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material) {
-        self.first = Some(FirstVertex { si: *si, material: *material, wi: si.shading.to_local(si.wi) });
+    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material, material_index: u32) {
+        self.first = Some(FirstVertex {
+            p: si.p,
+            p_error: si.p_error,
+            n: si.n,
+            shading: si.shading,
+            wi: si.shading.to_local(si.wi),
+            material: material_index,
+            shares: !matches!(material.bsdf, Bsdf::Diffuse(d) if d.reflectance == Rgb::ZERO),
+        });
     }
 
     #[inline]
-    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: Rgb, weight: Rgb) {
+    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: Rgb, weight: Rgb, pdf: f32) {
         self.head = head;
         self.second = Some(SecondVertex {
             p: si.p,
@@ -285,58 +310,83 @@ impl PathSplit<Rgb> for PathRecord {
             shading_n: si.shading.n,
             diffuse: matches!(material.bsdf, Bsdf::Diffuse(_)),
             weight,
+            pdf,
         });
     }
+}
+
+/// The solid angle per area at y (|cos θ_y|/d², θ_y against y's normal
+/// `n`) seen from `x`, and the unit direction x → y; `None` where x = y.
+#[inline]
+fn geometry(x: Vec3, y: Vec3, n: Vec3) -> Option<(f32, Vec3)> {
+    let d = y - x;
+    let dist2 = d.length_squared();
+    if !(dist2 > 0.0) {
+        return None;
+    }
+    let w = d / dist2.sqrt();
+    Some((n.dot(w).abs() / dist2, w))
 }
 
 /// Technique k's BSDF value f·cos and density, both per area at y
 /// (× G = |cos θ_y|/d²), toward the point `y` (normal `n`); `None` where
 /// both are 0.
 #[inline]
-fn toward<K: Kernel>(x: &FirstVertex, y: Vec3, n: Vec3) -> Option<(Rgb, f32)> {
-    let d = y - x.si.p;
-    let dist2 = d.length_squared();
-    if !(dist2 > 0.0) {
-        return None;
-    }
-    let w = d / dist2.sqrt();
-    let (f, pdf) = K::eval_pdf(&x.material, x.wi, x.si.shading.to_local(w));
-    let g = n.dot(w).abs() / dist2;
+fn toward<K: Kernel>(scene: &Scene, x: &FirstVertex, y: Vec3, n: Vec3) -> Option<(Rgb, f32)> {
+    let (g, w) = geometry(x.p, y, n)?;
+    let (f, pdf) = K::eval_pdf(&scene.materials[x.material as usize], x.wi, x.shading.to_local(w));
     (pdf > 0.0 || f != Rgb::ZERO).then_some((f * g, pdf * g))
+}
+
+/// A shadow ray from x toward the point `y` (error bound `y_error`, normal `n`).
+#[inline]
+fn shadow_ray(x: &FirstVertex, y: Vec3, y_error: Vec3, n: Vec3) -> Ray {
+    let (p, p_error, shading) = (x.p, x.p_error, x.shading);
+    let si = SurfaceInteraction { t: 0.0, p, p_error, n: x.n, shading, wi: Vec3::Z, shape: 0, triangle: 0, barycentric: Vec2::ZERO };
+    si.spawn_ray_to(y, y_error, n)
 }
 
 /// The block's estimates (`values`, one per record) from its paths
 /// (module documentation); the shadow rays are counted into `rays`.
-fn combine<K: Kernel>(scene: &Scene, records: &[PathRecord], values: &mut Vec<Rgb>, rays: &mut u64) {
+/// `reached` is a buffer: the techniques k reaching y_q, (k, f_k·G).
+fn combine<K: Kernel>(
+    scene: &Scene,
+    records: &[PathRecord],
+    values: &mut Vec<Rgb>,
+    rays: &mut u64,
+    reached: &mut Vec<(usize, Rgb)>,
+) {
     values.clear();
     values.extend(records.iter().map(|r| r.head));
-    // Techniques k reaching y_q: (k, f_k·G), their densities summed in D.
-    let mut reached: Vec<(usize, Rgb)> = Vec::with_capacity(records.len());
     for (q, record) in records.iter().enumerate() {
         let (Some(x_q), Some(y_q)) = (&record.first, &record.second) else { continue };
         if record.tail == Rgb::ZERO {
             continue;
         }
         let own = y_q.weight * record.tail;
-        if !y_q.diffuse || records.len() == 1 {
+        if !y_q.diffuse || !x_q.shares || records.len() == 1 {
             values[q] += own;
             continue;
         }
-        let side = y_q.shading_n.dot(x_q.si.p - y_q.p);
-        let Some((_, own_density)) = toward::<K>(x_q, y_q.p, y_q.n) else {
-            values[q] += own;
-            continue;
+        let side = y_q.shading_n.dot(x_q.p - y_q.p);
+        // The own density: x_q's sampling density (which the path knows) per area at y_q.
+        let own_density = match geometry(x_q.p, y_q.p, y_q.n) {
+            Some((g, _)) if y_q.pdf * g > 0.0 => y_q.pdf * g,
+            _ => {
+                values[q] += own;
+                continue;
+            }
         };
         let mut density_sum = own_density;
         reached.clear();
         for (k, other) in records.iter().enumerate() {
-            let Some(x_k) = other.first.as_ref().filter(|_| k != q) else { continue };
-            if !(y_q.shading_n.dot(x_k.si.p - y_q.p) * side > 0.0) {
+            let Some(x_k) = other.first.as_ref().filter(|x| k != q && x.shares) else { continue };
+            if !(y_q.shading_n.dot(x_k.p - y_q.p) * side > 0.0) {
                 continue;
             }
-            let Some((f, density)) = toward::<K>(x_k, y_q.p, y_q.n) else { continue };
+            let Some((f, density)) = toward::<K>(scene, x_k, y_q.p, y_q.n) else { continue };
             *rays += 1;
-            if scene.occluded(&x_k.si.spawn_ray_to(y_q.p, y_q.p_error, y_q.n)) {
+            if scene.occluded(&shadow_ray(x_k, y_q.p, y_q.p_error, y_q.n)) {
                 continue;
             }
             density_sum += density;
@@ -344,7 +394,7 @@ fn combine<K: Kernel>(scene: &Scene, records: &[PathRecord], values: &mut Vec<Rg
         }
         values[q] += own * (own_density / density_sum);
         let tail = record.tail / density_sum;
-        for &(k, f) in &reached {
+        for &(k, f) in reached.iter() {
             values[k] += f * tail;
         }
     }
@@ -445,11 +495,12 @@ mod tests {
     }
 
     /// A scene outside the Lambert/Phong kernels renders without reuse,
-    /// and says so; the enclosure gets no warning.
+    /// and says so when the scene asks for reuse; the enclosure gets no
+    /// warning, nor does the default block.
     #[test]
     fn reuse_outside_the_lambert_phong_kernels_is_a_warning() {
         let loaded = enclosure();
-        let mut tracer = PathIntegrator { reuse: 2, ..PathIntegrator::default() };
+        let mut tracer = PathIntegrator { reuse: 2, reuse_asked: true, ..PathIntegrator::default() };
         assert!(reuse_warnings(&tracer, &loaded.scene).is_empty());
         let glossy = super::super::tests::scene_with("").scene;
         assert!(reuse_warnings(&tracer, &glossy).is_empty());
@@ -461,5 +512,9 @@ mod tests {
         assert!(warnings.len() == 1 && warnings[0].contains("rendering without path reuse"), "{warnings:?}");
         tracer.reuse = 1;
         assert!(reuse_warnings(&tracer, &plastic.scene).is_empty());
+        // The default block where it cannot apply: no warning.
+        let default = PathIntegrator::default();
+        assert!(default.reuse == DEFAULT_BLOCK && DEFAULT_BLOCK > 1 && !default.reuse_asked);
+        assert!(reuse_warnings(&default, &plastic.scene).is_empty());
     }
 }
