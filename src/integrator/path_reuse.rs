@@ -342,17 +342,7 @@ fn toward<K: Kernel>(scene: &Scene, x: &FirstVertex, y: Vec3, n: Vec3) -> Option
 #[inline]
 fn shadow_ray(x: &FirstVertex, y: Vec3, y_error: Vec3, n: Vec3) -> Ray {
     let (p, p_error, shading) = (x.p, x.p_error, x.shading);
-    let si = SurfaceInteraction {
-        t: 0.0,
-        p,
-        p_error,
-        n: x.n,
-        shading,
-        wi: Vec3::Z,
-        shape: 0,
-        triangle: 0,
-        barycentric: Vec2::ZERO,
-    };
+    let si = SurfaceInteraction { t: 0.0, p, p_error, n: x.n, shading, wi: Vec3::Z, shape: 0, triangle: 0, barycentric: Vec2::ZERO };
     si.spawn_ray_to(y, y_error, n)
 }
 
