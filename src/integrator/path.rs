@@ -13,7 +13,7 @@
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
-//! | `reuse`         | integer | 2       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
+//! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
 //!
 //! The defaults are [`PathIntegrator::default`]'s.
 //!
@@ -86,7 +86,7 @@ impl Default for PathIntegrator {
             ambient: Rgb::ZERO,
             ambient_auto: false,
             sample_emitters: true,
-            reuse: super::path_reuse::DEFAULT_BLOCK,
+            reuse: 1,
             reuse_asked: false,
         }
     }
@@ -241,8 +241,6 @@ impl PathIntegrator {
         let has_mixes = scene.has_material_mixes_in::<K>();
         // With `H::SPLIT`: x's BSDF weight, which the roulette counts in.
         let mut roulette_scale = C::ONE;
-        // With `H::SPLIT`: x's BSDF density toward y (solid angle).
-        let mut split_pdf = 0.0;
         loop {
             // The choice within a mix of materials (only scenes with mixes draw it).
             let u_mix = if has_mixes { sampler.next_1d() } else { 0.0 };
@@ -302,7 +300,7 @@ impl PathIntegrator {
                 if depth == 0 {
                     split.first_vertex(&si, material, scene.shapes[si.shape as usize].material);
                 } else {
-                    split.second_vertex(&si, material, radiance, throughput, split_pdf);
+                    split.second_vertex(&si, material, radiance, throughput);
                     (radiance, roulette_scale, throughput) = (C::ZERO, throughput, C::ONE);
                 }
             }
@@ -350,7 +348,6 @@ impl PathIntegrator {
             depth += 1;
 
             if H::SPLIT && depth == 1 {
-                split_pdf = bs.pdf;
                 continue;
             }
             let throughput_max = throughput.max_lane();
@@ -379,9 +376,8 @@ pub(super) trait PathSplit<C> {
     /// index of its material in the scene.
     fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material, material_index: u32);
     /// The second surface vertex y, with the radiance so far (emission at
-    /// x and y, NEE at x), x's BSDF weight f·cos/p and its density p
-    /// (solid angle) of the direction toward y.
-    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: C, weight: C, pdf: f32);
+    /// x and y, NEE at x) and x's BSDF weight f·cos/p.
+    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: C, weight: C);
 }
 
 /// No split: today's path tracer.
@@ -392,7 +388,7 @@ impl<C> PathSplit<C> for NoSplit {
     #[inline(always)]
     fn first_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: u32) {}
     #[inline(always)]
-    fn second_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: C, _: C, _: f32) {}
+    fn second_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: C, _: C) {}
 }
 
 /// The throughput the roulette of a split path decides on: max(β_x∘β_y),
@@ -455,7 +451,7 @@ mod tests {
                 ambient: Rgb::splat(0.5),
                 ambient_auto: false,
                 sample_emitters: true,
-                reuse: 2,
+                reuse: 1,
                 reuse_asked: false
             }
         );

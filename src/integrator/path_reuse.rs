@@ -94,10 +94,6 @@ use crate::scene::{Kernel, KernelChoice, Scene};
 use super::path::PathSplit;
 use super::{Integrator, PathIntegrator};
 
-/// The block edge without `reuse` in the scene (measured: the block that
-/// wins on the Cornell box, the bunny and veach-mis with both samplers).
-pub const DEFAULT_BLOCK: u32 = 2;
-
 /// The largest block edge `reuse` accepts.
 pub const MAX_BLOCK: u32 = 8;
 
@@ -268,8 +264,6 @@ struct SecondVertex {
     diffuse: bool,
     /// x's BSDF weight f·cos/p toward y.
     weight: Rgb,
-    /// x's BSDF density of the direction toward y (solid angle).
-    pdf: f32,
 }
 
 /// One pixel sample's path, split at y (see the module documentation).
@@ -301,7 +295,7 @@ impl PathSplit<Rgb> for PathRecord {
     }
 
     #[inline]
-    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: Rgb, weight: Rgb, pdf: f32) {
+    fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: Rgb, weight: Rgb) {
         self.head = head;
         self.second = Some(SecondVertex {
             p: si.p,
@@ -310,7 +304,6 @@ impl PathSplit<Rgb> for PathRecord {
             shading_n: si.shading.n,
             diffuse: matches!(material.bsdf, Bsdf::Diffuse(_)),
             weight,
-            pdf,
         });
     }
 }
@@ -342,7 +335,17 @@ fn toward<K: Kernel>(scene: &Scene, x: &FirstVertex, y: Vec3, n: Vec3) -> Option
 #[inline]
 fn shadow_ray(x: &FirstVertex, y: Vec3, y_error: Vec3, n: Vec3) -> Ray {
     let (p, p_error, shading) = (x.p, x.p_error, x.shading);
-    let si = SurfaceInteraction { t: 0.0, p, p_error, n: x.n, shading, wi: Vec3::Z, shape: 0, triangle: 0, barycentric: Vec2::ZERO };
+    let si = SurfaceInteraction {
+        t: 0.0,
+        p,
+        p_error,
+        n: x.n,
+        shading,
+        wi: Vec3::Z,
+        shape: 0,
+        triangle: 0,
+        barycentric: Vec2::ZERO,
+    };
     si.spawn_ray_to(y, y_error, n)
 }
 
@@ -369,13 +372,9 @@ fn combine<K: Kernel>(
             continue;
         }
         let side = y_q.shading_n.dot(x_q.p - y_q.p);
-        // The own density: x_q's sampling density (which the path knows) per area at y_q.
-        let own_density = match geometry(x_q.p, y_q.p, y_q.n) {
-            Some((g, _)) if y_q.pdf * g > 0.0 => y_q.pdf * g,
-            _ => {
-                values[q] += own;
-                continue;
-            }
+        let Some((_, own_density)) = toward::<K>(scene, x_q, y_q.p, y_q.n) else {
+            values[q] += own;
+            continue;
         };
         let mut density_sum = own_density;
         reached.clear();
@@ -512,9 +511,8 @@ mod tests {
         assert!(warnings.len() == 1 && warnings[0].contains("rendering without path reuse"), "{warnings:?}");
         tracer.reuse = 1;
         assert!(reuse_warnings(&tracer, &plastic.scene).is_empty());
-        // The default block where it cannot apply: no warning.
-        let default = PathIntegrator::default();
-        assert!(default.reuse == DEFAULT_BLOCK && DEFAULT_BLOCK > 1 && !default.reuse_asked);
+        // A reuse the scene did not ask for: no warning.
+        let default = PathIntegrator { reuse: 2, ..PathIntegrator::default() };
         assert!(reuse_warnings(&default, &plastic.scene).is_empty());
     }
 }
