@@ -13,7 +13,7 @@
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
-//! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]) |
+//! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
 //! | `adaptive`      | boolean | false   | adaptive sample allocation: a pilot decides how many samples each pixel gets, to minimise the image's relMSE (extension; below) |
 //! | `adaptive_pilot` | float  | 0.125   | the pilot's share f of the sample budget, in (0, 1) (extension; below) |
 //! | `adaptive_cell` | integer | 0       | edge of the square cells of the sensor image within which the budget is allocated; 0 = the whole image (extension; below) |
@@ -131,6 +131,8 @@ pub struct PathIntegrator {
     pub sample_emitters: bool,
     /// Edge of the pixel blocks sharing paths ([`super::path_reuse`]); 1 = off.
     pub reuse: u32,
+    /// The scene set `reuse` (a reuse that cannot apply is then a warning).
+    pub reuse_asked: bool,
     /// Adaptive sample allocation (the module documentation); None = off.
     pub adaptive: Option<AdaptiveSampling>,
 }
@@ -174,6 +176,7 @@ impl Default for PathIntegrator {
             sample_emitters: true,
             reuse: 1,
             adaptive: None,
+            reuse_asked: false,
         }
     }
 }
@@ -215,6 +218,7 @@ impl PathIntegrator {
             sample_emitters,
             reuse,
             adaptive,
+            reuse_asked: props.has("reuse"),
         })
     }
 
@@ -422,7 +426,7 @@ impl PathIntegrator {
             let material = scene.material_in::<K>(&si, u_mix, &mut resolved);
             if H::SPLIT && depth <= 1 {
                 if depth == 0 {
-                    split.first_vertex(&si, material);
+                    split.first_vertex(&si, material, scene.shapes[si.shape as usize].material);
                 } else {
                     split.second_vertex(&si, material, radiance, throughput);
                     (radiance, roulette_scale, throughput) = (C::ZERO, throughput, C::ONE);
@@ -496,8 +500,9 @@ impl PathIntegrator {
 pub(super) trait PathSplit<C> {
     /// Split the path at its second vertex and report the first two.
     const SPLIT: bool;
-    /// The first surface vertex x, whose BSDF is sampled next.
-    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material);
+    /// The first surface vertex x, whose BSDF is sampled next, and the
+    /// index of its material in the scene.
+    fn first_vertex(&mut self, si: &SurfaceInteraction, material: &Material, material_index: u32);
     /// The second surface vertex y, with the radiance so far (emission at
     /// x and y, NEE at x) and x's BSDF weight f·cos/p.
     fn second_vertex(&mut self, si: &SurfaceInteraction, material: &Material, head: C, weight: C);
@@ -509,7 +514,7 @@ pub(super) struct NoSplit;
 impl<C> PathSplit<C> for NoSplit {
     const SPLIT: bool = false;
     #[inline(always)]
-    fn first_vertex(&mut self, _: &SurfaceInteraction, _: &Material) {}
+    fn first_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: u32) {}
     #[inline(always)]
     fn second_vertex(&mut self, _: &SurfaceInteraction, _: &Material, _: C, _: C) {}
 }
@@ -575,7 +580,8 @@ mod tests {
                 ambient_auto: false,
                 sample_emitters: true,
                 reuse: 1,
-                adaptive: None
+                adaptive: None,
+                reuse_asked: false
             }
         );
         let bsdf_only = read("path", r#"<boolean name="sample_emitters" value="false"/>"#, PathIntegrator::from_props);
