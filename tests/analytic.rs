@@ -409,7 +409,8 @@ fn closed_torus_is_exact_and_does_not_leak() {
             }
         }
         let rho = 0.5;
-        let film = closed_torus(rho, 3, 64, ratio, scale, offset, "");
+        // Path reuse off: the standard error comes from per-pixel samples.
+        let film = closed_torus(rho, 3, 64, ratio, scale, offset, r#"<integer name="reuse" value="1"/>"#);
         let (mean, se) = image_mean_and_standard_error(&film);
         let expected = 1.0 + rho + rho * rho;
         eprintln!(

@@ -95,33 +95,42 @@ fn furnace_with_reuse_is_the_furnace_without() {
     assert!(film.pixels.iter().filter(|p| p.mean()[0] < 0.9).count() > 1000);
 }
 
-/// The images with reuse do not depend on the thread count.
+/// The images with reuse (3×3, and the default block of a scene without
+/// `reuse`) do not depend on the thread count.
 #[test]
 fn reuse_renders_do_not_depend_on_the_thread_count() {
     let Some(path) = shared_scene("cornell-box.xml") else { return };
-    let loaded = with_reuse(load(&path, &[("res", "48")]), 3);
-    let images: Vec<Vec<[f64; 3]>> = [1usize, 2]
-        .iter()
-        .map(|&threads| {
-            let pool = thread_pool(Some(threads)).unwrap();
-            let (film, _) = pool.install(|| render(&loaded.scene, &loaded.integrator, 5, 8));
-            film.pixels.iter().map(|p| p.mean()).collect()
-        })
-        .collect();
-    assert!(images[0] == images[1], "1 and 2 threads differ");
-    assert!(images[0].iter().any(|m| m[0] > 0.0));
+    for loaded in [with_reuse(load(&path, &[("res", "48")]), 3), load(&path, &[("res", "48")])] {
+        let images: Vec<Vec<[f64; 3]>> = [1usize, 2]
+            .iter()
+            .map(|&threads| {
+                let pool = thread_pool(Some(threads)).unwrap();
+                let (film, _) = pool.install(|| render(&loaded.scene, &loaded.integrator, 5, 8));
+                film.pixels.iter().map(|p| p.mean()).collect()
+            })
+            .collect();
+        assert!(images[0] == images[1], "1 and 2 threads differ");
+        assert!(images[0].iter().any(|m| m[0] > 0.0));
+    }
 }
 
 /// A crop renders its pixels as the whole render does, bit for bit: reuse
 /// blocks are fixed in the image, so a crop whose edges cut blocks (odd
 /// offsets with 3×3 blocks, which also cross the 16-pixel tiles) traces
 /// the partners outside it. `render --crop` parts therefore merge into the
-/// one-machine image.
+/// one-machine image. Also for the default block (the scene without `reuse`).
 #[test]
 fn crops_render_the_whole_renders_pixels_with_reuse() {
     let Some(path) = shared_scene("cornell-box.xml") else { return };
-    for block in [2u32, 3] {
-        let loaded = with_reuse(load(&path, &[("res", "40")]), block);
+    // None: the scene as written (no `reuse`: the default block).
+    for block in [None, Some(2u32), Some(3)] {
+        let loaded = load(&path, &[("res", "40")]);
+        let loaded = match block {
+            Some(block) => with_reuse(loaded, block),
+            None => loaded,
+        };
+        let Integrator::Path(tracer) = &loaded.integrator else { panic!("not path") };
+        assert!(tracer.reuse > 1, "block {block:?}: reuse {}", tracer.reuse);
         let (scene, integrator) = (&loaded.scene, &loaded.integrator);
         let (width, height) = (scene.camera.width(), scene.camera.height());
         let mut whole = Film::new(width, height);
@@ -135,7 +144,7 @@ fn crops_render_the_whole_renders_pixels_with_reuse() {
                 let in_whole = whole.pixels[(y * width + x) as usize].mean();
                 assert!(
                     in_crop == in_whole,
-                    "block {block}: pixel ({x}, {y}) differs: {in_crop:?} against {in_whole:?}"
+                    "block {block:?}: pixel ({x}, {y}) differs: {in_crop:?} against {in_whole:?}"
                 );
             }
         }
@@ -143,7 +152,7 @@ fn crops_render_the_whole_renders_pixels_with_reuse() {
         let plain = with_reuse(load(&path, &[("res", "40")]), 1);
         let mut without = Film::new(width, height);
         render_pass(&plain.scene, &plain.integrator, SamplerKind::Independent, 9, &mut without, 6, Control::default());
-        assert!(without.pixels.iter().zip(&whole.pixels).any(|(a, b)| a.mean() != b.mean()), "block {block}");
+        assert!(without.pixels.iter().zip(&whole.pixels).any(|(a, b)| a.mean() != b.mean()), "block {block:?}");
     }
 }
 

@@ -426,6 +426,11 @@ fn ldsampler_z(light_scale: f32, seeds: u64, spp_per_seed: u32) -> (f64, usize, 
     for e in &mut loaded.scene.emitters {
         e.scale(light_scale);
     }
+    // Path reuse off: the block variance below sums per-pixel variances,
+    // which needs independent pixels (tests/path_reuse.rs tests reuse).
+    if let penumbra::integrator::Integrator::Path(path) = &mut loaded.integrator {
+        path.reuse = 1;
+    }
     let renders: Vec<_> = (1..=seeds)
         .map(|seed| {
             render_with(&loaded.scene, &loaded.integrator, SamplerKind::LowDiscrepancy, seed, spp_per_seed).0.image()

@@ -675,7 +675,7 @@ mod tests {
     /// A small lit box: a diffuse floor, a Phong sphere (`twosided` where
     /// `two_sided`), a diffuse wall seen from behind
     /// (`twosided` too), a rectangular area light, and a constant sky where
-    /// `sky`.
+    /// `sky`; path reuse off (it runs in the specialized kernels only).
     fn scene(two_sided: bool, sky: bool) -> LoadedScene {
         let wrap = |bsdf: &str| match two_sided {
             true => format!(r#"<bsdf type="twosided">{bsdf}</bsdf>"#),
@@ -689,6 +689,7 @@ mod tests {
         let sky = if sky { r#"<emitter type="constant"><rgb name="radiance" value="0.2"/></emitter>"# } else { "" };
         let xml = format!(
             r#"<scene version="3.0.0">{sky}
+            <integrator type="path"><integer name="reuse" value="1"/></integrator>
             <sensor type="perspective"><float name="fov" value="50"/>
                 <transform name="to_world"><lookat origin="0, 1, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
                 <film type="hdrfilm"><integer name="width" value="12"/><integer name="height" value="10"/>
