@@ -694,11 +694,12 @@ fn dispersive_glass_in_a_furnace_is_the_environment() {
 }
 
 /// A spectrum file of radiance 30 in the 2 nm band centred at `center`
-/// (a triangle 0 → 30 → 0 over [c − 1, c + 1] nm), in the temp directory.
-fn narrow_band_file(center: f64) -> std::path::PathBuf {
-    let path = std::env::temp_dir().join(format!("penumbra-band-{center}-{}.spd", std::process::id()));
-    std::fs::write(&path, format!("{} 0\n{center} 30\n{} 0\n", center - 1.0, center + 1.0)).unwrap();
-    path
+/// (a triangle 0 → 30 → 0 over [c − 1, c + 1] nm): a file of its own in
+/// the temp directory (tests run in parallel), removed when dropped.
+fn narrow_band_file(center: f64) -> tempfile::TempPath {
+    let file = tempfile::Builder::new().prefix("penumbra-band-").suffix(".spd").tempfile().unwrap();
+    std::fs::write(file.path(), format!("{} 0\n{center} 30\n{} 0\n", center - 1.0, center + 1.0)).unwrap();
+    file.into_temp_path()
 }
 
 /// The prism scene (scenes/prism.xml) in spectral mode with `pairs`.
@@ -725,7 +726,6 @@ fn a_narrow_band_sees_the_dispersive_prism_as_the_constant_index_at_its_centre()
         (film.image(), film.variance_image())
     };
     let (dispersive, constant) = (render_prism("dispersive", 1), render_prism("constant", 2));
-    std::fs::remove_file(&band).ok();
     let a = Estimate { mean: &dispersive.0, variance: &dispersive.1, spp: f64::from(SPP) };
     let b = Estimate { mean: &constant.0, variance: &constant.1, spp: f64::from(SPP) };
     let blocks = block_z_test(a, b, 8).unwrap();
@@ -794,7 +794,6 @@ fn a_bar_seen_through_the_prism_is_where_the_prism_formula_puts_it() {
         let light = band.display().to_string();
         let loaded = prism(&[("light", light.as_str()), ("height", "1")]);
         let (film, _) = render(&loaded.scene, &loaded.integrator, 5, SPP);
-        std::fs::remove_file(&band).ok();
         let image = film.image();
         let (mut weight, mut moment) = (0.0, 0.0);
         for x in 30..66u32 {
