@@ -387,7 +387,10 @@ fn closed_torus(rho: f64, depth: i32, spp: u32, ratio: f64, scale: f64, offset: 
 /// CLT), and 5 standard errors are below 1% of it.
 #[test]
 fn closed_torus_is_exact_and_does_not_leak() {
-    const BSDF_ONLY: &str = r#"<boolean name="sample_emitters" value="false"/><integer name="rr_depth" value="1000"/>"#;
+    // Path reuse off: reuse is unbiased, not exact per sample, off the
+    // sphere (its partners' densities differ), and this tests the rays.
+    const BSDF_ONLY: &str = r#"<boolean name="sample_emitters" value="false"/><integer name="rr_depth" value="1000"/>
+        <integer name="reuse" value="1"/>"#;
     for (ratio, scale, offset) in
         [(0.3, 1.0, 0.0), (1e-3, 1.0, 0.0), (0.3, 1e-4, 0.0), (0.3, 1e4, 0.0), (0.3, 1.0, 1e4), (1e-3, 1e4, 1e4)]
     {

@@ -13,7 +13,7 @@
 //! | `hide_emitters` | boolean | false   | directly visible emitters appear black     |
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
-//! | `reuse`         | integer | 1       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
+//! | `reuse`         | integer | 2       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
 //! | `adaptive`      | boolean | false   | adaptive sample allocation: a pilot decides how many samples each pixel gets, to minimise the image's relMSE (extension; below) |
 //! | `adaptive_pilot` | float  | 0.125   | the pilot's share f of the sample budget, in (0, 1) (extension; below) |
 //! | `adaptive_cell` | integer | 0       | edge of the square cells of the sensor image within which the budget is allocated; 0 = the whole image (extension; below) |
@@ -174,7 +174,7 @@ impl Default for PathIntegrator {
             ambient: Rgb::ZERO,
             ambient_auto: false,
             sample_emitters: true,
-            reuse: 1,
+            reuse: super::path_reuse::DEFAULT_BLOCK,
             adaptive: None,
             reuse_asked: false,
         }
@@ -579,7 +579,7 @@ mod tests {
                 ambient: Rgb::splat(0.5),
                 ambient_auto: false,
                 sample_emitters: true,
-                reuse: 1,
+                reuse: crate::integrator::path_reuse::DEFAULT_BLOCK,
                 adaptive: None,
                 reuse_asked: false
             }

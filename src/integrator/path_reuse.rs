@@ -94,6 +94,11 @@ use crate::scene::{Kernel, KernelChoice, Scene};
 use super::path::PathSplit;
 use super::{Integrator, PathIntegrator};
 
+/// The block edge without `reuse` in the scene (measured: the block that
+/// wins on the Cornell box, the bunny and veach-mis with both samplers,
+/// compare/results/path-reuse.md).
+pub const DEFAULT_BLOCK: u32 = 2;
+
 /// The largest block edge `reuse` accepts.
 pub const MAX_BLOCK: u32 = 8;
 
@@ -511,8 +516,9 @@ mod tests {
         assert!(warnings.len() == 1 && warnings[0].contains("rendering without path reuse"), "{warnings:?}");
         tracer.reuse = 1;
         assert!(reuse_warnings(&tracer, &plastic.scene).is_empty());
-        // A reuse the scene did not ask for: no warning.
-        let default = PathIntegrator { reuse: 2, ..PathIntegrator::default() };
+        // The default block where it cannot apply: no warning.
+        let default = PathIntegrator::default();
+        assert!(default.reuse == DEFAULT_BLOCK && DEFAULT_BLOCK > 1 && !default.reuse_asked);
         assert!(reuse_warnings(&default, &plastic.scene).is_empty());
     }
 }
