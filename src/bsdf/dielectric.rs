@@ -40,10 +40,10 @@
 //! variants). penumbra also takes either as a `<spectrum>` of
 //! wavelength:value pairs, n(λ) with λ in nm (`value="400:1.5308, …"` or
 //! `filename="….spd"`, e.g. `scenes/spectra/ior/N-BK7.spd`), which must
-//! cover 360–830 nm (the wavelengths spectral mode samples) with values
-//! > 0; a spectrum whose values are all equal is that constant. The names
-//! stay Mitsuba's constants exactly ("bk7" is 1.5046). Then η(λ) =
-//! n_int(λ)/n_ext(λ) ([`DielectricIor`]):
+//! cover 360–830 nm (the wavelengths spectral mode samples) with
+//! positive values; a spectrum whose values are all equal is that
+//! constant. The names stay Mitsuba's constants exactly ("bk7" is
+//! 1.5046). Then η(λ) = n_int(λ)/n_ext(λ) ([`DielectricIor`]):
 //!
 //! * **RGB mode** renders the constant η(λ_d) = n_int(λ_d)/n_ext(λ_d) at
 //!   the helium d line λ_d = 587.5618 nm ([`N_D_WAVELENGTH`]), the
