@@ -137,7 +137,10 @@ fn constant_envmap_is_the_constant_emitter() {
         let d = penumbra::sampling::warp::sample_uniform_sphere(Vec2::new(rng.next_f32(), rng.next_f32()));
         let (a, b) = (envmap.scene.environment_radiance(d), constant.scene.environment_radiance(d));
         assert!((a - b).abs().max_element() <= 2.0 * f32::EPSILON, "{d}: {a} vs {b}");
-        let (pa, pb) = (envmap.scene.environment_pdf(Vec3::ZERO, d), constant.scene.environment_pdf(Vec3::ZERO, d));
+        let pdf = |scene: &penumbra::scene::Scene| {
+            scene.environment_pdf(Vec3::ZERO, d, &scene.emitter_selection_at(Vec3::ZERO, |_| 1.0))
+        };
+        let (pa, pb) = (pdf(&envmap.scene), pdf(&constant.scene));
         assert!((pa / pb - 1.0).abs() < 1e-4, "{d}: pdf {pa} vs {pb}");
     }
 

@@ -10,6 +10,7 @@ use penumbra::integrator::Integrator;
 use penumbra::loader::LoadedScene;
 use penumbra::render::{render, render_pass, thread_pool, Control};
 use penumbra::sampling::SamplerKind;
+use penumbra::scene::SelectionMode;
 use penumbra::stats::compare::Reference;
 
 /// `loaded` with path reuse in blocks of `block`×`block` pixels.
@@ -166,79 +167,95 @@ const INDICES: u64 = 64;
 /// would be 4.97).
 const T_CRITICAL: f64 = 5.35;
 
-/// Block z-test of the Cornell box with reuse (3×3) against the Mitsuba
-/// reference. Reuse correlates the pixels of a block, so the per-pixel
-/// sample variances do not give a block sum's variance. The sum over a
-/// 16×16 block aligned with a render tile is, per sample index, a function
-/// of that index's random numbers only (every pixel sample's sampler is
-/// positioned on (pixel, index); a reuse block across the 16×16 block's
-/// edge brings in partners' paths of the same index), so
-/// the block sums of different indices are independent and identically
-/// distributed: the test renders one index per pass and takes each
-/// block's variance from its 64 per-index sums (independent seeds would
-/// serve alike). z = (mean − reference) / √(s²/64 + reference variance);
-/// max |z| < 5.35 (see `T_CRITICAL`), var(z) in [0.6, 1.4], and the test
-/// is sensitive: the reference 3% brighter fails it.
-#[test]
-fn cornell_box_with_reuse_matches_mitsuba() {
-    let Some(path) = shared_scene("cornell-box.xml") else { return };
-    let loaded = with_reuse(load(&path, &[]), 3);
-    let reference = Reference::load(
-        &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference").join("cornell-box.exr"),
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    let (w, h) = (loaded.scene.camera.width(), loaded.scene.camera.height());
-    assert_eq!((w, h), (reference.mean.width, reference.mean.height));
-    const BLOCK: u32 = 16;
-    let (bw, bh) = (w.div_ceil(BLOCK), h.div_ceil(BLOCK));
-    let block_of = |i: usize| ((i as u32 % w) / BLOCK + (i as u32 / w) / BLOCK * bw) as usize;
-    let blocks = (bw * bh) as usize;
-    // Per block and channel: Σ over indices of the block sum, and of its square.
-    let (mut s1, mut s2) = (vec![[0.0f64; 3]; blocks], vec![[0.0f64; 3]; blocks]);
-    let mut film = Film::new(w, h);
-    let mut previous = vec![[0.0f64; 3]; (w * h) as usize];
-    for index in 1..=INDICES {
-        render_pass(
-            &loaded.scene,
-            &loaded.integrator,
-            SamplerKind::Independent,
-            1,
-            &mut film,
-            index,
-            Control::default(),
-        );
-        let mut sums = vec![[0.0f64; 3]; blocks];
-        for (i, p) in film.pixels.iter().enumerate() {
-            let m = p.mean();
-            for c in 0..3 {
-                let total = m[c] * p.count as f64;
-                sums[block_of(i)][c] += total - previous[i][c];
-                previous[i][c] = total;
+/// Block sums of a render with reuse, one sample index per pass, against a
+/// Mitsuba reference. Reuse correlates the pixels of a block, so the
+/// per-pixel sample variances do not give a block sum's variance. The sum
+/// over a 16×16 block aligned with a render tile is, per sample index, a
+/// function of that index's random numbers only (every pixel sample's
+/// sampler is positioned on (pixel, index); a reuse block across the 16×16
+/// block's edge brings in partners' paths of the same index), so the block
+/// sums of different indices are independent and identically distributed:
+/// each block's variance comes from its INDICES per-index sums (independent
+/// seeds would serve alike).
+struct ReuseBlocks {
+    /// Per block and channel: Σ over indices of the block sum, and of its square.
+    s1: Vec<[f64; 3]>,
+    s2: Vec<[f64; 3]>,
+    reference: Reference,
+    width: u32,
+    blocks_across: u32,
+}
+
+const REUSE_TEST_BLOCK: u32 = 16;
+
+impl ReuseBlocks {
+    fn render(loaded: &LoadedScene, reference: &str) -> Self {
+        let reference = Reference::load(
+            &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference").join(format!("{reference}.exr")),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let (w, h) = (loaded.scene.camera.width(), loaded.scene.camera.height());
+        assert_eq!((w, h), (reference.mean.width, reference.mean.height));
+        let (bw, bh) = (w.div_ceil(REUSE_TEST_BLOCK), h.div_ceil(REUSE_TEST_BLOCK));
+        let mut blocks =
+            Self { s1: vec![[0.0; 3]; (bw * bh) as usize], s2: Vec::new(), reference, width: w, blocks_across: bw };
+        blocks.s2 = blocks.s1.clone();
+        let mut film = Film::new(w, h);
+        let mut previous = vec![[0.0f64; 3]; (w * h) as usize];
+        for index in 1..=INDICES {
+            render_pass(
+                &loaded.scene,
+                &loaded.integrator,
+                SamplerKind::Independent,
+                1,
+                &mut film,
+                index,
+                Control::default(),
+            );
+            let mut sums = vec![[0.0f64; 3]; blocks.s1.len()];
+            for (i, p) in film.pixels.iter().enumerate() {
+                let m = p.mean();
+                for c in 0..3 {
+                    let total = m[c] * p.count as f64;
+                    sums[blocks.block_of(i)][c] += total - previous[i][c];
+                    previous[i][c] = total;
+                }
+            }
+            for ((sum, s1), s2) in sums.iter().zip(&mut blocks.s1).zip(&mut blocks.s2) {
+                for (c, value) in sum.iter().enumerate() {
+                    s1[c] += value;
+                    s2[c] += value * value;
+                }
             }
         }
-        for b in 0..blocks {
-            for c in 0..3 {
-                s1[b][c] += sums[b][c];
-                s2[b][c] += sums[b][c] * sums[b][c];
-            }
-        }
+        blocks
     }
-    let z_scores = |scale: f64| -> Vec<f64> {
+
+    fn block_of(&self, pixel: usize) -> usize {
+        let (x, y) = (pixel as u32 % self.width, pixel as u32 / self.width);
+        (x / REUSE_TEST_BLOCK + y / REUSE_TEST_BLOCK * self.blocks_across) as usize
+    }
+
+    /// z = (mean − reference·scale) / √(s²/INDICES + reference variance) per
+    /// block and channel.
+    fn z_scores(&self, scale: f64) -> Vec<f64> {
+        let blocks = self.s1.len();
         let mut zs = Vec::new();
         let (mut ref_sum, mut ref_var) = (vec![[0.0f64; 3]; blocks], vec![[0.0f64; 3]; blocks]);
         let mut pixels = vec![0usize; blocks];
+        let reference = &self.reference;
         for (i, (m, v)) in reference.mean.pixels.iter().zip(&reference.variance.pixels).enumerate() {
-            pixels[block_of(i)] += 1;
+            pixels[self.block_of(i)] += 1;
             for c in 0..3 {
-                ref_sum[block_of(i)][c] += m[c] as f64 * scale;
-                ref_var[block_of(i)][c] += v[c] as f64 * scale * scale / reference.spp;
+                ref_sum[self.block_of(i)][c] += m[c] as f64 * scale;
+                ref_var[self.block_of(i)][c] += v[c] as f64 * scale * scale / reference.spp;
             }
         }
         let n = INDICES as f64;
         for b in 0..blocks {
             for c in 0..3 {
-                let mean = s1[b][c] / n;
-                let var = (s2[b][c] - s1[b][c] * mean) / (n - 1.0);
+                let mean = self.s1[b][c] / n;
+                let var = (self.s2[b][c] - self.s1[b][c] * mean) / (n - 1.0);
                 let se2 = var / n + ref_var[b][c];
                 if se2 > 0.0 {
                     zs.push((mean - ref_sum[b][c]) / se2.sqrt());
@@ -249,19 +266,48 @@ fn cornell_box_with_reuse_matches_mitsuba() {
             assert!(pixels[b] > 0);
         }
         zs
-    };
-    let zs = z_scores(1.0);
-    let max = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
-    let n = zs.len() as f64;
-    let mean = zs.iter().sum::<f64>() / n;
-    let var = zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    eprintln!("Cornell box, reuse 3: max |z| {max:.2} (critical {T_CRITICAL}), var(z) {var:.3}, mean(z) {mean:.3}");
-    assert!(zs.len() >= 700, "{} z's", zs.len());
-    assert!(max < T_CRITICAL, "a block differs from the reference: |z| = {max}");
-    assert!((0.6..=1.4).contains(&var), "var(z) = {var}");
-    assert!(mean.abs() < 0.2, "mean z = {mean}");
-    let brighter = z_scores(1.03);
-    let max_biased = brighter.iter().fold(0.0f64, |m, z| m.max(z.abs()));
-    eprintln!("against a reference 3% brighter: max |z| {max_biased:.2}");
-    assert!(max_biased > T_CRITICAL, "a 3% bias is not caught: max |z| {max_biased}");
+    }
+
+    /// Checks the z's: max |z| < T_CRITICAL, var(z) in [0.6, 1.4], |mean| <
+    /// 0.2, and that a reference 3% brighter fails.
+    fn assert_matches(&self, name: &str, min_tests: usize) {
+        let zs = self.z_scores(1.0);
+        let max = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        let n = zs.len() as f64;
+        let mean = zs.iter().sum::<f64>() / n;
+        let var = zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        eprintln!("{name}: max |z| {max:.2} (critical {T_CRITICAL}), var(z) {var:.3}, mean(z) {mean:.3}");
+        assert!(zs.len() >= min_tests, "{} z's", zs.len());
+        assert!(max < T_CRITICAL, "{name}: a block differs from the reference: |z| = {max}");
+        assert!((0.6..=1.4).contains(&var), "{name}: var(z) = {var}");
+        assert!(mean.abs() < 0.2, "{name}: mean z = {mean}");
+        let brighter = self.z_scores(1.03);
+        let max_biased = brighter.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+        eprintln!("{name}, against a reference 3% brighter: max |z| {max_biased:.2}");
+        assert!(max_biased > T_CRITICAL, "{name}: a 3% bias is not caught: max |z| {max_biased}");
+    }
+}
+
+/// The Cornell box with reuse (3×3) against the Mitsuba reference
+/// ([`ReuseBlocks`]; 256 blocks × 3 channels).
+#[test]
+fn cornell_box_with_reuse_matches_mitsuba() {
+    let Some(path) = shared_scene("cornell-box.xml") else { return };
+    let loaded = with_reuse(load(&path, &[]), 3);
+    ReuseBlocks::render(&loaded, "cornell-box").assert_matches("Cornell box, reuse 3", 700);
+}
+
+/// veach-mis with the defaults a user gets, 2×2 reuse and spatial emitter
+/// selection among its five lights, against the Mitsuba reference
+/// ([`ReuseBlocks`]; 384 blocks × 3 channels, so T_CRITICAL's overall
+/// false-failure rate is about 1.5e-3 here).
+#[test]
+fn veach_mis_with_reuse_and_emitter_selection_matches_mitsuba() {
+    let Some(path) = shared_scene("veach-mis.xml") else { return };
+    let loaded = load(&path, &[]);
+    match &loaded.integrator {
+        Integrator::Path(path) => assert_eq!((path.reuse, path.emitter_selection), (2, SelectionMode::Spatial)),
+        other => panic!("the scene's integrator is {}, not path", other.name()),
+    }
+    ReuseBlocks::render(&loaded, "veach-mis").assert_matches("veach-mis, defaults", 1100);
 }

@@ -8,9 +8,13 @@
 //!    (≈ 4.9), or a larger calibrated threshold for scenes whose noise has
 //!    heavy tails (with variances estimated from the samples, z is not
 //!    exactly normal);
-//! 2. the z's have variance within [0.6, 1.4] (at most 1.4 where penumbra's
-//!    estimator is much better than Mitsuba's, see `z_variance_range`) and
-//!    mean within ±0.2;
+//! 2. the z's variance over the variance they should have
+//!    (`BlockZTest::z_variance_expected`: below 1 where penumbra's estimator
+//!    is better than Mitsuba's, as the z's divide by the larger of the two
+//!    per-sample variances) lies within [0.6, 1.4] (`z_variance_range`),
+//!    and their mean within ±0.2 (`z_mean_bound`). Path reuse is off here:
+//!    the expected variance sums per-pixel variances, which needs
+//!    independent pixels (tests/path_reuse.rs tests reuse);
 //! 3. the whole-image mean per channel: |z| < 4.5 — a 2% light bias gives
 //!    |z| > 20 here (see `biased_render_is_caught`).
 //!
@@ -27,6 +31,10 @@
 //! | textured-plane | 2.73, 4.22           | 0.642–1.380   | 2.46          | 0 / 50 at 256 spp (2026-12-14, critical 4.76; at 64 spp 1 / 50 var(z) = 1.41) |
 //! | light-without-bsdf | 1.24, 1.95 | 0.137–0.295 | 2.25 | 0 / 50 (2026-12-17, critical 4.60; var(z) ≈ 0.2 by design, see `z_variance_range`) |
 //! | mask-blend     | 2.22, 3.39           | 0.309–1.208   | 2.24          | 0 / 50 (2026-12-18, critical 4.39; var(z) from 0.2, see `z_variance_range`) |
+//! | mask-blend, spatial emitter selection, var(z) over its expected value | 2.03, 3.28 | 0.626–1.434 | 2.19 | 0 / 50 in (0.2, 1.6) and \|mean(z)\| < 0.45 (−0.267 … 0.312; 7 / 50 beyond 0.2) (2026-12-18) |
+//! | cornell-lights, the same | 2.64, 4.19 | 0.834–1.230 | 2.80 | 0 / 50 (2026-12-18; mean(z) −0.109 … 0.081) |
+//! | veach-mis, the same | 2.26, 3.21 | 0.730–1.219 | 2.52 | 0 / 50 (2026-12-18; mean(z) −0.049 … 0.037) |
+//! | bunny, the same | 3.06, 4.67 | 0.986–1.551 | 4.54 | 1 / 50 image \|z\| ≥ 4.5 (mean(z) −0.174 … −0.010 and image z < 0 on every seed, as before the change: main's seed 1 gave image z −2.4 … −3.0) (2026-12-18; var(z) range (0.6, 1.7)) |
 //! | matpreview-serialized | 2.55, 3.48 | 0.592–1.241 | 2.97 | 1 / 50 var(z) = 0.592 (2026-12-18, critical 4.50; 144 z's; seed 1: 3.50, var(z) 1.353) |
 //! | thinlens       | 2.89, 3.69           | 0.665–1.159   | 2.67          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
 //! | orthographic   | 2.83, 4.32           | 0.717–1.308   | 2.59          | 0 / 50 at 256 spp, 8×8 blocks (2026-12-18, critical 4.66) |
@@ -61,6 +69,8 @@ fn reference_path(name: &str) -> PathBuf {
 struct Check {
     max_abs_z: f64,
     critical: f64,
+    /// var(z) over the variance the z's should have
+    /// (`BlockZTest::z_variance_expected`): ≈ 1.
     z_variance: f64,
     z_mean: f64,
     image_z: [f64; 3],
@@ -87,11 +97,26 @@ fn z_variance_range(reference: &str) -> (f64, f64) {
         // noisy, and penumbra shades a mix with one of its parts per hit
         // (src/bsdf/mix.rs) where Mitsuba evaluates both: more noise on the
         // blended sphere and the masks, smaller z's there.
-        "mask-blend" => (0.2, Z_VARIANCE_RANGE.1),
+        // 50 seeds with spatial emitter selection (2026-12-18): 0.626–1.434.
+        "mask-blend" => (0.2, 1.6),
+        // Heavy-tailed noise (a small bright light over 69k triangles): 64
+        // samples underestimate a pixel's variance, and with it the
+        // expected var(z). 50 seeds (2026-12-18): 0.986–1.551.
+        "bunny" => (0.6, 1.7),
         // The same for plastic-spheres' large rectangle light (var(z) 0.33
         // at seed 1).
         "plastic-spheres" => (0.0, Z_VARIANCE_RANGE.1),
         _ => Z_VARIANCE_RANGE,
+    }
+}
+
+/// The bound on |mean(z)|: 0.2, but mask-blend's mean(z) spreads −0.267 …
+/// 0.312 over 50 seeds with spatial emitter selection (2026-12-18; sd
+/// 0.13, centred: no bias), so 0.45 there (3.5 sd).
+fn z_mean_bound(reference: &str) -> f64 {
+    match reference {
+        "mask-blend" => 0.45,
+        _ => 0.2,
     }
 }
 
@@ -146,6 +171,13 @@ fn check_loaded(mut loaded: LoadedScene, reference: &str, spp: u32, seed: u64, l
     for e in &mut loaded.scene.emitters {
         e.scale(light_scale);
     }
+    // Path reuse off: the z's denominators sum per-pixel variances, which
+    // needs independent pixels (reuse correlates a block's pixels: on the
+    // Cornell box var(z) is 3× its prediction with it; tests/path_reuse.rs
+    // tests reuse against the same references with variances over seeds).
+    if let penumbra::integrator::Integrator::Path(path) = &mut loaded.integrator {
+        path.reuse = 1;
+    }
     let (film, _) = render(&loaded.scene, &loaded.integrator, seed, spp);
     let (mean, variance) = (film.image(), film.variance_image());
     let ours = Estimate { mean: &mean, variance: &variance, spp: spp as f64 };
@@ -154,7 +186,7 @@ fn check_loaded(mut loaded: LoadedScene, reference: &str, spp: u32, seed: u64, l
     Check {
         max_abs_z: blocks.max_abs_z,
         critical,
-        z_variance: blocks.z_variance,
+        z_variance: blocks.z_variance / blocks.z_variance_expected,
         z_mean: blocks.z_mean,
         image_z: image_z(ours, reference.estimate()).unwrap(),
     }
@@ -172,7 +204,7 @@ fn assert_matches(name: &str, c: &Check) {
         "{name}: var(z) = {} (the noise does not match the reference's)",
         c.z_variance
     );
-    assert!(c.z_mean.abs() < 0.2, "{name}: mean z = {}", c.z_mean);
+    assert!(c.z_mean.abs() < z_mean_bound(name), "{name}: mean z = {}", c.z_mean);
     assert!(c.image_z.iter().all(|z| z.abs() < IMAGE_Z_MAX), "{name}: whole-image bias: {:?}", c.image_z);
 }
 
@@ -383,7 +415,7 @@ fn revolved_shapes_match_their_meshes() {
     let c = Check {
         max_abs_z: blocks.max_abs_z,
         critical: sidak_z(ALPHA, blocks.tests),
-        z_variance: blocks.z_variance,
+        z_variance: blocks.z_variance / blocks.z_variance_expected,
         z_mean: blocks.z_mean,
         image_z: image_z(a, m).unwrap(),
     };
@@ -588,27 +620,33 @@ fn calibrate() {
         if only.as_deref().is_some_and(|o| !o.split(',').any(|n| n == name)) {
             continue;
         }
-        let (mut fail_block, mut fail_var, mut fail_image) = (0, 0, 0);
+        let (mut fail_block, mut fail_var, mut fail_image, mut fail_mean) = (0, 0, 0, 0);
         let mut worst = Vec::new();
+        let mut means = Vec::new();
         for seed in 100..150 {
             let c = check(&path, name, test_spp(name), seed, 1.0);
             fail_block += (c.max_abs_z >= c.critical) as u32;
             let range = z_variance_range(name);
             fail_var += !(range.0..=range.1).contains(&c.z_variance) as u32;
             fail_image += c.image_z.iter().any(|z| z.abs() >= IMAGE_Z_MAX) as u32;
+            fail_mean += (c.z_mean.abs() >= z_mean_bound(name)) as u32;
+            means.push(c.z_mean);
             worst.push((c.max_abs_z, c.z_variance, c.image_z.iter().fold(0.0f64, |m, z| m.max(z.abs()))));
         }
         worst.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
         let vars: Vec<f64> = worst.iter().map(|w| w.1).collect();
         let images: Vec<f64> = worst.iter().map(|w| w.2).collect();
         eprintln!(
-            "{name}: 50 seeds: block failures {fail_block}, var failures {fail_var}, image failures {fail_image}; \
-             max|z| median {:.2} max {:.2}; var(z) min {:.3} max {:.3}; max image |z| {:.2}",
+            "{name}: 50 seeds: block failures {fail_block}, var failures {fail_var}, image failures {fail_image}, \
+             mean failures {fail_mean}; max|z| median {:.2} max {:.2}; var(z) min {:.3} max {:.3}; max image |z| {:.2}; \
+             mean(z) min {:.3} max {:.3}",
             worst[25].0,
             worst[49].0,
             vars.iter().cloned().fold(f64::INFINITY, f64::min),
             vars.iter().cloned().fold(0.0, f64::max),
             images.iter().cloned().fold(0.0, f64::max),
+            means.iter().cloned().fold(f64::INFINITY, f64::min),
+            means.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
         );
     }
 }

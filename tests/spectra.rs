@@ -217,7 +217,12 @@ fn narrowband_cornell_box_renders_in_rgb_mode() {
 fn narrowband_rgb_check(seed: u64) -> Option<(f64, f64, f64, [f64; 3])> {
     use penumbra::stats::compare::{block_z_test, image_z, sidak_z, Estimate, Reference};
     let meshes = gallery_meshes()?;
-    let loaded = common::load(&common::project_scene("cornell-box-narrowband.xml"), &[("meshes", &meshes)]);
+    let mut loaded = common::load(&common::project_scene("cornell-box-narrowband.xml"), &[("meshes", &meshes)]);
+    // Path reuse off: the expected var(z) sums per-pixel variances, which
+    // needs independent pixels (as in tests/reference.rs).
+    if let penumbra::integrator::Integrator::Path(path) = &mut loaded.integrator {
+        path.reuse = 1;
+    }
     let (film, _) = penumbra::render::render(&loaded.scene, &loaded.integrator, seed, 128);
     let (mean, variance) = (film.image(), film.variance_image());
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference/cornell-box-narrowband-rgb.exr");
@@ -225,7 +230,8 @@ fn narrowband_rgb_check(seed: u64) -> Option<(f64, f64, f64, [f64; 3])> {
     let ours = Estimate { mean: &mean, variance: &variance, spp: 128.0 };
     let blocks = block_z_test(ours, reference.estimate(), 8).unwrap();
     let critical = sidak_z(1e-3, blocks.tests);
-    Some((blocks.max_abs_z, critical, blocks.z_variance, image_z(ours, reference.estimate()).unwrap()))
+    let z_variance = blocks.z_variance / blocks.z_variance_expected;
+    Some((blocks.max_abs_z, critical, z_variance, image_z(ours, reference.estimate()).unwrap()))
 }
 
 #[test]

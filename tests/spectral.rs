@@ -275,7 +275,7 @@ fn spectral_z(loaded: LoadedScene, reference: &str, spp: u32, seed: u64) -> (f64
         "{reference} seed {seed}: max |z| {:.2} (critical {critical:.2}), var(z) {:.3}, mean(z) {:.3}, image z {image:.2?}",
         blocks.max_abs_z, blocks.z_variance, blocks.z_mean
     );
-    (blocks.max_abs_z, critical, blocks.z_variance, blocks.z_mean, image)
+    (blocks.max_abs_z, critical, blocks.z_variance / blocks.z_variance_expected, blocks.z_mean, image)
 }
 
 /// The committed Mitsuba reference `reference/NAME.exr` with its variance.

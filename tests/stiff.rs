@@ -539,9 +539,10 @@ fn tiny_sphere_light_pdf_is_the_mis_pdf_and_normalized() {
         let half = (sphere.radius as f64 / dist).asin() / 2.0;
         let solid_angle = 4.0 * pi * half.sin() * half.sin();
         let mut hits = 0;
+        let selection = scene.emitter_selection_at(si.p, |_| 1.0);
         for i in 0..256 {
             let u = Vec2::new((i % 16) as f32 / 16.0 + 0.03, (i / 16) as f32 / 16.0 + 0.03);
-            let sample = scene.sample_emitter(&si, u).expect("a light sample").sample;
+            let sample = scene.sample_emitter(&si, &selection, u).expect("a light sample").sample;
             assert!(
                 (sample.pdf as f64 * solid_angle - 1.0).abs() < 2e-7,
                 "r/d {q:e}: ∫pdf dω = {}",
@@ -549,7 +550,7 @@ fn tiny_sphere_light_pdf_is_the_mis_pdf_and_normalized() {
             );
             let Some(hit) = scene.intersect(&si.spawn_ray(sample.wi)).filter(|h| h.shape == 0) else { continue };
             hits += 1;
-            let pdf = scene.emitter_pdf(0, si.p, &hit);
+            let pdf = scene.emitter_pdf(0, si.p, &hit, &selection);
             assert!((pdf / sample.pdf - 1.0).abs() < 1e-6, "r/d {q:e}: MIS pdf {pdf} vs sampled {}", sample.pdf);
         }
         assert!(hits >= 250, "r/d {q:e}: only {hits} of 256 sampled directions hit the light");

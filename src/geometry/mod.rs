@@ -79,6 +79,24 @@ impl Shape {
         }
     }
 
+    /// Axis-aligned bounding box (min, max); a mesh's skips non-finite
+    /// positions, and an empty mesh gives the inverted box (+∞, −∞).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        match &self.geometry {
+            ShapeGeometry::Mesh(m) => m
+                .positions
+                .iter()
+                .filter(|p| p.is_finite())
+                .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(a, b), p| (a.min(*p), b.max(*p))),
+            ShapeGeometry::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
+            ShapeGeometry::Disk(d) => d.bounds(),
+            ShapeGeometry::Cylinder(c) => c.bounds(),
+            ShapeGeometry::Parametric(s) => s.bounds(),
+            ShapeGeometry::Implicit(s) => s.bounds(),
+            ShapeGeometry::Revolved(s) => s.bounds(),
+        }
+    }
+
     /// Samples a point on the shape as seen from `reference`, density per
     /// steradian.
     #[inline]

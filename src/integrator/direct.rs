@@ -9,6 +9,7 @@
 //! | `emitter_samples` | integer | shading_samples | light samples per hit        |
 //! | `bsdf_samples`    | integer | shading_samples | BSDF samples per hit         |
 //! | `hide_emitters`   | boolean | false   | directly visible emitters appear black |
+//! | `emitter_selection` | string | `spatial` | how light samples pick an emitter (extension, as `path`'s) |
 //!
 //! The defaults are [`DirectIntegrator::default`]'s.
 //!
@@ -26,7 +27,7 @@ use crate::diagnostic::Result;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
 use crate::sampling::Sampler;
-use crate::scene::{GeneralKernel, RenderColor, Scene};
+use crate::scene::{GeneralKernel, RenderColor, Scene, SelectionMode};
 
 use super::mis::power_heuristic;
 use super::RadianceEstimator;
@@ -43,11 +44,18 @@ pub struct DirectIntegrator {
     pub bsdf_samples: u32,
     /// Hide directly visible emitters.
     pub hide_emitters: bool,
+    /// How light sampling picks an emitter (read by the loader into the scene).
+    pub emitter_selection: SelectionMode,
 }
 
 impl Default for DirectIntegrator {
     fn default() -> Self {
-        Self { emitter_samples: DEFAULT_SHADING_SAMPLES, bsdf_samples: DEFAULT_SHADING_SAMPLES, hide_emitters: false }
+        Self {
+            emitter_samples: DEFAULT_SHADING_SAMPLES,
+            bsdf_samples: DEFAULT_SHADING_SAMPLES,
+            hide_emitters: false,
+            emitter_selection: SelectionMode::default(),
+        }
     }
 }
 
@@ -59,7 +67,8 @@ impl DirectIntegrator {
         let emitter_samples = props.integer_in("emitter_samples", shading, 0, 1 << 16)? as u32;
         let bsdf_samples = props.integer_in("bsdf_samples", shading, 0, 1 << 16)? as u32;
         let hide_emitters = props.boolean("hide_emitters", defaults.hide_emitters)?;
-        Ok(Self { emitter_samples, bsdf_samples, hide_emitters })
+        let emitter_selection = SelectionMode::from_props(props)?;
+        Ok(Self { emitter_samples, bsdf_samples, hide_emitters, emitter_selection })
     }
 }
 
@@ -105,10 +114,13 @@ impl DirectIntegrator {
         let frac_light = self.emitter_samples as f32 / total;
         let frac_bsdf = self.bsdf_samples as f32 / total;
 
+        let selection = scene.emitter_selection_at(si.p, |d| {
+            C::eval_pdf::<GeneralKernel>(material, &bsdf, wi, si.shading.to_local(d)).1
+        });
         if scene.emitter_count() > 0 && material.has_smooth_lobe() {
             let weight_light = 1.0 / self.emitter_samples.max(1) as f32;
             for _ in 0..self.emitter_samples {
-                let Some(light) = scene.sample_emitter(&si, sampler.next_2d()) else { continue };
+                let Some(light) = scene.sample_emitter(&si, &selection, sampler.next_2d()) else { continue };
                 let ls = light.sample;
                 let (f, bsdf_pdf) = C::eval_pdf::<GeneralKernel>(material, &bsdf, wi, si.shading.to_local(ls.wi));
                 if f == C::ZERO {
@@ -145,7 +157,7 @@ impl DirectIntegrator {
             match scene.intersect(&next) {
                 Some(hit) => {
                     if let Some((le, emitter)) = scene.surface_emission(&hit) {
-                        let light_pdf = scene.emitter_pdf(emitter, si.p, &hit);
+                        let light_pdf = scene.emitter_pdf(emitter, si.p, &hit, &selection);
                         let mis = bsdf_mis(&bs, light_pdf);
                         radiance += bs.weight * C::emission(scene, emitter, le, wl) * (mis * weight_bsdf);
                     }
@@ -153,7 +165,7 @@ impl DirectIntegrator {
                 None => {
                     let le = scene.environment_radiance(d);
                     if le != Rgb::ZERO {
-                        let light_pdf = scene.environment_pdf(si.p, d);
+                        let light_pdf = scene.environment_pdf(si.p, d, &selection);
                         let mis = bsdf_mis(&bs, light_pdf);
                         let le = C::emission(scene, scene.environment.unwrap_or(0), le, wl);
                         radiance += bs.weight * le * (mis * weight_bsdf);
@@ -173,13 +185,23 @@ mod tests {
     #[test]
     fn parameters_are_read() {
         let shading = read("direct", r#"<integer name="shading_samples" value="4"/>"#, DirectIntegrator::from_props);
-        assert_eq!(shading.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 4, hide_emitters: false });
+        let defaults = DirectIntegrator::default();
+        assert_eq!(shading.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 4, ..defaults });
         let split = read(
             "direct",
             r#"<integer name="shading_samples" value="4"/><integer name="bsdf_samples" value="0"/><boolean name="hide_emitters" value="true"/>"#,
             DirectIntegrator::from_props,
         );
-        assert_eq!(split.unwrap(), DirectIntegrator { emitter_samples: 4, bsdf_samples: 0, hide_emitters: true });
+        assert_eq!(
+            split.unwrap(),
+            DirectIntegrator { emitter_samples: 4, bsdf_samples: 0, hide_emitters: true, ..defaults }
+        );
+        let uniform =
+            read("direct", r#"<string name="emitter_selection" value="uniform"/>"#, DirectIntegrator::from_props);
+        assert_eq!(uniform.unwrap(), DirectIntegrator { emitter_selection: SelectionMode::Uniform, ..defaults });
+        let e = read("direct", r#"<string name="emitter_selection" value="power"/>"#, DirectIntegrator::from_props);
+        let message = e.unwrap_err().to_string();
+        assert!(message.contains("'emitter_selection' must be one of spatial, uniform, got 'power'"), "{message}");
         let e = read("direct", r#"<integer name="emitter_samples" value="-1"/>"#, DirectIntegrator::from_props);
         assert!(e.unwrap_err().to_string().contains("'emitter_samples' must be in [0, 65536]"));
     }
@@ -196,7 +218,7 @@ mod tests {
         let loaded = crate::loader::load_str(xml, std::path::Path::new("direct-test.xml"), &[]).unwrap();
         let expected = 0.5 / std::f32::consts::PI * 5.0 / 4.0;
         for emitter_samples in [1, 4, 7] {
-            let integrator = DirectIntegrator { emitter_samples, bsdf_samples: 0, hide_emitters: false };
+            let integrator = DirectIntegrator { emitter_samples, bsdf_samples: 0, ..DirectIntegrator::default() };
             let mut sampler = crate::sampling::IndependentSampler::new(3);
             sampler.start_sample(glam::UVec2::ZERO, 0);
             let ray = Ray::new(glam::Vec3::new(0.0, 0.0, 4.0), glam::Vec3::NEG_Z);

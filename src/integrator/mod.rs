@@ -38,7 +38,7 @@ use crate::diagnostic::Result;
 use crate::light::GlLight;
 use crate::math::{Ray, Rgb};
 use crate::sampling::Sampler;
-use crate::scene::{GeneralKernel, RenderColor, Scene};
+use crate::scene::{GeneralKernel, RenderColor, Scene, SelectionMode};
 
 /// The contract of every prepared integrator.
 pub trait RadianceEstimator {
@@ -103,6 +103,20 @@ impl IntegratorSettings {
             Self::Radiosity(RadiosityIntegrator::default()),
         ];
         all.into_iter().find(|i| i.name() == name)
+    }
+
+    /// How the integrator's light sampling picks an emitter (`path`'s and
+    /// `direct`'s `emitter_selection`; nested integrators: the first one's;
+    /// the others: the default).
+    pub fn emitter_selection(&self) -> SelectionMode {
+        match self {
+            Self::Path(p) => p.emitter_selection,
+            Self::Direct(d) => d.emitter_selection,
+            Self::Moment(MomentIntegrator { nested, .. }) | Self::Aov(AovIntegrator { nested, .. }) => {
+                nested.first().map_or_else(SelectionMode::default, |n| n.integrator.emitter_selection())
+            }
+            Self::OpenGl(_) | Self::Radiosity(_) => SelectionMode::default(),
+        }
     }
 
     /// The Mitsuba plugin name.

@@ -14,6 +14,7 @@
 //! | `ambient`       | rgb / float / "auto" | 0 | ambient radiance for the paths `max_depth` cuts (extension) |
 //! | `sample_emitters` | boolean | true  | next-event estimation; false: BSDF sampling only (extension, pbrt-v4 `simplepath`'s `samplelights`) |
 //! | `reuse`         | integer | 2       | path reuse: the edge of the square blocks of pixels whose second path vertices each pixel's indirect light reuses; 1 = off (extension, [`super::path_reuse`]; where it cannot apply the path tracer runs without it, with a warning only when the scene sets `reuse`) |
+//! | `emitter_selection` | string | `spatial` | how light sampling picks an emitter: `spatial` by a model of each one's irradiance at the shading point, `uniform` as Mitsuba (extension, [`crate::scene::EmitterSelection`]) |
 //! | `adaptive`      | boolean | false   | adaptive sample allocation: a pilot decides how many samples each pixel gets, to minimise the image's relMSE (extension; below) |
 //! | `adaptive_pilot` | float  | 0.125   | the pilot's share f of the sample budget, in (0, 1) (extension; below) |
 //! | `adaptive_cell` | integer | 0       | edge of the square cells of the sensor image within which the budget is allocated; 0 = the whole image (extension; below) |
@@ -107,7 +108,7 @@ use crate::geometry::SurfaceInteraction;
 use crate::math::{Ray, Rgb};
 use crate::properties::Props;
 use crate::sampling::Sampler;
-use crate::scene::{GeneralKernel, Kernel, RenderColor, Scene};
+use crate::scene::{GeneralKernel, Kernel, RenderColor, Scene, SelectionMode};
 use crate::spectrum::Color;
 
 use super::mis::power_heuristic;
@@ -135,6 +136,8 @@ pub struct PathIntegrator {
     pub reuse_asked: bool,
     /// Adaptive sample allocation (the module documentation); None = off.
     pub adaptive: Option<AdaptiveSampling>,
+    /// How light sampling picks an emitter (read by the loader into the scene).
+    pub emitter_selection: SelectionMode,
 }
 
 /// The `adaptive` option of [`PathIntegrator`] (the module documentation).
@@ -177,6 +180,7 @@ impl Default for PathIntegrator {
             reuse: super::path_reuse::DEFAULT_BLOCK,
             adaptive: None,
             reuse_asked: false,
+            emitter_selection: SelectionMode::default(),
         }
     }
 }
@@ -219,6 +223,7 @@ impl PathIntegrator {
             reuse,
             adaptive,
             reuse_asked: props.has("reuse"),
+            emitter_selection: SelectionMode::from_props(props)?,
         })
     }
 
@@ -359,6 +364,10 @@ impl PathIntegrator {
         // None for the camera vertex and after a Dirac lobe (no other strategy
         // finds that direction: the emitter gets MIS weight 1).
         let mut previous: Option<(glam::Vec3, f32)> = None;
+        // The emitter selection probabilities of the last vertex that sampled
+        // a light: the previous vertex's wherever `previous` is Some (a
+        // uniform selection never changes them).
+        let mut selection = scene.emitter_selection.uniform();
         let mut depth: u32 = 0;
         // Product of the relative indices of refraction along the path.
         let mut eta: f32 = 1.0;
@@ -399,7 +408,9 @@ impl PathIntegrator {
                     let le = scene.environment_radiance_in::<K>(ray.d);
                     if le != Rgb::ZERO {
                         let weight = match previous {
-                            Some((p, bsdf_pdf)) => power_heuristic(bsdf_pdf, scene.environment_pdf(p, ray.d)),
+                            Some((p, bsdf_pdf)) => {
+                                power_heuristic(bsdf_pdf, scene.environment_pdf(p, ray.d, &selection))
+                            }
                             None => 1.0,
                         };
                         radiance += throughput * C::emission(scene, scene.environment.unwrap_or(0), le, wl) * weight;
@@ -413,7 +424,7 @@ impl PathIntegrator {
                     if le != Rgb::ZERO {
                         let weight = match previous {
                             Some((p, bsdf_pdf)) => {
-                                power_heuristic(bsdf_pdf, scene.emitter_pdf_in::<K>(emitter, p, &si))
+                                power_heuristic(bsdf_pdf, scene.emitter_pdf_in::<K>(emitter, p, &si, &selection))
                             }
                             None => 1.0,
                         };
@@ -445,7 +456,10 @@ impl PathIntegrator {
             // Next-event estimation (a BSDF of Dirac lobes only has eval 0 for
             // every light direction: no shadow ray is traced).
             if has_emitters && K::has_smooth_lobe(material) {
-                if let Some(light) = scene.sample_emitter_in::<K>(&si, u_light) {
+                scene
+                    .emitter_selection
+                    .update(&mut selection, si.p, |d| C::eval_pdf::<K>(material, &bsdf, wi, si.shading.to_local(d)).1);
+                if let Some(light) = scene.sample_emitter_in::<K>(&si, &selection, u_light) {
                     let ls = light.sample;
                     let wo = si.shading.to_local(ls.wi);
                     let (f, bsdf_pdf) = C::eval_pdf::<K>(material, &bsdf, wi, wo);
@@ -581,9 +595,12 @@ mod tests {
                 sample_emitters: true,
                 reuse: crate::integrator::path_reuse::DEFAULT_BLOCK,
                 adaptive: None,
-                reuse_asked: false
+                reuse_asked: false,
+                emitter_selection: SelectionMode::Spatial,
             }
         );
+        let uniform = read("path", r#"<string name="emitter_selection" value="uniform"/>"#, PathIntegrator::from_props);
+        assert_eq!(uniform.unwrap().emitter_selection, SelectionMode::Uniform);
         let bsdf_only = read("path", r#"<boolean name="sample_emitters" value="false"/>"#, PathIntegrator::from_props);
         assert_eq!(bsdf_only.unwrap(), PathIntegrator { sample_emitters: false, ..PathIntegrator::default() });
         let auto = read("path", r#"<string name="ambient" value="auto"/>"#, PathIntegrator::from_props).unwrap();

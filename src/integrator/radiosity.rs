@@ -240,8 +240,9 @@ impl PreparedRadiosity {
         let material = scene.material_at(si, u_mix, &mut resolved);
         let wi = si.shading.to_local(si.wi);
         // Direct light: light sampling, MIS-weighted (the path tracer's first bounce).
+        let selection = scene.emitter_selection_at(si.p, |d| material.pdf(wi, si.shading.to_local(d)));
         if scene.emitter_count() > 0 {
-            if let Some(light) = scene.sample_emitter(si, sampler.next_2d()) {
+            if let Some(light) = scene.sample_emitter(si, &selection, sampler.next_2d()) {
                 let ls = light.sample;
                 let (f, bsdf_pdf) = material.eval_pdf(wi, si.shading.to_local(ls.wi));
                 if f != Rgb::ZERO {
@@ -263,13 +264,13 @@ impl PreparedRadiosity {
         let Some(y) = scene.intersect(&si.spawn_ray(d)) else {
             let le = scene.environment_radiance(d);
             if le != Rgb::ZERO {
-                radiance += bs.weight * le * power_heuristic(bs.pdf, scene.environment_pdf(si.p, d));
+                radiance += bs.weight * le * power_heuristic(bs.pdf, scene.environment_pdf(si.p, d, &selection));
             }
             return radiance;
         };
         if let Some((le, emitter)) = scene.surface_emission(&y) {
             if le != Rgb::ZERO {
-                radiance += bs.weight * le * power_heuristic(bs.pdf, scene.emitter_pdf(emitter, si.p, &y));
+                radiance += bs.weight * le * power_heuristic(bs.pdf, scene.emitter_pdf(emitter, si.p, &y, &selection));
             }
         }
         if depth >= 3 {

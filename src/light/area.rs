@@ -17,17 +17,18 @@
 //! | `radiance` | rgb / float / spectrum / texture | 1 | emitted radiance L_e (a texture: L_e(uv)) |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
 //!
-//! Power (for light selection): L_e·π·A. In the OpenGL model the emitter is
-//! its far field ([`AreaLight::far_field`]).
+//! Irradiance proxy (for light selection) and, in the OpenGL model, the
+//! emitter itself: its far field ([`AreaLight::far_field`]), a cosine lobe
+//! of intensity L̄_e·A for a flat shape, isotropic L̄_e·A/4 for any other.
 
 use glam::{Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, ShapeGeometry, SurfaceInteraction};
-use crate::math::{Rgb, PI};
+use crate::math::Rgb;
 use crate::properties::Props;
 
-use super::{BuildTexture, EmitterHit, EmitterModel, EmitterSample, EmitterTexture};
+use super::{channel_mean, BuildTexture, EmitterHit, EmitterModel, EmitterSample, EmitterTexture, IrradianceProxy};
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
 /// A diffuse area light on shape `shape`.
@@ -88,11 +89,9 @@ impl AreaLight {
         }
     }
 
-    /// The OpenGL stand-in, its far field: a flat emitter of area A is a
-    /// cosine spot (exponent 1, cutoff 90°) at its centroid with intensity
-    /// L·A along its normal; any other shape (closed, curved) an isotropic
-    /// point light with L·A/4 (exact for convex bodies, e.g. a sphere: L·πr²).
-    pub fn far_field(&self, shape: &Shape, gl: &GlParams) -> GlLight {
+    /// The shape's far field: the area-weighted centroid, the area A and,
+    /// for a flat shape (net normal ≥ 0.99·A), the unit normal it faces.
+    fn far_field_geometry(shape: &Shape) -> (Vec3, f32, Option<Vec3>) {
         let area = shape.area();
         let (centroid, net_normal) = match &shape.geometry {
             ShapeGeometry::Mesh(m) => {
@@ -114,29 +113,29 @@ impl AreaLight {
                 let (p0, p1) = c.end_points();
                 ((p0 + p1) * 0.5, Vec3::ZERO)
             }
-            ShapeGeometry::Parametric(s) => {
-                let (lo, hi) = s.bounds();
-                ((lo + hi) * 0.5, Vec3::ZERO)
-            }
-            ShapeGeometry::Implicit(s) => {
-                let (lo, hi) = s.bounds();
-                ((lo + hi) * 0.5, Vec3::ZERO)
-            }
-            ShapeGeometry::Revolved(s) => {
-                let (lo, hi) = s.bounds();
+            ShapeGeometry::Parametric(_) | ShapeGeometry::Implicit(_) | ShapeGeometry::Revolved(_) => {
+                let (lo, hi) = shape.bounds();
                 ((lo + hi) * 0.5, Vec3::ZERO)
             }
         };
+        let axis = (net_normal.length() > 0.99 * area).then(|| net_normal.normalize());
+        (centroid, area, axis)
+    }
+
+    /// The OpenGL stand-in, its far field: a flat emitter of area A is a
+    /// cosine spot (exponent 1, cutoff 90°) at its centroid with intensity
+    /// L·A along its normal; any other shape (closed, curved) an isotropic
+    /// point light with L·A/4 (exact for convex bodies, e.g. a sphere: L·πr²).
+    pub fn far_field(&self, shape: &Shape, gl: &GlParams) -> GlLight {
+        let (centroid, area, axis) = Self::far_field_geometry(shape);
         let radiance = self.mean_radiance();
-        if net_normal.length() > 0.99 * area {
-            let axis = net_normal.normalize();
-            gl.light(
+        match axis {
+            Some(axis) => gl.light(
                 GlPosition::Point(centroid),
                 radiance * area,
                 GlSpot::Cone { axis, cos_cutoff: 0.0, exponent: 1.0 },
-            )
-        } else {
-            gl.light(GlPosition::Point(centroid), radiance * (area / 4.0), GlSpot::None)
+            ),
+            None => gl.light(GlPosition::Point(centroid), radiance * (area / 4.0), GlSpot::None),
         }
     }
 }
@@ -172,9 +171,16 @@ impl EmitterModel for AreaLight {
         }
     }
 
-    /// L̄_e·π·A, L̄_e the mean radiance over uv.
-    fn power(&self, shapes: &[Shape], _scene_radius: f32) -> Rgb {
-        self.mean_radiance() * (shapes[self.shape as usize].area() * PI)
+    /// The far field of [`Self::far_field`] with the mean radiance L̄_e over
+    /// uv: a cosine lobe of intensity L̄_e·A for a flat shape, isotropic
+    /// L̄_e·A/4 for any other; the radius reaches the bounding box's corners.
+    fn irradiance_proxy(&self, shapes: &[Shape]) -> IrradianceProxy {
+        let shape = &shapes[self.shape as usize];
+        let (center, area, axis) = Self::far_field_geometry(shape);
+        let (lo, hi) = shape.bounds();
+        let radius = if lo.x <= hi.x { (lo - center).abs().max((hi - center).abs()).length() } else { 0.0 };
+        let intensity = channel_mean(self.mean_radiance()) * if axis.is_some() { area } else { area / 4.0 };
+        IrradianceProxy::Finite { center, radius, intensity, axis }
     }
 }
 
@@ -229,6 +235,7 @@ mod tests {
     use super::*;
     use crate::geometry::Sphere;
     use crate::light::tests::{interaction_at, no_textures};
+    use crate::math::PI;
     use crate::properties::with_props;
 
     fn unit_sphere_shape() -> Shape {
@@ -260,7 +267,6 @@ mod tests {
             let pdf = light.pdf(&shapes, si.p, &point);
             assert!((pdf / s.pdf - 1.0).abs() < 1e-2, "{pdf} vs {}", s.pdf);
         }
-        assert!((light.power(&shapes, 1.0) - Rgb::splat(4.0 * PI * PI)).abs().max_element() < 1e-3);
     }
 
     #[test]
@@ -356,8 +362,11 @@ mod tests {
         let si = interaction_at(Vec3::new(0.1, -0.05, 0.0), -Vec3::Z);
         for k in 0..64 {
             let u = Vec2::new((k as f32 * 0.618034) % 1.0, (k as f32 * 0.414214 + 0.01) % 1.0);
-            let a = constant.scene.sample_emitter(&si, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf));
-            let b = textured.scene.sample_emitter(&si, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf));
+            let sample = |scene: &crate::scene::Scene| {
+                let selection = scene.emitter_selection_at(si.p, |_| 1.0);
+                scene.sample_emitter(&si, &selection, u).map(|s| (s.sample.wi, s.sample.radiance, s.sample.pdf))
+            };
+            let (a, b) = (sample(&constant.scene), sample(&textured.scene));
             assert_eq!(a, b);
         }
         let (a, _) = crate::render::render(&constant.scene, &constant.integrator, 3, 4);

@@ -6,7 +6,7 @@
 //! |------------|-------------|---------|-------------|
 //! | `radiance` | rgb / float / spectrum | 1 | L_e; not a texture (as in Mitsuba) |
 //!
-//! Power (for light selection): L_e·4π·πr², r the scene's bounding radius.
+//! Irradiance proxy (for light selection): π·L_e, the irradiance on any surface.
 
 use glam::{Vec2, Vec3};
 
@@ -16,7 +16,7 @@ use crate::math::{Rgb, PI};
 use crate::properties::Props;
 use crate::sampling::warp;
 
-use super::{refuse_texture, EmitterHit, EmitterModel, EmitterSample};
+use super::{channel_mean, refuse_texture, EmitterHit, EmitterModel, EmitterSample, IrradianceProxy};
 
 /// A uniform environment.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,8 +76,8 @@ impl EmitterModel for ConstantLight {
         }
     }
 
-    fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
-        self.radiance * (4.0 * PI * PI * scene_radius * scene_radius)
+    fn irradiance_proxy(&self, _shapes: &[Shape]) -> IrradianceProxy {
+        IrradianceProxy::Infinite { irradiance: PI * channel_mean(self.radiance), direction: None }
     }
 }
 

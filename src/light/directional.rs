@@ -9,19 +9,18 @@
 //! | `to_world`   | transform   | identity | or: its +z is the direction               |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]; the attenuation is read and checked, a directional light has none) |
 //!
-//! Power (for light selection): E·πr², what crosses a disk of the scene's
-//! bounding radius r.
+//! Irradiance proxy (for light selection): E, on a surface facing it.
 
 use glam::{Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::math::{Rgb, PI};
+use crate::math::Rgb;
 use crate::properties::Props;
 
 use super::{
-    delta_emitter_cannot_be_hit, refuse_texture, EmitterHit, EmitterModel, EmitterSample, GlLight, GlParams,
-    GlPosition, GlSpot,
+    channel_mean, delta_emitter_cannot_be_hit, refuse_texture, EmitterHit, EmitterModel, EmitterSample, GlLight,
+    GlParams, GlPosition, GlSpot, IrradianceProxy,
 };
 
 /// A directional light.
@@ -85,8 +84,8 @@ impl EmitterModel for DirectionalLight {
 
     delta_emitter_cannot_be_hit!();
 
-    fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
-        self.irradiance * (PI * scene_radius * scene_radius)
+    fn irradiance_proxy(&self, _shapes: &[Shape]) -> IrradianceProxy {
+        IrradianceProxy::Infinite { irradiance: channel_mean(self.irradiance), direction: Some(-self.direction) }
     }
 }
 

@@ -13,8 +13,8 @@
 //! filtered EXR's tiny negative values are not worth refusing the map).
 //!
 //! In the OpenGL model the map's mean radiance is the global ambient.
-//! Power (for light selection): scale · mean radiance · 4π·πr², r the
-//! scene's bounding radius.
+//! Irradiance proxy (for light selection): π · scale · mean radiance, the
+//! mean irradiance of a surface.
 //!
 //! # Orientation and lookup (Mitsuba 3.9.1, measured: compare/README.md)
 //! A map-space unit direction d has
@@ -70,7 +70,7 @@ use crate::math::{luminance, safe_acos, Rgb, INV_PI, INV_TWO_PI, PI};
 use crate::properties::Props;
 use crate::sampling::{warp, Distribution2D};
 
-use super::{EmitterHit, EmitterModel, EmitterSample};
+use super::{channel_mean, EmitterHit, EmitterModel, EmitterSample, IrradianceProxy};
 
 /// `scale`'s default.
 const DEFAULT_SCALE: f64 = 1.0;
@@ -422,8 +422,8 @@ impl EmitterModel for EnvMapLight {
         }
     }
 
-    fn power(&self, _shapes: &[Shape], scene_radius: f32) -> Rgb {
-        self.map.mean() * (self.scale * 4.0 * PI * PI * scene_radius * scene_radius)
+    fn irradiance_proxy(&self, _shapes: &[Shape]) -> IrradianceProxy {
+        IrradianceProxy::Infinite { irradiance: PI * self.scale * channel_mean(self.map.mean()), direction: None }
     }
 }
 

@@ -154,13 +154,76 @@ pub trait EmitterModel {
     /// delta emitters).
     fn eval(&self, shapes: &[Shape], hit: &EmitterHit) -> Rgb;
 
-    /// Total emitted power in watts (per channel), for light selection;
-    /// emitters at infinity count what crosses a disk of the scene's bounding
-    /// radius `scene_radius`.
-    fn power(&self, shapes: &[Shape], scene_radius: f32) -> Rgb;
+    /// A rough model of the irradiance the emitter gives a point, for
+    /// choosing among emitters ([`crate::scene::EmitterSelection`]).
+    fn irradiance_proxy(&self, shapes: &[Shape]) -> IrradianceProxy;
 
     /// Multiplies the emitted radiance (or intensity, irradiance) by `k`.
     fn scale(&mut self, k: f32);
+}
+
+/// How much light an emitter gives a point p, roughly: the irradiance on a
+/// surface facing it, ignoring occlusion and what the surface does with it.
+/// Light selection only uses the ratios between emitters, so this needs to be
+/// cheap and of the right order, never exact; it must be > 0 wherever the
+/// emitter can light p.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IrradianceProxy {
+    /// An emitter around `center` within `radius`: E(p) ≈ I(ω)/max(d², radius²),
+    /// d = |p − center|, ω = (p − center)/d, with I(ω) = `intensity` (W/sr
+    /// per channel, averaged over the channels) when `axis` is None, and
+    /// `intensity`·max(0, ω·axis) for a flat one-sided emitter facing `axis`
+    /// (its far field: a cosine lobe, 0 behind its plane, where it cannot
+    /// light p).
+    Finite {
+        /// Centre.
+        center: Vec3,
+        /// Distance from `center` within which the emitter lies.
+        radius: f32,
+        /// Intensity I (on `axis` for a flat emitter).
+        intensity: f32,
+        /// Unit normal of a flat one-sided emitter.
+        axis: Option<Vec3>,
+    },
+    /// An emitter at infinity: the same irradiance E everywhere.
+    Infinite {
+        /// E, averaged over the channels.
+        irradiance: f32,
+        /// The unit direction toward it, for a directional light.
+        direction: Option<Vec3>,
+    },
+}
+
+impl IrradianceProxy {
+    /// E(p) (the variants' formulas), in [0, f32::MAX]: 0 where the model
+    /// says the emitter cannot light p, never NaN or ∞.
+    #[inline]
+    pub fn at(&self, p: Vec3) -> f32 {
+        let e = match *self {
+            IrradianceProxy::Finite { center, radius, intensity, axis } => {
+                let to_p = p - center;
+                let d2 = to_p.length_squared();
+                let lobe = match axis {
+                    // max(0, ω·axis) = max(0, (p − c)·axis)/d.
+                    Some(axis) => (to_p.dot(axis) / d2.sqrt()).max(0.0),
+                    None => 1.0,
+                };
+                intensity * lobe / d2.max(radius * radius).max(f32::MIN_POSITIVE)
+            }
+            IrradianceProxy::Infinite { irradiance, .. } => irradiance,
+        };
+        if e > 0.0 {
+            e.min(f32::MAX)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The mean of a colour's channels, clamped at 0: > 0 whenever some channel
+/// is (the proxies' scalar).
+pub fn channel_mean(c: Rgb) -> f32 {
+    (c.element_sum() / 3.0).max(0.0)
 }
 
 /// The closed set of emitters.
@@ -271,9 +334,10 @@ impl Emitter {
         dispatch!(self, l, _T => l.pdf(shapes, reference, point))
     }
 
-    /// Total emitted power in watts (per channel), for light selection.
-    pub fn power(&self, shapes: &[Shape], scene_radius: f32) -> Rgb {
-        dispatch!(self, l, _T => l.power(shapes, scene_radius))
+    /// A rough model of its irradiance, for light selection
+    /// ([`EmitterModel::irradiance_proxy`]).
+    pub fn irradiance_proxy(&self, shapes: &[Shape]) -> IrradianceProxy {
+        dispatch!(self, l, _T => l.irradiance_proxy(shapes))
     }
 }
 
@@ -349,7 +413,9 @@ pub(crate) mod tests {
             scaled.scale(2.0);
             let s2 = scaled.sample(&[], &si, Vec2::new(0.3, 0.6)).unwrap();
             assert_eq!(s2.radiance, s.radiance * 2.0);
-            assert_eq!(scaled.power(&[], 1.0), e.power(&[], 1.0) * 2.0);
+            let p = Vec3::new(0.1, 0.2, 0.3);
+            let (e1, e2) = (e.irradiance_proxy(&[]).at(p), scaled.irradiance_proxy(&[]).at(p));
+            assert!(e1 > 0.0 && e2 == 2.0 * e1, "{e:?}: {e1} {e2}");
         }
     }
 }

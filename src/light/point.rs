@@ -11,18 +11,18 @@
 //! | `to_world`  | transform   | identity | or: its translation is the position     |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
 //!
-//! Power (for light selection): 4π·I.
+//! Irradiance proxy (for light selection): I/d², exact on a surface facing it.
 
 use glam::{DVec3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::math::{Rgb, PI};
+use crate::math::Rgb;
 use crate::properties::Props;
 
 use super::{
-    delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, EmitterHit, EmitterModel,
-    EmitterSample,
+    channel_mean, delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, EmitterHit,
+    EmitterModel, EmitterSample, IrradianceProxy,
 };
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
@@ -79,8 +79,13 @@ impl EmitterModel for PointLight {
 
     delta_emitter_cannot_be_hit!();
 
-    fn power(&self, _shapes: &[Shape], _scene_radius: f32) -> Rgb {
-        self.intensity * (4.0 * PI)
+    fn irradiance_proxy(&self, _shapes: &[Shape]) -> IrradianceProxy {
+        IrradianceProxy::Finite {
+            center: self.position,
+            radius: 0.0,
+            intensity: channel_mean(self.intensity),
+            axis: None,
+        }
     }
 }
 
@@ -100,7 +105,8 @@ mod tests {
         assert!(s.delta && s.pdf == 1.0 && PointLight::DELTA);
         assert!((s.shadow_ray.at(s.shadow_ray.tmax) - light.position).length() < 1e-3);
         assert!(light.sample(&[], &interaction_at(light.position, Vec3::Z), Vec2::ZERO).is_none());
-        assert!((light.power(&[], 1.0) - Rgb::splat(32.0 * PI)).abs().max_element() < 1e-4);
+        // The proxy is the arriving irradiance itself.
+        assert_eq!(light.irradiance_proxy(&[]).at(si.p), 2.0);
     }
 
     #[test]

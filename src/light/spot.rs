@@ -25,19 +25,20 @@
 //! | `spot_exponent` | float      | —               | OpenGL model: cone max(cos θ, 0)^e inside `cutoff_angle` instead of the falloff ([`super::GlParams`]) |
 //! | `ambient`, `constant_attenuation`, `linear_attenuation`, `quadratic_attenuation` | | | OpenGL-model extensions ([`super::GlParams`]) |
 //!
-//! Power (for light selection): I·2π(1 − cos θ̄), θ̄ the mean of beam width
-//! and cutoff (an approximation of I·2π∫ falloff(θ) sin θ dθ).
+//! Irradiance proxy (for light selection): I/d², the axis's intensity in
+//! every direction (the cone is not modelled: the proxy may count light
+//! outside it, never miss light inside it).
 
 use glam::{DMat3, DMat4, DVec3, Mat3, Vec2, Vec3};
 
 use crate::diagnostic::Result;
 use crate::geometry::{EmitterPoint, Shape, SurfaceInteraction};
-use crate::math::{Rgb, PI};
+use crate::math::Rgb;
 use crate::properties::Props;
 
 use super::{
-    delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, BuildTexture, EmitterHit,
-    EmitterModel, EmitterSample, EmitterTexture,
+    channel_mean, delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, BuildTexture,
+    EmitterHit, EmitterModel, EmitterSample, EmitterTexture, IrradianceProxy,
 };
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
@@ -215,9 +216,13 @@ impl EmitterModel for SpotLight {
 
     delta_emitter_cannot_be_hit!();
 
-    fn power(&self, _shapes: &[Shape], _scene_radius: f32) -> Rgb {
-        let half = 0.5 * (self.cutoff + self.beam_width);
-        self.intensity * (2.0 * PI * (1.0 - half.cos()))
+    fn irradiance_proxy(&self, _shapes: &[Shape]) -> IrradianceProxy {
+        IrradianceProxy::Finite {
+            center: self.position,
+            radius: 0.0,
+            intensity: channel_mean(self.intensity),
+            axis: None,
+        }
     }
 }
 

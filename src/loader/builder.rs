@@ -40,7 +40,8 @@ use crate::math::Rgb;
 use crate::params::{PluginParams, TextureSlot};
 use crate::sampling::{SamplerKind, SamplerSettings};
 use crate::scene::{
-    PerspectiveCamera, Scene, Sensor, SpectralEmission, SpectralMaterial, SpectralTables, NOT_SUPPORTED,
+    EmitterSelection, PerspectiveCamera, Scene, Sensor, SpectralEmission, SpectralMaterial, SpectralTables,
+    NOT_SUPPORTED,
 };
 use crate::texture::{Bitmap, Checkerboard, MeshAttributeTexture, RawConstant, Texture, UvTransform};
 
@@ -409,7 +410,9 @@ fn build(
     } else {
         Vec::new()
     };
+    let emitter_selection = EmitterSelection::new(&builder.emitters, &builder.shapes, integrator.emitter_selection());
     let scene = Scene {
+        emitter_selection,
         shapes: builder.shapes,
         materials: builder.materials,
         material_textures,
@@ -502,19 +505,7 @@ fn scene_bounds(shapes: &[Shape]) -> (Vec3, Vec3) {
     let mut lo = Vec3::splat(f32::INFINITY);
     let mut hi = Vec3::splat(f32::NEG_INFINITY);
     for shape in shapes {
-        let (a, b) = match &shape.geometry {
-            ShapeGeometry::Mesh(m) => m
-                .positions
-                .iter()
-                .filter(|p| p.is_finite())
-                .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(a, b), p| (a.min(*p), b.max(*p))),
-            ShapeGeometry::Sphere(s) => (s.center - Vec3::splat(s.radius), s.center + Vec3::splat(s.radius)),
-            ShapeGeometry::Disk(d) => d.bounds(),
-            ShapeGeometry::Cylinder(c) => c.bounds(),
-            ShapeGeometry::Parametric(s) => s.bounds(),
-            ShapeGeometry::Implicit(s) => s.bounds(),
-            ShapeGeometry::Revolved(s) => s.bounds(),
-        };
+        let (a, b) = shape.bounds();
         lo = lo.min(a);
         hi = hi.max(b);
     }

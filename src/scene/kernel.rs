@@ -59,7 +59,7 @@ use crate::geometry::{EmitterPoint, SurfaceInteraction};
 use crate::light::{Emitter, EmitterModel};
 use crate::math::{Ray, Rgb};
 
-use super::{Scene, SelectedEmitterSample};
+use super::{LocalSelection, Scene, SelectedEmitterSample};
 
 /// What a render kernel's scene may hold, as constants (see the module
 /// documentation): a query in kernel `K` skips what `K` excludes.
@@ -221,11 +221,16 @@ impl Scene {
 
     /// [`Self::sample_emitter`] in kernel `K`.
     #[inline]
-    pub fn sample_emitter_in<K: Kernel>(&self, si: &SurfaceInteraction, u: Vec2) -> Option<SelectedEmitterSample> {
+    pub fn sample_emitter_in<K: Kernel>(
+        &self,
+        si: &SurfaceInteraction,
+        selection: &LocalSelection,
+        u: Vec2,
+    ) -> Option<SelectedEmitterSample> {
         if !K::AREA_LIGHTS {
-            return self.sample_emitter(si, u);
+            return self.sample_emitter(si, selection, u);
         }
-        self.sample_emitter_with(u, |emitter, u| match emitter {
+        self.sample_emitter_with(selection, u, |emitter, u| match emitter {
             Emitter::Area(area) => area.sample_in(&self.shapes, si, u, false),
             _ => not_an_area_light(None),
         })
@@ -243,16 +248,22 @@ impl Scene {
 
     /// [`Self::emitter_pdf`] in kernel `K`.
     #[inline]
-    pub fn emitter_pdf_in<K: Kernel>(&self, emitter: u32, reference: Vec3, light: &SurfaceInteraction) -> f32 {
+    pub fn emitter_pdf_in<K: Kernel>(
+        &self,
+        emitter: u32,
+        reference: Vec3,
+        light: &SurfaceInteraction,
+        selection: &LocalSelection,
+    ) -> f32 {
         if !K::AREA_LIGHTS {
-            return self.emitter_pdf(emitter, reference, light);
+            return self.emitter_pdf(emitter, reference, light, selection);
         }
         let point = EmitterPoint::hit(light);
         let pdf = match &self.emitters[emitter as usize] {
             Emitter::Area(area) => area.pdf(&self.shapes, reference, &point),
             _ => not_an_area_light(0.0),
         };
-        pdf * self.emitter_selection_pdf(emitter)
+        pdf * selection.probability(emitter as usize)
     }
 
     /// [`Self::environment_radiance`] in kernel `K` (none with area lights only).

@@ -1,10 +1,12 @@
 //! The assembled scene that integrators query: shapes, materials, emitters,
 //! the acceleration structure and the camera. Built by [`crate::loader`].
 
+mod emitter_selection;
 mod kernel;
 mod sensor;
 mod spectral;
 
+pub use emitter_selection::{EmitterSelection, LocalSelection, SelectionMode};
 pub use kernel::{GeneralKernel, Kernel, KernelChoice, LambertPhongKernel};
 pub use sensor::{horizontal_fov, FovAxis, OrthographicCamera, PerspectiveCamera, Sensor, ThinLensCamera};
 pub use spectral::{
@@ -51,6 +53,8 @@ pub struct Scene {
     pub emitters: Vec<Emitter>,
     /// Index of the environment emitter, if any (at most one).
     pub environment: Option<u32>,
+    /// How light sampling picks among `emitters`.
+    pub emitter_selection: EmitterSelection,
     /// Ray queries.
     pub accel: Accel,
     /// The sensor.
@@ -212,18 +216,25 @@ impl Scene {
         self.emitters.len()
     }
 
-    /// Probability of selecting each emitter for light sampling (uniform,
-    /// Mitsuba's default).
+    /// The emitter selection probabilities at the vertex `p`, whose BSDF
+    /// samples the unit world direction ω with density `bsdf_density(ω)`
+    /// ([`EmitterSelection::at`]).
     #[inline]
-    pub fn emitter_selection_pdf(&self, _emitter: u32) -> f32 {
-        1.0 / self.emitters.len() as f32
+    pub fn emitter_selection_at(&self, p: Vec3, bsdf_density: impl FnMut(Vec3) -> f32) -> LocalSelection {
+        self.emitter_selection.at(p, bsdf_density)
     }
 
-    /// Picks an emitter (reusing `u.x`) and samples it from `si`. The returned
-    /// pdf includes the selection probability.
+    /// Picks an emitter with `selection` (the probabilities at `si`, reusing
+    /// `u.x`) and samples it from `si`. The returned pdf includes the
+    /// selection probability.
     #[inline]
-    pub fn sample_emitter(&self, si: &SurfaceInteraction, u: Vec2) -> Option<SelectedEmitterSample> {
-        self.sample_emitter_with(u, |emitter, u| emitter.sample(&self.shapes, si, u))
+    pub fn sample_emitter(
+        &self,
+        si: &SurfaceInteraction,
+        selection: &LocalSelection,
+        u: Vec2,
+    ) -> Option<SelectedEmitterSample> {
+        self.sample_emitter_with(selection, u, |emitter, u| emitter.sample(&self.shapes, si, u))
     }
 
     /// [`Self::sample_emitter`] with `sample` sampling the chosen emitter
@@ -231,18 +242,14 @@ impl Scene {
     #[inline]
     fn sample_emitter_with(
         &self,
+        selection: &LocalSelection,
         u: Vec2,
         sample: impl FnOnce(&Emitter, Vec2) -> Option<EmitterSample>,
     ) -> Option<SelectedEmitterSample> {
-        let count = self.emitters.len();
-        if count == 0 {
-            return None;
-        }
-        let scaled = u.x * count as f32;
-        let index = (scaled as usize).min(count - 1);
-        let ux = (scaled - index as f32).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
-        let mut sample = sample(&self.emitters[index], Vec2::new(ux, u.y))?;
-        let selection = self.emitter_selection_pdf(index as u32);
+        let picked = selection.pick(u.x)?;
+        let index = picked.index;
+        let mut sample = sample(&self.emitters[index], Vec2::new(picked.u, u.y))?;
+        let selection = picked.probability;
         if sample.delta {
             sample.radiance /= selection;
         } else {
@@ -252,24 +259,33 @@ impl Scene {
     }
 
     /// Density per steradian (selection included) with which
-    /// [`Self::sample_emitter`] from `reference` picks the direction toward the
-    /// hit point `light` on emitter `emitter`, found by a unit-direction ray
-    /// leaving `reference` (its distance and direction are the ray's).
+    /// [`Self::sample_emitter`] from `reference` (its probabilities
+    /// `selection`) picks the direction toward the hit point `light` on
+    /// emitter `emitter`, found by a unit-direction ray leaving `reference`
+    /// (its distance and direction are the ray's).
     #[inline]
-    pub fn emitter_pdf(&self, emitter: u32, reference: Vec3, light: &SurfaceInteraction) -> f32 {
+    pub fn emitter_pdf(
+        &self,
+        emitter: u32,
+        reference: Vec3,
+        light: &SurfaceInteraction,
+        selection: &LocalSelection,
+    ) -> f32 {
         let point = EmitterPoint::hit(light);
         self.emitters[emitter as usize].pdf_direction(&self.shapes, reference, &point)
-            * self.emitter_selection_pdf(emitter)
+            * selection.probability(emitter as usize)
     }
 
-    /// Density per steradian (selection included) of sampling direction `d`
-    /// toward the environment emitter.
+    /// Density per steradian (selection included, the probabilities
+    /// `selection` at `reference`) of sampling direction `d` toward the
+    /// environment emitter.
     #[inline]
-    pub fn environment_pdf(&self, reference: Vec3, d: Vec3) -> f32 {
+    pub fn environment_pdf(&self, reference: Vec3, d: Vec3, selection: &LocalSelection) -> f32 {
         match self.environment {
             Some(e) => {
                 let point = EmitterPoint::escaped(d);
-                self.emitters[e as usize].pdf_direction(&self.shapes, reference, &point) * self.emitter_selection_pdf(e)
+                self.emitters[e as usize].pdf_direction(&self.shapes, reference, &point)
+                    * selection.probability(e as usize)
             }
             None => 0.0,
         }

@@ -169,6 +169,14 @@ pub struct BlockZTest {
     pub z_variance: f64,
     /// Mean of the same z-scores (≈ 0).
     pub z_mean: f64,
+    /// The variance the z-scores should have when both sides' variances are
+    /// right: the mean over the same blocks of σ²_honest/σ², where σ² is
+    /// the z's denominator (with the larger of the two per-sample
+    /// variances, see [`block_z_test`]) and σ²_honest the same with the
+    /// test's own. 1 where the test's estimator is no better than the
+    /// reference's; below 1 where it is. `z_variance / z_variance_expected`
+    /// is then ≈ 1 either way.
+    pub z_variance_expected: f64,
     /// (Block, channel) pairs without noise on either side, compared exactly.
     pub exact: usize,
 }
@@ -187,6 +195,7 @@ pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> 
     let mut worst = (0, 0, 0);
     let mut max_abs_z = 0.0f64;
     let mut exact = 0usize;
+    let mut honest_share = 0.0f64;
     for by in 0..h.div_ceil(block) {
         for bx in 0..w.div_ceil(block) {
             for c in 0..3 {
@@ -210,6 +219,7 @@ pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> 
                 // wherever it is nonzero failed 12 and 4 of 50 seeds). Where the
                 // test's estimator is genuinely better than the reference's, the
                 // z's then have a variance below 1.
+                let honest = va / (a.spp * k * k) + vb / (b.spp * k * k);
                 let va = va.max(vb);
                 let sigma = (va / (a.spp * k * k) + vb / (b.spp * k * k)).sqrt();
                 let diff = ma / k - mb / k;
@@ -226,6 +236,9 @@ pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> 
                 }
                 if sigma > 0.0 {
                     zs.push(z);
+                    if z.is_finite() {
+                        honest_share += honest / (sigma * sigma);
+                    }
                 } else {
                     exact += 1;
                 }
@@ -235,7 +248,16 @@ pub fn block_z_test(a: Estimate, b: Estimate, block: u32) -> Result<BlockZTest> 
     let finite: Vec<f64> = zs.iter().copied().filter(|z| z.is_finite()).collect();
     let mean = finite.iter().sum::<f64>() / finite.len().max(1) as f64;
     let var = finite.iter().map(|z| (z - mean) * (z - mean)).sum::<f64>() / (finite.len().max(2) - 1) as f64;
-    Ok(BlockZTest { tests: zs.len() + exact, max_abs_z, worst, z_variance: var, z_mean: mean, exact })
+    let z_variance_expected = if finite.is_empty() { 1.0 } else { honest_share / finite.len() as f64 };
+    Ok(BlockZTest {
+        tests: zs.len() + exact,
+        max_abs_z,
+        worst,
+        z_variance: var,
+        z_mean: mean,
+        exact,
+        z_variance_expected,
+    })
 }
 
 /// z-score per channel of the difference of the two whole-image means:
@@ -396,6 +418,41 @@ mod tests {
         // One 2×1 block: diff = 0.05, σ = sqrt(0.8 / (10·4)) = 0.1414.
         assert_eq!(t.tests, 3);
         assert!((t.max_abs_z - 0.05 / (0.8f64 / 40.0).sqrt()).abs() < 1e-5);
+    }
+
+    /// A test estimator 4× better per sample than the reference's: the z's,
+    /// divided with the reference's larger variance, have variance 0.4 (4
+    /// spp of a unit-variance test, 16 spp of a variance-4 reference:
+    /// (1/4 + 1/4) / (4/4 + 4/16)), and `z_variance_expected` predicts it. Synthetic normal
+    /// pixels from a fixed seed; the tolerance is 4.5 standard errors of a
+    /// variance estimated from 2400 z's (false failure < 1e-5).
+    #[test]
+    fn expected_z_variance_follows_the_better_estimator() {
+        let (w, h) = (80, 60);
+        let mut rng = crate::sampling::Pcg32::new(7, 11);
+        let mut normal = move || {
+            let (u1, u2) = (rng.next_f32().max(1e-7) as f64, rng.next_f32() as f64);
+            ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
+        };
+        let (mut a, mut b) = (RgbImage::new(w, h), RgbImage::new(w, h));
+        for (pa, pb) in a.pixels.iter_mut().zip(&mut b.pixels) {
+            // Block means of 1×1 blocks: the test's mean of 4 samples of
+            // variance 1, the reference's of 16 samples of variance 4.
+            *pa = Rgb::new(normal() * 0.5, normal() * 0.5, normal() * 0.5);
+            *pb = Rgb::new(normal() * 0.5, normal() * 0.5, normal() * 0.5);
+        }
+        let n = (w * h) as usize;
+        let va = RgbImage { width: w, height: h, pixels: vec![Rgb::splat(1.0); n] };
+        let vb = RgbImage { width: w, height: h, pixels: vec![Rgb::splat(4.0); n] };
+        let t = block_z_test(
+            Estimate { mean: &a, variance: &va, spp: 4.0 },
+            Estimate { mean: &b, variance: &vb, spp: 16.0 },
+            1,
+        )
+        .unwrap();
+        assert!((t.z_variance_expected - 0.4).abs() < 1e-6, "{}", t.z_variance_expected);
+        let standard_error = t.z_variance_expected * (2.0 / t.tests as f64).sqrt();
+        assert!((t.z_variance - 0.4).abs() < 4.5 * standard_error, "var(z) {} vs 0.4", t.z_variance);
     }
 
     #[test]
