@@ -195,6 +195,11 @@ pub enum IrradianceProxy {
 }
 
 impl IrradianceProxy {
+    /// An isotropic point of intensity `intensity` at `position`: E = I/d².
+    pub fn point(position: Vec3, intensity: Rgb) -> Self {
+        IrradianceProxy::Finite { center: position, radius: 0.0, intensity: channel_mean(intensity), axis: None }
+    }
+
     /// E(p) (the variants' formulas), in [0, f32::MAX]: 0 where the model
     /// says the emitter cannot light p, never NaN or ∞.
     #[inline]

@@ -37,8 +37,8 @@ use crate::math::Rgb;
 use crate::properties::Props;
 
 use super::{
-    channel_mean, delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, BuildTexture,
-    EmitterHit, EmitterModel, EmitterSample, EmitterTexture, IrradianceProxy,
+    delta_emitter_cannot_be_hit, positional_delta_sample, refuse_texture, toward_position, BuildTexture, EmitterHit,
+    EmitterModel, EmitterSample, EmitterTexture, IrradianceProxy,
 };
 use super::{GlLight, GlParams, GlPosition, GlSpot};
 
@@ -217,12 +217,7 @@ impl EmitterModel for SpotLight {
     delta_emitter_cannot_be_hit!();
 
     fn irradiance_proxy(&self, _shapes: &[Shape]) -> IrradianceProxy {
-        IrradianceProxy::Finite {
-            center: self.position,
-            radius: 0.0,
-            intensity: channel_mean(self.intensity),
-            axis: None,
-        }
+        IrradianceProxy::point(self.position, self.intensity)
     }
 }
 
