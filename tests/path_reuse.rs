@@ -189,7 +189,7 @@ struct ReuseBlocks {
 const REUSE_TEST_BLOCK: u32 = 16;
 
 impl ReuseBlocks {
-    fn render(loaded: &LoadedScene, reference: &str) -> Self {
+    fn render(loaded: &LoadedScene, reference: &str, seed: u64) -> Self {
         let reference = Reference::load(
             &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference").join(format!("{reference}.exr")),
         )
@@ -207,7 +207,7 @@ impl ReuseBlocks {
                 &loaded.scene,
                 &loaded.integrator,
                 SamplerKind::Independent,
-                1,
+                seed,
                 &mut film,
                 index,
                 Control::default(),
@@ -256,6 +256,13 @@ impl ReuseBlocks {
             for c in 0..3 {
                 let mean = self.s1[b][c] / n;
                 let var = (self.s2[b][c] - self.s1[b][c] * mean) / (n - 1.0);
+                // A block whose INDICES sums are all equal (up to rounding)
+                // may have missed a rare feature the reference resolves (the
+                // bunny's ear tip covers 3% of one pixel of an otherwise
+                // all-sky block: 64 samples miss it with probability 15%):
+                // its per-index variance is then the reference's, Σ of the
+                // block's per-sample pixel variances.
+                let var = if var > 1e-9 * mean * mean { var } else { ref_var[b][c] * reference.spp };
                 let se2 = var / n + ref_var[b][c];
                 if se2 > 0.0 {
                     zs.push((mean - ref_sum[b][c]) / se2.sqrt());
@@ -294,13 +301,19 @@ impl ReuseBlocks {
 fn cornell_box_with_reuse_matches_mitsuba() {
     let Some(path) = shared_scene("cornell-box.xml") else { return };
     let loaded = with_reuse(load(&path, &[]), 3);
-    ReuseBlocks::render(&loaded, "cornell-box").assert_matches("Cornell box, reuse 3", 700);
+    ReuseBlocks::render(&loaded, "cornell-box", 1).assert_matches("Cornell box, reuse 3", 700);
 }
 
 /// veach-mis with the defaults a user gets, 2×2 reuse and spatial emitter
 /// selection among its five lights, against the Mitsuba reference
 /// ([`ReuseBlocks`]; 384 blocks × 3 channels, so T_CRITICAL's overall
-/// false-failure rate is about 1.5e-3 here).
+/// false-failure rate is about 1.5e-3 here). Seeds 2–11
+/// (`calibrate_reuse_blocks`): max |z| 2.49–5.10, var(z) 0.955–1.133,
+/// mean(z) −0.104 … 0.005, no failure. The bunny is not tested this way:
+/// over the same seeds its max |z| reaches 5.48–7.19 in 6 of 10 and its
+/// mean(z) is −0.12 … −0.25 on every seed (heavy tails, and penumbra reads
+/// darker than that reference, as it did before reuse and emitter
+/// selection; the note of stop 22).
 #[test]
 fn veach_mis_with_reuse_and_emitter_selection_matches_mitsuba() {
     let Some(path) = shared_scene("veach-mis.xml") else { return };
@@ -309,5 +322,25 @@ fn veach_mis_with_reuse_and_emitter_selection_matches_mitsuba() {
         Integrator::Path(path) => assert_eq!((path.reuse, path.emitter_selection), (2, SelectionMode::Spatial)),
         other => panic!("the scene's integrator is {}, not path", other.name()),
     }
-    ReuseBlocks::render(&loaded, "veach-mis").assert_matches("veach-mis, defaults", 1100);
+    ReuseBlocks::render(&loaded, "veach-mis", 1).assert_matches("veach-mis, defaults", 1100);
+}
+
+/// The per-index test over seeds 2–11 (`cargo test --profile ci --test
+/// path_reuse -- --ignored calibrate_reuse_blocks --nocapture`): prints
+/// max |z|, var(z) and mean(z) per scene and seed.
+#[test]
+#[ignore]
+fn calibrate_reuse_blocks() {
+    for (file, name) in [("bunny.xml", "bunny"), ("veach-mis.xml", "veach-mis")] {
+        let Some(path) = shared_scene(file) else { return };
+        let loaded = load(&path, &[]);
+        for seed in 2..=11 {
+            let zs = ReuseBlocks::render(&loaded, name, seed).z_scores(1.0);
+            let max = zs.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+            let n = zs.len() as f64;
+            let mean = zs.iter().sum::<f64>() / n;
+            let var = zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            eprintln!("{name} seed {seed}: max |z| {max:.2}, var(z) {var:.3}, mean(z) {mean:.3}");
+        }
+    }
 }
